@@ -1,0 +1,39 @@
+#pragma once
+// Notation (paper, eq:fdelay): the window w_i = (x_i, x_{i-1}, ..., x_{i-k}); block j is
+// x^j := x_{i-j}. Trajectories are stored as one n x (N+1+k) column-major matrix whose
+// column c holds the state at time c - k, so a window is k+1 consecutive columns and a
+// WindowView is a pointer into that storage: no copy is ever made to form a window.
+
+#include <Eigen/Core>
+
+namespace ddpd {
+
+using Vector = Eigen::VectorXd;
+using Matrix = Eigen::MatrixXd;
+using VectorRef = Eigen::Ref<Vector>;
+using MatrixRef = Eigen::Ref<Matrix>;
+using ConstVectorRef = const Eigen::Ref<const Vector>&;
+using ConstMatrixRef = const Eigen::Ref<const Matrix>&;
+
+// Non-owning view of x_i, x_{i-1}, ..., x_{i-k} stored oldest-first and contiguous.
+class WindowView {
+ public:
+  WindowView(const double* newest, int state_dim, int num_delays)
+      : newest_(newest), state_dim_(state_dim), num_delays_(num_delays) {}
+
+  int state_dim() const { return state_dim_; }
+  int num_delays() const { return num_delays_; }
+  int num_blocks() const { return num_delays_ + 1; }
+
+  // Block j = x_{i-j}, j = 0..k.
+  Eigen::Map<const Vector> block(int j) const {
+    return Eigen::Map<const Vector>(newest_ - j * state_dim_, state_dim_);
+  }
+
+ private:
+  const double* newest_;
+  int state_dim_;
+  int num_delays_;
+};
+
+}  // namespace ddpd

@@ -1,0 +1,28 @@
+#include "ddpd/model/problem.hpp"
+
+#include <sstream>
+
+namespace ddpd {
+
+void CostDerivatives::Resize(int n, int m, int num_blocks) {
+  state_gradient.setZero(n, num_blocks);
+  control_gradient.setZero(m);
+  state_hessian.setZero(n, n * num_blocks);
+  cross_hessian.setZero(n, m);
+  control_hessian.setZero(m, m);
+}
+
+std::string Problem::Validate() const {
+  std::ostringstream why;
+  if (!dynamics || !stage_cost || !terminal_cost) return "problem has no dynamics or cost";
+  if (horizon < 1) why << "horizon must be >= 1, got " << horizon << ". ";
+  if (!(time_step > 0)) why << "time step must be > 0. ";
+  if (initial_history.rows() != state_dim() || initial_history.cols() != num_delays() + 1)
+    why << "initial history must be " << state_dim() << " x " << num_delays() + 1 << ", got "
+        << initial_history.rows() << " x " << initial_history.cols() << ". ";
+  else if (!initial_history.allFinite())
+    why << "initial history is not finite. ";
+  return why.str();
+}
+
+}  // namespace ddpd

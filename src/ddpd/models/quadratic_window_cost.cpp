@@ -1,0 +1,64 @@
+#include "ddpd/models/quadratic_window_cost.hpp"
+
+#include <stdexcept>
+
+namespace ddpd {
+namespace {
+
+// 1/2 (x - t)^T P (x - t) (t empty = 0), written out so that no temporary is allocated: the
+// forward pass calls this at every step of every line-search trial.
+template <typename V>
+double HalfQuadraticForm(const Matrix& P, const V& x, const Vector& t) {
+  double sum = 0.0;
+  const Eigen::Index n = x.size();
+  for (Eigen::Index c = 0; c < n; ++c) {
+    const double ec = t.size() ? x[c] - t[c] : x[c];
+    double column = 0.0;
+    for (Eigen::Index r = 0; r < n; ++r) column += P(r, c) * (t.size() ? x[r] - t[r] : x[r]);
+    sum += column * ec;
+  }
+  return 0.5 * sum;
+}
+
+}  // namespace
+
+QuadraticWindowCost::QuadraticWindowCost(Matrix state_weight, Matrix control_weight,
+                                         Vector target, CostWindow window, int num_delays)
+    : state_weight_(std::move(state_weight)),
+      control_weight_(std::move(control_weight)),
+      target_(std::move(target)),
+      window_(window),
+      num_delays_(num_delays) {
+  if (state_weight_.rows() != state_weight_.cols() || target_.size() != state_weight_.rows())
+    throw std::invalid_argument("QuadraticWindowCost: P must be n x n and the target n");
+  if (control_weight_.rows() != control_weight_.cols())
+    throw std::invalid_argument("QuadraticWindowCost: R must be square");
+  weighted_target_ = state_weight_ * target_;
+}
+
+double QuadraticWindowCost::Value(const WindowView& w, ConstVectorRef u) const {
+  double value = 0.0;
+  for (int j = 0; j <= last_block(); ++j) value += HalfQuadraticForm(state_weight_, w.block(j), target_);
+  if (control_weight_.size() > 0) value += HalfQuadraticForm(control_weight_, u, Vector());
+  return value;
+}
+
+void QuadraticWindowCost::Derivatives(const WindowView& w, ConstVectorRef u,
+                                      CostDerivatives& out) const {
+  const int n = static_cast<int>(target_.size());
+  out.state_gradient.setZero();
+  for (int j = 0; j <= last_block(); ++j) {
+    out.state_gradient.col(j).noalias() = state_weight_ * w.block(j);
+    out.state_gradient.col(j) -= weighted_target_;
+    out.state_hessian.middleCols(j * n, n) = state_weight_;
+  }
+  out.cross_hessian.setZero();
+  if (control_weight_.size() > 0) {
+    out.control_gradient.noalias() = control_weight_ * u;
+    out.control_hessian = control_weight_;
+  }
+}
+
+bool QuadraticWindowCost::HasStateHessianBlock(int j) const { return j <= last_block(); }
+
+}  // namespace ddpd

@@ -1,0 +1,34 @@
+#pragma once
+// Quadratic cost over the delay window (paper Section IV, with an optional target x*):
+//   history window: L = 1/2 sum_{j=0}^{k} (x^j - x*)^T P (x^j - x*) + 1/2 u^T R u
+//   current window: L = 1/2 (x^0 - x*)^T P (x^0 - x*) + 1/2 u^T R u
+// The terminal cost is the same form with P = terminal weight and no control term.
+
+#include "ddpd/model/window_cost.hpp"
+
+namespace ddpd {
+
+enum class CostWindow { kHistory, kCurrent };
+
+class QuadraticWindowCost final : public WindowCost {
+ public:
+  // state_weight n x n (symmetric PSD), control_weight m x m (may be 0 x 0 for a terminal cost).
+  QuadraticWindowCost(Matrix state_weight, Matrix control_weight, Vector target, CostWindow window,
+                      int num_delays);
+
+  double Value(const WindowView& w, ConstVectorRef u) const override;
+  void Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out) const override;
+  bool HasStateHessianBlock(int j) const override;
+
+ private:
+  int last_block() const { return window_ == CostWindow::kHistory ? num_delays_ : 0; }
+
+  Matrix state_weight_;
+  Matrix control_weight_;
+  Vector target_;
+  Vector weighted_target_;  // P x*
+  CostWindow window_;
+  int num_delays_;
+};
+
+}  // namespace ddpd

@@ -1,0 +1,42 @@
+#pragma once
+// Backward pass interface shared by the structured delayed recursion and the dense
+// augmented-state reference. Both produce d_i, K_j(i) and the expected reduction
+//   Delta J(alpha) = alpha * sum_i d_i^T Q_u + alpha^2 * sum_i 1/2 d_i^T Q_uu d_i
+// with the regularised Q~ used for the gains and the unregularised Q_uu in the value update
+// (Tassa, Erez & Todorov 2012, eq. 11; see docs: algorithm.md).
+
+#include <memory>
+#include <vector>
+
+#include "ddpd/solver/options.hpp"
+#include "ddpd/solver/trajectory.hpp"
+
+namespace ddpd {
+
+struct ExpectedReduction {
+  double linear = 0;     // sum d^T Q_u  (negative for a descent step)
+  double quadratic = 0;  // sum 1/2 d^T Q_uu d
+  // Predicted J_old - J_new for step length alpha.
+  double At(double alpha) const { return -(alpha * linear + alpha * alpha * quadratic); }
+};
+
+struct BackwardPassSettings {
+  Method method = Method::kDdp;
+  RegularizationType regularization = RegularizationType::kState;
+  double mu = 0;
+};
+
+class BackwardPass {
+ public:
+  virtual ~BackwardPass() = default;
+  // jacobians[i]: the model Jacobian at (w_i, u_i) of nominal (see delayed_dynamics.hpp).
+  // Returns false when a regularised Q_uu is not positive definite (policy then undefined).
+  virtual bool Run(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
+                   const BackwardPassSettings& settings, Policy& policy,
+                   ExpectedReduction& expected) = 0;
+};
+
+std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem);
+std::unique_ptr<BackwardPass> MakeDenseBackwardPass(const Problem& problem);
+
+}  // namespace ddpd

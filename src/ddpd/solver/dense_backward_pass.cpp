@@ -1,0 +1,171 @@
+// Dense augmented-state DDP: classic DDP on w = (x_i, ..., x_{i-k}) with the shift dynamics
+//   F(w, u) = (f(w, u), x_i, ..., x_{i-k+1}),   F_w = [f_0 ... f_k; I 0 ...; ...; 0 .. I 0].
+// Every matrix is formed in full, O((k n)^3) per step. It shares nothing with the structured
+// recursion except the model, the cost and the value-update formulas of algorithm.md, which
+// makes it the reference the structured pass is tested against and the speed baseline.
+
+#include <Eigen/Cholesky>
+
+#include "ddpd/solver/backward_pass.hpp"
+
+namespace ddpd {
+namespace {
+
+class DenseBackwardPass final : public BackwardPass {
+ public:
+  explicit DenseBackwardPass(const Problem& problem);
+  bool Run(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
+           const BackwardPassSettings& settings, Policy& policy,
+           ExpectedReduction& expected) override;
+
+ private:
+  void AugmentedCost(const WindowCost& cost, const WindowView& w, ConstVectorRef u);
+  void AugmentedDynamics(const Matrix& jac);
+
+  const Problem& problem_;
+  int n_, m_, k_, size_;
+  std::unique_ptr<ModelScratch> scratch_;
+  CostDerivatives cost_;
+  Vector l_w_, l_u_;
+  Matrix l_ww_, l_wu_, l_uu_;
+  Matrix f_w_, f_u_;
+  Vector v_w_;
+  Matrix v_ww_;
+  Vector q_w_, q_u_;
+  Matrix q_ww_, q_uw_, q_uu_, q_uu_reg_, q_uw_reg_;
+  Matrix v_f_w_, v_f_u_;
+  Matrix contraction_;
+  Eigen::LLT<Matrix> llt_;
+  Vector d_;
+  Matrix gains_;
+};
+
+DenseBackwardPass::DenseBackwardPass(const Problem& problem)
+    : problem_(problem),
+      n_(problem.state_dim()),
+      m_(problem.control_dim()),
+      k_(problem.num_delays()),
+      size_((k_ + 1) * n_),
+      scratch_(problem.dynamics->CreateScratch()),
+      l_w_(size_), l_u_(m_), l_ww_(size_, size_), l_wu_(size_, m_), l_uu_(m_, m_),
+      f_w_(size_, size_), f_u_(size_, m_),
+      v_w_(size_), v_ww_(size_, size_),
+      q_w_(size_), q_u_(m_), q_ww_(size_, size_), q_uw_(m_, size_), q_uu_(m_, m_),
+      q_uu_reg_(m_, m_), q_uw_reg_(m_, size_),
+      v_f_w_(size_, size_), v_f_u_(size_, m_),
+      contraction_(problem.dynamics->stacked_dim(), problem.dynamics->stacked_dim()),
+      llt_(m_), d_(m_), gains_(m_, size_) {
+  cost_.Resize(n_, m_, k_ + 1);
+}
+
+void DenseBackwardPass::AugmentedCost(const WindowCost& cost, const WindowView& w,
+                                      ConstVectorRef u) {
+  cost.Derivatives(w, u, cost_);
+  l_ww_.setZero();
+  for (int j = 0; j <= k_; ++j) {
+    l_w_.segment(j * n_, n_) = cost_.state_gradient.col(j);
+    if (cost.HasStateHessianBlock(j))
+      l_ww_.block(j * n_, j * n_, n_, n_) = cost_.state_hessian.middleCols(j * n_, n_);
+  }
+  l_wu_.setZero();
+  l_wu_.topRows(n_) = cost_.cross_hessian;
+  l_u_ = cost_.control_gradient;
+  l_uu_ = cost_.control_hessian;
+}
+
+void DenseBackwardPass::AugmentedDynamics(const Matrix& jac) {
+  const auto& active = problem_.dynamics->active_blocks();
+  f_w_.setZero();
+  for (size_t a = 0; a < active.size(); ++a)
+    f_w_.block(0, active[a] * n_, n_, n_) = jac.middleCols(static_cast<Eigen::Index>(a) * n_, n_);
+  for (int p = 1; p <= k_; ++p) f_w_.block(p * n_, (p - 1) * n_, n_, n_).setIdentity();
+  f_u_.setZero();
+  f_u_.topRows(n_) = jac.rightCols(m_);
+}
+
+bool DenseBackwardPass::Run(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
+                            const BackwardPassSettings& settings, Policy& policy,
+                            ExpectedReduction& expected) {
+  const auto& active = problem_.dynamics->active_blocks();
+  const int num_active = static_cast<int>(active.size());
+  expected = ExpectedReduction();
+  AugmentedCost(*problem_.terminal_cost, nominal.window(problem_.horizon), Vector());
+  v_w_ = l_w_;
+  v_ww_ = l_ww_;
+
+  for (int i = problem_.horizon - 1; i >= 0; --i) {
+    const WindowView w = nominal.window(i);
+    const auto u = nominal.controls.col(i);
+    AugmentedCost(*problem_.stage_cost, w, u);
+    AugmentedDynamics(jacobians[i]);
+
+    q_w_ = l_w_;
+    q_w_.noalias() += f_w_.transpose() * v_w_;
+    q_u_ = l_u_;
+    q_u_.noalias() += f_u_.transpose() * v_w_;
+    v_f_w_.noalias() = v_ww_ * f_w_;
+    v_f_u_.noalias() = v_ww_ * f_u_;
+    q_ww_ = l_ww_;
+    q_ww_.noalias() += f_w_.transpose() * v_f_w_;
+    q_uw_ = l_wu_.transpose();
+    q_uw_.noalias() += f_u_.transpose() * v_f_w_;
+    q_uu_ = l_uu_;
+    q_uu_.noalias() += f_u_.transpose() * v_f_u_;
+
+    if (settings.method == Method::kDdp) {
+      problem_.dynamics->HessianContraction(w, u, v_w_.head(n_), contraction_, scratch_.get());
+      const int uc = num_active * n_;
+      for (int a = 0; a < num_active; ++a) {
+        for (int b = 0; b < num_active; ++b)
+          q_ww_.block(active[a] * n_, active[b] * n_, n_, n_) +=
+              contraction_.block(a * n_, b * n_, n_, n_);
+        q_uw_.middleCols(active[a] * n_, n_) += contraction_.block(uc, a * n_, m_, n_);
+      }
+      q_uu_ += contraction_.bottomRightCorner(m_, m_);
+    }
+
+    q_uu_reg_ = q_uu_;
+    q_uw_reg_ = q_uw_;
+    if (settings.mu > 0 && settings.regularization == RegularizationType::kState) {
+      // V'_ww + mu I on the whole augmented next state.
+      q_uu_reg_.noalias() += settings.mu * (f_u_.transpose() * f_u_);
+      q_uw_reg_.noalias() += settings.mu * (f_u_.transpose() * f_w_);
+    } else if (settings.mu > 0 && settings.regularization == RegularizationType::kControl) {
+      q_uu_reg_.diagonal().array() += settings.mu;
+    }
+    if (!q_uu_reg_.allFinite()) return false;
+    llt_.compute(q_uu_reg_);
+    if (llt_.info() != Eigen::Success) return false;
+    d_ = -q_u_;
+    llt_.solveInPlace(d_);
+    gains_ = -q_uw_reg_;
+    llt_.solveInPlace(gains_);
+
+    expected.linear += d_.dot(q_u_);
+    expected.quadratic += 0.5 * d_.dot(q_uu_ * d_);
+
+    // V = Q_w + K^T Q_uu d + K^T Q_u + Q_uw^T d
+    v_w_ = q_w_;
+    v_w_.noalias() += gains_.transpose() * (q_uu_ * d_);
+    v_w_.noalias() += gains_.transpose() * q_u_;
+    v_w_.noalias() += q_uw_.transpose() * d_;
+    // V_ww = Q_ww + K^T Q_uu K + K^T Q_uw + Q_uw^T K
+    v_ww_ = q_ww_;
+    v_ww_.noalias() += gains_.transpose() * (q_uu_ * gains_);
+    v_ww_.noalias() += gains_.transpose() * q_uw_;
+    v_ww_.noalias() += q_uw_.transpose() * gains_;
+    v_ww_ = (0.5 * (v_ww_ + v_ww_.transpose())).eval();
+
+    policy.feedforward.col(i) = d_;
+    policy.gains[i] = gains_;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::unique_ptr<BackwardPass> MakeDenseBackwardPass(const Problem& problem) {
+  return std::make_unique<DenseBackwardPass>(problem);
+}
+
+}  // namespace ddpd

@@ -1,0 +1,53 @@
+#pragma once
+// Solver options: a plain struct with in-class defaults; IsValid names the field, its value
+// and the rule it breaks. Each stopping rule is documented where it is tested (solver.cpp).
+
+#include <string>
+#include <vector>
+
+namespace ddpd {
+
+enum class Method { kDdp, kIlqr };                       // ddp: with V'_0 . f_zz terms
+enum class Backend { kStructured, kDense };              // dense: augmented-state reference
+enum class RegularizationType { kState, kControl, kNone };
+enum class LineSearchType { kBacktracking, kFixed };
+
+struct RegularizationOptions {
+  RegularizationType type = RegularizationType::kState;
+  double initial = 1.0;   // mu_0
+  double factor = 1.6;    // Delta_0 of Tassa's quadratic schedule
+  double min = 1e-6;      // below this mu is set to 0
+  double max = 1e10;      // above this the solve stops (status stalled)
+};
+
+struct LineSearchOptions {
+  LineSearchType type = LineSearchType::kBacktracking;
+  std::vector<double> alphas = DefaultAlphas();  // tried in order (backtracking)
+  double min_reduction_ratio = 0.0;  // accept when actual / expected reduction > this
+  double alpha = 0.4;                // step used by type fixed
+
+  static std::vector<double> DefaultAlphas();  // 10^linspace(0, -3, 11)
+};
+
+struct SolverOptions {
+  Method method = Method::kDdp;
+  Backend backend = Backend::kStructured;
+  int max_iterations = 100;
+  // Converged when an accepted step, or the prediction for the full step, changes J by at
+  // most cost_tolerance * |J|.
+  double cost_tolerance = 1e-12;
+  // Converged when max_i |d_i|_inf / (1 + |u_i|_inf) <= step_tolerance before a line search.
+  double step_tolerance = 1e-9;
+  RegularizationOptions regularization;
+  LineSearchOptions line_search;
+
+  // Empty when valid; otherwise one line per broken rule.
+  std::string Validate() const;
+};
+
+const char* ToString(Method);
+const char* ToString(Backend);
+const char* ToString(RegularizationType);
+const char* ToString(LineSearchType);
+
+}  // namespace ddpd

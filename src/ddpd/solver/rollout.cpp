@@ -1,0 +1,55 @@
+#include "ddpd/solver/rollout.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ddpd {
+
+RolloutWorkspace::RolloutWorkspace(const Problem& problem)
+    : scratch(problem.dynamics->CreateScratch()),
+      deviation(problem.state_dim()),
+      control(problem.control_dim()) {}
+
+double TrajectoryCost(const Problem& problem, const Trajectory& traj) {
+  double cost = 0.0;
+  for (int i = 0; i < problem.horizon; ++i)
+    cost += problem.stage_cost->Value(traj.window(i), traj.controls.col(i));
+  return cost + problem.terminal_cost->Value(traj.window(problem.horizon), Vector());
+}
+
+bool RolloutOpenLoop(const Problem& problem, Trajectory& traj, RolloutWorkspace& ws) {
+  double cost = 0.0;
+  for (int i = 0; i < problem.horizon; ++i) {
+    const WindowView w = traj.window(i);
+    problem.dynamics->Next(w, traj.controls.col(i), traj.state(i + 1), ws.scratch.get());
+    cost += problem.stage_cost->Value(w, traj.controls.col(i));
+    if (!traj.state(i + 1).allFinite() || !std::isfinite(cost)) return false;
+  }
+  cost += problem.terminal_cost->Value(traj.window(problem.horizon), Vector());
+  traj.cost = cost;
+  return std::isfinite(cost);
+}
+
+bool RolloutClosedLoop(const Problem& problem, const Trajectory& nominal, const Policy& policy,
+                       double alpha, Trajectory& candidate, RolloutWorkspace& ws) {
+  const int n = problem.state_dim(), k = problem.num_delays();
+  double cost = 0.0;
+  for (int i = 0; i < problem.horizon; ++i) {
+    ws.control = nominal.controls.col(i) + alpha * policy.feedforward.col(i);
+    for (int j = 0; j <= std::min(i, k); ++j) {
+      ws.deviation = candidate.state(i - j) - nominal.state(i - j);
+      ws.control.noalias() += policy.gains[i].middleCols(j * n, n) * ws.deviation;
+    }
+    candidate.controls.col(i) = ws.control;
+    const WindowView w = candidate.window(i);
+    problem.dynamics->Next(w, ws.control, candidate.state(i + 1), ws.scratch.get());
+    cost += problem.stage_cost->Value(w, ws.control);
+    if (!ws.control.allFinite() || !candidate.state(i + 1).allFinite() || !std::isfinite(cost))
+      return false;
+  }
+  cost += problem.terminal_cost->Value(candidate.window(problem.horizon), Vector());
+  candidate.cost = cost;
+  return std::isfinite(cost);
+}
+
+}  // namespace ddpd

@@ -1,0 +1,240 @@
+#include "ddpd/solver/solver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace ddpd {
+
+Solver::Solver(const Problem& problem, const SolverOptions& options)
+    : problem_(problem), options_(options), rollout_ws_(problem) {
+  std::string why = problem.Validate() + options.Validate();
+  if (!why.empty()) throw std::invalid_argument(why);
+  backward_ = options.backend == Backend::kDense ? MakeDenseBackwardPass(problem_)
+                                                 : MakeStructuredBackwardPass(problem_);
+  model_scratch_ = problem.dynamics->CreateScratch();
+  jacobians_.assign(problem.horizon, Matrix(problem.state_dim(), problem.dynamics->stacked_dim()));
+  nominal_ = Trajectory(problem_);
+  candidate_ = Trajectory(problem_);
+  policy_ = Policy(problem_);
+}
+
+void Solver::ComputeJacobians() {
+  for (int i = 0; i < problem_.horizon; ++i)
+    problem_.dynamics->Jacobian(nominal_.window(i), nominal_.controls.col(i), jacobians_[i],
+                                model_scratch_.get());
+}
+
+// Tassa's quadratic schedule: the factor itself grows on repeated failures and shrinks on
+// repeated successes.
+void Solver::IncreaseMu() {
+  const auto& reg = options_.regularization;
+  mu_delta_ = std::max(reg.factor, mu_delta_ * reg.factor);
+  mu_ = std::max(reg.min, mu_ * mu_delta_);
+}
+
+void Solver::DecreaseMu() {
+  const auto& reg = options_.regularization;
+  mu_delta_ = std::min(1.0 / reg.factor, mu_delta_ / reg.factor);
+  mu_ = mu_ * mu_delta_ < reg.min ? 0.0 : mu_ * mu_delta_;
+}
+
+double Solver::StepNorm() const {
+  double norm = 0;
+  for (int i = 0; i < problem_.horizon; ++i) {
+    const double scale = 1.0 + nominal_.controls.col(i).lpNorm<Eigen::Infinity>();
+    norm = std::max(norm, policy_.feedforward.col(i).lpNorm<Eigen::Infinity>() / scale);
+  }
+  return norm;
+}
+
+bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure) {
+  const bool can_regularize = options_.regularization.type != RegularizationType::kNone;
+  for (;;) {
+    const BackwardPassSettings settings{options_.method, options_.regularization.type, mu_};
+    ++record.backward_passes;
+    if (backward_->Run(nominal_, jacobians_, settings, policy_, expected_)) {
+      record.mu = mu_;
+      return true;
+    }
+    if (!can_regularize) {
+      failure = TerminationReason::kNotPositiveDefinite;
+      return false;
+    }
+    IncreaseMu();
+    if (mu_ > options_.regularization.max) {
+      failure = TerminationReason::kRegularizationLimit;
+      return false;
+    }
+  }
+}
+
+SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallback& callback) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  if (initial_controls.rows() != problem_.control_dim() ||
+      initial_controls.cols() != problem_.horizon)
+    throw std::invalid_argument("initial controls must be m x N");
+
+  SolveSummary summary;
+  policy_matches_ = false;
+  nominal_.controls = initial_controls;
+  if (!RolloutOpenLoop(problem_, nominal_, rollout_ws_)) {
+    summary.status = SolverStatus::kNoFiniteSolution;
+    summary.reason = TerminationReason::kNonFiniteInitialRollout;
+    summary.solve_time_s = elapsed();
+    return summary;
+  }
+  summary.initial_cost = summary.final_cost = nominal_.cost;
+  IterationRecord initial;
+  initial.cost = nominal_.cost;
+  initial.accepted = true;
+  initial.time_s = elapsed();
+  summary.history.reserve(options_.max_iterations + 1);
+  summary.history.push_back(initial);
+  if (callback) callback(initial);
+
+  const bool regularized = options_.regularization.type != RegularizationType::kNone;
+  const bool fixed_step = options_.line_search.type == LineSearchType::kFixed;
+  mu_ = regularized ? options_.regularization.initial : 0.0;
+  mu_delta_ = 1.0;
+  summary.status = SolverStatus::kIterationLimit;
+  summary.reason = TerminationReason::kMaxIterations;
+  ComputeJacobians();
+  bool policy_current = false;  // policy_ computed at nominal_
+  const std::vector<double> fixed_alpha{options_.line_search.alpha};
+
+  for (int iteration = 1; iteration <= options_.max_iterations; ++iteration) {
+    IterationRecord record;
+    record.iteration = iteration;
+    record.cost = nominal_.cost;
+    TerminationReason failure{};
+    bool stop = false;
+    if (!BackwardPassWithRestarts(record, failure)) {
+      summary.status = SolverStatus::kStalled;
+      summary.reason = failure;
+      stop = true;
+    } else {
+      policy_current = true;
+      record.step_norm = StepNorm();
+      record.expected_reduction = expected_.At(1.0);
+      if (record.step_norm <= options_.step_tolerance) {
+        summary.status = SolverStatus::kConverged;
+        summary.reason = TerminationReason::kStepSize;
+        stop = true;
+      } else if (std::abs(record.expected_reduction) <=
+                 options_.cost_tolerance * std::abs(nominal_.cost)) {
+        // Even the full step predicts a change below rounding: a line search would only
+        // compare noise (seen on the CSTR: predicted 1e-19, measured 4e-16).
+        summary.status = SolverStatus::kConverged;
+        summary.reason = TerminationReason::kCostChange;
+        stop = true;
+      }
+    }
+
+    if (!stop) {
+      const auto& alphas = fixed_step ? fixed_alpha : options_.line_search.alphas;
+      for (double alpha : alphas) {
+        ++record.line_search_trials;
+        if (!RolloutClosedLoop(problem_, nominal_, policy_, alpha, candidate_, rollout_ws_))
+          continue;  // a non-finite rollout is rejected, never propagated
+        const double actual = nominal_.cost - candidate_.cost;
+        const double predicted = expected_.At(alpha);
+        // A non-positive prediction happens only at rounding level: then require a decrease.
+        const double ratio = predicted > 0 ? actual / predicted : (actual > 0 ? 1.0 : -1.0);
+        if (fixed_step || ratio > options_.line_search.min_reduction_ratio) {
+          record.accepted = true;
+          record.alpha = alpha;
+          record.actual_reduction = actual;
+          record.expected_reduction = predicted;
+          break;
+        }
+      }
+      if (record.accepted) {
+        std::swap(nominal_, candidate_);  // swaps buffers, no copy
+        policy_current = false;
+        record.cost = nominal_.cost;
+        ComputeJacobians();
+        DecreaseMu();
+        if (std::abs(record.actual_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost)) {
+          summary.status = SolverStatus::kConverged;
+          summary.reason = TerminationReason::kCostChange;
+          stop = true;
+        }
+      } else if (!regularized) {
+        summary.status = SolverStatus::kStalled;
+        summary.reason = TerminationReason::kLineSearchFailed;
+        stop = true;
+      } else {
+        IncreaseMu();
+        if (mu_ > options_.regularization.max) {
+          summary.status = SolverStatus::kStalled;
+          summary.reason = TerminationReason::kRegularizationLimit;
+          stop = true;
+        }
+      }
+    }
+    record.time_s = elapsed();
+    summary.history.push_back(record);
+    summary.iterations = iteration;
+    if (callback) callback(record);
+    if (stop) break;
+  }
+
+  // The returned policy must belong to the returned trajectory.
+  if (policy_current) {
+    policy_matches_ = true;
+  } else {
+    IterationRecord scratch_record;
+    TerminationReason failure{};
+    if (!regularized) mu_ = 0;
+    policy_matches_ = BackwardPassWithRestarts(scratch_record, failure);
+  }
+  summary.final_cost = nominal_.cost;
+  summary.solve_time_s = elapsed();
+  return summary;
+}
+
+const char* ToString(SolverStatus s) {
+  switch (s) {
+    case SolverStatus::kConverged: return "converged";
+    case SolverStatus::kIterationLimit: return "iteration_limit";
+    case SolverStatus::kStalled: return "stalled";
+    case SolverStatus::kNoFiniteSolution: return "no_finite_solution";
+  }
+  return "?";
+}
+
+const char* ToString(TerminationReason r) {
+  switch (r) {
+    case TerminationReason::kCostChange: return "cost_change";
+    case TerminationReason::kStepSize: return "step_size";
+    case TerminationReason::kMaxIterations: return "max_iterations";
+    case TerminationReason::kRegularizationLimit: return "regularization_limit";
+    case TerminationReason::kLineSearchFailed: return "line_search_failed";
+    case TerminationReason::kNotPositiveDefinite: return "q_uu_not_positive_definite";
+    case TerminationReason::kNonFiniteInitialRollout: return "non_finite_initial_rollout";
+  }
+  return "?";
+}
+
+std::string SolveSummary::Message() const {
+  std::ostringstream out;
+  out << ToString(status) << " (" << ToString(reason) << ") after " << iterations
+      << " iterations";
+  switch (reason) {
+    case TerminationReason::kCostChange: out << ": relative cost change below tolerance"; break;
+    case TerminationReason::kStepSize: out << ": feed-forward step below tolerance"; break;
+    case TerminationReason::kMaxIterations: out << ": iteration limit reached"; break;
+    case TerminationReason::kRegularizationLimit: out << ": regularisation exceeded its maximum"; break;
+    case TerminationReason::kLineSearchFailed: out << ": no step length reduced the cost"; break;
+    case TerminationReason::kNotPositiveDefinite: out << ": Q_uu not positive definite (no regularisation)"; break;
+    case TerminationReason::kNonFiniteInitialRollout: out << ": the initial rollout is not finite"; break;
+  }
+  return out.str();
+}
+
+}  // namespace ddpd

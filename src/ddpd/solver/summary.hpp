@@ -1,0 +1,55 @@
+#pragma once
+// What a solve reports: an outcome, the rule that ended it, and one record per iteration.
+
+#include <string>
+#include <vector>
+
+namespace ddpd {
+
+enum class SolverStatus {
+  kConverged,        // a convergence test held
+  kIterationLimit,   // max_iterations reached; the last accepted iterate is returned
+  kStalled,          // no step could be accepted (line search, Q_uu, or mu > mu_max)
+  kNoFiniteSolution  // the initial rollout is not finite: nothing usable exists
+};
+
+enum class TerminationReason {
+  kCostChange,            // relative cost change <= cost_tolerance
+  kStepSize,              // feed-forward step <= step_tolerance
+  kMaxIterations,
+  kRegularizationLimit,   // mu > regularization.max
+  kLineSearchFailed,      // every step length failed and mu cannot grow (type none)
+  kNotPositiveDefinite,   // Q_uu not positive definite and mu cannot grow (type none)
+  kNonFiniteInitialRollout
+};
+
+struct IterationRecord {
+  int iteration = 0;            // 0 is the initial rollout
+  double cost = 0;              // J after the iteration
+  double expected_reduction = 0;
+  double actual_reduction = 0;
+  double alpha = 0;             // accepted step length, 0 if none
+  double mu = 0;                // regularisation used in the accepted backward pass
+  double step_norm = 0;         // max_i |d_i|_inf / (1 + |u_i|_inf)
+  double time_s = 0;            // seconds since the solve started
+  bool accepted = false;
+  int backward_passes = 0;      // including restarts after a failed Cholesky
+  int line_search_trials = 0;
+};
+
+struct SolveSummary {
+  SolverStatus status = SolverStatus::kNoFiniteSolution;
+  TerminationReason reason = TerminationReason::kNonFiniteInitialRollout;
+  double initial_cost = 0;
+  double final_cost = 0;
+  int iterations = 0;  // iterations performed (records beyond the initial one)
+  double solve_time_s = 0;
+  std::vector<IterationRecord> history;
+
+  std::string Message() const;
+};
+
+const char* ToString(SolverStatus);
+const char* ToString(TerminationReason);
+
+}  // namespace ddpd

@@ -1,0 +1,15 @@
+#include "ddpd/solver/trajectory.hpp"
+
+namespace ddpd {
+
+Trajectory::Trajectory(const Problem& p)
+    : states(Matrix::Zero(p.state_dim(), p.horizon + 1 + p.num_delays())),
+      controls(Matrix::Zero(p.control_dim(), p.horizon)) {
+  for (int j = 0; j <= p.num_delays(); ++j) state(-j) = p.initial_history.col(j);
+}
+
+Policy::Policy(const Problem& p)
+    : feedforward(Matrix::Zero(p.control_dim(), p.horizon)),
+      gains(p.horizon, Matrix::Zero(p.control_dim(), p.state_dim() * (p.num_delays() + 1))) {}
+
+}  // namespace ddpd

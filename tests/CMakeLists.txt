@@ -1,0 +1,20 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_library(ddpd_catch_main STATIC catch_main.cpp)
+target_link_libraries(ddpd_catch_main PUBLIC Catch2::Catch2)
+
+# Every tests/test_*.cpp is one executable; its TEST_CASEs are registered with CTest one by one.
+# Files named test_io_*.cpp also link the I/O layer.
+file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(source ${test_sources})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ddpd_core ddpd_catch_main)
+  if(name MATCHES "^test_io_")
+    target_link_libraries(${name} PRIVATE ddpd_io)
+  endif()
+  target_compile_definitions(${name} PRIVATE
+    DDPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DDPD_BINARY="$<TARGET_FILE:ddpd>")
+  catch_discover_tests(${name} TEST_PREFIX "${name}: ")
+endforeach()
