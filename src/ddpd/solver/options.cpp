@@ -11,26 +11,33 @@ std::vector<double> LineSearchOptions::DefaultAlphas() {
   return alphas;
 }
 
-std::string SolverOptions::Validate() const {
-  std::ostringstream why;
+std::vector<SolverOptions::Issue> SolverOptions::Issues() const {
+  std::vector<Issue> issues;
   auto rule = [&](bool ok, const char* field, double value, const char* expected) {
-    if (!ok) why << field << " = " << value << ": must be " << expected << "\n";
+    if (!ok) issues.push_back({field, expected, value});
   };
-  rule(max_iterations >= 1, "max_iterations", max_iterations, ">= 1");
-  rule(cost_tolerance >= 0, "cost_tolerance", cost_tolerance, ">= 0");
-  rule(step_tolerance >= 0, "step_tolerance", step_tolerance, ">= 0");
+  rule(max_iterations >= 1, "max_iterations", max_iterations, "an integer >= 1");
+  rule(cost_tolerance >= 0, "cost_tolerance", cost_tolerance, "a number >= 0");
+  rule(step_tolerance >= 0, "step_tolerance", step_tolerance, "a number >= 0");
   const auto& reg = regularization;
-  rule(reg.initial >= 0, "regularization.initial", reg.initial, ">= 0");
-  rule(reg.factor > 1, "regularization.factor", reg.factor, "> 1");
-  rule(reg.min > 0, "regularization.min", reg.min, "> 0");
-  rule(reg.max > reg.min, "regularization.max", reg.max, "> regularization.min");
+  rule(reg.initial >= 0, "regularization.initial", reg.initial, "a number >= 0");
+  rule(reg.factor > 1, "regularization.factor", reg.factor, "a number > 1");
+  rule(reg.min > 0, "regularization.min", reg.min, "a number > 0");
+  rule(reg.max > reg.min, "regularization.max", reg.max, "a number > regularization.min");
   const auto& ls = line_search;
   if (ls.type == LineSearchType::kFixed) {
-    rule(ls.alpha > 0 && ls.alpha <= 1, "line_search.alpha", ls.alpha, "in (0, 1]");
+    rule(ls.alpha > 0 && ls.alpha <= 1, "line_search.alpha", ls.alpha, "a number in (0, 1]");
   } else {
-    if (ls.alphas.empty()) why << "line_search.alphas: must not be empty\n";
-    for (double a : ls.alphas) rule(a > 0 && a <= 1, "line_search.alphas[]", a, "in (0, 1]");
+    rule(!ls.alphas.empty(), "line_search.alphas", 0, "a non-empty list");
+    for (double a : ls.alphas) rule(a > 0 && a <= 1, "line_search.alphas", a, "every entry in (0, 1]");
   }
+  return issues;
+}
+
+std::string SolverOptions::Validate() const {
+  std::ostringstream why;
+  for (const auto& issue : Issues())
+    why << issue.field << " = " << issue.found << ": must be " << issue.expected << "\n";
   return why.str();
 }
 

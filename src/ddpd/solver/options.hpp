@@ -41,7 +41,13 @@ struct SolverOptions {
   RegularizationOptions regularization;
   LineSearchOptions line_search;
 
-  // Empty when valid; otherwise one line per broken rule.
+  // One entry per broken rule (empty when valid); Validate() joins them into lines.
+  struct Issue {
+    std::string field;     // e.g. "line_search.alpha"
+    std::string expected;  // e.g. "in (0, 1]"
+    double found;
+  };
+  std::vector<Issue> Issues() const;
   std::string Validate() const;
 };
 

@@ -1,0 +1,39 @@
+// ddpd: trajectory optimisation for time-delayed systems (Delayed DDP).
+// A table of subcommands; each parses its options, reads, calls the library and writes.
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "exit_codes.hpp"
+#include "solve_command.hpp"
+
+int main(int argc, char** argv) {
+  auto logger = spdlog::stderr_color_st("ddpd");
+  logger->set_pattern("%^%l%$: %v");
+  spdlog::set_default_logger(logger);
+
+  CLI::App app{"ddpd: Delayed Differential Dynamic Programming for time-delayed systems"};
+  app.set_version_flag("--version", std::string("ddpd ") + DDPD_VERSION);
+  app.require_subcommand(1);
+  ddpd::app::SolveCommandOptions solve;
+  ddpd::app::AddSolveCommand(app, solve);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& done) {
+    return done.get_exit_code();  // a subcommand ran and returned its exit code
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return ddpd::app::kExitInvalidInput;
+  } catch (const std::exception& e) {
+    spdlog::error("internal error: {}", e.what());
+    return ddpd::app::kExitInternalError;
+  }
+  return ddpd::app::kExitSuccess;
+}

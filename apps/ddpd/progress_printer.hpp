@@ -1,0 +1,20 @@
+#pragma once
+// Per-iteration progress table on stderr.
+
+#include <cstdio>
+
+#include "ddpd/solver/summary.hpp"
+
+namespace ddpd::app {
+
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(std::FILE* out) : out_(out) {}
+  void Header() const;
+  void Row(const IterationRecord& record) const;
+
+ private:
+  std::FILE* out_;
+};
+
+}  // namespace ddpd::app

@@ -1,0 +1,84 @@
+#include "solve_command.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "ddpd/io/problem_builder.hpp"
+#include "ddpd/io/result_writer.hpp"
+#include "exit_codes.hpp"
+#include "progress_printer.hpp"
+
+namespace ddpd::app {
+
+void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
+  CLI::App* solve = app.add_subcommand("solve", "Solve a delayed optimal control problem");
+  solve->add_option("config", o.config_path, "YAML problem spec")->required();
+  solve->add_option("-o,--output", o.output_directory, "Output directory (overrides output.directory)");
+  solve->add_option("--set", o.overrides, "Override a config key, e.g. --set model.delay=0.3 (repeatable)")
+      ->type_name("KEY.PATH=VALUE");
+  solve->add_option("--format", o.format, "Which files to write (overrides output.format)")
+      ->check(CLI::IsMember({"json", "csv", "both"}));
+  solve->add_flag("-q,--quiet", o.quiet, "No progress table or summary; errors only");
+  solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config");
+  solve->callback([&o] { throw CLI::RuntimeError(RunSolve(o)); });
+}
+
+int RunSolve(const SolveCommandOptions& o) {
+  io::ProblemConfig config;
+  try {
+    std::vector<io::Override> overrides;
+    for (const auto& text : o.overrides) overrides.push_back(io::ParseOverride(text));
+    config = io::LoadProblemConfig(o.config_path, overrides);
+  } catch (const io::ConfigError& e) {
+    for (const auto& issue : e.issues()) spdlog::error("{}", issue.ToString());
+    spdlog::error("{}: {} problem{} found; nothing was written", o.config_path, e.issues().size(),
+                  e.issues().size() == 1 ? "" : "s");
+    return kExitInvalidInput;
+  }
+  const std::string directory = o.output_directory.empty() ? config.output.directory : o.output_directory;
+  const std::string format = o.format.empty() ? config.output.format : o.format;
+  if (const std::string why = io::CheckOutputDirectory(directory); !why.empty()) {
+    spdlog::error("output: {}", why);
+    return kExitInvalidInput;
+  }
+  Matrix initial_controls;
+  try {
+    initial_controls = io::BuildInitialControls(config);
+  } catch (const io::ConfigError& e) {
+    for (const auto& issue : e.issues()) spdlog::error("{}", issue.ToString());
+    return kExitInvalidInput;
+  }
+  const Problem problem = io::BuildProblem(config);
+  if (o.verbose) {
+    spdlog::info("problem: n = {}, m = {}, k = {} (active blocks: {}), N = {}, dt = {}",
+                 problem.state_dim(), problem.control_dim(), problem.num_delays(),
+                 problem.dynamics->num_active(), problem.horizon, problem.time_step);
+    spdlog::info("resolved config: {}", io::ToJson(config).dump());
+  }
+
+  Solver solver(problem, config.solver);
+  const ProgressPrinter printer(stderr);
+  if (!o.quiet) printer.Header();
+  const SolveSummary summary = solver.Solve(initial_controls, [&](const IterationRecord& record) {
+    if (!o.quiet) printer.Row(record);
+  });
+  if (summary.status == SolverStatus::kNoFiniteSolution) {
+    spdlog::error("{}; nothing was written", summary.Message());
+    return kExitNoSolution;
+  }
+  try {
+    io::WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(),
+                          solver.policy_matches_trajectory(), DDPD_VERSION},
+                         directory, format);
+  } catch (const std::exception& e) {
+    spdlog::error("writing {}: {}", directory, e.what());
+    return kExitInternalError;
+  }
+  if (!o.quiet) {
+    spdlog::info("{}: J = {:.15g} (initial {:.15g}), solve time {:.4f} s", summary.Message(),
+                 summary.final_cost, summary.initial_cost, summary.solve_time_s);
+    spdlog::info("wrote {}/ ({})", directory, format == "both" ? "result.json and CSVs" : format);
+  }
+  return kExitSuccess;
+}
+
+}  // namespace ddpd::app

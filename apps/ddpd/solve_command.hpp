@@ -1,0 +1,23 @@
+#pragma once
+// `ddpd solve CONFIG [-o DIR] [--set key.path=value]... [--format json|csv|both] [-q|-v]`
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+namespace ddpd::app {
+
+struct SolveCommandOptions {
+  std::string config_path;
+  std::string output_directory;  // overrides output.directory
+  std::vector<std::string> overrides;
+  std::string format;            // overrides output.format
+  bool quiet = false;
+  bool verbose = false;
+};
+
+void AddSolveCommand(CLI::App& app, SolveCommandOptions& options);
+int RunSolve(const SolveCommandOptions& options);
+
+}  // namespace ddpd::app

@@ -1,0 +1,15 @@
+#pragma once
+// Reads a control sequence from a CSV with a header row naming columns u1..um (any other
+// columns are ignored, so a trajectory.csv of a previous solve warm-starts a new one).
+// Rows are taken in file order; the first N rows with all u columns filled are used.
+
+#include <string>
+
+#include "ddpd/core/window.hpp"
+
+namespace ddpd::io {
+
+// m x N. Throws ConfigError naming the file, line and problem.
+Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon);
+
+}  // namespace ddpd::io

@@ -1,0 +1,42 @@
+#include "ddpd/io/problem_builder.hpp"
+
+#include "ddpd/io/config_error.hpp"
+#include "ddpd/io/controls_csv.hpp"
+#include "ddpd/models/cstr.hpp"
+#include "ddpd/models/euler_discretization.hpp"
+#include "ddpd/models/linear_delayed.hpp"
+
+namespace ddpd::io {
+
+Problem BuildProblem(const ProblemConfig& config) {
+  const ModelConfig& m = config.model;
+  Problem problem;
+  if (m.type == "cstr") {
+    problem.dynamics = std::make_shared<EulerDiscretization>(std::make_shared<TwoStageCstr>(), m.dt,
+                                                             m.delay_steps);
+  } else {
+    problem.dynamics = std::make_shared<LinearDelayedDynamics>(m.lag_matrices, m.input_matrix, m.offset);
+  }
+  const CostConfig& c = config.cost;
+  problem.stage_cost = std::make_shared<QuadraticWindowCost>(c.state_weight, c.control_weight,
+                                                             c.target, c.window, m.delay_steps);
+  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(c.terminal_weight, Matrix(0, 0),
+                                                                c.target, c.window, m.delay_steps);
+  problem.horizon = config.horizon;
+  problem.time_step = m.dt;
+  problem.initial_history = config.initial_history;
+  return problem;
+}
+
+Matrix BuildInitialControls(const ProblemConfig& config) {
+  const int m = config.model.control_dim, N = config.horizon;
+  const auto& ic = config.initial_controls;
+  switch (ic.kind) {
+    case InitialControlsConfig::Kind::kZeros: return Matrix::Zero(m, N);
+    case InitialControlsConfig::Kind::kConstant: return ic.constant.replicate(1, N);
+    case InitialControlsConfig::Kind::kFile: return ReadControlsCsv(ic.file, m, N);
+  }
+  return Matrix::Zero(m, N);
+}
+
+}  // namespace ddpd::io

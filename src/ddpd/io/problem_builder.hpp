@@ -1,0 +1,16 @@
+#pragma once
+// Model registry: turns a validated ProblemConfig into the solver's Problem and the initial
+// control sequence.
+
+#include "ddpd/io/problem_config.hpp"
+#include "ddpd/model/problem.hpp"
+
+namespace ddpd::io {
+
+Problem BuildProblem(const ProblemConfig& config);
+
+// m x N from initial_controls (zeros, a constant, or a CSV file). Throws ConfigError for an
+// unreadable or inconsistent file.
+Matrix BuildInitialControls(const ProblemConfig& config);
+
+}  // namespace ddpd::io

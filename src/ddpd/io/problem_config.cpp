@@ -1,0 +1,472 @@
+#include "ddpd/io/problem_config.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "ddpd/io/yaml_reader.hpp"
+
+namespace ddpd::io {
+namespace {
+
+constexpr long long kMaxHorizon = 10'000'000;
+
+std::string Fmt(double v) {
+  std::ostringstream out;
+  out.precision(12);
+  out << v;
+  return out.str();
+}
+
+// A weight: a scalar (s I), a diagonal list, or a full symmetric PSD matrix.
+std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const std::string& key,
+                                 int dim) {
+  Matrix weight;
+  if (node.IsScalar()) {
+    const auto s = ReadNumber(log, node, key);
+    if (!s) return std::nullopt;
+    weight = *s * Matrix::Identity(dim, dim);
+  } else if (node.IsSequence() && node.size() > 0 && node[0].IsSequence()) {
+    const auto full = ReadMatrix(log, node, key, dim, dim);
+    if (!full) return std::nullopt;
+    weight = *full;
+    const double scale = std::max(1.0, weight.cwiseAbs().maxCoeff());
+    if (!weight.isApprox(weight.transpose(), 1e-12) &&
+        (weight - weight.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
+      log.Add(node, key, "expected a symmetric matrix, found an asymmetric one");
+      return std::nullopt;
+    }
+    weight = 0.5 * (weight + weight.transpose());
+  } else if (node.IsSequence()) {
+    const auto diagonal = ReadVector(log, node, key, dim);
+    if (!diagonal) return std::nullopt;
+    weight = diagonal->asDiagonal();
+  } else {
+    log.Add(node, key,
+            "expected a scalar, a list of " + std::to_string(dim) + " diagonal entries or a " +
+                std::to_string(dim) + " x " + std::to_string(dim) + " matrix, found " + Describe(node));
+    return std::nullopt;
+  }
+  if (dim > 0) {
+    const double smallest = Eigen::SelfAdjointEigenSolver<Matrix>(weight, Eigen::EigenvaluesOnly)
+                                .eigenvalues()
+                                .minCoeff();
+    const double scale = std::max(1.0, weight.cwiseAbs().maxCoeff());
+    if (smallest < -1e-12 * scale) {
+      log.Add(node, key, "expected a positive semidefinite weight, found smallest eigenvalue " +
+                             Fmt(smallest));
+      return std::nullopt;
+    }
+  }
+  return weight;
+}
+
+// dims_known: n and m are known (sizes of weights, states, controls can be checked);
+// delay_known: k is known too (initial_history can be checked).
+void ReadModel(MapReader& model, ProblemConfig& config, bool& dims_known, bool& delay_known) {
+  ModelConfig& m = config.model;
+  const auto type = model.Choice("type", {"cstr", "linear"}, true);
+  dims_known = delay_known = false;
+  if (!type) {
+    // Still mark the keys of both model types as known, so only real typos are reported.
+    for (const char* key : {"dt", "delay", "A", "B", "c"}) model.Get(key);
+    return;
+  }
+  m.type = *type;
+  if (m.type == "cstr") {
+    m.state_dim = 4;
+    m.control_dim = 2;
+    dims_known = true;
+    const auto dt = model.Number("dt", true);
+    const auto delay = model.Number("delay", true);
+    if (dt && *dt <= 0)
+      model.log().Add(model.Get("dt"), model.PathOf("dt"), "expected a number > 0, found " + Fmt(*dt));
+    if (delay && *delay < 0)
+      model.log().Add(model.Get("delay"), model.PathOf("delay"),
+                      "expected a delay >= 0 (seconds), found " + Fmt(*delay));
+    if (dt && delay && *dt > 0 && *delay >= 0) {
+      const double steps = *delay / *dt;
+      if (std::abs(steps - std::round(steps)) > 1e-9 || steps > 1e6) {
+        model.log().Add(model.Get("delay"), model.PathOf("delay"),
+                        "expected a whole number of time steps: delay / dt = " + Fmt(*delay) +
+                            " / " + Fmt(*dt) + " = " + Fmt(steps) + " is not an integer");
+      } else {
+        m.dt = *dt;
+        m.delay = *delay;
+        m.delay_steps = static_cast<int>(std::round(steps));
+        delay_known = true;
+      }
+    }
+    return;
+  }
+  // linear
+  m.dt = model.Number("dt", 1.0);
+  if (!(m.dt > 0))
+    model.log().Add(model.Get("dt"), model.PathOf("dt"), "expected a number > 0, found " + Fmt(m.dt));
+  const YAML::Node a = model.Get("A");
+  if (!model.Has("A")) {
+    model.log().Add(model.node(), model.PathOf("A"),
+                    "missing required key (expected a list of n x n lag matrices A_0..A_k)");
+  } else if (!a.IsSequence() || a.size() == 0 || !a[0].IsSequence() || a[0].size() == 0 ||
+             !a[0][0].IsSequence()) {
+    model.log().Add(a, model.PathOf("A"),
+                    "expected a list of n x n matrices [A_0, A_1, ...], found " + Describe(a));
+  } else {
+    const int n = static_cast<int>(a[0].size());
+    bool ok = true;
+    for (size_t j = 0; j < a.size(); ++j) {
+      auto lag = ReadMatrix(model.log(), a[j], model.PathOf("A") + "[" + std::to_string(j) + "]", n, n);
+      ok = ok && lag.has_value();
+      if (lag) m.lag_matrices.push_back(*lag);
+    }
+    if (ok) {
+      m.state_dim = n;
+      m.delay_steps = static_cast<int>(a.size()) - 1;
+    }
+  }
+  if (!model.Has("B")) {
+    model.log().Add(model.node(), model.PathOf("B"), "missing required key (expected an n x m matrix)");
+  } else if (m.state_dim > 0) {
+    auto input = ReadMatrix(model.log(), model.Get("B"), model.PathOf("B"), m.state_dim, -1);
+    if (input) {
+      m.input_matrix = *input;
+      m.control_dim = static_cast<int>(input->cols());
+    }
+  }
+  if (model.Has("c") && m.state_dim > 0) {
+    auto offset = ReadVector(model.log(), model.Get("c"), model.PathOf("c"), m.state_dim);
+    if (offset) m.offset = *offset;
+  }
+  if (m.offset.size() == 0 && m.state_dim > 0) m.offset = Vector::Zero(m.state_dim);
+  m.delay = m.delay_steps * m.dt;
+  dims_known = delay_known = m.state_dim > 0 && m.control_dim > 0;
+}
+
+void ReadInitialHistory(MapReader& root, ProblemConfig& config, bool dims_known, bool delay_known) {
+  const int n = config.model.state_dim, blocks = config.model.delay_steps + 1;
+  const bool has_state = root.Has("initial_state"), has_history = root.Has("initial_history");
+  if (has_state == has_history) {
+    root.log().Add(has_state ? root.Get("initial_history") : root.node(),
+                   has_state ? "initial_history" : "initial_state",
+                   has_state ? "give either initial_state or initial_history, not both"
+                             : "missing required key (expected initial_state: n numbers, or "
+                               "initial_history: k+1 states, newest first)");
+    return;
+  }
+  if (!dims_known) return;
+  if (has_state) {
+    const auto x0 = ReadVector(root.log(), root.Get("initial_state"), "initial_state", n);
+    if (x0) config.initial_history = x0->replicate(1, blocks);
+    config.constant_history = true;
+    return;
+  }
+  if (!delay_known) return;
+  const YAML::Node node = root.Get("initial_history");
+  if (!node.IsSequence() || static_cast<int>(node.size()) != blocks) {
+    root.log().Add(node, "initial_history",
+                   "expected k+1 = " + std::to_string(blocks) + " states (newest first), found " +
+                       Describe(node));
+    return;
+  }
+  const auto history = ReadMatrix(root.log(), node, "initial_history", blocks, n);
+  if (history) config.initial_history = history->transpose();
+  config.constant_history = false;
+}
+
+void ReadCost(MapReader& cost, ProblemConfig& config, bool sized) {
+  CostConfig& c = config.cost;
+  const auto window = cost.Choice("window", {"history", "current"}, false);
+  c.window = window && *window == "current" ? CostWindow::kCurrent : CostWindow::kHistory;
+  const int n = config.model.state_dim, m = config.model.control_dim;
+  struct Weight {
+    const char* key;
+    int dim;
+    Matrix* out;
+  };
+  for (const Weight& w : {Weight{"state_weight", n, &c.state_weight},
+                          Weight{"control_weight", m, &c.control_weight},
+                          Weight{"terminal_weight", n, &c.terminal_weight}}) {
+    if (!cost.Has(w.key)) {
+      cost.log().Add(cost.node(), cost.PathOf(w.key),
+                     "missing required key (expected a scalar, a diagonal list or a full matrix)");
+      continue;
+    }
+    if (!sized) continue;
+    auto weight = ReadWeight(cost.log(), cost.Get(w.key), cost.PathOf(w.key), w.dim);
+    if (weight) *w.out = *weight;
+  }
+  if (sized) c.target = Vector::Zero(n);
+  if (cost.Has("target") && sized) {
+    auto target = ReadVector(cost.log(), cost.Get("target"), cost.PathOf("target"), n);
+    if (target) c.target = *target;
+  }
+}
+
+void ReadSolver(MapReader& solver, SolverOptions& options) {
+  if (auto method = solver.Choice("method", {"ddp", "ilqr"}, false))
+    options.method = *method == "ddp" ? Method::kDdp : Method::kIlqr;
+  if (auto backend = solver.Choice("backend", {"structured", "dense"}, false))
+    options.backend = *backend == "structured" ? Backend::kStructured : Backend::kDense;
+  if (auto iterations = solver.Integer("max_iterations", false)) {
+    if (*iterations < 1 || *iterations > 1'000'000)
+      solver.log().Add(solver.Get("max_iterations"), solver.PathOf("max_iterations"),
+                       "expected an integer in 1..1000000, found " + std::to_string(*iterations));
+    else
+      options.max_iterations = static_cast<int>(*iterations);
+  }
+  options.cost_tolerance = solver.Number("cost_tolerance", options.cost_tolerance);
+  options.step_tolerance = solver.Number("step_tolerance", options.step_tolerance);
+
+  MapReader line_search = solver.Map("line_search");
+  auto& ls = options.line_search;
+  if (auto type = line_search.Choice("type", {"backtracking", "fixed"}, false))
+    ls.type = *type == "fixed" ? LineSearchType::kFixed : LineSearchType::kBacktracking;
+  if (ls.type == LineSearchType::kFixed) {
+    if (line_search.Has("alpha") || !line_search.node().IsMap())
+      ls.alpha = line_search.Number("alpha", ls.alpha);
+    else
+      line_search.log().Add(line_search.node(), line_search.PathOf("alpha"),
+                            "missing required key (expected a step length in (0, 1] for type fixed)");
+  } else {
+    if (line_search.Has("alphas")) {
+      auto alphas = ReadVector(line_search.log(), line_search.Get("alphas"),
+                               line_search.PathOf("alphas"), -1);
+      if (alphas) ls.alphas.assign(alphas->data(), alphas->data() + alphas->size());
+    }
+    ls.min_reduction_ratio = line_search.Number("min_reduction_ratio", ls.min_reduction_ratio);
+  }
+  line_search.Finish();
+
+  MapReader regularization = solver.Map("regularization");
+  auto& reg = options.regularization;
+  if (auto type = regularization.Choice("type", {"state", "control", "none"}, false))
+    reg.type = *type == "state" ? RegularizationType::kState
+               : *type == "control" ? RegularizationType::kControl
+                                    : RegularizationType::kNone;
+  reg.initial = regularization.Number("initial", reg.initial);
+  reg.factor = regularization.Number("factor", reg.factor);
+  reg.min = regularization.Number("min", reg.min);
+  reg.max = regularization.Number("max", reg.max);
+  regularization.Finish();
+  solver.Finish();
+
+  // Range rules live with the options (SolverOptions::Issues); report them against the file.
+  for (const auto& issue : options.Issues()) {
+    const std::string& f = issue.field;
+    MapReader& owner = f.rfind("line_search.", 0) == 0      ? line_search
+                       : f.rfind("regularization.", 0) == 0 ? regularization
+                                                            : solver;
+    const std::string key = f.substr(f.find('.') == std::string::npos ? 0 : f.find('.') + 1);
+    const YAML::Node at = owner.Has(key) ? owner.Get(key) : owner.node();
+    solver.log().Add(at, "solver." + f, "expected " + issue.expected + ", found " + Fmt(issue.found));
+  }
+}
+
+void ReadInitialControls(MapReader& root, ProblemConfig& config, bool sized) {
+  auto& ic = config.initial_controls;
+  if (!root.Has("initial_controls")) return;
+  const YAML::Node node = root.Get("initial_controls");
+  if (node.IsScalar()) {
+    if (node.Scalar() == "zeros") return;
+    root.log().Add(node, "initial_controls",
+                   "expected 'zeros', a list of m numbers or {file: path.csv}, found " + Describe(node));
+  } else if (node.IsSequence()) {
+    ic.kind = InitialControlsConfig::Kind::kConstant;
+    if (!sized) return;
+    auto constant = ReadVector(root.log(), node, "initial_controls", config.model.control_dim);
+    if (constant) ic.constant = *constant;
+  } else {
+    MapReader file(root.log(), node, "initial_controls");
+    if (auto path = file.String("file", true)) {
+      ic.kind = InitialControlsConfig::Kind::kFile;
+      ic.file = *path;
+    }
+    file.Finish();
+  }
+}
+
+void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log) {
+  YAML::Node value;
+  try {
+    value = YAML::Load(override_.value);
+  } catch (const YAML::Exception& e) {
+    log.Add(YAML::Node(), override_.path, "value does not parse as YAML: " + e.msg);
+    return;
+  }
+  std::vector<std::string> parts;
+  std::stringstream split(override_.path);
+  for (std::string part; std::getline(split, part, '.');) parts.push_back(part);
+  YAML::Node current;
+  current.reset(root);
+  std::string walked;
+  for (size_t p = 0; p + 1 < parts.size(); ++p) {
+    walked += (walked.empty() ? "" : ".") + parts[p];
+    YAML::Node next = current[parts[p]];
+    if (!next.IsDefined() || next.IsNull()) {
+      next = YAML::Node(YAML::NodeType::Map);
+      current[parts[p]] = next;
+      next.reset(current[parts[p]]);
+    } else if (!next.IsMap()) {
+      log.Add(YAML::Node(), override_.path,
+              "cannot set a key below '" + walked + "', which is " + Describe(next) + ", not a mapping");
+      return;
+    }
+    current.reset(next);
+  }
+  current[parts.back()] = value;
+}
+
+}  // namespace
+
+Override ParseOverride(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError({{"--set " + text, "", "expected key.path=value"}});
+  const std::string path = text.substr(0, eq);
+  if (path.front() == '.' || path.back() == '.' || path.find("..") != std::string::npos)
+    throw ConfigError({{"--set " + text, path, "malformed key path"}});
+  return {text, path, text.substr(eq + 1)};
+}
+
+ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string& source,
+                                 const std::vector<Override>& overrides) {
+  IssueLog log(source);
+  YAML::Node document;
+  try {
+    document = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    const std::string where = e.mark.is_null() ? source
+                                               : source + ":" + std::to_string(e.mark.line + 1) +
+                                                     ":" + std::to_string(e.mark.column + 1);
+    throw ConfigError({{where, "", "YAML syntax error: " + e.msg}});
+  }
+  if (!document.IsDefined() || document.IsNull())
+    throw ConfigError({{source, "", "the file is empty; expected a mapping with model, horizon, "
+                                    "cost, ... (see README 'Config reference')"}});
+  if (!document.IsMap())
+    throw ConfigError({{source, "", "expected a mapping at the top level, found " + Describe(document)}});
+  for (const auto& o : overrides) {
+    log.AddOverride(o.path, "--set " + o.text);
+    ApplyOverride(document, o, log);
+  }
+
+  ProblemConfig config;
+  config.source = source;
+  MapReader root(log, document, "");
+  bool sized = false, delay_known = false;
+  MapReader model = root.Map("model");
+  if (!root.Has("model"))
+    log.Add(document, "model", "missing required key (expected a mapping with type: cstr | linear)");
+  ReadModel(model, config, sized, delay_known);
+  model.Finish();
+
+  if (auto horizon = root.Integer("horizon", true)) {
+    if (*horizon < 1 || *horizon > kMaxHorizon)
+      log.Add(root.Get("horizon"), "horizon",
+              "expected an integer in 1.." + std::to_string(kMaxHorizon) + ", found " +
+                  std::to_string(*horizon));
+    else
+      config.horizon = static_cast<int>(*horizon);
+  }
+  ReadInitialHistory(root, config, sized, delay_known);
+  MapReader cost = root.Map("cost");
+  if (!root.Has("cost"))
+    log.Add(document, "cost", "missing required key (expected state_weight, control_weight, terminal_weight)");
+  else
+    ReadCost(cost, config, sized);
+  cost.Finish();
+  MapReader solver = root.Map("solver");
+  ReadSolver(solver, config.solver);
+  ReadInitialControls(root, config, sized);
+  MapReader output = root.Map("output");
+  config.output.directory = output.String("directory", false)
+                                .value_or("out/" + std::filesystem::path(source).stem().string());
+  if (auto format = output.Choice("format", {"json", "csv", "both"}, false))
+    config.output.format = *format;
+  output.Finish();
+  root.Finish();
+  if (!log.empty()) throw ConfigError(log.issues());
+  return config;
+}
+
+ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Override>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError({{path, "", "cannot open the config file"}});
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseProblemConfig(text.str(), path, overrides);
+}
+
+namespace {
+nlohmann::json ToJson(const Matrix& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    rows.push_back(row);
+  }
+  return rows;
+}
+nlohmann::json ToJson(const Vector& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+}  // namespace
+
+nlohmann::json ToJson(const ProblemConfig& c) {
+  using nlohmann::json;
+  json model = {{"type", c.model.type}, {"dt", c.model.dt}, {"delay", c.model.delay},
+                {"delay_steps", c.model.delay_steps}};
+  if (c.model.type == "linear") {
+    json lags = json::array();
+    for (const auto& a : c.model.lag_matrices) lags.push_back(ToJson(a));
+    model["A"] = lags;
+    model["B"] = ToJson(c.model.input_matrix);
+    model["c"] = ToJson(c.model.offset);
+  }
+  json history = json::array();
+  for (Eigen::Index j = 0; j < c.initial_history.cols(); ++j)
+    history.push_back(ToJson(Vector(c.initial_history.col(j))));
+  const auto& s = c.solver;
+  json line_search = {{"type", ToString(s.line_search.type)}};
+  if (s.line_search.type == LineSearchType::kFixed) {
+    line_search["alpha"] = s.line_search.alpha;
+  } else {
+    line_search["alphas"] = s.line_search.alphas;
+    line_search["min_reduction_ratio"] = s.line_search.min_reduction_ratio;
+  }
+  json initial_controls;
+  switch (c.initial_controls.kind) {
+    case InitialControlsConfig::Kind::kZeros: initial_controls = "zeros"; break;
+    case InitialControlsConfig::Kind::kConstant: initial_controls = ToJson(c.initial_controls.constant); break;
+    case InitialControlsConfig::Kind::kFile: initial_controls = {{"file", c.initial_controls.file}}; break;
+  }
+  return {
+      {"model", model},
+      {"initial_history", history},
+      {"horizon", c.horizon},
+      {"cost",
+       {{"state_weight", ToJson(c.cost.state_weight)},
+        {"control_weight", ToJson(c.cost.control_weight)},
+        {"terminal_weight", ToJson(c.cost.terminal_weight)},
+        {"target", ToJson(c.cost.target)},
+        {"window", c.cost.window == CostWindow::kHistory ? "history" : "current"}}},
+      {"solver",
+       {{"method", ToString(s.method)},
+        {"backend", ToString(s.backend)},
+        {"max_iterations", s.max_iterations},
+        {"cost_tolerance", s.cost_tolerance},
+        {"step_tolerance", s.step_tolerance},
+        {"line_search", line_search},
+        {"regularization",
+         {{"type", ToString(s.regularization.type)},
+          {"initial", s.regularization.initial},
+          {"factor", s.regularization.factor},
+          {"min", s.regularization.min},
+          {"max", s.regularization.max}}}}},
+      {"initial_controls", initial_controls},
+      {"output", {{"directory", c.output.directory}, {"format", c.output.format}}},
+  };
+}
+
+}  // namespace ddpd::io

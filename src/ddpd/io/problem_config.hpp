@@ -1,0 +1,75 @@
+#pragma once
+// The YAML problem spec as plain structs, with every default filled in, and its reader.
+// Key names are the users' contract (README "Config reference"); keep them.
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "ddpd/core/window.hpp"
+#include "ddpd/io/config_error.hpp"
+#include "ddpd/models/quadratic_window_cost.hpp"
+#include "ddpd/solver/options.hpp"
+
+namespace ddpd::io {
+
+struct ModelConfig {
+  std::string type;          // cstr | linear
+  double dt = 0.05;          // s
+  double delay = 0.0;        // s (cstr)
+  int delay_steps = 0;       // k
+  std::vector<Matrix> lag_matrices;  // linear: A_0..A_k
+  Matrix input_matrix;               // linear: B
+  Vector offset;                     // linear: c (zero if absent)
+  int state_dim = 0, control_dim = 0;
+};
+
+struct CostConfig {
+  Matrix state_weight, control_weight, terminal_weight;
+  Vector target;
+  CostWindow window = CostWindow::kHistory;
+};
+
+struct InitialControlsConfig {
+  enum class Kind { kZeros, kConstant, kFile } kind = Kind::kZeros;
+  Vector constant;
+  std::string file;
+};
+
+struct OutputConfig {
+  std::string directory;      // default: out/<config file stem>
+  std::string format = "both";  // json | csv | both
+};
+
+struct ProblemConfig {
+  std::string source;  // the config file path
+  ModelConfig model;
+  Matrix initial_history;  // n x (k+1), newest first
+  bool constant_history = true;
+  int horizon = 0;
+  CostConfig cost;
+  SolverOptions solver;
+  InitialControlsConfig initial_controls;
+  OutputConfig output;
+};
+
+// "--set a.b.c=value": value is parsed as YAML (numbers, lists, mappings).
+struct Override {
+  std::string text;  // as given
+  std::string path;
+  std::string value;
+};
+// Throws ConfigError if text has no '=' or an empty path.
+Override ParseOverride(const std::string& text);
+
+// Reads, applies overrides and validates. Throws ConfigError listing every issue found.
+ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Override>& overrides = {});
+// Same, from YAML text (source names it in messages).
+ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string& source,
+                                 const std::vector<Override>& overrides = {});
+
+// The fully resolved config (every default filled in), as written into result.json.
+nlohmann::json ToJson(const ProblemConfig& config);
+
+}  // namespace ddpd::io

@@ -1,0 +1,202 @@
+#include "ddpd/io/yaml_reader.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <tuple>
+#include <sstream>
+
+namespace ddpd::io {
+
+std::string IssueLog::Location(const YAML::Node& node, const std::string& key) const {
+  // The longest overridden prefix of the key path wins: that value came from the command line.
+  std::string best;
+  for (const auto& [path, option] : overrides_)
+    if ((key == path || key.rfind(path + ".", 0) == 0 || key.rfind(path + "[", 0) == 0) &&
+        path.size() >= best.size())
+      best = path;
+  if (!best.empty()) return overrides_.at(best);
+  const YAML::Mark mark = node.IsDefined() ? node.Mark() : YAML::Mark::null_mark();
+  if (mark.is_null()) return file_;
+  return file_ + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
+}
+
+void IssueLog::Add(const YAML::Node& node, const std::string& key, const std::string& message) {
+  const YAML::Mark mark = node.IsDefined() ? node.Mark() : YAML::Mark::null_mark();
+  ConfigIssue issue{Location(node, key), key, message, mark.line + 1, mark.column + 1};
+  // Keep the list in file order (command-line overrides, which have no position, first).
+  const auto after = std::upper_bound(issues_.begin(), issues_.end(), issue, [](const auto& a, const auto& b) {
+    return std::tie(a.line, a.column) < std::tie(b.line, b.column);
+  });
+  issues_.insert(after, issue);
+}
+
+std::string Describe(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "nothing (null)";
+  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsSequence()) return "a list of " + std::to_string(node.size()) + " entries";
+  return "a mapping";
+}
+
+MapReader::MapReader(IssueLog& log, const YAML::Node& node, std::string path)
+    : log_(log), node_(node), path_(std::move(path)), valid_(node.IsMap()) {
+  if (!valid_ && node.IsDefined() && !node.IsNull())
+    log_.Add(node, path_, "expected a mapping (key: value lines), found " + Describe(node));
+}
+
+bool MapReader::Has(const std::string& key) {
+  known_.insert(key);
+  if (!valid_) return false;
+  const YAML::Node value = static_cast<const YAML::Node&>(node_)[key];  // const: never inserts
+  return value.IsDefined() && !value.IsNull();
+}
+
+YAML::Node MapReader::Get(const std::string& key) {
+  known_.insert(key);
+  if (!valid_) return YAML::Node(YAML::NodeType::Undefined);
+  // A missing key yields a yaml-cpp "zombie" node that throws on everything but IsDefined();
+  // hand out a real undefined node instead.
+  const YAML::Node value = static_cast<const YAML::Node&>(node_)[key];  // const: never inserts
+  return value.IsDefined() ? value : YAML::Node(YAML::NodeType::Undefined);
+}
+
+void MapReader::Missing(const std::string& key, const std::string& expected) {
+  log_.Add(node_, PathOf(key), "missing required key (expected " + expected + ")");
+}
+
+std::optional<double> MapReader::Number(const std::string& key, bool required) {
+  if (!Has(key)) {
+    if (required) Missing(key, "a number");
+    return std::nullopt;
+  }
+  return ReadNumber(log_, Get(key), PathOf(key));
+}
+
+std::optional<long long> MapReader::Integer(const std::string& key, bool required) {
+  if (!Has(key)) {
+    if (required) Missing(key, "an integer");
+    return std::nullopt;
+  }
+  const YAML::Node value = Get(key);
+  long long result = 0;
+  if (!value.IsScalar() || !YAML::convert<long long>::decode(value, result)) {
+    log_.Add(value, PathOf(key), "expected an integer, found " + Describe(value));
+    return std::nullopt;
+  }
+  return result;
+}
+
+std::optional<std::string> MapReader::String(const std::string& key, bool required) {
+  if (!Has(key)) {
+    if (required) Missing(key, "a string");
+    return std::nullopt;
+  }
+  const YAML::Node value = Get(key);
+  if (!value.IsScalar()) {
+    log_.Add(value, PathOf(key), "expected a string, found " + Describe(value));
+    return std::nullopt;
+  }
+  return value.Scalar();
+}
+
+std::optional<std::string> MapReader::Choice(const std::string& key,
+                                             const std::vector<std::string>& choices,
+                                             bool required) {
+  std::string expected = "one of ";
+  for (size_t c = 0; c < choices.size(); ++c) expected += (c ? ", " : "") + choices[c];
+  if (!Has(key)) {
+    if (required) Missing(key, expected);
+    return std::nullopt;
+  }
+  const YAML::Node value = Get(key);
+  if (value.IsScalar())
+    for (const auto& choice : choices)
+      if (value.Scalar() == choice) return choice;
+  std::string message = "expected " + expected + "; found " + Describe(value);
+  if (value.IsScalar()) {
+    const std::string close = ClosestMatch(value.Scalar(), choices);
+    if (!close.empty()) message += " (did you mean '" + close + "'?)";
+  }
+  log_.Add(value, PathOf(key), message);
+  return std::nullopt;
+}
+
+MapReader MapReader::Map(const std::string& key) {
+  return MapReader(log_, Get(key), PathOf(key));
+}
+
+void MapReader::Finish() {
+  if (!valid_) return;
+  const std::vector<std::string> known(known_.begin(), known_.end());
+  for (const auto& entry : node_) {
+    const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "?";
+    if (known_.count(key)) continue;
+    std::string message = "unknown key";
+    const std::string close = ClosestMatch(key, known);
+    if (!close.empty()) message += "; did you mean '" + close + "'?";
+    std::string valid;
+    for (const auto& k : known) valid += (valid.empty() ? "" : ", ") + k;
+    message += " (valid keys here: " + valid + ")";
+    log_.Add(entry.first, PathOf(key), message);
+  }
+}
+
+std::optional<double> ReadNumber(IssueLog& log, const YAML::Node& node, const std::string& key) {
+  double value = 0;
+  if (!node.IsScalar() || !YAML::convert<double>::decode(node, value)) {
+    log.Add(node, key, "expected a number, found " + Describe(node));
+    return std::nullopt;
+  }
+  if (!std::isfinite(value)) {
+    log.Add(node, key, "expected a finite number, found " + Describe(node));
+    return std::nullopt;
+  }
+  return value;
+}
+
+std::optional<Vector> ReadVector(IssueLog& log, const YAML::Node& node, const std::string& key,
+                                 int expected_size) {
+  if (!node.IsSequence()) {
+    log.Add(node, key, "expected a list of numbers, found " + Describe(node));
+    return std::nullopt;
+  }
+  if (expected_size >= 0 && static_cast<int>(node.size()) != expected_size) {
+    log.Add(node, key, "expected a list of " + std::to_string(expected_size) + " numbers, found " +
+                           std::to_string(node.size()));
+    return std::nullopt;
+  }
+  Vector result(static_cast<Eigen::Index>(node.size()));
+  bool ok = true;
+  for (size_t e = 0; e < node.size(); ++e) {
+    const auto value = ReadNumber(log, node[e], key + "[" + std::to_string(e) + "]");
+    ok = ok && value.has_value();
+    if (value) result[static_cast<Eigen::Index>(e)] = *value;
+  }
+  if (!ok) return std::nullopt;
+  return result;
+}
+
+std::optional<Matrix> ReadMatrix(IssueLog& log, const YAML::Node& node, const std::string& key,
+                                 int rows, int cols) {
+  const std::string shape = (rows >= 0 ? std::to_string(rows) : "r") + " x " +
+                            (cols >= 0 ? std::to_string(cols) : "c");
+  if (!node.IsSequence() || node.size() == 0 || !node[0].IsSequence()) {
+    log.Add(node, key, "expected a " + shape + " matrix as a list of rows, found " + Describe(node));
+    return std::nullopt;
+  }
+  if (rows >= 0 && static_cast<int>(node.size()) != rows) {
+    log.Add(node, key, "expected a " + shape + " matrix, found " + std::to_string(node.size()) + " rows");
+    return std::nullopt;
+  }
+  const int width = cols >= 0 ? cols : static_cast<int>(node[0].size());
+  Matrix result(static_cast<Eigen::Index>(node.size()), width);
+  bool ok = true;
+  for (size_t r = 0; r < node.size(); ++r) {
+    const auto row = ReadVector(log, node[r], key + "[" + std::to_string(r) + "]", width);
+    ok = ok && row.has_value();
+    if (row) result.row(static_cast<Eigen::Index>(r)) = row->transpose();
+  }
+  if (!ok) return std::nullopt;
+  return result;
+}
+
+}  // namespace ddpd::io

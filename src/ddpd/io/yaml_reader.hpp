@@ -1,0 +1,82 @@
+#pragma once
+// Strict, error-collecting access to a YAML document.
+//
+// A MapReader wraps one mapping. Every key the code asks for (present or not) becomes a
+// known key; Finish() reports each present key that was never asked for as unknown, with a
+// "did you mean" from the known ones. Getters never throw: a wrong value is recorded as an
+// issue (location, key path, expected, found) and a default is returned, so one pass over
+// a config reports all of its problems.
+
+#include <yaml-cpp/yaml.h>
+
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "ddpd/core/window.hpp"
+#include "ddpd/io/config_error.hpp"
+
+namespace ddpd::io {
+
+class IssueLog {
+ public:
+  explicit IssueLog(std::string file) : file_(std::move(file)) {}
+  // Key paths set from the command line, with the option text that set them.
+  void AddOverride(const std::string& path, const std::string& option) { overrides_[path] = option; }
+
+  void Add(const YAML::Node& node, const std::string& key, const std::string& message);
+  bool empty() const { return issues_.empty(); }
+  const std::vector<ConfigIssue>& issues() const { return issues_; }
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string Location(const YAML::Node& node, const std::string& key) const;
+  std::string file_;
+  std::map<std::string, std::string> overrides_;
+  std::vector<ConfigIssue> issues_;
+};
+
+// Text of a node for "found ..." in messages: a scalar's value, or its kind.
+std::string Describe(const YAML::Node& node);
+
+class MapReader {
+ public:
+  // node must be a mapping (else an issue is logged and every getter returns defaults).
+  MapReader(IssueLog& log, const YAML::Node& node, std::string path);
+
+  bool Has(const std::string& key);
+  YAML::Node Get(const std::string& key);  // marks known; null node if absent
+  std::string PathOf(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  const YAML::Node& node() const { return node_; }
+  IssueLog& log() { return log_; }
+
+  // Typed getters. 'required' logs a missing key; otherwise fallback is returned.
+  std::optional<double> Number(const std::string& key, bool required);
+  double Number(const std::string& key, double fallback) { return Number(key, false).value_or(fallback); }
+  std::optional<long long> Integer(const std::string& key, bool required);
+  std::optional<std::string> Choice(const std::string& key, const std::vector<std::string>& choices,
+                                    bool required);
+  std::optional<std::string> String(const std::string& key, bool required);
+  MapReader Map(const std::string& key);  // absent: an empty reader
+
+  void Finish();  // logs unknown keys
+
+ private:
+  void Missing(const std::string& key, const std::string& expected);
+  IssueLog& log_;
+  YAML::Node node_;
+  std::string path_;
+  bool valid_;
+  std::set<std::string> known_;
+};
+
+// Value conversions that log issues against (node, key path).
+std::optional<double> ReadNumber(IssueLog& log, const YAML::Node& node, const std::string& key);
+std::optional<Vector> ReadVector(IssueLog& log, const YAML::Node& node, const std::string& key,
+                                 int expected_size /* -1: any */);
+std::optional<Matrix> ReadMatrix(IssueLog& log, const YAML::Node& node, const std::string& key,
+                                 int rows /* -1: any */, int cols /* -1: any */);
+
+}  // namespace ddpd::io
