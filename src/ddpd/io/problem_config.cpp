@@ -305,13 +305,14 @@ void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log) {
   for (size_t p = 0; p + 1 < parts.size(); ++p) {
     walked += (walked.empty() ? "" : ".") + parts[p];
     YAML::Node next = current[parts[p]];
-    if (!next.IsDefined() || next.IsNull()) {
+    // A scalar is replaced by a mapping: --set initial_controls.file=x.csv over "zeros".
+    if (!next.IsDefined() || next.IsNull() || next.IsScalar()) {
       next = YAML::Node(YAML::NodeType::Map);
       current[parts[p]] = next;
       next.reset(current[parts[p]]);
     } else if (!next.IsMap()) {
       log.Add(YAML::Node(), override_.path,
-              "cannot set a key below '" + walked + "', which is " + Describe(next) + ", not a mapping");
+              "cannot set a key below '" + walked + "', which is a list, not a mapping");
       return;
     }
     current.reset(next);

@@ -8,12 +8,14 @@
 namespace ddpd::io {
 
 std::string IssueLog::Location(const YAML::Node& node, const std::string& key) const {
-  // The longest overridden prefix of the key path wins: that value came from the command line.
+  // A key at, below or above an overridden path got its value from the command line (the
+  // longest such path wins); "above" covers a scalar that an override turned into a mapping.
   std::string best;
-  for (const auto& [path, option] : overrides_)
-    if ((key == path || key.rfind(path + ".", 0) == 0 || key.rfind(path + "[", 0) == 0) &&
-        path.size() >= best.size())
-      best = path;
+  for (const auto& [path, option] : overrides_) {
+    const bool below = key.rfind(path + ".", 0) == 0 || key.rfind(path + "[", 0) == 0;
+    const bool above = path.rfind(key + ".", 0) == 0;
+    if ((key == path || below || above) && path.size() >= best.size()) best = path;
+  }
   if (!best.empty()) return overrides_.at(best);
   const YAML::Mark mark = node.IsDefined() ? node.Mark() : YAML::Mark::null_mark();
   if (mark.is_null()) return file_;

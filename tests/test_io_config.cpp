@@ -1,0 +1,186 @@
+// Config reader: valid specs resolve to the right structs; each bad one is rejected with an
+// issue naming the key, the line, what was expected and what was found.
+
+#include <catch2/catch.hpp>
+
+#include "ddpd/io/problem_config.hpp"
+
+using namespace ddpd;
+using namespace ddpd::io;
+
+namespace {
+
+const char* kValid = R"(model:
+  type: cstr
+  dt: 0.05
+  delay: 0.1
+initial_state: [0.15, -0.03, 0.1, 0.0]
+horizon: 20
+cost:
+  state_weight: 1
+  control_weight: [0.1, 0.2]
+  terminal_weight: [[2, 1, 0, 0], [1, 2, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+)";
+
+std::vector<ConfigIssue> IssuesOf(const std::string& yaml, const std::vector<std::string>& sets = {}) {
+  std::vector<Override> overrides;
+  for (const auto& s : sets) overrides.push_back(ParseOverride(s));
+  try {
+    ParseProblemConfig(yaml, "test.yaml", overrides);
+  } catch (const ConfigError& e) {
+    return e.issues();
+  }
+  return {};
+}
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  return text.replace(at, from.size(), to);
+}
+
+}  // namespace
+
+TEST_CASE("a valid config resolves every default") {
+  const ProblemConfig c = ParseProblemConfig(kValid, "test.yaml");
+  CHECK(c.model.delay_steps == 2);
+  CHECK(c.initial_history.cols() == 3);
+  CHECK(c.cost.state_weight.isApprox(Matrix::Identity(4, 4)));
+  CHECK(c.cost.control_weight(1, 1) == 0.2);
+  CHECK(c.cost.terminal_weight(0, 1) == 1.0);
+  CHECK(c.cost.window == CostWindow::kHistory);
+  CHECK(c.solver.method == Method::kDdp);
+  CHECK(c.solver.regularization.type == RegularizationType::kState);
+  CHECK(c.solver.line_search.alphas.size() == 11);
+  CHECK(c.output.directory == "out/test");
+  CHECK(c.output.format == "both");
+  const auto json = ToJson(c);
+  CHECK(json["solver"]["regularization"]["max"] == 1e10);
+  CHECK(json["model"]["delay_steps"] == 2);
+}
+
+TEST_CASE("command-line overrides replace values and create missing optional keys") {
+  std::vector<Override> sets{ParseOverride("model.delay=0.25"), ParseOverride("solver.method=ilqr"),
+                             ParseOverride("cost.target=[1, 2, 3, 4]"),
+                             ParseOverride("solver.line_search.type=fixed"),
+                             ParseOverride("solver.line_search.alpha=0.4")};
+  const ProblemConfig c = ParseProblemConfig(kValid, "test.yaml", sets);
+  CHECK(c.model.delay_steps == 5);
+  CHECK(c.solver.method == Method::kIlqr);
+  CHECK(c.cost.target[3] == 4.0);
+  CHECK(c.solver.line_search.type == LineSearchType::kFixed);
+  CHECK(c.solver.line_search.alpha == 0.4);
+}
+
+TEST_CASE("an initial_history is read newest first") {
+  const std::string yaml = Replace(kValid, "initial_state: [0.15, -0.03, 0.1, 0.0]",
+                                   "initial_history: [[1, 1, 1, 1], [2, 2, 2, 2], [3, 3, 3, 3]]");
+  const ProblemConfig c = ParseProblemConfig(yaml, "test.yaml");
+  CHECK(c.initial_history(0, 0) == 1.0);  // x_0
+  CHECK(c.initial_history(0, 2) == 3.0);  // x_{-2}
+}
+
+TEST_CASE("a linear model takes k from the number of lag matrices") {
+  const std::string yaml = R"(model:
+  type: linear
+  A: [[[1, 0.1], [0, 1]], [[0, 0], [0, 0]], [[0.1, 0], [0, 0]]]
+  B: [[0], [1]]
+initial_state: [1, 0]
+horizon: 5
+cost: {state_weight: 1, control_weight: 1, terminal_weight: 0}
+)";
+  const ProblemConfig c = ParseProblemConfig(yaml, "lin.yaml");
+  CHECK(c.model.delay_steps == 2);
+  CHECK(c.model.control_dim == 1);
+  CHECK(c.model.dt == 1.0);
+}
+
+struct BadCase {
+  const char* name;
+  std::string yaml;
+  std::vector<std::string> sets;
+  const char* key;       // the key path the issue must name
+  const char* message;   // a fragment of what it must say
+  int line;              // expected 1-based line, 0 = not checked
+};
+
+TEST_CASE("bad configs are rejected with the key, the line, expected and found") {
+  const std::string v = kValid;
+  const std::vector<BadCase> cases = {
+      {"unknown key with suggestion", Replace(v, "  delay: 0.1", "  delay: 0.1\n  dely: 3"), {},
+       "model.dely", "did you mean 'delay'", 5},
+      {"unknown top-level key", v + "horizn: 3\n", {}, "horizn", "did you mean 'horizon'", 11},
+      {"missing required key", Replace(v, "horizon: 20\n", ""), {}, "horizon", "missing required key", 0},
+      {"missing model", Replace(Replace(Replace(Replace(v, "model:\n", ""), "  type: cstr\n", ""), "  dt: 0.05\n", ""), "  delay: 0.1\n", ""),
+       {}, "model", "missing required key", 0},
+      {"wrong choice", Replace(v, "type: cstr", "type: cstrr"), {}, "model.type", "found 'cstrr'", 2},
+      {"negative dt", Replace(v, "dt: 0.05", "dt: -0.05"), {}, "model.dt", "expected a number > 0", 3},
+      {"non-integer delay steps", Replace(v, "delay: 0.1", "delay: 0.12"), {}, "model.delay", "is not an integer", 4},
+      {"negative delay", Replace(v, "delay: 0.1", "delay: -0.1"), {}, "model.delay", "expected a delay >= 0", 4},
+      {"non-number", Replace(v, "dt: 0.05", "dt: fast"), {}, "model.dt", "found 'fast'", 3},
+      {"NaN", Replace(v, "dt: 0.05", "dt: .nan"), {}, "model.dt", "expected a finite number", 3},
+      {"wrong state size", Replace(v, "[0.15, -0.03, 0.1, 0.0]", "[0.15, -0.03]"), {}, "initial_state", "expected a list of 4 numbers, found 2", 5},
+      {"both initial forms", v + "initial_history: [[0,0,0,0]]\n", {}, "initial_history", "not both", 0},
+      {"history length", Replace(v, "initial_state: [0.15, -0.03, 0.1, 0.0]", "initial_history: [[0, 0, 0, 0]]"), {},
+       "initial_history", "expected k+1 = 3 states", 5},
+      {"horizon zero", Replace(v, "horizon: 20", "horizon: 0"), {}, "horizon", "expected an integer in 1..", 6},
+      {"horizon not integer", Replace(v, "horizon: 20", "horizon: 2.5"), {}, "horizon", "expected an integer", 6},
+      {"negative weight", Replace(v, "state_weight: 1", "state_weight: -1"), {}, "cost.state_weight", "positive semidefinite", 8},
+      {"asymmetric weight", Replace(v, "[[2, 1, 0, 0], [1, 2", "[[2, 1, 0, 0], [0, 2"), {}, "cost.terminal_weight", "symmetric", 10},
+      {"indefinite weight", Replace(v, "[[2, 1, 0, 0], [1, 2", "[[1, 2, 0, 0], [2, 1"), {}, "cost.terminal_weight", "smallest eigenvalue -1", 10},
+      {"weight size", Replace(v, "control_weight: [0.1, 0.2]", "control_weight: [0.1, 0.2, 0.3]"), {}, "cost.control_weight", "expected a list of 2 numbers", 9},
+      {"target size", v + "  target: [1]\n", {}, "cost.target", "expected a list of 4 numbers", 11},
+      {"wrong window", v + "  window: all\n", {}, "cost.window", "expected one of history, current", 11},
+      {"solver method typo", v + "solver: {method: dpp}\n", {}, "solver.method", "did you mean 'ddp'", 11},
+      {"alpha out of range", v + "solver: {line_search: {type: fixed, alpha: 0}}\n", {}, "solver.line_search.alpha", "in (0, 1]", 11},
+      {"fixed without alpha", v + "solver: {line_search: {type: fixed}}\n", {}, "solver.line_search.alpha", "missing required key", 11},
+      {"regularization factor", v + "solver:\n  regularization: {factor: 1}\n", {}, "solver.regularization.factor", "a number > 1", 12},
+      {"max_iterations", v + "solver: {max_iterations: 0}\n", {}, "solver.max_iterations", "expected an integer in 1..", 11},
+      {"initial controls size", v + "initial_controls: [1, 2, 3]\n", {}, "initial_controls", "expected a list of 2 numbers", 11},
+      {"initial controls word", v + "initial_controls: zero\n", {}, "initial_controls", "expected 'zeros'", 11},
+      {"output format", v + "output: {format: xml}\n", {}, "output.format", "expected one of json, csv, both", 11},
+      {"section not a mapping", v + "solver: 3\n", {}, "solver", "expected a mapping", 11},
+      {"--set bad value", v, {"model.delay=0.33"}, "model.delay", "is not an integer", 0},
+      {"--set unknown key", v, {"model.delya=0.2"}, "model.delya", "did you mean 'delay'", 0},
+      {"--set below a scalar", v, {"horizon.steps=3"}, "horizon", "expected an integer, found a mapping", 0},
+      {"--set below a list", v, {"initial_state.x=3"}, "initial_state.x", "is a list, not a mapping", 0},
+  };
+  for (const auto& c : cases) {
+    SECTION(c.name) {
+      const auto issues = IssuesOf(c.yaml, c.sets);
+      REQUIRE(!issues.empty());
+      bool found = false;
+      for (const auto& issue : issues) {
+        if (issue.key != c.key) continue;
+        found = true;
+        CHECK_THAT(issue.message, Catch::Contains(c.message));
+        if (c.line > 0) CHECK(issue.location == "test.yaml:" + std::to_string(issue.line) + ":" + std::to_string(issue.column));
+        if (c.line > 0) CHECK(issue.line == c.line);
+        if (!c.sets.empty()) CHECK_THAT(issue.location, Catch::StartsWith("--set "));
+      }
+      INFO("first issue: " << issues.front().ToString());
+      CHECK(found);
+    }
+  }
+}
+
+TEST_CASE("all problems of one config are reported together") {
+  std::string yaml = Replace(kValid, "dt: 0.05", "dt: x");
+  yaml = Replace(yaml, "horizon: 20", "horizon: -3");
+  yaml += "solver: {method: newton}\n";
+  CHECK(IssuesOf(yaml).size() == 3);
+}
+
+TEST_CASE("YAML syntax errors and empty documents are issues, not crashes") {
+  auto syntax = IssuesOf("model: {type: cstr\n  dt: 0.05");
+  REQUIRE(syntax.size() == 1);
+  CHECK_THAT(syntax[0].message, Catch::StartsWith("YAML syntax error"));
+  CHECK_THAT(syntax[0].location, Catch::StartsWith("test.yaml:"));
+  auto empty = IssuesOf("");
+  REQUIRE(empty.size() == 1);
+  CHECK_THAT(empty[0].message, Catch::Contains("empty"));
+  auto list = IssuesOf("- 1\n- 2\n");
+  REQUIRE(list.size() == 1);
+  CHECK_THAT(list[0].message, Catch::Contains("expected a mapping at the top level"));
+  CHECK_THROWS_AS(ParseOverride("novalue"), ConfigError);
+}
