@@ -59,12 +59,14 @@ bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason
       record.mu = mu_;
       return true;
     }
+    record.mu = mu_;
     if (!can_regularize) {
       failure = TerminationReason::kNotPositiveDefinite;
       return false;
     }
     IncreaseMu();
     if (mu_ > options_.regularization.max) {
+      record.mu = mu_;
       failure = TerminationReason::kRegularizationLimit;
       return false;
     }
@@ -171,6 +173,7 @@ SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallba
       } else {
         IncreaseMu();
         if (mu_ > options_.regularization.max) {
+          record.mu = mu_;
           summary.status = SolverStatus::kStalled;
           summary.reason = TerminationReason::kRegularizationLimit;
           stop = true;
