@@ -28,9 +28,12 @@ add_library(ddpd_core
   src/ddpd/solver/structured_backward_pass.cpp
   src/ddpd/solver/dense_backward_pass.cpp
   src/ddpd/solver/solver.cpp
+  src/ddpd/sim/closed_loop_policy.cpp
+  src/ddpd/sim/monte_carlo.cpp
 )
 target_include_directories(ddpd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(ddpd_core PUBLIC Eigen3::Eigen)
+find_package(Threads REQUIRED)
+target_link_libraries(ddpd_core PUBLIC Eigen3::Eigen Threads::Threads)
 
 # Config, registry and result writers: YAML/JSON/CSV around the core.
 add_library(ddpd_io
@@ -41,11 +44,15 @@ add_library(ddpd_io
   src/ddpd/io/controls_csv.cpp
   src/ddpd/io/number_format.cpp
   src/ddpd/io/result_writer.cpp
+  src/ddpd/io/output_directory.cpp
+  src/ddpd/io/policy_file.cpp
+  src/ddpd/io/simulation_writer.cpp
 )
 target_include_directories(ddpd_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ddpd_io PUBLIC ddpd_core yaml-cpp nlohmann_json::nlohmann_json)
 
-add_executable(ddpd apps/ddpd/main.cpp apps/ddpd/solve_command.cpp apps/ddpd/progress_printer.cpp)
+add_executable(ddpd apps/ddpd/main.cpp apps/ddpd/solve_command.cpp apps/ddpd/simulate_command.cpp
+  apps/ddpd/progress_printer.cpp)
 target_link_libraries(ddpd PRIVATE ddpd_io CLI11::CLI11 spdlog::spdlog)
 target_compile_definitions(ddpd PRIVATE DDPD_VERSION="${PROJECT_VERSION}")
 

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "exit_codes.hpp"
+#include "simulate_command.hpp"
 #include "solve_command.hpp"
 
 int main(int argc, char** argv) {
@@ -18,6 +19,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   ddpd::app::SolveCommandOptions solve;
   ddpd::app::AddSolveCommand(app, solve);
+  ddpd::app::SimulateCommandOptions simulate;
+  ddpd::app::AddSimulateCommand(app, simulate);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& done) {

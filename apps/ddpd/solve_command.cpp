@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "config_loading.hpp"
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/result_writer.hpp"
 #include "exit_codes.hpp"
@@ -25,13 +26,9 @@ void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
 int RunSolve(const SolveCommandOptions& o) {
   io::ProblemConfig config;
   try {
-    std::vector<io::Override> overrides;
-    for (const auto& text : o.overrides) overrides.push_back(io::ParseOverride(text));
-    config = io::LoadProblemConfig(o.config_path, overrides);
+    config = LoadConfigOrThrow(o.config_path, o.overrides);
   } catch (const io::ConfigError& e) {
-    for (const auto& issue : e.issues()) spdlog::error("{}", issue.ToString());
-    spdlog::error("{}: {} problem{} found; nothing was written", o.config_path, e.issues().size(),
-                  e.issues().size() == 1 ? "" : "s");
+    ReportConfigError(e, o.config_path);
     return kExitInvalidInput;
   }
   const std::string directory = o.output_directory.empty() ? config.output.directory : o.output_directory;
@@ -44,7 +41,7 @@ int RunSolve(const SolveCommandOptions& o) {
   try {
     initial_controls = io::BuildInitialControls(config);
   } catch (const io::ConfigError& e) {
-    for (const auto& issue : e.issues()) spdlog::error("{}", issue.ToString());
+    ReportConfigError(e, o.config_path);
     return kExitInvalidInput;
   }
   const Problem problem = io::BuildProblem(config);

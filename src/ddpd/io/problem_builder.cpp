@@ -8,8 +8,10 @@
 
 namespace ddpd::io {
 
-Problem BuildProblem(const ProblemConfig& config) {
-  const ModelConfig& m = config.model;
+namespace {
+
+// The problem for one model and history, with the config's cost over that model's window.
+Problem BuildFor(const ProblemConfig& config, const ModelConfig& m, const Matrix& history) {
   Problem problem;
   if (m.type == "cstr") {
     problem.dynamics = std::make_shared<EulerDiscretization>(std::make_shared<TwoStageCstr>(), m.dt,
@@ -24,8 +26,19 @@ Problem BuildProblem(const ProblemConfig& config) {
                                                                 c.target, c.window, m.delay_steps);
   problem.horizon = config.horizon;
   problem.time_step = m.dt;
-  problem.initial_history = config.initial_history;
+  problem.initial_history = history;
   return problem;
+}
+
+}  // namespace
+
+Problem BuildProblem(const ProblemConfig& config) {
+  return BuildFor(config, config.model, config.initial_history);
+}
+
+Problem BuildPlant(const ProblemConfig& config) {
+  const SimulationConfig& s = config.simulation;
+  return s.has_plant ? BuildFor(config, s.plant_model, s.plant_history) : BuildProblem(config);
 }
 
 Matrix BuildInitialControls(const ProblemConfig& config) {

@@ -145,35 +145,42 @@ void ReadModel(MapReader& model, ProblemConfig& config, bool& dims_known, bool& 
   dims_known = delay_known = m.state_dim > 0 && m.control_dim > 0;
 }
 
-void ReadInitialHistory(MapReader& root, ProblemConfig& config, bool dims_known, bool delay_known) {
-  const int n = config.model.state_dim, blocks = config.model.delay_steps + 1;
-  const bool has_state = root.Has("initial_state"), has_history = root.Has("initial_history");
-  if (has_state == has_history) {
-    root.log().Add(has_state ? root.Get("initial_history") : root.node(),
-                   has_state ? "initial_history" : "initial_state",
-                   has_state ? "give either initial_state or initial_history, not both"
-                             : "missing required key (expected initial_state: n numbers, or "
-                               "initial_history: k+1 states, newest first)");
+// Reads initial_state / initial_history of map (the problem root or simulation.plant) into
+// history, for the model in model_config.
+void ReadInitialHistory(MapReader& map, const ModelConfig& model_config, bool dims_known,
+                        bool delay_known, Matrix& history, bool& constant, bool required = true) {
+  const int n = model_config.state_dim, blocks = model_config.delay_steps + 1;
+  const bool has_state = map.Has("initial_state"), has_history = map.Has("initial_history");
+  if (has_state && has_history) {
+    map.log().Add(map.Get("initial_history"), map.PathOf("initial_history"),
+                  "give either initial_state or initial_history, not both");
+    return;
+  }
+  if (!has_state && !has_history) {
+    if (required)
+      map.log().Add(map.node(), map.PathOf("initial_state"),
+                    "missing required key (expected initial_state: n numbers, or "
+                    "initial_history: k+1 states, newest first)");
     return;
   }
   if (!dims_known) return;
   if (has_state) {
-    const auto x0 = ReadVector(root.log(), root.Get("initial_state"), "initial_state", n);
-    if (x0) config.initial_history = x0->replicate(1, blocks);
-    config.constant_history = true;
+    const auto x0 = ReadVector(map.log(), map.Get("initial_state"), map.PathOf("initial_state"), n);
+    if (x0) history = x0->replicate(1, blocks);
+    constant = true;
     return;
   }
   if (!delay_known) return;
-  const YAML::Node node = root.Get("initial_history");
+  const YAML::Node node = map.Get("initial_history");
   if (!node.IsSequence() || static_cast<int>(node.size()) != blocks) {
-    root.log().Add(node, "initial_history",
-                   "expected k+1 = " + std::to_string(blocks) + " states (newest first), found " +
-                       Describe(node));
+    map.log().Add(node, map.PathOf("initial_history"),
+                  "expected k+1 = " + std::to_string(blocks) + " states (newest first), found " +
+                      Describe(node));
     return;
   }
-  const auto history = ReadMatrix(root.log(), node, "initial_history", blocks, n);
-  if (history) config.initial_history = history->transpose();
-  config.constant_history = false;
+  const auto rows = ReadMatrix(map.log(), node, map.PathOf("initial_history"), blocks, n);
+  if (rows) history = rows->transpose();
+  constant = false;
 }
 
 void ReadCost(MapReader& cost, ProblemConfig& config, bool sized) {
@@ -288,6 +295,111 @@ void ReadInitialControls(MapReader& root, ProblemConfig& config, bool sized) {
   }
 }
 
+std::optional<std::vector<int>> ReadIndexList(MapReader& map, const std::string& key, int first,
+                                              int last, const std::string& what) {
+  if (!map.Has(key)) return std::nullopt;
+  const auto values = ReadVector(map.log(), map.Get(key), map.PathOf(key), -1);
+  if (!values) return std::nullopt;
+  std::vector<int> indices;
+  for (double v : *values) {
+    if (v != std::round(v) || v < first || v > last) {
+      map.log().Add(map.Get(key), map.PathOf(key),
+                    "expected " + what + " (integers " + std::to_string(first) + ".." +
+                        std::to_string(last) + "), found " + Fmt(v));
+      return std::nullopt;
+    }
+    indices.push_back(static_cast<int>(v));
+  }
+  return indices;
+}
+
+void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
+  SimulationConfig& s = config.simulation;
+  s.present = true;
+  if (auto samples = sim.Integer("samples", false)) {
+    if (*samples < 1 || *samples > 10'000'000)
+      sim.log().Add(sim.Get("samples"), sim.PathOf("samples"),
+                    "expected an integer in 1..10000000, found " + std::to_string(*samples));
+    else
+      s.samples = static_cast<int>(*samples);
+  }
+  if (auto seed = sim.Integer("seed", false)) {
+    if (*seed < 0)
+      sim.log().Add(sim.Get("seed"), sim.PathOf("seed"), "expected an integer >= 0, found " + std::to_string(*seed));
+    else
+      s.seed = static_cast<uint64_t>(*seed);
+  }
+  s.noise = sim.Number("noise", 0.0);
+  if (s.noise < 0)
+    sim.log().Add(sim.Get("noise"), sim.PathOf("noise"), "expected a noise level sigma >= 0, found " + Fmt(s.noise));
+  s.divergence_bound = sim.Number("divergence_bound", s.divergence_bound);
+  if (!(s.divergence_bound > 0))
+    sim.log().Add(sim.Get("divergence_bound"), sim.PathOf("divergence_bound"),
+                  "expected a number > 0, found " + Fmt(s.divergence_bound));
+  if (auto threads = sim.Integer("threads", false)) {
+    if (*threads < 0 || *threads > 1024)
+      sim.log().Add(sim.Get("threads"), sim.PathOf("threads"), "expected an integer in 0..1024 (0: all cores)");
+    else
+      s.threads = static_cast<int>(*threads);
+  }
+
+  using Mode = FeedbackSelection::Mode;
+  const YAML::Node feedback = sim.Get("feedback");
+  if (!sim.Has("feedback")) {
+    s.feedback.mode = Mode::kAll;
+  } else if (feedback.IsScalar()) {
+    if (feedback.Scalar() == "none" || feedback.Scalar() == "all")
+      s.feedback.mode = feedback.Scalar() == "none" ? Mode::kNone : Mode::kAll;
+    else
+      sim.log().Add(feedback, sim.PathOf("feedback"),
+                    "expected none, all or {blocks: [...], states: [...]}, found " + Describe(feedback));
+  } else {
+    MapReader selection(sim.log(), feedback, sim.PathOf("feedback"));
+    s.feedback.mode = Mode::kSelected;
+    // Blocks are delay indices j (0 = current time); states are 1-based like x1..xn.
+    const int n = dims_known ? config.model.state_dim : 1'000'000;
+    if (auto blocks = ReadIndexList(selection, "blocks", 0, 1'000'000, "delay blocks j")) {
+      s.feedback.all_blocks = false;
+      s.feedback.blocks = *blocks;
+    }
+    if (auto states = ReadIndexList(selection, "states", 1, n, "state components")) {
+      s.feedback.all_states = false;
+      for (int c : *states) s.feedback.states.push_back(c - 1);
+    }
+    selection.Finish();
+  }
+
+  MapReader plant = sim.Map("plant");
+  if (sim.Has("plant")) {
+    s.has_plant = true;
+    MapReader model = plant.Map("model");
+    if (!plant.Has("model"))
+      plant.log().Add(plant.node(), plant.PathOf("model"), "missing required key (expected a model mapping)");
+    ProblemConfig plant_config;
+    bool plant_dims = false, plant_delay = false;
+    ReadModel(model, plant_config, plant_dims, plant_delay);
+    model.Finish();
+    s.plant_model = plant_config.model;
+    bool constant = true;
+    ReadInitialHistory(plant, s.plant_model, plant_dims, plant_delay, s.plant_history, constant, false);
+    const bool given = plant.Has("initial_state") || plant.Has("initial_history");
+    if (!given && plant_delay && config.initial_history.size() > 0) {
+      // Inherit the problem's history: a constant one fits any delay, a full one only the same k.
+      if (config.constant_history && config.model.state_dim == s.plant_model.state_dim)
+        s.plant_history = config.initial_history.col(0).replicate(1, s.plant_model.delay_steps + 1);
+      else if (config.initial_history.cols() == s.plant_model.delay_steps + 1 &&
+               config.model.state_dim == s.plant_model.state_dim)
+        s.plant_history = config.initial_history;
+      else
+        plant.log().Add(plant.node(), plant.PathOf("initial_state"),
+                        "missing required key: the problem's initial_history does not fit this plant's "
+                        "delay; give initial_state or initial_history for the plant");
+    }
+  }
+  plant.Finish();
+  sim.Finish();
+}
+
 void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log) {
   YAML::Node value;
   try {
@@ -372,7 +484,8 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
     else
       config.horizon = static_cast<int>(*horizon);
   }
-  ReadInitialHistory(root, config, sized, delay_known);
+  ReadInitialHistory(root, config.model, sized, delay_known, config.initial_history,
+                     config.constant_history);
   MapReader cost = root.Map("cost");
   if (!root.Has("cost"))
     log.Add(document, "cost", "missing required key (expected state_weight, control_weight, terminal_weight)");
@@ -382,6 +495,10 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   MapReader solver = root.Map("solver");
   ReadSolver(solver, config.solver);
   ReadInitialControls(root, config, sized);
+  if (root.Has("simulation")) {
+    MapReader simulation = root.Map("simulation");
+    ReadSimulation(simulation, config, sized);
+  }
   MapReader output = root.Map("output");
   config.output.directory = output.String("directory", false)
                                 .value_or("out/" + std::filesystem::path(source).stem().string());
@@ -412,22 +529,42 @@ nlohmann::json ToJson(const Matrix& m) {
   return rows;
 }
 nlohmann::json ToJson(const Vector& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+nlohmann::json ToJson(const ModelConfig& m) {
+  nlohmann::json model = {{"type", m.type}, {"dt", m.dt}, {"delay", m.delay}, {"delay_steps", m.delay_steps}};
+  if (m.type == "linear") {
+    nlohmann::json lags = nlohmann::json::array();
+    for (const auto& a : m.lag_matrices) lags.push_back(ToJson(a));
+    model["A"] = lags;
+    model["B"] = ToJson(m.input_matrix);
+    model["c"] = ToJson(m.offset);
+  }
+  return model;
+}
+
+nlohmann::json HistoryJson(const Matrix& history) {  // newest first, as in the config
+  nlohmann::json rows = nlohmann::json::array();
+  for (Eigen::Index j = 0; j < history.cols(); ++j) rows.push_back(ToJson(Vector(history.col(j))));
+  return rows;
+}
+
 }  // namespace
+
+nlohmann::json ToJson(const FeedbackSelection& f) {
+  using Mode = FeedbackSelection::Mode;
+  if (f.mode != Mode::kSelected) return f.mode == Mode::kNone ? "none" : "all";
+  nlohmann::json selection = nlohmann::json::object();
+  selection["blocks"] = f.all_blocks ? nlohmann::json("all") : nlohmann::json(f.blocks);
+  std::vector<int> states;
+  for (int c : f.states) states.push_back(c + 1);
+  selection["states"] = f.all_states ? nlohmann::json("all") : nlohmann::json(states);
+  return selection;
+}
 
 nlohmann::json ToJson(const ProblemConfig& c) {
   using nlohmann::json;
-  json model = {{"type", c.model.type}, {"dt", c.model.dt}, {"delay", c.model.delay},
-                {"delay_steps", c.model.delay_steps}};
-  if (c.model.type == "linear") {
-    json lags = json::array();
-    for (const auto& a : c.model.lag_matrices) lags.push_back(ToJson(a));
-    model["A"] = lags;
-    model["B"] = ToJson(c.model.input_matrix);
-    model["c"] = ToJson(c.model.offset);
-  }
-  json history = json::array();
-  for (Eigen::Index j = 0; j < c.initial_history.cols(); ++j)
-    history.push_back(ToJson(Vector(c.initial_history.col(j))));
+  const json model = ToJson(c.model);
+  const json history = HistoryJson(c.initial_history);
   const auto& s = c.solver;
   json line_search = {{"type", ToString(s.line_search.type)}};
   if (s.line_search.type == LineSearchType::kFixed) {
@@ -442,7 +579,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
     case InitialControlsConfig::Kind::kConstant: initial_controls = ToJson(c.initial_controls.constant); break;
     case InitialControlsConfig::Kind::kFile: initial_controls = {{"file", c.initial_controls.file}}; break;
   }
-  return {
+  json result = {
       {"model", model},
       {"initial_history", history},
       {"horizon", c.horizon},
@@ -468,6 +605,16 @@ nlohmann::json ToJson(const ProblemConfig& c) {
       {"initial_controls", initial_controls},
       {"output", {{"directory", c.output.directory}, {"format", c.output.format}}},
   };
+  if (c.simulation.present) {
+    const auto& s = c.simulation;
+    json simulation = {{"samples", s.samples}, {"seed", s.seed}, {"noise", s.noise},
+                       {"feedback", ToJson(s.feedback)}, {"divergence_bound", s.divergence_bound},
+                       {"threads", s.threads}};
+    if (s.has_plant)
+      simulation["plant"] = {{"model", ToJson(s.plant_model)}, {"initial_history", HistoryJson(s.plant_history)}};
+    result["simulation"] = simulation;
+  }
+  return result;
 }
 
 }  // namespace ddpd::io

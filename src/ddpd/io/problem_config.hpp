@@ -10,6 +10,7 @@
 #include "ddpd/core/window.hpp"
 #include "ddpd/io/config_error.hpp"
 #include "ddpd/models/quadratic_window_cost.hpp"
+#include "ddpd/sim/closed_loop_policy.hpp"
 #include "ddpd/solver/options.hpp"
 
 namespace ddpd::io {
@@ -42,6 +43,21 @@ struct OutputConfig {
   std::string format = "both";  // json | csv | both
 };
 
+// The simulation: section (ddpd simulate). The plant defaults to the problem's own model and
+// initial history; the sample cost is the problem's cost over the plant's window.
+struct SimulationConfig {
+  bool present = false;
+  int samples = 1;
+  uint64_t seed = 0;
+  double noise = 0.0;  // sigma: each step adds N(0, sigma^2 dt) to every state
+  FeedbackSelection feedback;
+  double divergence_bound = 1e6;
+  int threads = 0;  // 0: all cores
+  bool has_plant = false;
+  ModelConfig plant_model;
+  Matrix plant_history;  // n x (k_plant + 1), newest first
+};
+
 struct ProblemConfig {
   std::string source;  // the config file path
   ModelConfig model;
@@ -52,6 +68,7 @@ struct ProblemConfig {
   SolverOptions solver;
   InitialControlsConfig initial_controls;
   OutputConfig output;
+  SimulationConfig simulation;
 };
 
 // "--set a.b.c=value": value is parsed as YAML (numbers, lists, mappings).
@@ -71,5 +88,6 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
 
 // The fully resolved config (every default filled in), as written into result.json.
 nlohmann::json ToJson(const ProblemConfig& config);
+nlohmann::json ToJson(const FeedbackSelection& feedback);
 
 }  // namespace ddpd::io

@@ -1,31 +1,13 @@
 #include "ddpd/io/result_writer.hpp"
 
-#include <unistd.h>
-
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <set>
 #include <stdexcept>
 
 #include "ddpd/io/number_format.hpp"
+#include "ddpd/io/output_directory.hpp"
 
 namespace ddpd::io {
-namespace fs = std::filesystem;
 namespace {
-
-const std::set<std::string>& OwnFiles() {
-  static const std::set<std::string> files{"result.json", "trajectory.csv", "iterations.csv",
-                                           "feedforward.csv", "gains.csv"};
-  return files;
-}
-
-void WriteFile(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error("cannot write " + path.string());
-}
 
 nlohmann::json Rows(const Matrix& columns) {  // one JSON row per column
   nlohmann::json rows = nlohmann::json::array();
@@ -160,50 +142,18 @@ bool AllFinite(const SolveOutput& o) {
 
 }  // namespace
 
-std::string CheckOutputDirectory(const std::string& directory) {
-  std::error_code error;
-  const fs::path dir(directory);
-  if (!fs::exists(dir, error)) return "";
-  if (!fs::is_directory(dir, error)) return directory + " exists and is not a directory";
-  for (const auto& entry : fs::directory_iterator(dir, error)) {
-    const std::string name = entry.path().filename().string();
-    if (!OwnFiles().count(name))
-      return directory + " holds '" + name +
-             "', which ddpd did not write; results replace the whole directory, so choose "
-             "another one (-o DIR) or remove it";
-  }
-  if (error) return "cannot read " + directory + ": " + error.message();
-  return "";
-}
-
 void WriteSolveOutput(const SolveOutput& output, const std::string& directory,
                       const std::string& format) {
   if (!AllFinite(output)) throw std::runtime_error("refusing to write non-finite results");
-  const fs::path target = fs::absolute(directory).lexically_normal();
-  const fs::path parent = target.parent_path();
-  const std::string tag = std::to_string(::getpid());
-  const fs::path stage = parent / ("." + target.filename().string() + ".partial-" + tag);
-  const fs::path old = parent / ("." + target.filename().string() + ".old-" + tag);
-  fs::create_directories(parent);
-  fs::remove_all(stage);
-  try {
-    fs::create_directory(stage);
-    if (format != "csv") WriteFile(stage / "result.json", ResultJson(output));
-    if (format != "json") {
-      WriteFile(stage / "trajectory.csv", TrajectoryCsv(output));
-      WriteFile(stage / "iterations.csv", IterationsCsv(output));
-      WriteFile(stage / "feedforward.csv", FeedforwardCsv(output));
-      WriteFile(stage / "gains.csv", GainsCsv(output));
-    }
-    if (fs::exists(target)) fs::rename(target, old);
-    fs::rename(stage, target);
-    fs::remove_all(old);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(stage, ignored);
-    if (!fs::exists(target, ignored) && fs::exists(old, ignored)) fs::rename(old, target, ignored);
-    throw;
+  std::vector<std::pair<std::string, std::string>> files;
+  if (format != "csv") files.emplace_back("result.json", ResultJson(output));
+  if (format != "json") {
+    files.emplace_back("trajectory.csv", TrajectoryCsv(output));
+    files.emplace_back("iterations.csv", IterationsCsv(output));
+    files.emplace_back("feedforward.csv", FeedforwardCsv(output));
+    files.emplace_back("gains.csv", GainsCsv(output));
   }
+  WriteFilesAtomically(directory, files);
 }
 
 }  // namespace ddpd::io

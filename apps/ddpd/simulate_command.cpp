@@ -1,0 +1,96 @@
+#include "simulate_command.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include "config_loading.hpp"
+#include "ddpd/io/output_directory.hpp"
+#include "ddpd/io/policy_file.hpp"
+#include "ddpd/io/problem_builder.hpp"
+#include "ddpd/io/simulation_writer.hpp"
+#include "exit_codes.hpp"
+
+namespace ddpd::app {
+
+void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
+  CLI::App* sim = app.add_subcommand(
+      "simulate", "Run a solved policy on a plant (the config's simulation: section), with noise");
+  sim->add_option("config", o.config_path, "YAML problem spec with a simulation: section")->required();
+  sim->add_option("--policy", o.policy_path, "result.json written by ddpd solve")->required();
+  sim->add_option("-o,--output", o.output_directory, "Output directory (default <output.directory>_simulate)");
+  sim->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
+  sim->add_flag("-q,--quiet", o.quiet, "Errors only");
+  sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config");
+  sim->callback([&o] { throw CLI::RuntimeError(RunSimulate(o)); });
+}
+
+int RunSimulate(const SimulateCommandOptions& o) {
+  io::ProblemConfig config;
+  io::PolicyFile policy_file;
+  try {
+    config = LoadConfigOrThrow(o.config_path, o.overrides);
+    policy_file = io::LoadPolicyFile(o.policy_path);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
+  }
+  const std::string directory =
+      o.output_directory.empty() ? config.output.directory + "_simulate" : o.output_directory;
+  if (const std::string why = io::CheckOutputDirectory(directory); !why.empty()) {
+    spdlog::error("output: {}", why);
+    return kExitInvalidInput;
+  }
+  const Problem plant = io::BuildPlant(config);
+  ClosedLoopPolicy& policy = policy_file.policy;
+  if (policy.state_dim() != plant.state_dim() || policy.control_dim() != plant.control_dim()) {
+    spdlog::error("{}: policy has n = {}, m = {}; the plant has n = {}, m = {}", o.policy_path,
+                  policy.state_dim(), policy.control_dim(), plant.state_dim(), plant.control_dim());
+    return kExitInvalidInput;
+  }
+  if (policy.horizon() < plant.horizon) {
+    spdlog::error("{}: policy horizon {} is shorter than the config's horizon {}", o.policy_path,
+                  policy.horizon(), plant.horizon);
+    return kExitInvalidInput;
+  }
+  if (std::abs(policy_file.dt - plant.time_step) > 1e-12 * plant.time_step)
+    spdlog::warn("policy was solved with dt = {}, the plant steps with dt = {}", policy_file.dt, plant.time_step);
+  const auto& sim = config.simulation;
+  ApplyFeedbackSelection(sim.feedback, policy);
+  if (o.verbose) spdlog::info("resolved config: {}", io::ToJson(config).dump());
+
+  SimulationOptions options;
+  options.samples = sim.samples;
+  options.seed = sim.seed;
+  options.noise_sigma = sim.noise;
+  options.divergence_bound = sim.divergence_bound;
+  options.threads = sim.threads;
+  const auto start = std::chrono::steady_clock::now();
+  const auto samples = SimulatePolicy(plant, policy, options);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  nlohmann::json extra = {{"policy", {{"file", o.policy_path}, {"delay_steps", policy_file.delay_steps},
+                                       {"solved_cost", policy_file.final_cost}, {"status", policy_file.status}}},
+                          {"plant", {{"delay_steps", plant.num_delays()}, {"dt", plant.time_step}}},
+                          {"horizon", plant.horizon},
+                          {"seed", sim.seed},
+                          {"config", io::ToJson(config)}};
+  io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), sim.noise, extra};
+  const nlohmann::json summary = io::SimulationSummary(output);
+  try {
+    io::WriteSimulationOutput(output, directory);
+  } catch (const std::exception& e) {
+    spdlog::error("writing {}: {}", directory, e.what());
+    return kExitInternalError;
+  }
+  if (!o.quiet) {
+    const auto& cost = summary["cost"];
+    spdlog::info("{} samples ({} diverged) in {:.3f} s; cost mean {} (median {}), final-state error mean {}",
+                 samples.size(), summary["diverged"].get<int>(), seconds, cost["mean"].dump(),
+                 cost["median"].dump(), summary["final_state_error"]["mean"].dump());
+    spdlog::info("wrote {}/ (samples.csv, stats.csv, summary.json)", directory);
+  }
+  return kExitSuccess;
+}
+
+}  // namespace ddpd::app

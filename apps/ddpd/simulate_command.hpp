@@ -1,0 +1,23 @@
+#pragma once
+// `ddpd simulate CONFIG --policy RESULT.json [-o DIR] [--set key.path=value]... [-q|-v]`
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+namespace ddpd::app {
+
+struct SimulateCommandOptions {
+  std::string config_path;
+  std::string policy_path;
+  std::string output_directory;  // default: <output.directory>_simulate
+  std::vector<std::string> overrides;
+  bool quiet = false;
+  bool verbose = false;
+};
+
+void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& options);
+int RunSimulate(const SimulateCommandOptions& options);
+
+}  // namespace ddpd::app

@@ -1,0 +1,27 @@
+#pragma once
+// Writes a simulate run: samples.csv (long: sample,i,t,x1..xn,u1..um), stats.csv (per step:
+// mean, standard deviation and standard error of every state over the samples that did not
+// diverge) and summary.json (costs, divergence count, final-state error), atomically.
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "ddpd/sim/monte_carlo.hpp"
+
+namespace ddpd::io {
+
+struct SimulationOutput {
+  const Problem& plant;
+  const ClosedLoopPolicy& policy;
+  const std::vector<SampleOutcome>& samples;
+  nlohmann::json feedback;  // the selection, as in the resolved config
+  double noise = 0;
+  nlohmann::json extra;     // merged into summary.json (policy path, seed, config, ...)
+};
+
+nlohmann::json SimulationSummary(const SimulationOutput& output);
+void WriteSimulationOutput(const SimulationOutput& output, const std::string& directory);
+
+}  // namespace ddpd::io

@@ -1,0 +1,102 @@
+#include "ddpd/sim/monte_carlo.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#include "ddpd/sim/normal_stream.hpp"
+#include "ddpd/solver/rollout.hpp"
+
+namespace ddpd {
+namespace {
+
+void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const SimulationOptions& options,
+               int sample, Trajectory& traj, RolloutWorkspace& ws, SampleOutcome& out) {
+  const int n = plant.state_dim(), N = plant.horizon, blocks = policy.num_blocks();
+  const double step_std = options.noise_sigma * std::sqrt(plant.time_step);
+  NormalStream noise(options.seed, static_cast<uint64_t>(sample));
+  out.states.resize(n, N + 1);
+  out.controls.setZero(plant.control_dim(), N);
+  out.diverged = false;
+  out.steps_completed = 0;
+  for (int i = 0; i < N; ++i) {
+    ws.control = policy.nominal_controls.col(i);
+    for (int j = 0; j <= std::min(i, blocks - 1); ++j) {
+      ws.deviation = traj.state(i - j) - policy.nominal_states.col(i - j);
+      ws.control.noalias() += policy.gains[i].middleCols(j * n, n) * ws.deviation;
+    }
+    traj.controls.col(i) = ws.control;
+    plant.dynamics->Next(traj.window(i), ws.control, traj.state(i + 1), ws.scratch.get());
+    if (step_std > 0)
+      for (int r = 0; r < n; ++r) traj.state(i + 1)[r] += step_std * noise.Next();
+    out.steps_completed = i + 1;
+    if (!ws.control.allFinite() || !traj.state(i + 1).allFinite() ||
+        traj.state(i + 1).lpNorm<Eigen::Infinity>() > options.divergence_bound) {
+      out.diverged = true;
+      break;
+    }
+  }
+  for (int i = 0; i <= out.steps_completed; ++i) out.states.col(i) = traj.state(i);
+  out.controls.leftCols(out.steps_completed) = traj.controls.leftCols(out.steps_completed);
+  out.cost = out.diverged ? 0.0 : TrajectoryCost(plant, traj);
+  if (!std::isfinite(out.cost)) out.diverged = true, out.cost = 0.0;
+}
+
+}  // namespace
+
+std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoopPolicy& policy,
+                                          const SimulationOptions& options) {
+  if (const std::string why = plant.Validate(); !why.empty()) throw std::invalid_argument(why);
+  if (policy.state_dim() != plant.state_dim() || policy.control_dim() != plant.control_dim())
+    throw std::invalid_argument("policy and plant dimensions differ");
+  if (policy.horizon() < plant.horizon) throw std::invalid_argument("policy horizon is shorter than the plant's");
+  if (options.samples < 1) throw std::invalid_argument("samples must be >= 1");
+
+  std::vector<SampleOutcome> outcomes(options.samples);
+  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = std::clamp(options.threads > 0 ? options.threads : hardware, 1, options.samples);
+  std::atomic<int> next{0};
+  auto worker = [&] {
+    Trajectory traj(plant);
+    RolloutWorkspace ws(plant);
+    for (int s = next++; s < options.samples; s = next++) RunSample(plant, policy, options, s, traj, ws, outcomes[s]);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& thread : pool) thread.join();
+  return outcomes;
+}
+
+StateStatistics ComputeStatistics(const std::vector<SampleOutcome>& samples) {
+  StateStatistics stats;
+  if (samples.empty()) return stats;
+  const Eigen::Index n = samples[0].states.rows(), steps = samples[0].states.cols();
+  stats.mean.setZero(n, steps);
+  stats.std_dev.setZero(n, steps);
+  stats.std_error.setZero(n, steps);
+  for (const auto& s : samples)
+    if (!s.diverged) stats.mean += s.states, ++stats.count;
+  if (stats.count == 0) return stats;
+  stats.mean /= stats.count;
+  for (const auto& s : samples)
+    if (!s.diverged) stats.std_dev += (s.states - stats.mean).cwiseAbs2();
+  // Sample standard deviation (n - 1); with one sample there is no spread to estimate.
+  stats.std_dev = stats.count > 1 ? (stats.std_dev / (stats.count - 1)).cwiseSqrt().eval()
+                                  : Matrix::Zero(n, steps);
+  stats.std_error = stats.std_dev / std::sqrt(static_cast<double>(stats.count));
+  return stats;
+}
+
+double Percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double position = p / 100.0 * static_cast<double>(values.size() - 1);
+  const size_t below = static_cast<size_t>(std::floor(position));
+  const size_t above = std::min(below + 1, values.size() - 1);
+  return values[below] + (position - below) * (values[above] - values[below]);
+}
+
+}  // namespace ddpd

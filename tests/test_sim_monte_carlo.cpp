@@ -1,0 +1,180 @@
+// ddpd simulate's core: a noiseless run of a policy on its own model reproduces the solve,
+// seeded runs are reproducible whatever the thread count, and the noise has the paper's
+// Wiener-process statistics.
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "ddpd/models/cstr.hpp"
+#include "ddpd/models/euler_discretization.hpp"
+#include "ddpd/models/linear_delayed.hpp"
+#include "ddpd/models/quadratic_window_cost.hpp"
+#include "ddpd/sim/monte_carlo.hpp"
+#include "ddpd/sim/normal_stream.hpp"
+#include "ddpd/solver/solver.hpp"
+
+using namespace ddpd;
+
+namespace {
+
+Problem Cstr(int k) {
+  Problem p;
+  p.dynamics = std::make_shared<EulerDiscretization>(std::make_shared<TwoStageCstr>(), 0.05, k);
+  p.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(4, 4), 0.1 * Matrix::Identity(2, 2),
+                                                       Vector::Zero(4), CostWindow::kHistory, k);
+  p.terminal_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(4, 4), Matrix(0, 0),
+                                                          Vector::Zero(4), CostWindow::kHistory, k);
+  p.horizon = 100;
+  p.time_step = 0.05;
+  Vector x0(4);
+  x0 << 0.15, -0.03, 0.1, 0.0;
+  p.initial_history = x0.replicate(1, k + 1);
+  return p;
+}
+
+ClosedLoopPolicy PolicyOf(const Solver& solver) {
+  ClosedLoopPolicy policy;
+  const int k = solver.trajectory().num_delays();
+  policy.nominal_states = solver.trajectory().states.rightCols(solver.trajectory().states.cols() - k);
+  policy.nominal_controls = solver.trajectory().controls;
+  policy.gains = solver.policy().gains;
+  return policy;
+}
+
+}  // namespace
+
+TEST_CASE("zero noise on the solving model reproduces the solver's trajectory and cost") {
+  const Problem problem = Cstr(10);
+  Solver solver(problem, SolverOptions());
+  const SolveSummary summary = solver.Solve(Matrix::Zero(2, 100));
+  REQUIRE(summary.status == SolverStatus::kConverged);
+  SimulationOptions options;
+  options.samples = 3;
+  const auto samples = SimulatePolicy(problem, PolicyOf(solver), options);
+  for (const auto& s : samples) {
+    REQUIRE(!s.diverged);
+    // With x = xbar every feedback term is exactly zero, so the plant sees ubar and repeats
+    // the solver's own arithmetic; 1e-12 is the bound, the measured error is 0.
+    CHECK(std::abs(s.cost - summary.final_cost) <= 1e-12 * summary.final_cost);
+    CHECK((s.states - PolicyOf(solver).nominal_states).cwiseAbs().maxCoeff() <= 1e-12);
+    CHECK((s.controls - solver.trajectory().controls).cwiseAbs().maxCoeff() <= 1e-12);
+  }
+}
+
+TEST_CASE("seeded samples are identical across runs and thread counts") {
+  const Problem problem = Cstr(10);
+  Solver solver(problem, SolverOptions());
+  solver.Solve(Matrix::Zero(2, 100));
+  SimulationOptions options;
+  options.samples = 24;
+  options.seed = 42;
+  options.noise_sigma = 0.01;
+  options.threads = 1;
+  const auto one = SimulatePolicy(problem, PolicyOf(solver), options);
+  options.threads = 3;
+  const auto three = SimulatePolicy(problem, PolicyOf(solver), options);
+  options.seed = 43;
+  const auto other_seed = SimulatePolicy(problem, PolicyOf(solver), options);
+  for (int s = 0; s < options.samples; ++s) {
+    CHECK(one[s].states == three[s].states);  // bit for bit
+    CHECK(one[s].cost == three[s].cost);
+  }
+  CHECK(one[0].states != other_seed[0].states);
+  CHECK(one[0].states != one[1].states);  // every sample has its own stream
+}
+
+TEST_CASE("noise on a pure integrator has standard deviation sigma sqrt(i dt)") {
+  // x_{i+1} = x_i + 0 u + xi_i: x_i is a sum of i independent N(0, sigma^2 dt) draws.
+  Problem p;
+  p.dynamics = std::make_shared<LinearDelayedDynamics>(std::vector<Matrix>{Matrix::Identity(2, 2)},
+                                                       Matrix::Zero(2, 1), Vector());
+  p.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(2, 2), Matrix::Identity(1, 1),
+                                                       Vector::Zero(2), CostWindow::kCurrent, 0);
+  p.terminal_cost = std::make_shared<QuadraticWindowCost>(Matrix::Zero(2, 2), Matrix(0, 0),
+                                                          Vector::Zero(2), CostWindow::kCurrent, 0);
+  p.horizon = 50;
+  p.time_step = 0.02;
+  p.initial_history = Matrix::Zero(2, 1);
+  ClosedLoopPolicy open_loop;
+  open_loop.nominal_states = Matrix::Zero(2, 51);
+  open_loop.nominal_controls = Matrix::Zero(1, 50);
+  open_loop.gains.assign(50, Matrix::Zero(1, 2));
+  SimulationOptions options;
+  options.samples = 4000;
+  options.seed = 3;
+  options.noise_sigma = 0.5;
+  const auto samples = SimulatePolicy(p, open_loop, options);
+  const StateStatistics stats = ComputeStatistics(samples);
+  REQUIRE(stats.count == 4000);
+  for (int i : {1, 10, 25, 50}) {
+    const double expected = 0.5 * std::sqrt(i * 0.02);
+    for (int r = 0; r < 2; ++r) {
+      // The sample std of 4000 normals has relative standard error 1/sqrt(2 * 3999) = 1.1%;
+      // 5% is 4.5 standard errors. The mean has standard error expected / sqrt(4000).
+      CHECK(std::abs(stats.std_dev(r, i) / expected - 1.0) < 0.05);
+      CHECK(std::abs(stats.mean(r, i)) < 4.5 * expected / std::sqrt(4000.0));
+      CHECK(std::abs(stats.std_error(r, i) - stats.std_dev(r, i) / std::sqrt(4000.0)) < 1e-15);
+    }
+  }
+  CHECK(stats.std_dev(0, 0) == 0.0);  // x_0 is given, not noisy
+}
+
+TEST_CASE("the normal stream has unit variance and is reproducible") {
+  NormalStream a(5, 0), b(5, 0);
+  double sum = 0, sum_sq = 0;
+  const int count = 200000;
+  for (int t = 0; t < count; ++t) {
+    const double x = a.Next();
+    REQUIRE(x == b.Next());
+    sum += x;
+    sum_sq += x * x;
+  }
+  // Standard errors: mean 1/sqrt(count) = 0.0022, variance sqrt(2/count) = 0.0032; 5 sigma.
+  CHECK(std::abs(sum / count) < 0.011);
+  CHECK(std::abs(sum_sq / count - 1.0) < 0.016);
+}
+
+TEST_CASE("a diverging plant is stopped and flagged, never propagated") {
+  // Open-loop zero controls on the unstable CSTR with large noise blow up quickly.
+  const Problem problem = Cstr(2);
+  ClosedLoopPolicy open_loop;
+  open_loop.nominal_states = Matrix::Zero(4, 101);
+  open_loop.nominal_controls = Matrix::Zero(2, 100);
+  open_loop.gains.assign(100, Matrix::Zero(2, 12));
+  SimulationOptions options;
+  options.samples = 8;
+  options.noise_sigma = 5.0;
+  options.divergence_bound = 10.0;
+  const auto samples = SimulatePolicy(problem, open_loop, options);
+  int diverged = 0;
+  for (const auto& s : samples) {
+    if (!s.diverged) continue;
+    ++diverged;
+    CHECK(s.steps_completed < 100);
+    CHECK(s.states.col(s.steps_completed).lpNorm<Eigen::Infinity>() > 10.0);
+    CHECK(s.cost == 0.0);
+  }
+  CHECK(diverged > 0);
+}
+
+TEST_CASE("feedback selection keeps only the chosen blocks and states") {
+  ClosedLoopPolicy policy;
+  policy.nominal_states = Matrix::Zero(3, 3);
+  policy.nominal_controls = Matrix::Zero(2, 2);
+  policy.gains.assign(2, Matrix::Ones(2, 9));  // k_p = 2, n = 3
+  FeedbackSelection current_visible;
+  current_visible.mode = FeedbackSelection::Mode::kSelected;
+  current_visible.all_blocks = current_visible.all_states = false;
+  current_visible.blocks = {0};
+  current_visible.states = {0, 1};
+  ClosedLoopPolicy selected = policy;
+  ApplyFeedbackSelection(current_visible, selected);
+  CHECK(selected.gains[1].sum() == 4.0);  // 2 rows x 2 states of block 0
+  CHECK(selected.gains[1](0, 0) == 1.0);
+  CHECK(selected.gains[1](0, 2) == 0.0);  // state 3 dropped
+  CHECK(selected.gains[1](0, 3) == 0.0);  // block 1 dropped
+  ClosedLoopPolicy none = policy;
+  ApplyFeedbackSelection(FeedbackSelection{FeedbackSelection::Mode::kNone, true, true, {}, {}}, none);
+  CHECK(none.gains[0].isZero());
+}
