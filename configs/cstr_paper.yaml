@@ -21,3 +21,11 @@ solver:
 initial_controls: zeros
 output:
   directory: out/cstr_paper
+# Used by `ddpd simulate configs/cstr_paper.yaml --policy RESULT.json` (ignored by solve):
+# the paper's noise experiment, Wiener process noise N(0, sigma sqrt(dt)) on every state.
+simulation:
+  samples: 100
+  seed: 1
+  noise: 0.01          # sigma
+  feedback: all        # none | all | {blocks: [0], states: [1, 2]}
+  divergence_bound: 1.0e6

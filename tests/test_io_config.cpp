@@ -135,7 +135,7 @@ TEST_CASE("bad configs are rejected with the key, the line, expected and found")
       {"alpha out of range", v + "solver: {line_search: {type: fixed, alpha: 0}}\n", {}, "solver.line_search.alpha", "in (0, 1]", 11},
       {"fixed without alpha", v + "solver: {line_search: {type: fixed}}\n", {}, "solver.line_search.alpha", "missing required key", 11},
       {"regularization factor", v + "solver:\n  regularization: {factor: 1}\n", {}, "solver.regularization.factor", "a number > 1", 12},
-      {"max_iterations", v + "solver: {max_iterations: 0}\n", {}, "solver.max_iterations", "expected an integer in 1..", 11},
+      {"max_iterations", v + "solver: {max_iterations: -1}\n", {}, "solver.max_iterations", "expected an integer in 0..", 11},
       {"initial controls size", v + "initial_controls: [1, 2, 3]\n", {}, "initial_controls", "expected a list of 2 numbers", 11},
       {"initial controls word", v + "initial_controls: zero\n", {}, "initial_controls", "expected 'zeros'", 11},
       {"output format", v + "output: {format: xml}\n", {}, "output.format", "expected one of json, csv, both", 11},

@@ -34,7 +34,8 @@ std::string CheckOutputDirectory(const std::string& directory) {
   if (!fs::is_directory(dir, error)) return directory + " exists and is not a directory";
   for (const auto& entry : fs::directory_iterator(dir, error)) {
     const std::string name = entry.path().filename().string();
-    if (!OwnFiles().count(name))
+    const bool plot = entry.path().extension() == ".png";  // from scripts/plot.py
+    if (!OwnFiles().count(name) && !plot)
       return directory + " holds '" + name +
              "', which ddpd did not write; results replace the whole directory, so choose "
              "another one (-o DIR) or remove it";

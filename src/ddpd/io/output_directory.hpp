@@ -2,8 +2,8 @@
 // Output safety for every subcommand: files are written into a hidden staging directory next
 // to the target and renamed into place at the end, so a failed or interrupted run leaves the
 // previous result (or nothing) and never a partial one. An existing target directory is
-// replaced as a whole, but only if it holds nothing but files ddpd writes; otherwise the run
-// is refused before any work is done.
+// replaced as a whole, but only if it holds nothing but files ddpd writes (and PNG figures,
+// which scripts/plot.py puts there); otherwise the run is refused before any work is done.
 
 #include <string>
 #include <utility>

@@ -218,9 +218,9 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
   if (auto backend = solver.Choice("backend", {"structured", "dense"}, false))
     options.backend = *backend == "structured" ? Backend::kStructured : Backend::kDense;
   if (auto iterations = solver.Integer("max_iterations", false)) {
-    if (*iterations < 1 || *iterations > 1'000'000)
+    if (*iterations < 0 || *iterations > 1'000'000)
       solver.log().Add(solver.Get("max_iterations"), solver.PathOf("max_iterations"),
-                       "expected an integer in 1..1000000, found " + std::to_string(*iterations));
+                       "expected an integer in 0..1000000, found " + std::to_string(*iterations));
     else
       options.max_iterations = static_cast<int>(*iterations);
   }

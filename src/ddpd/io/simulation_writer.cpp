@@ -39,13 +39,14 @@ std::string SamplesCsv(const SimulationOutput& o) {
 std::string StatsCsv(const SimulationOutput& o, const StateStatistics& stats) {
   const int n = o.plant.state_dim();
   std::string out = "i,t,count";
-  for (const char* what : {"mean", "std", "se"})
+  for (const char* what : {"nominal", "mean", "std", "se"})
     for (int r = 1; r <= n; ++r) out += std::string(",") + what + "_x" + std::to_string(r);
   out += "\n";
   for (int i = 0; i <= o.plant.horizon; ++i) {
     out += std::to_string(i) + ",";
     AppendNumber(out, i * o.plant.time_step);
     out += "," + std::to_string(stats.count);
+    for (int r = 0; r < n; ++r) out += ",", AppendNumber(out, o.policy.nominal_states(r, i));
     for (const Matrix* m : {&stats.mean, &stats.std_dev, &stats.std_error})
       for (int r = 0; r < n; ++r) {
         out += ",";

@@ -1,7 +1,8 @@
 #pragma once
 // Writes a simulate run: samples.csv (long: sample,i,t,x1..xn,u1..um), stats.csv (per step:
-// mean, standard deviation and standard error of every state over the samples that did not
-// diverge) and summary.json (costs, divergence count, final-state error), atomically.
+// the policy's nominal state, and mean, standard deviation and standard error of every state
+// over the samples that did not diverge) and summary.json (costs, divergence count,
+// final-state error), atomically.
 
 #include <nlohmann/json.hpp>
 

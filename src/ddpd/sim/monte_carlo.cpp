@@ -77,10 +77,17 @@ StateStatistics ComputeStatistics(const std::vector<SampleOutcome>& samples) {
   stats.mean.setZero(n, steps);
   stats.std_dev.setZero(n, steps);
   stats.std_error.setZero(n, steps);
+  // Sum deviations from a reference sample: identical samples (the given x_0) then have
+  // exactly their value as mean and exactly zero spread, and large offsets lose no digits.
+  const SampleOutcome* reference = nullptr;
   for (const auto& s : samples)
-    if (!s.diverged) stats.mean += s.states, ++stats.count;
+    if (!s.diverged) {
+      if (!reference) reference = &s;
+      stats.mean += s.states - reference->states;
+      ++stats.count;
+    }
   if (stats.count == 0) return stats;
-  stats.mean /= stats.count;
+  stats.mean = reference->states + stats.mean / stats.count;
   for (const auto& s : samples)
     if (!s.diverged) stats.std_dev += (s.states - stats.mean).cwiseAbs2();
   // Sample standard deviation (n - 1); with one sample there is no spread to estimate.

@@ -16,7 +16,7 @@ std::vector<SolverOptions::Issue> SolverOptions::Issues() const {
   auto rule = [&](bool ok, const char* field, double value, const char* expected) {
     if (!ok) issues.push_back({field, expected, value});
   };
-  rule(max_iterations >= 1, "max_iterations", max_iterations, "an integer >= 1");
+  rule(max_iterations >= 0, "max_iterations", max_iterations, "an integer >= 0");
   rule(cost_tolerance >= 0, "cost_tolerance", cost_tolerance, "a number >= 0");
   rule(step_tolerance >= 0, "step_tolerance", step_tolerance, "a number >= 0");
   const auto& reg = regularization;

@@ -32,7 +32,7 @@ struct LineSearchOptions {
 struct SolverOptions {
   Method method = Method::kDdp;
   Backend backend = Backend::kStructured;
-  int max_iterations = 100;
+  int max_iterations = 100;  // 0: only roll out the initial controls (and compute their policy)
   // Converged when an accepted step, or the prediction for the full step, changes J by at
   // most cost_tolerance * |J|.
   double cost_tolerance = 1e-12;

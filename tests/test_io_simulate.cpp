@@ -1,0 +1,109 @@
+// ddpd simulate end to end: reproducibility of the written files, the keys of summary.json,
+// and bad policies or plants rejected with exit code 2 and nothing written.
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kConfigs = std::string(DDPD_SOURCE_DIR) + "/configs/";
+
+int Run(const std::string& args) {
+  const int status = std::system((std::string(DDPD_BINARY) + " " + args + " >/dev/null 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string Read(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// One solved paper policy shared by the cases (solving takes ~20 ms).
+struct Fixture {
+  fs::path dir = fs::temp_directory_path() / ("ddpd_sim_test_" + std::to_string(::getpid()));
+  std::string policy = (dir / "paper/result.json").string();
+  Fixture() {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    REQUIRE(Run("solve " + kConfigs + "cstr_paper.yaml -q -o " + (dir / "paper").string()) == 0);
+  }
+  ~Fixture() { fs::remove_all(dir); }
+  std::string Out(const std::string& name) const { return (dir / name).string(); }
+};
+
+}  // namespace
+
+TEST_CASE_METHOD(Fixture, "simulate writes the same bytes for the same seed, whatever the threads") {
+  const std::string base = "simulate " + kConfigs + "cstr_paper.yaml -q --policy " + policy +
+                           " --set simulation.samples=20";
+  REQUIRE(Run(base + " --set simulation.threads=1 -o " + Out("a")) == 0);
+  REQUIRE(Run(base + " --set simulation.threads=2 -o " + Out("b")) == 0);
+  for (const char* file : {"samples.csv", "stats.csv"}) CHECK(Read(Out("a") + "/" + file) == Read(Out("b") + "/" + file));
+  auto a = nlohmann::json::parse(Read(Out("a") + "/summary.json"));
+  auto b = nlohmann::json::parse(Read(Out("b") + "/summary.json"));
+  CHECK(a["cost"] == b["cost"]);
+  for (const char* key : {"samples", "diverged", "cost", "final_state_error", "feedback", "noise"})
+    CHECK(a.contains(key));
+  for (const char* key : {"mean", "std", "median", "p05", "p95", "per_sample"}) CHECK(a["cost"].contains(key));
+  for (const char* key : {"mean", "std", "max"}) CHECK(a["final_state_error"].contains(key));
+  CHECK(a["samples"] == 20);
+  CHECK(a["cost"]["per_sample"].size() == 20);
+  CHECK(a["noise"] == 0.01);
+}
+
+TEST_CASE_METHOD(Fixture, "feedback gains hold the noisy reactor that open loop loses") {
+  const std::string base = "simulate " + kConfigs + "cstr_paper.yaml -q --policy " + policy;
+  REQUIRE(Run(base + " --set simulation.feedback=all -o " + Out("fb")) == 0);
+  REQUIRE(Run(base + " --set simulation.feedback=none -o " + Out("ol")) == 0);
+  auto fb = nlohmann::json::parse(Read(Out("fb") + "/summary.json"));
+  auto ol = nlohmann::json::parse(Read(Out("ol") + "/summary.json"));
+  // Measured with seed 1: final-state error 0.023 (gains) vs 0.74 (open loop), mean cost
+  // 2.58 vs 146. A factor 5 on each is far inside both spreads and fails if the gains do nothing.
+  CHECK(fb["final_state_error"]["mean"].get<double>() * 5 < ol["final_state_error"]["mean"].get<double>());
+  CHECK(fb["cost"]["mean"].get<double>() * 5 < ol["cost"]["mean"].get<double>());
+}
+
+TEST_CASE_METHOD(Fixture, "simulate rejects policies that do not fit the plant") {
+  const std::string never = Out("never");
+  // Horizon longer than the policy's.
+  CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml --policy " + policy + " --set horizon=200 -o " + never) == 2);
+  // Wrong state dimension: a linear 2-state plant.
+  CHECK(Run("simulate " + kConfigs + "linear_delayed.yaml --policy " + policy + " -o " + never) == 2);
+  // Missing and malformed policy files.
+  CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml --policy " + Out("none.json") + " -o " + never) == 2);
+  std::ofstream(Out("broken.json")) << "{\"problem\": {\"state_dim\": 4}}";
+  CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml --policy " + Out("broken.json") + " -o " + never) == 2);
+  std::ofstream(Out("notjson.json")) << "not json";
+  CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml --policy " + Out("notjson.json") + " -o " + never) == 2);
+  // A bad simulation section.
+  CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml --policy " + policy + " --set simulation.noise=-1 -o " + never) == 2);
+  CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml --policy " + policy +
+            " --set simulation.feedback={states: [5]} -o " + never) == 2);
+  CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml -o " + never) == 2);  // no --policy
+  CHECK(!fs::exists(never));
+}
+
+TEST_CASE_METHOD(Fixture, "a policy solved without delay runs on the delayed plant") {
+  REQUIRE(Run("solve " + kConfigs + "cstr_nodelay.yaml -q -o " + Out("classic")) == 0);
+  REQUIRE(Run("simulate " + kConfigs + "cstr_paper.yaml -q --policy " + Out("classic") +
+              "/result.json --set simulation.samples=1 --set simulation.noise=0 --set simulation.feedback=none -o " +
+              Out("classic_on_delayed")) == 0);
+  auto summary = nlohmann::json::parse(Read(Out("classic_on_delayed") + "/summary.json"));
+  auto delayed = nlohmann::json::parse(Read(dir / "paper/result.json"));
+  CHECK(summary["policy"]["delay_steps"] == 0);
+  CHECK(summary["plant"]["delay_steps"] == 10);
+  // The cost is the delayed problem's own cost, so it compares directly with Delayed DDP's
+  // optimum, which it cannot beat (measured 3.88 vs 2.443).
+  CHECK(summary["cost"]["mean"].get<double>() > delayed["summary"]["final_cost"].get<double>());
+}
