@@ -2,23 +2,26 @@
 # Solves one config over a list of delays (via --set model.delay=...), in parallel, and
 # collects one summary CSV: delay,k,final_cost,iterations,status,solve_time_s.
 #
-# Usage: scripts/sweep_delay.sh CONFIG "DELAY DELAY ..." [-j JOBS] [-o OUTPUT_DIR] [-- EXTRA --set ARGS]
+# Usage: scripts/sweep_delay.sh CONFIG "DELAY DELAY ..." [-j JOBS] [--warm] [-o OUTPUT_DIR] [-- EXTRA ARGS]
 #   e.g. scripts/sweep_delay.sh configs/cstr_paper.yaml "0 0.1 0.2 0.3 0.4 0.5" -j 2
 # Writes OUTPUT_DIR/tau_<delay>/ per job and OUTPUT_DIR/sweep.csv (default out/sweep_<config>).
-# Uses GNU parallel when installed, else xargs -P. DDPD=path/to/ddpd overrides build/ddpd.
+# Uses GNU parallel when installed, else xargs -P. --warm runs the delays one after another
+# in the given order, each warm-started from the previous solution (the problem is not convex:
+# neighbours often lead to a better local minimum). DDPD=path/to/ddpd overrides build/ddpd.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Debian's python3-matplotlib is installed for /usr/bin/python3 (not for a pyenv/venv python).
 python=${PYTHON:-/usr/bin/python3}
 [[ -x $python ]] || python=python3
-usage() { sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 (($# >= 2)) || usage
 config=$1 delays=$2
 shift 2
-jobs=$(nproc) out=""
+jobs=$(nproc) out="" warm=0
 while (($#)); do
   case $1 in
     -j) jobs=$2; shift 2 ;;
+    --warm) warm=1; shift ;;
     -o) out=$2; shift 2 ;;
     --) shift; break ;;
     *) usage ;;
@@ -40,7 +43,19 @@ run_one() {
     echo "sweep_delay.sh: delay $1 failed (exit $?)" >&2
 }
 export -f run_one
-if command -v parallel >/dev/null 2>&1 && parallel --version 2>/dev/null | grep -q GNU; then
+if ((warm)); then
+  previous=""
+  for d in $delays; do
+    start=()
+    [[ -n $previous ]] && start=(--set "initial_controls.file=$previous/trajectory.csv")
+    # shellcheck disable=SC2086
+    if "$ddpd" solve "$config" -q --set "model.delay=$d" "${start[@]}" -o "$out/tau_$d" $SWEEP_EXTRA; then
+      previous=$out/tau_$d
+    else
+      echo "sweep_delay.sh: delay $d failed (exit $?)" >&2
+    fi
+  done
+elif command -v parallel >/dev/null 2>&1 && parallel --version 2>/dev/null | grep -q GNU; then
   printf '%s\n' $delays | parallel -j "$jobs" run_one {}
 else
   printf '%s\n' $delays | xargs -P "$jobs" -I{} bash -c 'run_one "$@"' _ {}
