@@ -1,0 +1,327 @@
+// The structured delayed backward pass against the dense augmented-state reference: classic DDP
+// on w = (x_i, ..., x_{i-k}) with the shift dynamics is the same recursion (algorithm.md), so
+// both backends must produce the same policies, predictions and iterates up to rounding.
+// The last tests check the Solver's contract about which policy it returns.
+//
+// Tolerances: the CSTR is open-loop unstable (Arrhenius feedback), so rounding differences
+// between the two summation orders grow along the horizon and over iterations (measured: gains
+// <= 2e-13; costs <= 2e-11 in the first five iterations of the cases below, 1e-10 in a variant
+// not run here (k = 2, control regularisation), 1e-6 after 30 iterations). 1e-9 over five
+// iterations sits above that and far below any real discrepancy (a missing term moves the first
+// iterate at the 1e-3 level or more).
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+
+#include <catch2/catch.hpp>
+
+#include "ddpd/solver/solver.hpp"
+#include "test_helpers.hpp"
+
+namespace ddpd {
+namespace test {
+namespace {
+
+constexpr double kBackendTolerance = 1e-9;  // see the header comment
+
+struct Run {
+  std::vector<IterationRecord> records;
+  SolveSummary summary;
+};
+
+Run SolveWith(const Problem& problem, SolverOptions options, Backend backend) {
+  options.backend = backend;
+  Solver solver(problem, options);
+  Run run;
+  run.summary = solver.Solve(Matrix::Zero(problem.control_dim(), problem.horizon),
+                             [&](const IterationRecord& r) { run.records.push_back(r); });
+  return run;
+}
+
+// Costs of the first `count` iterations (after the initial rollout) agree between backends, and
+// so do the decisions taken (step length, backward-pass restarts, mu).
+void CheckSameIterates(const Problem& problem, const SolverOptions& options, int count) {
+  const Run structured = SolveWith(problem, options, Backend::kStructured);
+  const Run dense = SolveWith(problem, options, Backend::kDense);
+  INFO("structured: " << structured.summary.Message() << ", J = " << structured.summary.final_cost);
+  INFO("dense:      " << dense.summary.Message() << ", J = " << dense.summary.final_cost);
+  // Either both reach iteration `count`, or both stop at the same iteration before it.
+  const size_t compare = std::min<size_t>(count + 1, structured.records.size());
+  CHECK(dense.records.size() >= compare);
+  if (compare < static_cast<size_t>(count + 1))
+    CHECK(dense.records.size() == structured.records.size());
+  REQUIRE(compare >= 2);  // at least one iteration to compare
+  for (size_t it = 0; it < std::min(compare, dense.records.size()); ++it) {
+    const IterationRecord& s = structured.records[it];
+    const IterationRecord& d = dense.records[it];
+    INFO("iteration " << it << ": J structured " << s.cost << ", dense " << d.cost);
+    CHECK(RelativeDifference(s.cost, d.cost) < kBackendTolerance);
+    CHECK(RelativeDifference(s.expected_reduction, d.expected_reduction) < kBackendTolerance);
+    CHECK(s.accepted == d.accepted);
+    CHECK(s.alpha == d.alpha);  // the same list entry: exact
+    CHECK(s.mu == d.mu);        // the same schedule: exact
+    CHECK(s.backward_passes == d.backward_passes);
+    CHECK(s.line_search_trials == d.line_search_trials);
+  }
+}
+
+struct PolicyPair {
+  Policy structured, dense;
+  ExpectedReduction structured_expected, dense_expected;
+  bool structured_ok = false, dense_ok = false;
+};
+
+PolicyPair RunBothPasses(const Problem& problem, const Trajectory& nominal,
+                         const BackwardPassSettings& settings) {
+  const std::vector<Matrix> jacobians = JacobiansAlong(problem, nominal);
+  PolicyPair p;
+  p.structured = p.dense = Policy(problem);
+  p.structured_ok = MakeStructuredBackwardPass(problem)->Run(nominal, jacobians, settings,
+                                                            p.structured, p.structured_expected);
+  p.dense_ok =
+      MakeDenseBackwardPass(problem)->Run(nominal, jacobians, settings, p.dense, p.dense_expected);
+  return p;
+}
+
+// Feed-forward and gains of every step. Gain blocks j > i multiply states before time 0, whose
+// deviations are zero; they are compared too (both backends compute them from the same
+// recursion, and a slot mix-up in the structured pass would show there first).
+void CheckSamePolicy(const Problem& problem, const Policy& a, const Policy& b) {
+  CHECK(RelativeDifference(a.feedforward, b.feedforward) < kBackendTolerance);
+  double worst = 0;
+  int worst_step = -1;
+  for (int i = 0; i < problem.horizon; ++i) {
+    const double e = RelativeDifference(a.gains[i], b.gains[i]);
+    if (!(e <= worst)) {
+      worst = e;
+      worst_step = i;
+    }
+  }
+  INFO("largest gain difference " << worst << " at step " << worst_step);
+  CHECK(worst < kBackendTolerance);
+}
+
+TEST_CASE("paper CSTR: structured and dense backends give the same iterates", "[backends][cstr]") {
+  const Method method = GENERATE(Method::kDdp, Method::kIlqr);
+  INFO("method " << ToString(method));
+  SolverOptions options;  // defaults: state regularisation, backtracking
+  options.method = method;
+  CheckSameIterates(MakeCstrProblem(10), options, 5);
+}
+
+TEST_CASE("CSTR: backends agree with control regularisation", "[backends][cstr]") {
+  const Method method = GENERATE(Method::kDdp, Method::kIlqr);
+  INFO("method " << ToString(method));
+  SolverOptions options;
+  options.method = method;
+  options.regularization.type = RegularizationType::kControl;
+  CheckSameIterates(MakeCstrProblem(10), options, 5);
+}
+
+TEST_CASE("CSTR: backends agree at small windows (k = 2, k = 0)", "[backends][cstr]") {
+  // k = 2: the shift wraps the slot ring every 3 steps; k = 0: one block, no shift at all.
+  const int k = GENERATE(2, 0);
+  const CostWindow window = GENERATE(CostWindow::kHistory, CostWindow::kCurrent);
+  const Method method = GENERATE(Method::kDdp, Method::kIlqr);
+  INFO("k = " << k << ", " << (window == CostWindow::kHistory ? "history" : "current")
+              << " window, method " << ToString(method));
+  SolverOptions options;
+  options.method = method;
+  CheckSameIterates(MakeCstrProblem(k, 100, 0.05, window), options, 5);
+}
+
+TEST_CASE("CSTR: the first backward pass is the same in both backends", "[backends][cstr]") {
+  const int k = GENERATE(10, 2, 0);
+  const Method method = GENERATE(Method::kDdp, Method::kIlqr);
+  const RegularizationType type = GENERATE(RegularizationType::kState, RegularizationType::kControl);
+  INFO("k = " << k << ", method " << ToString(method) << ", regularisation " << ToString(type));
+  const Problem problem = MakeCstrProblem(k);
+  const double mu0 = SolverOptions().regularization.initial;
+  // The solver's first backward pass: nominal = open-loop rollout of u = 0, mu = mu_0 = 1; if
+  // Q~_uu is not positive definite there, the solver restarts with a larger mu. Both backends
+  // must reach the same verdict at mu_0, and agree at the mu the solver accepted.
+  const Trajectory nominal = RolloutControls(problem, Matrix::Zero(2, problem.horizon));
+  const PolicyPair at_mu0 = RunBothPasses(problem, nominal, {method, type, mu0});
+  CHECK(at_mu0.structured_ok == at_mu0.dense_ok);
+
+  SolverOptions options;
+  options.method = method;
+  options.regularization.type = type;
+  options.max_iterations = 1;
+  Solver solver(problem, options);
+  const SolveSummary summary = solver.Solve(Matrix::Zero(2, problem.horizon));
+  REQUIRE(summary.history.size() == 2);
+  REQUIRE(summary.history[1].backward_passes >= 1);
+  const double mu = summary.history[1].mu;  // of the first successful backward pass
+  INFO("first successful mu " << mu << " after " << summary.history[1].backward_passes
+                              << " backward passes");
+  CHECK(at_mu0.structured_ok == (summary.history[1].backward_passes == 1));
+
+  const PolicyPair p = RunBothPasses(problem, nominal, {method, type, mu});
+  REQUIRE(p.structured_ok);
+  REQUIRE(p.dense_ok);
+  CheckSamePolicy(problem, p.structured, p.dense);
+  CHECK(RelativeDifference(p.structured_expected.linear, p.dense_expected.linear) <
+        kBackendTolerance);
+  CHECK(RelativeDifference(p.structured_expected.quadratic, p.dense_expected.quadratic) <
+        kBackendTolerance);
+}
+
+TEST_CASE("Solver::policy() after the last iteration belongs to the returned trajectory",
+          "[backends][cstr]") {
+  // With max_iterations = 1 the policy the solver exposes is NOT the one of its first backward
+  // pass: after the accepted step it is recomputed at the new trajectory, with mu decreased
+  // once. Check exactly that, then that both backends agree on it.
+  const Method method = GENERATE(Method::kDdp, Method::kIlqr);
+  INFO("method " << ToString(method));
+  const Problem problem = MakeCstrProblem(10);
+  SolverOptions options;
+  options.method = method;
+  options.max_iterations = 1;
+
+  Policy from_backend[2];
+  for (Backend backend : {Backend::kStructured, Backend::kDense}) {
+    options.backend = backend;
+    Solver solver(problem, options);
+    const SolveSummary summary = solver.Solve(Matrix::Zero(2, problem.horizon));
+    REQUIRE(summary.history.size() == 2);
+    // An accepted first step: Tassa's schedule then leaves mu = (accepted mu) / factor, however
+    // many restarts preceded (p restarts grow the factor to f^p; one success sets it to 1/f).
+    REQUIRE(summary.history[1].accepted);
+    REQUIRE(solver.policy_matches_trajectory());
+    const double mu_after = summary.history[1].mu / options.regularization.factor;
+    REQUIRE(mu_after >= options.regularization.min);  // else the schedule would set mu = 0
+
+    const Trajectory& returned = solver.trajectory();
+    // The returned trajectory is the accepted closed-loop rollout: consistent states and cost.
+    const Trajectory replay = RolloutControls(problem, returned.controls);
+    CHECK(replay.states == returned.states);  // the same rollout arithmetic: bit-identical
+    CHECK(replay.cost == returned.cost);
+
+    auto pass = backend == Backend::kStructured ? MakeStructuredBackwardPass(problem)
+                                                : MakeDenseBackwardPass(problem);
+    Policy recomputed(problem);
+    ExpectedReduction expected;
+    REQUIRE(pass->Run(returned, JacobiansAlong(problem, returned),
+                      {method, RegularizationType::kState, mu_after}, recomputed, expected));
+    // The same pass on the same inputs; only mu may differ in its last bit (the solver
+    // multiplies by 1/factor, we divide), which moves the policy by ~1e-16 relative.
+    CHECK(RelativeDifference(recomputed.feedforward, solver.policy().feedforward) < 1e-12);
+    double worst = 0;
+    for (int i = 0; i < problem.horizon; ++i)
+      worst = std::max(worst, RelativeDifference(recomputed.gains[i], solver.policy().gains[i]));
+    CHECK(worst < 1e-12);  // same reason
+    from_backend[backend == Backend::kStructured ? 0 : 1] = solver.policy();
+
+    // And it is not the first pass's policy (which belongs to u = 0): guards the comparison
+    // above against comparing a stale policy with itself.
+    const Trajectory initial = RolloutControls(problem, Matrix::Zero(2, problem.horizon));
+    Policy first(problem);
+    REQUIRE(pass->Run(initial, JacobiansAlong(problem, initial),
+                      {method, RegularizationType::kState, summary.history[1].mu}, first,
+                      expected));
+    CHECK(RelativeDifference(first.feedforward, solver.policy().feedforward) > 1e-3);
+  }
+  CheckSamePolicy(problem, from_backend[0], from_backend[1]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Solver contract around the policy and construction (solver.hpp). Not backend-specific; kept
+// next to the policy test above.
+
+TEST_CASE("Solver::policy() is the previous iterate's when the final backward pass fails",
+          "[solver][policy]") {
+  // solver.hpp: policy_matches_trajectory() is "false only if the final backward pass failed at
+  // every mu up to the limit; the policy then belongs to the previous iterate".
+  // Measured case: k = 0, DDP, control regularisation stalls after 5 iterations (mu > max in
+  // iteration 5) and the final recomputation fails too.
+  const Problem problem = MakeCstrProblem(0);
+  SolverOptions options;
+  options.backend = Backend::kStructured;
+  options.regularization.type = RegularizationType::kControl;
+  Solver solver(problem, options);
+  const SolveSummary summary = solver.Solve(Matrix::Zero(2, problem.horizon));
+  INFO(summary.Message());
+  REQUIRE(summary.status == SolverStatus::kStalled);
+  REQUIRE_FALSE(solver.policy_matches_trajectory());  // the case the contract is about
+
+  // The last iteration whose backward pass succeeded (and whose step was accepted) produced
+  // the returned trajectory from the previous iterate; its policy is the one promised.
+  int last = static_cast<int>(summary.history.size()) - 1;
+  while (last > 0 && !summary.history[last].accepted) --last;
+  REQUIRE(last >= 1);
+  SolverOptions before = options;
+  before.max_iterations = last - 1;
+  Trajectory previous(problem);
+  if (last == 1) {
+    previous = RolloutControls(problem, Matrix::Zero(2, problem.horizon));
+  } else {
+    Solver replay(problem, before);
+    replay.Solve(Matrix::Zero(2, problem.horizon));  // deterministic: the same iterates
+    previous = replay.trajectory();
+  }
+  Policy expected_policy(problem);
+  ExpectedReduction expected;
+  REQUIRE(MakeStructuredBackwardPass(problem)->Run(
+      previous, JacobiansAlong(problem, previous),
+      {options.method, options.regularization.type, summary.history[last].mu}, expected_policy,
+      expected));
+  // The same pass on the same inputs: equal up to rounding of nothing (1e-12 is generous).
+  int mismatched = 0, first = -1;
+  for (int i = 0; i < problem.horizon; ++i) {
+    const bool same =
+        RelativeDifference(solver.policy().feedforward.col(i), expected_policy.feedforward.col(i)) <
+            1e-12 &&
+        RelativeDifference(solver.policy().gains[i], expected_policy.gains[i]) < 1e-12;
+    if (!same) {
+      ++mismatched;
+      if (first < 0) first = i;
+    }
+  }
+  // Fails today: the failed backward passes (iteration 5 and the final recomputation) write
+  // d_i, K_i into policy_ for i = N-1 down to the step where Cholesky fails before returning
+  // false, so steps 34..99 hold values of an aborted pass at mu ~ 1e10 (d ~ 0).
+  INFO(mismatched << " of " << problem.horizon << " steps differ, the first at step " << first);
+  CHECK(mismatched == 0);
+}
+
+TEST_CASE("Solver rejects a problem without dynamics with std::invalid_argument",
+          "[solver][validation]") {
+  // solver.hpp: "Throws std::invalid_argument if the problem or the options are invalid", and
+  // Problem::Validate() names a missing model. Run in a child process, so that a crash fails
+  // this test instead of ending the test executable.
+  Problem problem = MakeCstrProblem(2);
+  problem.dynamics = nullptr;
+  REQUIRE_FALSE(problem.Validate().empty());  // the problem itself knows it is invalid
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    for (int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);  // not Catch's
+    int code = 3;  // constructed: no exception at all
+    try {
+      Solver solver(problem, SolverOptions());
+    } catch (const std::invalid_argument&) {
+      code = 0;
+    } catch (...) {
+      code = 4;
+    }
+    _exit(code);
+  }
+  int status = 0;
+  REQUIRE(waitpid(child, &status, 0) == child);
+  const bool exited = WIFEXITED(status);
+  const int code = exited ? WEXITSTATUS(status) : -1;
+  const int signal_number = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+  INFO("child exit code " << code << " (0 threw invalid_argument, 3 constructed, 4 threw "
+                             "something else), signal " << signal_number);
+  // Fails today with SIGSEGV: Solver's constructor initialises rollout_ws_(problem), which
+  // calls problem.dynamics->CreateScratch(), before it calls Validate().
+  CHECK(signal_number == 0);
+  CHECK(code == 0);
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace ddpd

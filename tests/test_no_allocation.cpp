@@ -1,0 +1,228 @@
+// The structured solver allocates nothing on the heap inside an iteration.
+//
+// This executable interposes the C allocation functions (operator new, Eigen's aligned_malloc
+// and std::vector all end in malloc / posix_memalign on glibc) with versions that count calls
+// and forward to glibc's __libc_* entry points. The iteration callback records the counter into
+// preallocated storage (it allocates nothing itself); between the callback of iteration 1 and
+// the last one the counter must not move, nor between the last callback and the return (the
+// final policy recomputation). Iteration 1 is excluded because Solve builds a std::vector
+// (fixed_alpha, before its loop) between the initial callback and iteration 1; measured, that is
+// the only allocation there. Everything inside the loop, including iterations whose backward
+// pass restarts with a larger mu, whose line search fails, or where the solve stalls, is covered.
+// The dense backend is a reference and may allocate; it is not tested here.
+
+#include <errno.h>
+
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdlib>
+
+#include <catch2/catch.hpp>
+
+#include "ddpd/solver/solver.hpp"
+#include "test_helpers.hpp"
+
+extern "C" {
+void* __libc_malloc(size_t size);
+void* __libc_calloc(size_t count, size_t size);
+void* __libc_realloc(void* ptr, size_t size);
+void* __libc_memalign(size_t alignment, size_t size);
+}
+
+namespace {
+std::atomic<long> g_allocations{0};
+void* volatile g_sink = nullptr;  // pointers stored here escape: their allocations stay
+void Count() { g_allocations.fetch_add(1, std::memory_order_relaxed); }
+}  // namespace
+
+extern "C" {
+void* malloc(size_t size) noexcept {
+  Count();
+  return __libc_malloc(size);
+}
+void* calloc(size_t count, size_t size) noexcept {
+  Count();
+  return __libc_calloc(count, size);
+}
+void* realloc(void* ptr, size_t size) noexcept {
+  Count();
+  return __libc_realloc(ptr, size);
+}
+void* memalign(size_t alignment, size_t size) noexcept {
+  Count();
+  return __libc_memalign(alignment, size);
+}
+void* aligned_alloc(size_t alignment, size_t size) noexcept {
+  Count();
+  return __libc_memalign(alignment, size);
+}
+int posix_memalign(void** out, size_t alignment, size_t size) noexcept {
+  Count();
+  void* p = __libc_memalign(alignment, size);
+  if (!p) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void* valloc(size_t size) noexcept {
+  Count();
+  return __libc_memalign(4096, size);
+}
+}
+
+namespace ddpd {
+namespace test {
+namespace {
+
+// What the callback saw, in storage sized before the solve.
+struct Trace {
+  static constexpr int kCapacity = 1024;
+  std::array<long, kCapacity> allocations{};  // counter at each callback
+  std::array<IterationRecord, kCapacity> records{};
+  int size = 0;
+};
+
+struct Outcome {
+  Trace trace;
+  SolveSummary summary;
+  long before_solve = 0, after_solve = 0;
+};
+
+Outcome SolveTraced(const Problem& problem, const SolverOptions& options, const Matrix& initial) {
+  REQUIRE(options.backend == Backend::kStructured);
+  REQUIRE(options.max_iterations < Trace::kCapacity);
+  Outcome out;
+  Solver solver(problem, options);
+  Trace* trace = &out.trace;
+  const Solver::IterationCallback callback = [trace](const IterationRecord& r) {
+    if (trace->size < Trace::kCapacity) {
+      trace->allocations[trace->size] = g_allocations.load(std::memory_order_relaxed);
+      trace->records[trace->size] = r;  // a plain struct of scalars: no allocation
+      ++trace->size;
+    }
+  };
+  out.before_solve = g_allocations.load();
+  out.summary = solver.Solve(initial, callback);
+  out.after_solve = g_allocations.load();
+  return out;
+}
+
+// Counts of what happened in iterations 2..last (the checked window).
+struct Coverage {
+  int iterations = 0, restarts = 0, rejected = 0, backtracked = 0;
+};
+
+Coverage CheckNoAllocation(const Outcome& out) {
+  const Trace& t = out.trace;
+  INFO(out.summary.Message() << ", " << t.size - 1 << " iterations, J = " << out.summary.final_cost);
+  REQUIRE(t.size == static_cast<int>(out.summary.history.size()));  // one callback per record
+  REQUIRE(t.size >= 3);  // at least one iteration inside the checked window
+  Coverage c;
+  for (int it = 2; it < t.size; ++it) {
+    const IterationRecord& r = t.records[it];
+    INFO("iteration " << it << ": allocations since iteration 1: "
+                      << t.allocations[it] - t.allocations[1] << " (backward passes "
+                      << r.backward_passes << ", trials " << r.line_search_trials
+                      << ", accepted " << r.accepted << ")");
+    CHECK(t.allocations[it] == t.allocations[1]);  // exactly zero allocations
+    ++c.iterations;
+    c.restarts += r.backward_passes - 1;
+    c.rejected += r.accepted ? 0 : 1;
+    c.backtracked += r.accepted && r.line_search_trials > 1 ? 1 : 0;
+  }
+  // The policy recomputation after the loop (at the returned trajectory) is allocation-free too.
+  CHECK(out.after_solve == t.allocations[t.size - 1]);
+  return c;
+}
+
+SolverOptions Structured(Method method) {
+  SolverOptions options;
+  options.method = method;
+  options.backend = Backend::kStructured;
+  return options;
+}
+
+TEST_CASE("allocation counter sees allocations", "[allocation]") {
+  // Guards the interposition itself: if the counter were not wired in, every other test here
+  // would pass vacuously.
+  const long before = g_allocations.load();
+  Matrix* m = new Matrix(20, 20);  // operator new and Eigen's aligned_malloc
+  g_sink = m->data();
+  std::vector<double>* v = new std::vector<double>(100);
+  g_sink = v->data();
+  const long after = g_allocations.load();
+  delete v;
+  delete m;
+  CHECK(after - before == 4);  // two operator new, the matrix data, the vector data
+}
+
+TEST_CASE("structured solver: no allocation inside iterations on the paper CSTR (k = 10)",
+          "[allocation][cstr]") {
+  const Problem problem = MakeCstrProblem(10);
+  const Matrix u0 = Matrix::Zero(2, problem.horizon);
+  Coverage total;
+  auto add = [&](const Coverage& c) {
+    total.iterations += c.iterations;
+    total.restarts += c.restarts;
+    total.rejected += c.rejected;
+    total.backtracked += c.backtracked;
+  };
+  SECTION("ddp and ilqr, defaults") {
+    for (Method method : {Method::kDdp, Method::kIlqr}) {
+      INFO("method " << ToString(method));
+      add(CheckNoAllocation(SolveTraced(problem, Structured(method), u0)));
+    }
+  }
+  SECTION("ddp, control regularisation: restarts until mu exceeds its limit (stall)") {
+    SolverOptions options = Structured(Method::kDdp);
+    options.regularization.type = RegularizationType::kControl;
+    const Outcome out = SolveTraced(problem, options, u0);
+    CHECK(out.summary.status == SolverStatus::kStalled);
+    add(CheckNoAllocation(out));
+    CHECK(total.restarts > 0);  // the restart loop ran inside the checked window
+  }
+  SECTION("ddp and ilqr, demanding line search: rejected steps and growing mu") {
+    for (Method method : {Method::kDdp, Method::kIlqr}) {
+      INFO("method " << ToString(method));
+      SolverOptions options = Structured(method);
+      options.line_search.min_reduction_ratio = 0.9;  // most steps of a nonlinear model fail
+      options.max_iterations = 40;
+      add(CheckNoAllocation(SolveTraced(problem, options, u0)));
+    }
+    CHECK(total.rejected > 0);     // iterations where every step length failed
+    CHECK(total.backtracked > 0);  // iterations accepted after trying alpha < 1
+  }
+  SECTION("ilqr, the paper's fixed step alpha = 0.4 without regularisation") {
+    SolverOptions options = Structured(Method::kIlqr);
+    options.line_search.type = LineSearchType::kFixed;
+    options.regularization.type = RegularizationType::kNone;
+    options.max_iterations = 20;
+    add(CheckNoAllocation(SolveTraced(problem, options, u0)));
+  }
+  INFO("covered: " << total.iterations << " iterations, " << total.restarts << " restarts, "
+                   << total.rejected << " rejected, " << total.backtracked << " backtracked");
+  CHECK(total.iterations > 0);
+}
+
+TEST_CASE("structured solver: no allocation inside iterations on a linear model",
+          "[allocation][linear]") {
+  std::mt19937 rng(4242);
+  // k = 3 with an inactive middle lag; history window: every slot of the ring is in use.
+  const LinearQuadraticData d = MakeLinearQuadratic(rng, 3, 2, 3, 30, CostWindow::kHistory, {1});
+  const Matrix u0 = RandomMatrix(rng, d.m, d.horizon);
+  for (Method method : {Method::kDdp, Method::kIlqr}) {
+    INFO("method " << ToString(method));
+    // Default state regularisation: mu_0 = 1 is not exact, so several iterations run while mu
+    // decays (with mu = 0 an LQ problem is solved in one iteration and nothing would be checked).
+    CheckNoAllocation(SolveTraced(d.problem, Structured(method), u0));
+    SolverOptions demanding = Structured(method);
+    demanding.line_search.min_reduction_ratio = 0.999999;
+    demanding.max_iterations = 30;
+    const Coverage c = CheckNoAllocation(SolveTraced(d.problem, demanding, u0));
+    CHECK(c.rejected + c.backtracked > 0);
+  }
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace ddpd
