@@ -8,10 +8,19 @@
 
 namespace ddpd {
 
-Solver::Solver(const Problem& problem, const SolverOptions& options)
-    : problem_(problem), options_(options), rollout_ws_(problem) {
-  std::string why = problem.Validate() + options.Validate();
+namespace {
+
+// Validates before any member touches the problem's models.
+const Problem& Checked(const Problem& problem, const SolverOptions& options) {
+  const std::string why = problem.Validate() + options.Validate();
   if (!why.empty()) throw std::invalid_argument(why);
+  return problem;
+}
+
+}  // namespace
+
+Solver::Solver(const Problem& problem, const SolverOptions& options)
+    : problem_(Checked(problem, options)), options_(options), rollout_ws_(problem_) {
   backward_ = options.backend == Backend::kDense ? MakeDenseBackwardPass(problem_)
                                                  : MakeStructuredBackwardPass(problem_);
   model_scratch_ = problem.dynamics->CreateScratch();
@@ -19,6 +28,7 @@ Solver::Solver(const Problem& problem, const SolverOptions& options)
   nominal_ = Trajectory(problem_);
   candidate_ = Trajectory(problem_);
   policy_ = Policy(problem_);
+  trial_policy_ = Policy(problem_);
 }
 
 void Solver::ComputeJacobians() {
@@ -55,7 +65,10 @@ bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason
   for (;;) {
     const BackwardPassSettings settings{options_.method, options_.regularization.type, mu_};
     ++record.backward_passes;
-    if (backward_->Run(nominal_, jacobians_, settings, policy_, expected_)) {
+    // A pass that fails part-way has overwritten some steps: it writes into trial_policy_,
+    // which replaces policy_ only when complete.
+    if (backward_->Run(nominal_, jacobians_, settings, trial_policy_, expected_)) {
+      std::swap(policy_, trial_policy_);
       record.mu = mu_;
       return true;
     }
@@ -193,7 +206,8 @@ SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallba
   } else {
     IterationRecord scratch_record;
     TerminationReason failure{};
-    if (!regularized) mu_ = 0;
+    // Start within the limits, so that "matches" means a pass at an admissible mu.
+    mu_ = regularized ? std::min(mu_, options_.regularization.max) : 0.0;
     policy_matches_ = BackwardPassWithRestarts(scratch_record, failure);
   }
   summary.final_cost = nominal_.cost;

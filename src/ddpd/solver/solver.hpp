@@ -30,7 +30,8 @@ class Solver {
   const Trajectory& trajectory() const { return nominal_; }
   const Policy& policy() const { return policy_; }
   // Whether policy() was computed at trajectory() (false only if the final backward pass
-  // failed at every mu up to the limit; the policy then belongs to the previous iterate).
+  // failed at every mu up to regularization.max; the policy then is the last complete pass,
+  // computed at the previous iterate).
   bool policy_matches_trajectory() const { return policy_matches_; }
 
  private:
@@ -47,7 +48,8 @@ class Solver {
   std::unique_ptr<ModelScratch> model_scratch_;
   std::vector<Matrix> jacobians_;
   Trajectory nominal_, candidate_;
-  Policy policy_;
+  Policy policy_;        // the last complete backward pass
+  Policy trial_policy_;  // where a backward pass writes until it completes
   ExpectedReduction expected_;
   double mu_ = 0, mu_delta_ = 1;
   bool policy_matches_ = false;
