@@ -5,6 +5,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "bench_command.hpp"
 #include "exit_codes.hpp"
 #include "simulate_command.hpp"
 #include "solve_command.hpp"
@@ -21,6 +22,8 @@ int main(int argc, char** argv) {
   ddpd::app::AddSolveCommand(app, solve);
   ddpd::app::SimulateCommandOptions simulate;
   ddpd::app::AddSimulateCommand(app, simulate);
+  ddpd::app::BenchCommandOptions bench;
+  ddpd::app::AddBenchCommand(app, bench);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& done) {

@@ -86,10 +86,14 @@ bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason
   }
 }
 
+namespace {
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+}  // namespace
+
 SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallback& callback) {
-  using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  auto elapsed = [&] { return Seconds(start); };
   if (initial_controls.rows() != problem_.control_dim() ||
       initial_controls.cols() != problem_.horizon)
     throw std::invalid_argument("initial controls must be m x N");
@@ -128,7 +132,10 @@ SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallba
     record.cost = nominal_.cost;
     TerminationReason failure{};
     bool stop = false;
-    if (!BackwardPassWithRestarts(record, failure)) {
+    auto phase = Clock::now();
+    const bool backward_ok = BackwardPassWithRestarts(record, failure);
+    record.backward_s = Seconds(phase);
+    if (!backward_ok) {
       summary.status = SolverStatus::kStalled;
       summary.reason = failure;
       stop = true;
@@ -151,6 +158,7 @@ SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallba
     }
 
     if (!stop) {
+      phase = Clock::now();
       const auto& alphas = fixed_step ? fixed_alpha : options_.line_search.alphas;
       for (double alpha : alphas) {
         ++record.line_search_trials;
@@ -168,11 +176,14 @@ SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallba
           break;
         }
       }
+      record.line_search_s = Seconds(phase);
       if (record.accepted) {
         std::swap(nominal_, candidate_);  // swaps buffers, no copy
         policy_current = false;
         record.cost = nominal_.cost;
+        phase = Clock::now();
         ComputeJacobians();
+        record.derivatives_s = Seconds(phase);
         DecreaseMu();
         if (std::abs(record.actual_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost)) {
           summary.status = SolverStatus::kConverged;

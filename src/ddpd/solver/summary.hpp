@@ -35,6 +35,11 @@ struct IterationRecord {
   bool accepted = false;
   int backward_passes = 0;      // including restarts after a failed Cholesky
   int line_search_trials = 0;
+  // Wall time of this iteration's phases (seconds): model Jacobians along the new nominal,
+  // backward passes (all restarts), line search (closed-loop rollouts).
+  double derivatives_s = 0;
+  double backward_s = 0;
+  double line_search_s = 0;
 };
 
 struct SolveSummary {

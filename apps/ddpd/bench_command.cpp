@@ -1,0 +1,130 @@
+#include "bench_command.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+
+#include "config_loading.hpp"
+#include "ddpd/io/number_format.hpp"
+#include "ddpd/io/problem_builder.hpp"
+#include "ddpd/solver/solver.hpp"
+#include "exit_codes.hpp"
+
+namespace ddpd::app {
+namespace {
+
+// One timed solve, reduced to the numbers the table shows.
+struct Run {
+  int iterations = 0, backward_passes = 0;
+  double setup_s = 0, solve_s = 0, derivatives_s = 0, backward_s = 0, line_search_s = 0;
+  double final_cost = 0;
+  double per_iteration_s() const { return iterations ? solve_s / iterations : 0; }
+  double per_backward_pass_s() const { return backward_passes ? backward_s / backward_passes : 0; }
+};
+
+double Median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n == 0 ? 0 : (n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]));
+}
+
+}  // namespace
+
+void AddBenchCommand(CLI::App& app, BenchCommandOptions& o) {
+  CLI::App* bench = app.add_subcommand("bench", "Time the solve of a problem, phase by phase");
+  bench->add_option("config", o.config_path, "YAML problem spec")->required();
+  bench->add_option("--repeat", o.repeat, "Number of timed solves (median reported)")
+      ->check(CLI::Range(1, 100000));
+  bench->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
+  bench->add_option("--csv", o.csv_path, "Also write one row per solve and the medians to this CSV");
+  bench->callback([&o] { throw CLI::RuntimeError(RunBench(o)); });
+}
+
+int RunBench(const BenchCommandOptions& o) {
+  io::ProblemConfig config;
+  Matrix initial_controls;
+  try {
+    config = LoadConfigOrThrow(o.config_path, o.overrides);
+    initial_controls = io::BuildInitialControls(config);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
+  }
+  const Problem problem = io::BuildProblem(config);
+  std::vector<Run> runs;
+  for (int r = 0; r < o.repeat; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    Solver solver(problem, config.solver);  // workspace sizing is set-up, timed apart
+    Run run;
+    run.setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const SolveSummary summary = solver.Solve(initial_controls);
+    if (summary.status == SolverStatus::kNoFiniteSolution) {
+      spdlog::error("{}", summary.Message());
+      return kExitNoSolution;
+    }
+    run.iterations = summary.iterations;
+    run.solve_s = summary.solve_time_s;
+    run.final_cost = summary.final_cost;
+    for (const auto& record : summary.history) {
+      run.backward_passes += record.backward_passes;
+      run.derivatives_s += record.derivatives_s;
+      run.backward_s += record.backward_s;
+      run.line_search_s += record.line_search_s;
+    }
+    runs.push_back(run);
+  }
+  auto median = [&](auto field) {
+    std::vector<double> values;
+    for (const Run& run : runs) values.push_back(field(run));
+    return Median(values);
+  };
+  const Run& first = runs.front();
+  std::printf("bench %s: n = %d, m = %d, k = %d, N = %d, method %s, backend %s; %d solves\n",
+              o.config_path.c_str(), problem.state_dim(), problem.control_dim(), problem.num_delays(),
+              problem.horizon, ToString(config.solver.method), ToString(config.solver.backend), o.repeat);
+  std::printf("  iterations %d, backward passes %d, final cost %.15g\n", first.iterations,
+              first.backward_passes, first.final_cost);
+  std::printf("  %-28s %12s\n", "median of", "ms");
+  const std::pair<const char*, double> rows[] = {
+      {"set-up (workspace)", median([](const Run& r) { return r.setup_s; })},
+      {"solve", median([](const Run& r) { return r.solve_s; })},
+      {"  derivatives (total)", median([](const Run& r) { return r.derivatives_s; })},
+      {"  backward passes (total)", median([](const Run& r) { return r.backward_s; })},
+      {"  line search (total)", median([](const Run& r) { return r.line_search_s; })},
+      {"per iteration", median([](const Run& r) { return r.per_iteration_s(); })},
+      {"per backward pass", median([](const Run& r) { return r.per_backward_pass_s(); })},
+  };
+  for (const auto& [name, seconds] : rows) std::printf("  %-28s %12.4f\n", name, 1e3 * seconds);
+
+  if (!o.csv_path.empty()) {
+    std::string csv = "run,n,m,k,N,method,backend,iterations,backward_passes,setup_s,solve_s,derivatives_s,"
+                      "backward_s,line_search_s,per_iteration_s,per_backward_pass_s\n";
+    auto row = [&](const std::string& name, const Run& run) {
+      csv += name + "," + std::to_string(problem.state_dim()) + "," + std::to_string(problem.control_dim()) +
+             "," + std::to_string(problem.num_delays()) + "," + std::to_string(problem.horizon) + "," +
+             ToString(config.solver.method) + "," + ToString(config.solver.backend) + "," +
+             std::to_string(run.iterations) + "," + std::to_string(run.backward_passes);
+      for (double v : {run.setup_s, run.solve_s, run.derivatives_s, run.backward_s, run.line_search_s,
+                       run.per_iteration_s(), run.per_backward_pass_s()})
+        csv += ",", io::AppendNumber(csv, v);
+      csv += "\n";
+    };
+    for (size_t r = 0; r < runs.size(); ++r) row(std::to_string(r + 1), runs[r]);
+    Run med = first;
+    med.setup_s = rows[0].second, med.solve_s = rows[1].second, med.derivatives_s = rows[2].second;
+    med.backward_s = rows[3].second, med.line_search_s = rows[4].second;
+    row("median", med);
+    std::ofstream out(o.csv_path);
+    out << csv;
+    if (!out) {
+      spdlog::error("cannot write {}", o.csv_path);
+      return kExitInternalError;
+    }
+  }
+  return kExitSuccess;
+}
+
+}  // namespace ddpd::app

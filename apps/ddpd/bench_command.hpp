@@ -1,0 +1,22 @@
+#pragma once
+// `ddpd bench CONFIG [--repeat R] [--set key.path=value]... [--csv FILE]`: times solves of one
+// problem and reports medians of the solve and of each phase per iteration.
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+namespace ddpd::app {
+
+struct BenchCommandOptions {
+  std::string config_path;
+  int repeat = 5;
+  std::vector<std::string> overrides;
+  std::string csv_path;
+};
+
+void AddBenchCommand(CLI::App& app, BenchCommandOptions& options);
+int RunBench(const BenchCommandOptions& options);
+
+}  // namespace ddpd::app
