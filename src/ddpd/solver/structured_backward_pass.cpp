@@ -12,7 +12,8 @@
 // and then, in new logical indices, with [c] = 1 if c holds,
 //   Q_jl += [l in A][j<k] V'_{j+1,0} f_l + [j in A][l<k] f_j^T V'_{0,l+1} + [j,l in A] Gram_jl
 // i.e. one column slab and one row slab per active block (the rows of Y already sit in the
-// relabelled slots), and the rank-2m value update V += K^T M + Q_wu K with M = Q_uu K + Q_uw.
+// relabelled slots), and the rank-2m value update V += K^T M + Q_wu K with M = Q_uu K + Q_uw
+// (rank m when mu = 0, where M = 0), computed on the lower triangle and mirrored.
 // Per step that is O(k n^2 S + k^2 n^2 m): inactive blocks cost nothing.
 
 #include <Eigen/Cholesky>
@@ -21,6 +22,24 @@
 
 namespace ddpd {
 namespace {
+
+// dst += a * b. Blocked GEMM pays only for long inner dimensions: with n, m ~ 2..4 its packing
+// costs more than the arithmetic (measured with callgrind on the paper CSTR), so short
+// products are evaluated coefficient-wise.
+template <typename Dst, typename A, typename B>
+void AddProduct(Dst&& dst, const A& a, const B& b) {
+  if (a.cols() <= 8)
+    dst.noalias() += a.lazyProduct(b);
+  else
+    dst.noalias() += a * b;
+}
+template <typename Dst, typename A, typename B>
+void SetProduct(Dst&& dst, const A& a, const B& b) {
+  if (a.cols() <= 8)
+    dst.noalias() = a.lazyProduct(b);
+  else
+    dst.noalias() = a * b;
+}
 
 class StructuredBackwardPass final : public BackwardPass {
  public:
@@ -34,7 +53,8 @@ class StructuredBackwardPass final : public BackwardPass {
   auto hess_block(int j, int l) { return hess_.block(slot(j) * n_, slot(l) * n_, n_, n_); }
   auto grad_block(int j) { return grad_.segment(slot(j) * n_, n_); }
   void InitializeTerminal(const Trajectory& nominal);
-  void SymmetrizeValueHessian();
+  void MirrorLowerTriangle();
+  void AddToLowerTriangle(const Matrix& left, const Matrix& right);
 
   const Problem& problem_;
   const std::vector<int>& active_;
@@ -53,9 +73,11 @@ class StructuredBackwardPass final : public BackwardPass {
   Matrix q_uu_, q_uu_reg_;
   Matrix q_wu_, q_wu_reg_;  // physical rows
   Eigen::LLT<Matrix> llt_;
+  Matrix q_uu_inverse_;
   Vector d_, quu_d_plus_qu_;
   Matrix gains_;  // m x (k+1)n, physical columns
-  Matrix m_mat_;  // Q_uu K + Q_uw
+  Matrix update_left_;   // [K^T  Q_wu], (k+1)n x 2m
+  Matrix update_right_;  // [Q_uu K + Q_uw; K], 2m x (k+1)n
 };
 
 StructuredBackwardPass::StructuredBackwardPass(const Problem& problem)
@@ -80,10 +102,12 @@ StructuredBackwardPass::StructuredBackwardPass(const Problem& problem)
       q_wu_(blocks_ * n_, m_),
       q_wu_reg_(blocks_ * n_, m_),
       llt_(m_),
+      q_uu_inverse_(m_, m_),
       d_(m_),
       quu_d_plus_qu_(m_),
       gains_(m_, blocks_ * n_),
-      m_mat_(m_, blocks_ * n_) {
+      update_left_(blocks_ * n_, 2 * m_),
+      update_right_(2 * m_, blocks_ * n_) {
   cost_.Resize(n_, m_, blocks_);
 }
 
@@ -98,10 +122,39 @@ void StructuredBackwardPass::InitializeTerminal(const Trajectory& nominal) {
   }
 }
 
-void StructuredBackwardPass::SymmetrizeValueHessian() {
+// h += left * right on and below the diagonal of the size x size column-major h; left is
+// size x R, right R x size (both column-major). R is a compile-time constant so that the
+// row loop vectorises with every entry of h read and written once (R = 0: runtime r).
+template <int R>
+void LowerTriangleUpdate(double* h, Eigen::Index size, const double* left, const double* right,
+                         Eigen::Index r_runtime) {
+  const Eigen::Index r = R > 0 ? R : r_runtime;
+  for (Eigen::Index c = 0; c < size; ++c) {
+    double* column = h + c * size;
+    const double* coefficients = right + c * r;
+    for (Eigen::Index row = c; row < size; ++row) {
+      double sum = column[row];
+      for (Eigen::Index p = 0; p < r; ++p) sum += left[p * size + row] * coefficients[p];
+      column[row] = sum;
+    }
+  }
+}
+
+// hess_ += left * right on and below the diagonal; left (k+1)n x r, right r x (k+1)n.
+void StructuredBackwardPass::AddToLowerTriangle(const Matrix& left, const Matrix& right) {
+  const Eigen::Index size = hess_.rows(), r = left.cols();
+  switch (r) {
+    case 1: return LowerTriangleUpdate<1>(hess_.data(), size, left.data(), right.data(), r);
+    case 2: return LowerTriangleUpdate<2>(hess_.data(), size, left.data(), right.data(), r);
+    case 4: return LowerTriangleUpdate<4>(hess_.data(), size, left.data(), right.data(), r);
+    default: return LowerTriangleUpdate<0>(hess_.data(), size, left.data(), right.data(), r);
+  }
+}
+
+// The value update writes only the lower triangle; the slabs above need whole columns.
+void StructuredBackwardPass::MirrorLowerTriangle() {
   const Eigen::Index size = hess_.rows();
-  for (Eigen::Index c = 0; c < size; ++c)
-    for (Eigen::Index r = 0; r < c; ++r) hess_(r, c) = hess_(c, r) = 0.5 * (hess_(r, c) + hess_(c, r));
+  for (Eigen::Index c = 1; c < size; ++c) hess_.col(c).head(c) = hess_.row(c).head(c).transpose();
 }
 
 bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
@@ -121,8 +174,8 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     // Everything that reads V'_{:,0} first.
     const int old_zero = slot(0);
     lambda_ = grad_.segment(old_zero * n_, n_);
-    y_.noalias() = hess_.middleCols(old_zero * n_, n_) * jac;
-    gram_.noalias() = jac.transpose() * y_.middleRows(old_zero * n_, n_);
+    SetProduct(y_, hess_.middleCols(old_zero * n_, n_), jac);
+    SetProduct(gram_, jac.transpose(), y_.middleRows(old_zero * n_, n_));
     if (settings.method == Method::kDdp) {
       problem_.dynamics->HessianContraction(w, u, lambda_, contraction_, scratch_.get());
       gram_ += contraction_;
@@ -179,12 +232,13 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     llt_.compute(q_uu_reg_);
     if (llt_.info() != Eigen::Success) return false;
 
-    d_ = q_u_;
-    llt_.solveInPlace(d_);
-    d_ = -d_;
-    gains_ = q_wu_reg_.transpose();
-    llt_.solveInPlace(gains_);
-    gains_ = -gains_;
+    // m is small: one m x m inverse from the factor, then products, is cheaper than
+    // triangular solves with (k+1)n right-hand sides.
+    q_uu_inverse_.setIdentity();
+    llt_.solveInPlace(q_uu_inverse_);
+    q_uu_inverse_ = -q_uu_inverse_;  // d and K both carry the minus sign
+    d_.noalias() = q_uu_inverse_ * q_u_;  // (a negated operand would be a heap temporary)
+    SetProduct(gains_, q_uu_inverse_, q_wu_reg_.transpose());
 
     expected.linear += d_.dot(q_u_);
     quu_d_plus_qu_.noalias() = q_uu_ * d_;
@@ -194,11 +248,19 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     // V_j = Q_j + K_j^T (Q_uu d + Q_u) + Q_ju d;  V_jl = Q_jl + K_j^T M_l + Q_ju K_l
     grad_.noalias() += gains_.transpose() * quu_d_plus_qu_;
     grad_.noalias() += q_wu_ * d_;
-    m_mat_.noalias() = q_uu_ * gains_;
-    m_mat_ += q_wu_.transpose();
-    hess_.noalias() += gains_.transpose() * m_mat_;
-    hess_.noalias() += q_wu_ * gains_;
-    SymmetrizeValueHessian();
+    // One product of inner size 2m over the lower triangle: [K^T  Q_wu] [M; K]. Without
+    // regularisation K = -Q_uu^{-1} Q_uw makes M = 0, and the update is Q_wu K alone.
+    if (settings.mu > 0) {
+      update_left_.leftCols(m_) = gains_.transpose();
+      update_left_.rightCols(m_) = q_wu_;
+      SetProduct(update_right_.topRows(m_), q_uu_, gains_);
+      update_right_.topRows(m_) += q_wu_.transpose();
+      update_right_.bottomRows(m_) = gains_;
+      AddToLowerTriangle(update_left_, update_right_);
+    } else {
+      AddToLowerTriangle(q_wu_, gains_);
+    }
+    MirrorLowerTriangle();
 
     policy.feedforward.col(i) = d_;
     for (int j = 0; j < blocks_; ++j)
