@@ -3,8 +3,11 @@
 #include "ddpd/io/config_error.hpp"
 #include "ddpd/io/controls_csv.hpp"
 #include "ddpd/models/cstr.hpp"
+#include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/models/euler_discretization.hpp"
 #include "ddpd/models/linear_delayed.hpp"
+#include "ddpd/models/pendulum_angle_cost.hpp"
+#include "ddpd/models/pendulum_dynamics.hpp"
 
 namespace ddpd::io {
 
@@ -16,14 +19,28 @@ Problem BuildFor(const ProblemConfig& config, const ModelConfig& m, const Matrix
   if (m.type == "cstr") {
     problem.dynamics = std::make_shared<EulerDiscretization>(std::make_shared<TwoStageCstr>(), m.dt,
                                                              m.delay_steps);
+  } else if (m.type == "rnn") {
+    problem.dynamics = std::make_shared<DelayedRnnDynamics>(m.rnn_weights);
+  } else if (m.type == "pendulum") {
+    problem.dynamics = std::make_shared<PendulumDynamics>(m.pendulum);
   } else {
     problem.dynamics = std::make_shared<LinearDelayedDynamics>(m.lag_matrices, m.input_matrix, m.offset);
   }
   const CostConfig& c = config.cost;
-  problem.stage_cost = std::make_shared<QuadraticWindowCost>(c.state_weight, c.control_weight,
-                                                             c.target, c.window, m.delay_steps);
-  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(c.terminal_weight, Matrix(0, 0),
-                                                                c.target, c.window, m.delay_steps);
+  if (c.type == CostConfig::Type::kPendulumAngle) {
+    // The angle is read from this model's own coordinates (a pendulum plant of a network
+    // problem reads its theta), see ResolveAngleSource.
+    const AngleSource source = ResolveAngleSource(c, config.model, m);
+    problem.stage_cost = std::make_shared<PendulumAngleCost>(source, c.angle_weight, c.angle_control_weight,
+                                                             c.target_angle, m.state_dim);
+    problem.terminal_cost = std::make_shared<PendulumAngleCost>(source, c.angle_terminal_weight, 0.0,
+                                                                c.target_angle, m.state_dim);
+  } else {
+    problem.stage_cost = std::make_shared<QuadraticWindowCost>(c.state_weight, c.control_weight,
+                                                               c.target, c.window, m.delay_steps);
+    problem.terminal_cost = std::make_shared<QuadraticWindowCost>(c.terminal_weight, Matrix(0, 0),
+                                                                  c.target, c.window, m.delay_steps);
+  }
   problem.horizon = config.horizon;
   problem.time_step = m.dt;
   problem.initial_history = history;

@@ -7,7 +7,9 @@
 #include <fstream>
 #include <sstream>
 
+#include "ddpd/io/rnn_weights_file.hpp"
 #include "ddpd/io/yaml_reader.hpp"
+#include "ddpd/models/delayed_rnn.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -64,18 +66,104 @@ std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const st
   return weight;
 }
 
+// model.type rnn: the network comes from the weights file (k, n, m, visible_dim, the
+// observation scale); the config may set dt (default: the file's, else 0.02 s) and may repeat
+// the delay, which must then be k dt.
+void ReadRnnModel(MapReader& model, ModelConfig& m, bool& dims_known, bool& delay_known) {
+  constexpr double kDefaultDt = 0.02;  // the paper authors' sampling interval
+  bool loaded = false;
+  RnnWeightsFile file;
+  if (const auto path = model.String("weights", true)) {
+    m.weights_path = *path;
+    try {
+      file = LoadRnnWeightsFile(*path);
+      loaded = true;
+    } catch (const ConfigError& e) {
+      for (const ConfigIssue& issue : e.issues())
+        model.log().Add(model.Get("weights"), model.PathOf("weights"),
+                        "cannot use the weights file " + issue.location + ": " +
+                            (issue.key.empty() ? "" : issue.key + ": ") + issue.message);
+    }
+  }
+  m.dt = model.Number("dt", loaded && file.dt > 0 ? file.dt : kDefaultDt);
+  if (!(m.dt > 0))
+    model.log().Add(model.Get("dt"), model.PathOf("dt"), "expected a number > 0, found " + Fmt(m.dt));
+  const auto delay = model.Number("delay", false);
+  if (!loaded) return;
+  m.rnn_weights = file.weights;
+  m.state_dim = file.weights.state_dim;
+  m.control_dim = file.weights.control_dim;
+  m.delay_steps = file.weights.delay_steps;
+  m.observation_kind = file.observation_kind;
+  m.pendulum.observation_scale = file.observation_scale;
+  m.pendulum.dt = m.dt;
+  m.delay = m.delay_steps * m.dt;
+  dims_known = delay_known = true;
+  if (delay && m.dt > 0 && std::abs(*delay / m.dt - m.delay_steps) > 1e-9)
+    model.log().Add(model.Get("delay"), model.PathOf("delay"),
+                    "the network in " + m.weights_path + " has k = " + std::to_string(m.delay_steps) +
+                        " delay steps, so delay must be k dt = " + Fmt(m.delay) +
+                        " s (or be left out), found " + Fmt(*delay));
+}
+
+// model.type pendulum: the true pendulum (k = 0, n = 2, m = 1) with the physics of
+// models/pendulum.hpp; every key is optional.
+void ReadPendulumModel(MapReader& model, ModelConfig& m, bool& dims_known, bool& delay_known) {
+  PendulumParameters& p = m.pendulum;
+  auto positive = [&](const char* key, double& value) {
+    value = model.Number(key, value);
+    if (!(value > 0))
+      model.log().Add(model.Get(key), model.PathOf(key), "expected a number > 0, found " + Fmt(value));
+  };
+  positive("mass", p.mass);
+  positive("length", p.length);
+  positive("dt", p.dt);
+  positive("observation_scale", p.observation_scale);
+  p.damping = model.Number("damping", p.damping);
+  if (!(p.damping >= 0))
+    model.log().Add(model.Get("damping"), model.PathOf("damping"),
+                    "expected a number >= 0, found " + Fmt(p.damping));
+  p.gravity = model.Number("gravity", p.gravity);
+  if (auto substeps = model.Integer("substeps", false)) {
+    if (*substeps < 1 || *substeps > 100'000)
+      model.log().Add(model.Get("substeps"), model.PathOf("substeps"),
+                      "expected an integer in 1..100000, found " + std::to_string(*substeps));
+    else
+      p.substeps = static_cast<int>(*substeps);
+  }
+  if (const auto delay = model.Number("delay", false); delay && *delay != 0)
+    model.log().Add(model.Get("delay"), model.PathOf("delay"),
+                    "the pendulum has no delay (k = 0): leave delay out or set it to 0, found " + Fmt(*delay));
+  m.dt = p.dt;
+  m.delay = 0;
+  m.delay_steps = 0;
+  m.state_dim = 2;
+  m.control_dim = 1;
+  dims_known = delay_known = true;
+}
+
 // dims_known: n and m are known (sizes of weights, states, controls can be checked);
 // delay_known: k is known too (initial_history can be checked).
 void ReadModel(MapReader& model, ProblemConfig& config, bool& dims_known, bool& delay_known) {
   ModelConfig& m = config.model;
-  const auto type = model.Choice("type", {"cstr", "linear"}, true);
+  const auto type = model.Choice("type", {"cstr", "linear", "rnn", "pendulum"}, true);
   dims_known = delay_known = false;
   if (!type) {
-    // Still mark the keys of both model types as known, so only real typos are reported.
-    for (const char* key : {"dt", "delay", "A", "B", "c"}) model.Get(key);
+    // Still mark the keys of every model type as known, so only real typos are reported.
+    for (const char* key : {"dt", "delay", "A", "B", "c", "weights", "mass", "length", "damping",
+                            "gravity", "substeps", "observation_scale"})
+      model.Get(key);
     return;
   }
   m.type = *type;
+  if (m.type == "rnn") {
+    ReadRnnModel(model, m, dims_known, delay_known);
+    return;
+  }
+  if (m.type == "pendulum") {
+    ReadPendulumModel(model, m, dims_known, delay_known);
+    return;
+  }
   if (m.type == "cstr") {
     m.state_dim = 4;
     m.control_dim = 2;
@@ -145,8 +233,28 @@ void ReadModel(MapReader& model, ProblemConfig& config, bool& dims_known, bool& 
   dims_known = delay_known = m.state_dim > 0 && m.control_dim > 0;
 }
 
+// The history `initial_state: at_rest` stands for (n x (k+1)), or "" and an empty history with
+// why there is none. pendulum: hanging at rest, (theta, theta_dot) = (0, 0). rnn: the network's
+// window at the hanging rest, the convention training uses for every sequence
+// (RnnRestHistory): visible = the pendulum observation at theta = 0, i.e. (0, -scale), hidden
+// units 0, in all k+1 blocks.
+std::string RestHistory(const ModelConfig& model, Matrix& history) {
+  if (model.type == "pendulum") {
+    history = Matrix::Zero(2, 1);
+    return "";
+  }
+  if (model.type != "rnn")
+    return "at_rest is defined for model types rnn and pendulum only; give n numbers";
+  if (model.observation_kind != "pendulum")
+    return "the network in " + model.weights_path +
+           " has no pendulum observation (observation.kind is '" + model.observation_kind +
+           "'), so it has no at-rest window; give initial_state (n numbers) or initial_history";
+  history = RnnRestHistory(model.rnn_weights, PendulumObservation(model.pendulum, 0.0));
+  return "";
+}
+
 // Reads initial_state / initial_history of map (the problem root or simulation.plant) into
-// history, for the model in model_config.
+// history, for the model in model_config. For an rnn model, leaving both out means at_rest.
 void ReadInitialHistory(MapReader& map, const ModelConfig& model_config, bool dims_known,
                         bool delay_known, Matrix& history, bool& constant, bool required = true) {
   const int n = model_config.state_dim, blocks = model_config.delay_steps + 1;
@@ -154,6 +262,18 @@ void ReadInitialHistory(MapReader& map, const ModelConfig& model_config, bool di
   if (has_state && has_history) {
     map.log().Add(map.Get("initial_history"), map.PathOf("initial_history"),
                   "give either initial_state or initial_history, not both");
+    return;
+  }
+  const bool at_rest_given = has_state && map.Get("initial_state").IsScalar() &&
+                             map.Get("initial_state").Scalar() == "at_rest";
+  if (at_rest_given || (!has_state && !has_history && model_config.type == "rnn")) {
+    constant = true;
+    if (!dims_known) return;
+    const std::string why = RestHistory(model_config, history);
+    // Left out on a plant (required = false), the plant may still inherit the problem's history.
+    if (!why.empty() && (at_rest_given || required))
+      map.log().Add(at_rest_given ? map.Get("initial_state") : map.node(), map.PathOf("initial_state"),
+                    at_rest_given ? why : "missing required key: " + why);
     return;
   }
   if (!has_state && !has_history) {
@@ -183,8 +303,61 @@ void ReadInitialHistory(MapReader& map, const ModelConfig& model_config, bool di
   constant = false;
 }
 
+// cost.type pendulum_angle (models/pendulum_angle_cost.hpp): scalar weights, the target angle
+// and where the angle is read from.
+void ReadPendulumAngleCost(MapReader& cost, ProblemConfig& config, bool sized) {
+  CostConfig& c = config.cost;
+  c.type = CostConfig::Type::kPendulumAngle;
+  for (auto [key, value] : {std::pair<const char*, double*>{"angle_weight", &c.angle_weight},
+                            {"control_weight", &c.angle_control_weight},
+                            {"terminal_weight", &c.angle_terminal_weight}}) {
+    *value = cost.Number(key, *value);
+    if (!(*value >= 0))
+      cost.log().Add(cost.Get(key), cost.PathOf(key), "expected a number >= 0, found " + Fmt(*value));
+  }
+  c.target_angle = cost.Number("target_angle", c.target_angle);
+  if (const auto from = cost.Choice("angle_from", {"visible", "state"}, false)) c.angle_from = *from;
+  if (!sized) return;
+  const ModelConfig& model = config.model;
+  const AngleSource source = ResolveAngleSource(c, model, model);
+  const YAML::Node at = cost.Has("angle_from") ? cost.Get("angle_from") : cost.node();
+  if (source == AngleSource::kVisible && model.type == "pendulum") {
+    cost.log().Add(at, cost.PathOf("angle_from"),
+                   "the pendulum's state is (theta, theta_dot), not visible coordinates "
+                   "(sin theta, -cos theta): use angle_from: state");
+  } else if (source == AngleSource::kVisible && model.type == "rnn" &&
+             model.rnn_weights.visible_dim < 2) {
+    cost.log().Add(at, cost.PathOf("angle_from"),
+                   "the angle from the visible coordinates needs visible_dim >= 2, the network in " +
+                       model.weights_path + " has " + std::to_string(model.rnn_weights.visible_dim));
+  } else if (source == AngleSource::kVisible && model.state_dim < 2) {
+    cost.log().Add(at, cost.PathOf("angle_from"),
+                   "the angle from visible coordinates needs n >= 2 states, the model has " +
+                       std::to_string(model.state_dim));
+  } else if (source == AngleSource::kState && model.type == "rnn" &&
+             model.observation_kind == "pendulum") {
+    cost.log().Add(at, cost.PathOf("angle_from"),
+                   "the network's states are the pendulum observation scale (sin theta, -cos theta), "
+                   "not theta: use angle_from: visible");
+  }
+}
+
 void ReadCost(MapReader& cost, ProblemConfig& config, bool sized) {
   CostConfig& c = config.cost;
+  if (cost.Has("type")) {
+    const auto type = cost.Choice("type", {"quadratic", "pendulum_angle"}, false);
+    if (!type) {
+      // Mark the keys of both cost types as known, so only real typos are reported.
+      for (const char* key : {"state_weight", "control_weight", "terminal_weight", "target", "window",
+                              "angle_weight", "target_angle", "angle_from"})
+        cost.Get(key);
+      return;
+    }
+    if (*type == "pendulum_angle") {
+      ReadPendulumAngleCost(cost, config, sized);
+      return;
+    }
+  }
   const auto window = cost.Choice("window", {"history", "current"}, false);
   c.window = window && *window == "current" ? CostWindow::kCurrent : CostWindow::kHistory;
   const int n = config.model.state_dim, m = config.model.control_dim;
@@ -390,7 +563,9 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
       else if (config.initial_history.cols() == s.plant_model.delay_steps + 1 &&
                config.model.state_dim == s.plant_model.state_dim)
         s.plant_history = config.initial_history;
-      else
+      else if (s.plant_model.type == "rnn" && s.plant_history.size() > 0) {
+        // an rnn plant keeps its own at-rest window (set by ReadInitialHistory)
+      } else
         plant.log().Add(plant.node(), plant.PathOf("initial_state"),
                         "missing required key: the problem's initial_history does not fit this plant's "
                         "delay; give initial_state or initial_history for the plant");
@@ -434,6 +609,13 @@ void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log) {
 
 }  // namespace
 
+AngleSource ResolveAngleSource(const CostConfig& cost, const ModelConfig& problem_model,
+                               const ModelConfig& model) {
+  if (!cost.angle_from.empty() && model.type == problem_model.type)
+    return cost.angle_from == "visible" ? AngleSource::kVisible : AngleSource::kState;
+  return model.type == "rnn" ? AngleSource::kVisible : AngleSource::kState;
+}
+
 Override ParseOverride(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
@@ -472,7 +654,7 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   bool sized = false, delay_known = false;
   MapReader model = root.Map("model");
   if (!root.Has("model"))
-    log.Add(document, "model", "missing required key (expected a mapping with type: cstr | linear)");
+    log.Add(document, "model", "missing required key (expected a mapping with type: cstr | linear | rnn | pendulum)");
   ReadModel(model, config, sized, delay_known);
   model.Finish();
 
@@ -539,7 +721,43 @@ nlohmann::json ToJson(const ModelConfig& m) {
     model["B"] = ToJson(m.input_matrix);
     model["c"] = ToJson(m.offset);
   }
+  if (m.type == "rnn") {
+    model["weights"] = m.weights_path;
+    model["state_dim"] = m.state_dim;
+    model["visible_dim"] = m.rnn_weights.visible_dim;
+    model["control_dim"] = m.control_dim;
+    model["observation"] = {{"kind", m.observation_kind}};
+    if (m.observation_kind == "pendulum") model["observation"]["scale"] = m.pendulum.observation_scale;
+  }
+  if (m.type == "pendulum") {
+    const PendulumParameters& p = m.pendulum;
+    model["mass"] = p.mass;
+    model["length"] = p.length;
+    model["damping"] = p.damping;
+    model["gravity"] = p.gravity;
+    model["substeps"] = p.substeps;
+    model["observation_scale"] = p.observation_scale;
+  }
   return model;
+}
+
+nlohmann::json CostJson(const ProblemConfig& config) {
+  const CostConfig& c = config.cost;
+  if (c.type == CostConfig::Type::kPendulumAngle)
+    return {{"type", "pendulum_angle"},
+            {"angle_weight", c.angle_weight},
+            {"control_weight", c.angle_control_weight},
+            {"terminal_weight", c.angle_terminal_weight},
+            {"target_angle", c.target_angle},
+            {"angle_from", ResolveAngleSource(c, config.model, config.model) == AngleSource::kVisible
+                               ? "visible"
+                               : "state"}};
+  // The quadratic cost keeps the form result.json has always had (no "type" key).
+  return {{"state_weight", ToJson(c.state_weight)},
+          {"control_weight", ToJson(c.control_weight)},
+          {"terminal_weight", ToJson(c.terminal_weight)},
+          {"target", ToJson(c.target)},
+          {"window", c.window == CostWindow::kHistory ? "history" : "current"}};
 }
 
 nlohmann::json HistoryJson(const Matrix& history) {  // newest first, as in the config
@@ -583,12 +801,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
       {"model", model},
       {"initial_history", history},
       {"horizon", c.horizon},
-      {"cost",
-       {{"state_weight", ToJson(c.cost.state_weight)},
-        {"control_weight", ToJson(c.cost.control_weight)},
-        {"terminal_weight", ToJson(c.cost.terminal_weight)},
-        {"target", ToJson(c.cost.target)},
-        {"window", c.cost.window == CostWindow::kHistory ? "history" : "current"}}},
+      {"cost", CostJson(c)},
       {"solver",
        {{"method", ToString(s.method)},
         {"backend", ToString(s.backend)},
