@@ -178,3 +178,40 @@ TEST_CASE("feedback selection keeps only the chosen blocks and states") {
   ApplyFeedbackSelection(FeedbackSelection{FeedbackSelection::Mode::kNone, true, true, {}, {}}, none);
   CHECK(none.gains[0].isZero());
 }
+
+TEST_CASE("through an observation map only the observed gain columns act") {
+  // Plant: 2-state integrator x+ = x + B u. Policy: 3 states (2 observed + 1 hidden), 2 blocks.
+  Problem plant;
+  Matrix B(2, 1);
+  B << 1.0, 0.5;
+  plant.dynamics = std::make_shared<LinearDelayedDynamics>(std::vector<Matrix>{Matrix::Identity(2, 2)}, B, Vector());
+  plant.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(2, 2), Matrix::Identity(1, 1),
+                                                           Vector::Zero(2), CostWindow::kCurrent, 0);
+  plant.terminal_cost = std::make_shared<QuadraticWindowCost>(Matrix::Zero(2, 2), Matrix(0, 0),
+                                                              Vector::Zero(2), CostWindow::kCurrent, 0);
+  plant.horizon = 3;
+  plant.initial_history = Vector::Ones(2);  // x_0 = (1, 1)
+  ClosedLoopPolicy policy;
+  policy.nominal_states = Matrix::Zero(3, 4);  // observed nominal 0: the deviation is h(x)
+  policy.nominal_controls = Matrix::Zero(1, 3);
+  Matrix gain(1, 6);
+  gain << 2.0, 3.0, 100.0, 1000.0, 1000.0, 1000.0;  // block 0: (2, 3, hidden 100); block 1 huge
+  policy.gains.assign(3, gain);
+  PlantObservation observation;
+  observation.dim = 2;
+  observation.map = [](ConstVectorRef x, VectorRef y) { y = 2.0 * x; };  // h(x) = 2x
+  SimulationOptions options;
+  const auto samples = SimulatePolicy(plant, policy, options, observation);
+  // u_0 = K_0[:, 0:2] h(x_0) = 2*2 + 3*2 = 10 (no block 1 at i = 0: x_{-1} is history); the
+  // hidden column (100) never acts.
+  CHECK(samples[0].controls(0, 0) == 10.0);
+  const Vector x1 = Vector::Ones(2) + B * 10.0;  // (11, 6)
+  CHECK(samples[0].states.col(1) == x1);
+  // u_1 = [2 3] 2 x_1 + [1000 1000] 2 x_0 = 2 (22 + 18) + 2000 (1 + 1)
+  CHECK(samples[0].controls(0, 1) == 2.0 * (2 * 11 + 3 * 6) + 1000.0 * 2 * 2);
+  PlantObservation too_wide;
+  too_wide.dim = 4;
+  too_wide.map = observation.map;
+  CHECK_THROWS_AS(SimulatePolicy(plant, policy, options, too_wide), std::invalid_argument);
+  CHECK_THROWS_AS(SimulatePolicy(plant, policy, options), std::invalid_argument);  // 3 != 2, no map
+}

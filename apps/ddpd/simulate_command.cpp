@@ -43,7 +43,21 @@ int RunSimulate(const SimulateCommandOptions& o) {
   }
   const Problem plant = io::BuildPlant(config);
   ClosedLoopPolicy& policy = policy_file.policy;
-  if (policy.state_dim() != plant.state_dim() || policy.control_dim() != plant.control_dim()) {
+  // A policy solved on a network drives the true pendulum through its observation map: the
+  // network's visible states are the plant's (scaled sin, -cos) of theta.
+  PlantObservation observation;
+  const io::ModelConfig& plant_model = config.simulation.has_plant ? config.simulation.plant_model : config.model;
+  if (policy.state_dim() != plant.state_dim() && plant_model.type == "pendulum" && policy.state_dim() >= 2) {
+    const PendulumParameters parameters = plant_model.pendulum;
+    observation.dim = 2;
+    observation.map = [parameters](ConstVectorRef x, VectorRef y) { y = PendulumObservation(parameters, x[0]); };
+    if (!o.quiet)
+      spdlog::info("policy has n = {}, the pendulum plant n = 2: feedback on the observed (scale sin, -cos) "
+                   "of theta against the policy's first 2 (visible) states; hidden-state gains dropped",
+                   policy.state_dim());
+  }
+  if ((observation.dim == 0 && policy.state_dim() != plant.state_dim()) ||
+      policy.control_dim() != plant.control_dim()) {
     spdlog::error("{}: policy has n = {}, m = {}; the plant has n = {}, m = {}", o.policy_path,
                   policy.state_dim(), policy.control_dim(), plant.state_dim(), plant.control_dim());
     return kExitInvalidInput;
@@ -66,7 +80,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
   options.divergence_bound = sim.divergence_bound;
   options.threads = sim.threads;
   const auto start = std::chrono::steady_clock::now();
-  const auto samples = SimulatePolicy(plant, policy, options);
+  const auto samples = SimulatePolicy(plant, policy, options, observation);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   nlohmann::json extra = {{"policy", {{"file", o.policy_path}, {"delay_steps", policy_file.delay_steps},
@@ -75,7 +89,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
                           {"horizon", plant.horizon},
                           {"seed", sim.seed},
                           {"config", io::ToJson(config)}};
-  io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), sim.noise, extra};
+  io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), sim.noise, extra, observation};
   const nlohmann::json summary = io::SimulationSummary(output);
   try {
     io::WriteSimulationOutput(output, directory);

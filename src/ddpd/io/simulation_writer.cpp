@@ -46,7 +46,11 @@ std::string StatsCsv(const SimulationOutput& o, const StateStatistics& stats) {
     out += std::to_string(i) + ",";
     AppendNumber(out, i * o.plant.time_step);
     out += "," + std::to_string(stats.count);
-    for (int r = 0; r < n; ++r) out += ",", AppendNumber(out, o.policy.nominal_states(r, i));
+    // With an observation map the policy's states are not the plant's: no nominal column.
+    for (int r = 0; r < n; ++r) {
+      out += ",";
+      if (o.observation.dim == 0) AppendNumber(out, o.policy.nominal_states(r, i));
+    }
     for (const Matrix* m : {&stats.mean, &stats.std_dev, &stats.std_error})
       for (int r = 0; r < n; ++r) {
         out += ",";
@@ -81,7 +85,13 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
     }
     costs.push_back(s.cost);
     per_sample.push_back(s.cost);
-    errors.push_back((s.states.col(N) - o.policy.nominal_states.col(N)).norm());
+    if (o.observation.dim > 0) {  // distance in the observed coordinates
+      Vector observed(o.observation.dim);
+      o.observation.map(s.states.col(N), observed);
+      errors.push_back((observed - o.policy.nominal_states.col(N).head(o.observation.dim)).norm());
+    } else {
+      errors.push_back((s.states.col(N) - o.policy.nominal_states.col(N)).norm());
+    }
   }
   nlohmann::json cost = MeanStd(costs);
   cost["median"] = costs.empty() ? nlohmann::json(nullptr) : nlohmann::json(Percentile(costs, 50));

@@ -20,6 +20,7 @@ struct SimulationOutput {
   nlohmann::json feedback;  // the selection, as in the resolved config
   double noise = 0;
   nlohmann::json extra;     // merged into summary.json (policy path, seed, config, ...)
+  PlantObservation observation = {};  // dim > 0: the policy's states are observed coordinates
 };
 
 nlohmann::json SimulationSummary(const SimulationOutput& output);

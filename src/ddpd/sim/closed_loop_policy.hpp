@@ -5,6 +5,7 @@
 // The policy may come from a model with another delay k_p than the plant's: gains exist for
 // the k_p + 1 blocks the policy has. Deviations before time 0 are zero, as in the solver.
 
+#include <functional>
 #include <vector>
 
 #include "ddpd/core/window.hpp"
@@ -20,6 +21,15 @@ struct ClosedLoopPolicy {
   int control_dim() const { return static_cast<int>(nominal_controls.rows()); }
   int horizon() const { return static_cast<int>(nominal_controls.cols()); }
   int num_blocks() const { return gains.empty() ? 1 : static_cast<int>(gains[0].cols()) / state_dim(); }
+};
+
+// How the controller sees the plant. Identity (dim = 0): the plant's state is the policy's
+// state. Otherwise map writes y = h(x_plant) for the policy's first `dim` states (a network's
+// visible coordinates); only those gain columns act, the rest (hidden units) are dropped:
+//   u_i = ubar_i + sum_j K_j(i)[:, 0:dim] (h(x^plant_{i-j}) - xbar_{i-j}[0:dim])
+struct PlantObservation {
+  int dim = 0;
+  std::function<void(ConstVectorRef plant_state, VectorRef observed)> map;
 };
 
 // Which gains act: none (open loop), all, or the listed delay blocks x state components.

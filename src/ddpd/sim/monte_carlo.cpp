@@ -12,9 +12,17 @@
 namespace ddpd {
 namespace {
 
+// Per-thread buffers for the controller's view of the plant.
+struct ControllerWorkspace {
+  explicit ControllerWorkspace(int dim) : observed(dim), deviation(dim) {}
+  Vector observed, deviation;
+};
+
 void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const SimulationOptions& options,
-               int sample, Trajectory& traj, RolloutWorkspace& ws, SampleOutcome& out) {
+               const PlantObservation& observation, int sample, Trajectory& traj,
+               RolloutWorkspace& ws, ControllerWorkspace& cw, SampleOutcome& out) {
   const int n = plant.state_dim(), N = plant.horizon, blocks = policy.num_blocks();
+  const int policy_n = policy.state_dim(), seen = observation.dim > 0 ? observation.dim : n;
   const double step_std = options.noise_sigma * std::sqrt(plant.time_step);
   NormalStream noise(options.seed, static_cast<uint64_t>(sample));
   out.states.resize(n, N + 1);
@@ -24,8 +32,13 @@ void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const Simul
   for (int i = 0; i < N; ++i) {
     ws.control = policy.nominal_controls.col(i);
     for (int j = 0; j <= std::min(i, blocks - 1); ++j) {
-      ws.deviation = traj.state(i - j) - policy.nominal_states.col(i - j);
-      ws.control.noalias() += policy.gains[i].middleCols(j * n, n) * ws.deviation;
+      if (observation.dim > 0) {
+        observation.map(traj.state(i - j), cw.observed);
+        cw.deviation = cw.observed - policy.nominal_states.col(i - j).head(seen);
+      } else {
+        cw.deviation = traj.state(i - j) - policy.nominal_states.col(i - j);
+      }
+      ws.control.noalias() += policy.gains[i].block(0, j * policy_n, plant.control_dim(), seen) * cw.deviation;
     }
     traj.controls.col(i) = ws.control;
     plant.dynamics->Next(traj.window(i), ws.control, traj.state(i + 1), ws.scratch.get());
@@ -47,10 +60,14 @@ void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const Simul
 }  // namespace
 
 std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoopPolicy& policy,
-                                          const SimulationOptions& options) {
+                                          const SimulationOptions& options,
+                                          const PlantObservation& observation) {
   if (const std::string why = plant.Validate(); !why.empty()) throw std::invalid_argument(why);
-  if (policy.state_dim() != plant.state_dim() || policy.control_dim() != plant.control_dim())
-    throw std::invalid_argument("policy and plant dimensions differ");
+  if (policy.control_dim() != plant.control_dim()) throw std::invalid_argument("policy and plant control dimensions differ");
+  if (observation.dim == 0 && policy.state_dim() != plant.state_dim())
+    throw std::invalid_argument("policy and plant state dimensions differ (and no observation map)");
+  if (observation.dim > policy.state_dim() || (observation.dim > 0 && !observation.map))
+    throw std::invalid_argument("observation does not fit the policy");
   if (policy.horizon() < plant.horizon) throw std::invalid_argument("policy horizon is shorter than the plant's");
   if (options.samples < 1) throw std::invalid_argument("samples must be >= 1");
 
@@ -61,7 +78,9 @@ std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoop
   auto worker = [&] {
     Trajectory traj(plant);
     RolloutWorkspace ws(plant);
-    for (int s = next++; s < options.samples; s = next++) RunSample(plant, policy, options, s, traj, ws, outcomes[s]);
+    ControllerWorkspace cw(observation.dim > 0 ? observation.dim : plant.state_dim());
+    for (int s = next++; s < options.samples; s = next++)
+      RunSample(plant, policy, options, observation, s, traj, ws, cw, outcomes[s]);
   };
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) pool.emplace_back(worker);

@@ -31,8 +31,10 @@ struct SampleOutcome {
 
 // plant: dynamics, cost, horizon, dt and initial history of the plant. The policy must have
 // the plant's n and m and a horizon >= the plant's (checked: std::invalid_argument).
+// With an observation (dim > 0) the policy's n may differ from the plant's: see PlantObservation.
 std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoopPolicy& policy,
-                                          const SimulationOptions& options);
+                                          const SimulationOptions& options,
+                                          const PlantObservation& observation = {});
 
 struct StateStatistics {  // per time step i = 0..N over the samples that did not diverge
   Matrix mean, std_dev, std_error;  // n x (N+1)
