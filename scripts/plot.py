@@ -10,6 +10,11 @@
   plot.py --overlay DIR[=LABEL] DIR[=LABEL] ... --out FILE.png [--title TEXT]
       States and controls of several runs on shared axes (a simulate folder contributes its
       first sample), e.g. classic DDP's control on the delayed plant next to Delayed DDP's.
+
+  plot.py --pendulum NETWORK_SOLVE CLASSIC_SOLVE OPEN_LOOP_SIM FEEDBACK_SIM --out FILE.png
+      The paper's figure "pend": the control of Delayed DDP on the network vs classic DDP on the
+      true pendulum; the network's response (angle from its visible states); the true pendulum
+      under the network's control without and with the current-position feedback gains.
 """
 
 import argparse
@@ -188,14 +193,57 @@ def plot_overlay(specs, out, title):
     finish(fig, out, title)
 
 
+def angle_of(run):
+    """theta over time: from the visible (scale sin, -cos) of a network, else the first state."""
+    if "x3" in run:  # a network: x1, x2 are its visible coordinates
+        theta = [math.atan2(a, -b) for a, b in zip(run["x1"], run["x2"])]
+        unwrapped = [theta[0]]
+        for t in theta[1:]:  # continuous through the upright crossing
+            step = t - unwrapped[-1]
+            unwrapped.append(unwrapped[-1] + step - 2 * math.pi * round(step / (2 * math.pi)))
+        return unwrapped
+    return run["x1"]
+
+
+def plot_pendulum(folders, out, title):
+    network, classic, open_loop, feedback = (first_run(f) for f in folders)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    (controls, response), (plain, gained) = axes
+    for run, label in ((network, "Delayed DDP on the network"), (classic, "classic DDP on the true pendulum")):
+        t, u = without_none(run["t"], run["u1"])
+        controls.step(t, u, where="post", label=label)
+    controls.set_ylabel("u [rad/s^2]")
+    controls.legend(fontsize=8)
+    controls.set_title("control")
+    panels = ((response, network, "network's response to its control"),
+              (plain, open_loop, "true pendulum, network's control, no feedback"),
+              (gained, feedback, "true pendulum, with current-position gains"))
+    for ax, run, name in panels:
+        theta = angle_of(run)
+        ax.plot(run["t"], theta, color="tab:blue")
+        ax.axhline(math.pi, color="tab:red", lw=1, label="upright")
+        error = abs(math.degrees((theta[-1] - math.pi + math.pi) % (2 * math.pi) - math.pi))
+        ax.set_title(f"{name}\nfinal error {error:.1f} deg", fontsize=9)
+        ax.set_ylabel("theta [rad]")
+    for ax in axes[1]:
+        ax.set_xlabel("t [s]")
+    finish(fig, out, title)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", nargs="+", help="ddpd output folders (or DIR=LABEL with --overlay)")
     parser.add_argument("--overlay", action="store_true", help="overlay the runs into one figure (--out)")
+    parser.add_argument("--pendulum", action="store_true", help="the four panels of the pendulum figure (--out)")
     parser.add_argument("--out", help="figure file for --overlay")
     parser.add_argument("--title", help="figure title")
     parser.add_argument("--traces", type=int, default=10, help="sampled trajectories drawn (default 10)")
     args = parser.parse_args()
+    if args.pendulum:
+        if not args.out or len(args.folders) != 4:
+            parser.error("--pendulum needs 4 folders and --out FILE.png")
+        plot_pendulum(args.folders, args.out, args.title)
+        return 0
     if args.overlay:
         if not args.out:
             parser.error("--overlay needs --out FILE.png")
