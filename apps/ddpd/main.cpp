@@ -9,6 +9,7 @@
 #include "exit_codes.hpp"
 #include "simulate_command.hpp"
 #include "solve_command.hpp"
+#include "train_command.hpp"
 
 int main(int argc, char** argv) {
   auto logger = spdlog::stderr_color_st("ddpd");
@@ -24,6 +25,8 @@ int main(int argc, char** argv) {
   ddpd::app::AddSimulateCommand(app, simulate);
   ddpd::app::BenchCommandOptions bench;
   ddpd::app::AddBenchCommand(app, bench);
+  ddpd::app::TrainCommandOptions train;
+  ddpd::app::AddTrainCommand(app, train);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& done) {

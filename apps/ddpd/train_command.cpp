@@ -1,0 +1,190 @@
+#include "train_command.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "config_loading.hpp"
+#include "ddpd/io/rnn_weights_file.hpp"
+#include "ddpd/io/train_config.hpp"
+#include "ddpd/train/pendulum_dataset.hpp"
+#include "ddpd/train/rnn_trainer.hpp"
+#include "exit_codes.hpp"
+
+namespace ddpd::app {
+namespace {
+namespace fs = std::filesystem;
+
+std::string Duration(double seconds) {
+  const long long s = std::llround(std::max(0.0, seconds));
+  char text[32];
+  if (s >= 3600)
+    std::snprintf(text, sizeof text, "%lld:%02lld:%02lld", s / 3600, s / 60 % 60, s % 60);
+  else
+    std::snprintf(text, sizeof text, "%lld:%02lld", s / 60, s % 60);
+  return text;
+}
+
+// "" when path may receive the weights file, else why not. An existing file is replaced only if
+// it is a ddpd weights file (so that a mistyped -o never destroys a config or a data file).
+std::string CheckWeightsPath(const std::string& path) {
+  std::error_code error;
+  const fs::path target(path);
+  if (fs::is_directory(target, error)) return path + " is a directory; give a file name (e.g. " + path + "/model.json)";
+  if (fs::exists(target, error)) {
+    std::ifstream in(target, std::ios::binary);
+    const nlohmann::json existing = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+    if (!existing.is_object() || existing.value("format", "") != io::kRnnWeightsFormat)
+      return path + " exists and is not a ddpd weights file; refusing to replace it (choose another -o or remove it)";
+  }
+  for (fs::path parent = fs::absolute(target, error).parent_path(); !parent.empty(); parent = parent.parent_path()) {
+    if (fs::exists(parent, error)) {
+      if (!fs::is_directory(parent, error)) return parent.string() + " is not a directory";
+      break;
+    }
+    if (parent == parent.parent_path()) break;
+  }
+  return "";
+}
+
+nlohmann::json HistoryJson(const std::vector<train::EpochRecord>& history) {
+  nlohmann::json loss = nlohmann::json::array(), validation = nlohmann::json::array();
+  for (const auto& r : history) {
+    loss.push_back(r.train_loss);
+    validation.push_back(std::isfinite(r.validation_rmse) ? nlohmann::json(r.validation_rmse) : nlohmann::json());
+  }
+  return {{"train_loss", loss}, {"validation_rmse", validation}};
+}
+
+}  // namespace
+
+void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
+  CLI::App* train = app.add_subcommand(
+      "train", "Train a delayed recurrent network on pendulum positions and write its weights file");
+  train->add_option("config", o.config_path, "YAML training config")->required();
+  train->add_option("-o,--output", o.weights_path, "Weights file to write (overrides output.weights)");
+  train->add_option("--set", o.overrides, "Override a config key, e.g. --set training.epochs=10 (repeatable)")
+      ->type_name("KEY.PATH=VALUE");
+  train->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
+  train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes");
+  train->callback([&o] { throw CLI::RuntimeError(RunTrain(o)); });
+}
+
+int RunTrain(const TrainCommandOptions& o) {
+  io::TrainConfig config;
+  try {
+    std::vector<io::Override> overrides;
+    for (const auto& text : o.overrides) overrides.push_back(io::ParseOverride(text));
+    config = io::LoadTrainConfig(o.config_path, overrides);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
+  }
+  if (!o.weights_path.empty()) config.weights_path = o.weights_path;
+  if (const std::string why = CheckWeightsPath(config.weights_path); !why.empty()) {
+    spdlog::error("output: {}", why);
+    return kExitInvalidInput;
+  }
+  if (config.threads_auto) config.training.threads = std::max(1u, std::thread::hardware_concurrency());
+
+  const auto start = std::chrono::steady_clock::now();
+  train::PendulumDataset data;
+  train::TrainingResult result;
+  RnnWeights initial;
+  try {
+    data = train::GeneratePendulumDataset(config.pendulum, config.data);
+    train::InitOptions init;
+    init.delay_steps = config.network.delay_steps;
+    init.state_dim = config.network.units;
+    init.visible_dim = config.network.visible;
+    init.control_dim = 1;
+    init.gain = config.network.init_gain;
+    init.input_scale = config.data.input_bound > 0 ? config.data.input_bound : 1.0;
+    init.seed = config.training.seed;
+    initial = train::InitialWeights(init, train::PendulumRestVisible(config.pendulum));
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("{}: {}", o.config_path, e.what());
+    return kExitInvalidInput;
+  }
+  const double data_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (o.verbose) {
+    spdlog::info("resolved config: {}", io::ToJson(config).dump());
+    spdlog::info("data: {} training + {} validation trajectories of {} steps ({:.2f} s); network: k = {}, "
+                 "n = {} ({} visible), {} threads",
+                 data.train.size(), data.validation.size(), config.data.steps, data_seconds,
+                 config.network.delay_steps, config.network.units, config.network.visible, config.training.threads);
+  }
+
+  result = train::TrainRnn(initial, data.train, data.validation, config.training, [&](const train::EpochRecord& r) {
+    if (o.quiet) return;
+    std::fprintf(stderr, "epoch %*d/%d  loss %.4e  val RMSE %.4e%s  lr %.2e  %s  ETA %s\n",
+                 static_cast<int>(std::to_string(r.epochs).size()), r.epoch, r.epochs, r.train_loss,
+                 r.validation_rmse, r.best ? "*" : " ", r.learning_rate, Duration(r.seconds).c_str(),
+                 Duration(r.eta_seconds).c_str());
+    std::fflush(stderr);
+  });
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const bool has_validation = data.validation.size() > 0;
+  if (!std::isfinite(result.train_rmse) || !result.weights.Validate().empty()) {
+    spdlog::error("training diverged (non-finite loss or weights); nothing was written. Try a smaller "
+                  "training.learning_rate or training.gradient_clip");
+    return kExitNoSolution;
+  }
+
+  const auto& p = config.pendulum;
+  io::RnnWeightsFile file;
+  file.weights = result.weights;
+  file.observation_kind = "pendulum";
+  file.observation_scale = p.observation_scale;
+  file.dt = p.dt;
+  file.observation_extra = {{"pendulum", io::ToJson(config).at("pendulum")}};
+  const Vector rest = train::PendulumRestVisible(p);
+  file.training = {
+      {"tool", "ddpd train"},
+      {"ddpd_version", DDPD_VERSION},
+      {"config_file", o.config_path},
+      {"config", io::ToJson(config)},
+      {"initial_window",
+       {{"blocks", config.network.delay_steps + 1},
+        {"visible", {rest[0], rest[1]}},
+        {"hidden", 0.0},
+        {"note", "every sequence starts from [visible at hanging rest; hidden = 0] repeated k+1 times"}}},
+      {"train_sequences", data.train.size()},
+      {"validation_sequences", data.validation.size()},
+      {"steps", config.data.steps},
+      {"epochs", config.training.epochs},
+      {"kept_epoch", result.best_epoch},
+      {"final_train_loss", result.history.back().train_loss},
+      {"train_rmse", result.train_rmse},
+      {"validation_rmse", has_validation ? nlohmann::json(result.validation_rmse) : nlohmann::json()},
+      {"validation_metric", "RMSE of the visible states over the whole open-loop rollout (" +
+                                std::to_string(config.data.steps) + " steps) from the rest window"},
+      {"wall_time_s", wall},
+      {"threads", config.training.threads},
+      {"seed", {{"data", config.data.seed}, {"training", config.training.seed}}},
+      {"history", HistoryJson(result.history)},
+  };
+  try {
+    const fs::path parent = fs::absolute(config.weights_path).parent_path();
+    fs::create_directories(parent);
+    io::SaveRnnWeightsFile(config.weights_path, file);
+  } catch (const std::exception& e) {
+    spdlog::error("writing {}: {}", config.weights_path, e.what());
+    return kExitInternalError;
+  }
+  if (!o.quiet) {
+    if (has_validation)
+      spdlog::info("kept epoch {}: train RMSE {:.4e}, validation RMSE {:.4e} ({} steps open loop), {:.1f} s",
+                   result.best_epoch, result.train_rmse, result.validation_rmse, config.data.steps, wall);
+    else
+      spdlog::info("kept epoch {}: train RMSE {:.4e}, {:.1f} s", result.best_epoch, result.train_rmse, wall);
+    spdlog::info("wrote {}", config.weights_path);
+  }
+  return kExitSuccess;
+}
+
+}  // namespace ddpd::app

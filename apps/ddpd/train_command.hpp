@@ -1,0 +1,24 @@
+#pragma once
+// `ddpd train CONFIG [-o WEIGHTS.json] [--set key.path=value]... [-q|-v]`: generates the pendulum
+// data set, trains the delayed recurrent network and writes its weights file (atomically), with
+// a "training" record of how it was made.
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+namespace ddpd::app {
+
+struct TrainCommandOptions {
+  std::string config_path;
+  std::string weights_path;  // overrides output.weights
+  std::vector<std::string> overrides;
+  bool quiet = false;
+  bool verbose = false;
+};
+
+void AddTrainCommand(CLI::App& app, TrainCommandOptions& options);
+int RunTrain(const TrainCommandOptions& options);
+
+}  // namespace ddpd::app

@@ -1,0 +1,53 @@
+#pragma once
+// The YAML training config of `ddpd train` as plain structs, with every default filled in, and
+// its strict reader (unknown keys, wrong types and out-of-range values are all reported at once,
+// each with file:line:column or the --set option that caused it).
+//
+//   pendulum: {mass, length, damping, gravity, dt, substeps, observation_scale}
+//   data:     {trajectories, steps, input_bound, sinusoid_fraction, min_frequency,
+//              max_frequency, validation_fraction, seed}
+//   network:  {delay_steps, units, visible, init_gain}
+//   training: {epochs, batch_size, learning_rate, final_learning_rate, beta1, beta2, epsilon,
+//              gradient_clip, keep, seed, threads}
+//   output:   {weights}
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "ddpd/io/config_error.hpp"
+#include "ddpd/io/problem_config.hpp"  // Override, ParseOverride
+#include "ddpd/models/pendulum.hpp"
+#include "ddpd/train/pendulum_dataset.hpp"
+#include "ddpd/train/rnn_trainer.hpp"
+
+namespace ddpd::io {
+
+struct NetworkConfig {
+  int delay_steps = 3;   // k: the network sees k+1 states
+  int units = 32;        // n: visible + hidden
+  int visible = 2;       // the pendulum's (sin, -cos) coordinates
+  double init_gain = 1.0;
+};
+
+struct TrainConfig {
+  std::string source;                  // the config file path
+  PendulumParameters pendulum;
+  train::PendulumDataOptions data;
+  NetworkConfig network;
+  train::TrainingOptions training;     // threads 0 in the file means "all cores": see threads_auto
+  bool threads_auto = false;
+  std::string weights_path;            // output.weights; default out/<config stem>.json
+};
+
+// Reads, applies overrides (--set key.path=value) and validates. Throws ConfigError listing
+// every issue found.
+TrainConfig LoadTrainConfig(const std::string& path, const std::vector<Override>& overrides = {});
+TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& source,
+                             const std::vector<Override>& overrides = {});
+
+// The resolved config (every default filled in), as recorded in the weights file.
+nlohmann::json ToJson(const TrainConfig& config);
+
+}  // namespace ddpd::io

@@ -1,0 +1,172 @@
+// ddpd train end to end and its config reader: the tiny config trains and writes a loadable
+// weights file with its training record; runs are reproducible; a bad config is rejected with
+// exit code 2, every problem reported with its position, and nothing written.
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "ddpd/io/rnn_weights_file.hpp"
+#include "ddpd/io/train_config.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kSource = DDPD_SOURCE_DIR;
+const std::string kTiny = kSource + "/configs/train_pendulum_tiny.yaml";
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    path = fs::temp_directory_path() / ("ddpd_train_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+  static inline int counter = 0;
+};
+
+// Exit code of `ddpd ARGS`; stderr goes to err when given.
+int Run(const std::string& args, const fs::path& err = "/dev/null") {
+  const std::string command = std::string(DDPD_BINARY) + " " + args + " >/dev/null 2>" + err.string();
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string Read(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void Write(const fs::path& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+
+int Count(const std::string& text, const std::string& what) {
+  int count = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++count;
+  return count;
+}
+
+}  // namespace
+
+TEST_CASE("ddpd train on the tiny config writes a loadable weights file with its training record") {
+  TempDir tmp;
+  const fs::path out = tmp.path / "sub/model.json";  // the parent directory is created
+  REQUIRE(Run("train " + kTiny + " -q -o " + out.string()) == 0);
+  REQUIRE(fs::exists(out));
+  const ddpd::io::RnnWeightsFile file = ddpd::io::LoadRnnWeightsFile(out.string());
+  CHECK(file.weights.delay_steps == 2);
+  CHECK(file.weights.state_dim == 8);
+  CHECK(file.weights.visible_dim == 2);
+  CHECK(file.weights.control_dim == 1);
+  CHECK(file.observation_kind == "pendulum");
+  CHECK(file.observation_scale == 0.9);
+  CHECK(file.dt == 0.02);
+  const auto& t = file.training;
+  CHECK(t["epochs"] == 10);
+  CHECK(t["config"]["network"]["units"] == 8);
+  CHECK(t["config"]["output"]["weights"] == out.string());  // -o is what the record says
+  CHECK(t["config"]["pendulum"]["mass"] == 0.1);           // defaults are filled in
+  CHECK(t["train_sequences"] == 48);
+  CHECK(t["validation_sequences"] == 16);
+  CHECK(t["validation_rmse"].get<double>() > 0);
+  CHECK(t["validation_rmse"].get<double>() < 1.0);
+  CHECK(t["history"]["train_loss"].size() == 10);
+  CHECK(t["initial_window"]["blocks"] == 3);
+  CHECK(t["seed"]["data"] == 1);
+  // No temporary file is left beside the result.
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(out.parent_path())) files += entry.is_regular_file();
+  CHECK(files == 1);
+
+  SECTION("the same config and seed give the same weights; --set changes them") {
+    const fs::path again = tmp.path / "again.json", other = tmp.path / "other.json";
+    REQUIRE(Run("train " + kTiny + " -q -o " + again.string()) == 0);
+    const auto b = ddpd::io::LoadRnnWeightsFile(again.string());
+    for (int j = 0; j <= 2; ++j) CHECK(b.weights.lag_weights[j] == file.weights.lag_weights[j]);
+    CHECK(b.weights.input_weight == file.weights.input_weight);
+    REQUIRE(Run("train " + kTiny + " -q --set training.seed=2 --set training.epochs=3 -o " + other.string()) == 0);
+    const auto c = ddpd::io::LoadRnnWeightsFile(other.string());
+    CHECK(c.training["epochs"] == 3);
+    CHECK(c.weights.input_weight != file.weights.input_weight);
+  }
+  SECTION("an existing weights file is replaced; any other file is not") {
+    REQUIRE(Run("train " + kTiny + " -q --set training.epochs=2 -o " + out.string()) == 0);
+    CHECK(ddpd::io::LoadRnnWeightsFile(out.string()).training["epochs"] == 2);
+    const fs::path precious = tmp.path / "notes.json";
+    Write(precious, "{\"mine\": true}\n");
+    CHECK(Run("train " + kTiny + " -q -o " + precious.string()) == 2);
+    CHECK(Read(precious) == "{\"mine\": true}\n");
+    CHECK(Run("train " + kTiny + " -q -o " + tmp.path.string()) == 2);  // a directory
+  }
+}
+
+TEST_CASE("a bad train config exits 2, reports every problem with its position and writes nothing") {
+  TempDir tmp;
+  const fs::path config = tmp.path / "bad.yaml", out = tmp.path / "model.json", err = tmp.path / "err.txt";
+  Write(config,
+        "data:\n"
+        "  trajectories: many\n"          // 2: wrong type
+        "  validation_fraction: 1.5\n"    // 3: out of range
+        "network:\n"
+        "  unitz: 8\n"                    // 5: unknown key (did you mean units?)
+        "training:\n"
+        "  keep: worst\n"                 // 7: not a choice
+        "  learning_rate: 0\n");          // 8: must be > 0
+  CHECK(Run("train " + config.string() + " -o " + out.string(), err) == 2);
+  CHECK(!fs::exists(out));
+  const std::string text = Read(err);
+  INFO(text);
+  CHECK(Count(text, config.string() + ":2:") == 1);
+  CHECK(Count(text, config.string() + ":3:") == 1);
+  CHECK(Count(text, config.string() + ":5:") == 1);
+  CHECK(Count(text, config.string() + ":7:") == 1);
+  CHECK(Count(text, config.string() + ":8:") == 1);
+  CHECK(text.find("did you mean 'units'") != std::string::npos);
+  CHECK(text.find("5 problems found") != std::string::npos);
+  // A --set override is reported as the option that caused it; a missing file is exit 2.
+  CHECK(Run("train " + kTiny + " --set network.units=1 -o " + out.string(), err) == 2);
+  CHECK(Read(err).find("--set network.units=1") != std::string::npos);
+  CHECK(!fs::exists(out));
+  CHECK(Run("train " + (tmp.path / "missing.yaml").string() + " -o " + out.string()) == 2);
+  CHECK(!fs::exists(out));
+}
+
+TEST_CASE("the train config reader fills in every default and knows the shipped configs") {
+  const auto defaults = ddpd::io::ParseTrainConfig("", "empty.yaml");
+  CHECK(defaults.pendulum.mass == 0.1);
+  CHECK(defaults.pendulum.dt == 0.02);
+  CHECK(defaults.data.steps == 50);
+  CHECK(defaults.data.input_bound == 100);
+  CHECK(defaults.network.delay_steps == 3);
+  CHECK(defaults.network.units == 32);
+  CHECK(defaults.training.batch_size == 128);
+  CHECK(defaults.training.keep_best);
+  CHECK(defaults.weights_path == "out/empty.json");
+  for (const char* name : {"train_pendulum.yaml", "train_pendulum_paper.yaml", "train_pendulum_tiny.yaml"}) {
+    INFO(name);
+    CHECK_NOTHROW(ddpd::io::LoadTrainConfig(kSource + "/configs/" + name));
+  }
+  const auto paper = ddpd::io::LoadTrainConfig(kSource + "/configs/train_pendulum_paper.yaml");
+  CHECK(paper.data.trajectories == 12500);
+  CHECK(paper.network.delay_steps == 3);
+  CHECK(paper.network.units == 32);
+  CHECK(paper.training.batch_size == 128);
+  CHECK(paper.training.epochs == 1000);
+  // A YAML syntax error is one issue with its position.
+  try {
+    ddpd::io::ParseTrainConfig("data: [1, 2\n", "broken.yaml");
+    FAIL("no error");
+  } catch (const ddpd::io::ConfigError& e) {
+    REQUIRE(e.issues().size() == 1);
+    CHECK(e.issues()[0].location.rfind("broken.yaml:", 0) == 0);
+  }
+}
