@@ -16,5 +16,6 @@ foreach(source ${test_sources})
   endif()
   target_compile_definitions(${name} PRIVATE
     DDPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DDPD_BINARY="$<TARGET_FILE:ddpd>")
+  add_dependencies(${name} ddpd)  # the CLI tests run it: never an out-of-date binary
   catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endforeach()

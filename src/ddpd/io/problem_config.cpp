@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "ddpd/io/rnn_weights_file.hpp"
+#include "ddpd/io/config_overrides.hpp"
 #include "ddpd/io/yaml_reader.hpp"
 #include "ddpd/models/delayed_rnn.hpp"
 
@@ -575,37 +576,6 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
   sim.Finish();
 }
 
-void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log) {
-  YAML::Node value;
-  try {
-    value = YAML::Load(override_.value);
-  } catch (const YAML::Exception& e) {
-    log.Add(YAML::Node(), override_.path, "value does not parse as YAML: " + e.msg);
-    return;
-  }
-  std::vector<std::string> parts;
-  std::stringstream split(override_.path);
-  for (std::string part; std::getline(split, part, '.');) parts.push_back(part);
-  YAML::Node current;
-  current.reset(root);
-  std::string walked;
-  for (size_t p = 0; p + 1 < parts.size(); ++p) {
-    walked += (walked.empty() ? "" : ".") + parts[p];
-    YAML::Node next = current[parts[p]];
-    // A scalar is replaced by a mapping: --set initial_controls.file=x.csv over "zeros".
-    if (!next.IsDefined() || next.IsNull() || next.IsScalar()) {
-      next = YAML::Node(YAML::NodeType::Map);
-      current[parts[p]] = next;
-      next.reset(current[parts[p]]);
-    } else if (!next.IsMap()) {
-      log.Add(YAML::Node(), override_.path,
-              "cannot set a key below '" + walked + "', which is a list, not a mapping");
-      return;
-    }
-    current.reset(next);
-  }
-  current[parts.back()] = value;
-}
 
 }  // namespace
 
@@ -616,15 +586,6 @@ AngleSource ResolveAngleSource(const CostConfig& cost, const ModelConfig& proble
   return model.type == "rnn" ? AngleSource::kVisible : AngleSource::kState;
 }
 
-Override ParseOverride(const std::string& text) {
-  const auto eq = text.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw ConfigError({{"--set " + text, "", "expected key.path=value"}});
-  const std::string path = text.substr(0, eq);
-  if (path.front() == '.' || path.back() == '.' || path.find("..") != std::string::npos)
-    throw ConfigError({{"--set " + text, path, "malformed key path"}});
-  return {text, path, text.substr(eq + 1)};
-}
 
 ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string& source,
                                  const std::vector<Override>& overrides) {

@@ -9,6 +9,7 @@
 
 #include "ddpd/core/window.hpp"
 #include "ddpd/io/config_error.hpp"
+#include "ddpd/io/config_overrides.hpp"
 #include "ddpd/models/pendulum.hpp"
 #include "ddpd/models/pendulum_angle_cost.hpp"
 #include "ddpd/models/quadratic_window_cost.hpp"
@@ -100,15 +101,6 @@ struct ProblemConfig {
   OutputConfig output;
   SimulationConfig simulation;
 };
-
-// "--set a.b.c=value": value is parsed as YAML (numbers, lists, mappings).
-struct Override {
-  std::string text;  // as given
-  std::string path;
-  std::string value;
-};
-// Throws ConfigError if text has no '=' or an empty path.
-Override ParseOverride(const std::string& text);
 
 // Reads, applies overrides and validates. Throws ConfigError listing every issue found.
 ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Override>& overrides = {});

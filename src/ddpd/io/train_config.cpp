@@ -1,5 +1,7 @@
 #include "ddpd/io/train_config.hpp"
 
+#include "ddpd/io/config_overrides.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -104,37 +106,6 @@ void ReadTraining(MapReader& map, train::TrainingOptions& t, bool& threads_auto)
   map.Finish();
 }
 
-// Same semantics as ddpd solve's --set (problem_config.cpp): the value is YAML; a scalar on the
-// way is replaced by a mapping.
-void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log) {
-  YAML::Node value;
-  try {
-    value = YAML::Load(override_.value);
-  } catch (const YAML::Exception& e) {
-    log.Add(YAML::Node(), override_.path, "value does not parse as YAML: " + e.msg);
-    return;
-  }
-  std::vector<std::string> parts;
-  std::stringstream split(override_.path);
-  for (std::string part; std::getline(split, part, '.');) parts.push_back(part);
-  YAML::Node current;
-  current.reset(root);
-  std::string walked;
-  for (size_t p = 0; p + 1 < parts.size(); ++p) {
-    walked += (walked.empty() ? "" : ".") + parts[p];
-    YAML::Node next = current[parts[p]];
-    if (!next.IsDefined() || next.IsNull() || next.IsScalar()) {
-      next = YAML::Node(YAML::NodeType::Map);
-      current[parts[p]] = next;
-      next.reset(current[parts[p]]);
-    } else if (!next.IsMap()) {
-      log.Add(YAML::Node(), override_.path, "cannot set a key below '" + walked + "', which is a list, not a mapping");
-      return;
-    }
-    current.reset(next);
-  }
-  current[parts.back()] = value;
-}
 
 }  // namespace
 

@@ -13,14 +13,6 @@
 namespace ddpd::train {
 namespace {
 
-uint64_t SplitMix(uint64_t& x) {
-  uint64_t z = (x += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-
 // The parameters with the k+1 lag blocks stacked: Ws = [W_0; ...; W_k] ((k+1)n x n) and
 // bs = [b_0; ...; b_k], so that one GEMM gives every lag block's pre-activation of a state.
 struct Params {
@@ -258,22 +250,9 @@ struct Adam {
 
 }  // namespace
 
-UniformStream::UniformStream(uint64_t seed, uint64_t stream) {
-  uint64_t s = seed ^ (0xD1B54A32D192ED03ull * (stream + 1));
-  for (auto& word : state_) word = SplitMix(s);
-}
+UniformStream::UniformStream(uint64_t seed, uint64_t stream) : bits_(seed, stream, 0xD1B54A32D192ED03ull) {}
 
-double UniformStream::Next() {
-  const uint64_t result = Rotl(state_[1] * 5, 7) * 9;
-  const uint64_t t = state_[1] << 17;
-  state_[2] ^= state_[0];
-  state_[3] ^= state_[1];
-  state_[1] ^= state_[2];
-  state_[0] ^= state_[3];
-  state_[2] ^= t;
-  state_[3] = Rotl(state_[3], 45);
-  return static_cast<double>(result >> 11) * 0x1.0p-53;
-}
+double UniformStream::Next() { return bits_.UniformClosedOpen(); }
 
 uint64_t UniformStream::Below(uint64_t count) {
   const auto value = static_cast<uint64_t>(Next() * static_cast<double>(count));

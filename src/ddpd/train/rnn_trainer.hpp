@@ -22,13 +22,14 @@
 #include <string>
 #include <vector>
 
+#include "ddpd/core/random_bits.hpp"
 #include "ddpd/core/window.hpp"
 #include "ddpd/models/rnn_weights.hpp"
 
 namespace ddpd::train {
 
-// Portable seeded uniform numbers: splitmix64 seeding, xoshiro256** bits, 53-bit mantissas.
-// Integer arithmetic only, so the same (seed, stream) gives the same numbers everywhere.
+// Portable seeded uniform numbers (RandomBits, 53-bit mantissas): the same (seed, stream) gives
+// the same numbers everywhere.
 class UniformStream {
  public:
   UniformStream(uint64_t seed, uint64_t stream);
@@ -37,7 +38,7 @@ class UniformStream {
   uint64_t Below(uint64_t count);                  // in 0..count-1 (count >= 1)
 
  private:
-  uint64_t state_[4];
+  RandomBits bits_;
 };
 
 // Sequences with one shared initial window. inputs[i] is m x S (u_i of every sequence), targets[i]
