@@ -91,6 +91,9 @@ TEST_CASE_METHOD(Fixture, "simulate rejects policies that do not fit the plant")
   CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml --policy " + policy +
             " --set simulation.feedback={states: [5]} -o " + never) == 2);
   CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml -o " + never) == 2);  // no --policy
+  // A plant whose sizes do not fit the quadratic cost (n = 2 under a 4-state cost).
+  CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml --policy " + policy +
+            " --set \"simulation.plant={model: {type: pendulum}, initial_state: [0, 0]}\" -o " + never) == 2);
   CHECK(!fs::exists(never));
 }
 

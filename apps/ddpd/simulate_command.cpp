@@ -28,9 +28,11 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
 int RunSimulate(const SimulateCommandOptions& o) {
   io::ProblemConfig config;
   io::PolicyFile policy_file;
+  Problem plant;
   try {
     config = LoadConfigOrThrow(o.config_path, o.overrides);
     policy_file = io::LoadPolicyFile(o.policy_path);
+    plant = io::BuildPlant(config);
   } catch (const io::ConfigError& e) {
     ReportConfigError(e, o.config_path);
     return kExitInvalidInput;
@@ -41,7 +43,6 @@ int RunSimulate(const SimulateCommandOptions& o) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
   }
-  const Problem plant = io::BuildPlant(config);
   ClosedLoopPolicy& policy = policy_file.policy;
   // A policy solved on a network drives the true pendulum through its observation map: the
   // network's visible states are the plant's (scaled sin, -cos) of theta.

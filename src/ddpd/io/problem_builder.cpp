@@ -55,7 +55,19 @@ Problem BuildProblem(const ProblemConfig& config) {
 
 Problem BuildPlant(const ProblemConfig& config) {
   const SimulationConfig& s = config.simulation;
-  return s.has_plant ? BuildFor(config, s.plant_model, s.plant_history) : BuildProblem(config);
+  if (!s.has_plant) return BuildProblem(config);
+  const CostConfig& c = config.cost;
+  const ModelConfig& m = s.plant_model;
+  // A quadratic cost is sized for the problem's model; on another plant it must still fit.
+  if (c.type != CostConfig::Type::kPendulumAngle &&
+      (c.state_weight.rows() != m.state_dim || c.control_weight.rows() != m.control_dim))
+    throw ConfigError({{config.source, "simulation.plant.model",
+                        "the plant has n = " + std::to_string(m.state_dim) + ", m = " +
+                            std::to_string(m.control_dim) + " but the quadratic cost is sized for n = " +
+                            std::to_string(c.state_weight.rows()) + ", m = " +
+                            std::to_string(c.control_weight.rows()) +
+                            "; give the plant a model of the same sizes or use cost.type pendulum_angle"}});
+  return BuildFor(config, s.plant_model, s.plant_history);
 }
 
 Matrix BuildInitialControls(const ProblemConfig& config) {

@@ -9,7 +9,8 @@ namespace ddpd::io {
 
 Problem BuildProblem(const ProblemConfig& config);
 // The plant of `ddpd simulate`: simulation.plant if given, else the problem's own model and
-// history; its cost is the config's cost over the plant's delay window.
+// history; its cost is the config's cost over the plant's delay window. Throws ConfigError if
+// a quadratic cost does not fit the plant's sizes.
 Problem BuildPlant(const ProblemConfig& config);
 
 // m x N from initial_controls (zeros, a constant, or a CSV file). Throws ConfigError for an
