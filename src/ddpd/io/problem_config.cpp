@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "ddpd/io/rnn_weights_file.hpp"
-#include "ddpd/io/config_overrides.hpp"
+#include "ddpd/io/config_document.hpp"
 #include "ddpd/io/yaml_reader.hpp"
 #include "ddpd/models/delayed_rnn.hpp"
 
@@ -590,25 +590,9 @@ AngleSource ResolveAngleSource(const CostConfig& cost, const ModelConfig& proble
 ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string& source,
                                  const std::vector<Override>& overrides) {
   IssueLog log(source);
-  YAML::Node document;
-  try {
-    document = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    const std::string where = e.mark.is_null() ? source
-                                               : source + ":" + std::to_string(e.mark.line + 1) +
-                                                     ":" + std::to_string(e.mark.column + 1);
-    throw ConfigError({{where, "", "YAML syntax error: " + e.msg}});
-  }
-  if (!document.IsDefined() || document.IsNull())
-    throw ConfigError({{source, "", "the file is empty; expected a mapping with model, horizon, "
-                                    "cost, ... (see README 'Config reference')"}});
-  if (!document.IsMap())
-    throw ConfigError({{source, "", "expected a mapping at the top level, found " + Describe(document)}});
-  for (const auto& o : overrides) {
-    log.AddOverride(o.path, "--set " + o.text);
-    ApplyOverride(document, o, log);
-  }
-
+  const YAML::Node document = ParseDocument(
+      yaml_text, source, overrides, log,
+      "the file is empty; expected a mapping with model, horizon, cost, ... (see README 'Config reference')");
   ProblemConfig config;
   config.source = source;
   MapReader root(log, document, "");
@@ -654,11 +638,7 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
 }
 
 ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Override>& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError({{path, "", "cannot open the config file"}});
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseProblemConfig(text.str(), path, overrides);
+  return ParseProblemConfig(ReadConfigText(path), path, overrides);
 }
 
 namespace {

@@ -9,7 +9,7 @@
 
 #include "ddpd/core/window.hpp"
 #include "ddpd/io/config_error.hpp"
-#include "ddpd/io/config_overrides.hpp"
+#include "ddpd/io/config_document.hpp"
 #include "ddpd/models/pendulum.hpp"
 #include "ddpd/models/pendulum_angle_cost.hpp"
 #include "ddpd/models/quadratic_window_cost.hpp"

@@ -1,6 +1,6 @@
 #include "ddpd/io/train_config.hpp"
 
-#include "ddpd/io/config_overrides.hpp"
+#include "ddpd/io/config_document.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -112,22 +112,7 @@ void ReadTraining(MapReader& map, train::TrainingOptions& t, bool& threads_auto)
 TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& source,
                              const std::vector<Override>& overrides) {
   IssueLog log(source);
-  YAML::Node document;
-  try {
-    document = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    const std::string where = e.mark.is_null() ? source
-                                               : source + ":" + std::to_string(e.mark.line + 1) + ":" +
-                                                     std::to_string(e.mark.column + 1);
-    throw ConfigError({{where, "", "YAML syntax error: " + e.msg}});
-  }
-  if (!document.IsDefined() || document.IsNull()) document = YAML::Node(YAML::NodeType::Map);  // all defaults
-  if (!document.IsMap())
-    throw ConfigError({{source, "", "expected a mapping at the top level, found " + Describe(document)}});
-  for (const auto& o : overrides) {
-    log.AddOverride(o.path, "--set " + o.text);
-    ApplyOverride(document, o, log);
-  }
+  const YAML::Node document = ParseDocument(yaml_text, source, overrides, log, "");  // empty: defaults
   TrainConfig config;
   config.source = source;
   MapReader root(log, document, "");
@@ -151,11 +136,7 @@ TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& so
 }
 
 TrainConfig LoadTrainConfig(const std::string& path, const std::vector<Override>& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError({{path, "", "cannot open the config file"}});
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseTrainConfig(text.str(), path, overrides);
+  return ParseTrainConfig(ReadConfigText(path), path, overrides);
 }
 
 nlohmann::json ToJson(const TrainConfig& c) {

@@ -1,5 +1,6 @@
-#include "ddpd/io/config_overrides.hpp"
+#include "ddpd/io/config_document.hpp"
 
+#include <fstream>
 #include <sstream>
 
 namespace ddpd::io {
@@ -44,6 +45,39 @@ void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log) {
     current.reset(next);
   }
   current[parts.back()] = value;
+}
+
+std::string ReadConfigText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError({{path, "", "cannot open the config file"}});
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+YAML::Node ParseDocument(const std::string& text, const std::string& source,
+                         const std::vector<Override>& overrides, IssueLog& log,
+                         const std::string& empty_message) {
+  YAML::Node document;
+  try {
+    document = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    const std::string where = e.mark.is_null() ? source
+                                               : source + ":" + std::to_string(e.mark.line + 1) +
+                                                     ":" + std::to_string(e.mark.column + 1);
+    throw ConfigError({{where, "", "YAML syntax error: " + e.msg}});
+  }
+  if (!document.IsDefined() || document.IsNull()) {
+    if (!empty_message.empty()) throw ConfigError({{source, "", empty_message}});
+    document = YAML::Node(YAML::NodeType::Map);
+  }
+  if (!document.IsMap())
+    throw ConfigError({{source, "", "expected a mapping at the top level, found " + Describe(document)}});
+  for (const auto& o : overrides) {
+    log.AddOverride(o.path, "--set " + o.text);
+    ApplyOverride(document, o, log);
+  }
+  return document;
 }
 
 }  // namespace ddpd::io
