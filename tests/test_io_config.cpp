@@ -184,3 +184,32 @@ TEST_CASE("YAML syntax errors and empty documents are issues, not crashes") {
   CHECK_THAT(list[0].message, Catch::Contains("expected a mapping at the top level"));
   CHECK_THROWS_AS(ParseOverride("novalue"), ConfigError);
 }
+
+TEST_CASE("a repeated key is reported at its second occurrence in every mapping") {
+  const std::string v = kValid;
+  SECTION("top level") {
+    const auto issues = IssuesOf(v + "horizon: 30\n");
+    REQUIRE(issues.size() == 1);
+    CHECK(issues[0].key == "horizon");
+    CHECK(issues[0].message == "duplicate key (first at line 6)");
+    CHECK(issues[0].location == "test.yaml:11:1");
+  }
+  SECTION("nested mapping") {
+    const auto issues = IssuesOf(Replace(v, "  dt: 0.05\n", "  dt: 0.05\n  dt: 0.1\n"));
+    REQUIRE(issues.size() == 1);
+    CHECK(issues[0].key == "model.dt");
+    CHECK(issues[0].message == "duplicate key (first at line 3)");
+    CHECK(issues[0].location == "test.yaml:4:3");
+  }
+  SECTION("flow mapping two levels down") {
+    const auto issues = IssuesOf(v + "solver: {line_search: {type: fixed, alpha: 0.5, alpha: 0.4}}\n");
+    REQUIRE(issues.size() == 1);
+    CHECK(issues[0].key == "solver.line_search.alpha");
+    CHECK(issues[0].location == "test.yaml:11:49");
+  }
+  SECTION("a --set on the repeated key still names the file position of the repeat") {
+    const auto issues = IssuesOf(v + "horizon: 30\n", {"horizon=40"});
+    REQUIRE(issues.size() == 1);
+    CHECK(issues[0].location == "test.yaml:11:1");
+  }
+}

@@ -170,3 +170,15 @@ TEST_CASE("the train config reader fills in every default and knows the shipped 
     CHECK(e.issues()[0].location.rfind("broken.yaml:", 0) == 0);
   }
 }
+
+TEST_CASE("a repeated key in the train config is an issue at its second occurrence") {
+  try {
+    ddpd::io::ParseTrainConfig("training:\n  epochs: 3\n  seed: 1\n  epochs: 4\n", "dup.yaml");
+    FAIL("no error");
+  } catch (const ddpd::io::ConfigError& e) {
+    REQUIRE(e.issues().size() == 1);
+    CHECK(e.issues()[0].key == "training.epochs");
+    CHECK(e.issues()[0].location == "dup.yaml:4:3");
+    CHECK(e.issues()[0].message == "duplicate key (first at line 2)");
+  }
+}

@@ -7,11 +7,13 @@
 
 namespace ddpd::io {
 
-std::string IssueLog::Location(const YAML::Node& node, const std::string& key) const {
+std::string IssueLog::Location(const YAML::Node& node, const std::string& key,
+                               bool file_position) const {
   // A key at, below or above an overridden path got its value from the command line (the
   // longest such path wins); "above" covers a scalar that an override turned into a mapping.
   std::string best;
   for (const auto& [path, option] : overrides_) {
+    if (file_position) break;
     const bool below = key.rfind(path + ".", 0) == 0 || key.rfind(path + "[", 0) == 0;
     const bool above = path.rfind(key + ".", 0) == 0;
     if ((key == path || below || above) && path.size() >= best.size()) best = path;
@@ -22,9 +24,14 @@ std::string IssueLog::Location(const YAML::Node& node, const std::string& key) c
   return file_ + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
 }
 
-void IssueLog::Add(const YAML::Node& node, const std::string& key, const std::string& message) {
+void IssueLog::Add(const YAML::Node& node, const std::string& key, const std::string& message,
+                   bool file_position) {
   const YAML::Mark mark = node.IsDefined() ? node.Mark() : YAML::Mark::null_mark();
-  ConfigIssue issue{Location(node, key), key, message, mark.line + 1, mark.column + 1};
+  ConfigIssue issue{Location(node, key, file_position), key, message, mark.line + 1, mark.column + 1};
+  // The same mapping may be wrapped by more than one reader; report each problem once.
+  for (const auto& existing : issues_)
+    if (existing.location == issue.location && existing.key == issue.key && existing.message == issue.message)
+      return;
   // Keep the list in file order (command-line overrides, which have no position, first).
   const auto after = std::upper_bound(issues_.begin(), issues_.end(), issue, [](const auto& a, const auto& b) {
     return std::tie(a.line, a.column) < std::tie(b.line, b.column);
@@ -43,6 +50,19 @@ MapReader::MapReader(IssueLog& log, const YAML::Node& node, std::string path)
     : log_(log), node_(node), path_(std::move(path)), valid_(node.IsMap()) {
   if (!valid_ && node.IsDefined() && !node.IsNull())
     log_.Add(node, path_, "expected a mapping (key: value lines), found " + Describe(node));
+  if (!valid_) return;
+  // yaml-cpp keeps every entry of a mapping with a repeated key, but operator[] finds only the
+  // first one: the later value would be silently ignored. Report the second (and later)
+  // occurrence at its own position, which is in the file even when --set changed the value.
+  std::map<std::string, YAML::Mark> first;
+  for (const auto& entry : node_) {
+    if (!entry.first.IsScalar()) continue;
+    const auto [at, inserted] = first.emplace(entry.first.Scalar(), entry.first.Mark());
+    if (inserted) continue;
+    const std::string where = at->second.is_null() ? std::string("elsewhere")
+                                                   : "at line " + std::to_string(at->second.line + 1);
+    log_.Add(entry.first, PathOf(entry.first.Scalar()), "duplicate key (first " + where + ")", true);
+  }
 }
 
 bool MapReader::Has(const std::string& key) {

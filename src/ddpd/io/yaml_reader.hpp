@@ -26,13 +26,15 @@ class IssueLog {
   // Key paths set from the command line, with the option text that set them.
   void AddOverride(const std::string& path, const std::string& option) { overrides_[path] = option; }
 
-  void Add(const YAML::Node& node, const std::string& key, const std::string& message);
+  // file_position: name the node's place in the file even if key was set from the command line.
+  void Add(const YAML::Node& node, const std::string& key, const std::string& message,
+           bool file_position = false);
   bool empty() const { return issues_.empty(); }
   const std::vector<ConfigIssue>& issues() const { return issues_; }
   const std::string& file() const { return file_; }
 
  private:
-  std::string Location(const YAML::Node& node, const std::string& key) const;
+  std::string Location(const YAML::Node& node, const std::string& key, bool file_position) const;
   std::string file_;
   std::map<std::string, std::string> overrides_;
   std::vector<ConfigIssue> issues_;
