@@ -1,7 +1,9 @@
 // End-to-end runs of the ddpd executable: exit codes, files written (or not), the paper's
 // CSTR result, warm start from a previous trajectory.csv, exact number round trip.
 
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -10,40 +12,18 @@
 #include <fstream>
 #include <sstream>
 
+#include "cli_runner.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kSource = DDPD_SOURCE_DIR;
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / ("ddpd_test_" + std::to_string(::getpid()) + "_" +
-                                        std::to_string(counter++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  static inline int counter = 0;
-};
-
-int Run(const std::string& args) {
-  const std::string command = std::string(DDPD_BINARY) + " " + args + " >/dev/null 2>&1";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-std::string Read(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using cli::Config;
+using cli::Read;
+using cli::Run;
+using cli::TempDir;
 
 nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(Read(path)); }
-
-std::string Config(const std::string& name) { return kSource + "/configs/" + name; }
 
 }  // namespace
 
@@ -140,4 +120,44 @@ TEST_CASE("an output directory is replaced as a whole, and never if it holds for
   std::ofstream(out / "notes.txt") << "mine";
   CHECK(Run("solve " + Config("linear_delayed.yaml") + " -q -o " + out.string()) == 2);
   CHECK(Read(out / "notes.txt") == "mine");
+}
+
+TEST_CASE("an interrupted solve leaves neither the output directory nor a staging directory") {
+  TempDir tmp;
+  const fs::path out = tmp.path / "fine";
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    // The default action for SIGINT, whatever the test runner set (an ignored signal would be
+    // inherited through exec), and nothing blocked.
+    ::signal(SIGINT, SIG_DFL);
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    const std::string config = Config("cstr_luus_fine.yaml"), dir = out.string();
+    ::execl(DDPD_BINARY, DDPD_BINARY, "solve", config.c_str(), "-q", "-o", dir.c_str(), nullptr);
+    ::_exit(127);
+  }
+  // The solve takes ~2 s; 0.3 s lands the interrupt inside it on this machine. The outcome is
+  // checked either way, so a faster or slower machine changes which branch runs, not the result.
+  ::usleep(300 * 1000);
+  ::kill(child, SIGINT);
+  int status = 0;
+  REQUIRE(::waitpid(child, &status, 0) == child);
+  if (WIFSIGNALED(status)) {
+    CHECK(WTERMSIG(status) == SIGINT);
+    CHECK(!fs::exists(out));
+  } else {
+    // Finished before the signal arrived (or it was held back during the rename and the
+    // process ended first): then the result is complete.
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 0);
+    for (const char* file : {"result.json", "trajectory.csv", "iterations.csv", "feedforward.csv", "gains.csv"})
+      CHECK(fs::exists(out / file));
+  }
+  for (const auto& entry : fs::directory_iterator(tmp.path)) {
+    const std::string name = entry.path().filename().string();
+    INFO(name);
+    CHECK(name.rfind(".fine.", 0) != 0);  // no .fine.partial-PID or .fine.old-PID left
+  }
 }

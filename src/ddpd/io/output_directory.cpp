@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include "ddpd/io/deferred_signals.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -46,6 +48,8 @@ std::string CheckOutputDirectory(const std::string& directory) {
 
 void WriteFilesAtomically(const std::string& directory,
                           const std::vector<std::pair<std::string, std::string>>& files) {
+  // From here until the function returns (or throws, after cleaning up), an interrupt waits.
+  const DeferredSignals deferred;
   const fs::path target = fs::absolute(directory).lexically_normal();
   const fs::path parent = target.parent_path();
   const std::string tag = std::to_string(::getpid());

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "ddpd/io/config_error.hpp"
+#include "ddpd/io/deferred_signals.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -436,6 +437,8 @@ void SaveRnnWeightsFile(const std::string& path, const RnnWeightsFile& file) {
   const fs::path target(path);
   const fs::path temporary =
       target.parent_path() / ("." + target.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  // An interrupt waits until the file is renamed into place or the temporary removed.
+  const DeferredSignals deferred;
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error("cannot create " + temporary.string());
