@@ -1,0 +1,254 @@
+// Table of bad inputs run through the ddpd binary: every case must exit with code 2, name the
+// offending key path (or file) on stderr, and leave the output location untouched: no output
+// directory or weights file, and nothing staged beside it (.NAME.partial-PID, .NAME.tmp-PID).
+
+#include <catch2/catch.hpp>
+
+#include <string>
+#include <vector>
+
+#include "cli_runner.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// A small valid problem (solves in milliseconds); every case breaks one thing in it.
+const std::string kBase = R"(model:
+  type: cstr
+  dt: 0.05
+  delay: 0.1
+initial_state: [0.15, -0.03, 0.1, 0.0]
+horizon: 20
+cost:
+  state_weight: 1
+  control_weight: [0.1, 0.2]
+  terminal_weight: [1, 1, 1, 1]
+solver:
+  max_iterations: 3
+)";
+
+std::string Sub(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  return text.replace(at, from.size(), to);
+}
+
+std::string SubAll(std::string text, const std::string& from, const std::string& to) {
+  for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+    text.replace(at, from.size(), to);
+  return text;
+}
+
+struct BadCase {
+  std::string name;
+  std::string command;   // solve | simulate | train
+  std::string yaml;      // the config; @IN@ is the directory of the case's input files
+  std::string args;      // extra arguments (@IN@ and @POLICY@ replaced)
+  std::string expected;  // must appear on stderr: usually "key.path: what"
+  std::vector<std::pair<std::string, std::string>> inputs = {};  // files written into @IN@
+};
+
+// Policies of other problems, solved by the binary itself on first use.
+struct Policies {
+  cli::TempDir dir;
+  std::string good, wrong_n, wrong_m, short_horizon;
+  Policies() {
+    const std::string cfg = (dir.path / "c.yaml").string();
+    auto solve = [&](const std::string& yaml, const std::string& name) {
+      cli::Write(cfg, yaml);
+      const std::string out = (dir.path / name).string();
+      REQUIRE(cli::Run("solve " + cfg + " -q -o " + out) == 0);
+      return out + "/result.json";
+    };
+    good = solve(kBase, "good");
+    short_horizon = solve(Sub(kBase, "horizon: 20", "horizon: 10"), "short");
+    // n = 2 and m = 2: the state dimension differs from the CSTR's 4.
+    wrong_n = solve("model: {type: linear, A: [[[1, 0], [0, 1]]], B: [[1, 0], [0, 1]]}\n"
+                    "initial_state: [1, 0]\nhorizon: 20\n"
+                    "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n",
+                    "wrong_n");
+    // n = 4 and m = 1.
+    wrong_m = solve("model: {type: linear, A: [[[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]],"
+                    " B: [[1], [0], [0], [0]]}\n"
+                    "initial_state: [1, 0, 0, 0]\nhorizon: 20\n"
+                    "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n",
+                    "wrong_m");
+  }
+};
+
+std::vector<BadCase> Cases() {
+  const std::string& b = kBase;
+  const std::string kRnnWeights = cli::Read(cli::kSource + "/data/pendulum_rnn.json");
+  const std::string kTrainBase = cli::Read(cli::Config("train_pendulum_tiny.yaml"));
+  const std::string csv_ok_header = "i,t,u1,u2\n";
+  std::string csv_rows;
+  for (int i = 0; i < 20; ++i) csv_rows += std::to_string(i) + ",0,0.1,0.2\n";
+  const std::string csv_file = "initial_controls: {file: @IN@/u.csv}\n";
+  const std::string rnn = Sub(cli::Read(cli::Config("pendulum_rnn_swingup.yaml")),
+                              "weights: data/pendulum_rnn.json", "weights: @IN@/w.json");
+  return {
+      // YAML syntax, empty, not a mapping
+      {"unclosed flow mapping", "solve", "model: {type: cstr\n  dt: 0.05\n", "", "YAML syntax error"},
+      {"bad indentation", "solve", Sub(b, "  dt: 0.05", " dt: 0.05"), "", "YAML syntax error"},
+      {"unclosed quote at the end", "solve", b + "output: {directory: \"out\n", "", "YAML syntax error"},
+      {"empty file", "solve", "", "", "empty"},
+      {"only comments", "solve", "# nothing here\n", "", "empty"},
+      {"top level is a list", "solve", "- 1\n- 2\n", "", "expected a mapping at the top level"},
+      {"top level is a scalar", "solve", "42\n", "", "expected a mapping at the top level"},
+      // duplicate keys
+      {"duplicate top-level key", "solve", b + "horizon: 30\n", "", "horizon: duplicate key (first at line 6)"},
+      {"duplicate nested key", "solve", Sub(b, "  dt: 0.05\n", "  dt: 0.05\n  dt: 0.1\n"), "",
+       ":4:3: model.dt: duplicate key (first at line 3)"},
+      {"duplicate key in a flow mapping", "solve", b + "output: {format: json, format: csv}\n", "",
+       "output.format: duplicate key"},
+      {"duplicate key in a train config", "train", kTrainBase + "data:\n  seed: 2\n", "", "data: duplicate key"},
+      // unknown keys
+      {"unknown top-level key", "solve", b + "horizn: 3\n", "", "horizn: unknown key; did you mean 'horizon'"},
+      {"unknown nested key", "solve", Sub(b, "  state_weight: 1", "  state_wieght: 1"), "",
+       "cost.state_wieght: unknown key; did you mean 'state_weight'"},
+      {"unknown key two levels down", "solve", b + "  regularization: {typ: none}\n", "",
+       "solver.regularization.typ: unknown key; did you mean 'type'"},
+      // missing required keys
+      {"missing horizon", "solve", Sub(b, "horizon: 20\n", ""), "", "horizon: missing required key"},
+      {"missing model.type", "solve", Sub(b, "  type: cstr\n", ""), "", "model.type: missing required key"},
+      {"missing model.dt", "solve", Sub(b, "  dt: 0.05\n", ""), "", "model.dt: missing required key"},
+      {"missing cost.control_weight", "solve", Sub(b, "  control_weight: [0.1, 0.2]\n", ""), "",
+       "cost.control_weight: missing required key"},
+      // wrong types
+      {"horizon is a word", "solve", Sub(b, "horizon: 20", "horizon: ten"), "", "horizon: expected an integer"},
+      {"dt is a list", "solve", Sub(b, "dt: 0.05", "dt: [0.05]"), "", "model.dt: expected a number"},
+      {"cost is a scalar", "solve", Sub(Sub(Sub(Sub(b, "cost:\n", "cost: 3\n"), "  state_weight: 1\n", ""),
+                                            "  control_weight: [0.1, 0.2]\n", ""), "  terminal_weight: [1, 1, 1, 1]\n", ""),
+       "", "cost: expected a mapping"},
+      {"method is a mapping", "solve", Sub(b, "  max_iterations: 3", "  method: {x: 1}"), "", "solver.method: expected one of"},
+      {"model type typo", "solve", Sub(b, "type: cstr", "type: cstrr"), "", "model.type: expected one of"},
+      // sizes
+      {"initial_state too short", "solve", Sub(b, "[0.15, -0.03, 0.1, 0.0]", "[0.15, -0.03]"), "",
+       "initial_state: expected a list of 4 numbers, found 2"},
+      {"initial_history too short", "solve", Sub(b, "initial_state: [0.15, -0.03, 0.1, 0.0]", "initial_history: [[0, 0, 0, 0]]"), "",
+       "initial_history: expected k+1 = 3 states"},
+      {"state weight diagonal size", "solve", Sub(b, "state_weight: 1", "state_weight: [1, 1, 1]"), "", "cost.state_weight:"},
+      {"control weight matrix size", "solve",
+       Sub(b, "control_weight: [0.1, 0.2]", "control_weight: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]"), "", "cost.control_weight:"},
+      {"target size", "solve", Sub(b, "  terminal_weight: [1, 1, 1, 1]", "  terminal_weight: [1, 1, 1, 1]\n  target: [1]"), "",
+       "cost.target: expected a list of 4 numbers"},
+      {"feedback state out of range", "simulate", b + "simulation: {feedback: {states: [5]}}\n", "--policy @POLICY@",
+       "simulation.feedback.states"},
+      // out of range
+      {"negative delay", "solve", Sub(b, "delay: 0.1", "delay: -0.1"), "", "model.delay: expected a delay >= 0"},
+      {"non-integer delay", "solve", Sub(b, "delay: 0.1", "delay: 0.12"), "", "model.delay:"},
+      {"non-integer delay via --set", "solve", b, "--set model.delay=0.33", "model.delay:"},
+      {"dt zero", "solve", Sub(b, "dt: 0.05", "dt: 0"), "", "model.dt: expected a number > 0"},
+      {"dt negative", "solve", Sub(b, "dt: 0.05", "dt: -0.05"), "", "model.dt: expected a number > 0"},
+      {"horizon zero", "solve", Sub(b, "horizon: 20", "horizon: 0"), "", "horizon: expected an integer in 1.."},
+      {"horizon huge", "solve", Sub(b, "horizon: 20", "horizon: 100000000000"), "", "horizon: expected an integer in 1.."},
+      {"horizon beyond long long", "solve", Sub(b, "horizon: 20", "horizon: 99999999999999999999999"), "",
+       "horizon: expected an integer"},
+      {"negative scalar weight", "solve", Sub(b, "state_weight: 1", "state_weight: -1"), "", "cost.state_weight:"},
+      {"negative diagonal weight", "solve", Sub(b, "control_weight: [0.1, 0.2]", "control_weight: [0.1, -0.2]"), "",
+       "cost.control_weight:"},
+      {"asymmetric weight matrix", "solve",
+       Sub(b, "terminal_weight: [1, 1, 1, 1]", "terminal_weight: [[2, 1, 0, 0], [0, 2, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]"), "",
+       "cost.terminal_weight: expected a symmetric"},
+      {"indefinite weight matrix", "solve",
+       Sub(b, "terminal_weight: [1, 1, 1, 1]", "terminal_weight: [[1, 2, 0, 0], [2, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]"), "",
+       "cost.terminal_weight:"},
+      {"NaN in the initial state", "solve", Sub(b, "[0.15, -0.03, 0.1, 0.0]", "[0.15, .nan, 0.1, 0.0]"), "",
+       "initial_state[1]: expected a finite number"},
+      {"Inf in the target", "solve", Sub(b, "  terminal_weight: [1, 1, 1, 1]", "  terminal_weight: [1, 1, 1, 1]\n  target: [.inf, 0, 0, 0]"),
+       "", "cost.target[0]: expected a finite number"},
+      {"-Inf as dt", "solve", Sub(b, "dt: 0.05", "dt: -.inf"), "", "model.dt: expected a finite number"},
+      {"NaN via --set", "solve", b, "--set solver.regularization.initial=.nan", "solver.regularization.initial:"},
+      {"negative max_iterations", "solve", Sub(b, "max_iterations: 3", "max_iterations: -1"), "",
+       "solver.max_iterations: expected an integer in 0.."},
+      {"line search alpha above 1", "solve", b + "  line_search: {type: fixed, alpha: 1.5}\n", "",
+       "solver.line_search.alpha:"},
+      // initial-control files
+      {"initial controls file missing", "solve", b + csv_file, "", "initial_controls.file:"},
+      {"initial controls file is a directory", "solve", b + "initial_controls: {file: @IN@}\n", "", "initial_controls.file:"},
+      {"initial controls file empty", "solve", b + csv_file, "", "initial_controls.file:", {{"u.csv", ""}}},
+      {"initial controls file truncated", "solve", b + csv_file, "", "initial_controls.file:",
+       {{"u.csv", csv_ok_header + "0,0,0.1,0.2\n1,0,0.1,0.2\n"}}},
+      {"initial controls without u2", "solve", b + csv_file, "", "initial_controls.file:",
+       {{"u.csv", SubAll(SubAll(csv_ok_header + csv_rows, ",u2", ""), ",0.2\n", "\n")}}},
+      {"initial controls with a word", "solve", b + csv_file, "", "initial_controls.file:",
+       {{"u.csv", csv_ok_header + Sub(csv_rows, "3,0,0.1,0.2", "3,0,abc,0.2")}}},
+      {"initial controls with nan", "solve", b + csv_file, "", "initial_controls.file:",
+       {{"u.csv", csv_ok_header + Sub(csv_rows, "3,0,0.1,0.2", "3,0,nan,0.2")}}},
+      {"initial controls with a short row", "solve", b + csv_file, "", "initial_controls.file:",
+       {{"u.csv", csv_ok_header + Sub(csv_rows, "3,0,0.1,0.2", "3,0,0.1")}}},
+      {"initial controls list size", "solve", b + "initial_controls: [1, 2, 3]\n", "", "initial_controls: expected a list of 2"},
+      // weights files of an rnn
+      {"weights file missing", "solve", rnn, "", "model.weights:"},
+      {"weights file empty", "solve", rnn, "", "w.json", {{"w.json", ""}}},
+      {"weights file truncated", "solve", rnn, "", "w.json", {{"w.json", kRnnWeights.substr(0, kRnnWeights.size() / 2)}}},
+      {"weights file state_dim inconsistent", "solve", rnn, "", "w.json",
+       {{"w.json", Sub(kRnnWeights, "\"state_dim\": 32", "\"state_dim\": 31")}}},
+      {"weights file unknown format", "solve", rnn, "", "format",
+       {{"w.json", Sub(kRnnWeights, "\"ddpd-delayed-rnn\"", "\"something-else\"")}}},
+      {"weights file with an unknown key", "solve", rnn, "", "w.json",
+       {{"w.json", Sub(kRnnWeights, "\"version\": 1,", "\"version\": 1, \"extra\": 3,")}}},
+      {"weights delay disagrees with model.delay", "solve", rnn, "--set model.delay=0.5", "model.delay:",
+       {{"w.json", kRnnWeights}}},
+      // --set
+      {"--set unknown key", "solve", b, "--set model.dely=0.1", "model.dely: unknown key; did you mean 'delay'"},
+      {"--set value does not parse", "solve", b, "--set \"horizon=[1,\"", "horizon"},
+      {"--set without =", "solve", b, "--set horizon", "--set horizon"},
+      {"--set below a list", "solve", b, "--set initial_state.x=3", "initial_state.x"},
+      {"--set empty path", "solve", b, "--set =3", "--set =3"},
+      {"--set wrong type", "solve", b, "--set cost.window=3", "cost.window: expected one of history, current"},
+      // simulate policies
+      {"policy with another n", "simulate", b, "--policy @POLICY_N@", "policy has n = 2"},
+      {"policy with another m", "simulate", b, "--policy @POLICY_M@", "m = 1"},
+      {"policy with a shorter horizon", "simulate", b, "--policy @POLICY_SHORT@", "policy horizon 10 is shorter"},
+      {"policy file missing", "simulate", b, "--policy @IN@/none.json", "none.json"},
+      {"policy file truncated", "simulate", b, "--policy @IN@/p.json", "p.json", {{"p.json", "{\"summary\": {"}}},
+      {"simulation samples zero", "simulate", b + "simulation: {samples: 0}\n", "--policy @POLICY@", "simulation.samples:"},
+      {"simulation noise negative", "simulate", b + "simulation: {noise: -1}\n", "--policy @POLICY@", "simulation.noise:"},
+      {"simulation feedback word", "simulate", b + "simulation: {feedback: some}\n", "--policy @POLICY@", "simulation.feedback:"},
+      // train configs
+      {"train unknown key", "train", Sub(kTrainBase, "  seed: 1\noutput:", "  seed: 1\n  epoch: 3\noutput:"), "", "training.epoch: unknown key; did you mean 'epochs'"},
+      {"train negative learning rate", "train", kTrainBase, "--set training.learning_rate=-1", "training.learning_rate:"},
+      {"train visible not 2", "train", kTrainBase, "--set network.visible=3", "network.visible:"},
+      {"train zero trajectories", "train", kTrainBase, "--set data.trajectories=0", "data.trajectories:"},
+      {"train syntax error", "train", "data: [1, 2\n", "", "YAML syntax error"},
+      {"train top level list", "train", "- 1\n", "", "expected a mapping at the top level"},
+      {"train NaN", "train", kTrainBase, "--set pendulum.mass=.nan", "pendulum.mass:"},
+  };
+}
+
+}  // namespace
+
+TEST_CASE("every bad input exits 2, names the key on stderr and writes nothing") {
+  static Policies policies;  // solved once for the whole table
+  const auto cases = Cases();
+  REQUIRE(cases.size() >= 40);
+  for (const auto& c : cases) {
+    SECTION(c.name) {
+      cli::TempDir tmp;
+      const fs::path in = tmp.path / "in", out_parent = tmp.path / "o";
+      fs::create_directories(in);
+      fs::create_directories(out_parent);
+      for (const auto& [name, text] : c.inputs) cli::Write(in / name, text);
+      auto fill = [&](std::string text) {
+        text = SubAll(text, "@IN@", in.string());
+        text = SubAll(text, "@POLICY_N@", policies.wrong_n);
+        text = SubAll(text, "@POLICY_M@", policies.wrong_m);
+        text = SubAll(text, "@POLICY_SHORT@", policies.short_horizon);
+        return SubAll(text, "@POLICY@", policies.good);
+      };
+      const fs::path config = tmp.path / "config.yaml", err = tmp.path / "stderr.txt";
+      cli::Write(config, fill(c.yaml));
+      const fs::path out = out_parent / (c.command == "train" ? "weights.json" : "result");
+      const int code = cli::Run(c.command + " " + config.string() + " -q -o " + out.string() + " " + fill(c.args),
+                                err.string());
+      const std::string message = cli::Read(err);
+      INFO("stderr:\n" << message);
+      CHECK(code == 2);
+      CHECK_THAT(message, Catch::Contains(fill(c.expected)));
+      // Nothing at the output path and nothing staged beside it.
+      CHECK(fs::is_empty(out_parent));
+    }
+  }
+}
