@@ -135,6 +135,8 @@ std::vector<BadCase> Cases() {
        "cost.target: expected a list of 4 numbers"},
       {"feedback state out of range", "simulate", b + "simulation: {feedback: {states: [5]}}\n", "--policy @POLICY@",
        "simulation.feedback.states"},
+      {"feedback block beyond k", "simulate", b + "simulation: {feedback: {blocks: [3]}}\n", "--policy @POLICY@",
+       "simulation.feedback.blocks: expected delay blocks j in 0..2"},
       // out of range
       {"negative delay", "solve", Sub(b, "delay: 0.1", "delay: -0.1"), "", "model.delay: expected a delay >= 0"},
       {"non-integer delay", "solve", Sub(b, "delay: 0.1", "delay: 0.12"), "", "model.delay:"},

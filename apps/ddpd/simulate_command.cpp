@@ -71,6 +71,16 @@ int RunSimulate(const SimulateCommandOptions& o) {
   if (std::abs(policy_file.dt - plant.time_step) > 1e-12 * plant.time_step)
     spdlog::warn("policy was solved with dt = {}, the plant steps with dt = {}", policy_file.dt, plant.time_step);
   const auto& sim = config.simulation;
+  // The config reader cannot bound the blocks (the policy's k may differ from the config's);
+  // a block the policy does not have would silently select no gain, so it is an input error.
+  if (sim.feedback.mode == FeedbackSelection::Mode::kSelected && !sim.feedback.all_blocks)
+    for (int j : sim.feedback.blocks)
+      if (j >= policy.num_blocks()) {
+        spdlog::error("{}: simulation.feedback.blocks: expected delay blocks j in 0..{} (the policy {} has k = {}), "
+                      "found {}; nothing was written",
+                      o.config_path, policy.num_blocks() - 1, o.policy_path, policy.num_blocks() - 1, j);
+        return kExitInvalidInput;
+      }
   ApplyFeedbackSelection(sim.feedback, policy);
   if (o.verbose) spdlog::info("resolved config: {}", io::ToJson(config).dump());
 
