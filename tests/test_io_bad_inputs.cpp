@@ -43,7 +43,8 @@ std::string SubAll(std::string text, const std::string& from, const std::string&
 struct BadCase {
   std::string name;
   std::string command;   // solve | simulate | train
-  std::string yaml;      // the config; @IN@ is the directory of the case's input files
+  std::string yaml;      // the config; @IN@ is the directory of the case's input files;
+                         // "@DIR@" alone: pass that directory as the config
   std::string args;      // extra arguments (@IN@ and @POLICY@ replaced)
   std::string expected;  // must appear on stderr: usually "key.path: what"
   std::vector<std::pair<std::string, std::string>> inputs = {};  // files written into @IN@
@@ -168,7 +169,8 @@ std::vector<BadCase> Cases() {
        "solver.line_search.alpha:"},
       // initial-control files
       {"initial controls file missing", "solve", b + csv_file, "", "initial_controls.file:"},
-      {"initial controls file is a directory", "solve", b + "initial_controls: {file: @IN@}\n", "", "initial_controls.file:"},
+      {"initial controls file is a directory", "solve", b + "initial_controls: {file: @IN@}\n", "",
+       "initial_controls.file: is a directory"},
       {"initial controls file empty", "solve", b + csv_file, "", "initial_controls.file:", {{"u.csv", ""}}},
       {"initial controls file truncated", "solve", b + csv_file, "", "initial_controls.file:",
        {{"u.csv", csv_ok_header + "0,0,0.1,0.2\n1,0,0.1,0.2\n"}}},
@@ -205,6 +207,7 @@ std::vector<BadCase> Cases() {
       {"policy with another m", "simulate", b, "--policy @POLICY_M@", "m = 1"},
       {"policy with a shorter horizon", "simulate", b, "--policy @POLICY_SHORT@", "policy horizon 10 is shorter"},
       {"policy file missing", "simulate", b, "--policy @IN@/none.json", "none.json"},
+      {"policy file is a directory", "simulate", b, "--policy @IN@", "--policy: is a directory"},
       {"policy file truncated", "simulate", b, "--policy @IN@/p.json", "p.json", {{"p.json", "{\"summary\": {"}}},
       {"simulation samples zero", "simulate", b + "simulation: {samples: 0}\n", "--policy @POLICY@", "simulation.samples:"},
       {"simulation noise negative", "simulate", b + "simulation: {noise: -1}\n", "--policy @POLICY@", "simulation.noise:"},
@@ -214,6 +217,8 @@ std::vector<BadCase> Cases() {
       {"train negative learning rate", "train", kTrainBase, "--set training.learning_rate=-1", "training.learning_rate:"},
       {"train visible not 2", "train", kTrainBase, "--set network.visible=3", "network.visible:"},
       {"train zero trajectories", "train", kTrainBase, "--set data.trajectories=0", "data.trajectories:"},
+      {"train config is a directory", "train", "@DIR@", "", "in: is a directory"},
+      {"solve config is a directory", "solve", "@DIR@", "", "in: is a directory"},
       {"train syntax error", "train", "data: [1, 2\n", "", "YAML syntax error"},
       {"train top level list", "train", "- 1\n", "", "expected a mapping at the top level"},
       {"train NaN", "train", kTrainBase, "--set pendulum.mass=.nan", "pendulum.mass:"},
@@ -240,8 +245,9 @@ TEST_CASE("every bad input exits 2, names the key on stderr and writes nothing")
         text = SubAll(text, "@POLICY_SHORT@", policies.short_horizon);
         return SubAll(text, "@POLICY@", policies.good);
       };
-      const fs::path config = tmp.path / "config.yaml", err = tmp.path / "stderr.txt";
-      cli::Write(config, fill(c.yaml));
+      // "@DIR@": the config path is a directory (it once read as an empty config).
+      const fs::path config = c.yaml == "@DIR@" ? in : tmp.path / "config.yaml", err = tmp.path / "stderr.txt";
+      if (c.yaml != "@DIR@") cli::Write(config, fill(c.yaml));
       const fs::path out = out_parent / (c.command == "train" ? "weights.json" : "result");
       const int code = cli::Run(c.command + " " + config.string() + " -q -o " + out.string() + " " + fill(c.args),
                                 err.string());

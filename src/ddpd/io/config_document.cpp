@@ -1,5 +1,6 @@
 #include "ddpd/io/config_document.hpp"
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -48,6 +49,11 @@ void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log) {
 }
 
 std::string ReadConfigText(const std::string& path) {
+  // A directory opens as a stream but reads as nothing: it would pass for an empty config
+  // (all defaults for `train`), so it is rejected by name.
+  std::error_code ignored;
+  if (std::filesystem::is_directory(path, ignored))
+    throw ConfigError({{path, "", "is a directory; expected a YAML config file"}});
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError({{path, "", "cannot open the config file"}});
   std::ostringstream text;

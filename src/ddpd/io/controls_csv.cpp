@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -30,6 +31,10 @@ Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon) {
   auto fail = [&](int line, const std::string& message) {
     return ConfigError({{path + (line > 0 ? ":" + std::to_string(line) : ""), key, message}});
   };
+  // A directory opens as a stream but reads as nothing ("the file is empty" would mislead).
+  std::error_code ignored;
+  if (std::filesystem::is_directory(path, ignored))
+    throw fail(0, "is a directory; expected a CSV file with columns u1..u" + std::to_string(control_dim));
   std::ifstream in(path);
   if (!in) throw fail(0, "cannot open the initial controls file");
   std::string line;

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "ddpd/io/config_error.hpp"
@@ -50,6 +51,10 @@ class PolicyReader {
 
 PolicyFile LoadPolicyFile(const std::string& path) {
   const PolicyReader reader(path);
+  // A directory opens as a stream, then fails inside the JSON parser with an I/O exception.
+  std::error_code ignored;
+  if (std::filesystem::is_directory(path, ignored))
+    reader.Fail("--policy", "is a directory; expected a result.json written by ddpd solve");
   std::ifstream in(path);
   if (!in) reader.Fail("--policy", "cannot open the policy file");
   json root;
