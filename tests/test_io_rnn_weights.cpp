@@ -458,7 +458,9 @@ TEST_CASE("config: a pendulum plant under a network problem reads its own angle"
   const auto* cost = dynamic_cast<const PendulumAngleCost*>(plant.stage_cost.get());
   REQUIRE(cost != nullptr);
   CHECK(cost->source() == AngleSource::kState);
-  const auto* problem_cost = dynamic_cast<const PendulumAngleCost*>(BuildProblem(c).stage_cost.get());
+  // Kept in a named Problem: the cost belongs to it (a temporary would leave the pointer dangling).
+  const Problem problem = BuildProblem(c);
+  const auto* problem_cost = dynamic_cast<const PendulumAngleCost*>(problem.stage_cost.get());
   REQUIRE(problem_cost != nullptr);
   CHECK(problem_cost->source() == AngleSource::kVisible);
 }
