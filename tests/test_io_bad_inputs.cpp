@@ -201,6 +201,16 @@ std::vector<BadCase> Cases() {
       {"--set without =", "solve", b, "--set horizon", "--set horizon"},
       {"--set below a list", "solve", b, "--set initial_state.x=3", "initial_state.x"},
       {"--set empty path", "solve", b, "--set =3", "--set =3"},
+      {"--set empty path segment", "solve", b, "--set model..dt=3", "model..dt: malformed key path"},
+      {"--set indexed path", "solve", b, "--set cost.state_weight[0]=3", "cost.state_weight[0]: unknown key"},
+      {"--set alias to itself", "solve", b, "--set \"model=&a [*a]\"", "model: expected a mapping"},
+      {"non-scalar key", "solve", b + "? [1, 2]\n: 3\n", "", "?: unknown key"},
+      {"ragged lag matrix", "solve",
+       "model: {type: linear, A: [[[1, 0], [0]]], B: [[1], [0]]}\ninitial_state: [1, 0]\nhorizon: 5\n"
+       "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n", "", "model.A[0][1]: expected a list of 2 numbers"},
+      {"empty input matrix", "solve",
+       "model: {type: linear, A: [[[1, 0], [0, 1]]], B: []}\ninitial_state: [1, 0]\nhorizon: 5\n"
+       "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n", "", "model.B: expected a 2 x c matrix"},
       {"--set wrong type", "solve", b, "--set cost.window=3", "cost.window: expected one of history, current"},
       // simulate policies
       {"policy with another n", "simulate", b, "--policy @POLICY_N@", "policy has n = 2"},
