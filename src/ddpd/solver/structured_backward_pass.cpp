@@ -23,16 +23,9 @@
 namespace ddpd {
 namespace {
 
-// dst += a * b. Blocked GEMM pays only for long inner dimensions: with n, m ~ 2..4 its packing
+// dst = a * b. Blocked GEMM pays only for long inner dimensions: with n, m ~ 2..4 its packing
 // costs more than the arithmetic (measured with callgrind on the paper CSTR), so short
 // products are evaluated coefficient-wise.
-template <typename Dst, typename A, typename B>
-void AddProduct(Dst&& dst, const A& a, const B& b) {
-  if (a.cols() <= 8)
-    dst.noalias() += a.lazyProduct(b);
-  else
-    dst.noalias() += a * b;
-}
 template <typename Dst, typename A, typename B>
 void SetProduct(Dst&& dst, const A& a, const B& b) {
   if (a.cols() <= 8)
