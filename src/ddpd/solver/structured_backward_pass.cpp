@@ -4,7 +4,14 @@
 // (k+1)n square buffer whose logical block j lives in physical slot (j + offset) mod (k+1).
 // Going from i+1 to i, logical block j of Q (j < k) starts from V'_{j+1}: incrementing the
 // offset relabels every block at once, no copy. The slot that held V'_0 becomes the new
-// oldest block k, which has no V' term; it is cleared after V'_0 has been read.
+// oldest block k, which has no V' term.
+//
+// Only the logical lower triangle is kept: block (j, l), j >= l, at physical (slot j, slot l),
+// diagonal blocks in full. Relabelling keeps the order of j and l, so the kept set is the same
+// before and after a shift: logical column l is physical column slot(l) from row slot(l) on,
+// wrapping once at the end of the buffer. Logical column 0 is a whole physical column (so
+// V'_{:,0} is read in one piece), and the new block k is a whole physical row (so clearing it
+// is one row slab; the stale rest of its column is never read again). Nothing is mirrored.
 //
 // With A the active blocks of f and jac = [f_A f_u] (n x S, S = |A|n + m):
 //   Y    = V'_{:,0} jac               ((k+1)n x S: every V'_{j0} f_l and V'_{j0} f_u)
@@ -13,26 +20,16 @@
 //   Q_jl += [l in A][j<k] V'_{j+1,0} f_l + [j in A][l<k] f_j^T V'_{0,l+1} + [j,l in A] Gram_jl
 // i.e. one column slab and one row slab per active block (the rows of Y already sit in the
 // relabelled slots), and the rank-2m value update V += K^T M + Q_wu K with M = Q_uu K + Q_uw
-// (rank m when mu = 0, where M = 0), computed on the lower triangle and mirrored.
+// (rank m when mu = 0, where M = 0) on the kept blocks.
 // Per step that is O(k n^2 S + k^2 n^2 m): inactive blocks cost nothing.
 
 #include <Eigen/Cholesky>
 
 #include "ddpd/solver/backward_pass.hpp"
+#include "ddpd/solver/small_product.hpp"
 
 namespace ddpd {
 namespace {
-
-// dst = a * b. Blocked GEMM pays only for long inner dimensions: with n, m ~ 2..4 its packing
-// costs more than the arithmetic (measured with callgrind on the paper CSTR), so short
-// products are evaluated coefficient-wise.
-template <typename Dst, typename A, typename B>
-void SetProduct(Dst&& dst, const A& a, const B& b) {
-  if (a.cols() <= 8)
-    dst.noalias() = a.lazyProduct(b);
-  else
-    dst.noalias() = a * b;
-}
 
 class StructuredBackwardPass final : public BackwardPass {
  public:
@@ -43,19 +40,31 @@ class StructuredBackwardPass final : public BackwardPass {
 
  private:
   int slot(int j) const { return (j + offset_) % blocks_; }
+  int logical(int physical) const { return (physical - offset_ + blocks_) % blocks_; }
   auto hess_block(int j, int l) { return hess_.block(slot(j) * n_, slot(l) * n_, n_, n_); }
-  auto grad_block(int j) { return grad_.segment(slot(j) * n_, n_); }
+  // Calls fn(first_slot, count) for the physical slots of logical blocks first..last: one
+  // contiguous range, or two where the ring wraps.
+  template <typename Fn>
+  void ForSlots(int first, int last, Fn&& fn) const {
+    const int begin = slot(first), count = last - first + 1;
+    if (count <= 0) return;
+    const int head = std::min(count, blocks_ - begin);
+    fn(begin, head);
+    if (count > head) fn(0, count - head);
+  }
   void InitializeTerminal(const Trajectory& nominal);
-  void MirrorLowerTriangle();
-  void AddToLowerTriangle(const Matrix& left, const Matrix& right);
+  void ComputeY(const Matrix& jac, int column_slot);
+  void ComputeGram(const Matrix& jac, int row_slot);
+  void ComputeGains();
+  void UpdateValueHessian(bool regularized);
 
   const Problem& problem_;
   const std::vector<int>& active_;
-  int n_, m_, k_, blocks_, stacked_;
+  int n_, m_, k_, blocks_, size_, stacked_;
   int offset_ = 0;
   std::unique_ptr<ModelScratch> scratch_;
   CostDerivatives cost_;
-  Matrix hess_;      // V_{jl}, physical slots
+  Matrix hess_;      // V_{jl}, physical slots, logical lower triangle
   Vector grad_;      // V_j, physical slots
   Vector lambda_;    // V'_0
   Matrix y_;         // V'_{:,0} jac, physical rows
@@ -80,27 +89,28 @@ StructuredBackwardPass::StructuredBackwardPass(const Problem& problem)
       m_(problem.control_dim()),
       k_(problem.num_delays()),
       blocks_(k_ + 1),
+      size_(blocks_ * n_),
       stacked_(problem.dynamics->stacked_dim()),
       scratch_(problem.dynamics->CreateScratch()),
-      hess_(blocks_ * n_, blocks_ * n_),
-      grad_(blocks_ * n_),
+      hess_(size_, size_),
+      grad_(size_),
       lambda_(n_),
-      y_(blocks_ * n_, stacked_),
+      y_(size_, stacked_),
       gram_(stacked_, stacked_),
       contraction_(stacked_, stacked_),
       jac_t_fu_(stacked_, m_),
       q_u_(m_),
       q_uu_(m_, m_),
       q_uu_reg_(m_, m_),
-      q_wu_(blocks_ * n_, m_),
-      q_wu_reg_(blocks_ * n_, m_),
+      q_wu_(size_, m_),
+      q_wu_reg_(size_, m_),
       llt_(m_),
       q_uu_inverse_(m_, m_),
       d_(m_),
       quu_d_plus_qu_(m_),
-      gains_(m_, blocks_ * n_),
-      update_left_(blocks_ * n_, 2 * m_),
-      update_right_(2 * m_, blocks_ * n_) {
+      gains_(m_, size_),
+      update_left_(size_, 2 * m_),
+      update_right_(2 * m_, size_) {
   cost_.Resize(n_, m_, blocks_);
 }
 
@@ -109,45 +119,95 @@ void StructuredBackwardPass::InitializeTerminal(const Trajectory& nominal) {
   problem_.terminal_cost->Derivatives(nominal.window(problem_.horizon), Vector(), cost_);
   hess_.setZero();
   for (int j = 0; j < blocks_; ++j) {
-    grad_block(j) = cost_.state_gradient.col(j);
+    grad_.segment(slot(j) * n_, n_) = cost_.state_gradient.col(j);
     if (problem_.terminal_cost->HasStateHessianBlock(j))
       hess_block(j, j) = cost_.state_hessian.middleCols(j * n_, n_);
   }
 }
 
-// h += left * right on and below the diagonal of the size x size column-major h; left is
-// size x R, right R x size (both column-major). R is a compile-time constant so that the
-// row loop vectorises with every entry of h read and written once (R = 0: runtime r).
-template <int R>
-void LowerTriangleUpdate(double* h, Eigen::Index size, const double* left, const double* right,
-                         Eigen::Index r_runtime) {
-  const Eigen::Index r = R > 0 ? R : r_runtime;
-  for (Eigen::Index c = 0; c < size; ++c) {
-    double* column = h + c * size;
-    const double* coefficients = right + c * r;
-    for (Eigen::Index row = c; row < size; ++row) {
-      double sum = column[row];
-      for (Eigen::Index p = 0; p < r; ++p) sum += left[p * size + row] * coefficients[p];
-      column[row] = sum;
+// y_ = V'_{:,0} jac, V'_{:,0} being the whole physical column block column_slot. Its diagonal
+// block is made exactly symmetric first: the updates write both of its triangles, in
+// different rounding orders.
+void StructuredBackwardPass::ComputeY(const Matrix& jac, int column_slot) {
+  auto diagonal = hess_.block(column_slot * n_, column_slot * n_, n_, n_);
+  for (int c = 1; c < n_; ++c)
+    for (int r = 0; r < c; ++r) diagonal(r, c) = diagonal(c, r);
+  const auto column = hess_.middleCols(column_slot * n_, n_);
+  if (UseSmallProduct(n_)) {
+    y_.setZero();
+    AddSmallProduct(ViewOf(y_), ViewOf(column), ViewOf(jac), size_, stacked_, n_);
+  } else {
+    y_.noalias() = column * jac;
+  }
+}
+
+// gram_ = jac^T (V'_00 jac); symmetric, so each entry pair is one dot product of length n.
+void StructuredBackwardPass::ComputeGram(const Matrix& jac, int row_slot) {
+  const double* y0 = y_.data() + row_slot * n_;
+  const Eigen::Index y_stride = y_.outerStride();
+  for (int b = 0; b < stacked_; ++b) {
+    const double* yb = y0 + b * y_stride;
+    for (int a = b; a < stacked_; ++a) {
+      const double* ja = jac.data() + a * n_;
+      double sum = 0;
+      for (int p = 0; p < n_; ++p) sum += ja[p] * yb[p];
+      gram_(a, b) = sum;
+      gram_(b, a) = sum;
     }
   }
 }
 
-// hess_ += left * right on and below the diagonal; left (k+1)n x r, right r x (k+1)n.
-void StructuredBackwardPass::AddToLowerTriangle(const Matrix& left, const Matrix& right) {
-  const Eigen::Index size = hess_.rows(), r = left.cols();
-  switch (r) {
-    case 1: return LowerTriangleUpdate<1>(hess_.data(), size, left.data(), right.data(), r);
-    case 2: return LowerTriangleUpdate<2>(hess_.data(), size, left.data(), right.data(), r);
-    case 4: return LowerTriangleUpdate<4>(hess_.data(), size, left.data(), right.data(), r);
-    default: return LowerTriangleUpdate<0>(hess_.data(), size, left.data(), right.data(), r);
-  }
+// K = -Q~_uu^{-1} Q~_uw, column by column (m is small: an m x m inverse from the factor
+// and products are cheaper than triangular solves with (k+1)n right-hand sides).
+void StructuredBackwardPass::ComputeGains() {
+  q_uu_inverse_.setIdentity();
+  llt_.solveInPlace(q_uu_inverse_);
+  q_uu_inverse_ = -q_uu_inverse_;  // d and K both carry the minus sign
+  d_.noalias() = q_uu_inverse_.lazyProduct(q_u_);
+  const double* inverse = q_uu_inverse_.data();
+  const double* q_wu = q_wu_reg_.data();
+  double* gains = gains_.data();
+  for (int c = 0; c < size_; ++c)
+    for (int a = 0; a < m_; ++a) {
+      double sum = 0;
+      for (int b = 0; b < m_; ++b) sum += inverse[a + b * m_] * q_wu[c + b * size_];
+      gains[a + c * m_] = sum;
+    }
 }
 
-// The value update writes only the lower triangle; the slabs above need whole columns.
-void StructuredBackwardPass::MirrorLowerTriangle() {
-  const Eigen::Index size = hess_.rows();
-  for (Eigen::Index c = 1; c < size; ++c) hess_.col(c).head(c) = hess_.row(c).head(c).transpose();
+// V_jl += K_j^T M_l + Q_ju K_l on the kept blocks, as one product of inner size 2m: [K^T Q_wu]
+// [M; K]. Without regularisation K = -Q_uu^{-1} Q_uw makes M = 0, and the update is Q_wu K.
+void StructuredBackwardPass::UpdateValueHessian(bool regularized) {
+  const Matrix* left = &q_wu_;
+  const Matrix* right = &gains_;
+  if (regularized) {
+    double* l = update_left_.data();
+    double* r = update_right_.data();
+    const double* gains = gains_.data();
+    const double* q_uu = q_uu_.data();
+    for (int c = 0; c < size_; ++c)
+      for (int a = 0; a < m_; ++a) {
+        l[c + a * size_] = gains[a + c * m_];         // K^T
+        r[m_ + a + c * 2 * m_] = gains[a + c * m_];   // K
+        double sum = q_wu_(c, a);                     // (Q_uu K + Q_uw)(a, c)
+        for (int b = 0; b < m_; ++b) sum += q_uu[a + b * m_] * gains[b + c * m_];
+        r[a + c * 2 * m_] = sum;
+      }
+    update_left_.rightCols(m_) = q_wu_;
+    left = &update_left_;
+    right = &update_right_;
+  }
+  const auto h = ViewOf(hess_);
+  const auto l = ViewOf(*left);
+  const auto r = ViewOf(*right);
+  const Eigen::Index inner = left->cols();
+  for (int column = 0; column < blocks_; ++column) {
+    const Eigen::Index c0 = slot(column) * n_;
+    ForSlots(column, k_, [&](int first, int count) {
+      const Eigen::Index r0 = first * n_;
+      AddSmallProduct(At(h, r0, c0), At(l, r0, 0), At(r, 0, c0), count * n_, n_, inner);
+    });
+  }
 }
 
 bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
@@ -167,28 +227,32 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     // Everything that reads V'_{:,0} first.
     const int old_zero = slot(0);
     lambda_ = grad_.segment(old_zero * n_, n_);
-    SetProduct(y_, hess_.middleCols(old_zero * n_, n_), jac);
-    SetProduct(gram_, jac.transpose(), y_.middleRows(old_zero * n_, n_));
+    ComputeY(jac, old_zero);
+    ComputeGram(jac, old_zero);
     if (settings.method == Method::kDdp) {
       problem_.dynamics->HessianContraction(w, u, lambda_, contraction_, scratch_.get());
       gram_ += contraction_;
     }
 
-    // Relabel: new logical j < k is old j + 1; new block k takes the slot of V'_0.
+    // Relabel: new logical j < k is old j + 1; new block k takes the slot of V'_0, and its
+    // kept blocks (k, l) are the physical row of that slot.
     offset_ = (offset_ + 1) % blocks_;
     hess_.middleRows(old_zero * n_, n_).setZero();
-    hess_.middleCols(old_zero * n_, n_).setZero();
     y_.middleRows(old_zero * n_, n_).setZero();
     grad_.segment(old_zero * n_, n_).setZero();
 
     problem_.stage_cost->Derivatives(w, u, cost_);
 
     // Q_j = L_j + f_j^T V'_0 + [j<k] V'_{j+1}   (the last term is already in place)
-    for (int j = 0; j < blocks_; ++j) grad_block(j) += cost_.state_gradient.col(j);
+    ForSlots(0, k_, [&](int first, int count) {
+      grad_.segment(first * n_, count * n_) +=
+          Eigen::Map<const Vector>(cost_.state_gradient.data() + logical(first) * n_, count * n_);
+    });
     for (int a = 0; a < num_active; ++a)
-      grad_block(active_[a]).noalias() += jac.middleCols(a * n_, n_).transpose() * lambda_;
+      grad_.segment(slot(active_[a]) * n_, n_).noalias() +=
+          jac.middleCols(a * n_, n_).transpose().lazyProduct(lambda_);
     q_u_ = cost_.control_gradient;
-    q_u_.noalias() += f_u.transpose() * lambda_;
+    q_u_.noalias() += f_u.transpose().lazyProduct(lambda_);
     q_uu_ = cost_.control_hessian + gram_.bottomRightCorner(m_, m_);
 
     // Q_ju = L_ju + [j in A] (f_j^T V'_00 f_u + V'_0 . f_ju) + [j<k] V'_{j+1,0} f_u
@@ -197,15 +261,23 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
       q_wu_.middleRows(slot(active_[a]) * n_, n_) += gram_.block(a * n_, u_col, n_, m_);
     q_wu_.middleRows(slot(0) * n_, n_) += cost_.cross_hessian;
 
-    // Q_jl: the shifted V' is in place; add the slabs, the active Gram blocks, L_jj.
+    // Q_jl on the kept blocks: the shifted V' is in place; add the slabs (column l from row l
+    // on, row j up to column j), the active Gram blocks and L_jj. Row k of y_ is zero.
     for (int a = 0; a < num_active; ++a) {
-      const int l = slot(active_[a]);
-      hess_.middleCols(l * n_, n_) += y_.middleCols(a * n_, n_);
-      hess_.middleRows(l * n_, n_) += y_.middleCols(a * n_, n_).transpose();
+      const int j = active_[a];
+      const int s = slot(j);
+      ForSlots(j, k_, [&](int first, int count) {
+        hess_.block(first * n_, s * n_, count * n_, n_) += y_.block(first * n_, a * n_, count * n_, n_);
+      });
+      ForSlots(0, std::min(j, k_ - 1), [&](int first, int count) {
+        hess_.block(s * n_, first * n_, n_, count * n_) +=
+            y_.block(first * n_, a * n_, count * n_, n_).transpose();
+      });
     }
     for (int a = 0; a < num_active; ++a)
       for (int b = 0; b < num_active; ++b)
-        hess_block(active_[a], active_[b]) += gram_.block(a * n_, b * n_, n_, n_);
+        if (active_[a] >= active_[b])
+          hess_block(active_[a], active_[b]) += gram_.block(a * n_, b * n_, n_, n_);
     for (int j = 0; j < blocks_; ++j)
       if (problem_.stage_cost->HasStateHessianBlock(j))
         hess_block(j, j) += cost_.state_hessian.middleCols(j * n_, n_);
@@ -214,7 +286,7 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     q_uu_reg_ = q_uu_;
     q_wu_reg_ = q_wu_;
     if (settings.mu > 0 && settings.regularization == RegularizationType::kState) {
-      jac_t_fu_.noalias() = jac.transpose() * f_u;  // f_z^T f_u: the mu I on V'_00
+      jac_t_fu_.noalias() = jac.transpose().lazyProduct(f_u);  // f_z^T f_u: the mu I on V'_00
       q_uu_reg_ += settings.mu * jac_t_fu_.bottomRows(m_);
       for (int a = 0; a < num_active; ++a)
         q_wu_reg_.middleRows(slot(active_[a]) * n_, n_) += settings.mu * jac_t_fu_.middleRows(a * n_, n_);
@@ -224,40 +296,23 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     if (!q_uu_reg_.allFinite()) return false;
     llt_.compute(q_uu_reg_);
     if (llt_.info() != Eigen::Success) return false;
-
-    // m is small: one m x m inverse from the factor, then products, is cheaper than
-    // triangular solves with (k+1)n right-hand sides.
-    q_uu_inverse_.setIdentity();
-    llt_.solveInPlace(q_uu_inverse_);
-    q_uu_inverse_ = -q_uu_inverse_;  // d and K both carry the minus sign
-    d_.noalias() = q_uu_inverse_ * q_u_;  // (a negated operand would be a heap temporary)
-    SetProduct(gains_, q_uu_inverse_, q_wu_reg_.transpose());
+    ComputeGains();
 
     expected.linear += d_.dot(q_u_);
-    quu_d_plus_qu_.noalias() = q_uu_ * d_;
+    quu_d_plus_qu_.noalias() = q_uu_.lazyProduct(d_);
     expected.quadratic += 0.5 * d_.dot(quu_d_plus_qu_);
     quu_d_plus_qu_ += q_u_;
 
     // V_j = Q_j + K_j^T (Q_uu d + Q_u) + Q_ju d;  V_jl = Q_jl + K_j^T M_l + Q_ju K_l
-    grad_.noalias() += gains_.transpose() * quu_d_plus_qu_;
-    grad_.noalias() += q_wu_ * d_;
-    // One product of inner size 2m over the lower triangle: [K^T  Q_wu] [M; K]. Without
-    // regularisation K = -Q_uu^{-1} Q_uw makes M = 0, and the update is Q_wu K alone.
-    if (settings.mu > 0) {
-      update_left_.leftCols(m_) = gains_.transpose();
-      update_left_.rightCols(m_) = q_wu_;
-      SetProduct(update_right_.topRows(m_), q_uu_, gains_);
-      update_right_.topRows(m_) += q_wu_.transpose();
-      update_right_.bottomRows(m_) = gains_;
-      AddToLowerTriangle(update_left_, update_right_);
-    } else {
-      AddToLowerTriangle(q_wu_, gains_);
-    }
-    MirrorLowerTriangle();
+    // (grad_^T += (Q_uu d + Q_u)^T K is a 1-row product.)
+    AddSmallProduct({grad_.data(), 1}, {quu_d_plus_qu_.data(), 1}, ViewOf(gains_), 1, size_, m_);
+    AddSmallProduct(ViewOf(grad_), ViewOf(q_wu_), ViewOf(d_), size_, 1, m_);
+    UpdateValueHessian(settings.mu > 0);
 
     policy.feedforward.col(i) = d_;
-    for (int j = 0; j < blocks_; ++j)
-      policy.gains[i].middleCols(j * n_, n_) = gains_.middleCols(slot(j) * n_, n_);
+    ForSlots(0, k_, [&](int first, int count) {
+      policy.gains[i].middleCols(logical(first) * n_, count * n_) = gains_.middleCols(first * n_, count * n_);
+    });
   }
   return true;
 }
