@@ -34,11 +34,27 @@ QuadraticWindowCost::QuadraticWindowCost(Matrix state_weight, Matrix control_wei
   if (control_weight_.rows() != control_weight_.cols())
     throw std::invalid_argument("QuadraticWindowCost: R must be square");
   weighted_target_ = state_weight_ * target_;
+  const Matrix off_diagonal = state_weight_ - Matrix(state_weight_.diagonal().asDiagonal());
+  state_weight_is_diagonal_ = (off_diagonal.array() == 0).all();
+  state_weight_diagonal_ = state_weight_.diagonal();
+}
+
+// Diagonal weights (the usual case, and every shipped config) cost n per block instead of n^2:
+// the forward pass evaluates (k+1) blocks at every step of every line-search trial.
+template <typename V>
+double QuadraticWindowCost::HalfStateForm(const V& x) const {
+  if (!state_weight_is_diagonal_) return HalfQuadraticForm(state_weight_, x, target_);
+  double sum = 0.0;
+  for (Eigen::Index r = 0; r < x.size(); ++r) {
+    const double e = x[r] - target_[r];
+    sum += state_weight_diagonal_[r] * e * e;
+  }
+  return 0.5 * sum;
 }
 
 double QuadraticWindowCost::Value(const WindowView& w, ConstVectorRef u) const {
   double value = 0.0;
-  for (int j = 0; j <= last_block(); ++j) value += HalfQuadraticForm(state_weight_, w.block(j), target_);
+  for (int j = 0; j <= last_block(); ++j) value += HalfStateForm(w.block(j));
   if (control_weight_.size() > 0) value += HalfQuadraticForm(control_weight_, u, Vector());
   return value;
 }
@@ -48,13 +64,15 @@ void QuadraticWindowCost::Derivatives(const WindowView& w, ConstVectorRef u,
   const int n = static_cast<int>(target_.size());
   out.state_gradient.setZero();
   for (int j = 0; j <= last_block(); ++j) {
-    out.state_gradient.col(j).noalias() = state_weight_ * w.block(j);
-    out.state_gradient.col(j) -= weighted_target_;
+    if (state_weight_is_diagonal_)
+      out.state_gradient.col(j) = state_weight_diagonal_.cwiseProduct(w.block(j) - target_);
+    else
+      out.state_gradient.col(j).noalias() = state_weight_.lazyProduct(w.block(j)) - weighted_target_;
     out.state_hessian.middleCols(j * n, n) = state_weight_;
   }
   out.cross_hessian.setZero();
   if (control_weight_.size() > 0) {
-    out.control_gradient.noalias() = control_weight_ * u;
+    out.control_gradient.noalias() = control_weight_.lazyProduct(u);
     out.control_hessian = control_weight_;
   }
 }

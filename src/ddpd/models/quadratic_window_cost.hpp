@@ -22,11 +22,15 @@ class QuadraticWindowCost final : public WindowCost {
 
  private:
   int last_block() const { return window_ == CostWindow::kHistory ? num_delays_ : 0; }
+  template <typename V>
+  double HalfStateForm(const V& x) const;
 
   Matrix state_weight_;
   Matrix control_weight_;
   Vector target_;
   Vector weighted_target_;  // P x*
+  bool state_weight_is_diagonal_ = false;
+  Vector state_weight_diagonal_;
   CostWindow window_;
   int num_delays_;
 };

@@ -38,7 +38,8 @@ bool RolloutClosedLoop(const Problem& problem, const Trajectory& nominal, const 
     ws.control = nominal.controls.col(i) + alpha * policy.feedforward.col(i);
     for (int j = 0; j <= std::min(i, k); ++j) {
       ws.deviation = candidate.state(i - j) - nominal.state(i - j);
-      ws.control.noalias() += policy.gains[i].middleCols(j * n, n) * ws.deviation;
+      // lazyProduct: an m x n product is too short for GEMV's set-up to pay.
+      ws.control.noalias() += policy.gains[i].middleCols(j * n, n).lazyProduct(ws.deviation);
     }
     candidate.controls.col(i) = ws.control;
     const WindowView w = candidate.window(i);

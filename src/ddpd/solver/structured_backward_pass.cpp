@@ -134,8 +134,7 @@ void StructuredBackwardPass::ComputeY(const Matrix& jac, int column_slot) {
     for (int r = 0; r < c; ++r) diagonal(r, c) = diagonal(c, r);
   const auto column = hess_.middleCols(column_slot * n_, n_);
   if (UseSmallProduct(n_)) {
-    y_.setZero();
-    AddSmallProduct(ViewOf(y_), ViewOf(column), ViewOf(jac), size_, stacked_, n_);
+    SetSmallProduct(ViewOf(y_), ViewOf(column), ViewOf(jac), size_, stacked_, n_);
   } else {
     y_.noalias() = column * jac;
   }
@@ -237,8 +236,8 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     // Relabel: new logical j < k is old j + 1; new block k takes the slot of V'_0, and its
     // kept blocks (k, l) are the physical row of that slot.
     offset_ = (offset_ + 1) % blocks_;
-    hess_.middleRows(old_zero * n_, n_).setZero();
-    y_.middleRows(old_zero * n_, n_).setZero();
+    ZeroBlock(At(ViewOf(hess_), old_zero * n_, 0), n_, size_);
+    ZeroBlock(At(ViewOf(y_), old_zero * n_, 0), n_, stacked_);
     grad_.segment(old_zero * n_, n_).setZero();
 
     problem_.stage_cost->Derivatives(w, u, cost_);
@@ -263,15 +262,16 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
 
     // Q_jl on the kept blocks: the shifted V' is in place; add the slabs (column l from row l
     // on, row j up to column j), the active Gram blocks and L_jj. Row k of y_ is zero.
+    const auto h = ViewOf(hess_);
+    const ConstColumnMajorView y = ViewOf(y_);
     for (int a = 0; a < num_active; ++a) {
       const int j = active_[a];
       const int s = slot(j);
       ForSlots(j, k_, [&](int first, int count) {
-        hess_.block(first * n_, s * n_, count * n_, n_) += y_.block(first * n_, a * n_, count * n_, n_);
+        AddBlock(At(h, first * n_, s * n_), At(y, first * n_, a * n_), count * n_, n_);
       });
       ForSlots(0, std::min(j, k_ - 1), [&](int first, int count) {
-        hess_.block(s * n_, first * n_, n_, count * n_) +=
-            y_.block(first * n_, a * n_, count * n_, n_).transpose();
+        AddTransposedBlock(At(h, s * n_, first * n_), At(y, first * n_, a * n_), n_, count * n_);
       });
     }
     for (int a = 0; a < num_active; ++a)
@@ -280,7 +280,7 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
           hess_block(active_[a], active_[b]) += gram_.block(a * n_, b * n_, n_, n_);
     for (int j = 0; j < blocks_; ++j)
       if (problem_.stage_cost->HasStateHessianBlock(j))
-        hess_block(j, j) += cost_.state_hessian.middleCols(j * n_, n_);
+        AddBlock(At(h, slot(j) * n_, slot(j) * n_), At(ViewOf(cost_.state_hessian), 0, j * n_), n_, n_);
 
     // Regularise and factor.
     q_uu_reg_ = q_uu_;
