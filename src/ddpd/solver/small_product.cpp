@@ -1,0 +1,110 @@
+#include "ddpd/solver/small_product.hpp"
+
+// For a compile-time r every entry of dst is read and written once and the row loop
+// vectorises; other r fall back to one axpy per inner index. The same loops are compiled a
+// second time for AVX2 and chosen once at run time where the CPU has it: twice the doubles
+// per instruction without requiring AVX2 of the build machine's users. Only mul and add are
+// used (no FMA), and each entry sums its terms in the same order in both versions, so both
+// give bit-identical results.
+
+namespace ddpd {
+namespace {
+
+using Index = Eigen::Index;
+
+template <int R, bool kAccumulate>
+__attribute__((always_inline)) inline void FixedProduct(
+    double* __restrict dst, Index dst_stride, const double* __restrict left, Index left_stride,
+    const double* __restrict right, Index right_stride, Index rows, Index cols) {
+  for (Index c = 0; c < cols; ++c) {
+    double* __restrict column = dst + c * dst_stride;
+    const double* __restrict coefficient = right + c * right_stride;
+    for (Index row = 0; row < rows; ++row) {
+      double sum = kAccumulate ? column[row] : 0.0;
+      for (int p = 0; p < R; ++p) sum += left[p * left_stride + row] * coefficient[p];
+      column[row] = sum;
+    }
+  }
+}
+
+template <bool kAccumulate>
+__attribute__((always_inline)) inline void RuntimeProduct(
+    double* __restrict dst, Index dst_stride, const double* __restrict left, Index left_stride,
+    const double* __restrict right, Index right_stride, Index rows, Index cols, Index r) {
+  for (Index c = 0; c < cols; ++c) {
+    double* __restrict column = dst + c * dst_stride;
+    if (!kAccumulate)
+      for (Index row = 0; row < rows; ++row) column[row] = 0;
+    for (Index p = 0; p < r; ++p) {
+      const double coefficient = right[c * right_stride + p];
+      const double* __restrict source = left + p * left_stride;
+      for (Index row = 0; row < rows; ++row) column[row] += source[row] * coefficient;
+    }
+  }
+}
+
+template <bool kAccumulate>
+__attribute__((always_inline)) inline void Product(ColumnMajorView dst, ConstColumnMajorView left,
+                                                   ConstColumnMajorView right, Index rows,
+                                                   Index cols, Index r) {
+  const auto d = dst.data;
+  const auto ds = dst.stride;
+  const auto l = left.data;
+  const auto ls = left.stride;
+  const auto rt = right.data;
+  const auto rs = right.stride;
+  switch (r) {
+    case 1: return FixedProduct<1, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
+    case 2: return FixedProduct<2, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
+    case 3: return FixedProduct<3, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
+    case 4: return FixedProduct<4, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
+    case 6: return FixedProduct<6, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
+    case 8: return FixedProduct<8, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
+    default: return RuntimeProduct<kAccumulate>(d, ds, l, ls, rt, rs, rows, cols, r);
+  }
+}
+
+using ProductFunction = void (*)(ColumnMajorView, ConstColumnMajorView, ConstColumnMajorView,
+                                 Index, Index, Index);
+
+template <bool kAccumulate>
+void BaselineProduct(ColumnMajorView dst, ConstColumnMajorView left, ConstColumnMajorView right,
+                     Index rows, Index cols, Index r) {
+  Product<kAccumulate>(dst, left, right, rows, cols, r);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+template <bool kAccumulate>
+__attribute__((target("avx2"))) void Avx2Product(ColumnMajorView dst, ConstColumnMajorView left,
+                                                 ConstColumnMajorView right, Index rows,
+                                                 Index cols, Index r) {
+  Product<kAccumulate>(dst, left, right, rows, cols, r);
+}
+
+template <bool kAccumulate>
+ProductFunction SelectProduct() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") ? &Avx2Product<kAccumulate> : &BaselineProduct<kAccumulate>;
+}
+#else
+template <bool kAccumulate>
+ProductFunction SelectProduct() {
+  return &BaselineProduct<kAccumulate>;
+}
+#endif
+
+}  // namespace
+
+void AddSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, ConstColumnMajorView right,
+                     Index rows, Index cols, Index r) {
+  static const ProductFunction product = SelectProduct<true>();
+  product(dst, left, right, rows, cols, r);
+}
+
+void SetSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, ConstColumnMajorView right,
+                     Index rows, Index cols, Index r) {
+  static const ProductFunction product = SelectProduct<false>();
+  product(dst, left, right, rows, cols, r);
+}
+
+}  // namespace ddpd
