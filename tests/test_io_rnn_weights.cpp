@@ -256,7 +256,12 @@ TEST_CASE("weights file: every malformed file is rejected, naming the key and wh
     WriteText(path, c.text);
     const ConfigIssue issue = RejectionOf(path);
     INFO("issue: " << issue.ToString());
-    CHECK(issue.location == path);
+    // The file, then where in it (io/json_reader.hpp): a key that is present, or a syntax
+    // error, at LINE:COLUMN; a missing top-level key at its enclosing object, the file.
+    if (c.name == "missing key" || c.name == "empty" || c.name == "a list, not an object")
+      CHECK(issue.location == path);
+    else
+      CHECK_THAT(issue.location, Catch::Matches(path + ":[0-9]+:[0-9]+"));
     if (c.name == "truncated")
       CHECK(!issue.key.empty());  // where the file stops, somewhere inside a list
     else

@@ -5,74 +5,96 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "ddpd/io/config_error.hpp"
+#include "ddpd/io/json_reader.hpp"
 
 namespace ddpd::io {
 namespace {
 
 using nlohmann::json;
 
+// Short description of a JSON value for "found ..." in messages.
+std::string Describe(const json& v) {
+  if (v.is_array()) return "a list of " + std::to_string(v.size()) + " entries";
+  if (v.is_object()) return "an object";
+  return v.dump();
+}
+
 class PolicyReader {
  public:
-  explicit PolicyReader(std::string path) : path_(std::move(path)) {}
+  // document: once parsed, errors name the line and column of the value at fault.
+  explicit PolicyReader(std::string path, const JsonDocument* document = nullptr)
+      : path_(std::move(path)), document_(document) {}
 
   [[noreturn]] void Fail(const std::string& key, const std::string& message) const {
-    throw ConfigError({{path_, key, message}});
+    throw ConfigError({{document_ ? document_->Locate(key) : path_, key, message}});
   }
   const json& At(const json& node, const std::string& key, const std::string& path) const {
     if (!node.is_object() || !node.contains(key)) Fail(path, "missing (is this a ddpd solve result.json?)");
     return node.at(key);
   }
   double Number(const json& node, const std::string& path) const {
-    if (!node.is_number() || !std::isfinite(node.get<double>())) Fail(path, "expected a finite number");
+    if (!node.is_number() || !std::isfinite(node.get<double>()))
+      Fail(path, "expected a finite number, found " + Describe(node));
     return node.get<double>();
   }
   // rows x cols matrix from a list of `rows` lists of `cols` numbers (cols -1: any).
   Matrix Rows(const json& node, const std::string& path, int rows, int cols) const {
     if (!node.is_array() || (rows >= 0 && static_cast<int>(node.size()) != rows))
-      Fail(path, "expected a list of " + std::to_string(rows) + " rows");
+      Fail(path, "expected a list of " + std::to_string(rows) + " rows, found " + Describe(node));
     Matrix out(static_cast<Eigen::Index>(node.size()), cols);
     for (size_t r = 0; r < node.size(); ++r) {
       const json& row = node[r];
       const std::string at = path + "[" + std::to_string(r) + "]";
       if (!row.is_array() || static_cast<int>(row.size()) != cols)
-        Fail(at, "expected a list of " + std::to_string(cols) + " numbers");
-      for (int c = 0; c < cols; ++c) out(static_cast<Eigen::Index>(r), c) = Number(row[c], at);
+        Fail(at, "expected a list of " + std::to_string(cols) + " numbers, found " + Describe(row));
+      for (int c = 0; c < cols; ++c)
+        out(static_cast<Eigen::Index>(r), c) = Number(row[c], at + "[" + std::to_string(c) + "]");
     }
     return out;
   }
 
  private:
   std::string path_;
+  const JsonDocument* document_;
 };
+
 
 }  // namespace
 
 PolicyFile LoadPolicyFile(const std::string& path) {
-  const PolicyReader reader(path);
   // A directory opens as a stream, then fails inside the JSON parser with an I/O exception.
   std::error_code ignored;
   if (std::filesystem::is_directory(path, ignored))
-    reader.Fail("--policy", "is a directory; expected a result.json written by ddpd solve");
-  std::ifstream in(path);
-  if (!in) reader.Fail("--policy", "cannot open the policy file");
-  json root;
-  try {
-    root = json::parse(in);
-  } catch (const json::exception& e) {
-    reader.Fail("--policy", std::string("not valid JSON: ") + e.what());
-  }
+    PolicyReader(path).Fail("--policy", "is a directory; expected a result.json written by ddpd solve");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) PolicyReader(path).Fail("--policy", "cannot open the policy file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) PolicyReader(path).Fail("--policy", "error while reading the policy file");
+  // Syntax errors and repeated keys are rejected here, at FILE:LINE:COLUMN.
+  const JsonDocument document = ParseJsonDocument(text.str(), path);
+  const PolicyReader reader(path, &document);
+  const json& root = document.root;
   const json& problem = reader.At(root, "problem", "problem");
   auto integer = [&](const char* key) {
     const json& v = reader.At(problem, key, std::string("problem.") + key);
-    if (!v.is_number_integer() || v.get<long long>() < 0) reader.Fail(std::string("problem.") + key, "expected an integer >= 0");
+    // Bounded so that no size product below overflows an int (every size is also checked
+    // against the lists the file holds before anything is allocated for it).
+    if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() > 100'000'000)
+      reader.Fail(std::string("problem.") + key, "expected an integer in 0..100000000, found " + Describe(v));
     return static_cast<int>(v.get<long long>());
   };
   const int n = integer("state_dim"), m = integer("control_dim"), k = integer("delay_steps"),
             N = integer("horizon");
-  if (n < 1 || m < 1 || N < 1) reader.Fail("problem", "state_dim, control_dim and horizon must be >= 1");
+  for (const auto& [key, value] : {std::pair<const char*, int>{"state_dim", n}, {"control_dim", m}, {"horizon", N}})
+    if (value < 1) reader.Fail(std::string("problem.") + key, "expected an integer >= 1, found 0");
   PolicyFile file;
+  file.path = path;
+  for (const char* key : {"state_dim", "control_dim", "delay_steps", "horizon", "dt"})
+    file.locations[std::string("problem.") + key] = document.Locate(std::string("problem.") + key);
   file.delay_steps = k;
   file.dt = reader.Number(reader.At(problem, "dt", "problem.dt"), "problem.dt");
   const json& summary = reader.At(root, "summary", "summary");
@@ -85,12 +107,16 @@ PolicyFile LoadPolicyFile(const std::string& path) {
   file.policy.nominal_controls = reader.Rows(reader.At(trajectory, "u", "trajectory.u"), "trajectory.u", N, m).transpose();
   const json& gains = reader.At(reader.At(root, "policy", "policy"), "gains", "policy.gains");
   if (!gains.is_array() || static_cast<int>(gains.size()) != N)
-    reader.Fail("policy.gains", "expected " + std::to_string(N) + " steps");
-  file.policy.gains.assign(N, Matrix(m, n * (k + 1)));
+    reader.Fail("policy.gains", "expected a list of horizon = " + std::to_string(N) + " steps, found " + Describe(gains));
+  // Every step's block count first: k comes from the file and sizes the allocation below.
+  for (int i = 0; i < N; ++i)
+    if (!gains[i].is_array() || static_cast<int>(gains[i].size()) != k + 1)
+      reader.Fail("policy.gains[" + std::to_string(i) + "]",
+                  "expected k+1 = " + std::to_string(k + 1) + " gain blocks (problem.delay_steps = " +
+                      std::to_string(k) + "), found " + Describe(gains[i]));
+  file.policy.gains.assign(N, Matrix(m, static_cast<Eigen::Index>(n) * (k + 1)));
   for (int i = 0; i < N; ++i) {
     const std::string at = "policy.gains[" + std::to_string(i) + "]";
-    if (!gains[i].is_array() || static_cast<int>(gains[i].size()) != k + 1)
-      reader.Fail(at, "expected k+1 = " + std::to_string(k + 1) + " gain blocks");
     for (int j = 0; j <= k; ++j)
       file.policy.gains[i].middleCols(j * n, n) = reader.Rows(gains[i][j], at + "[" + std::to_string(j) + "]", m, n);
   }

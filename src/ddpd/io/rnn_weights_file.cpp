@@ -12,6 +12,7 @@
 
 #include "ddpd/io/config_error.hpp"
 #include "ddpd/io/deferred_signals.hpp"
+#include "ddpd/io/json_reader.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -24,96 +25,6 @@ constexpr long long kMaxDelaySteps = 100'000;
 constexpr long long kMaxStateDim = 100'000;
 constexpr long long kMaxControlDim = 10'000;
 constexpr std::uintmax_t kMaxFileBytes = 1ull << 31;  // 2 GiB
-
-// ---------------------------------------------------------------------------------------------
-// Parsing with the key path of a syntax error.
-//
-// nlohmann's DOM parser reports where a syntax error is only as a byte offset, and a number
-// that overflows a double (1e999, the closest JSON has to infinity) with no position at all.
-// This SAX handler builds the same DOM through nlohmann's own builder while tracking the path
-// of the value being read, so that every error names its key ("lag_weights[2][5][1]").
-class PathTrackingSax {
- public:
-  explicit PathTrackingSax(json& result) : dom_(result, /*allow_exceptions=*/false) {}
-
-  bool null() { return Value() && dom_.null(); }
-  bool boolean(bool v) { return Value() && dom_.boolean(v); }
-  bool number_integer(json::number_integer_t v) { return Value() && dom_.number_integer(v); }
-  bool number_unsigned(json::number_unsigned_t v) { return Value() && dom_.number_unsigned(v); }
-  bool number_float(json::number_float_t v, const json::string_t& text) {
-    return Value() && dom_.number_float(v, text);
-  }
-  bool string(json::string_t& v) { return Value() && dom_.string(v); }
-  bool binary(json::binary_t& v) { return Value() && dom_.binary(v); }
-  bool start_object(std::size_t size) {
-    Value();
-    frames_.push_back({false, -1, ""});
-    return dom_.start_object(size);
-  }
-  bool key(json::string_t& k) {
-    frames_.back().key = k;
-    return dom_.key(k);
-  }
-  bool end_object() {
-    frames_.pop_back();
-    return dom_.end_object();
-  }
-  bool start_array(std::size_t size) {
-    Value();
-    frames_.push_back({true, -1, ""});
-    return dom_.start_array(size);
-  }
-  bool end_array() {
-    frames_.pop_back();
-    return dom_.end_array();
-  }
-  template <typename Exception>
-  bool parse_error(std::size_t position, const std::string& token, const Exception& ex) {
-    failed_ = true;
-    error_position_ = position;
-    error_token_ = token;
-    error_message_ = ex.what();
-    // Inside an array the value being read when the error struck is the next element.
-    if (!frames_.empty() && frames_.back().is_array) ++frames_.back().index;
-    error_path_ = Path();
-    return false;
-  }
-
-  bool failed() const { return failed_; }
-  std::size_t error_position() const { return error_position_; }
-  const std::string& error_token() const { return error_token_; }
-  const std::string& error_message() const { return error_message_; }
-  const std::string& error_path() const { return error_path_; }
-
- private:
-  struct Frame {
-    bool is_array;
-    long index;       // element being read (arrays)
-    std::string key;  // key being read (objects)
-  };
-  // A value starts: inside an array it is the next element.
-  bool Value() {
-    if (!frames_.empty() && frames_.back().is_array) ++frames_.back().index;
-    return true;
-  }
-  std::string Path() const {
-    std::string path;
-    for (const Frame& f : frames_) {
-      if (f.is_array) {
-        if (f.index >= 0) path += "[" + std::to_string(f.index) + "]";
-      } else if (!f.key.empty()) {
-        path += (path.empty() ? "" : ".") + f.key;
-      }
-    }
-    return path;
-  }
-
-  nlohmann::detail::json_sax_dom_parser<json> dom_;
-  std::vector<Frame> frames_;
-  bool failed_ = false;
-  std::size_t error_position_ = 0;
-  std::string error_token_, error_message_, error_path_;
-};
 
 // Short description of a JSON value for "found ..." in messages.
 std::string Describe(const json& v) {
@@ -134,10 +45,12 @@ std::string Describe(const json& v) {
 // the key path and what is wrong.
 class WeightsReader {
  public:
-  explicit WeightsReader(std::string path) : path_(std::move(path)) {}
+  // document: once parsed, errors name the line and column of the value at fault.
+  explicit WeightsReader(std::string path, const JsonDocument* document = nullptr)
+      : path_(std::move(path)), document_(document) {}
 
   [[noreturn]] void Fail(const std::string& key, const std::string& message) const {
-    throw ConfigError({{path_, key, message}});
+    throw ConfigError({{document_ ? document_->Locate(key) : path_, key, message}});
   }
 
   // object[key]; path names it in the message (default: key itself, for top-level keys).
@@ -192,6 +105,7 @@ class WeightsReader {
 
  private:
   std::string path_;
+  const JsonDocument* document_;
 };
 
 const std::set<std::string>& TopLevelKeys() {
@@ -249,17 +163,14 @@ std::string Indented(const json& value, const std::string& indent) {
 }  // namespace
 
 RnnWeightsFile LoadRnnWeightsFile(const std::string& path) {
-  const WeightsReader reader(path);
-  const std::string text = ReadText(reader, path);
+  std::string text = ReadText(WeightsReader(path), path);
   if (text.find_first_not_of(" \t\r\n") == std::string::npos)
-    reader.Fail("", "the file is empty; expected a JSON object with \"format\": \"" +
-                        std::string(kRnnWeightsFormat) + "\"");
-  json root;
-  PathTrackingSax sax(root);
-  json::sax_parse(text, &sax, json::input_format_t::json, /*strict=*/true);
-  if (sax.failed())
-    reader.Fail(sax.error_path(), "not valid JSON (at byte " + std::to_string(sax.error_position()) +
-                                      ", near '" + sax.error_token() + "'): " + sax.error_message());
+    WeightsReader(path).Fail("", "the file is empty; expected a JSON object with \"format\": \"" +
+                                     std::string(kRnnWeightsFormat) + "\"");
+  // Syntax errors and repeated keys are rejected here, at FILE:LINE:COLUMN.
+  const JsonDocument document = ParseJsonDocument(std::move(text), path);
+  const WeightsReader reader(path, &document);
+  const json& root = document.root;
   if (!root.is_object())
     reader.Fail("", "expected a JSON object with \"format\": \"" + std::string(kRnnWeightsFormat) +
                         "\", found " + Describe(root));
