@@ -4,6 +4,10 @@
 
 #include <catch2/catch.hpp>
 
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -48,12 +52,22 @@ struct BadCase {
   std::string args;      // extra arguments (@IN@ and @POLICY@ replaced)
   std::string expected;  // must appear on stderr: usually "key.path: what"
   std::vector<std::pair<std::string, std::string>> inputs = {};  // files written into @IN@
+  std::string pattern = "";  // if given, stderr must also contain a match of this regex
 };
+
+// 1-based line of byte offset in text.
+int LineOf(const std::string& text, std::size_t offset) {
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(offset), '\n'));
+}
 
 // Policies of other problems, solved by the binary itself on first use.
 struct Policies {
   cli::TempDir dir;
   std::string good, wrong_n, wrong_m, short_horizon;
+  // The good policy pretty-printed, with a repeated problem.horizon; its expected message.
+  std::string duplicate, duplicate_message;
+  // The good policy with step 5 missing a gain block.
+  std::string missing_block;
   Policies() {
     const std::string cfg = (dir.path / "c.yaml").string();
     auto solve = [&](const std::string& yaml, const std::string& name) {
@@ -75,6 +89,21 @@ struct Policies {
                     "initial_state: [1, 0, 0, 0]\nhorizon: 20\n"
                     "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n",
                     "wrong_m");
+    const nlohmann::json policy = nlohmann::json::parse(cli::Read(good));
+    std::string text = policy.dump(1);
+    const std::string problem = "\"problem\": {";
+    const std::size_t at = text.find(problem);
+    REQUIRE(at != std::string::npos);
+    text.insert(at + problem.size(), "\n  \"horizon\": 3,");
+    const std::size_t first = text.find("\"horizon\"", at), second = text.find("\"horizon\"", first + 1);
+    duplicate = (dir.path / "duplicate.json").string();
+    cli::Write(duplicate, text);
+    duplicate_message = duplicate + ":" + std::to_string(LineOf(text, second)) +
+                        ":3: problem.horizon: duplicate key (first at line " + std::to_string(LineOf(text, first)) + ")";
+    nlohmann::json broken = policy;
+    broken["policy"]["gains"][5].erase(0);
+    missing_block = (dir.path / "missing_block.json").string();
+    cli::Write(missing_block, broken.dump(1));
   }
 };
 
@@ -126,7 +155,7 @@ std::vector<BadCase> Cases() {
       {"model type typo", "solve", Sub(b, "type: cstr", "type: cstrr"), "", "model.type: expected one of"},
       // sizes
       {"initial_state too short", "solve", Sub(b, "[0.15, -0.03, 0.1, 0.0]", "[0.15, -0.03]"), "",
-       "initial_state: expected a list of 4 numbers, found 2"},
+       "config.yaml:5:16: initial_state: expected a list of 4 numbers, found 2"},
       {"initial_history too short", "solve", Sub(b, "initial_state: [0.15, -0.03, 0.1, 0.0]", "initial_history: [[0, 0, 0, 0]]"), "",
        "initial_history: expected k+1 = 3 states"},
       {"state weight diagonal size", "solve", Sub(b, "state_weight: 1", "state_weight: [1, 1, 1]"), "", "cost.state_weight:"},
@@ -137,7 +166,8 @@ std::vector<BadCase> Cases() {
       {"feedback state out of range", "simulate", b + "simulation: {feedback: {states: [5]}}\n", "--policy @POLICY@",
        "simulation.feedback.states"},
       {"feedback block beyond k", "simulate", b + "simulation: {feedback: {blocks: [3]}}\n", "--policy @POLICY@",
-       "simulation.feedback.blocks: expected delay blocks j in 0..2"},
+       "config.yaml:13:33: simulation.feedback.blocks: expected delay blocks j in 0..2 (the policy has k = 2, "
+       "problem.delay_steps at @POLICY@:1:"},
       // out of range
       {"negative delay", "solve", Sub(b, "delay: 0.1", "delay: -0.1"), "", "model.delay: expected a delay >= 0"},
       {"non-integer delay", "solve", Sub(b, "delay: 0.1", "delay: 0.12"), "", "model.delay:"},
@@ -153,10 +183,11 @@ std::vector<BadCase> Cases() {
        "cost.control_weight:"},
       {"asymmetric weight matrix", "solve",
        Sub(b, "terminal_weight: [1, 1, 1, 1]", "terminal_weight: [[2, 1, 0, 0], [0, 2, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]"), "",
-       "cost.terminal_weight: expected a symmetric"},
+       "config.yaml:10:20: cost.terminal_weight: expected a symmetric matrix, found cost.terminal_weight[1][0] = 0 "
+       "but cost.terminal_weight[0][1] = 1"},
       {"indefinite weight matrix", "solve",
        Sub(b, "terminal_weight: [1, 1, 1, 1]", "terminal_weight: [[1, 2, 0, 0], [2, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]"), "",
-       "cost.terminal_weight:"},
+       "config.yaml:10:20: cost.terminal_weight: expected a positive semidefinite weight, found smallest eigenvalue -"},
       {"NaN in the initial state", "solve", Sub(b, "[0.15, -0.03, 0.1, 0.0]", "[0.15, .nan, 0.1, 0.0]"), "",
        "initial_state[1]: expected a finite number"},
       {"Inf in the target", "solve", Sub(b, "  terminal_weight: [1, 1, 1, 1]", "  terminal_weight: [1, 1, 1, 1]\n  target: [.inf, 0, 0, 0]"),
@@ -168,33 +199,57 @@ std::vector<BadCase> Cases() {
       {"line search alpha above 1", "solve", b + "  line_search: {type: fixed, alpha: 1.5}\n", "",
        "solver.line_search.alpha:"},
       // initial-control files
-      {"initial controls file missing", "solve", b + csv_file, "", "initial_controls.file:"},
+      {"initial controls file missing", "solve", b + csv_file, "",
+       "config.yaml:13:26: initial_controls.file: @IN@/u.csv: cannot open"},
       {"initial controls file is a directory", "solve", b + "initial_controls: {file: @IN@}\n", "",
-       "initial_controls.file: is a directory"},
+       "config.yaml:13:26: initial_controls.file: @IN@: is a directory"},
       {"initial controls file empty", "solve", b + csv_file, "", "initial_controls.file:", {{"u.csv", ""}}},
-      {"initial controls file truncated", "solve", b + csv_file, "", "initial_controls.file:",
+      {"initial controls file truncated", "solve", b + csv_file, "",
+       "u.csv:3: initial_controls.file: expected 20 control rows (horizon at @CFG@:6:10), found 2",
        {{"u.csv", csv_ok_header + "0,0,0.1,0.2\n1,0,0.1,0.2\n"}}},
-      {"initial controls without u2", "solve", b + csv_file, "", "initial_controls.file:",
+      {"initial controls without u2", "solve", b + csv_file, "",
+       "u.csv:1: initial_controls.file: expected a header with columns u1..u2 (m = 2), found no column 'u2' in 'i,t,u1'",
        {{"u.csv", SubAll(SubAll(csv_ok_header + csv_rows, ",u2", ""), ",0.2\n", "\n")}}},
-      {"initial controls with a word", "solve", b + csv_file, "", "initial_controls.file:",
+      {"initial controls with a word", "solve", b + csv_file, "",
+       "u.csv:5:5: initial_controls.file: column u1: expected a finite number, found 'abc'",
        {{"u.csv", csv_ok_header + Sub(csv_rows, "3,0,0.1,0.2", "3,0,abc,0.2")}}},
-      {"initial controls with nan", "solve", b + csv_file, "", "initial_controls.file:",
+      {"initial controls with nan", "solve", b + csv_file, "",
+       "u.csv:5:5: initial_controls.file: column u1: expected a finite number, found 'nan'",
        {{"u.csv", csv_ok_header + Sub(csv_rows, "3,0,0.1,0.2", "3,0,nan,0.2")}}},
-      {"initial controls with a short row", "solve", b + csv_file, "", "initial_controls.file:",
+      {"initial controls with a short row", "solve", b + csv_file, "",
+       "u.csv:5:8: initial_controls.file: column u2: expected a finite number, found no field (the row has 3 fields)",
        {{"u.csv", csv_ok_header + Sub(csv_rows, "3,0,0.1,0.2", "3,0,0.1")}}},
       {"initial controls list size", "solve", b + "initial_controls: [1, 2, 3]\n", "", "initial_controls: expected a list of 2"},
       // weights files of an rnn
       {"weights file missing", "solve", rnn, "", "model.weights:"},
       {"weights file empty", "solve", rnn, "", "w.json", {{"w.json", ""}}},
       {"weights file truncated", "solve", rnn, "", "w.json", {{"w.json", kRnnWeights.substr(0, kRnnWeights.size() / 2)}}},
-      {"weights file state_dim inconsistent", "solve", rnn, "", "w.json",
-       {{"w.json", Sub(kRnnWeights, "\"state_dim\": 32", "\"state_dim\": 31")}}},
+      {"weights file state_dim inconsistent", "solve", rnn, "", "lag_weights[0]: expected a 31 x 31 matrix",
+       {{"w.json", Sub(kRnnWeights, "\"state_dim\": 32", "\"state_dim\": 31")}}, "w\\.json:11:[0-9]+: lag_weights\\[0\\]"},
       {"weights file unknown format", "solve", rnn, "", "format",
        {{"w.json", Sub(kRnnWeights, "\"ddpd-delayed-rnn\"", "\"something-else\"")}}},
       {"weights file with an unknown key", "solve", rnn, "", "w.json",
        {{"w.json", Sub(kRnnWeights, "\"version\": 1,", "\"version\": 1, \"extra\": 3,")}}},
       {"weights delay disagrees with model.delay", "solve", rnn, "--set model.delay=0.5", "model.delay:",
        {{"w.json", kRnnWeights}}},
+      // JSON: repeated keys (nlohmann would keep the last silently), syntax at line:column, and
+      // errors found after parsing at the line:column of the value
+      {"weights file with a repeated key", "solve", rnn, "",
+       "model.weights: cannot use the weights file @IN@/w.json:5:3: delay_steps: duplicate key (first at line 4)",
+       {{"w.json", Sub(kRnnWeights, "\"version\": 1,", "\"version\": 1,\n  \"delay_steps\": 3,")}}},
+      {"weights file with a repeated nested key", "solve", rnn, "", "observation.kind: duplicate key (first at line ",
+       {{"w.json", Sub(kRnnWeights, "\"kind\": \"pendulum\"", "\"kind\": \"pendulum\", \"kind\": \"none\"")}},
+       "w\\.json:[0-9]+:[0-9]+: observation\\.kind: duplicate"},
+      {"weights file with a repeated key in the training record", "solve", rnn, "", "training.tool: duplicate key",
+       {{"w.json", Sub(kRnnWeights, "\"tool\": \"ddpd train\"", "\"tool\": \"ddpd train\", \"tool\": \"x\"")}}},
+      {"weights file syntax error", "solve", rnn, "",
+       "@IN@/w.json:5:19: state_dim: not valid JSON: syntax error while parsing object key",
+       {{"w.json", Sub(kRnnWeights, "\"state_dim\": 32,", "\"state_dim\": 32,,")}}},
+      {"weights file number overflow", "solve", rnn, "", "@IN@/w.json:9:9: dt: not valid JSON: number overflow",
+       {{"w.json", Sub(kRnnWeights, "\"dt\": 0.02", "\"dt\": 1e999")}}},
+      {"weights file lag count at its line", "solve", rnn, "",
+       "@IN@/w.json:10:18: lag_weights: expected k+1 = 3 entries (delay_steps = 2), found a list of 4 entries",
+       {{"w.json", Sub(kRnnWeights, "\"delay_steps\": 3", "\"delay_steps\": 2")}}},
       // --set
       {"--set unknown key", "solve", b, "--set model.dely=0.1", "model.dely: unknown key; did you mean 'delay'"},
       {"--set value does not parse", "solve", b, "--set \"horizon=[1,\"", "horizon"},
@@ -213,12 +268,26 @@ std::vector<BadCase> Cases() {
        "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n", "", "model.B: expected a 2 x c matrix"},
       {"--set wrong type", "solve", b, "--set cost.window=3", "cost.window: expected one of history, current"},
       // simulate policies
-      {"policy with another n", "simulate", b, "--policy @POLICY_N@", "policy has n = 2"},
-      {"policy with another m", "simulate", b, "--policy @POLICY_M@", "m = 1"},
-      {"policy with a shorter horizon", "simulate", b, "--policy @POLICY_SHORT@", "policy horizon 10 is shorter"},
+      {"policy with another n", "simulate", b, "--policy @POLICY_N@", "found the policy's n = 2", {},
+       "wrong_n/result\\.json:1:[0-9]+: problem\\.state_dim: expected the plant's n = 4 \\(model at \\S*config\\.yaml:2:3\\)"},
+      {"policy with another m", "simulate", b, "--policy @POLICY_M@", "found the policy's m = 1", {},
+       "wrong_m/result\\.json:1:[0-9]+: problem\\.control_dim: expected the plant's m = 2 \\(model at \\S*config\\.yaml:2:3\\)"},
+      {"policy with a shorter horizon", "simulate", b, "--policy @POLICY_SHORT@",
+       "problem.horizon: expected a policy horizon of at least the config's horizon 20 (at @CFG@:6:10), found 10", {},
+       "short/result\\.json:1:[0-9]+: problem\\.horizon"},
+      {"policy file with a repeated key", "simulate", b, "--policy @POLICY_DUP@", "@POLICY_DUP_MESSAGE@"},
+      {"policy gains missing a block", "simulate", b, "--policy @POLICY_BLOCK@",
+       "policy.gains[5]: expected k+1 = 3 gain blocks (problem.delay_steps = 2), found a list of 2 entries", {},
+       "missing_block\\.json:[0-9]+:[0-9]+: policy\\.gains\\[5\\]"},
+      {"policy file empty", "simulate", b, "--policy @IN@/p.json", "@IN@/p.json:1:1: not valid JSON", {{"p.json", ""}}},
+      {"plant of other sizes than the cost", "simulate",
+       b + "simulation:\n  plant:\n    model: {type: pendulum}\n    initial_state: at_rest\n", "--policy @POLICY@",
+       "config.yaml:15:12: simulation.plant.model: expected a plant of the quadratic cost's sizes n = 4, m = 2 "
+       "(cost.state_weight at @CFG@:8:17), found n = 2, m = 1"},
       {"policy file missing", "simulate", b, "--policy @IN@/none.json", "none.json"},
       {"policy file is a directory", "simulate", b, "--policy @IN@", "--policy: is a directory"},
-      {"policy file truncated", "simulate", b, "--policy @IN@/p.json", "p.json", {{"p.json", "{\"summary\": {"}}},
+      {"policy file truncated", "simulate", b, "--policy @IN@/p.json", "@IN@/p.json:1:14: summary: not valid JSON",
+       {{"p.json", "{\"summary\": {"}}},
       {"simulation samples zero", "simulate", b + "simulation: {samples: 0}\n", "--policy @POLICY@", "simulation.samples:"},
       {"simulation noise negative", "simulate", b + "simulation: {noise: -1}\n", "--policy @POLICY@", "simulation.noise:"},
       {"simulation feedback word", "simulate", b + "simulation: {feedback: some}\n", "--policy @POLICY@", "simulation.feedback:"},
@@ -253,6 +322,10 @@ TEST_CASE("every bad input exits 2, names the key on stderr and writes nothing")
         text = SubAll(text, "@POLICY_N@", policies.wrong_n);
         text = SubAll(text, "@POLICY_M@", policies.wrong_m);
         text = SubAll(text, "@POLICY_SHORT@", policies.short_horizon);
+        text = SubAll(text, "@POLICY_DUP_MESSAGE@", policies.duplicate_message);
+        text = SubAll(text, "@POLICY_DUP@", policies.duplicate);
+        text = SubAll(text, "@POLICY_BLOCK@", policies.missing_block);
+        text = SubAll(text, "@CFG@", (tmp.path / "config.yaml").string());
         return SubAll(text, "@POLICY@", policies.good);
       };
       // "@DIR@": the config path is a directory (it once read as an empty config).
@@ -265,6 +338,7 @@ TEST_CASE("every bad input exits 2, names the key on stderr and writes nothing")
       INFO("stderr:\n" << message);
       CHECK(code == 2);
       CHECK_THAT(message, Catch::Contains(fill(c.expected)));
+      if (!c.pattern.empty()) CHECK(std::regex_search(message, std::regex(c.pattern)));
       // Nothing at the output path and nothing staged beside it.
       CHECK(fs::is_empty(out_parent));
     }

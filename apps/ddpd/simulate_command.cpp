@@ -57,30 +57,43 @@ int RunSimulate(const SimulateCommandOptions& o) {
                    "of theta against the policy's first 2 (visible) states; hidden-state gains dropped",
                    policy.state_dim());
   }
-  if ((observation.dim == 0 && policy.state_dim() != plant.state_dim()) ||
-      policy.control_dim() != plant.control_dim()) {
-    spdlog::error("{}: policy has n = {}, m = {}; the plant has n = {}, m = {}", o.policy_path,
-                  policy.state_dim(), policy.control_dim(), plant.state_dim(), plant.control_dim());
-    return kExitInvalidInput;
-  }
-  if (policy.horizon() < plant.horizon) {
-    spdlog::error("{}: policy horizon {} is shorter than the config's horizon {}", o.policy_path,
-                  policy.horizon(), plant.horizon);
-    return kExitInvalidInput;
-  }
-  if (std::abs(policy_file.dt - plant.time_step) > 1e-12 * plant.time_step)
-    spdlog::warn("policy was solved with dt = {}, the plant steps with dt = {}", policy_file.dt, plant.time_step);
+  // The policy against the plant: each mismatch names the policy's key at its line and the
+  // config key it must fit at its line.
   const auto& sim = config.simulation;
+  const std::string plant_key = config.simulation.has_plant ? "simulation.plant.model" : "model";
+  const std::string plant_at = plant_key + " at " + config.Where(plant_key);
+  std::vector<io::ConfigIssue> issues;
+  if (observation.dim == 0 && policy.state_dim() != plant.state_dim())
+    issues.push_back({policy_file.Where("problem.state_dim"), "problem.state_dim",
+                      "expected the plant's n = " + std::to_string(plant.state_dim()) + " (" + plant_at +
+                          "), found the policy's n = " + std::to_string(policy.state_dim())});
+  if (policy.control_dim() != plant.control_dim())
+    issues.push_back({policy_file.Where("problem.control_dim"), "problem.control_dim",
+                      "expected the plant's m = " + std::to_string(plant.control_dim()) + " (" + plant_at +
+                          "), found the policy's m = " + std::to_string(policy.control_dim())});
+  if (policy.horizon() < plant.horizon)
+    issues.push_back({policy_file.Where("problem.horizon"), "problem.horizon",
+                      "expected a policy horizon of at least the config's horizon " + std::to_string(plant.horizon) +
+                          " (at " + config.Where("horizon") + "), found " + std::to_string(policy.horizon()) +
+                          " (the policy horizon is shorter)"});
   // The config reader cannot bound the blocks (the policy's k may differ from the config's);
   // a block the policy does not have would silently select no gain, so it is an input error.
   if (sim.feedback.mode == FeedbackSelection::Mode::kSelected && !sim.feedback.all_blocks)
     for (int j : sim.feedback.blocks)
       if (j >= policy.num_blocks()) {
-        spdlog::error("{}: simulation.feedback.blocks: expected delay blocks j in 0..{} (the policy {} has k = {}), "
-                      "found {}; nothing was written",
-                      o.config_path, policy.num_blocks() - 1, o.policy_path, policy.num_blocks() - 1, j);
-        return kExitInvalidInput;
+        issues.push_back({config.Where("simulation.feedback.blocks"), "simulation.feedback.blocks",
+                          "expected delay blocks j in 0.." + std::to_string(policy.num_blocks() - 1) +
+                              " (the policy has k = " + std::to_string(policy.num_blocks() - 1) +
+                              ", problem.delay_steps at " + policy_file.Where("problem.delay_steps") +
+                              "), found " + std::to_string(j)});
+        break;
       }
+  if (!issues.empty()) {
+    ReportConfigError(io::ConfigError(issues), o.config_path);
+    return kExitInvalidInput;
+  }
+  if (std::abs(policy_file.dt - plant.time_step) > 1e-12 * plant.time_step)
+    spdlog::warn("policy was solved with dt = {}, the plant steps with dt = {}", policy_file.dt, plant.time_step);
   ApplyFeedbackSelection(sim.feedback, policy);
   if (o.verbose) spdlog::info("resolved config: {}", io::ToJson(config).dump());
 

@@ -1,5 +1,6 @@
 #include "ddpd/io/controls_csv.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -12,33 +13,50 @@
 namespace ddpd::io {
 namespace {
 
-std::vector<std::string> SplitCsvLine(const std::string& line) {
+// The fields of one line, trimmed; starts[f] is the 1-based column where field f begins
+// (after leading spaces), for messages.
+std::vector<std::string> SplitCsvLine(const std::string& line, std::vector<int>* starts = nullptr) {
   std::vector<std::string> fields;
-  std::stringstream in(line);
-  for (std::string field; std::getline(in, field, ',');) {
+  if (starts) starts->clear();
+  std::size_t begin = 0;
+  while (true) {
+    const std::size_t end = std::min(line.find(',', begin), line.size());
+    std::string field = line.substr(begin, end - begin);
+    std::size_t lead = 0;
+    while (lead < field.size() && field[lead] == ' ') ++lead;
+    field.erase(0, lead);
     while (!field.empty() && (field.back() == '\r' || field.back() == ' ')) field.pop_back();
-    while (!field.empty() && field.front() == ' ') field.erase(0, 1);
-    fields.push_back(field);
+    fields.push_back(field);  // "a,b," has an empty third field
+    if (starts) starts->push_back(static_cast<int>(begin + lead) + 1);
+    if (end == line.size()) break;
+    begin = end + 1;
   }
-  if (!line.empty() && line.back() == ',') fields.emplace_back();
   return fields;
 }
 
 }  // namespace
 
-Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon) {
+Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
+                       const std::string& config_location, const std::string& horizon_location) {
   const std::string key = "initial_controls.file";
-  auto fail = [&](int line, const std::string& message) {
-    return ConfigError({{path + (line > 0 ? ":" + std::to_string(line) : ""), key, message}});
+  const std::string columns_wanted = "u1..u" + std::to_string(control_dim);
+  auto fail = [&](int line, int column, const std::string& message) {
+    return ConfigError({{path + ":" + std::to_string(line) + (column > 0 ? ":" + std::to_string(column) : ""),
+                         key, message}});
+  };
+  // A file that cannot be read has no line to point at: the config line that names it.
+  auto fail_file = [&](const std::string& message) {
+    return ConfigError({{config_location.empty() ? path : config_location, key, path + ": " + message}});
   };
   // A directory opens as a stream but reads as nothing ("the file is empty" would mislead).
   std::error_code ignored;
   if (std::filesystem::is_directory(path, ignored))
-    throw fail(0, "is a directory; expected a CSV file with columns u1..u" + std::to_string(control_dim));
+    throw fail_file("is a directory; expected a CSV file with columns " + columns_wanted);
   std::ifstream in(path);
-  if (!in) throw fail(0, "cannot open the initial controls file");
+  if (!in) throw fail_file("cannot open the initial controls file");
   std::string line;
-  if (!std::getline(in, line)) throw fail(1, "the file is empty; expected a header row with u1..u" + std::to_string(control_dim));
+  if (!std::getline(in, line))
+    throw fail(1, 0, "the file is empty; expected a header row with " + columns_wanted);
   const auto header = SplitCsvLine(line);
   std::vector<int> columns;
   for (int c = 1; c <= control_dim; ++c) {
@@ -46,31 +64,40 @@ Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon) {
     int found = -1;
     for (size_t h = 0; h < header.size(); ++h)
       if (header[h] == name) found = static_cast<int>(h);
-    if (found < 0) throw fail(1, "header has no column '" + name + "' (expected u1..u" + std::to_string(control_dim) + ")");
+    if (found < 0)
+      throw fail(1, 0, "expected a header with columns " + columns_wanted + " (m = " + std::to_string(control_dim) +
+                           "), found no column '" + name + "' in '" + line + "'");
     columns.push_back(found);
   }
   Matrix controls(control_dim, horizon);
   int row = 0, line_number = 1;
+  std::vector<int> starts;
   while (row < horizon && std::getline(in, line)) {
     ++line_number;
     if (line.empty() || line == "\r") continue;
-    const auto fields = SplitCsvLine(line);
+    const auto fields = SplitCsvLine(line, &starts);
     bool empty_controls = true;
     for (int c : columns) empty_controls = empty_controls && (c >= static_cast<int>(fields.size()) || fields[c].empty());
     if (empty_controls) continue;  // the final state row of a trajectory.csv has no control
     for (int c = 0; c < control_dim; ++c) {
       const int col = columns[c];
       double value = 0;
-      const std::string text = col < static_cast<int>(fields.size()) ? fields[col] : "";
+      const bool present = col < static_cast<int>(fields.size());
+      const std::string text = present ? fields[col] : "";
       const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
       if (text.empty() || error != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
-        throw fail(line_number, "column u" + std::to_string(c + 1) + ": expected a finite number, found '" + text + "'");
+        throw fail(line_number, present ? starts[col] : static_cast<int>(line.size()) + 1,
+                   "column u" + std::to_string(c + 1) + ": expected a finite number, found " +
+                       (present ? "'" + text + "'" : "no field (the row has " + std::to_string(fields.size()) +
+                                                         " fields)"));
       controls(c, row) = value;
     }
     ++row;
   }
   if (row < horizon)
-    throw fail(line_number, "has " + std::to_string(row) + " control rows; the horizon needs " + std::to_string(horizon));
+    throw fail(line_number, 0,
+               "expected " + std::to_string(horizon) + " control rows (horizon" +
+                   (horizon_location.empty() ? "" : " at " + horizon_location) + "), found " + std::to_string(row));
   return controls;
 }
 

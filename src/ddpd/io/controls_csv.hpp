@@ -9,7 +9,10 @@
 
 namespace ddpd::io {
 
-// m x N. Throws ConfigError naming the file, line and problem.
-Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon);
+// m x N. Throws ConfigError naming the file, line (and column of a bad value) and problem.
+// config_location / horizon_location ("file:line:column" of initial_controls.file and of
+// horizon in the config) locate a file that cannot be read and the expected row count.
+Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
+                       const std::string& config_location = "", const std::string& horizon_location = "");
 
 }  // namespace ddpd::io

@@ -61,11 +61,12 @@ Problem BuildPlant(const ProblemConfig& config) {
   // A quadratic cost is sized for the problem's model; on another plant it must still fit.
   if (c.type != CostConfig::Type::kPendulumAngle &&
       (c.state_weight.rows() != m.state_dim || c.control_weight.rows() != m.control_dim))
-    throw ConfigError({{config.source, "simulation.plant.model",
-                        "the plant has n = " + std::to_string(m.state_dim) + ", m = " +
-                            std::to_string(m.control_dim) + " but the quadratic cost is sized for n = " +
+    throw ConfigError({{config.Where("simulation.plant.model"), "simulation.plant.model",
+                        "expected a plant of the quadratic cost's sizes n = " +
                             std::to_string(c.state_weight.rows()) + ", m = " +
-                            std::to_string(c.control_weight.rows()) +
+                            std::to_string(c.control_weight.rows()) + " (cost.state_weight at " +
+                            config.Where("cost.state_weight") + "), found n = " + std::to_string(m.state_dim) +
+                            ", m = " + std::to_string(m.control_dim) +
                             "; give the plant a model of the same sizes or use cost.type pendulum_angle"}});
   return BuildFor(config, s.plant_model, s.plant_history);
 }
@@ -76,7 +77,8 @@ Matrix BuildInitialControls(const ProblemConfig& config) {
   switch (ic.kind) {
     case InitialControlsConfig::Kind::kZeros: return Matrix::Zero(m, N);
     case InitialControlsConfig::Kind::kConstant: return ic.constant.replicate(1, N);
-    case InitialControlsConfig::Kind::kFile: return ReadControlsCsv(ic.file, m, N);
+    case InitialControlsConfig::Kind::kFile:
+      return ReadControlsCsv(ic.file, m, N, config.Where("initial_controls.file"), config.Where("horizon"));
   }
   return Matrix::Zero(m, N);
 }

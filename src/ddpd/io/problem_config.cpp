@@ -39,7 +39,13 @@ std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const st
     const double scale = std::max(1.0, weight.cwiseAbs().maxCoeff());
     if (!weight.isApprox(weight.transpose(), 1e-12) &&
         (weight - weight.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
-      log.Add(node, key, "expected a symmetric matrix, found an asymmetric one");
+      // Name the worst pair, so the entry to fix can be found in a large matrix.
+      Eigen::Index r = 0, c = 0;
+      (weight - weight.transpose()).cwiseAbs().maxCoeff(&r, &c);
+      log.Add(node, key,
+              "expected a symmetric matrix, found " + key + "[" + std::to_string(r) + "][" + std::to_string(c) +
+                  "] = " + Fmt(weight(r, c)) + " but " + key + "[" + std::to_string(c) + "][" +
+                  std::to_string(r) + "] = " + Fmt(weight(c, r)));
       return std::nullopt;
     }
     weight = 0.5 * (weight + weight.transpose());
@@ -634,7 +640,17 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   output.Finish();
   root.Finish();
   if (!log.empty()) throw ConfigError(log.issues());
+  config.locations = log.locations();
   return config;
+}
+
+std::string ProblemConfig::Where(const std::string& key) const {
+  for (std::string at = key; !at.empty();) {
+    if (const auto found = locations.find(at); found != locations.end()) return found->second;
+    const std::size_t cut = at.find_last_of(".[");
+    at = cut == std::string::npos ? "" : at.substr(0, cut);
+  }
+  return source;
 }
 
 ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Override>& overrides) {

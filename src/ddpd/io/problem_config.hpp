@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -86,6 +87,11 @@ struct SimulationConfig {
 
 struct ProblemConfig {
   std::string source;  // the config file path
+  // "file:line:column" (or the --set option) of every key path the reader found, e.g.
+  // "simulation.feedback.blocks", for checks made after parsing (io/yaml_reader.hpp).
+  std::map<std::string, std::string> locations;
+  // The location of key, else of its nearest enclosing key that is in the file, else source.
+  std::string Where(const std::string& key) const;
   ModelConfig model;
   // n x (k+1), newest first. `initial_state: at_rest` (and, for an rnn model, leaving both
   // initial_state and initial_history out) is the rest window: for rnn every block is

@@ -78,7 +78,9 @@ YAML::Node MapReader::Get(const std::string& key) {
   // A missing key yields a yaml-cpp "zombie" node that throws on everything but IsDefined();
   // hand out a real undefined node instead.
   const YAML::Node value = static_cast<const YAML::Node&>(node_)[key];  // const: never inserts
-  return value.IsDefined() ? value : YAML::Node(YAML::NodeType::Undefined);
+  if (!value.IsDefined()) return YAML::Node(YAML::NodeType::Undefined);
+  log_.Remember(value, PathOf(key));
+  return value;
 }
 
 void MapReader::Missing(const std::string& key, const std::string& expected) {

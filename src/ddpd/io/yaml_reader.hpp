@@ -30,6 +30,16 @@ class IssueLog {
   void Add(const YAML::Node& node, const std::string& key, const std::string& message,
            bool file_position = false);
   bool empty() const { return issues_.empty(); }
+  // Where the value at key is: "file:line:column", or the --set option that set it.
+  std::string LocationOf(const YAML::Node& node, const std::string& key) const {
+    return Location(node, key, false);
+  }
+  // Every key path a MapReader found in the document, with LocationOf its value: checks made
+  // after the YAML is gone (sizes against a policy, a plant, a CSV file) still name the line.
+  const std::map<std::string, std::string>& locations() const { return locations_; }
+  void Remember(const YAML::Node& node, const std::string& key) {
+    if (node.IsDefined()) locations_.emplace(key, Location(node, key, false));
+  }
   const std::vector<ConfigIssue>& issues() const { return issues_; }
   const std::string& file() const { return file_; }
 
@@ -37,6 +47,7 @@ class IssueLog {
   std::string Location(const YAML::Node& node, const std::string& key, bool file_position) const;
   std::string file_;
   std::map<std::string, std::string> overrides_;
+  std::map<std::string, std::string> locations_;
   std::vector<ConfigIssue> issues_;
 };
 
