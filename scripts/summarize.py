@@ -34,7 +34,7 @@ def main(argv):
                 continue
             s, model = result["summary"], result["config"]["model"]
             print(f"{model['delay']!r},{model['delay_steps']},{s['final_cost']!r},{s['iterations']},"
-                  f"{s['status']},{s['solve_time_s']!r}")
+                  f"{s['status']},{'' if s['solve_time_s'] is None else repr(s['solve_time_s'])}")
         elif result is not None:
             s = result["summary"]
             print(f"{folder}: solve, {s['status']} ({s['termination_reason']}), {s['iterations']} iterations, "

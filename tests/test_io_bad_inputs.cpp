@@ -267,6 +267,8 @@ std::vector<BadCase> Cases() {
        "model: {type: linear, A: [[[1, 0], [0, 1]]], B: []}\ninitial_state: [1, 0]\nhorizon: 5\n"
        "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n", "", "model.B: expected a 2 x c matrix"},
       {"--set wrong type", "solve", b, "--set cost.window=3", "cost.window: expected one of history, current"},
+      {"output.timings not a boolean", "solve", b + "output: {timings: yes}\n", "",
+       "config.yaml:13:19: output.timings: expected one of true, false; found 'yes'"},
       // simulate policies
       {"policy with another n", "simulate", b, "--policy @POLICY_N@", "found the policy's n = 2", {},
        "wrong_n/result\\.json:1:[0-9]+: problem\\.state_dim: expected the plant's n = 4 \\(model at \\S*config\\.yaml:2:3\\)"},
@@ -301,6 +303,8 @@ std::vector<BadCase> Cases() {
       {"train syntax error", "train", "data: [1, 2\n", "", "YAML syntax error"},
       {"train top level list", "train", "- 1\n", "", "expected a mapping at the top level"},
       {"train NaN", "train", kTrainBase, "--set pendulum.mass=.nan", "pendulum.mass:"},
+      {"train output.timings not a boolean", "train", kTrainBase, "--set output.timings=maybe",
+       "output.timings: expected one of true, false; found 'maybe'"},
   };
 }
 

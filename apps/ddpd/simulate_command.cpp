@@ -20,6 +20,9 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
   sim->add_option("--policy", o.policy_path, "result.json written by ddpd solve")->required();
   sim->add_option("-o,--output", o.output_directory, "Output directory (default <output.directory>_simulate)");
   sim->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
+  // simulate writes no wall-clock field; the flag (recorded as output.timings in summary.json)
+  // is accepted so that one set of options serves solve, simulate and train.
+  sim->add_flag("--no-timings", o.no_timings, "Write no wall-clock fields (simulate writes none; as for solve)");
   sim->add_flag("-q,--quiet", o.quiet, "Errors only");
   sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config");
   sim->callback([&o] { throw CLI::RuntimeError(RunSimulate(o)); });
@@ -37,6 +40,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
     ReportConfigError(e, o.config_path);
     return kExitInvalidInput;
   }
+  if (o.no_timings) config.output.timings = false;
   const std::string directory =
       o.output_directory.empty() ? config.output.directory + "_simulate" : o.output_directory;
   if (const std::string why = io::CheckOutputDirectory(directory); !why.empty()) {

@@ -1,5 +1,5 @@
 #pragma once
-// `ddpd simulate CONFIG --policy RESULT.json [-o DIR] [--set key.path=value]... [-q|-v]`
+// `ddpd simulate CONFIG --policy RESULT.json [-o DIR] [--set key.path=value]... [--no-timings] [-q|-v]`
 
 #include <CLI/CLI.hpp>
 
@@ -15,6 +15,7 @@ struct SimulateCommandOptions {
   std::vector<std::string> overrides;
   bool quiet = false;
   bool verbose = false;
+  bool no_timings = false;  // --no-timings: output.timings false
 };
 
 void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& options);

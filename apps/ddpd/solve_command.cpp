@@ -18,6 +18,8 @@ void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
       ->type_name("KEY.PATH=VALUE");
   solve->add_option("--format", o.format, "Which files to write (overrides output.format)")
       ->check(CLI::IsMember({"json", "csv", "both"}));
+  solve->add_flag("--no-timings", o.no_timings,
+                  "Write solve_time_s and time_s as null / empty cells, so the files are byte-identical on every run");
   solve->add_flag("-q,--quiet", o.quiet, "No progress table or summary; errors only");
   solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config");
   solve->callback([&o] { throw CLI::RuntimeError(RunSolve(o)); });
@@ -31,6 +33,7 @@ int RunSolve(const SolveCommandOptions& o) {
     ReportConfigError(e, o.config_path);
     return kExitInvalidInput;
   }
+  if (o.no_timings) config.output.timings = false;
   const std::string directory = o.output_directory.empty() ? config.output.directory : o.output_directory;
   const std::string format = o.format.empty() ? config.output.format : o.format;
   if (const std::string why = io::CheckOutputDirectory(directory); !why.empty()) {

@@ -1,5 +1,5 @@
 #pragma once
-// `ddpd solve CONFIG [-o DIR] [--set key.path=value]... [--format json|csv|both] [-q|-v]`
+// `ddpd solve CONFIG [-o DIR] [--set key.path=value]... [--format json|csv|both] [--no-timings] [-q|-v]`
 
 #include <CLI/CLI.hpp>
 
@@ -15,6 +15,7 @@ struct SolveCommandOptions {
   std::string format;            // overrides output.format
   bool quiet = false;
   bool verbose = false;
+  bool no_timings = false;  // --no-timings: output.timings false
 };
 
 void AddSolveCommand(CLI::App& app, SolveCommandOptions& options);

@@ -69,6 +69,8 @@ void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
   train->add_option("-o,--output", o.weights_path, "Weights file to write (overrides output.weights)");
   train->add_option("--set", o.overrides, "Override a config key, e.g. --set training.epochs=10 (repeatable)")
       ->type_name("KEY.PATH=VALUE");
+  train->add_flag("--no-timings", o.no_timings,
+                  "Write training.wall_time_s as null, so the weights file is byte-identical on every run");
   train->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
   train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes");
   train->callback([&o] { throw CLI::RuntimeError(RunTrain(o)); });
@@ -85,6 +87,7 @@ int RunTrain(const TrainCommandOptions& o) {
     return kExitInvalidInput;
   }
   if (!o.weights_path.empty()) config.weights_path = o.weights_path;
+  if (o.no_timings) config.timings = false;
   if (const std::string why = CheckWeightsPath(config.weights_path); !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
@@ -163,7 +166,7 @@ int RunTrain(const TrainCommandOptions& o) {
       {"validation_rmse", has_validation ? nlohmann::json(result.validation_rmse) : nlohmann::json()},
       {"validation_metric", "RMSE of the visible states over the whole open-loop rollout (" +
                                 std::to_string(config.data.steps) + " steps) from the rest window"},
-      {"wall_time_s", wall},
+      {"wall_time_s", config.timings ? nlohmann::json(wall) : nlohmann::json()},
       {"threads", config.training.threads},
       {"seed", {{"data", config.data.seed}, {"training", config.training.seed}}},
       {"history", HistoryJson(result.history)},

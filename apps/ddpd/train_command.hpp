@@ -1,5 +1,5 @@
 #pragma once
-// `ddpd train CONFIG [-o WEIGHTS.json] [--set key.path=value]... [-q|-v]`: generates the pendulum
+// `ddpd train CONFIG [-o WEIGHTS.json] [--set key.path=value]... [--no-timings] [-q|-v]`: generates the pendulum
 // data set, trains the delayed recurrent network and writes its weights file (atomically), with
 // a "training" record of how it was made.
 
@@ -16,6 +16,7 @@ struct TrainCommandOptions {
   std::vector<std::string> overrides;
   bool quiet = false;
   bool verbose = false;
+  bool no_timings = false;  // --no-timings: output.timings false
 };
 
 void AddTrainCommand(CLI::App& app, TrainCommandOptions& options);

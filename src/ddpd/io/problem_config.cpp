@@ -637,6 +637,7 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
                                 .value_or("out/" + std::filesystem::path(source).stem().string());
   if (auto format = output.Choice("format", {"json", "csv", "both"}, false))
     config.output.format = *format;
+  if (auto timings = output.Choice("timings", {"true", "false"}, false)) config.output.timings = *timings == "true";
   output.Finish();
   root.Finish();
   if (!log.empty()) throw ConfigError(log.issues());
@@ -773,7 +774,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
           {"min", s.regularization.min},
           {"max", s.regularization.max}}}}},
       {"initial_controls", initial_controls},
-      {"output", {{"directory", c.output.directory}, {"format", c.output.format}}},
+      {"output", {{"directory", c.output.directory}, {"format", c.output.format}, {"timings", c.output.timings}}},
   };
   if (c.simulation.present) {
     const auto& s = c.simulation;

@@ -68,6 +68,9 @@ struct InitialControlsConfig {
 struct OutputConfig {
   std::string directory;      // default: out/<config file stem>
   std::string format = "both";  // json | csv | both
+  // false: every wall-clock field is written as null (JSON) or an empty cell (CSV), so that the
+  // same config gives byte-identical files (--no-timings).
+  bool timings = true;
 };
 
 // The simulation: section (ddpd simulate). The plant defaults to the problem's own model and

@@ -18,10 +18,13 @@ nlohmann::json Rows(const Matrix& columns) {  // one JSON row per column
 
 nlohmann::json MatrixRows(const Matrix& m) { return Rows(m.transpose()); }
 
-nlohmann::json IterationJson(const IterationRecord& r) {
+// A wall-clock value, or null when timings are off (the file is then the same on every run).
+nlohmann::json Seconds(double seconds, bool timings) { return timings ? nlohmann::json(seconds) : nlohmann::json(); }
+
+nlohmann::json IterationJson(const IterationRecord& r, bool timings) {
   return {{"iteration", r.iteration}, {"cost", r.cost}, {"expected_reduction", r.expected_reduction},
           {"actual_reduction", r.actual_reduction}, {"alpha", r.alpha}, {"mu", r.mu},
-          {"step_norm", r.step_norm}, {"time_s", r.time_s}, {"accepted", r.accepted},
+          {"step_norm", r.step_norm}, {"time_s", Seconds(r.time_s, timings)}, {"accepted", r.accepted},
           {"backward_passes", r.backward_passes}, {"line_search_trials", r.line_search_trials}};
 }
 
@@ -29,7 +32,7 @@ std::string ResultJson(const SolveOutput& o) {
   const Problem& p = o.problem;
   const int n = p.state_dim(), k = p.num_delays(), N = p.horizon;
   nlohmann::json iterations = nlohmann::json::array();
-  for (const auto& r : o.summary.history) iterations.push_back(IterationJson(r));
+  for (const auto& r : o.summary.history) iterations.push_back(IterationJson(r, o.config.output.timings));
   std::vector<double> t(N + 1), history_t(k + 1);
   for (int i = 0; i <= N; ++i) t[i] = i * p.time_step;
   for (int j = 0; j <= k; ++j) history_t[j] = (j - k) * p.time_step;
@@ -49,7 +52,7 @@ std::string ResultJson(const SolveOutput& o) {
         {"initial_cost", o.summary.initial_cost},
         {"final_cost", o.summary.final_cost},
         {"iterations", o.summary.iterations},
-        {"solve_time_s", o.summary.solve_time_s},
+        {"solve_time_s", Seconds(o.summary.solve_time_s, o.config.output.timings)},
         {"policy_at_final_trajectory", o.policy_matches_trajectory}}},
       {"problem",
        {{"state_dim", n}, {"control_dim", p.control_dim()}, {"delay_steps", k}, {"horizon", N},
@@ -91,8 +94,10 @@ std::string IterationsCsv(const SolveOutput& o) {
       "backward_passes,line_search_trials\n";
   for (const auto& r : o.summary.history) {
     out += std::to_string(r.iteration);
-    for (double v : {r.cost, r.expected_reduction, r.actual_reduction, r.alpha, r.mu, r.step_norm, r.time_s})
+    for (double v : {r.cost, r.expected_reduction, r.actual_reduction, r.alpha, r.mu, r.step_norm})
       out += ",", AppendNumber(out, v);
+    out += ",";  // time_s: an empty cell when timings are off
+    if (o.config.output.timings) AppendNumber(out, r.time_s);
     out += "," + std::to_string(r.accepted ? 1 : 0) + "," + std::to_string(r.backward_passes) + "," +
            std::to_string(r.line_search_trials) + "\n";
   }

@@ -129,6 +129,7 @@ TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& so
       output.String("weights", false).value_or("out/" + std::filesystem::path(source).stem().string() + ".json");
   if (config.weights_path.empty())
     log.Add(output.Get("weights"), "output.weights", "expected a file path, found an empty string");
+  if (auto timings = output.Choice("timings", {"true", "false"}, false)) config.timings = *timings == "true";
   output.Finish();
   root.Finish();
   if (!log.empty()) throw ConfigError(log.issues());
@@ -159,7 +160,7 @@ nlohmann::json ToJson(const TrainConfig& c) {
         {"final_learning_rate", t.final_learning_rate}, {"beta1", t.beta1}, {"beta2", t.beta2},
         {"epsilon", t.epsilon}, {"gradient_clip", t.gradient_clip}, {"keep", t.keep_best ? "best" : "last"},
         {"seed", t.seed}, {"threads", c.threads_auto ? 0 : t.threads}}},
-      {"output", {{"weights", c.weights_path}}},
+      {"output", {{"weights", c.weights_path}, {"timings", c.timings}}},
   };
 }
 

@@ -39,6 +39,7 @@ struct TrainConfig {
   train::TrainingOptions training;     // threads 0 in the file means "all cores": see threads_auto
   bool threads_auto = false;
   std::string weights_path;            // output.weights; default out/<config stem>.json
+  bool timings = true;                 // output.timings: false writes wall_time_s as null
 };
 
 // Reads, applies overrides (--set key.path=value) and validates. Throws ConfigError listing
