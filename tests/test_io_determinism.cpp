@@ -57,7 +57,7 @@ std::string WithoutThreadCount(std::string text, int threads, int occurrences) {
 
 }  // namespace
 
-TEST_CASE("solve --no-timings: two runs give byte-identical files; timings are on by default") {
+TEST_CASE("solve --no-timings: two runs give byte-identical files, and timings are on by default") {
   cli::TempDir tmp;
   const std::string config = cli::Config("cstr_paper.yaml");
   const fs::path a = tmp.path / "a", b = tmp.path / "b", c = tmp.path / "c", timed = tmp.path / "timed";
