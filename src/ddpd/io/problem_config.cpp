@@ -39,7 +39,13 @@ std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const st
     const double scale = std::max(1.0, weight.cwiseAbs().maxCoeff());
     if (!weight.isApprox(weight.transpose(), 1e-12) &&
         (weight - weight.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
-      log.Add(node, key, "expected a symmetric matrix, found an asymmetric one");
+      // Name the worst pair, so the entry to fix can be found in a large matrix.
+      Eigen::Index r = 0, c = 0;
+      (weight - weight.transpose()).cwiseAbs().maxCoeff(&r, &c);
+      log.Add(node, key,
+              "expected a symmetric matrix, found " + key + "[" + std::to_string(r) + "][" + std::to_string(c) +
+                  "] = " + Fmt(weight(r, c)) + " but " + key + "[" + std::to_string(c) + "][" +
+                  std::to_string(r) + "] = " + Fmt(weight(c, r)));
       return std::nullopt;
     }
     weight = 0.5 * (weight + weight.transpose());
@@ -631,10 +637,21 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
                                 .value_or("out/" + std::filesystem::path(source).stem().string());
   if (auto format = output.Choice("format", {"json", "csv", "both"}, false))
     config.output.format = *format;
+  if (auto timings = output.Choice("timings", {"true", "false"}, false)) config.output.timings = *timings == "true";
   output.Finish();
   root.Finish();
   if (!log.empty()) throw ConfigError(log.issues());
+  config.locations = log.locations();
   return config;
+}
+
+std::string ProblemConfig::Where(const std::string& key) const {
+  for (std::string at = key; !at.empty();) {
+    if (const auto found = locations.find(at); found != locations.end()) return found->second;
+    const std::size_t cut = at.find_last_of(".[");
+    at = cut == std::string::npos ? "" : at.substr(0, cut);
+  }
+  return source;
 }
 
 ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Override>& overrides) {
@@ -757,7 +774,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
           {"min", s.regularization.min},
           {"max", s.regularization.max}}}}},
       {"initial_controls", initial_controls},
-      {"output", {{"directory", c.output.directory}, {"format", c.output.format}}},
+      {"output", {{"directory", c.output.directory}, {"format", c.output.format}, {"timings", c.output.timings}}},
   };
   if (c.simulation.present) {
     const auto& s = c.simulation;

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -67,6 +68,9 @@ struct InitialControlsConfig {
 struct OutputConfig {
   std::string directory;      // default: out/<config file stem>
   std::string format = "both";  // json | csv | both
+  // false: every wall-clock field is written as null (JSON) or an empty cell (CSV), so that the
+  // same config gives byte-identical files (--no-timings).
+  bool timings = true;
 };
 
 // The simulation: section (ddpd simulate). The plant defaults to the problem's own model and
@@ -86,6 +90,11 @@ struct SimulationConfig {
 
 struct ProblemConfig {
   std::string source;  // the config file path
+  // "file:line:column" (or the --set option) of every key path the reader found, e.g.
+  // "simulation.feedback.blocks", for checks made after parsing (io/yaml_reader.hpp).
+  std::map<std::string, std::string> locations;
+  // The location of key, else of its nearest enclosing key that is in the file, else source.
+  std::string Where(const std::string& key) const;
   ModelConfig model;
   // n x (k+1), newest first. `initial_state: at_rest` (and, for an rnn model, leaving both
   // initial_state and initial_history out) is the rest window: for rnn every block is
