@@ -3,6 +3,7 @@
 # grow, measured in one run on this machine (CSTR: n = 4, m = 2, two active blocks).
 #   k in {0, 5, 10, 20, 40, 80, 160} at N = 100 (dense only while a point takes < DENSE_LIMIT s)
 #   N in {100, 1000, 10000} at k = 10
+#   the paper's RNN pendulum (configs/pendulum_rnn_swingup.yaml: n = 32, m = 1, k = 3), both
 # Every point runs `ddpd bench` with a fixed number of iterations (ITERATIONS, default 5) and
 # REPEAT solves (default 3) and reports the median time per backward pass and per iteration.
 # Writes OUT/scaling.csv and OUT/scaling.png, prints the fitted exponents in k (from k = 20 up)
@@ -22,15 +23,19 @@ mkdir -p "$out"
 rows=$out/points.csv
 : > "$rows"
 
-point() {  # backend k N
-  local backend=$1 k=$2 N=$3 csv=$out/point.csv
-  local delay
-  delay=$("$python" -c "print(repr($k * 0.05))")
-  "$ddpd" bench configs/cstr_paper.yaml --repeat "$repeat" --csv "$csv" \
-    --set "model.delay=$delay" --set "horizon=$N" --set "solver.backend=$backend" \
+bench() {  # config backend [--set ...]: appends the median row of one point
+  local config=$1 backend=$2 csv=$out/point.csv
+  shift 2
+  "$ddpd" bench "$config" --repeat "$repeat" --csv "$csv" "$@" --set "solver.backend=$backend" \
     --set "solver.max_iterations=$iterations" --set solver.cost_tolerance=0 --set solver.step_tolerance=0 >/dev/null
   if [[ ! -s $rows ]]; then head -1 "$csv" > "$rows"; fi
   grep '^median,' "$csv" >> "$rows"
+}
+
+point() {  # backend k N, on the CSTR
+  local delay
+  delay=$("$python" -c "print(repr($2 * 0.05))")
+  bench configs/cstr_paper.yaml "$1" --set "model.delay=$delay" --set "horizon=$3"
 }
 
 for backend in structured dense; do
@@ -49,6 +54,8 @@ for backend in structured dense; do
     point "$backend" 10 "$N"
     echo "bench_scaling.sh: $backend k = 10 N = $N"
   done
+  bench configs/pendulum_rnn_swingup.yaml "$backend"
+  echo "bench_scaling.sh: $backend RNN pendulum"
 done
 rm -f "$out/point.csv"
 "$python" scripts/scaling_report.py "$rows" "$out"

@@ -19,16 +19,21 @@ def main(rows_path, out):
     with open(rows_path) as f:
         rows = list(csv.DictReader(f))
     for r in rows:
-        r["k"], r["N"] = int(r["k"]), int(r["N"])
+        r["n"], r["m"], r["k"], r["N"] = int(r["n"]), int(r["m"]), int(r["k"]), int(r["N"])
         r["t"] = float(r["per_iteration_s"])
         r["tb"] = float(r["per_backward_pass_s"])
+        r["model"] = "cstr" if (r["n"], r["m"]) == (4, 2) else "rnn"
     with open(os.path.join(out, "scaling.csv"), "w") as f:
-        f.write("backend,k,N,per_iteration_s,per_backward_pass_s,iterations,backward_passes\n")
+        f.write("model,backend,n,m,k,N,per_iteration_s,per_backward_pass_s,iterations,backward_passes\n")
         for r in rows:
-            f.write(f"{r['backend']},{r['k']},{r['N']},{r['t']!r},{r['tb']!r},{r['iterations']},{r['backward_passes']}\n")
-    print(f"{'backend':>10} {'k':>5} {'N':>6} {'ms/iteration':>13} {'ms/backward':>12}")
+            f.write(f"{r['model']},{r['backend']},{r['n']},{r['m']},{r['k']},{r['N']},{r['t']!r},{r['tb']!r},"
+                    f"{r['iterations']},{r['backward_passes']}\n")
+    print(f"{'model':>6} {'backend':>10} {'n':>3} {'k':>5} {'N':>6} {'ms/iteration':>13} {'ms/backward':>12}")
     for r in rows:
-        print(f"{r['backend']:>10} {r['k']:>5} {r['N']:>6} {1e3 * r['t']:>13.4f} {1e3 * r['tb']:>12.4f}")
+        print(f"{r['model']:>6} {r['backend']:>10} {r['n']:>3} {r['k']:>5} {r['N']:>6} {1e3 * r['t']:>13.4f} "
+              f"{1e3 * r['tb']:>12.4f}")
+    rnn = {r["backend"]: r for r in rows if r["model"] == "rnn"}
+    rows = [r for r in rows if r["model"] == "cstr"]
     by = {(r["backend"], r["k"], r["N"]): r for r in rows}
     for backend in ("structured", "dense"):
         in_k = [(r["k"], r["tb"]) for r in rows if r["backend"] == backend and r["N"] == 100 and r["k"] >= 20]
@@ -41,6 +46,10 @@ def main(rows_path, out):
         s, d = by.get(("structured", k, 100)), by.get(("dense", k, 100))
         if s and d:
             print(f"k = {k:>3}: dense / structured per backward pass = {d['tb'] / s['tb']:.1f}x")
+    if "structured" in rnn and "dense" in rnn:
+        s, d = rnn["structured"], rnn["dense"]
+        print(f"RNN pendulum (n = {s['n']}, k = {s['k']}, N = {s['N']}): dense / structured per backward pass = "
+              f"{d['tb'] / s['tb']:.1f}x, per iteration = {d['t'] / s['t']:.1f}x")
     try:
         import matplotlib
         matplotlib.use("Agg")

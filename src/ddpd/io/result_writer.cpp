@@ -24,7 +24,9 @@ nlohmann::json Seconds(double seconds, bool timings) { return timings ? nlohmann
 nlohmann::json IterationJson(const IterationRecord& r, bool timings) {
   return {{"iteration", r.iteration}, {"cost", r.cost}, {"expected_reduction", r.expected_reduction},
           {"actual_reduction", r.actual_reduction}, {"alpha", r.alpha}, {"mu", r.mu},
-          {"step_norm", r.step_norm}, {"time_s", Seconds(r.time_s, timings)}, {"accepted", r.accepted},
+          {"step_norm", r.step_norm}, {"time_s", Seconds(r.time_s, timings)},
+          {"derivatives_s", Seconds(r.derivatives_s, timings)}, {"backward_s", Seconds(r.backward_s, timings)},
+          {"line_search_s", Seconds(r.line_search_s, timings)}, {"accepted", r.accepted},
           {"backward_passes", r.backward_passes}, {"line_search_trials", r.line_search_trials}};
 }
 

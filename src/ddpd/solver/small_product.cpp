@@ -15,10 +15,12 @@ using Index = Eigen::Index;
 template <int R, bool kAccumulate>
 __attribute__((always_inline)) inline void FixedProduct(
     double* __restrict dst, Index dst_stride, const double* __restrict left, Index left_stride,
-    const double* __restrict right, Index right_stride, Index rows, Index cols) {
+    const double* __restrict right, Index right_row_stride, Index right_col_stride, Index rows,
+    Index cols) {
   for (Index c = 0; c < cols; ++c) {
     double* __restrict column = dst + c * dst_stride;
-    const double* __restrict coefficient = right + c * right_stride;
+    double coefficient[R];
+    for (int p = 0; p < R; ++p) coefficient[p] = right[c * right_col_stride + p * right_row_stride];
     for (Index row = 0; row < rows; ++row) {
       double sum = kAccumulate ? column[row] : 0.0;
       for (int p = 0; p < R; ++p) sum += left[p * left_stride + row] * coefficient[p];
@@ -30,13 +32,14 @@ __attribute__((always_inline)) inline void FixedProduct(
 template <bool kAccumulate>
 __attribute__((always_inline)) inline void RuntimeProduct(
     double* __restrict dst, Index dst_stride, const double* __restrict left, Index left_stride,
-    const double* __restrict right, Index right_stride, Index rows, Index cols, Index r) {
+    const double* __restrict right, Index right_row_stride, Index right_col_stride, Index rows,
+    Index cols, Index r) {
   for (Index c = 0; c < cols; ++c) {
     double* __restrict column = dst + c * dst_stride;
     if (!kAccumulate)
       for (Index row = 0; row < rows; ++row) column[row] = 0;
     for (Index p = 0; p < r; ++p) {
-      const double coefficient = right[c * right_stride + p];
+      const double coefficient = right[c * right_col_stride + p * right_row_stride];
       const double* __restrict source = left + p * left_stride;
       for (Index row = 0; row < rows; ++row) column[row] += source[row] * coefficient;
     }
@@ -45,30 +48,31 @@ __attribute__((always_inline)) inline void RuntimeProduct(
 
 template <bool kAccumulate>
 __attribute__((always_inline)) inline void Product(ColumnMajorView dst, ConstColumnMajorView left,
-                                                   ConstColumnMajorView right, Index rows,
-                                                   Index cols, Index r) {
+                                                   StridedView right, Index rows, Index cols,
+                                                   Index r) {
   const auto d = dst.data;
   const auto ds = dst.stride;
   const auto l = left.data;
   const auto ls = left.stride;
   const auto rt = right.data;
-  const auto rs = right.stride;
+  const auto rs = right.row_stride;
+  const auto rc = right.col_stride;
   switch (r) {
-    case 1: return FixedProduct<1, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
-    case 2: return FixedProduct<2, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
-    case 3: return FixedProduct<3, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
-    case 4: return FixedProduct<4, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
-    case 6: return FixedProduct<6, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
-    case 8: return FixedProduct<8, kAccumulate>(d, ds, l, ls, rt, rs, rows, cols);
-    default: return RuntimeProduct<kAccumulate>(d, ds, l, ls, rt, rs, rows, cols, r);
+    case 1: return FixedProduct<1, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    case 2: return FixedProduct<2, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    case 3: return FixedProduct<3, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    case 4: return FixedProduct<4, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    case 6: return FixedProduct<6, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    case 8: return FixedProduct<8, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    default: return RuntimeProduct<kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols, r);
   }
 }
 
-using ProductFunction = void (*)(ColumnMajorView, ConstColumnMajorView, ConstColumnMajorView,
+using ProductFunction = void (*)(ColumnMajorView, ConstColumnMajorView, StridedView,
                                  Index, Index, Index);
 
 template <bool kAccumulate>
-void BaselineProduct(ColumnMajorView dst, ConstColumnMajorView left, ConstColumnMajorView right,
+void BaselineProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
                      Index rows, Index cols, Index r) {
   Product<kAccumulate>(dst, left, right, rows, cols, r);
 }
@@ -76,7 +80,7 @@ void BaselineProduct(ColumnMajorView dst, ConstColumnMajorView left, ConstColumn
 #if defined(__x86_64__) && defined(__GNUC__)
 template <bool kAccumulate>
 __attribute__((target("avx2"))) void Avx2Product(ColumnMajorView dst, ConstColumnMajorView left,
-                                                 ConstColumnMajorView right, Index rows,
+                                                 StridedView right, Index rows,
                                                  Index cols, Index r) {
   Product<kAccumulate>(dst, left, right, rows, cols, r);
 }
@@ -95,13 +99,13 @@ ProductFunction SelectProduct() {
 
 }  // namespace
 
-void AddSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, ConstColumnMajorView right,
+void AddSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
                      Index rows, Index cols, Index r) {
   static const ProductFunction product = SelectProduct<true>();
   product(dst, left, right, rows, cols, r);
 }
 
-void SetSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, ConstColumnMajorView right,
+void SetSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
                      Index rows, Index cols, Index r) {
   static const ProductFunction product = SelectProduct<false>();
   product(dst, left, right, rows, cols, r);

@@ -6,6 +6,8 @@
 // units, and its lazy product does not vectorise over rows for a runtime r. Long inner
 // dimensions should use Eigen's GEMM instead (see UseSmallProduct).
 
+#include <type_traits>
+
 #include <Eigen/Core>
 
 namespace ddpd {
@@ -21,6 +23,19 @@ struct ColumnMajorView {
   operator ConstColumnMajorView() const { return {data, stride}; }
 };
 
+// A right-hand operand: entry (p, c) at data[p * row_stride + c * col_stride], so that a
+// transpose is a view, not a copy (only r coefficients are read per column of the product).
+struct StridedView {
+  const double* data;
+  Eigen::Index row_stride;
+  Eigen::Index col_stride;
+  StridedView(const double* d, Eigen::Index rs, Eigen::Index cs) : data(d), row_stride(rs), col_stride(cs) {}
+  StridedView(ConstColumnMajorView v) : StridedView(v.data, 1, v.stride) {}  // NOLINT: implicit
+  StridedView(ColumnMajorView v) : StridedView(v.data, 1, v.stride) {}       // NOLINT: implicit
+};
+
+inline StridedView TransposeOf(ConstColumnMajorView v) { return {v.data, v.stride, 1}; }
+
 template <typename Derived>
 ColumnMajorView ViewOf(Eigen::DenseBase<Derived>& m) {
   return {m.derived().data(), m.derived().outerStride()};
@@ -31,12 +46,22 @@ ConstColumnMajorView ViewOf(const Eigen::DenseBase<Derived>& m) {
   return {m.derived().data(), m.derived().outerStride()};
 }
 
+// A temporary block expression (e.g. m.middleCols(...)), writable if its matrix is.
+template <typename Derived>
+auto ViewOf(Eigen::DenseBase<Derived>&& m) {
+  using Data = std::remove_pointer_t<decltype(m.derived().data())>;
+  if constexpr (std::is_const_v<Data>)
+    return ConstColumnMajorView{m.derived().data(), m.derived().outerStride()};
+  else
+    return ColumnMajorView{m.derived().data(), m.derived().outerStride()};
+}
+
 // dst(rows x cols) += left(rows x r) * right(r x cols); dst must not overlap left or right.
-void AddSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, ConstColumnMajorView right,
+void AddSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
                      Eigen::Index rows, Eigen::Index cols, Eigen::Index r);
 
 // dst(rows x cols) = left(rows x r) * right(r x cols).
-void SetSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, ConstColumnMajorView right,
+void SetSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
                      Eigen::Index rows, Eigen::Index cols, Eigen::Index r);
 
 // Where the small product is used instead of Eigen's GEMM. Measured with callgrind on the

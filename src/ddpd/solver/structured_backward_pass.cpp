@@ -23,10 +23,9 @@
 // (rank m when mu = 0, where M = 0) on the kept blocks.
 // Per step that is O(k n^2 S + k^2 n^2 m): inactive blocks cost nothing.
 
-#include <Eigen/Cholesky>
-
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/small_product.hpp"
+#include "ddpd/solver/small_spd_inverse.hpp"
 
 namespace ddpd {
 namespace {
@@ -55,8 +54,12 @@ class StructuredBackwardPass final : public BackwardPass {
   void InitializeTerminal(const Trajectory& nominal);
   void ComputeY(const Matrix& jac, int column_slot);
   void ComputeGram(const Matrix& jac, int row_slot);
-  void ComputeGains();
+  bool ComputeGains();
   void UpdateValueHessian(bool regularized);
+  // The three s x m panels of update_: Q_wu, K^T, M^T (see UpdateValueHessian).
+  auto q_wu() { return update_.leftCols(m_); }
+  auto gains_t() { return update_.middleCols(m_, m_); }
+  auto m_t() { return update_.rightCols(m_); }
 
   const Problem& problem_;
   const std::vector<int>& active_;
@@ -73,13 +76,12 @@ class StructuredBackwardPass final : public BackwardPass {
   Matrix jac_t_fu_;  // jac^T f_u, for state regularisation
   Vector q_u_;
   Matrix q_uu_, q_uu_reg_;
-  Matrix q_wu_, q_wu_reg_;  // physical rows
-  Eigen::LLT<Matrix> llt_;
-  Matrix q_uu_inverse_;
+  Matrix q_wu_reg_;  // physical rows
+  Matrix factor_, q_uu_inverse_;
   Vector d_, quu_d_plus_qu_;
-  Matrix gains_;  // m x (k+1)n, physical columns
-  Matrix update_left_;   // [K^T  Q_wu], (k+1)n x 2m
-  Matrix update_right_;  // [Q_uu K + Q_uw; K], 2m x (k+1)n
+  // [Q_wu  K^T  M^T], (k+1)n x 3m, physical rows, M = Q_uu K + Q_uw: the value update
+  // [Q_wu K^T] [K^T M^T]^T reads two adjacent panel pairs, so nothing is transposed.
+  Matrix update_;
 };
 
 StructuredBackwardPass::StructuredBackwardPass(const Problem& problem)
@@ -102,15 +104,12 @@ StructuredBackwardPass::StructuredBackwardPass(const Problem& problem)
       q_u_(m_),
       q_uu_(m_, m_),
       q_uu_reg_(m_, m_),
-      q_wu_(size_, m_),
       q_wu_reg_(size_, m_),
-      llt_(m_),
+      factor_(m_, m_),
       q_uu_inverse_(m_, m_),
       d_(m_),
       quu_d_plus_qu_(m_),
-      gains_(m_, size_),
-      update_left_(size_, 2 * m_),
-      update_right_(2 * m_, size_) {
+      update_(size_, 3 * m_) {
   cost_.Resize(n_, m_, blocks_);
 }
 
@@ -156,55 +155,33 @@ void StructuredBackwardPass::ComputeGram(const Matrix& jac, int row_slot) {
   }
 }
 
-// K = -Q~_uu^{-1} Q~_uw, column by column (m is small: an m x m inverse from the factor
-// and products are cheaper than triangular solves with (k+1)n right-hand sides).
-void StructuredBackwardPass::ComputeGains() {
-  q_uu_inverse_.setIdentity();
-  llt_.solveInPlace(q_uu_inverse_);
+// K^T = -Q~_wu Q~_uu^{-1} as one small product over the (k+1)n rows; false if Q~_uu is not
+// positive definite.
+bool StructuredBackwardPass::ComputeGains() {
+  if (!InvertSymmetricPositiveDefinite(q_uu_reg_, factor_, q_uu_inverse_)) return false;
   q_uu_inverse_ = -q_uu_inverse_;  // d and K both carry the minus sign
   d_.noalias() = q_uu_inverse_.lazyProduct(q_u_);
-  const double* inverse = q_uu_inverse_.data();
-  const double* q_wu = q_wu_reg_.data();
-  double* gains = gains_.data();
-  for (int c = 0; c < size_; ++c)
-    for (int a = 0; a < m_; ++a) {
-      double sum = 0;
-      for (int b = 0; b < m_; ++b) sum += inverse[a + b * m_] * q_wu[c + b * size_];
-      gains[a + c * m_] = sum;
-    }
+  SetSmallProduct(ViewOf(gains_t()), ViewOf(q_wu_reg_), ViewOf(q_uu_inverse_), size_, m_, m_);
+  return true;
 }
 
-// V_jl += K_j^T M_l + Q_ju K_l on the kept blocks, as one product of inner size 2m: [K^T Q_wu]
-// [M; K]. Without regularisation K = -Q_uu^{-1} Q_uw makes M = 0, and the update is Q_wu K.
+// V_jl += K_j^T M_l + Q_ju K_l on the kept blocks, as one product of inner size 2m:
+// [Q_wu K^T] [K^T M^T]^T. Without regularisation K = -Q_uu^{-1} Q_uw makes M = 0, and the
+// update is Q_wu K alone.
 void StructuredBackwardPass::UpdateValueHessian(bool regularized) {
-  const Matrix* left = &q_wu_;
-  const Matrix* right = &gains_;
   if (regularized) {
-    double* l = update_left_.data();
-    double* r = update_right_.data();
-    const double* gains = gains_.data();
-    const double* q_uu = q_uu_.data();
-    for (int c = 0; c < size_; ++c)
-      for (int a = 0; a < m_; ++a) {
-        l[c + a * size_] = gains[a + c * m_];         // K^T
-        r[m_ + a + c * 2 * m_] = gains[a + c * m_];   // K
-        double sum = q_wu_(c, a);                     // (Q_uu K + Q_uw)(a, c)
-        for (int b = 0; b < m_; ++b) sum += q_uu[a + b * m_] * gains[b + c * m_];
-        r[a + c * 2 * m_] = sum;
-      }
-    update_left_.rightCols(m_) = q_wu_;
-    left = &update_left_;
-    right = &update_right_;
+    m_t() = q_wu();
+    AddSmallProduct(ViewOf(m_t()), ViewOf(gains_t()), TransposeOf(ViewOf(q_uu_)), size_, m_, m_);
   }
+  const Eigen::Index inner = regularized ? 2 * m_ : m_;
   const auto h = ViewOf(hess_);
-  const auto l = ViewOf(*left);
-  const auto r = ViewOf(*right);
-  const Eigen::Index inner = left->cols();
+  const ConstColumnMajorView u = ViewOf(update_);
   for (int column = 0; column < blocks_; ++column) {
     const Eigen::Index c0 = slot(column) * n_;
+    const StridedView right = TransposeOf(At(u, c0, m_));
     ForSlots(column, k_, [&](int first, int count) {
       const Eigen::Index r0 = first * n_;
-      AddSmallProduct(At(h, r0, c0), At(l, r0, 0), At(r, 0, c0), count * n_, n_, inner);
+      AddSmallProduct(At(h, r0, c0), At(u, r0, 0), right, count * n_, n_, inner);
     });
   }
 }
@@ -255,10 +232,10 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     q_uu_ = cost_.control_hessian + gram_.bottomRightCorner(m_, m_);
 
     // Q_ju = L_ju + [j in A] (f_j^T V'_00 f_u + V'_0 . f_ju) + [j<k] V'_{j+1,0} f_u
-    q_wu_ = y_.rightCols(m_);
+    q_wu() = y_.rightCols(m_);
     for (int a = 0; a < num_active; ++a)
-      q_wu_.middleRows(slot(active_[a]) * n_, n_) += gram_.block(a * n_, u_col, n_, m_);
-    q_wu_.middleRows(slot(0) * n_, n_) += cost_.cross_hessian;
+      q_wu().middleRows(slot(active_[a]) * n_, n_) += gram_.block(a * n_, u_col, n_, m_);
+    q_wu().middleRows(slot(0) * n_, n_) += cost_.cross_hessian;
 
     // Q_jl on the kept blocks: the shifted V' is in place; add the slabs (column l from row l
     // on, row j up to column j), the active Gram blocks and L_jj. Row k of y_ is zero.
@@ -284,7 +261,7 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
 
     // Regularise and factor.
     q_uu_reg_ = q_uu_;
-    q_wu_reg_ = q_wu_;
+    q_wu_reg_ = q_wu();
     if (settings.mu > 0 && settings.regularization == RegularizationType::kState) {
       jac_t_fu_.noalias() = jac.transpose().lazyProduct(f_u);  // f_z^T f_u: the mu I on V'_00
       q_uu_reg_ += settings.mu * jac_t_fu_.bottomRows(m_);
@@ -293,10 +270,7 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     } else if (settings.mu > 0 && settings.regularization == RegularizationType::kControl) {
       q_uu_reg_.diagonal().array() += settings.mu;
     }
-    if (!q_uu_reg_.allFinite()) return false;
-    llt_.compute(q_uu_reg_);
-    if (llt_.info() != Eigen::Success) return false;
-    ComputeGains();
+    if (!q_uu_reg_.allFinite() || !ComputeGains()) return false;
 
     expected.linear += d_.dot(q_u_);
     quu_d_plus_qu_.noalias() = q_uu_.lazyProduct(d_);
@@ -304,14 +278,14 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     quu_d_plus_qu_ += q_u_;
 
     // V_j = Q_j + K_j^T (Q_uu d + Q_u) + Q_ju d;  V_jl = Q_jl + K_j^T M_l + Q_ju K_l
-    // (grad_^T += (Q_uu d + Q_u)^T K is a 1-row product.)
-    AddSmallProduct({grad_.data(), 1}, {quu_d_plus_qu_.data(), 1}, ViewOf(gains_), 1, size_, m_);
-    AddSmallProduct(ViewOf(grad_), ViewOf(q_wu_), ViewOf(d_), size_, 1, m_);
+    AddSmallProduct(ViewOf(grad_), ViewOf(gains_t()), ViewOf(quu_d_plus_qu_), size_, 1, m_);
+    AddSmallProduct(ViewOf(grad_), ViewOf(q_wu()), ViewOf(d_), size_, 1, m_);
     UpdateValueHessian(settings.mu > 0);
 
     policy.feedforward.col(i) = d_;
     ForSlots(0, k_, [&](int first, int count) {
-      policy.gains[i].middleCols(logical(first) * n_, count * n_) = gains_.middleCols(first * n_, count * n_);
+      policy.gains[i].middleCols(logical(first) * n_, count * n_) =
+          gains_t().middleRows(first * n_, count * n_).transpose();
     });
   }
   return true;
