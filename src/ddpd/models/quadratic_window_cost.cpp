@@ -1,5 +1,6 @@
 #include "ddpd/models/quadratic_window_cost.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace ddpd {
@@ -61,15 +62,29 @@ double QuadraticWindowCost::Value(const WindowView& w, ConstVectorRef u) const {
 
 void QuadraticWindowCost::Derivatives(const WindowView& w, ConstVectorRef u,
                                       CostDerivatives& out) const {
+  // Plain loops over raw storage: the backward pass calls this at every step, and Eigen's
+  // per-block assignments cost more than the few n-vectors and n x n copies they move.
   const int n = static_cast<int>(target_.size());
-  out.state_gradient.setZero();
+  const int blocks = static_cast<int>(out.state_gradient.cols());
+  double* gradient = out.state_gradient.data();
+  double* hessian = out.state_hessian.data();
+  const double* t = target_.data();
   for (int j = 0; j <= last_block(); ++j) {
-    if (state_weight_is_diagonal_)
-      out.state_gradient.col(j) = state_weight_diagonal_.cwiseProduct(w.block(j) - target_);
-    else
-      out.state_gradient.col(j).noalias() = state_weight_.lazyProduct(w.block(j)) - weighted_target_;
-    out.state_hessian.middleCols(j * n, n) = state_weight_;
+    const double* x = w.block(j).data();
+    double* g = gradient + j * n;
+    if (state_weight_is_diagonal_) {
+      const double* p = state_weight_diagonal_.data();
+      for (int r = 0; r < n; ++r) g[r] = p[r] * (x[r] - t[r]);
+    } else {
+      const double* p = state_weight_.data();
+      const double* pt = weighted_target_.data();
+      for (int r = 0; r < n; ++r) g[r] = -pt[r];
+      for (int c = 0; c < n; ++c)
+        for (int r = 0; r < n; ++r) g[r] += p[r + c * n] * x[c];
+    }
+    std::copy_n(state_weight_.data(), n * n, hessian + j * n * n);
   }
+  std::fill(gradient + (last_block() + 1) * n, gradient + blocks * n, 0.0);
   out.cross_hessian.setZero();
   if (control_weight_.size() > 0) {
     out.control_gradient.noalias() = control_weight_.lazyProduct(u);
