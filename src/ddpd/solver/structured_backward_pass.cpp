@@ -139,8 +139,16 @@ void StructuredBackwardPass::ComputeY(const Matrix& jac, int column_slot) {
   }
 }
 
-// gram_ = jac^T (V'_00 jac); symmetric, so each entry pair is one dot product of length n.
+// gram_ = jac^T (V'_00 jac), symmetric: for short n one dot product of length n per entry
+// pair; for long n (the RNN, n = 32) Eigen's blocked product on the lower triangle, since the
+// plain dot products do not vectorise (no reassociation without -ffast-math).
 void StructuredBackwardPass::ComputeGram(const Matrix& jac, int row_slot) {
+  if (!UseSmallProduct(n_)) {
+    gram_.triangularView<Eigen::Lower>() = jac.transpose() * y_.middleRows(row_slot * n_, n_);
+    for (int b = 1; b < stacked_; ++b)
+      for (int a = 0; a < b; ++a) gram_(a, b) = gram_(b, a);
+    return;
+  }
   const double* y0 = y_.data() + row_slot * n_;
   const Eigen::Index y_stride = y_.outerStride();
   for (int b = 0; b < stacked_; ++b) {
