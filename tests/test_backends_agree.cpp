@@ -17,6 +17,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/solver/solver.hpp"
 #include "test_helpers.hpp"
 
@@ -167,6 +168,51 @@ TEST_CASE("CSTR: the first backward pass is the same in both backends", "[backen
         kBackendTolerance);
   CHECK(RelativeDifference(p.structured_expected.quadratic, p.dense_expected.quadratic) <
         kBackendTolerance);
+}
+
+// n > 8 takes Eigen's blocked products for V'_{:,0} jac and the Gram matrix, and m = 5
+// (2m = 10) the run-time-r small product, instead of the short-dimension kernels the CSTR uses.
+TEST_CASE("long inner dimensions: backends agree on a linear model (n = 12, m = 5)",
+          "[backends][linear]") {
+  std::mt19937 rng(91);
+  const std::vector<int> zero_lags = GENERATE(std::vector<int>{}, std::vector<int>{1});
+  INFO("zero lags " << zero_lags.size());
+  const LinearQuadraticData d = MakeLinearQuadratic(rng, 12, 5, 2, 20, CostWindow::kHistory, zero_lags);
+  SolverOptions options;  // state regularisation from mu_0 = 1: the rank-2m update runs
+  CheckSameIterates(d.problem, options, 5);
+}
+
+// A delayed tanh network, all k + 1 = 4 blocks active, n = 16 (the paper's pendulum network
+// has n = 32): full DDP with the network's Hessian contraction on the long-n path.
+TEST_CASE("long inner dimensions: backends agree on a delayed RNN (n = 16, k = 3)",
+          "[backends][rnn]") {
+  std::mt19937 rng(5);
+  RnnWeights w;
+  w.delay_steps = 3;
+  w.state_dim = 16;
+  w.visible_dim = 2;
+  w.control_dim = 1;
+  for (int j = 0; j <= 3; ++j) {
+    w.lag_weights.push_back(RandomMatrix(rng, 16, 16, -0.4, 0.4));
+    w.lag_biases.push_back(RandomVector(rng, 16, -0.3, 0.3));
+  }
+  w.input_weight = RandomMatrix(rng, 16, 1, -1.0, 1.0);
+  w.input_bias = RandomVector(rng, 16, -0.3, 0.3);
+  Problem problem;
+  problem.dynamics = std::make_shared<DelayedRnnDynamics>(w);
+  Vector target = Vector::Zero(16);
+  target.head(2) << 0.5, -0.5;
+  problem.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(16, 16), 0.1 * Matrix::Identity(1, 1),
+                                                             target, CostWindow::kCurrent, 3);
+  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(10 * Matrix::Identity(16, 16), Matrix(0, 0),
+                                                                target, CostWindow::kCurrent, 3);
+  problem.horizon = 30;
+  problem.initial_history = Matrix::Zero(16, 4);
+  const Method method = GENERATE(Method::kDdp, Method::kIlqr);
+  INFO("method " << ToString(method));
+  SolverOptions options;
+  options.method = method;
+  CheckSameIterates(problem, options, 5);
 }
 
 TEST_CASE("Solver::policy() after the last iteration belongs to the returned trajectory",

@@ -181,3 +181,25 @@ TEST_CASE("structured solver: no allocation inside iterations on a linear model"
 }  // namespace
 }  // namespace test
 }  // namespace ddpd
+
+namespace ddpd {
+namespace test {
+namespace {
+
+// n = 12 > 8 takes Eigen's blocked products for V'_{:,0} jac and the Gram matrix (the RNN's
+// path), and m = 5 (2m = 10) the run-time-r small product: both must stay allocation-free.
+TEST_CASE("structured solver: no allocation inside iterations with long inner dimensions",
+          "[allocation][linear]") {
+  std::mt19937 rng(77);
+  const LinearQuadraticData d = MakeLinearQuadratic(rng, 12, 5, 2, 20, CostWindow::kHistory, {});
+  const Matrix u0 = RandomMatrix(rng, d.m, d.horizon);
+  for (Method method : {Method::kDdp, Method::kIlqr}) {
+    INFO("method " << ToString(method));
+    const Coverage c = CheckNoAllocation(SolveTraced(d.problem, Structured(method), u0));
+    CHECK(c.iterations > 1);
+  }
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace ddpd
