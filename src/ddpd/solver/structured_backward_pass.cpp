@@ -73,6 +73,7 @@ class StructuredBackwardPass final : public BackwardPass {
   Matrix y_;         // V'_{:,0} jac, physical rows
   Matrix gram_;      // jac^T V'_00 jac + contraction
   Matrix contraction_;
+  Matrix jac_t_;     // jac^T, so that the short products with jac^T on the left vectorise
   Matrix jac_t_fu_;  // jac^T f_u, for state regularisation
   Vector q_u_;
   Matrix q_uu_, q_uu_reg_;
@@ -100,6 +101,7 @@ StructuredBackwardPass::StructuredBackwardPass(const Problem& problem)
       y_(size_, stacked_),
       gram_(stacked_, stacked_),
       contraction_(stacked_, stacked_),
+      jac_t_(stacked_, n_),
       jac_t_fu_(stacked_, m_),
       q_u_(m_),
       q_uu_(m_, m_),
@@ -139,8 +141,7 @@ void StructuredBackwardPass::ComputeY(const Matrix& jac, int column_slot) {
   }
 }
 
-// gram_ = jac^T (V'_00 jac), symmetric: for short n one dot product of length n per entry
-// pair; for long n (the RNN, n = 32) Eigen's blocked product on the lower triangle, since the
+// gram_ = jac^T (V'_00 jac), symmetric: for short n a small product from jac^T; for long n (the RNN, n = 32) Eigen's blocked product on the lower triangle, since the
 // plain dot products do not vectorise (no reassociation without -ffast-math).
 void StructuredBackwardPass::ComputeGram(const Matrix& jac, int row_slot) {
   if (!UseSmallProduct(n_)) {
@@ -149,18 +150,11 @@ void StructuredBackwardPass::ComputeGram(const Matrix& jac, int row_slot) {
       for (int a = 0; a < b; ++a) gram_(a, b) = gram_(b, a);
     return;
   }
-  const double* y0 = y_.data() + row_slot * n_;
-  const Eigen::Index y_stride = y_.outerStride();
-  for (int b = 0; b < stacked_; ++b) {
-    const double* yb = y0 + b * y_stride;
-    for (int a = b; a < stacked_; ++a) {
-      const double* ja = jac.data() + a * n_;
-      double sum = 0;
-      for (int p = 0; p < n_; ++p) sum += ja[p] * yb[p];
-      gram_(a, b) = sum;
-      gram_(b, a) = sum;
-    }
-  }
+  jac_t_ = jac.transpose();
+  const ConstColumnMajorView y0 = At(ViewOf(y_), row_slot * n_, 0);
+  SetSmallProduct(ViewOf(gram_), ViewOf(jac_t_), y0, stacked_, stacked_, n_);
+  for (int b = 1; b < stacked_; ++b)  // exactly symmetric
+    for (int a = 0; a < b; ++a) gram_(a, b) = gram_(b, a);
 }
 
 // K^T = -Q~_wu Q~_uu^{-1} as one small product over the (k+1)n rows; false if Q~_uu is not
@@ -271,7 +265,11 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     q_uu_reg_ = q_uu_;
     q_wu_reg_ = q_wu();
     if (settings.mu > 0 && settings.regularization == RegularizationType::kState) {
-      jac_t_fu_.noalias() = jac.transpose().lazyProduct(f_u);  // f_z^T f_u: the mu I on V'_00
+      // f_z^T f_u: the mu I on V'_00 (jac_t_ is current: ComputeGram set it for short n)
+      if (UseSmallProduct(n_))
+        SetSmallProduct(ViewOf(jac_t_fu_), ViewOf(jac_t_), At(ViewOf(jac), 0, u_col), stacked_, m_, n_);
+      else
+        jac_t_fu_.noalias() = jac.transpose() * f_u;
       q_uu_reg_ += settings.mu * jac_t_fu_.bottomRows(m_);
       for (int a = 0; a < num_active; ++a)
         q_wu_reg_.middleRows(slot(active_[a]) * n_, n_) += settings.mu * jac_t_fu_.middleRows(a * n_, n_);
