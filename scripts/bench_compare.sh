@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Before/after timing of two ddpd binaries on the same machine in one run: for each config,
+# ROUNDS rounds alternate `A bench` and `B bench` (REPEAT solves each), so that load changes
+# hit both alike. Prints per config the median over rounds of each binary's median solve time,
+# backward-pass time and the ratio A/B; writes OUT/compare.csv.
+# Usage: scripts/bench_compare.sh BINARY_A BINARY_B [CONFIG...]
+#   default configs: configs/cstr_paper.yaml configs/cstr_luus_fine.yaml
+#   ROUNDS (default 5), REPEAT (default 20; 2 for configs whose solve takes over 0.5 s), OUT
+#   (default out/bench_compare). Both binaries must read the same config keys.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+[[ $# -ge 2 ]] || { sed -n '2,9p' "$0" >&2; exit 2; }
+a=$1 b=$2
+shift 2
+configs=("$@")
+[[ ${#configs[@]} -gt 0 ]] || configs=(configs/cstr_paper.yaml configs/cstr_luus_fine.yaml)
+rounds=${ROUNDS:-5}
+out=${OUT:-out/bench_compare}
+for bin in "$a" "$b"; do [[ -x $bin ]] || { echo "bench_compare.sh: $bin is not executable" >&2; exit 2; }; done
+mkdir -p "$out"
+csv=$out/compare.csv
+echo "config,binary,round,iterations,backward_passes,solve_s,backward_s" > "$csv"
+
+median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+
+for config in "${configs[@]}"; do
+  repeat=${REPEAT:-}
+  if [[ -z $repeat ]]; then  # one probe solve decides how many fit in a round
+    "$a" bench "$config" --repeat 1 --csv "$out/probe.csv" >/dev/null
+    solve=$(awk -F, '$1 == "median" {print $11}' "$out/probe.csv")
+    repeat=$(awk -v s="$solve" 'BEGIN {print (s > 0.5) ? 2 : 20}')
+  fi
+  for ((round = 1; round <= rounds; ++round)); do
+    for side in A B; do
+      bin=$a
+      [[ $side == B ]] && bin=$b
+      "$bin" bench "$config" --repeat "$repeat" --csv "$out/point.csv" >/dev/null
+      awk -F, -v c="$config" -v s="$side" -v r="$round" \
+        '$1 == "median" {print c "," s "," r "," $8 "," $9 "," $11 "," $13}' "$out/point.csv" >> "$csv"
+    done
+  done
+  pick() { awk -F, -v c="$config" -v s="$1" -v f="$2" '$1 == c && $2 == s {print $f}' "$csv" | median; }
+  sa=$(pick A 6) sb=$(pick B 6) ba=$(pick A 7) bb=$(pick B 7)
+  ia=$(pick A 4) ib=$(pick B 4)
+  printf '%s: A %.3f ms (%s iterations), B %.3f ms (%s iterations): solve A/B = %.2fx; backward passes A %.3f ms, B %.3f ms: A/B = %.2fx\n' \
+    "$config" "$(awk -v v="$sa" 'BEGIN {print 1e3 * v}')" "$ia" "$(awk -v v="$sb" 'BEGIN {print 1e3 * v}')" "$ib" \
+    "$(awk -v x="$sa" -v y="$sb" 'BEGIN {print x / y}')" "$(awk -v v="$ba" 'BEGIN {print 1e3 * v}')" \
+    "$(awk -v v="$bb" 'BEGIN {print 1e3 * v}')" "$(awk -v x="$ba" -v y="$bb" 'BEGIN {print x / y}')"
+done
+rm -f "$out/point.csv" "$out/probe.csv"
+echo "bench_compare.sh: rounds in $csv (A = $a, B = $b)"
