@@ -37,6 +37,14 @@ Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon) {
     throw fail(0, "is a directory; expected a CSV file with columns u1..u" + std::to_string(control_dim));
   std::ifstream in(path);
   if (!in) throw fail(0, "cannot open the initial controls file");
+  return ReadControlsCsv(in, path, control_dim, horizon);
+}
+
+Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_dim, int horizon) {
+  const std::string key = "initial_controls.file";
+  auto fail = [&](int line, const std::string& message) {
+    return ConfigError({{source + (line > 0 ? ":" + std::to_string(line) : ""), key, message}});
+  };
   std::string line;
   if (!std::getline(in, line)) throw fail(1, "the file is empty; expected a header row with u1..u" + std::to_string(control_dim));
   const auto header = SplitCsvLine(line);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "ddpd/io/config_error.hpp"
 
@@ -57,9 +58,16 @@ PolicyFile LoadPolicyFile(const std::string& path) {
     reader.Fail("--policy", "is a directory; expected a result.json written by ddpd solve");
   std::ifstream in(path);
   if (!in) reader.Fail("--policy", "cannot open the policy file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParsePolicyText(text.str(), path);
+}
+
+PolicyFile ParsePolicyText(const std::string& text, const std::string& source) {
+  const PolicyReader reader(source);
   json root;
   try {
-    root = json::parse(in);
+    root = json::parse(text);
   } catch (const json::exception& e) {
     reader.Fail("--policy", std::string("not valid JSON: ") + e.what());
   }

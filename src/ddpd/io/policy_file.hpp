@@ -18,5 +18,7 @@ struct PolicyFile {
 
 // Throws ConfigError naming the file and the JSON key that is missing or malformed.
 PolicyFile LoadPolicyFile(const std::string& path);
+// The same checks on the file's text; source names it in the issues.
+PolicyFile ParsePolicyText(const std::string& text, const std::string& source);
 
 }  // namespace ddpd::io

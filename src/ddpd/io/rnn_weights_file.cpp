@@ -249,8 +249,11 @@ std::string Indented(const json& value, const std::string& indent) {
 }  // namespace
 
 RnnWeightsFile LoadRnnWeightsFile(const std::string& path) {
-  const WeightsReader reader(path);
-  const std::string text = ReadText(reader, path);
+  return ParseRnnWeightsText(ReadText(WeightsReader(path), path), path);
+}
+
+RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& source) {
+  const WeightsReader reader(source);
   if (text.find_first_not_of(" \t\r\n") == std::string::npos)
     reader.Fail("", "the file is empty; expected a JSON object with \"format\": \"" +
                         std::string(kRnnWeightsFormat) + "\"");

@@ -55,6 +55,8 @@ struct RnnWeightsFile {
 // location is the path, whose key is the JSON key at fault (e.g. "lag_weights[2][5]") and whose
 // message says what was expected and found. Never crashes on a malformed file.
 RnnWeightsFile LoadRnnWeightsFile(const std::string& path);
+// The same checks on the file's text; source names it in the issues (as path does above).
+RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& source);
 
 // The JSON document of `file` (checked first: throws std::invalid_argument when the weights
 // are not valid, the observation is inconsistent, or dt is negative or not finite).
