@@ -1,8 +1,7 @@
 // The structured solver allocates nothing on the heap inside an iteration.
 //
-// This executable interposes the C allocation functions (operator new, Eigen's aligned_malloc
-// and std::vector all end in malloc / posix_memalign on glibc) with versions that count calls
-// and forward to glibc's __libc_* entry points. The iteration callback records the counter into
+// This executable counts heap allocations (tests/malloc_counter.hpp: the C allocation functions
+// are interposed, or under AddressSanitizer its allocation hook counts). The iteration callback records the counter into
 // preallocated storage (it allocates nothing itself); between the callback of iteration 1 and
 // the last one the counter must not move, nor between the last callback and the return (the
 // final policy recomputation). Iteration 1 is excluded because Solve builds a std::vector
