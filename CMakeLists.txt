@@ -9,6 +9,27 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+# Opt-in instrumented builds (scripts/test.sh and scripts/fuzz.sh use them; README "How it is
+# checked"). Both leave the default build untouched.
+# DDPD_SANITIZE: ASan + UBSan on every target; any undefined behaviour aborts
+# (-fno-sanitize-recover), so a test that hits it fails instead of printing and passing.
+# DDPD_FUZZ (clang only, implies DDPD_SANITIZE): coverage instrumentation for libFuzzer on
+# every target (-fsanitize=fuzzer-no-link, harmless for the test executables, so one build
+# serves both the sanitized suite and the fuzzers) and the targets of tests/fuzz.
+option(DDPD_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DDPD_FUZZ "Also build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+if(DDPD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DDPD_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(DDPD_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(DDPD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -40,4 +61,7 @@ target_compile_definitions(ddpd PRIVATE DDPD_VERSION="${PROJECT_VERSION}")
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
+endif()
+if(DDPD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
