@@ -232,6 +232,15 @@ std::vector<BadCase> Cases() {
       {"train syntax error", "train", "data: [1, 2\n", "", "YAML syntax error"},
       {"train top level list", "train", "- 1\n", "", "expected a mapping at the top level"},
       {"train NaN", "train", kTrainBase, "--set pendulum.mass=.nan", "pendulum.mass:"},
+      // Strings that are not UTF-8 (found by tests/fuzz): they passed, and writing them into
+      // result.json or the weights file failed with exit 1 after the whole solve or training.
+      {"output directory not UTF-8", "solve", b + "output: {directory: \"out/\xe9" "t\"}\n", "",
+       "output.directory: expected UTF-8 text"},
+      {"controls file name not UTF-8", "solve", b + "initial_controls: {file: \"u\xff.csv\"}\n", "",
+       "initial_controls.file: expected UTF-8 text"},
+      {"weights path not UTF-8", "train",
+       Sub(kTrainBase, "weights: out/pendulum_rnn_tiny.json", "weights: \"w\xd1.json\""), "",
+       "output.weights: expected UTF-8 text"},
   };
 }
 

@@ -6,6 +6,41 @@
 #include <sstream>
 
 namespace ddpd::io {
+namespace {
+
+// Well-formed UTF-8 (RFC 3629: no overlong forms, surrogates or code points past U+10FFFF)?
+bool IsUtf8(const std::string& text) {
+  const auto byte = [&](size_t i) { return i < text.size() ? static_cast<unsigned char>(text[i]) : 0u; };
+  for (size_t i = 0; i < text.size();) {
+    const unsigned lead = byte(i);
+    size_t length = 1;
+    unsigned low = 0x80, high = 0xBF;  // range of the second byte
+    if (lead < 0x80) {
+      ++i;
+      continue;
+    } else if (lead >= 0xC2 && lead <= 0xDF) {
+      length = 2;
+    } else if (lead >= 0xE0 && lead <= 0xEF) {
+      length = 3;
+      if (lead == 0xE0) low = 0xA0;
+      if (lead == 0xED) high = 0x9F;
+    } else if (lead >= 0xF0 && lead <= 0xF4) {
+      length = 4;
+      if (lead == 0xF0) low = 0x90;
+      if (lead == 0xF4) high = 0x8F;
+    } else {
+      return false;
+    }
+    for (size_t k = 1; k < length; ++k) {
+      const unsigned b = byte(i + k);  // 0 past the end: truncated
+      if (b < (k == 1 ? low : 0x80) || b > (k == 1 ? high : 0xBF)) return false;
+    }
+    i += length;
+  }
+  return true;
+}
+
+}  // namespace
 
 std::string IssueLog::Location(const YAML::Node& node, const std::string& key,
                                bool file_position) const {
@@ -115,6 +150,13 @@ std::optional<std::string> MapReader::String(const std::string& key, bool requir
   const YAML::Node value = Get(key);
   if (!value.IsScalar()) {
     log_.Add(value, PathOf(key), "expected a string, found " + Describe(value));
+    return std::nullopt;
+  }
+  // Strings (paths) are recorded in result.json and the weights file, whose JSON writer cannot
+  // hold text that is not UTF-8: such a config used to fail with exit 1 after the whole run.
+  // yaml-cpp passes such bytes through as they are.
+  if (!IsUtf8(value.Scalar())) {
+    log_.Add(value, PathOf(key), "expected UTF-8 text, found a string that is not valid UTF-8");
     return std::nullopt;
   }
   return value.Scalar();
