@@ -11,6 +11,9 @@
 #include <fstream>
 #include <sstream>
 
+#include "ddpd/io/config_error.hpp"
+#include "ddpd/io/policy_file.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -109,4 +112,36 @@ TEST_CASE_METHOD(Fixture, "a policy solved without delay runs on the delayed pla
   // The cost is the delayed problem's own cost, so it compares directly with Delayed DDP's
   // optimum, which it cannot beat (measured 3.88 vs 2.443).
   CHECK(summary["cost"]["mean"].get<double>() > delayed["summary"]["final_cost"].get<double>());
+}
+
+// Found by reading policy_file.cpp while writing tests/fuzz/fuzz_policy.cpp (confirmed with its
+// harness): a declared delay_steps was trusted before the gains were read. k = INT_MAX made
+// n (k + 1) overflow an int (undefined behaviour), and k = 3e8 made a 200-byte file allocate
+// 2.4 GB (exit 1 on bad_alloc). Both must be clean input errors naming the key.
+TEST_CASE("a policy file's declared sizes are checked against its contents before allocating") {
+  auto policy = [](const std::string& k, const std::string& x) {
+    return "{\"problem\": {\"state_dim\": 1, \"control_dim\": 1, \"delay_steps\": " + k +
+           ", \"horizon\": 1, \"dt\": 1}, \"summary\": {\"final_cost\": 0, \"status\": \"converged\"},"
+           " \"trajectory\": {\"x\": " + x + ", \"u\": [[0]]}, \"policy\": {\"gains\": [[[[0]]]]}}";
+  };
+  auto error_of = [](const std::string& text) -> std::string {
+    try {
+      ddpd::io::ParsePolicyText(text, "p.json");
+    } catch (const ddpd::io::ConfigError& e) {
+      REQUIRE(e.issues().size() == 1);
+      return e.issues()[0].key + ": " + e.issues()[0].message;
+    }
+    return "no error";
+  };
+  CHECK(error_of(policy("0", "[[0], [0]]")) == "no error");  // the valid base case
+  CHECK(error_of(policy("2147483647", "[[0], [0]]")) == "problem.delay_steps: expected an integer in 0..2147483646");
+  CHECK(error_of(policy("300000000", "[[0], [0]]")) == "policy.gains[0]: expected k+1 = 300000001 gain blocks");
+  // A row shorter than state_dim is reported before the n-column matrix is allocated.
+  CHECK(error_of("{\"problem\": {\"state_dim\": 100000000, \"control_dim\": 1, \"delay_steps\": 0, \"horizon\": 1,"
+                 " \"dt\": 1}, \"summary\": {\"final_cost\": 0, \"status\": \"x\"}, \"trajectory\": {\"x\": [[0], [0]], \"u\": [[0]]}}") ==
+        "trajectory.x[0]: expected a list of 100000000 numbers");
+  const ddpd::io::PolicyFile file = ddpd::io::ParsePolicyText(policy("0", "[[0.5], [0.25]]"), "p.json");
+  CHECK(file.policy.nominal_states(0, 1) == 0.25);
+  CHECK(file.policy.gains.size() == 1);
+  CHECK(file.policy.gains[0].cols() == 1);
 }

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
+#include <vector>
 
 #include "ddpd/io/config_error.hpp"
 
@@ -33,13 +35,15 @@ class PolicyReader {
   Matrix Rows(const json& node, const std::string& path, int rows, int cols) const {
     if (!node.is_array() || (rows >= 0 && static_cast<int>(node.size()) != rows))
       Fail(path, "expected a list of " + std::to_string(rows) + " rows");
+    // Every row's length is checked before the matrix is allocated, so that its size is that
+    // of numbers present in the file, never just a declared dimension.
+    for (size_t r = 0; r < node.size(); ++r)
+      if (!node[r].is_array() || static_cast<int>(node[r].size()) != cols)
+        Fail(path + "[" + std::to_string(r) + "]", "expected a list of " + std::to_string(cols) + " numbers");
     Matrix out(static_cast<Eigen::Index>(node.size()), cols);
     for (size_t r = 0; r < node.size(); ++r) {
-      const json& row = node[r];
       const std::string at = path + "[" + std::to_string(r) + "]";
-      if (!row.is_array() || static_cast<int>(row.size()) != cols)
-        Fail(at, "expected a list of " + std::to_string(cols) + " numbers");
-      for (int c = 0; c < cols; ++c) out(static_cast<Eigen::Index>(r), c) = Number(row[c], at);
+      for (int c = 0; c < cols; ++c) out(static_cast<Eigen::Index>(r), c) = Number(node[r][c], at);
     }
     return out;
   }
@@ -74,7 +78,9 @@ PolicyFile ParsePolicyText(const std::string& text, const std::string& source) {
   const json& problem = reader.At(root, "problem", "problem");
   auto integer = [&](const char* key) {
     const json& v = reader.At(problem, key, std::string("problem.") + key);
-    if (!v.is_number_integer() || v.get<long long>() < 0) reader.Fail(std::string("problem.") + key, "expected an integer >= 0");
+    // Below INT_MAX: N + 1 and k + 1 are computed in int.
+    if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() >= std::numeric_limits<int>::max())
+      reader.Fail(std::string("problem.") + key, "expected an integer in 0.." + std::to_string(std::numeric_limits<int>::max() - 1));
     return static_cast<int>(v.get<long long>());
   };
   const int n = integer("state_dim"), m = integer("control_dim"), k = integer("delay_steps"),
@@ -94,13 +100,18 @@ PolicyFile ParsePolicyText(const std::string& text, const std::string& source) {
   const json& gains = reader.At(reader.At(root, "policy", "policy"), "gains", "policy.gains");
   if (!gains.is_array() || static_cast<int>(gains.size()) != N)
     reader.Fail("policy.gains", "expected " + std::to_string(N) + " steps");
-  file.policy.gains.assign(N, Matrix(m, n * (k + 1)));
+  // Each K(i) (m x n(k+1)) is allocated only after its k+1 blocks were read: a declared k or n
+  // alone once made a 200-byte file allocate gigabytes (and n (k+1) overflowed an int).
+  file.policy.gains.reserve(N);
+  std::vector<Matrix> blocks;
   for (int i = 0; i < N; ++i) {
     const std::string at = "policy.gains[" + std::to_string(i) + "]";
     if (!gains[i].is_array() || static_cast<int>(gains[i].size()) != k + 1)
       reader.Fail(at, "expected k+1 = " + std::to_string(k + 1) + " gain blocks");
-    for (int j = 0; j <= k; ++j)
-      file.policy.gains[i].middleCols(j * n, n) = reader.Rows(gains[i][j], at + "[" + std::to_string(j) + "]", m, n);
+    blocks.clear();
+    for (int j = 0; j <= k; ++j) blocks.push_back(reader.Rows(gains[i][j], at + "[" + std::to_string(j) + "]", m, n));
+    Matrix& K = file.policy.gains.emplace_back(m, static_cast<Eigen::Index>(n) * (k + 1));
+    for (int j = 0; j <= k; ++j) K.middleCols(static_cast<Eigen::Index>(j) * n, n) = blocks[j];
   }
   return file;
 }
