@@ -1,34 +1,61 @@
 #!/usr/bin/env bash
-# Builds if needed and runs every test with CTest.
-# DDPD_SANITIZE=1 also builds an ASan+UBSan build (DDPD_ASAN_DIR, default build-asan) and runs
-# the whole suite on it. It is opt-in, not part of CI: on a 2-core machine the sanitizer build
-# alone measured 812 s (the suite on it 28 s), which would take .ci/run past 15 minutes.
-# Not covered there: test_no_allocation and test_rnn_models replace malloc with glibc's
-# __libc_* entry points (tests/malloc_counter.hpp), which crashes under ASan's allocator, so
-# their test discovery finds no tests; the summary line says how many tests did run.
+# Builds if needed and runs every test with CTest (build/, Release), then optionally:
+#   DDPD_SANITIZE=1  the whole suite again on the instrumented build (clang, ASan + UBSan, -O1;
+#                    DDPD_ASAN_DIR, default build-asan; see scripts/build_instrumented.sh)
+#   DDPD_FUZZ=1      bounded libFuzzer runs of tests/fuzz on the same build (scripts/fuzz.sh;
+#                    DDPD_FUZZ_SECONDS per target, default 60)
+# Both default to 1 when CI is set (as CI services do, e.g. CI=true) and to 0 otherwise, so a
+# developer's scripts/test.sh stays quick; set them explicitly to override either way.
+# Ends with the time each phase took. Arguments are passed to every ctest run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+in_ci=0
+[[ -n ${CI:-} && ${CI} != false && ${CI} != 0 ]] && in_ci=1
+sanitize=${DDPD_SANITIZE:-$in_ci}
+fuzz=${DDPD_FUZZ:-$in_ci}
+asan=${DDPD_ASAN_DIR:-build-asan}
+
+phases=()
+phase_start=$(date +%s)
+total_start=$phase_start
+mark() {  # mark NAME: the phase that just ended
+  local now
+  now=$(date +%s)
+  phases+=("$(printf '%-34s %5d s' "$1" $((now - phase_start)))")
+  phase_start=$now
+}
+summary() {
+  local status=$?
+  ((${#phases[@]})) || return 0
+  echo "test.sh: time per phase:"
+  printf '  %s\n' "${phases[@]}"
+  printf '  %-34s %5d s%s\n' "total" $(($(date +%s) - total_start)) "$( ((status == 0)) || echo " (FAILED, exit $status)")"
+}
+trap summary EXIT
+
 [[ -f build/CMakeCache.txt ]] || cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j "$(nproc)"
+mark "build (Release)"
 ctest --test-dir build --output-on-failure -j "$(nproc)" "$@"
+mark "tests (Release)"
 
-if [[ ${DDPD_SANITIZE:-0} == 1 ]]; then
-  asan=${DDPD_ASAN_DIR:-build-asan}
-  start=$(date +%s)
-  # -fno-sanitize-recover: any undefined behaviour aborts the test that hit it (UBSan would
-  # otherwise only print).
-  flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
-  cmake -S . -B "$asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS=$flags" \
-    "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" >/dev/null
-  cmake --build "$asan" -j "$(nproc)"
+if [[ $sanitize == 1 ]]; then
+  DDPD_ASAN_DIR=$asan bash scripts/build_instrumented.sh
+  mark "build (clang ASan+UBSan, fuzzers)"
   status=0
   ctest --test-dir "$asan" --output-on-failure -j "$(nproc)" "$@" || status=$?
   count=$(ctest --test-dir "$asan" -N | sed -n 's/^Total Tests: //p')
+  mark "tests (ASan+UBSan)"
   if ((status == 0)); then
-    echo "test.sh: ASan+UBSan: all $count tests passed in $asan ($(( $(date +%s) - start )) s;" \
-         "test_no_allocation and test_rnn_models not covered)"
+    echo "test.sh: ASan+UBSan: all $count tests passed in $asan"
   else
     echo "test.sh: ASan+UBSan: FAILED in $asan (ctest exit $status; see the sanitizer reports above)"
     exit "$status"
   fi
+fi
+
+if [[ $fuzz == 1 ]]; then
+  DDPD_ASAN_DIR=$asan bash scripts/fuzz.sh
+  mark "fuzz (${DDPD_FUZZ_SECONDS:-60} s per target)"
 fi
