@@ -482,3 +482,30 @@ TEST_CASE("configs/pendulum_swingup.yaml: classic DDP swings the true pendulum u
   // Measured J = 38.9633854241276: 1e-6 relative fails only if the problem or its solution changed.
   CHECK(summary.final_cost == Approx(38.9633854241276).epsilon(1e-6));
 }
+
+// Found by reading rnn_weights_file.cpp for tests/fuzz/fuzz_weights.cpp (confirmed with its
+// harness: a 60 kB file of empty rows declaring state_dim = 20000 allocated 3.2 GB). A matrix
+// was allocated at its declared n x n before its rows were checked; with state_dim = 100000 that
+// is an 80 GB request, which fails (std::bad_alloc, exit 1) wherever memory is not overcommitted
+// without limit. Now the rows are checked first and the file is a clean input error.
+TEST_CASE("weights file: a declared state_dim is checked against the rows present before allocating") {
+  const int n = 100000;
+  std::string rows;
+  for (int r = 0; r < n; ++r) rows += r ? ",[]" : "[]";
+  const std::string text =
+      "{\"format\": \"ddpd-delayed-rnn\", \"version\": 1, \"delay_steps\": 0, \"state_dim\": " + std::to_string(n) +
+      ", \"visible_dim\": 1, \"control_dim\": 1, \"activation\": \"tanh\", \"lag_weights\": [[" + rows +
+      "]], \"lag_biases\": [[]], \"input_weight\": [], \"input_bias\": [], \"observation\": {\"kind\": \"none\"},"
+      " \"training\": {}}";
+  std::string key, message;
+  try {
+    ParseRnnWeightsText(text, "w.json");
+  } catch (const ConfigError& e) {
+    REQUIRE(e.issues().size() == 1);
+    key = e.issues()[0].key;
+    message = e.issues()[0].message;
+    CHECK(e.issues()[0].location == "w.json");
+  }
+  CHECK(key == "lag_weights[0][0]");
+  CHECK(message == "expected a list of 100000 numbers, found a list of 0 entries");
+}

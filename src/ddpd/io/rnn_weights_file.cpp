@@ -184,6 +184,13 @@ class WeightsReader {
     if (!v.is_array() || static_cast<long long>(v.size()) != rows)
       Fail(key, "expected a " + std::to_string(rows) + " x " + std::to_string(cols) +
                     " matrix as a list of " + std::to_string(rows) + " rows, found " + Describe(v));
+    // Every row's length is checked before the matrix is allocated, so that its size is that of
+    // numbers present in the file: a 60 kB file of empty rows declaring state_dim = 20000 made
+    // a 3.2 GB allocation (for 100000, 80 GB: exit 1 on bad_alloc).
+    for (int r = 0; r < rows; ++r)
+      if (!v[r].is_array() || static_cast<long long>(v[r].size()) != cols)
+        Fail(key + "[" + std::to_string(r) + "]",
+             "expected a list of " + std::to_string(cols) + " numbers, found " + Describe(v[r]));
     Matrix out(rows, cols);
     for (int r = 0; r < rows; ++r)
       out.row(r) = List(v[r], key + "[" + std::to_string(r) + "]", cols).transpose();
