@@ -53,24 +53,19 @@ seed() {  # seed TARGET FILE...: copies, named DIR_FILE so that two result.json 
   mkdir -p "$work/corpus/$t"
   for f in "$@"; do cp "$f" "$work/corpus/$t/$(basename "$(dirname "$f")")_$(basename "$f")"; done
 }
-problem_configs=() train_configs=()
-for f in configs/*.yaml; do
-  case $(basename "$f") in train_*) train_configs+=("$f") ;; *) problem_configs+=("$f") ;; esac
-done
-seed fuzz_config "${problem_configs[@]}"
-# One seed with --set lines, so the override path starts covered.
+seed fuzz_config configs/*.yaml  # problem and training configs: the target reads each as both
+# Seeds with --set lines, so the override path starts covered.
 printf '#set model.delay=0.2\n#set solver.line_search={type: fixed, alpha: 0.5}\n#set initial_controls.file=x.csv\n' \
   | cat - configs/cstr_paper.yaml >"$work/corpus/fuzz_config/with_overrides.yaml"
-seed fuzz_train_config "${train_configs[@]}"
 printf '#set network.units=4\n#set training.keep=last\n' | cat - configs/train_pendulum_tiny.yaml \
-  >"$work/corpus/fuzz_train_config/with_overrides.yaml"
+  >"$work/corpus/fuzz_config/train_with_overrides.yaml"
 seed fuzz_weights data/*.json "$work/tiny_rnn.json"
 seed fuzz_policy "$work/solve_linear/result.json" "$work/solve_pendulum/result.json"
 seed fuzz_controls_csv "$work/solve_linear/trajectory.csv" "$work/solve_pendulum/trajectory.csv"
 
 dictionary() {
   case $1 in
-    fuzz_config | fuzz_train_config) echo tests/fuzz/yaml.dict ;;
+    fuzz_config) echo tests/fuzz/yaml.dict ;;
     fuzz_weights | fuzz_policy) echo tests/fuzz/json.dict ;;
     fuzz_controls_csv) echo tests/fuzz/csv.dict ;;
   esac

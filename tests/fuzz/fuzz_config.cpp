@@ -1,7 +1,12 @@
-// libFuzzer target: a problem config from YAML text to a validated Problem, as `ddpd solve`
-// and `ddpd simulate` get there (apps/ddpd/config_loading.hpp, solve_command.cpp,
-// simulate_command.cpp): --set overrides -> ParseProblemConfig -> BuildProblem / BuildPlant ->
-// BuildInitialControls, plus the resolved-config JSON of `-v`.
+// libFuzzer target for both YAML config readers (they share config_document and yaml_reader,
+// so one target and one corpus serve both; every input goes through each):
+// - a problem config from YAML text to a validated Problem, as `ddpd solve` and `ddpd simulate`
+//   get there (apps/ddpd/config_loading.hpp, solve_command.cpp, simulate_command.cpp):
+//   --set overrides -> ParseProblemConfig -> BuildProblem / BuildPlant -> BuildInitialControls,
+//   plus the resolved-config JSON of `-v`;
+// - a training config to the checked options `ddpd train` gives the trainer
+//   (apps/ddpd/train_command.cpp). Generating the data set and training are not run: they are
+//   the work the config asks for, not input handling.
 //
 // Input: YAML text. Leading lines "#set KEY.PATH=VALUE" are also passed as --set overrides
 // (they are YAML comments, so the document itself is unchanged and configs/*.yaml are valid
@@ -11,11 +16,14 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/problem_config.hpp"
+#include "ddpd/io/train_config.hpp"
+#include "ddpd/train/rnn_trainer.hpp"
 #include "fuzz_common.hpp"
 
 namespace {
@@ -46,15 +54,9 @@ void CheckProblem(const Problem& problem, const io::ModelConfig& model, const ch
               std::string(what) + " sizes differ from the config's model");
 }
 
-}  // namespace
-
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string text(reinterpret_cast<const char*>(data), size);
-  std::vector<io::Override> overrides;
-  if (!LeadingOverrides(text, overrides)) return 0;
-
+void ProblemConfigPath(const std::string& text, const std::vector<io::Override>& overrides) {
   io::ProblemConfig config;
-  if (!fuzz::CleanErrorOr([&] { config = io::ParseProblemConfig(text, "fuzz.yaml", overrides); })) return 0;
+  if (!fuzz::CleanErrorOr([&] { config = io::ParseProblemConfig(text, "fuzz.yaml", overrides); })) return;
 
   fuzz::Check(config.solver.Validate().empty(),
               "solver options of a validated config are invalid: " + config.solver.Validate());
@@ -86,5 +88,47 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       fuzz::Check(u.allFinite(), "initial controls are not finite");
     });
   }
+}
+
+void TrainConfigPath(const std::string& text, const std::vector<io::Override>& overrides) {
+  io::TrainConfig config;
+  if (!fuzz::CleanErrorOr([&] { config = io::ParseTrainConfig(text, "fuzz.yaml", overrides); })) return;
+  // A validated config must pass the trainer's and the data generator's own checks, which
+  // throw std::invalid_argument (exit 2 only for the data set; TrainRnn's would be exit 1).
+  fuzz::Check(config.training.Validate().empty(),
+              "training options of a validated config are invalid: " + config.training.Validate());
+  fuzz::Check(config.data.Validate().empty(),
+              "data options of a validated config are invalid: " + config.data.Validate());
+  fuzz::Check(!config.weights_path.empty(), "no weights path resolved");
+  (void)io::ToJson(config).dump();
+  // The initial network has (k+1) n^2 + ... weights; k <= 1000 and n <= 4096 are valid, so this
+  // can be gigabytes by config. Build it only when small (the sizes the shipped configs use).
+  const double weights = (config.network.delay_steps + 1.0) * config.network.units * config.network.units;
+  if (weights <= 1e6) {
+    train::InitOptions init;
+    init.delay_steps = config.network.delay_steps;
+    init.state_dim = config.network.units;
+    init.visible_dim = config.network.visible;
+    init.control_dim = 1;
+    init.gain = config.network.init_gain;
+    init.input_scale = config.data.input_bound > 0 ? config.data.input_bound : 1.0;
+    init.seed = config.training.seed;
+    // `ddpd train` reports std::invalid_argument from here as a bad config (exit 2): clean too.
+    try {
+      const RnnWeights w = train::InitialWeights(init, train::PendulumRestVisible(config.pendulum));
+      fuzz::Check(w.Validate().empty(), "initial weights of a validated config are invalid: " + w.Validate());
+    } catch (const std::invalid_argument&) {
+    }
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  std::vector<io::Override> overrides;
+  if (!LeadingOverrides(text, overrides)) return 0;
+  ProblemConfigPath(text, overrides);
+  TrainConfigPath(text, overrides);
   return 0;
 }
