@@ -40,10 +40,6 @@ Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
                        const std::string& config_location, const std::string& horizon_location) {
   const std::string key = "initial_controls.file";
   const std::string columns_wanted = "u1..u" + std::to_string(control_dim);
-  auto fail = [&](int line, int column, const std::string& message) {
-    return ConfigError({{path + ":" + std::to_string(line) + (column > 0 ? ":" + std::to_string(column) : ""),
-                         key, message}});
-  };
   // A file that cannot be read has no line to point at: the config line that names it.
   auto fail_file = [&](const std::string& message) {
     return ConfigError({{config_location.empty() ? path : config_location, key, path + ": " + message}});
@@ -54,6 +50,17 @@ Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
     throw fail_file("is a directory; expected a CSV file with columns " + columns_wanted);
   std::ifstream in(path);
   if (!in) throw fail_file("cannot open the initial controls file");
+  return ReadControlsCsv(in, path, control_dim, horizon, horizon_location);
+}
+
+Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_dim, int horizon,
+                       const std::string& horizon_location) {
+  const std::string key = "initial_controls.file";
+  const std::string columns_wanted = "u1..u" + std::to_string(control_dim);
+  auto fail = [&](int line, int column, const std::string& message) {
+    return ConfigError({{source + ":" + std::to_string(line) + (column > 0 ? ":" + std::to_string(column) : ""),
+                         key, message}});
+  };
   std::string line;
   if (!std::getline(in, line))
     throw fail(1, 0, "the file is empty; expected a header row with " + columns_wanted);

@@ -3,6 +3,7 @@
 // columns are ignored, so a trajectory.csv of a previous solve warm-starts a new one).
 // Rows are taken in file order; the first N rows with all u columns filled are used.
 
+#include <istream>
 #include <string>
 
 #include "ddpd/core/window.hpp"
@@ -14,5 +15,8 @@ namespace ddpd::io {
 // horizon in the config) locate a file that cannot be read and the expected row count.
 Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
                        const std::string& config_location = "", const std::string& horizon_location = "");
+// The same from a stream; source names it in the issues (as path does above).
+Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_dim, int horizon,
+                       const std::string& horizon_location = "");
 
 }  // namespace ddpd::io

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "ddpd/io/config_error.hpp"
 #include "ddpd/io/json_reader.hpp"
@@ -44,12 +45,16 @@ class PolicyReader {
   Matrix Rows(const json& node, const std::string& path, int rows, int cols) const {
     if (!node.is_array() || (rows >= 0 && static_cast<int>(node.size()) != rows))
       Fail(path, "expected a list of " + std::to_string(rows) + " rows, found " + Describe(node));
+    // Every row's length is checked before the matrix is allocated, so that its size is that
+    // of numbers present in the file, never just a declared dimension.
+    for (size_t r = 0; r < node.size(); ++r)
+      if (!node[r].is_array() || static_cast<int>(node[r].size()) != cols)
+        Fail(path + "[" + std::to_string(r) + "]",
+             "expected a list of " + std::to_string(cols) + " numbers, found " + Describe(node[r]));
     Matrix out(static_cast<Eigen::Index>(node.size()), cols);
     for (size_t r = 0; r < node.size(); ++r) {
       const json& row = node[r];
       const std::string at = path + "[" + std::to_string(r) + "]";
-      if (!row.is_array() || static_cast<int>(row.size()) != cols)
-        Fail(at, "expected a list of " + std::to_string(cols) + " numbers, found " + Describe(row));
       for (int c = 0; c < cols; ++c)
         out(static_cast<Eigen::Index>(r), c) = Number(row[c], at + "[" + std::to_string(c) + "]");
     }
@@ -74,8 +79,12 @@ PolicyFile LoadPolicyFile(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) PolicyReader(path).Fail("--policy", "error while reading the policy file");
+  return ParsePolicyText(text.str(), path);
+}
+
+PolicyFile ParsePolicyText(const std::string& text, const std::string& path) {
   // Syntax errors and repeated keys are rejected here, at FILE:LINE:COLUMN.
-  const JsonDocument document = ParseJsonDocument(text.str(), path);
+  const JsonDocument document = ParseJsonDocument(text, path);
   const PolicyReader reader(path, &document);
   const json& root = document.root;
   const json& problem = reader.At(root, "problem", "problem");
@@ -114,11 +123,16 @@ PolicyFile LoadPolicyFile(const std::string& path) {
       reader.Fail("policy.gains[" + std::to_string(i) + "]",
                   "expected k+1 = " + std::to_string(k + 1) + " gain blocks (problem.delay_steps = " +
                       std::to_string(k) + "), found " + Describe(gains[i]));
-  file.policy.gains.assign(N, Matrix(m, static_cast<Eigen::Index>(n) * (k + 1)));
+  // Each K(i) (m x n(k+1)) is allocated only after its k+1 blocks were read: declared sizes
+  // alone once made a 200-byte file allocate gigabytes.
+  file.policy.gains.reserve(N);
+  std::vector<Matrix> blocks;
   for (int i = 0; i < N; ++i) {
     const std::string at = "policy.gains[" + std::to_string(i) + "]";
-    for (int j = 0; j <= k; ++j)
-      file.policy.gains[i].middleCols(j * n, n) = reader.Rows(gains[i][j], at + "[" + std::to_string(j) + "]", m, n);
+    blocks.clear();
+    for (int j = 0; j <= k; ++j) blocks.push_back(reader.Rows(gains[i][j], at + "[" + std::to_string(j) + "]", m, n));
+    Matrix& K = file.policy.gains.emplace_back(m, static_cast<Eigen::Index>(n) * (k + 1));
+    for (int j = 0; j <= k; ++j) K.middleCols(static_cast<Eigen::Index>(j) * n, n) = blocks[j];
   }
   return file;
 }

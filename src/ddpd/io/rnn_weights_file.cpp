@@ -97,6 +97,13 @@ class WeightsReader {
     if (!v.is_array() || static_cast<long long>(v.size()) != rows)
       Fail(key, "expected a " + std::to_string(rows) + " x " + std::to_string(cols) +
                     " matrix as a list of " + std::to_string(rows) + " rows, found " + Describe(v));
+    // Every row's length is checked before the matrix is allocated, so that its size is that of
+    // numbers present in the file: a 60 kB file of empty rows declaring state_dim = 20000 made
+    // a 3.2 GB allocation (for 100000, 80 GB: exit 1 on bad_alloc).
+    for (int r = 0; r < rows; ++r)
+      if (!v[r].is_array() || static_cast<long long>(v[r].size()) != cols)
+        Fail(key + "[" + std::to_string(r) + "]",
+             "expected a list of " + std::to_string(cols) + " numbers, found " + Describe(v[r]));
     Matrix out(rows, cols);
     for (int r = 0; r < rows; ++r)
       out.row(r) = List(v[r], key + "[" + std::to_string(r) + "]", cols).transpose();
@@ -163,12 +170,15 @@ std::string Indented(const json& value, const std::string& indent) {
 }  // namespace
 
 RnnWeightsFile LoadRnnWeightsFile(const std::string& path) {
-  std::string text = ReadText(WeightsReader(path), path);
+  return ParseRnnWeightsText(ReadText(WeightsReader(path), path), path);
+}
+
+RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& path) {
   if (text.find_first_not_of(" \t\r\n") == std::string::npos)
     WeightsReader(path).Fail("", "the file is empty; expected a JSON object with \"format\": \"" +
                                      std::string(kRnnWeightsFormat) + "\"");
   // Syntax errors and repeated keys are rejected here, at FILE:LINE:COLUMN.
-  const JsonDocument document = ParseJsonDocument(std::move(text), path);
+  const JsonDocument document = ParseJsonDocument(text, path);
   const WeightsReader reader(path, &document);
   const json& root = document.root;
   if (!root.is_object())
