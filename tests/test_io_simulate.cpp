@@ -115,14 +115,18 @@ TEST_CASE_METHOD(Fixture, "a policy solved without delay runs on the delayed pla
 }
 
 // Found by reading policy_file.cpp while writing tests/fuzz/fuzz_policy.cpp (confirmed with its
-// harness): a declared delay_steps was trusted before the gains were read. k = INT_MAX made
-// n (k + 1) overflow an int (undefined behaviour), and k = 3e8 made a 200-byte file allocate
-// 2.4 GB (exit 1 on bad_alloc). Both must be clean input errors naming the key.
+// harness): the declared sizes were trusted before the contents were read. delay_steps =
+// INT_MAX made n (k + 1) overflow an int (undefined behaviour), and declared sizes alone sized
+// allocations: a 200-byte file with k = 3e8 allocated 2.4 GB. The large cases below asked the
+// old code for 1.6 TB and 32 GB, which fail (std::bad_alloc, not a ConfigError) wherever memory
+// plus swap is smaller and overcommit is not unlimited (the CI machine has 23 GB).
 TEST_CASE("a policy file's declared sizes are checked against its contents before allocating") {
-  auto policy = [](const std::string& k, const std::string& x) {
-    return "{\"problem\": {\"state_dim\": 1, \"control_dim\": 1, \"delay_steps\": " + k +
+  auto policy = [](int n, const std::string& k, const std::string& x, const std::string& gains,
+                   int m = 1, const std::string& u = "[[0]]") {
+    return "{\"problem\": {\"state_dim\": " + std::to_string(n) + ", \"control_dim\": " + std::to_string(m) +
+           ", \"delay_steps\": " + k +
            ", \"horizon\": 1, \"dt\": 1}, \"summary\": {\"final_cost\": 0, \"status\": \"converged\"},"
-           " \"trajectory\": {\"x\": " + x + ", \"u\": [[0]]}, \"policy\": {\"gains\": [[[[0]]]]}}";
+           " \"trajectory\": {\"x\": " + x + ", \"u\": " + u + "}, \"policy\": {\"gains\": " + gains + "}}";
   };
   auto error_of = [](const std::string& text) -> std::string {
     try {
@@ -133,15 +137,24 @@ TEST_CASE("a policy file's declared sizes are checked against its contents befor
     }
     return "no error";
   };
-  CHECK(error_of(policy("0", "[[0], [0]]")) == "no error");  // the valid base case
-  CHECK(error_of(policy("2147483647", "[[0], [0]]")) == "problem.delay_steps: expected an integer in 0..2147483646");
-  CHECK(error_of(policy("300000000", "[[0], [0]]")) == "policy.gains[0]: expected k+1 = 300000001 gain blocks");
-  // A row shorter than state_dim is reported before the n-column matrix is allocated.
-  CHECK(error_of("{\"problem\": {\"state_dim\": 100000000, \"control_dim\": 1, \"delay_steps\": 0, \"horizon\": 1,"
-                 " \"dt\": 1}, \"summary\": {\"final_cost\": 0, \"status\": \"x\"}, \"trajectory\": {\"x\": [[0], [0]], \"u\": [[0]]}}") ==
-        "trajectory.x[0]: expected a list of 100000000 numbers");
-  const ddpd::io::PolicyFile file = ddpd::io::ParsePolicyText(policy("0", "[[0.5], [0.25]]"), "p.json");
+  CHECK(error_of(policy(1, "0", "[[0], [0]]", "[[[[0]]]]")) == "no error");  // the valid base case
+  CHECK(error_of(policy(1, "2147483647", "[[0], [0]]", "[[[[0]]]]")) ==
+        "problem.delay_steps: expected an integer in 0..2147483646");
+  // n = 20000 and m = 100 with real states and controls, k = 99999 but one gain block: K(0)
+  // would be 100 x (20000 * 100000) doubles.
+  auto zeros = [](int count) {
+    std::string row = "[0";
+    for (int c = 1; c < count; ++c) row += ",0";
+    return row + "]";
+  };
+  const std::string x = "[" + zeros(20000) + ", " + zeros(20000) + "]", u = "[" + zeros(100) + "]";
+  CHECK(error_of(policy(20000, "99999", x, "[[[[0]]]]", 100, u)) ==
+        "policy.gains[0]: expected k+1 = 100000 gain blocks");
+  // A state row shorter than state_dim is reported before the 2 x n matrix (32 GB) is allocated.
+  CHECK(error_of(policy(2000000000, "0", "[[0], [0]]", "[[[[0]]]]")) ==
+        "trajectory.x[0]: expected a list of 2000000000 numbers");
+  const ddpd::io::PolicyFile file = ddpd::io::ParsePolicyText(policy(1, "0", "[[0.5], [0.25]]", "[[[[2]]]]"), "p.json");
   CHECK(file.policy.nominal_states(0, 1) == 0.25);
-  CHECK(file.policy.gains.size() == 1);
-  CHECK(file.policy.gains[0].cols() == 1);
+  REQUIRE(file.policy.gains.size() == 1);
+  CHECK(file.policy.gains[0](0, 0) == 2);
 }
