@@ -182,32 +182,33 @@ TEST_CASE("long inner dimensions: backends agree on a linear model (n = 12, m = 
   CheckSameIterates(d.problem, options, 5);
 }
 
-// A delayed tanh network, all k + 1 = 4 blocks active, n = 16 (the paper's pendulum network
-// has n = 32): full DDP with the network's Hessian contraction on the long-n path.
-TEST_CASE("long inner dimensions: backends agree on a delayed RNN (n = 16, k = 3)",
+// A delayed tanh network, all k + 1 = 4 blocks active, n = 10 (> 8; the paper's pendulum
+// network has n = 32): full DDP with the network's Hessian contraction on the long-n path. Small
+// enough that the dense reference stays quick under the sanitizers (n = 16, N = 30 took 137 s there).
+TEST_CASE("long inner dimensions: backends agree on a delayed RNN (n = 10, k = 3)",
           "[backends][rnn]") {
   std::mt19937 rng(5);
   RnnWeights w;
   w.delay_steps = 3;
-  w.state_dim = 16;
+  w.state_dim = 10;
   w.visible_dim = 2;
   w.control_dim = 1;
   for (int j = 0; j <= 3; ++j) {
-    w.lag_weights.push_back(RandomMatrix(rng, 16, 16, -0.4, 0.4));
-    w.lag_biases.push_back(RandomVector(rng, 16, -0.3, 0.3));
+    w.lag_weights.push_back(RandomMatrix(rng, 10, 10, -0.4, 0.4));
+    w.lag_biases.push_back(RandomVector(rng, 10, -0.3, 0.3));
   }
-  w.input_weight = RandomMatrix(rng, 16, 1, -1.0, 1.0);
-  w.input_bias = RandomVector(rng, 16, -0.3, 0.3);
+  w.input_weight = RandomMatrix(rng, 10, 1, -1.0, 1.0);
+  w.input_bias = RandomVector(rng, 10, -0.3, 0.3);
   Problem problem;
   problem.dynamics = std::make_shared<DelayedRnnDynamics>(w);
-  Vector target = Vector::Zero(16);
+  Vector target = Vector::Zero(10);
   target.head(2) << 0.5, -0.5;
-  problem.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(16, 16), 0.1 * Matrix::Identity(1, 1),
+  problem.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(10, 10), 0.1 * Matrix::Identity(1, 1),
                                                              target, CostWindow::kCurrent, 3);
-  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(10 * Matrix::Identity(16, 16), Matrix(0, 0),
+  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(10 * Matrix::Identity(10, 10), Matrix(0, 0),
                                                                 target, CostWindow::kCurrent, 3);
-  problem.horizon = 30;
-  problem.initial_history = Matrix::Zero(16, 4);
+  problem.horizon = 12;
+  problem.initial_history = Matrix::Zero(10, 4);
   const Method method = GENERATE(Method::kDdp, Method::kIlqr);
   INFO("method " << ToString(method));
   SolverOptions options;
