@@ -282,12 +282,16 @@ TEST_CASE("QuadraticWindowCost: Derivatives match central differences of Value",
           "[cost]") {
   const CostWindow window = GENERATE(CostWindow::kHistory, CostWindow::kCurrent);
   const bool terminal = GENERATE(false, true);
+  // A diagonal P takes the cost's O(n) path, a full one the general path.
+  const bool diagonal = GENERATE(false, true);
   const int n = 3, k = 3, m = terminal ? 0 : 2, blocks = k + 1;
   const int last = window == CostWindow::kHistory ? k : 0;  // last block the cost sums over
   INFO((window == CostWindow::kHistory ? "history" : "current") << " window, "
-                                                                 << (terminal ? "terminal" : "stage"));
+                                                                 << (terminal ? "terminal" : "stage")
+                                                                 << (diagonal ? ", diagonal P" : ", full P"));
   std::mt19937 rng(5 + 2 * static_cast<int>(window) + (terminal ? 1 : 0));
-  const Matrix P = RandomSpd(rng, n, 0.3);  // full, non-diagonal, symmetric
+  const Matrix full = RandomSpd(rng, n, 0.3);  // non-diagonal, symmetric
+  const Matrix P = diagonal ? Matrix(full.diagonal().asDiagonal()) : full;
   const Matrix R = terminal ? Matrix(0, 0) : RandomSpd(rng, m, 0.3);
   const Vector target = RandomVector(rng, n);
   const QuadraticWindowCost cost(P, R, target, window, k);
