@@ -15,7 +15,7 @@ using namespace ddpd;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  for (const auto [m, N] : {std::pair{1, 1}, std::pair{1, 50}, std::pair{2, 3}, std::pair{2, 100}}) {
+  for (const auto& [m, N] : {std::pair{1, 1}, std::pair{1, 50}, std::pair{2, 3}, std::pair{2, 100}}) {
     std::istringstream in(text);
     fuzz::CleanErrorOr([&, m = m, N = N] {
       const Matrix u = io::ReadControlsCsv(in, "fuzz.csv", m, N);
