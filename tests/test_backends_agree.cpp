@@ -188,17 +188,7 @@ TEST_CASE("long inner dimensions: backends agree on a linear model (n = 12, m = 
 TEST_CASE("long inner dimensions: backends agree on a delayed RNN (n = 10, k = 3)",
           "[backends][rnn]") {
   std::mt19937 rng(5);
-  RnnWeights w;
-  w.delay_steps = 3;
-  w.state_dim = 10;
-  w.visible_dim = 2;
-  w.control_dim = 1;
-  for (int j = 0; j <= 3; ++j) {
-    w.lag_weights.push_back(RandomMatrix(rng, 10, 10, -0.4, 0.4));
-    w.lag_biases.push_back(RandomVector(rng, 10, -0.3, 0.3));
-  }
-  w.input_weight = RandomMatrix(rng, 10, 1, -1.0, 1.0);
-  w.input_bias = RandomVector(rng, 10, -0.3, 0.3);
+  const RnnWeights w = RandomRnn(rng, 10, 2, 3, 1, 0.4);
   Problem problem;
   problem.dynamics = std::make_shared<DelayedRnnDynamics>(w);
   Vector target = Vector::Zero(10);

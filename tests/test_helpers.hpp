@@ -15,6 +15,7 @@
 #include "ddpd/models/euler_discretization.hpp"
 #include "ddpd/models/linear_delayed.hpp"
 #include "ddpd/models/quadratic_window_cost.hpp"
+#include "ddpd/models/rnn_weights.hpp"
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/rollout.hpp"
 
@@ -36,6 +37,23 @@ inline Matrix RandomMatrix(std::mt19937& rng, Eigen::Index rows, Eigen::Index co
 inline Vector RandomVector(std::mt19937& rng, Eigen::Index size, double lo = -1.0,
                            double hi = 1.0) {
   return RandomMatrix(rng, size, 1, lo, hi);
+}
+
+// Random delayed-RNN weights: lag weights uniform in +-lag_scale, biases in +-0.3, input
+// weights in +-1 (drawn in that order, lag by lag).
+inline RnnWeights RandomRnn(std::mt19937& rng, int n, int visible, int k, int m, double lag_scale = 0.6) {
+  RnnWeights w;
+  w.delay_steps = k;
+  w.state_dim = n;
+  w.visible_dim = visible;
+  w.control_dim = m;
+  for (int j = 0; j <= k; ++j) {
+    w.lag_weights.push_back(RandomMatrix(rng, n, n, -lag_scale, lag_scale));
+    w.lag_biases.push_back(RandomVector(rng, n, -0.3, 0.3));
+  }
+  w.input_weight = RandomMatrix(rng, n, m, -1.0, 1.0);
+  w.input_bias = RandomVector(rng, n, -0.3, 0.3);
+  return w;
 }
 
 // Full (non-diagonal) symmetric positive definite matrix with eigenvalues >= min_eigenvalue.

@@ -39,20 +39,6 @@ constexpr double kPi = 3.14159265358979323846;
 
 // A random network with O(1) pre-activations: |W_j x| <~ 0.5 n |x| / 2, so the tanh layers
 // work in their curved range (neither linear nor saturated) and every derivative term matters.
-RnnWeights RandomRnn(std::mt19937& rng, int n, int visible, int k, int m) {
-  RnnWeights w;
-  w.delay_steps = k;
-  w.state_dim = n;
-  w.visible_dim = visible;
-  w.control_dim = m;
-  for (int j = 0; j <= k; ++j) {
-    w.lag_weights.push_back(RandomMatrix(rng, n, n, -0.6, 0.6));
-    w.lag_biases.push_back(RandomVector(rng, n, -0.3, 0.3));
-  }
-  w.input_weight = RandomMatrix(rng, n, m, -1.0, 1.0);
-  w.input_bias = RandomVector(rng, n, -0.3, 0.3);
-  return w;
-}
 
 // Evaluations of a model at the stacked z = (x^{a_0}, ..., x^{a_{A-1}}, u), the other blocks
 // taken from `window` (every block is active for both models here).

@@ -100,14 +100,7 @@ int RunTrain(const TrainCommandOptions& o) {
   RnnWeights initial;
   try {
     data = train::GeneratePendulumDataset(config.pendulum, config.data);
-    train::InitOptions init;
-    init.delay_steps = config.network.delay_steps;
-    init.state_dim = config.network.units;
-    init.visible_dim = config.network.visible;
-    init.control_dim = 1;
-    init.gain = config.network.init_gain;
-    init.input_scale = config.data.input_bound > 0 ? config.data.input_bound : 1.0;
-    init.seed = config.training.seed;
+    const train::InitOptions init = io::InitialNetworkOptions(config);
     initial = train::InitialWeights(init, train::PendulumRestVisible(config.pendulum));
   } catch (const std::invalid_argument& e) {
     spdlog::error("{}: {}", o.config_path, e.what());

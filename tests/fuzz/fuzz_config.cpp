@@ -105,14 +105,7 @@ void TrainConfigPath(const std::string& text, const std::vector<io::Override>& o
   // can be gigabytes by config. Build it only when small (the sizes the shipped configs use).
   const double weights = (config.network.delay_steps + 1.0) * config.network.units * config.network.units;
   if (weights <= 1e6) {
-    train::InitOptions init;
-    init.delay_steps = config.network.delay_steps;
-    init.state_dim = config.network.units;
-    init.visible_dim = config.network.visible;
-    init.control_dim = 1;
-    init.gain = config.network.init_gain;
-    init.input_scale = config.data.input_bound > 0 ? config.data.input_bound : 1.0;
-    init.seed = config.training.seed;
+    const train::InitOptions init = io::InitialNetworkOptions(config);
     // `ddpd train` reports std::invalid_argument from here as a bad config (exit 2): clean too.
     try {
       const RnnWeights w = train::InitialWeights(init, train::PendulumRestVisible(config.pendulum));

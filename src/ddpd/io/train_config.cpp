@@ -164,4 +164,16 @@ nlohmann::json ToJson(const TrainConfig& c) {
   };
 }
 
+train::InitOptions InitialNetworkOptions(const TrainConfig& config) {
+  train::InitOptions init;
+  init.delay_steps = config.network.delay_steps;
+  init.state_dim = config.network.units;
+  init.visible_dim = config.network.visible;
+  init.control_dim = 1;
+  init.gain = config.network.init_gain;
+  init.input_scale = config.data.input_bound > 0 ? config.data.input_bound : 1.0;
+  init.seed = config.training.seed;
+  return init;
+}
+
 }  // namespace ddpd::io

@@ -51,4 +51,7 @@ TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& so
 // The resolved config (every default filled in), as recorded in the weights file.
 nlohmann::json ToJson(const TrainConfig& config);
 
+// The initial network's options for this config (`ddpd train` starts from these).
+train::InitOptions InitialNetworkOptions(const TrainConfig& config);
+
 }  // namespace ddpd::io
