@@ -40,7 +40,8 @@ find_package(spdlog REQUIRED)
 file(GLOB ddpd_core_sources CONFIGURE_DEPENDS
   src/ddpd/core/*.cpp src/ddpd/model/*.cpp src/ddpd/models/*.cpp src/ddpd/solver/*.cpp
   src/ddpd/sim/*.cpp src/ddpd/train/*.cpp src/ddpd/plants/*.cpp src/ddpd/expr/*.cpp)
-file(GLOB ddpd_io_sources CONFIGURE_DEPENDS src/ddpd/io/*.cpp src/ddpd/commands/*.cpp)
+file(GLOB ddpd_io_sources CONFIGURE_DEPENDS src/ddpd/io/*.cpp src/ddpd/io/model_types/*.cpp
+  src/ddpd/io/cost_types/*.cpp src/ddpd/commands/*.cpp)
 file(GLOB ddpd_app_sources CONFIGURE_DEPENDS apps/ddpd/*.cpp)
 
 # Solver core: models, costs, solvers, simulation, training. Depends on Eigen only; no I/O.

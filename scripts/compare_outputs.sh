@@ -2,8 +2,8 @@
 # Behaviour check for refactors: runs every shipped problem config through `solve` and then
 # `simulate` (on that solve's own result.json), and `train` on the tiny training config, with
 # two ddpd binaries and --no-timings, and compares the result files byte for byte:
-# trajectory.csv gains.csv feedforward.csv iterations.csv samples.csv stats.csv and the weights
-# file. Prints one line per compared file (same / DIFFERENT / missing) and a summary; exits 1
+# trajectory.csv gains.csv feedforward.csv iterations.csv samples.csv stats.csv, the weights file,
+# result.json and summary.json. Prints one line per compared file (same / DIFFERENT / missing) and a summary; exits 1
 # when any file differs or is missing, 0 when all are identical.
 # Usage: scripts/compare_outputs.sh OLD_BINARY NEW_BINARY
 #   OUT (default: a new temporary directory, removed at the end unless KEEP=1)
@@ -40,7 +40,7 @@ run() {  # run SIDE BINARY ARGS...: exit code into $out/SIDE/exit_codes
 }
 
 for side in old new; do mkdir -p "$out/$side"; : >"$out/$side/exit_codes"; done
-csvs=(trajectory.csv gains.csv feedforward.csv iterations.csv)
+csvs=(trajectory.csv gains.csv feedforward.csv iterations.csv result.json)
 # Both binaries write to the same path ($out/run/...), moved aside afterwards, so that recorded
 # paths (the weights file records its output path) are the same for both.
 for config in configs/*.yaml; do
@@ -55,7 +55,7 @@ for config in configs/*.yaml; do
     mv "$out/run"/* "$out/$side/" 2>/dev/null
   done
   compare "solve $config" "${csvs[@]/#/$name/}"
-  compare "simulate $config" "${name}_simulate/samples.csv" "${name}_simulate/stats.csv"
+  compare "simulate $config" "${name}_simulate/samples.csv" "${name}_simulate/stats.csv" "${name}_simulate/summary.json"
 done
 for side in old new; do
   bin=$old; [[ $side == new ]] && bin=$new

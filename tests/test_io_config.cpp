@@ -3,6 +3,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "ddpd/io/cost_types/quadratic.hpp"
 #include "ddpd/io/problem_config.hpp"
 
 using namespace ddpd;
@@ -45,10 +46,10 @@ TEST_CASE("a valid config resolves every default") {
   const ProblemConfig c = ParseProblemConfig(kValid, "test.yaml");
   CHECK(c.model.delay_steps == 2);
   CHECK(c.initial_history.cols() == 3);
-  CHECK(c.cost.state_weight.isApprox(Matrix::Identity(4, 4)));
-  CHECK(c.cost.control_weight(1, 1) == 0.2);
-  CHECK(c.cost.terminal_weight(0, 1) == 1.0);
-  CHECK(c.cost.window == CostWindow::kHistory);
+  CHECK(c.cost.As<QuadraticCostSpec>()->state_weight.isApprox(Matrix::Identity(4, 4)));
+  CHECK(c.cost.As<QuadraticCostSpec>()->control_weight(1, 1) == 0.2);
+  CHECK(c.cost.As<QuadraticCostSpec>()->terminal_weight(0, 1) == 1.0);
+  CHECK(c.cost.As<QuadraticCostSpec>()->window == CostWindow::kHistory);
   CHECK(c.solver.method == Method::kDdp);
   CHECK(c.solver.regularization.type == RegularizationType::kState);
   CHECK(c.solver.line_search.alphas.size() == 11);
@@ -67,7 +68,7 @@ TEST_CASE("command-line overrides replace values and create missing optional key
   const ProblemConfig c = ParseProblemConfig(kValid, "test.yaml", sets);
   CHECK(c.model.delay_steps == 5);
   CHECK(c.solver.method == Method::kIlqr);
-  CHECK(c.cost.target[3] == 4.0);
+  CHECK(c.cost.As<QuadraticCostSpec>()->target[3] == 4.0);
   CHECK(c.solver.line_search.type == LineSearchType::kFixed);
   CHECK(c.solver.line_search.alpha == 0.4);
 }

@@ -17,6 +17,8 @@
 #include <random>
 #include <sstream>
 
+#include "ddpd/io/cost_types/pendulum_angle.hpp"
+#include "ddpd/io/model_types/pendulum.hpp"
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/problem_config.hpp"
 #include "ddpd/io/rnn_weights_file.hpp"
@@ -295,11 +297,11 @@ TEST_CASE("config: model type rnn reads the weights file, starts at rest and bui
       CHECK(c.initial_history(1, j) == -0.9);
       CHECK(c.initial_history.col(j).tail(4).isZero(0.0));
     }
-    CHECK(c.cost.type == CostConfig::Type::kPendulumAngle);
-    CHECK(c.cost.angle_weight == 1.0);
-    CHECK(c.cost.angle_control_weight == 0.0008);
-    CHECK(c.cost.angle_terminal_weight == 0.0);
-    CHECK(c.cost.target_angle == kPi);
+    CHECK(c.cost.type == "pendulum_angle");
+    CHECK(c.cost.As<PendulumAngleCostSpec>()->angle_weight == 1.0);
+    CHECK(c.cost.As<PendulumAngleCostSpec>()->control_weight == 0.0008);
+    CHECK(c.cost.As<PendulumAngleCostSpec>()->terminal_weight == 0.0);
+    CHECK(c.cost.As<PendulumAngleCostSpec>()->target_angle == kPi);
     const json resolved = ToJson(c);
     CHECK(resolved["model"]["weights"] == weights);
     CHECK(resolved["model"]["observation"]["scale"] == 0.9);
@@ -324,7 +326,7 @@ TEST_CASE("config: model type rnn reads the weights file, starts at rest and bui
     const ProblemConfig c = ParseProblemConfig(yaml, "test.yaml");
     CHECK(c.initial_history == rest.initial_history);
     CHECK(c.model.dt == 0.05);
-    CHECK(c.cost.angle_terminal_weight == 10.0);
+    CHECK(c.cost.As<PendulumAngleCostSpec>()->terminal_weight == 10.0);
   }
   SECTION("an explicit state or history of n numbers, and the quadratic cost, work too") {
     const std::string yaml = "model:\n  type: rnn\n  weights: " + weights +
@@ -332,7 +334,7 @@ TEST_CASE("config: model type rnn reads the weights file, starts at rest and bui
                              "cost: {state_weight: 1, control_weight: 0.1, terminal_weight: 0, window: current}\n";
     const ProblemConfig c = ParseProblemConfig(yaml, "test.yaml");
     CHECK(c.initial_history(5, 3) == 0.1);
-    CHECK(c.cost.type == CostConfig::Type::kQuadratic);
+    CHECK(c.cost.type == "quadratic");
     CHECK(BuildProblem(c).Validate().empty());
   }
   SECTION("a delay that contradicts the file, a broken file, a wrong angle source are errors") {
@@ -371,7 +373,7 @@ TEST_CASE("config: model type pendulum and cost type pendulum_angle") {
     const ProblemConfig c = ParseProblemConfig(
         "model: {type: pendulum}\ninitial_state: at_rest\nhorizon: 50\ncost: {type: pendulum_angle}\n",
         "test.yaml");
-    const PendulumParameters& p = c.model.pendulum;
+    const PendulumParameters& p = c.model.As<PendulumModelSpec>()->parameters;
     CHECK(p.mass == 0.1);
     CHECK(p.length == 1.0);
     CHECK(p.damping == 0.01);
@@ -397,7 +399,7 @@ TEST_CASE("config: model type pendulum and cost type pendulum_angle") {
         "cost: {type: pendulum_angle, angle_weight: 2, control_weight: 0.01, terminal_weight: 5, "
         "target_angle: 3.0, angle_from: state}\n",
         "test.yaml");
-    const PendulumParameters& p = c.model.pendulum;
+    const PendulumParameters& p = c.model.As<PendulumModelSpec>()->parameters;
     CHECK(p.mass == 0.2);
     CHECK(p.length == 0.5);
     CHECK(p.damping == 0.0);
@@ -405,10 +407,10 @@ TEST_CASE("config: model type pendulum and cost type pendulum_angle") {
     CHECK(p.dt == 0.01);
     CHECK(p.substeps == 3);
     CHECK(p.observation_scale == 0.8);
-    CHECK(c.cost.angle_weight == 2.0);
-    CHECK(c.cost.angle_control_weight == 0.01);
-    CHECK(c.cost.angle_terminal_weight == 5.0);
-    CHECK(c.cost.target_angle == 3.0);
+    CHECK(c.cost.As<PendulumAngleCostSpec>()->angle_weight == 2.0);
+    CHECK(c.cost.As<PendulumAngleCostSpec>()->control_weight == 0.01);
+    CHECK(c.cost.As<PendulumAngleCostSpec>()->terminal_weight == 5.0);
+    CHECK(c.cost.As<PendulumAngleCostSpec>()->target_angle == 3.0);
     const json model = ToJson(c)["model"];
     CHECK(model["substeps"] == 3);
     CHECK(model["mass"] == 0.2);
@@ -443,7 +445,7 @@ TEST_CASE("config: model type pendulum and cost type pendulum_angle") {
         "model: {type: cstr, dt: 0.05, delay: 0.1}\ninitial_state: [0.15, -0.03, 0.1, 0]\nhorizon: 5\n"
         "cost: {type: quadratic, state_weight: 1, control_weight: 0.1, terminal_weight: 1}\n",
         "test.yaml");
-    CHECK(c.cost.type == CostConfig::Type::kQuadratic);
+    CHECK(c.cost.type == "quadratic");
     CHECK(!ToJson(c)["cost"].contains("type"));  // result.json keeps its old form
   }
 }

@@ -246,7 +246,10 @@ TEST_CASE("PendulumDynamics: invalid parameters are rejected", "[model][pendulum
            [](PendulumParameters& p) { p.dt = NAN; }, [](PendulumParameters& p) { p.substeps = 0; },
            [](PendulumParameters& p) { p.damping = -0.1; },
            [](PendulumParameters& p) { p.gravity = INFINITY; },
-           [](PendulumParameters& p) { p.observation_scale = 0; }}) {
+           [](PendulumParameters& p) { p.observation_scale = 0; },
+           // the training config's rules, now the one rule set (io/model_types/pendulum.cpp)
+           [](PendulumParameters& p) { p.gravity = -9.8; },
+           [](PendulumParameters& p) { p.observation_scale = 1; }}) {
     PendulumParameters p;
     change(p);
     CHECK(!ValidatePendulumParameters(p).empty());

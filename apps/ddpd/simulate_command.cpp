@@ -48,18 +48,20 @@ int RunSimulate(const SimulateCommandOptions& o) {
     return kExitInvalidInput;
   }
   ClosedLoopPolicy& policy = policy_file.policy;
-  // A policy solved on a network drives the true pendulum through its observation map: the
-  // network's visible states are the plant's (scaled sin, -cos) of theta.
+  // A policy solved on a network drives its plant through the plant's observation: the
+  // network's visible states are what the plant shows of itself (the pendulum: scale (sin, -cos)
+  // of theta).
   PlantObservation observation;
   const io::ModelConfig& plant_model = config.simulation.has_plant ? config.simulation.plant_model : config.model;
-  if (policy.state_dim() != plant.state_dim() && plant_model.type == "pendulum" && policy.state_dim() >= 2) {
-    const PendulumParameters parameters = plant_model.pendulum;
-    observation.dim = 2;
-    observation.map = [parameters](ConstVectorRef x, VectorRef y) { y = PendulumObservation(parameters, x[0]); };
+  const auto plant_observation = plant_model.spec->PlantObservation();
+  if (policy.state_dim() != plant.state_dim() && plant_observation && policy.state_dim() >= plant_observation->dim()) {
+    observation.dim = plant_observation->dim();
+    observation.map = [plant_observation](ConstVectorRef x, VectorRef y) { plant_observation->Map(x, y); };
     if (!o.quiet)
-      spdlog::info("policy has n = {}, the pendulum plant n = 2: feedback on the observed (scale sin, -cos) "
-                   "of theta against the policy's first 2 (visible) states; hidden-state gains dropped",
-                   policy.state_dim());
+      spdlog::info("policy has n = {}, the {} plant n = {}: feedback on its {} observation against the policy's "
+                   "first {} (visible) states; hidden-state gains dropped",
+                   policy.state_dim(), plant_model.type, plant.state_dim(), plant_observation->name(),
+                   observation.dim);
   }
   // The policy against the plant: each mismatch names the policy's key at its line and the
   // config key it must fit at its line.

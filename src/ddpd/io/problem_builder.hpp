@@ -1,5 +1,5 @@
 #pragma once
-// Model registry: turns a validated ProblemConfig into the solver's Problem and the initial
+// Turns a validated ProblemConfig into the solver's Problem and the initial
 // control sequence.
 
 #include "ddpd/io/problem_config.hpp"

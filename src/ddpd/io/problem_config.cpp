@@ -1,264 +1,15 @@
 #include "ddpd/io/problem_config.hpp"
 
-#include <Eigen/Eigenvalues>
-
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
-#include "ddpd/io/rnn_weights_file.hpp"
 #include "ddpd/io/config_document.hpp"
 #include "ddpd/io/yaml_reader.hpp"
-#include "ddpd/models/delayed_rnn.hpp"
 
 namespace ddpd::io {
 namespace {
 
 constexpr long long kMaxHorizon = 10'000'000;
-
-std::string Fmt(double v) {
-  std::ostringstream out;
-  out.precision(12);
-  out << v;
-  return out.str();
-}
-
-// A weight: a scalar (s I), a diagonal list, or a full symmetric PSD matrix.
-std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const std::string& key,
-                                 int dim) {
-  Matrix weight;
-  if (node.IsScalar()) {
-    const auto s = ReadNumber(log, node, key);
-    if (!s) return std::nullopt;
-    weight = *s * Matrix::Identity(dim, dim);
-  } else if (node.IsSequence() && node.size() > 0 && node[0].IsSequence()) {
-    const auto full = ReadMatrix(log, node, key, dim, dim);
-    if (!full) return std::nullopt;
-    weight = *full;
-    const double scale = std::max(1.0, weight.cwiseAbs().maxCoeff());
-    if (!weight.isApprox(weight.transpose(), 1e-12) &&
-        (weight - weight.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
-      // Name the worst pair, so the entry to fix can be found in a large matrix.
-      Eigen::Index r = 0, c = 0;
-      (weight - weight.transpose()).cwiseAbs().maxCoeff(&r, &c);
-      log.Add(node, key,
-              "expected a symmetric matrix, found " + key + "[" + std::to_string(r) + "][" + std::to_string(c) +
-                  "] = " + Fmt(weight(r, c)) + " but " + key + "[" + std::to_string(c) + "][" +
-                  std::to_string(r) + "] = " + Fmt(weight(c, r)));
-      return std::nullopt;
-    }
-    weight = 0.5 * (weight + weight.transpose());
-  } else if (node.IsSequence()) {
-    const auto diagonal = ReadVector(log, node, key, dim);
-    if (!diagonal) return std::nullopt;
-    weight = diagonal->asDiagonal();
-  } else {
-    log.Add(node, key,
-            "expected a scalar, a list of " + std::to_string(dim) + " diagonal entries or a " +
-                std::to_string(dim) + " x " + std::to_string(dim) + " matrix, found " + Describe(node));
-    return std::nullopt;
-  }
-  if (dim > 0) {
-    const double smallest = Eigen::SelfAdjointEigenSolver<Matrix>(weight, Eigen::EigenvaluesOnly)
-                                .eigenvalues()
-                                .minCoeff();
-    const double scale = std::max(1.0, weight.cwiseAbs().maxCoeff());
-    if (smallest < -1e-12 * scale) {
-      log.Add(node, key, "expected a positive semidefinite weight, found smallest eigenvalue " +
-                             Fmt(smallest));
-      return std::nullopt;
-    }
-  }
-  return weight;
-}
-
-// model.type rnn: the network comes from the weights file (k, n, m, visible_dim, the
-// observation scale); the config may set dt (default: the file's, else 0.02 s) and may repeat
-// the delay, which must then be k dt.
-void ReadRnnModel(MapReader& model, ModelConfig& m, bool& dims_known, bool& delay_known) {
-  constexpr double kDefaultDt = 0.02;  // the paper authors' sampling interval
-  bool loaded = false;
-  RnnWeightsFile file;
-  if (const auto path = model.String("weights", true)) {
-    m.weights_path = *path;
-    try {
-      file = LoadRnnWeightsFile(*path);
-      loaded = true;
-    } catch (const ConfigError& e) {
-      for (const ConfigIssue& issue : e.issues())
-        model.log().Add(model.Get("weights"), model.PathOf("weights"),
-                        "cannot use the weights file " + issue.location + ": " +
-                            (issue.key.empty() ? "" : issue.key + ": ") + issue.message);
-    }
-  }
-  m.dt = model.Number("dt", loaded && file.dt > 0 ? file.dt : kDefaultDt);
-  if (!(m.dt > 0))
-    model.log().Add(model.Get("dt"), model.PathOf("dt"), "expected a number > 0, found " + Fmt(m.dt));
-  const auto delay = model.Number("delay", false);
-  if (!loaded) return;
-  m.rnn_weights = file.weights;
-  m.state_dim = file.weights.state_dim;
-  m.control_dim = file.weights.control_dim;
-  m.delay_steps = file.weights.delay_steps;
-  m.observation_kind = file.observation_kind;
-  m.pendulum.observation_scale = file.observation_scale;
-  m.pendulum.dt = m.dt;
-  m.delay = m.delay_steps * m.dt;
-  dims_known = delay_known = true;
-  if (delay && m.dt > 0 && std::abs(*delay / m.dt - m.delay_steps) > 1e-9)
-    model.log().Add(model.Get("delay"), model.PathOf("delay"),
-                    "the network in " + m.weights_path + " has k = " + std::to_string(m.delay_steps) +
-                        " delay steps, so delay must be k dt = " + Fmt(m.delay) +
-                        " s (or be left out), found " + Fmt(*delay));
-}
-
-// model.type pendulum: the true pendulum (k = 0, n = 2, m = 1) with the physics of
-// models/pendulum.hpp; every key is optional.
-void ReadPendulumModel(MapReader& model, ModelConfig& m, bool& dims_known, bool& delay_known) {
-  PendulumParameters& p = m.pendulum;
-  auto positive = [&](const char* key, double& value) {
-    value = model.Number(key, value);
-    if (!(value > 0))
-      model.log().Add(model.Get(key), model.PathOf(key), "expected a number > 0, found " + Fmt(value));
-  };
-  positive("mass", p.mass);
-  positive("length", p.length);
-  positive("dt", p.dt);
-  positive("observation_scale", p.observation_scale);
-  p.damping = model.Number("damping", p.damping);
-  if (!(p.damping >= 0))
-    model.log().Add(model.Get("damping"), model.PathOf("damping"),
-                    "expected a number >= 0, found " + Fmt(p.damping));
-  p.gravity = model.Number("gravity", p.gravity);
-  if (auto substeps = model.Integer("substeps", false)) {
-    if (*substeps < 1 || *substeps > 100'000)
-      model.log().Add(model.Get("substeps"), model.PathOf("substeps"),
-                      "expected an integer in 1..100000, found " + std::to_string(*substeps));
-    else
-      p.substeps = static_cast<int>(*substeps);
-  }
-  if (const auto delay = model.Number("delay", false); delay && *delay != 0)
-    model.log().Add(model.Get("delay"), model.PathOf("delay"),
-                    "the pendulum has no delay (k = 0): leave delay out or set it to 0, found " + Fmt(*delay));
-  m.dt = p.dt;
-  m.delay = 0;
-  m.delay_steps = 0;
-  m.state_dim = 2;
-  m.control_dim = 1;
-  dims_known = delay_known = true;
-}
-
-// dims_known: n and m are known (sizes of weights, states, controls can be checked);
-// delay_known: k is known too (initial_history can be checked).
-void ReadModel(MapReader& model, ProblemConfig& config, bool& dims_known, bool& delay_known) {
-  ModelConfig& m = config.model;
-  const auto type = model.Choice("type", {"cstr", "linear", "rnn", "pendulum"}, true);
-  dims_known = delay_known = false;
-  if (!type) {
-    // Still mark the keys of every model type as known, so only real typos are reported.
-    for (const char* key : {"dt", "delay", "A", "B", "c", "weights", "mass", "length", "damping",
-                            "gravity", "substeps", "observation_scale"})
-      model.Get(key);
-    return;
-  }
-  m.type = *type;
-  if (m.type == "rnn") {
-    ReadRnnModel(model, m, dims_known, delay_known);
-    return;
-  }
-  if (m.type == "pendulum") {
-    ReadPendulumModel(model, m, dims_known, delay_known);
-    return;
-  }
-  if (m.type == "cstr") {
-    m.state_dim = 4;
-    m.control_dim = 2;
-    dims_known = true;
-    const auto dt = model.Number("dt", true);
-    const auto delay = model.Number("delay", true);
-    if (dt && *dt <= 0)
-      model.log().Add(model.Get("dt"), model.PathOf("dt"), "expected a number > 0, found " + Fmt(*dt));
-    if (delay && *delay < 0)
-      model.log().Add(model.Get("delay"), model.PathOf("delay"),
-                      "expected a delay >= 0 (seconds), found " + Fmt(*delay));
-    if (dt && delay && *dt > 0 && *delay >= 0) {
-      const double steps = *delay / *dt;
-      if (std::abs(steps - std::round(steps)) > 1e-9 || steps > 1e6) {
-        model.log().Add(model.Get("delay"), model.PathOf("delay"),
-                        "expected a whole number of time steps: delay / dt = " + Fmt(*delay) +
-                            " / " + Fmt(*dt) + " = " + Fmt(steps) + " is not an integer");
-      } else {
-        m.dt = *dt;
-        m.delay = *delay;
-        m.delay_steps = static_cast<int>(std::round(steps));
-        delay_known = true;
-      }
-    }
-    return;
-  }
-  // linear
-  m.dt = model.Number("dt", 1.0);
-  if (!(m.dt > 0))
-    model.log().Add(model.Get("dt"), model.PathOf("dt"), "expected a number > 0, found " + Fmt(m.dt));
-  const YAML::Node a = model.Get("A");
-  if (!model.Has("A")) {
-    model.log().Add(model.node(), model.PathOf("A"),
-                    "missing required key (expected a list of n x n lag matrices A_0..A_k)");
-  } else if (!a.IsSequence() || a.size() == 0 || !a[0].IsSequence() || a[0].size() == 0 ||
-             !a[0][0].IsSequence()) {
-    model.log().Add(a, model.PathOf("A"),
-                    "expected a list of n x n matrices [A_0, A_1, ...], found " + Describe(a));
-  } else {
-    const int n = static_cast<int>(a[0].size());
-    bool ok = true;
-    for (size_t j = 0; j < a.size(); ++j) {
-      auto lag = ReadMatrix(model.log(), a[j], model.PathOf("A") + "[" + std::to_string(j) + "]", n, n);
-      ok = ok && lag.has_value();
-      if (lag) m.lag_matrices.push_back(*lag);
-    }
-    if (ok) {
-      m.state_dim = n;
-      m.delay_steps = static_cast<int>(a.size()) - 1;
-    }
-  }
-  if (!model.Has("B")) {
-    model.log().Add(model.node(), model.PathOf("B"), "missing required key (expected an n x m matrix)");
-  } else if (m.state_dim > 0) {
-    auto input = ReadMatrix(model.log(), model.Get("B"), model.PathOf("B"), m.state_dim, -1);
-    if (input) {
-      m.input_matrix = *input;
-      m.control_dim = static_cast<int>(input->cols());
-    }
-  }
-  if (model.Has("c") && m.state_dim > 0) {
-    auto offset = ReadVector(model.log(), model.Get("c"), model.PathOf("c"), m.state_dim);
-    if (offset) m.offset = *offset;
-  }
-  if (m.offset.size() == 0 && m.state_dim > 0) m.offset = Vector::Zero(m.state_dim);
-  m.delay = m.delay_steps * m.dt;
-  dims_known = delay_known = m.state_dim > 0 && m.control_dim > 0;
-}
-
-// The history `initial_state: at_rest` stands for (n x (k+1)), or "" and an empty history with
-// why there is none. pendulum: hanging at rest, (theta, theta_dot) = (0, 0). rnn: the network's
-// window at the hanging rest, the convention training uses for every sequence
-// (RnnRestHistory): visible = the pendulum observation at theta = 0, i.e. (0, -scale), hidden
-// units 0, in all k+1 blocks.
-std::string RestHistory(const ModelConfig& model, Matrix& history) {
-  if (model.type == "pendulum") {
-    history = Matrix::Zero(2, 1);
-    return "";
-  }
-  if (model.type != "rnn")
-    return "at_rest is defined for model types rnn and pendulum only; give n numbers";
-  if (model.observation_kind != "pendulum")
-    return "the network in " + model.weights_path +
-           " has no pendulum observation (observation.kind is '" + model.observation_kind +
-           "'), so it has no at-rest window; give initial_state (n numbers) or initial_history";
-  history = RnnRestHistory(model.rnn_weights, PendulumObservation(model.pendulum, 0.0));
-  return "";
-}
 
 // Reads initial_state / initial_history of map (the problem root or simulation.plant) into
 // history, for the model in model_config. For an rnn model, leaving both out means at_rest.
@@ -273,10 +24,11 @@ void ReadInitialHistory(MapReader& map, const ModelConfig& model_config, bool di
   }
   const bool at_rest_given = has_state && map.Get("initial_state").IsScalar() &&
                              map.Get("initial_state").Scalar() == "at_rest";
-  if (at_rest_given || (!has_state && !has_history && model_config.type == "rnn")) {
+  const bool rest_is_default = model_config.spec && model_config.spec->RestIsDefaultHistory();
+  if (at_rest_given || (!has_state && !has_history && rest_is_default)) {
     constant = true;
-    if (!dims_known) return;
-    const std::string why = RestHistory(model_config, history);
+    if (!dims_known || !model_config.spec) return;
+    const std::string why = model_config.spec->RestHistory(model_config, history);
     // Left out on a plant (required = false), the plant may still inherit the problem's history.
     if (!why.empty() && (at_rest_given || required))
       map.log().Add(at_rest_given ? map.Get("initial_state") : map.node(), map.PathOf("initial_state"),
@@ -310,93 +62,9 @@ void ReadInitialHistory(MapReader& map, const ModelConfig& model_config, bool di
   constant = false;
 }
 
-// cost.type pendulum_angle (models/pendulum_angle_cost.hpp): scalar weights, the target angle
-// and where the angle is read from.
-void ReadPendulumAngleCost(MapReader& cost, ProblemConfig& config, bool sized) {
-  CostConfig& c = config.cost;
-  c.type = CostConfig::Type::kPendulumAngle;
-  for (auto [key, value] : {std::pair<const char*, double*>{"angle_weight", &c.angle_weight},
-                            {"control_weight", &c.angle_control_weight},
-                            {"terminal_weight", &c.angle_terminal_weight}}) {
-    *value = cost.Number(key, *value);
-    if (!(*value >= 0))
-      cost.log().Add(cost.Get(key), cost.PathOf(key), "expected a number >= 0, found " + Fmt(*value));
-  }
-  c.target_angle = cost.Number("target_angle", c.target_angle);
-  if (const auto from = cost.Choice("angle_from", {"visible", "state"}, false)) c.angle_from = *from;
-  if (!sized) return;
-  const ModelConfig& model = config.model;
-  const AngleSource source = ResolveAngleSource(c, model, model);
-  const YAML::Node at = cost.Has("angle_from") ? cost.Get("angle_from") : cost.node();
-  if (source == AngleSource::kVisible && model.type == "pendulum") {
-    cost.log().Add(at, cost.PathOf("angle_from"),
-                   "the pendulum's state is (theta, theta_dot), not visible coordinates "
-                   "(sin theta, -cos theta): use angle_from: state");
-  } else if (source == AngleSource::kVisible && model.type == "rnn" &&
-             model.rnn_weights.visible_dim < 2) {
-    cost.log().Add(at, cost.PathOf("angle_from"),
-                   "the angle from the visible coordinates needs visible_dim >= 2, the network in " +
-                       model.weights_path + " has " + std::to_string(model.rnn_weights.visible_dim));
-  } else if (source == AngleSource::kVisible && model.state_dim < 2) {
-    cost.log().Add(at, cost.PathOf("angle_from"),
-                   "the angle from visible coordinates needs n >= 2 states, the model has " +
-                       std::to_string(model.state_dim));
-  } else if (source == AngleSource::kState && model.type == "rnn" &&
-             model.observation_kind == "pendulum") {
-    cost.log().Add(at, cost.PathOf("angle_from"),
-                   "the network's states are the pendulum observation scale (sin theta, -cos theta), "
-                   "not theta: use angle_from: visible");
-  }
-}
-
-void ReadCost(MapReader& cost, ProblemConfig& config, bool sized) {
-  CostConfig& c = config.cost;
-  if (cost.Has("type")) {
-    const auto type = cost.Choice("type", {"quadratic", "pendulum_angle"}, false);
-    if (!type) {
-      // Mark the keys of both cost types as known, so only real typos are reported.
-      for (const char* key : {"state_weight", "control_weight", "terminal_weight", "target", "window",
-                              "angle_weight", "target_angle", "angle_from"})
-        cost.Get(key);
-      return;
-    }
-    if (*type == "pendulum_angle") {
-      ReadPendulumAngleCost(cost, config, sized);
-      return;
-    }
-  }
-  const auto window = cost.Choice("window", {"history", "current"}, false);
-  c.window = window && *window == "current" ? CostWindow::kCurrent : CostWindow::kHistory;
-  const int n = config.model.state_dim, m = config.model.control_dim;
-  struct Weight {
-    const char* key;
-    int dim;
-    Matrix* out;
-  };
-  for (const Weight& w : {Weight{"state_weight", n, &c.state_weight},
-                          Weight{"control_weight", m, &c.control_weight},
-                          Weight{"terminal_weight", n, &c.terminal_weight}}) {
-    if (!cost.Has(w.key)) {
-      cost.log().Add(cost.node(), cost.PathOf(w.key),
-                     "missing required key (expected a scalar, a diagonal list or a full matrix)");
-      continue;
-    }
-    if (!sized) continue;
-    auto weight = ReadWeight(cost.log(), cost.Get(w.key), cost.PathOf(w.key), w.dim);
-    if (weight) *w.out = *weight;
-  }
-  if (sized) c.target = Vector::Zero(n);
-  if (cost.Has("target") && sized) {
-    auto target = ReadVector(cost.log(), cost.Get("target"), cost.PathOf("target"), n);
-    if (target) c.target = *target;
-  }
-}
-
 void ReadSolver(MapReader& solver, SolverOptions& options) {
-  if (auto method = solver.Choice("method", {"ddp", "ilqr"}, false))
-    options.method = *method == "ddp" ? Method::kDdp : Method::kIlqr;
-  if (auto backend = solver.Choice("backend", {"structured", "dense"}, false))
-    options.backend = *backend == "structured" ? Backend::kStructured : Backend::kDense;
+  if (auto method = solver.Choice("method", kMethodNames, false)) options.method = *method;
+  if (auto backend = solver.Choice("backend", kBackendNames, false)) options.backend = *backend;
   if (auto iterations = solver.Integer("max_iterations", false)) {
     if (*iterations < 0 || *iterations > 1'000'000)
       solver.log().Add(solver.Get("max_iterations"), solver.PathOf("max_iterations"),
@@ -409,8 +77,7 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
 
   MapReader line_search = solver.Map("line_search");
   auto& ls = options.line_search;
-  if (auto type = line_search.Choice("type", {"backtracking", "fixed"}, false))
-    ls.type = *type == "fixed" ? LineSearchType::kFixed : LineSearchType::kBacktracking;
+  if (auto type = line_search.Choice("type", kLineSearchTypeNames, false)) ls.type = *type;
   if (ls.type == LineSearchType::kFixed) {
     if (line_search.Has("alpha") || !line_search.node().IsMap())
       ls.alpha = line_search.Number("alpha", ls.alpha);
@@ -429,10 +96,7 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
 
   MapReader regularization = solver.Map("regularization");
   auto& reg = options.regularization;
-  if (auto type = regularization.Choice("type", {"state", "control", "none"}, false))
-    reg.type = *type == "state" ? RegularizationType::kState
-               : *type == "control" ? RegularizationType::kControl
-                                    : RegularizationType::kNone;
+  if (auto type = regularization.Choice("type", kRegularizationTypeNames, false)) reg.type = *type;
   reg.initial = regularization.Number("initial", reg.initial);
   reg.factor = regularization.Number("factor", reg.factor);
   reg.min = regularization.Number("min", reg.min);
@@ -448,7 +112,7 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
                                                             : solver;
     const std::string key = f.substr(f.find('.') == std::string::npos ? 0 : f.find('.') + 1);
     const YAML::Node at = owner.Has(key) ? owner.Get(key) : owner.node();
-    solver.log().Add(at, "solver." + f, "expected " + issue.expected + ", found " + Fmt(issue.found));
+    solver.log().Add(at, "solver." + f, "expected " + issue.expected + ", found " + DescribeNumber(issue.found));
   }
 }
 
@@ -485,7 +149,7 @@ std::optional<std::vector<int>> ReadIndexList(MapReader& map, const std::string&
     if (v != std::round(v) || v < first || v > last) {
       map.log().Add(map.Get(key), map.PathOf(key),
                     "expected " + what + " (integers " + std::to_string(first) + ".." +
-                        std::to_string(last) + "), found " + Fmt(v));
+                        std::to_string(last) + "), found " + DescribeNumber(v));
       return std::nullopt;
     }
     indices.push_back(static_cast<int>(v));
@@ -511,11 +175,11 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
   }
   s.noise = sim.Number("noise", 0.0);
   if (s.noise < 0)
-    sim.log().Add(sim.Get("noise"), sim.PathOf("noise"), "expected a noise level sigma >= 0, found " + Fmt(s.noise));
+    sim.log().Add(sim.Get("noise"), sim.PathOf("noise"), "expected a noise level sigma >= 0, found " + DescribeNumber(s.noise));
   s.divergence_bound = sim.Number("divergence_bound", s.divergence_bound);
   if (!(s.divergence_bound > 0))
     sim.log().Add(sim.Get("divergence_bound"), sim.PathOf("divergence_bound"),
-                  "expected a number > 0, found " + Fmt(s.divergence_bound));
+                  "expected a number > 0, found " + DescribeNumber(s.divergence_bound));
   if (auto threads = sim.Integer("threads", false)) {
     if (*threads < 0 || *threads > 1024)
       sim.log().Add(sim.Get("threads"), sim.PathOf("threads"), "expected an integer in 0..1024 (0: all cores)");
@@ -555,13 +219,11 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
     MapReader model = plant.Map("model");
     if (!plant.Has("model"))
       plant.log().Add(plant.node(), plant.PathOf("model"), "missing required key (expected a model mapping)");
-    ProblemConfig plant_config;
-    bool plant_dims = false, plant_delay = false;
-    ReadModel(model, plant_config, plant_dims, plant_delay);
+    const ModelSizesKnown plant_known = ReadModelSection(model, s.plant_model);
     model.Finish();
-    s.plant_model = plant_config.model;
+    const bool plant_delay = plant_known.delay;
     bool constant = true;
-    ReadInitialHistory(plant, s.plant_model, plant_dims, plant_delay, s.plant_history, constant, false);
+    ReadInitialHistory(plant, s.plant_model, plant_known.dims, plant_delay, s.plant_history, constant, false);
     const bool given = plant.Has("initial_state") || plant.Has("initial_history");
     if (!given && plant_delay && config.initial_history.size() > 0) {
       // Inherit the problem's history: a constant one fits any delay, a full one only the same k.
@@ -570,8 +232,8 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
       else if (config.initial_history.cols() == s.plant_model.delay_steps + 1 &&
                config.model.state_dim == s.plant_model.state_dim)
         s.plant_history = config.initial_history;
-      else if (s.plant_model.type == "rnn" && s.plant_history.size() > 0) {
-        // an rnn plant keeps its own at-rest window (set by ReadInitialHistory)
+      else if (s.plant_model.spec && s.plant_model.spec->RestIsDefaultHistory() && s.plant_history.size() > 0) {
+        // a plant whose default is its rest window (a network) keeps it (set by ReadInitialHistory)
       } else
         plant.log().Add(plant.node(), plant.PathOf("initial_state"),
                         "missing required key: the problem's initial_history does not fit this plant's "
@@ -585,14 +247,6 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
 
 }  // namespace
 
-AngleSource ResolveAngleSource(const CostConfig& cost, const ModelConfig& problem_model,
-                               const ModelConfig& model) {
-  if (!cost.angle_from.empty() && model.type == problem_model.type)
-    return cost.angle_from == "visible" ? AngleSource::kVisible : AngleSource::kState;
-  return model.type == "rnn" ? AngleSource::kVisible : AngleSource::kState;
-}
-
-
 ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string& source,
                                  const std::vector<Override>& overrides) {
   IssueLog log(source);
@@ -602,12 +256,12 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   ProblemConfig config;
   config.source = source;
   MapReader root(log, document, "");
-  bool sized = false, delay_known = false;
   MapReader model = root.Map("model");
   if (!root.Has("model"))
-    log.Add(document, "model", "missing required key (expected a mapping with type: cstr | linear | rnn | pendulum)");
-  ReadModel(model, config, sized, delay_known);
+    log.Add(document, "model", "missing required key (expected a mapping with type: " + ModelTypeList() + ")");
+  const ModelSizesKnown known = ReadModelSection(model, config.model);
   model.Finish();
+  const bool sized = known.dims, delay_known = known.delay;
 
   if (auto horizon = root.Integer("horizon", true)) {
     if (*horizon < 1 || *horizon > kMaxHorizon)
@@ -623,7 +277,7 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   if (!root.Has("cost"))
     log.Add(document, "cost", "missing required key (expected state_weight, control_weight, terminal_weight)");
   else
-    ReadCost(cost, config, sized);
+    ReadCostSection(cost, config.model, sized, config.cost);
   cost.Finish();
   MapReader solver = root.Map("solver");
   ReadSolver(solver, config.solver);
@@ -659,68 +313,10 @@ ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Overr
 }
 
 namespace {
-nlohmann::json ToJson(const Matrix& m) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    rows.push_back(row);
-  }
-  return rows;
-}
-nlohmann::json ToJson(const Vector& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-
-nlohmann::json ToJson(const ModelConfig& m) {
-  nlohmann::json model = {{"type", m.type}, {"dt", m.dt}, {"delay", m.delay}, {"delay_steps", m.delay_steps}};
-  if (m.type == "linear") {
-    nlohmann::json lags = nlohmann::json::array();
-    for (const auto& a : m.lag_matrices) lags.push_back(ToJson(a));
-    model["A"] = lags;
-    model["B"] = ToJson(m.input_matrix);
-    model["c"] = ToJson(m.offset);
-  }
-  if (m.type == "rnn") {
-    model["weights"] = m.weights_path;
-    model["state_dim"] = m.state_dim;
-    model["visible_dim"] = m.rnn_weights.visible_dim;
-    model["control_dim"] = m.control_dim;
-    model["observation"] = {{"kind", m.observation_kind}};
-    if (m.observation_kind == "pendulum") model["observation"]["scale"] = m.pendulum.observation_scale;
-  }
-  if (m.type == "pendulum") {
-    const PendulumParameters& p = m.pendulum;
-    model["mass"] = p.mass;
-    model["length"] = p.length;
-    model["damping"] = p.damping;
-    model["gravity"] = p.gravity;
-    model["substeps"] = p.substeps;
-    model["observation_scale"] = p.observation_scale;
-  }
-  return model;
-}
-
-nlohmann::json CostJson(const ProblemConfig& config) {
-  const CostConfig& c = config.cost;
-  if (c.type == CostConfig::Type::kPendulumAngle)
-    return {{"type", "pendulum_angle"},
-            {"angle_weight", c.angle_weight},
-            {"control_weight", c.angle_control_weight},
-            {"terminal_weight", c.angle_terminal_weight},
-            {"target_angle", c.target_angle},
-            {"angle_from", ResolveAngleSource(c, config.model, config.model) == AngleSource::kVisible
-                               ? "visible"
-                               : "state"}};
-  // The quadratic cost keeps the form result.json has always had (no "type" key).
-  return {{"state_weight", ToJson(c.state_weight)},
-          {"control_weight", ToJson(c.control_weight)},
-          {"terminal_weight", ToJson(c.terminal_weight)},
-          {"target", ToJson(c.target)},
-          {"window", c.window == CostWindow::kHistory ? "history" : "current"}};
-}
-
 nlohmann::json HistoryJson(const Matrix& history) {  // newest first, as in the config
   nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index j = 0; j < history.cols(); ++j) rows.push_back(ToJson(Vector(history.col(j))));
+  for (Eigen::Index j = 0; j < history.cols(); ++j)
+    rows.push_back(std::vector<double>(history.col(j).data(), history.col(j).data() + history.rows()));
   return rows;
 }
 
@@ -752,14 +348,18 @@ nlohmann::json ToJson(const ProblemConfig& c) {
   json initial_controls;
   switch (c.initial_controls.kind) {
     case InitialControlsConfig::Kind::kZeros: initial_controls = "zeros"; break;
-    case InitialControlsConfig::Kind::kConstant: initial_controls = ToJson(c.initial_controls.constant); break;
+    case InitialControlsConfig::Kind::kConstant: {
+      const Vector& u = c.initial_controls.constant;
+      initial_controls = std::vector<double>(u.data(), u.data() + u.size());
+      break;
+    }
     case InitialControlsConfig::Kind::kFile: initial_controls = {{"file", c.initial_controls.file}}; break;
   }
   json result = {
       {"model", model},
       {"initial_history", history},
       {"horizon", c.horizon},
-      {"cost", CostJson(c)},
+      {"cost", c.cost.spec ? c.cost.spec->ToJson(c.model) : nlohmann::json()},
       {"solver",
        {{"method", ToString(s.method)},
         {"backend", ToString(s.backend)},

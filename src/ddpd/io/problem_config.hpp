@@ -9,55 +9,14 @@
 #include <vector>
 
 #include "ddpd/core/window.hpp"
-#include "ddpd/io/config_error.hpp"
 #include "ddpd/io/config_document.hpp"
-#include "ddpd/models/pendulum.hpp"
-#include "ddpd/models/pendulum_angle_cost.hpp"
-#include "ddpd/models/quadratic_window_cost.hpp"
-#include "ddpd/models/rnn_weights.hpp"
+#include "ddpd/io/config_error.hpp"
+#include "ddpd/io/cost_registry.hpp"
+#include "ddpd/io/model_registry.hpp"
 #include "ddpd/sim/closed_loop_policy.hpp"
 #include "ddpd/solver/options.hpp"
 
 namespace ddpd::io {
-
-struct ModelConfig {
-  std::string type;          // cstr | linear | rnn | pendulum
-  double dt = 0.05;          // s
-  double delay = 0.0;        // s (cstr)
-  int delay_steps = 0;       // k
-  std::vector<Matrix> lag_matrices;  // linear: A_0..A_k
-  Matrix input_matrix;               // linear: B
-  Vector offset;                     // linear: c (zero if absent)
-  int state_dim = 0, control_dim = 0;
-  // rnn: the network loaded from `weights` (k, n, m and visible_dim come from the file).
-  std::string weights_path;
-  RnnWeights rnn_weights;
-  std::string observation_kind;  // rnn: the file's observation ("pendulum" | "none")
-  // pendulum: the physics and the observation map; rnn: only observation_scale is used (the
-  // file's), for the at-rest window.
-  PendulumParameters pendulum;
-};
-
-struct CostConfig {
-  enum class Type { kQuadratic, kPendulumAngle } type = Type::kQuadratic;
-  // quadratic
-  Matrix state_weight, control_weight, terminal_weight;
-  Vector target;
-  CostWindow window = CostWindow::kHistory;
-  // pendulum_angle: angle_weight (1 - cos(theta - target_angle)) + 1/2 angle_control_weight u^2,
-  // terminal angle_terminal_weight (1 - cos(theta - target_angle)).
-  double angle_weight = 1.0;
-  double angle_control_weight = 0.0008;
-  double angle_terminal_weight = 0.0;
-  double target_angle = 3.14159265358979323846;  // pi: upright
-  std::string angle_from;  // "visible" | "state"; "" = the model's default (ResolveAngleSource)
-};
-
-// Where the pendulum-angle cost reads the angle for a model of this type: angle_from if given
-// and the model is of the problem's own type, else visible for rnn and state for any other type
-// (so a pendulum plant under a network problem reads its own theta).
-AngleSource ResolveAngleSource(const CostConfig& cost, const ModelConfig& problem_model,
-                               const ModelConfig& model);
 
 struct InitialControlsConfig {
   enum class Kind { kZeros, kConstant, kFile } kind = Kind::kZeros;
@@ -96,11 +55,9 @@ struct ProblemConfig {
   // The location of key, else of its nearest enclosing key that is in the file, else source.
   std::string Where(const std::string& key) const;
   ModelConfig model;
-  // n x (k+1), newest first. `initial_state: at_rest` (and, for an rnn model, leaving both
-  // initial_state and initial_history out) is the rest window: for rnn every block is
-  // [PendulumObservation(theta = 0); hidden = 0] = [0, -scale, 0, ..., 0], exactly the window
-  // `ddpd train` starts every training sequence from (RnnRestHistory, models/delayed_rnn.hpp);
-  // for pendulum it is (theta, theta_dot) = (0, 0).
+  // n x (k+1), newest first. `initial_state: at_rest` (and, for a model whose spec says so,
+  // leaving both initial_state and initial_history out) is the model's rest window
+  // (ModelSpec::RestHistory).
   Matrix initial_history;
   bool constant_history = true;
   int horizon = 0;

@@ -8,57 +8,11 @@
 #include <limits>
 #include <sstream>
 
+#include "ddpd/io/model_types/pendulum.hpp"
 #include "ddpd/io/yaml_reader.hpp"
 
 namespace ddpd::io {
 namespace {
-
-std::string Fmt(double v) {
-  std::ostringstream out;
-  out.precision(12);
-  out << v;
-  return out.str();
-}
-
-// A number with a range; logs against the key's node and returns fallback when absent or bad.
-// lo/hi bound the value (open when *_open), "inf" for none.
-double NumberIn(MapReader& map, const std::string& key, double fallback, double lo, bool lo_open,
-                double hi = std::numeric_limits<double>::infinity(), bool hi_open = false) {
-  const auto value = map.Number(key, false);
-  if (!value) return fallback;
-  const bool low_ok = lo_open ? *value > lo : *value >= lo;
-  const bool high_ok = std::isinf(hi) || (hi_open ? *value < hi : *value <= hi);
-  if (low_ok && high_ok) return *value;
-  std::string range;
-  if (std::isinf(hi))
-    range = std::string(lo_open ? "> " : ">= ") + Fmt(lo);
-  else
-    range = std::string("in ") + (lo_open ? "(" : "[") + Fmt(lo) + ", " + Fmt(hi) + (hi_open ? ")" : "]");
-  map.log().Add(map.Get(key), map.PathOf(key), "expected a number " + range + ", found " + Fmt(*value));
-  return fallback;
-}
-
-long long IntegerIn(MapReader& map, const std::string& key, long long fallback, long long lo, long long hi,
-                    const std::string& note = "") {
-  const auto value = map.Integer(key, false);
-  if (!value) return fallback;
-  if (*value >= lo && *value <= hi) return *value;
-  map.log().Add(map.Get(key), map.PathOf(key),
-                "expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + note +
-                    ", found " + std::to_string(*value));
-  return fallback;
-}
-
-void ReadPendulum(MapReader& map, PendulumParameters& p) {
-  p.mass = NumberIn(map, "mass", p.mass, 0, true);
-  p.length = NumberIn(map, "length", p.length, 0, true);
-  p.damping = NumberIn(map, "damping", p.damping, 0, false);
-  p.gravity = NumberIn(map, "gravity", p.gravity, 0, false);
-  p.dt = NumberIn(map, "dt", p.dt, 0, true);
-  p.substeps = static_cast<int>(IntegerIn(map, "substeps", p.substeps, 1, 100000));
-  p.observation_scale = NumberIn(map, "observation_scale", p.observation_scale, 0, true, 1, true);
-  map.Finish();
-}
 
 void ReadData(MapReader& map, train::PendulumDataOptions& d) {
   d.trajectories = static_cast<int>(IntegerIn(map, "trajectories", d.trajectories, 1, 10'000'000));
@@ -70,8 +24,8 @@ void ReadData(MapReader& map, train::PendulumDataOptions& d) {
   if (d.max_frequency < d.min_frequency)
     map.log().Add(map.Has("max_frequency") ? map.Get("max_frequency") : map.Get("min_frequency"),
                   map.PathOf(map.Has("max_frequency") ? "max_frequency" : "min_frequency"),
-                  "expected min_frequency <= max_frequency, found " + Fmt(d.min_frequency) + " > " +
-                      Fmt(d.max_frequency));
+                  "expected min_frequency <= max_frequency, found " + DescribeNumber(d.min_frequency) + " > " +
+                      DescribeNumber(d.max_frequency));
   d.validation_fraction = NumberIn(map, "validation_fraction", d.validation_fraction, 0, false, 1, true);
   if (d.validation_fraction > 0 && d.trajectories < 2)
     map.log().Add(map.Has("validation_fraction") ? map.Get("validation_fraction") : map.node(),
@@ -117,7 +71,8 @@ TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& so
   config.source = source;
   MapReader root(log, document, "");
   MapReader pendulum = root.Map("pendulum");
-  ReadPendulum(pendulum, config.pendulum);
+  ReadPendulumParameters(pendulum, config.pendulum);
+  pendulum.Finish();
   MapReader data = root.Map("data");
   ReadData(data, config.data);
   MapReader network = root.Map("network");
@@ -141,14 +96,11 @@ TrainConfig LoadTrainConfig(const std::string& path, const std::vector<Override>
 }
 
 nlohmann::json ToJson(const TrainConfig& c) {
-  const auto& p = c.pendulum;
   const auto& d = c.data;
   const auto& n = c.network;
   const auto& t = c.training;
   return {
-      {"pendulum",
-       {{"mass", p.mass}, {"length", p.length}, {"damping", p.damping}, {"gravity", p.gravity},
-        {"dt", p.dt}, {"substeps", p.substeps}, {"observation_scale", p.observation_scale}}},
+      {"pendulum", PendulumParametersJson(c.pendulum, /*with_dt=*/true)},
       {"data",
        {{"trajectories", d.trajectories}, {"steps", d.steps}, {"input_bound", d.input_bound},
         {"sinusoid_fraction", d.sinusoid_fraction}, {"min_frequency", d.min_frequency},

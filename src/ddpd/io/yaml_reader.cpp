@@ -265,4 +265,39 @@ std::optional<Matrix> ReadMatrix(IssueLog& log, const YAML::Node& node, const st
   return result;
 }
 
+std::string DescribeNumber(double v) {
+  std::ostringstream out;
+  out.precision(12);
+  out << v;
+  return out.str();
+}
+
+double NumberIn(MapReader& map, const std::string& key, double fallback, double lo, bool lo_open,
+                double hi, bool hi_open) {
+  const auto value = map.Number(key, false);
+  if (!value) return fallback;
+  const bool low_ok = lo_open ? *value > lo : *value >= lo;
+  const bool high_ok = std::isinf(hi) || (hi_open ? *value < hi : *value <= hi);
+  if (low_ok && high_ok) return *value;
+  std::string range;
+  if (std::isinf(hi))
+    range = std::string(lo_open ? "> " : ">= ") + DescribeNumber(lo);
+  else
+    range = std::string("in ") + (lo_open ? "(" : "[") + DescribeNumber(lo) + ", " + DescribeNumber(hi) + (hi_open ? ")" : "]");
+  map.log().Add(map.Get(key), map.PathOf(key), "expected a number " + range + ", found " + DescribeNumber(*value));
+  return fallback;
+}
+
+long long IntegerIn(MapReader& map, const std::string& key, long long fallback, long long lo, long long hi,
+                    const std::string& note) {
+  const auto value = map.Integer(key, false);
+  if (!value) return fallback;
+  if (*value >= lo && *value <= hi) return *value;
+  map.log().Add(map.Get(key), map.PathOf(key),
+                "expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + note +
+                    ", found " + std::to_string(*value));
+  return fallback;
+}
+
+
 }  // namespace ddpd::io

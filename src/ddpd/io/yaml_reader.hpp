@@ -9,12 +9,14 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "ddpd/core/enum_names.hpp"
 #include "ddpd/core/window.hpp"
 #include "ddpd/io/config_error.hpp"
 
@@ -51,6 +53,9 @@ class IssueLog {
   std::vector<ConfigIssue> issues_;
 };
 
+// A number for messages: up to 12 significant digits.
+std::string DescribeNumber(double value);
+
 // Text of a node for "found ..." in messages: a scalar's value, or its kind.
 std::string Describe(const YAML::Node& node);
 
@@ -73,6 +78,12 @@ class MapReader {
                                     bool required);
   std::optional<std::string> String(const std::string& key, bool required);
   MapReader Map(const std::string& key);  // absent: an empty reader
+  // A word of an enum's name table (core/enum_names.hpp).
+  template <class Enum, std::size_t N>
+  std::optional<Enum> Choice(const std::string& key, const EnumName<Enum> (&names)[N], bool required) {
+    const auto word = Choice(key, NamesOf(names), required);
+    return word ? ValueOf(names, *word) : std::nullopt;
+  }
 
   void Finish();  // logs unknown keys
 
@@ -91,5 +102,13 @@ std::optional<Vector> ReadVector(IssueLog& log, const YAML::Node& node, const st
                                  int expected_size /* -1: any */);
 std::optional<Matrix> ReadMatrix(IssueLog& log, const YAML::Node& node, const std::string& key,
                                  int rows /* -1: any */, int cols /* -1: any */);
+
+// An optional number with a range: logs against the key's node and returns fallback when absent
+// or out of range. lo/hi bound the value (open when *_open); hi = inf for no upper bound.
+double NumberIn(MapReader& map, const std::string& key, double fallback, double lo, bool lo_open,
+                double hi = std::numeric_limits<double>::infinity(), bool hi_open = false);
+// An optional integer in lo..hi; note is added to the expected range in the message.
+long long IntegerIn(MapReader& map, const std::string& key, long long fallback, long long lo, long long hi,
+                    const std::string& note = "");
 
 }  // namespace ddpd::io

@@ -53,9 +53,9 @@ std::string ValidatePendulumParameters(const PendulumParameters& p) {
   positive(p.mass, "mass");
   positive(p.length, "length");
   positive(p.dt, "dt");
-  positive(p.observation_scale, "observation_scale");
+  if (!(p.observation_scale > 0 && p.observation_scale < 1)) why << "observation_scale must be in (0, 1); ";
   if (!(p.damping >= 0) || !std::isfinite(p.damping)) why << "damping must be a finite number >= 0; ";
-  if (!std::isfinite(p.gravity)) why << "gravity must be finite; ";
+  if (!(p.gravity >= 0) || !std::isfinite(p.gravity)) why << "gravity must be a finite number >= 0; ";
   if (p.substeps < 1) why << "substeps must be >= 1; ";
   return why.str();
 }

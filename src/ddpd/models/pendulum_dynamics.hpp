@@ -27,8 +27,9 @@
 
 namespace ddpd {
 
-// Empty if p describes a pendulum the model can integrate (mass, length, dt, observation_scale
-// > 0; damping >= 0; gravity finite; substeps >= 1; all finite), else what is wrong.
+// Empty if p describes a pendulum the model can integrate (mass, length, dt > 0; damping,
+// gravity >= 0; observation_scale in (0, 1); substeps >= 1; all finite), else what is wrong.
+// The one rule set: the config readers (io/model_types/pendulum.hpp) check the same bounds.
 std::string ValidatePendulumParameters(const PendulumParameters& p);
 
 // Derivatives of x_next = PendulumStep(p, x, u) in z = (theta, theta_dot, u):

@@ -41,18 +41,4 @@ std::string SolverOptions::Validate() const {
   return why.str();
 }
 
-const char* ToString(Method m) { return m == Method::kDdp ? "ddp" : "ilqr"; }
-const char* ToString(Backend b) { return b == Backend::kStructured ? "structured" : "dense"; }
-const char* ToString(RegularizationType t) {
-  switch (t) {
-    case RegularizationType::kState: return "state";
-    case RegularizationType::kControl: return "control";
-    case RegularizationType::kNone: return "none";
-  }
-  return "?";
-}
-const char* ToString(LineSearchType t) {
-  return t == LineSearchType::kBacktracking ? "backtracking" : "fixed";
-}
-
 }  // namespace ddpd

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "ddpd/core/enum_names.hpp"
+
 namespace ddpd {
 
 enum class Method { kDdp, kIlqr };                       // ddp: with V'_0 . f_zz terms
@@ -51,9 +53,19 @@ struct SolverOptions {
   std::string Validate() const;
 };
 
-const char* ToString(Method);
-const char* ToString(Backend);
-const char* ToString(RegularizationType);
-const char* ToString(LineSearchType);
+// The config words of each enum (parsed by io/problem_config.cpp, printed by ToString).
+inline constexpr EnumName<Method> kMethodNames[] = {{Method::kDdp, "ddp"}, {Method::kIlqr, "ilqr"}};
+inline constexpr EnumName<Backend> kBackendNames[] = {{Backend::kStructured, "structured"},
+                                                      {Backend::kDense, "dense"}};
+inline constexpr EnumName<RegularizationType> kRegularizationTypeNames[] = {
+    {RegularizationType::kState, "state"}, {RegularizationType::kControl, "control"},
+    {RegularizationType::kNone, "none"}};
+inline constexpr EnumName<LineSearchType> kLineSearchTypeNames[] = {
+    {LineSearchType::kBacktracking, "backtracking"}, {LineSearchType::kFixed, "fixed"}};
+
+inline const char* ToString(Method m) { return NameOf(kMethodNames, m); }
+inline const char* ToString(Backend b) { return NameOf(kBackendNames, b); }
+inline const char* ToString(RegularizationType t) { return NameOf(kRegularizationTypeNames, t); }
+inline const char* ToString(LineSearchType t) { return NameOf(kLineSearchTypeNames, t); }
 
 }  // namespace ddpd

@@ -1,5 +1,7 @@
 #include "ddpd/train/pendulum_dataset.hpp"
 
+#include "ddpd/models/pendulum_dynamics.hpp"
+
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -59,9 +61,8 @@ Matrix PendulumVisible(const PendulumParameters& p, const Matrix& angles) {
 
 PendulumDataset GeneratePendulumDataset(const PendulumParameters& p, const PendulumDataOptions& o) {
   if (const std::string why = o.Validate(); !why.empty()) throw std::invalid_argument(why);
-  if (!(p.dt > 0) || p.substeps < 1 || !(p.mass > 0) || !(p.length > 0) || !(p.observation_scale > 0) ||
-      !(p.observation_scale < 1))
-    throw std::invalid_argument("pendulum parameters out of range");
+  if (const std::string why = ValidatePendulumParameters(p); !why.empty())
+    throw std::invalid_argument("pendulum parameters out of range: " + why);
   const int count = o.trajectories, T = o.steps;
   SequenceDataset all;
   all.initial_visible = PendulumRestVisible(p);
