@@ -145,7 +145,7 @@ TEST_CASE("the train config reader fills in every default and knows the shipped 
   CHECK(defaults.pendulum.mass == 0.1);
   CHECK(defaults.pendulum.dt == 0.02);
   CHECK(defaults.data.steps == 50);
-  CHECK(defaults.data.input_bound == 100);
+  CHECK(defaults.excitation.input_bound == std::vector<double>{100});
   CHECK(defaults.network.delay_steps == 3);
   CHECK(defaults.network.units == 32);
   CHECK(defaults.training.batch_size == 128);

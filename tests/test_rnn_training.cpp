@@ -1,5 +1,5 @@
 // Training of the delayed recurrent network (train/rnn_trainer.hpp) and the pendulum data set
-// (train/pendulum_dataset.hpp): the BPTT gradient of the sequence loss against central
+// (train/sequence_data.hpp): the BPTT gradient of the sequence loss against central
 // differences for every kind of parameter, the loss decreasing on a small problem, the data
 // generator deterministic and inside the observation range, training reproducible bit for bit
 // (also with 1 vs 2 threads), and the initial weights at rest.
@@ -11,7 +11,10 @@
 #include <map>
 #include <random>
 
-#include "ddpd/train/pendulum_dataset.hpp"
+#include "ddpd/models/pendulum_dynamics.hpp"
+#include "ddpd/plants/pendulum_observation.hpp"
+#include "ddpd/train/rnn_trainer.hpp"
+#include "ddpd/train/sequence_data.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 
 using namespace ddpd;
@@ -73,14 +76,29 @@ bool SameWeights(const RnnWeights& a, const RnnWeights& b) {
   return a.input_weight == b.input_weight && a.input_bias == b.input_bias;
 }
 
-PendulumDataOptions SmallData() {
-  PendulumDataOptions d;
+DataOptions SmallData() {
+  DataOptions d;
   d.trajectories = 160;
   d.steps = 20;
   d.validation_fraction = 0.2;
   d.seed = 7;
   return d;
 }
+
+// The pendulum seen by its positions, as `ddpd train` builds it (io::BuildTrainingPlant).
+struct PendulumPlant {
+  explicit PendulumPlant(const PendulumParameters& p) : dynamics(p), observation(p.observation_scale) {}
+  PlantUnderObservation View() const { return {&dynamics, Matrix::Zero(2, 1), dynamics.parameters().dt, &observation}; }
+  PendulumDynamics dynamics;
+  PendulumPositionObservation observation;
+};
+
+SplitDataset GeneratePendulumDataset(const PendulumParameters& p, const DataOptions& d,
+                                     const ExcitationOptions& e = {}) {
+  return GenerateSequenceData(PendulumPlant(p).View(), e, d);
+}
+
+Vector PendulumRestVisible(const PendulumParameters& p) { return PendulumPositionObservation(p.observation_scale).RestValue(); }
 
 }  // namespace
 
@@ -176,8 +194,9 @@ TEST_CASE("initial weights make the rest window a fixed point at u = 0") {
 
 TEST_CASE("the pendulum data set is deterministic for a seed and inside the observation range") {
   const PendulumParameters p;
-  const PendulumDataOptions o = SmallData();
-  const PendulumDataset a = GeneratePendulumDataset(p, o), b = GeneratePendulumDataset(p, o);
+  const DataOptions o = SmallData();
+  const ExcitationOptions e;
+  const SplitDataset a = GeneratePendulumDataset(p, o), b = GeneratePendulumDataset(p, o);
   REQUIRE(a.train.size() == 128);
   REQUIRE(a.validation.size() == 32);
   REQUIRE(a.train.steps() == 20);
@@ -189,12 +208,12 @@ TEST_CASE("the pendulum data set is deterministic for a seed and inside the obse
     // Positions only, scale (sin, -cos) with scale 0.9: strictly inside (-1, 1).
     CHECK(a.train.targets[i].cwiseAbs().maxCoeff() <= p.observation_scale);
     CHECK(a.validation.targets[i].cwiseAbs().maxCoeff() <= p.observation_scale);
-    CHECK(a.train.inputs[i].cwiseAbs().maxCoeff() <= o.input_bound);
+    CHECK(a.train.inputs[i].cwiseAbs().maxCoeff() <= e.input_bound[0]);
   }
   // The visible pair lies on the circle of radius scale (positions, not velocities).
   for (int s = 0; s < a.train.size(); ++s)
     CHECK(a.train.targets[5].col(s).norm() == Approx(p.observation_scale).epsilon(1e-12));
-  CHECK(a.train.initial_visible == PendulumObservation(p, 0.0));
+  CHECK(a.train.initial_visible == PendulumObservation(p, 0.0));  // the generic data starts from the observed rest
   // Validation and training trajectories are disjoint and together all of them.
   std::vector<int> all = a.train_ids;
   all.insert(all.end(), a.validation_ids.begin(), a.validation_ids.end());
@@ -211,7 +230,7 @@ TEST_CASE("the pendulum data set is deterministic for a seed and inside the obse
     return worst < 1e-9 * u.cwiseAbs().maxCoeff();
   };
   int sinusoids = 0;
-  for (int t = 0; t < o.trajectories; ++t) sinusoids += is_sinusoid(PendulumInputs(o, p, t));
+  for (int t = 0; t < o.trajectories; ++t) sinusoids += is_sinusoid(ExcitationInputs(e, o, p.dt, t));
   // Binomial(160, 0.5): mean 80, standard deviation 6.3; 50..110 is beyond 4.7 sigma.
   CHECK(sinusoids > 50);
   CHECK(sinusoids < 110);
@@ -219,17 +238,17 @@ TEST_CASE("the pendulum data set is deterministic for a seed and inside the obse
   for (int i = 0; i < 20; ++i) swung = swung || a.train.targets[i].row(1).maxCoeff() > 0;
   CHECK(swung);
   // Another seed gives other data; the inputs of a trajectory do not depend on the count.
-  PendulumDataOptions other = o;
+  DataOptions other = o;
   other.seed = 8;
   CHECK(GeneratePendulumDataset(p, other).train.inputs[3] != a.train.inputs[3]);
   other = o;
   other.trajectories = 10;
-  CHECK(PendulumInputs(other, p, 4) == PendulumInputs(o, p, 4));
+  CHECK(ExcitationInputs(e, other, p.dt, 4) == ExcitationInputs(e, o, p.dt, 4));
 }
 
 TEST_CASE("training decreases the loss on a small pendulum problem with a fixed seed") {
   const PendulumParameters p;
-  const PendulumDataset data = GeneratePendulumDataset(p, SmallData());
+  const SplitDataset data = GeneratePendulumDataset(p, SmallData());
   InitOptions init;
   init.delay_steps = 2;
   init.state_dim = 10;
@@ -268,7 +287,7 @@ TEST_CASE("training decreases the loss on a small pendulum problem with a fixed 
 
 TEST_CASE("a training run is reproducible bit for bit, also with 1 vs 2 threads") {
   const PendulumParameters p;
-  const PendulumDataset data = GeneratePendulumDataset(p, SmallData());
+  const SplitDataset data = GeneratePendulumDataset(p, SmallData());
   InitOptions init;
   init.delay_steps = 1;
   init.state_dim = 6;
@@ -296,7 +315,7 @@ TEST_CASE("a training run is reproducible bit for bit, also with 1 vs 2 threads"
 
 TEST_CASE("bad training inputs are rejected with a reason, not a crash") {
   const PendulumParameters p;
-  const PendulumDataset data = GeneratePendulumDataset(p, SmallData());
+  const SplitDataset data = GeneratePendulumDataset(p, SmallData());
   InitOptions init;
   init.state_dim = 4;
   init.input_scale = 100;
@@ -307,7 +326,7 @@ TEST_CASE("bad training inputs are rejected with a reason, not a crash") {
   RnnWeights wrong = w;
   wrong.visible_dim = 3;
   CHECK_THROWS_WITH(SequenceLoss(wrong, data.train), Catch::Contains("visible"));
-  PendulumDataOptions d = SmallData();
+  DataOptions d = SmallData();
   d.validation_fraction = 1.5;
   CHECK_THROWS_WITH(GeneratePendulumDataset(p, d), Catch::Contains("validation_fraction"));
 }

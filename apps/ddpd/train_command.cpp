@@ -11,7 +11,7 @@
 #include "config_loading.hpp"
 #include "ddpd/io/rnn_weights_file.hpp"
 #include "ddpd/io/train_config.hpp"
-#include "ddpd/train/pendulum_dataset.hpp"
+#include "ddpd/train/sequence_data.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 #include "exit_codes.hpp"
 
@@ -95,13 +95,15 @@ int RunTrain(const TrainCommandOptions& o) {
   if (config.threads_auto) config.training.threads = std::max(1u, std::thread::hardware_concurrency());
 
   const auto start = std::chrono::steady_clock::now();
-  train::PendulumDataset data;
+  train::SplitDataset data;
   train::TrainingResult result;
   RnnWeights initial;
+  io::TrainingPlant plant;
   try {
-    data = train::GeneratePendulumDataset(config.pendulum, config.data);
-    const train::InitOptions init = io::InitialNetworkOptions(config);
-    initial = train::InitialWeights(init, train::PendulumRestVisible(config.pendulum));
+    plant = io::BuildTrainingPlant(config);
+    data = train::GenerateSequenceData(plant.View(), config.excitation, config.data);
+    const train::InitOptions init = io::InitialNetworkOptions(config, plant);
+    initial = train::InitialWeights(init, plant.observation->RestValue());
   } catch (const std::invalid_argument& e) {
     spdlog::error("{}: {}", o.config_path, e.what());
     return kExitInvalidInput;
@@ -134,11 +136,11 @@ int RunTrain(const TrainCommandOptions& o) {
   const auto& p = config.pendulum;
   io::RnnWeightsFile file;
   file.weights = result.weights;
-  file.observation_kind = "pendulum";
+  file.observation_kind = plant.observation->name();
   file.observation_scale = p.observation_scale;
-  file.dt = p.dt;
+  file.dt = plant.model.dt;
   file.observation_extra = {{"pendulum", io::ToJson(config).at("pendulum")}};
-  const Vector rest = train::PendulumRestVisible(p);
+  const Vector rest = plant.observation->RestValue();
   file.training = {
       {"tool", "ddpd train"},
       {"ddpd_version", DDPD_VERSION},

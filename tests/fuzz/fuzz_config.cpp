@@ -99,16 +99,19 @@ void TrainConfigPath(const std::string& text, const std::vector<io::Override>& o
               "training options of a validated config are invalid: " + config.training.Validate());
   fuzz::Check(config.data.Validate().empty(),
               "data options of a validated config are invalid: " + config.data.Validate());
+  fuzz::Check(config.excitation.Validate(1).empty(),
+              "excitation options of a validated config are invalid: " + config.excitation.Validate(1));
   fuzz::Check(!config.weights_path.empty(), "no weights path resolved");
   (void)io::ToJson(config).dump();
   // The initial network has (k+1) n^2 + ... weights; k <= 1000 and n <= 4096 are valid, so this
   // can be gigabytes by config. Build it only when small (the sizes the shipped configs use).
   const double weights = (config.network.delay_steps + 1.0) * config.network.units * config.network.units;
   if (weights <= 1e6) {
-    const train::InitOptions init = io::InitialNetworkOptions(config);
     // `ddpd train` reports std::invalid_argument from here as a bad config (exit 2): clean too.
     try {
-      const RnnWeights w = train::InitialWeights(init, train::PendulumRestVisible(config.pendulum));
+      const io::TrainingPlant plant = io::BuildTrainingPlant(config);
+      const train::InitOptions init = io::InitialNetworkOptions(config, plant);
+      const RnnWeights w = train::InitialWeights(init, plant.observation->RestValue());
       fuzz::Check(w.Validate().empty(), "initial weights of a validated config are invalid: " + w.Validate());
     } catch (const std::invalid_argument&) {
     }

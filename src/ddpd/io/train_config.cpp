@@ -2,6 +2,7 @@
 
 #include "ddpd/io/config_document.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -14,18 +15,18 @@
 namespace ddpd::io {
 namespace {
 
-void ReadData(MapReader& map, train::PendulumDataOptions& d) {
+void ReadData(MapReader& map, train::DataOptions& d, train::ExcitationOptions& e) {
   d.trajectories = static_cast<int>(IntegerIn(map, "trajectories", d.trajectories, 1, 10'000'000));
   d.steps = static_cast<int>(IntegerIn(map, "steps", d.steps, 1, 100'000));
-  d.input_bound = NumberIn(map, "input_bound", d.input_bound, 0, false);
-  d.sinusoid_fraction = NumberIn(map, "sinusoid_fraction", d.sinusoid_fraction, 0, false, 1, false);
-  d.min_frequency = NumberIn(map, "min_frequency", d.min_frequency, 0, false);
-  d.max_frequency = NumberIn(map, "max_frequency", d.max_frequency, 0, false);
-  if (d.max_frequency < d.min_frequency)
+  e.input_bound = {NumberIn(map, "input_bound", e.input_bound.front(), 0, false)};
+  e.sinusoid_fraction = NumberIn(map, "sinusoid_fraction", e.sinusoid_fraction, 0, false, 1, false);
+  e.min_frequency = NumberIn(map, "min_frequency", e.min_frequency, 0, false);
+  e.max_frequency = NumberIn(map, "max_frequency", e.max_frequency, 0, false);
+  if (e.max_frequency < e.min_frequency)
     map.log().Add(map.Has("max_frequency") ? map.Get("max_frequency") : map.Get("min_frequency"),
                   map.PathOf(map.Has("max_frequency") ? "max_frequency" : "min_frequency"),
-                  "expected min_frequency <= max_frequency, found " + DescribeNumber(d.min_frequency) + " > " +
-                      DescribeNumber(d.max_frequency));
+                  "expected min_frequency <= max_frequency, found " + DescribeNumber(e.min_frequency) + " > " +
+                      DescribeNumber(e.max_frequency));
   d.validation_fraction = NumberIn(map, "validation_fraction", d.validation_fraction, 0, false, 1, true);
   if (d.validation_fraction > 0 && d.trajectories < 2)
     map.log().Add(map.Has("validation_fraction") ? map.Get("validation_fraction") : map.node(),
@@ -74,7 +75,7 @@ TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& so
   ReadPendulumParameters(pendulum, config.pendulum);
   pendulum.Finish();
   MapReader data = root.Map("data");
-  ReadData(data, config.data);
+  ReadData(data, config.data, config.excitation);
   MapReader network = root.Map("network");
   ReadNetwork(network, config.network);
   MapReader training = root.Map("training");
@@ -97,14 +98,15 @@ TrainConfig LoadTrainConfig(const std::string& path, const std::vector<Override>
 
 nlohmann::json ToJson(const TrainConfig& c) {
   const auto& d = c.data;
+  const auto& e = c.excitation;
   const auto& n = c.network;
   const auto& t = c.training;
   return {
       {"pendulum", PendulumParametersJson(c.pendulum, /*with_dt=*/true)},
       {"data",
-       {{"trajectories", d.trajectories}, {"steps", d.steps}, {"input_bound", d.input_bound},
-        {"sinusoid_fraction", d.sinusoid_fraction}, {"min_frequency", d.min_frequency},
-        {"max_frequency", d.max_frequency}, {"validation_fraction", d.validation_fraction}, {"seed", d.seed}}},
+       {{"trajectories", d.trajectories}, {"steps", d.steps}, {"input_bound", e.input_bound.front()},
+        {"sinusoid_fraction", e.sinusoid_fraction}, {"min_frequency", e.min_frequency},
+        {"max_frequency", e.max_frequency}, {"validation_fraction", d.validation_fraction}, {"seed", d.seed}}},
       {"network",
        {{"delay_steps", n.delay_steps}, {"units", n.units}, {"visible", n.visible}, {"init_gain", n.init_gain}}},
       {"training",
@@ -116,14 +118,31 @@ nlohmann::json ToJson(const TrainConfig& c) {
   };
 }
 
-train::InitOptions InitialNetworkOptions(const TrainConfig& config) {
+TrainingPlant BuildTrainingPlant(const TrainConfig& config) {
+  TrainingPlant plant;
+  auto spec = std::make_shared<PendulumModelSpec>();
+  spec->parameters = config.pendulum;
+  plant.model.type = PendulumModelType().name;
+  plant.model.dt = config.pendulum.dt;
+  plant.model.state_dim = 2;
+  plant.model.control_dim = 1;
+  plant.model.spec = spec;
+  plant.dynamics = BuildDynamics(plant.model);
+  plant.observation = spec->PlantObservation();
+  if (const std::string why = spec->RestHistory(plant.model, plant.rest_history); !why.empty())
+    throw std::invalid_argument(why);
+  return plant;
+}
+
+train::InitOptions InitialNetworkOptions(const TrainConfig& config, const TrainingPlant& plant) {
   train::InitOptions init;
   init.delay_steps = config.network.delay_steps;
   init.state_dim = config.network.units;
   init.visible_dim = config.network.visible;
-  init.control_dim = 1;
+  init.control_dim = plant.dynamics->control_dim();
   init.gain = config.network.init_gain;
-  init.input_scale = config.data.input_bound > 0 ? config.data.input_bound : 1.0;
+  const double bound = *std::max_element(config.excitation.input_bound.begin(), config.excitation.input_bound.end());
+  init.input_scale = bound > 0 ? bound : 1.0;
   init.seed = config.training.seed;
   return init;
 }

@@ -19,7 +19,8 @@
 #include "ddpd/io/config_error.hpp"
 #include "ddpd/io/problem_config.hpp"  // Override, ParseOverride
 #include "ddpd/models/pendulum.hpp"
-#include "ddpd/train/pendulum_dataset.hpp"
+#include "ddpd/io/model_registry.hpp"
+#include "ddpd/train/sequence_data.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 
 namespace ddpd::io {
@@ -33,8 +34,9 @@ struct NetworkConfig {
 
 struct TrainConfig {
   std::string source;                  // the config file path
-  PendulumParameters pendulum;
-  train::PendulumDataOptions data;
+  PendulumParameters pendulum;         // the plant (the pendulum: section)
+  train::DataOptions data;             // data: trajectories, steps, validation_fraction, seed
+  train::ExcitationOptions excitation; // data: input_bound, sinusoid_fraction, min/max_frequency
   NetworkConfig network;
   train::TrainingOptions training;     // threads 0 in the file means "all cores": see threads_auto
   bool threads_auto = false;
@@ -51,7 +53,18 @@ TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& so
 // The resolved config (every default filled in), as recorded in the weights file.
 nlohmann::json ToJson(const TrainConfig& config);
 
-// The initial network's options for this config (`ddpd train` starts from these).
-train::InitOptions InitialNetworkOptions(const TrainConfig& config);
+// The plant the data comes from, built through the model registry, and what the network sees
+// of it (the registry entry's PlantObservation).
+struct TrainingPlant {
+  ModelConfig model;
+  std::shared_ptr<const DelayedDynamics> dynamics;
+  std::shared_ptr<const Observation> observation;
+  Matrix rest_history;  // the plant's at-rest window
+  train::PlantUnderObservation View() const { return {dynamics.get(), rest_history, model.dt, observation.get()}; }
+};
+TrainingPlant BuildTrainingPlant(const TrainConfig& config);
+
+// The initial network's options for this config and plant (`ddpd train` starts from these).
+train::InitOptions InitialNetworkOptions(const TrainConfig& config, const TrainingPlant& plant);
 
 }  // namespace ddpd::io
