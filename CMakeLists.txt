@@ -41,7 +41,8 @@ file(GLOB ddpd_core_sources CONFIGURE_DEPENDS
   src/ddpd/core/*.cpp src/ddpd/model/*.cpp src/ddpd/models/*.cpp src/ddpd/solver/*.cpp
   src/ddpd/sim/*.cpp src/ddpd/train/*.cpp src/ddpd/plants/*.cpp src/ddpd/expr/*.cpp)
 file(GLOB ddpd_io_sources CONFIGURE_DEPENDS src/ddpd/io/*.cpp src/ddpd/io/model_types/*.cpp
-  src/ddpd/io/cost_types/*.cpp src/ddpd/commands/*.cpp)
+  src/ddpd/io/cost_types/*.cpp)
+file(GLOB ddpd_commands_sources CONFIGURE_DEPENDS src/ddpd/commands/*.cpp)
 file(GLOB ddpd_app_sources CONFIGURE_DEPENDS apps/ddpd/*.cpp)
 
 # Solver core: models, costs, solvers, simulation, training. Depends on Eigen only; no I/O.
@@ -55,9 +56,15 @@ add_library(ddpd_io ${ddpd_io_sources})
 target_include_directories(ddpd_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ddpd_io PUBLIC ddpd_core yaml-cpp nlohmann_json::nlohmann_json)
 
+# The subcommands' bodies (read, call the library, write, report), usable without the CLI.
+add_library(ddpd_commands ${ddpd_commands_sources})
+target_include_directories(ddpd_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(ddpd_commands PUBLIC ddpd_io spdlog::spdlog)
+target_compile_definitions(ddpd_commands PUBLIC DDPD_VERSION="${PROJECT_VERSION}")
+
+# The executable: flags (CLI11), a call into ddpd_commands, the exit code.
 add_executable(ddpd ${ddpd_app_sources})
-target_link_libraries(ddpd PRIVATE ddpd_io CLI11::CLI11 spdlog::spdlog)
-target_compile_definitions(ddpd PRIVATE DDPD_VERSION="${PROJECT_VERSION}")
+target_link_libraries(ddpd PRIVATE ddpd_commands CLI11::CLI11)
 
 include(CTest)
 if(BUILD_TESTING)

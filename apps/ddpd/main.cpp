@@ -5,11 +5,8 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include "bench_command.hpp"
-#include "exit_codes.hpp"
-#include "simulate_command.hpp"
-#include "solve_command.hpp"
-#include "train_command.hpp"
+#include "command_line.hpp"
+#include "ddpd/commands/exit_codes.hpp"
 
 int main(int argc, char** argv) {
   auto logger = spdlog::stderr_color_st("ddpd");
@@ -39,10 +36,10 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);
-    return ddpd::app::kExitInvalidInput;
+    return ddpd::commands::kExitInvalidInput;
   } catch (const std::exception& e) {
     spdlog::error("internal error: {}", e.what());
-    return ddpd::app::kExitInternalError;
+    return ddpd::commands::kExitInternalError;
   }
-  return ddpd::app::kExitSuccess;
+  return ddpd::commands::kExitSuccess;
 }

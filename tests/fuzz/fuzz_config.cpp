@@ -1,11 +1,11 @@
 // libFuzzer target for both YAML config readers (they share config_document and yaml_reader,
 // so one target and one corpus serve both; every input goes through each):
 // - a problem config from YAML text to a validated Problem, as `ddpd solve` and `ddpd simulate`
-//   get there (apps/ddpd/config_loading.hpp, solve_command.cpp, simulate_command.cpp):
+//   get there (src/ddpd/commands/config_loading.hpp, solve_command.cpp, simulate_command.cpp):
 //   --set overrides -> ParseProblemConfig -> BuildProblem / BuildPlant -> BuildInitialControls,
 //   plus the resolved-config JSON of `-v`;
 // - a training config to the checked options `ddpd train` gives the trainer
-//   (apps/ddpd/train_command.cpp). Generating the data set and training are not run: they are
+//   (src/ddpd/commands/train_command.cpp). Generating the data set and training are not run: they are
 //   the work the config asks for, not input handling.
 //
 // Input: YAML text. Leading lines "#set KEY.PATH=VALUE" are also passed as --set overrides

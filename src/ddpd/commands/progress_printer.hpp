@@ -5,7 +5,7 @@
 
 #include "ddpd/solver/summary.hpp"
 
-namespace ddpd::app {
+namespace ddpd::commands {
 
 class ProgressPrinter {
  public:
@@ -17,4 +17,4 @@ class ProgressPrinter {
   std::FILE* out_;
 };
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

@@ -8,7 +8,7 @@
 
 #include "ddpd/io/problem_config.hpp"
 
-namespace ddpd::app {
+namespace ddpd::commands {
 
 inline io::ProblemConfig LoadConfigOrThrow(const std::string& path,
                                            const std::vector<std::string>& override_texts) {
@@ -23,4 +23,4 @@ inline void ReportConfigError(const io::ConfigError& error, const std::string& c
                 error.issues().size() == 1 ? "" : "s");
 }
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

@@ -1,12 +1,10 @@
 #pragma once
 // `ddpd simulate CONFIG --policy RESULT.json [-o DIR] [--set key.path=value]... [--no-timings] [-q|-v]`
 
-#include <CLI/CLI.hpp>
-
 #include <string>
 #include <vector>
 
-namespace ddpd::app {
+namespace ddpd::commands {
 
 struct SimulateCommandOptions {
   std::string config_path;
@@ -18,7 +16,6 @@ struct SimulateCommandOptions {
   bool no_timings = false;  // --no-timings: output.timings false
 };
 
-void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& options);
 int RunSimulate(const SimulateCommandOptions& options);
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

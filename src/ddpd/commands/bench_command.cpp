@@ -1,4 +1,4 @@
-#include "bench_command.hpp"
+#include "ddpd/commands/bench_command.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -7,13 +7,13 @@
 #include <cstdio>
 #include <fstream>
 
-#include "config_loading.hpp"
+#include "ddpd/commands/config_loading.hpp"
 #include "ddpd/io/number_format.hpp"
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/solver/solver.hpp"
-#include "exit_codes.hpp"
+#include "ddpd/commands/exit_codes.hpp"
 
-namespace ddpd::app {
+namespace ddpd::commands {
 namespace {
 
 // One timed solve, reduced to the numbers the table shows.
@@ -32,16 +32,6 @@ double Median(std::vector<double> values) {
 }
 
 }  // namespace
-
-void AddBenchCommand(CLI::App& app, BenchCommandOptions& o) {
-  CLI::App* bench = app.add_subcommand("bench", "Time the solve of a problem, phase by phase");
-  bench->add_option("config", o.config_path, "YAML problem spec")->required();
-  bench->add_option("--repeat", o.repeat, "Number of timed solves (median reported)")
-      ->check(CLI::Range(1, 100000));
-  bench->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
-  bench->add_option("--csv", o.csv_path, "Also write one row per solve and the medians to this CSV");
-  bench->callback([&o] { throw CLI::RuntimeError(RunBench(o)); });
-}
 
 int RunBench(const BenchCommandOptions& o) {
   io::ProblemConfig config;
@@ -127,4 +117,4 @@ int RunBench(const BenchCommandOptions& o) {
   return kExitSuccess;
 }
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

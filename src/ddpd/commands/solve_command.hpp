@@ -1,12 +1,10 @@
 #pragma once
 // `ddpd solve CONFIG [-o DIR] [--set key.path=value]... [--format json|csv|both] [--no-timings] [-q|-v]`
 
-#include <CLI/CLI.hpp>
-
 #include <string>
 #include <vector>
 
-namespace ddpd::app {
+namespace ddpd::commands {
 
 struct SolveCommandOptions {
   std::string config_path;
@@ -18,7 +16,6 @@ struct SolveCommandOptions {
   bool no_timings = false;  // --no-timings: output.timings false
 };
 
-void AddSolveCommand(CLI::App& app, SolveCommandOptions& options);
 int RunSolve(const SolveCommandOptions& options);
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

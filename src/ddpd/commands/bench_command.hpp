@@ -2,12 +2,10 @@
 // `ddpd bench CONFIG [--repeat R] [--set key.path=value]... [--csv FILE]`: times solves of one
 // problem and reports medians of the solve and of each phase per iteration.
 
-#include <CLI/CLI.hpp>
-
 #include <string>
 #include <vector>
 
-namespace ddpd::app {
+namespace ddpd::commands {
 
 struct BenchCommandOptions {
   std::string config_path;
@@ -16,7 +14,6 @@ struct BenchCommandOptions {
   std::string csv_path;
 };
 
-void AddBenchCommand(CLI::App& app, BenchCommandOptions& options);
 int RunBench(const BenchCommandOptions& options);
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

@@ -1,6 +1,6 @@
-#include "progress_printer.hpp"
+#include "ddpd/commands/progress_printer.hpp"
 
-namespace ddpd::app {
+namespace ddpd::commands {
 
 void ProgressPrinter::Header() const {
   std::fprintf(out_, "%5s %22s %11s %11s %8s %9s %10s %9s\n", "iter", "cost", "expected",
@@ -21,4 +21,4 @@ void ProgressPrinter::Row(const IterationRecord& r) const {
   std::fflush(out_);
 }
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

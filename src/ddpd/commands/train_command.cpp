@@ -1,4 +1,4 @@
-#include "train_command.hpp"
+#include "ddpd/commands/train_command.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -8,14 +8,14 @@
 #include <fstream>
 #include <thread>
 
-#include "config_loading.hpp"
+#include "ddpd/commands/config_loading.hpp"
 #include "ddpd/io/rnn_weights_file.hpp"
 #include "ddpd/io/train_config.hpp"
 #include "ddpd/train/sequence_data.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
-#include "exit_codes.hpp"
+#include "ddpd/commands/exit_codes.hpp"
 
-namespace ddpd::app {
+namespace ddpd::commands {
 namespace {
 namespace fs = std::filesystem;
 
@@ -61,20 +61,6 @@ nlohmann::json HistoryJson(const std::vector<train::EpochRecord>& history) {
 }
 
 }  // namespace
-
-void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
-  CLI::App* train = app.add_subcommand(
-      "train", "Train a delayed recurrent network on pendulum positions and write its weights file");
-  train->add_option("config", o.config_path, "YAML training config")->required();
-  train->add_option("-o,--output", o.weights_path, "Weights file to write (overrides output.weights)");
-  train->add_option("--set", o.overrides, "Override a config key, e.g. --set training.epochs=10 (repeatable)")
-      ->type_name("KEY.PATH=VALUE");
-  train->add_flag("--no-timings", o.no_timings,
-                  "Write training.wall_time_s as null, so the weights file is byte-identical on every run");
-  train->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
-  train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes");
-  train->callback([&o] { throw CLI::RuntimeError(RunTrain(o)); });
-}
 
 int RunTrain(const TrainCommandOptions& o) {
   io::TrainConfig config;
@@ -185,4 +171,4 @@ int RunTrain(const TrainCommandOptions& o) {
   return kExitSuccess;
 }
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

@@ -3,12 +3,10 @@
 // data set, trains the delayed recurrent network and writes its weights file (atomically), with
 // a "training" record of how it was made.
 
-#include <CLI/CLI.hpp>
-
 #include <string>
 #include <vector>
 
-namespace ddpd::app {
+namespace ddpd::commands {
 
 struct TrainCommandOptions {
   std::string config_path;
@@ -19,7 +17,6 @@ struct TrainCommandOptions {
   bool no_timings = false;  // --no-timings: output.timings false
 };
 
-void AddTrainCommand(CLI::App& app, TrainCommandOptions& options);
 int RunTrain(const TrainCommandOptions& options);
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

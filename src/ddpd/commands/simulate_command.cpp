@@ -1,32 +1,17 @@
-#include "simulate_command.hpp"
+#include "ddpd/commands/simulate_command.hpp"
 
 #include <spdlog/spdlog.h>
 
 #include <chrono>
 
-#include "config_loading.hpp"
+#include "ddpd/commands/config_loading.hpp"
 #include "ddpd/io/output_directory.hpp"
 #include "ddpd/io/policy_file.hpp"
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/simulation_writer.hpp"
-#include "exit_codes.hpp"
+#include "ddpd/commands/exit_codes.hpp"
 
-namespace ddpd::app {
-
-void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
-  CLI::App* sim = app.add_subcommand(
-      "simulate", "Run a solved policy on a plant (the config's simulation: section), with noise");
-  sim->add_option("config", o.config_path, "YAML problem spec with a simulation: section")->required();
-  sim->add_option("--policy", o.policy_path, "result.json written by ddpd solve")->required();
-  sim->add_option("-o,--output", o.output_directory, "Output directory (default <output.directory>_simulate)");
-  sim->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
-  // simulate writes no wall-clock field; the flag (recorded as output.timings in summary.json)
-  // is accepted so that one set of options serves solve, simulate and train.
-  sim->add_flag("--no-timings", o.no_timings, "Write no wall-clock fields (simulate writes none; as for solve)");
-  sim->add_flag("-q,--quiet", o.quiet, "Errors only");
-  sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config");
-  sim->callback([&o] { throw CLI::RuntimeError(RunSimulate(o)); });
-}
+namespace ddpd::commands {
 
 int RunSimulate(const SimulateCommandOptions& o) {
   io::ProblemConfig config;
@@ -137,4 +122,4 @@ int RunSimulate(const SimulateCommandOptions& o) {
   return kExitSuccess;
 }
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

@@ -1,29 +1,14 @@
-#include "solve_command.hpp"
+#include "ddpd/commands/solve_command.hpp"
 
 #include <spdlog/spdlog.h>
 
-#include "config_loading.hpp"
+#include "ddpd/commands/config_loading.hpp"
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/result_writer.hpp"
-#include "exit_codes.hpp"
-#include "progress_printer.hpp"
+#include "ddpd/commands/exit_codes.hpp"
+#include "ddpd/commands/progress_printer.hpp"
 
-namespace ddpd::app {
-
-void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
-  CLI::App* solve = app.add_subcommand("solve", "Solve a delayed optimal control problem");
-  solve->add_option("config", o.config_path, "YAML problem spec")->required();
-  solve->add_option("-o,--output", o.output_directory, "Output directory (overrides output.directory)");
-  solve->add_option("--set", o.overrides, "Override a config key, e.g. --set model.delay=0.3 (repeatable)")
-      ->type_name("KEY.PATH=VALUE");
-  solve->add_option("--format", o.format, "Which files to write (overrides output.format)")
-      ->check(CLI::IsMember({"json", "csv", "both"}));
-  solve->add_flag("--no-timings", o.no_timings,
-                  "Write solve_time_s and time_s as null / empty cells, so the files are byte-identical on every run");
-  solve->add_flag("-q,--quiet", o.quiet, "No progress table or summary; errors only");
-  solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config");
-  solve->callback([&o] { throw CLI::RuntimeError(RunSolve(o)); });
-}
+namespace ddpd::commands {
 
 int RunSolve(const SolveCommandOptions& o) {
   io::ProblemConfig config;
@@ -81,4 +66,4 @@ int RunSolve(const SolveCommandOptions& o) {
   return kExitSuccess;
 }
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

@@ -1,11 +1,11 @@
 #pragma once
 // Process exit codes (README "Exit codes"): scripts depend on these values.
 
-namespace ddpd::app {
+namespace ddpd::commands {
 
 constexpr int kExitSuccess = 0;          // a finite solution was written
 constexpr int kExitInternalError = 1;    // I/O failure or a bug
 constexpr int kExitInvalidInput = 2;     // bad config, option or input file
 constexpr int kExitNoSolution = 3;       // no finite solution exists (nothing written)
 
-}  // namespace ddpd::app
+}  // namespace ddpd::commands

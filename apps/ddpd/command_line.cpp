@@ -1,0 +1,63 @@
+// The command line of ddpd: one CLI11 subcommand per library command (src/ddpd/commands/),
+// each filling that command's options struct and running it; the exit code travels out of
+// CLI11's parse as a CLI::RuntimeError.
+
+#include "command_line.hpp"
+
+namespace ddpd::app {
+
+void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
+  CLI::App* solve = app.add_subcommand("solve", "Solve a delayed optimal control problem");
+  solve->add_option("config", o.config_path, "YAML problem spec")->required();
+  solve->add_option("-o,--output", o.output_directory, "Output directory (overrides output.directory)");
+  solve->add_option("--set", o.overrides, "Override a config key, e.g. --set model.delay=0.3 (repeatable)")
+      ->type_name("KEY.PATH=VALUE");
+  solve->add_option("--format", o.format, "Which files to write (overrides output.format)")
+      ->check(CLI::IsMember({"json", "csv", "both"}));
+  solve->add_flag("--no-timings", o.no_timings,
+                  "Write solve_time_s and time_s as null / empty cells, so the files are byte-identical on every run");
+  solve->add_flag("-q,--quiet", o.quiet, "No progress table or summary; errors only");
+  solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config");
+  solve->callback([&o] { throw CLI::RuntimeError(commands::RunSolve(o)); });
+}
+
+void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
+  CLI::App* sim = app.add_subcommand(
+      "simulate", "Run a solved policy on a plant (the config's simulation: section), with noise");
+  sim->add_option("config", o.config_path, "YAML problem spec with a simulation: section")->required();
+  sim->add_option("--policy", o.policy_path, "result.json written by ddpd solve")->required();
+  sim->add_option("-o,--output", o.output_directory, "Output directory (default <output.directory>_simulate)");
+  sim->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
+  // simulate writes no wall-clock field; the flag (recorded as output.timings in summary.json)
+  // is accepted so that one set of options serves solve, simulate and train.
+  sim->add_flag("--no-timings", o.no_timings, "Write no wall-clock fields (simulate writes none; as for solve)");
+  sim->add_flag("-q,--quiet", o.quiet, "Errors only");
+  sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config");
+  sim->callback([&o] { throw CLI::RuntimeError(commands::RunSimulate(o)); });
+}
+
+void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
+  CLI::App* train = app.add_subcommand(
+      "train", "Train a delayed recurrent network on pendulum positions and write its weights file");
+  train->add_option("config", o.config_path, "YAML training config")->required();
+  train->add_option("-o,--output", o.weights_path, "Weights file to write (overrides output.weights)");
+  train->add_option("--set", o.overrides, "Override a config key, e.g. --set training.epochs=10 (repeatable)")
+      ->type_name("KEY.PATH=VALUE");
+  train->add_flag("--no-timings", o.no_timings,
+                  "Write training.wall_time_s as null, so the weights file is byte-identical on every run");
+  train->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
+  train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes");
+  train->callback([&o] { throw CLI::RuntimeError(commands::RunTrain(o)); });
+}
+
+void AddBenchCommand(CLI::App& app, BenchCommandOptions& o) {
+  CLI::App* bench = app.add_subcommand("bench", "Time the solve of a problem, phase by phase");
+  bench->add_option("config", o.config_path, "YAML problem spec")->required();
+  bench->add_option("--repeat", o.repeat, "Number of timed solves (median reported)")
+      ->check(CLI::Range(1, 100000));
+  bench->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
+  bench->add_option("--csv", o.csv_path, "Also write one row per solve and the medians to this CSV");
+  bench->callback([&o] { throw CLI::RuntimeError(commands::RunBench(o)); });
+}
+
+}  // namespace ddpd::app

@@ -1,0 +1,23 @@
+#pragma once
+// The subcommands' flags (CLI11), one Add function per command of src/ddpd/commands/.
+
+#include <CLI/CLI.hpp>
+
+#include "ddpd/commands/bench_command.hpp"
+#include "ddpd/commands/simulate_command.hpp"
+#include "ddpd/commands/solve_command.hpp"
+#include "ddpd/commands/train_command.hpp"
+
+namespace ddpd::app {
+
+using commands::BenchCommandOptions;
+using commands::SimulateCommandOptions;
+using commands::SolveCommandOptions;
+using commands::TrainCommandOptions;
+
+void AddSolveCommand(CLI::App& app, SolveCommandOptions& options);
+void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& options);
+void AddTrainCommand(CLI::App& app, TrainCommandOptions& options);
+void AddBenchCommand(CLI::App& app, BenchCommandOptions& options);
+
+}  // namespace ddpd::app
