@@ -19,11 +19,14 @@
 //    states have zero derivatives.
 // Evaluation allocates nothing.
 
+#include "ddpd/core/enum_names.hpp"
 #include "ddpd/model/window_cost.hpp"
 
 namespace ddpd {
 
 enum class AngleSource { kVisible, kState };
+inline constexpr EnumName<AngleSource> kAngleSourceNames[] = {{AngleSource::kVisible, "visible"},
+                                                             {AngleSource::kState, "state"}};
 
 class PendulumAngleCost final : public WindowCost {
  public:

@@ -4,11 +4,14 @@
 //   current window: L = 1/2 (x^0 - x*)^T P (x^0 - x*) + 1/2 u^T R u
 // The terminal cost is the same form with P = terminal weight and no control term.
 
+#include "ddpd/core/enum_names.hpp"
 #include "ddpd/model/window_cost.hpp"
 
 namespace ddpd {
 
 enum class CostWindow { kHistory, kCurrent };
+inline constexpr EnumName<CostWindow> kCostWindowNames[] = {{CostWindow::kHistory, "history"},
+                                                           {CostWindow::kCurrent, "current"}};
 
 class QuadraticWindowCost final : public WindowCost {
  public:

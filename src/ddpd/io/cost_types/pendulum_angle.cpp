@@ -3,8 +3,7 @@
 namespace ddpd::io {
 
 AngleSource PendulumAngleCostSpec::SourceFor(const ModelConfig& problem_model, const ModelConfig& model) const {
-  if (!angle_from.empty() && model.type == problem_model.type)
-    return angle_from == "visible" ? AngleSource::kVisible : AngleSource::kState;
+  if (angle_from && model.type == problem_model.type) return *angle_from;
   return model.spec ? model.spec->DefaultAngleSource() : AngleSource::kState;
 }
 
@@ -26,7 +25,7 @@ nlohmann::json PendulumAngleCostSpec::ToJson(const ModelConfig& problem_model) c
           {"control_weight", control_weight},
           {"terminal_weight", terminal_weight},
           {"target_angle", target_angle},
-          {"angle_from", SourceFor(problem_model, problem_model) == AngleSource::kVisible ? "visible" : "state"}};
+          {"angle_from", NameOf(kAngleSourceNames, SourceFor(problem_model, problem_model))}};
 }
 
 namespace {
@@ -38,7 +37,7 @@ std::shared_ptr<const CostSpec> Read(MapReader& cost, const ModelConfig& model, 
                             {"terminal_weight", &spec->terminal_weight}})
     *value = NumberIn(cost, key, *value, 0, false);
   spec->target_angle = cost.Number("target_angle", spec->target_angle);
-  if (const auto from = cost.Choice("angle_from", {"visible", "state"}, false)) spec->angle_from = *from;
+  spec->angle_from = cost.Choice("angle_from", kAngleSourceNames, false);
   if (sized && model.spec) {
     const AngleSource source = spec->SourceFor(model, model);
     if (const std::string why = model.spec->AngleSourceIssue(model, source); !why.empty())

@@ -65,8 +65,7 @@ std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const st
 
 std::shared_ptr<const CostSpec> Read(MapReader& cost, const ModelConfig& model, bool sized) {
   auto spec = std::make_shared<QuadraticCostSpec>();
-  const auto window = cost.Choice("window", {"history", "current"}, false);
-  spec->window = window && *window == "current" ? CostWindow::kCurrent : CostWindow::kHistory;
+  spec->window = cost.Choice("window", kCostWindowNames, false).value_or(CostWindow::kHistory);
   const int n = model.state_dim, m = model.control_dim;
   struct Weight {
     const char* key;
@@ -119,7 +118,7 @@ nlohmann::json QuadraticCostSpec::ToJson(const ModelConfig&) const {
           {"control_weight", MatrixJson(control_weight)},
           {"terminal_weight", MatrixJson(terminal_weight)},
           {"target", std::vector<double>(target.data(), target.data() + target.size())},
-          {"window", window == CostWindow::kHistory ? "history" : "current"}};
+          {"window", NameOf(kCostWindowNames, window)}};
 }
 
 const CostTypeEntry& QuadraticCostType() {
