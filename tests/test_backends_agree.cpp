@@ -27,15 +27,15 @@ namespace {
 
 constexpr double kBackendTolerance = 1e-9;  // see the header comment
 
-struct Run {
+struct Recorded {
   std::vector<IterationRecord> records;
   SolveSummary summary;
 };
 
-Run SolveWith(const Problem& problem, SolverOptions options, Backend backend) {
+Recorded SolveWith(const Problem& problem, SolverOptions options, Backend backend) {
   options.backend = backend;
   Solver solver(problem, options);
-  Run run;
+  Recorded run;
   run.summary = solver.Solve(Matrix::Zero(problem.control_dim(), problem.horizon),
                              [&](const IterationRecord& r) { run.records.push_back(r); });
   return run;
@@ -44,8 +44,8 @@ Run SolveWith(const Problem& problem, SolverOptions options, Backend backend) {
 // Costs of the first `count` iterations (after the initial rollout) agree between backends, and
 // so do the decisions taken (step length, backward-pass restarts, mu).
 void CheckSameIterates(const Problem& problem, const SolverOptions& options, int count) {
-  const Run structured = SolveWith(problem, options, Backend::kStructured);
-  const Run dense = SolveWith(problem, options, Backend::kDense);
+  const Recorded structured = SolveWith(problem, options, Backend::kStructured);
+  const Recorded dense = SolveWith(problem, options, Backend::kDense);
   INFO("structured: " << structured.summary.Message() << ", J = " << structured.summary.final_cost);
   INFO("dense:      " << dense.summary.Message() << ", J = " << dense.summary.final_cost);
   // Either both reach iteration `count`, or both stop at the same iteration before it.
@@ -79,10 +79,10 @@ PolicyPair RunBothPasses(const Problem& problem, const Trajectory& nominal,
   const std::vector<Matrix> jacobians = JacobiansAlong(problem, nominal);
   PolicyPair p;
   p.structured = p.dense = Policy(problem);
-  p.structured_ok = MakeStructuredBackwardPass(problem)->Run(nominal, jacobians, settings,
+  p.structured_ok = MakeStructuredBackwardPass(problem)->ComputePolicy(nominal, jacobians, settings,
                                                             p.structured, p.structured_expected);
   p.dense_ok =
-      MakeDenseBackwardPass(problem)->Run(nominal, jacobians, settings, p.dense, p.dense_expected);
+      MakeDenseBackwardPass(problem)->ComputePolicy(nominal, jacobians, settings, p.dense, p.dense_expected);
   return p;
 }
 
@@ -241,7 +241,7 @@ TEST_CASE("Solver::policy() after the last iteration belongs to the returned tra
                                                 : MakeDenseBackwardPass(problem);
     Policy recomputed(problem);
     ExpectedReduction expected;
-    REQUIRE(pass->Run(returned, JacobiansAlong(problem, returned),
+    REQUIRE(pass->ComputePolicy(returned, JacobiansAlong(problem, returned),
                       {method, RegularizationType::kState, mu_after}, recomputed, expected));
     // The same pass on the same inputs; only mu may differ in its last bit (the solver
     // multiplies by 1/factor, we divide), which moves the policy by ~1e-16 relative.
@@ -256,7 +256,7 @@ TEST_CASE("Solver::policy() after the last iteration belongs to the returned tra
     // above against comparing a stale policy with itself.
     const Trajectory initial = RolloutControls(problem, Matrix::Zero(2, problem.horizon));
     Policy first(problem);
-    REQUIRE(pass->Run(initial, JacobiansAlong(problem, initial),
+    REQUIRE(pass->ComputePolicy(initial, JacobiansAlong(problem, initial),
                       {method, RegularizationType::kState, summary.history[1].mu}, first,
                       expected));
     CHECK(RelativeDifference(first.feedforward, solver.policy().feedforward) > 1e-3);
@@ -301,7 +301,7 @@ TEST_CASE("Solver::policy() is the previous iterate's when the final backward pa
   }
   Policy expected_policy(problem);
   ExpectedReduction expected;
-  REQUIRE(MakeStructuredBackwardPass(problem)->Run(
+  REQUIRE(MakeStructuredBackwardPass(problem)->ComputePolicy(
       previous, JacobiansAlong(problem, previous),
       {options.method, options.regularization.type, summary.history[last].mu}, expected_policy,
       expected));
@@ -317,9 +317,10 @@ TEST_CASE("Solver::policy() is the previous iterate's when the final backward pa
       if (first < 0) first = i;
     }
   }
-  // Fails today: the failed backward passes (iteration 5 and the final recomputation) write
-  // d_i, K_i into policy_ for i = N-1 down to the step where Cholesky fails before returning
-  // false, so steps 34..99 hold values of an aborted pass at mu ~ 1e10 (d ~ 0).
+  // Guards a fixed bug: the failed backward passes (iteration 5 and the final recomputation)
+  // used to write d_i, K_i into policy_ for i = N-1 down to the step where Cholesky failed, so
+  // steps 34..99 held values of an aborted pass at mu ~ 1e10 (d ~ 0). They now write into
+  // trial_policy_, which replaces policy_ only when complete.
   INFO(mismatched << " of " << problem.horizon << " steps differ, the first at step " << first);
   CHECK(mismatched == 0);
 }
@@ -353,8 +354,8 @@ TEST_CASE("Solver rejects a problem without dynamics with std::invalid_argument"
   const int signal_number = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
   INFO("child exit code " << code << " (0 threw invalid_argument, 3 constructed, 4 threw "
                              "something else), signal " << signal_number);
-  // Fails today with SIGSEGV: Solver's constructor initialises rollout_ws_(problem), which
-  // calls problem.dynamics->CreateScratch(), before it calls Validate().
+  // Guards a fixed bug (it used to die with SIGSEGV): Solver's constructor initialised
+  // rollout_ws_(problem), which calls problem.dynamics->CreateScratch(), before Validate().
   CHECK(signal_number == 0);
   CHECK(code == 0);
 }

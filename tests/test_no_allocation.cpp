@@ -202,3 +202,44 @@ TEST_CASE("structured solver: no allocation inside iterations with long inner di
 }  // namespace
 }  // namespace test
 }  // namespace ddpd
+
+namespace ddpd {
+namespace test {
+namespace {
+
+// A Solve on an existing Solver, into a summary that already holds max_iterations + 1 records,
+// allocates nothing at all: from its first line to its return, initial rollout, every
+// iteration and the final policy recomputation included (the re-entrant use: one workspace
+// solved again and again, e.g. from new histories).
+TEST_CASE("structured solver: a repeated Solve on one Solver allocates nothing",
+          "[allocation][reentrant]") {
+  const Problem problem = MakeCstrProblem(10);
+  const Matrix u0 = Matrix::Zero(2, problem.horizon);
+  Matrix other = problem.initial_history;
+  other(0, 0) += 0.01;
+  other.rightCols(3) *= 0.9;
+  for (Method method : {Method::kDdp, Method::kIlqr}) {
+    INFO("method " << ToString(method));
+    const SolverOptions options = Structured(method);
+    Solver solver(problem, options);
+    SolveSummary summary;
+    summary.history.reserve(options.max_iterations + 1);
+    solver.Solve(problem.initial_history, u0, summary);
+    const int first_iterations = summary.iterations;
+    long before = g_allocations.load();
+    solver.Solve(other, u0, summary);
+    long after = g_allocations.load();
+    CHECK(summary.status != SolverStatus::kNoFiniteSolution);
+    CHECK(summary.iterations > 1);  // iterations ran inside the counted window
+    CHECK(after - before == 0);
+    before = g_allocations.load();
+    solver.Solve(problem.initial_history, u0, summary);
+    after = g_allocations.load();
+    CHECK(after - before == 0);
+    CHECK(summary.iterations == first_iterations);
+  }
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace ddpd

@@ -8,6 +8,7 @@
 #include <memory>
 #include <vector>
 
+#include "ddpd/solver/control_step.hpp"
 #include "ddpd/solver/options.hpp"
 #include "ddpd/solver/trajectory.hpp"
 
@@ -30,13 +31,19 @@ class BackwardPass {
  public:
   virtual ~BackwardPass() = default;
   // jacobians[i]: the model Jacobian at (w_i, u_i) of nominal (see delayed_dynamics.hpp).
-  // Returns false when a regularised Q_uu is not positive definite (policy then undefined).
-  virtual bool Run(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
+  // Computes the policy (d_i, K_j(i)) and the expected reduction along nominal.
+  // Returns false when the control step is undefined at some step (a regularised Q_uu not
+  // positive definite); the policy then is partly written and must not be used.
+  virtual bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
                    const BackwardPassSettings& settings, Policy& policy,
                    ExpectedReduction& expected) = 0;
 };
 
-std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem);
-std::unique_ptr<BackwardPass> MakeDenseBackwardPass(const Problem& problem);
+// Each pass computes d and K through a ControlStep (control_step.hpp); null means its default
+// unconstrained step (structured: MakeInverseControlStep; dense: MakeLltControlStep).
+std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(
+    const Problem& problem, std::unique_ptr<ControlStep> control_step = nullptr);
+std::unique_ptr<BackwardPass> MakeDenseBackwardPass(
+    const Problem& problem, std::unique_ptr<ControlStep> control_step = nullptr);
 
 }  // namespace ddpd

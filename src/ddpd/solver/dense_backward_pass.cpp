@@ -4,17 +4,16 @@
 // recursion except the model, the cost and the value-update formulas of algorithm.md, which
 // makes it the reference the structured pass is tested against and the speed baseline.
 
-#include <Eigen/Cholesky>
-
 #include "ddpd/solver/backward_pass.hpp"
+#include "ddpd/solver/control_step.hpp"
 
 namespace ddpd {
 namespace {
 
 class DenseBackwardPass final : public BackwardPass {
  public:
-  explicit DenseBackwardPass(const Problem& problem);
-  bool Run(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
+  DenseBackwardPass(const Problem& problem, std::unique_ptr<ControlStep> control_step);
+  bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
            const BackwardPassSettings& settings, Policy& policy,
            ExpectedReduction& expected) override;
 
@@ -25,6 +24,7 @@ class DenseBackwardPass final : public BackwardPass {
   const Problem& problem_;
   int n_, m_, k_, size_;
   std::unique_ptr<ModelScratch> scratch_;
+  std::unique_ptr<ControlStep> control_step_;
   CostDerivatives cost_;
   Vector l_w_, l_u_;
   Matrix l_ww_, l_wu_, l_uu_;
@@ -32,29 +32,30 @@ class DenseBackwardPass final : public BackwardPass {
   Vector v_w_;
   Matrix v_ww_;
   Vector q_w_, q_u_;
-  Matrix q_ww_, q_uw_, q_uu_, q_uu_reg_, q_uw_reg_;
+  Matrix q_ww_, q_uw_, q_uu_, q_uu_reg_, q_uw_reg_, q_wu_reg_;
   Matrix v_f_w_, v_f_u_;
   Matrix contraction_;
-  Eigen::LLT<Matrix> llt_;
   Vector d_;
-  Matrix gains_;
+  Matrix gains_, gains_t_;  // K and K^T
 };
 
-DenseBackwardPass::DenseBackwardPass(const Problem& problem)
+DenseBackwardPass::DenseBackwardPass(const Problem& problem,
+                                     std::unique_ptr<ControlStep> control_step)
     : problem_(problem),
       n_(problem.state_dim()),
       m_(problem.control_dim()),
       k_(problem.num_delays()),
       size_((k_ + 1) * n_),
       scratch_(problem.dynamics->CreateScratch()),
+      control_step_(std::move(control_step)),
       l_w_(size_), l_u_(m_), l_ww_(size_, size_), l_wu_(size_, m_), l_uu_(m_, m_),
       f_w_(size_, size_), f_u_(size_, m_),
       v_w_(size_), v_ww_(size_, size_),
       q_w_(size_), q_u_(m_), q_ww_(size_, size_), q_uw_(m_, size_), q_uu_(m_, m_),
-      q_uu_reg_(m_, m_), q_uw_reg_(m_, size_),
+      q_uu_reg_(m_, m_), q_uw_reg_(m_, size_), q_wu_reg_(size_, m_),
       v_f_w_(size_, size_), v_f_u_(size_, m_),
       contraction_(problem.dynamics->stacked_dim(), problem.dynamics->stacked_dim()),
-      llt_(m_), d_(m_), gains_(m_, size_) {
+      d_(m_), gains_(m_, size_), gains_t_(size_, m_) {
   cost_.Resize(n_, m_, k_ + 1);
 }
 
@@ -83,7 +84,7 @@ void DenseBackwardPass::AugmentedDynamics(const Matrix& jac) {
   f_u_.topRows(n_) = jac.rightCols(m_);
 }
 
-bool DenseBackwardPass::Run(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
+bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
                             const BackwardPassSettings& settings, Policy& policy,
                             ExpectedReduction& expected) {
   const auto& active = problem_.dynamics->active_blocks();
@@ -133,13 +134,9 @@ bool DenseBackwardPass::Run(const Trajectory& nominal, const std::vector<Matrix>
     } else if (settings.mu > 0 && settings.regularization == RegularizationType::kControl) {
       q_uu_reg_.diagonal().array() += settings.mu;
     }
-    if (!q_uu_reg_.allFinite()) return false;
-    llt_.compute(q_uu_reg_);
-    if (llt_.info() != Eigen::Success) return false;
-    d_ = -q_u_;
-    llt_.solveInPlace(d_);
-    gains_ = -q_uw_reg_;
-    llt_.solveInPlace(gains_);
+    q_wu_reg_ = q_uw_reg_.transpose();
+    if (!control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t_).defined) return false;
+    gains_ = gains_t_.transpose();
 
     expected.linear += d_.dot(q_u_);
     expected.quadratic += 0.5 * d_.dot(q_uu_ * d_);
@@ -149,7 +146,8 @@ bool DenseBackwardPass::Run(const Trajectory& nominal, const std::vector<Matrix>
     v_w_.noalias() += gains_.transpose() * (q_uu_ * d_);
     v_w_.noalias() += gains_.transpose() * q_u_;
     v_w_.noalias() += q_uw_.transpose() * d_;
-    // V_ww = Q_ww + K^T Q_uu K + K^T Q_uw + Q_uw^T K
+    // V_ww = Q_ww + K^T Q_uu K + K^T Q_uw + Q_uw^T K: the full form, valid for any gains (it
+    // does not take the shortcut M = 0 of control_step.hpp).
     v_ww_ = q_ww_;
     v_ww_.noalias() += gains_.transpose() * (q_uu_ * gains_);
     v_ww_.noalias() += gains_.transpose() * q_uw_;
@@ -164,8 +162,12 @@ bool DenseBackwardPass::Run(const Trajectory& nominal, const std::vector<Matrix>
 
 }  // namespace
 
-std::unique_ptr<BackwardPass> MakeDenseBackwardPass(const Problem& problem) {
-  return std::make_unique<DenseBackwardPass>(problem);
+std::unique_ptr<BackwardPass> MakeDenseBackwardPass(const Problem& problem,
+                                                    std::unique_ptr<ControlStep> control_step) {
+  if (!control_step)
+    control_step = MakeLltControlStep(problem.control_dim(),
+                                      (problem.num_delays() + 1) * problem.state_dim());
+  return std::make_unique<DenseBackwardPass>(problem, std::move(control_step));
 }
 
 }  // namespace ddpd

@@ -29,6 +29,7 @@ Solver::Solver(const Problem& problem, const SolverOptions& options)
   candidate_ = Trajectory(problem_);
   policy_ = Policy(problem_);
   trial_policy_ = Policy(problem_);
+  fixed_alpha_.assign(1, options_.line_search.alpha);
 }
 
 void Solver::ComputeJacobians() {
@@ -67,7 +68,7 @@ bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason
     ++record.backward_passes;
     // A pass that fails part-way has overwritten some steps: it writes into trial_policy_,
     // which replaces policy_ only when complete.
-    if (backward_->Run(nominal_, jacobians_, settings, trial_policy_, expected_)) {
+    if (backward_->ComputePolicy(nominal_, jacobians_, settings, trial_policy_, expected_)) {
       std::swap(policy_, trial_policy_);
       record.mu = mu_;
       return true;
@@ -92,20 +93,41 @@ double Seconds(Clock::time_point since) { return std::chrono::duration<double>(C
 }  // namespace
 
 SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallback& callback) {
+  return Solve(problem_.initial_history, initial_controls, callback);
+}
+
+SolveSummary Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls,
+                           const IterationCallback& callback) {
+  SolveSummary summary;
+  Solve(initial_history, initial_controls, summary, callback);
+  return summary;
+}
+
+void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls,
+                   SolveSummary& summary, const IterationCallback& callback) {
   const auto start = Clock::now();
   auto elapsed = [&] { return Seconds(start); };
   if (initial_controls.rows() != problem_.control_dim() ||
       initial_controls.cols() != problem_.horizon)
     throw std::invalid_argument("initial controls must be m x N");
+  if (initial_history.rows() != problem_.state_dim() ||
+      initial_history.cols() != problem_.num_delays() + 1)
+    throw std::invalid_argument("initial history must be n x (k+1)");
 
-  SolveSummary summary;
+  std::vector<IterationRecord> records = std::move(summary.history);
+  records.clear();  // keeps its capacity
+  summary = SolveSummary();
+  summary.history = std::move(records);
   policy_matches_ = false;
+  // Both trajectories carry the history: they swap roles on every accepted step.
+  nominal_.SetHistory(initial_history);
+  candidate_.SetHistory(initial_history);
   nominal_.controls = initial_controls;
   if (!RolloutOpenLoop(problem_, nominal_, rollout_ws_)) {
     summary.status = SolverStatus::kNoFiniteSolution;
     summary.reason = TerminationReason::kNonFiniteInitialRollout;
     summary.solve_time_s = elapsed();
-    return summary;
+    return;
   }
   summary.initial_cost = summary.final_cost = nominal_.cost;
   IterationRecord initial;
@@ -114,7 +136,7 @@ SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallba
   initial.time_s = elapsed();
   summary.history.reserve(options_.max_iterations + 1);
   summary.history.push_back(initial);
-  if (callback) callback(initial);
+  const bool stop_at_start = callback(initial) == IterationDecision::kStop;
 
   const bool regularized = options_.regularization.type != RegularizationType::kNone;
   const bool fixed_step = options_.line_search.type == LineSearchType::kFixed;
@@ -124,9 +146,12 @@ SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallba
   summary.reason = TerminationReason::kMaxIterations;
   ComputeJacobians();
   bool policy_current = false;  // policy_ computed at nominal_
-  const std::vector<double> fixed_alpha{options_.line_search.alpha};
+  if (stop_at_start) {
+    summary.status = SolverStatus::kStopped;
+    summary.reason = TerminationReason::kCallbackStop;
+  }
 
-  for (int iteration = 1; iteration <= options_.max_iterations; ++iteration) {
+  for (int iteration = 1; !stop_at_start && iteration <= options_.max_iterations; ++iteration) {
     IterationRecord record;
     record.iteration = iteration;
     record.cost = nominal_.cost;
@@ -159,7 +184,7 @@ SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallba
 
     if (!stop) {
       phase = Clock::now();
-      const auto& alphas = fixed_step ? fixed_alpha : options_.line_search.alphas;
+      const auto& alphas = fixed_step ? fixed_alpha_ : options_.line_search.alphas;
       for (double alpha : alphas) {
         ++record.line_search_trials;
         if (!RolloutClosedLoop(problem_, nominal_, policy_, alpha, candidate_, rollout_ws_))
@@ -207,7 +232,11 @@ SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallba
     record.time_s = elapsed();
     summary.history.push_back(record);
     summary.iterations = iteration;
-    if (callback) callback(record);
+    if (callback(record) == IterationDecision::kStop && !stop) {
+      summary.status = SolverStatus::kStopped;
+      summary.reason = TerminationReason::kCallbackStop;
+      stop = true;
+    }
     if (stop) break;
   }
 
@@ -223,7 +252,6 @@ SolveSummary Solver::Solve(const Matrix& initial_controls, const IterationCallba
   }
   summary.final_cost = nominal_.cost;
   summary.solve_time_s = elapsed();
-  return summary;
 }
 
 const char* ToString(SolverStatus s) {
@@ -231,6 +259,7 @@ const char* ToString(SolverStatus s) {
     case SolverStatus::kConverged: return "converged";
     case SolverStatus::kIterationLimit: return "iteration_limit";
     case SolverStatus::kStalled: return "stalled";
+    case SolverStatus::kStopped: return "stopped";
     case SolverStatus::kNoFiniteSolution: return "no_finite_solution";
   }
   return "?";
@@ -245,6 +274,7 @@ const char* ToString(TerminationReason r) {
     case TerminationReason::kLineSearchFailed: return "line_search_failed";
     case TerminationReason::kNotPositiveDefinite: return "q_uu_not_positive_definite";
     case TerminationReason::kNonFiniteInitialRollout: return "non_finite_initial_rollout";
+    case TerminationReason::kCallbackStop: return "stopped_by_callback";
   }
   return "?";
 }
@@ -261,6 +291,7 @@ std::string SolveSummary::Message() const {
     case TerminationReason::kLineSearchFailed: out << ": no step length reduced the cost"; break;
     case TerminationReason::kNotPositiveDefinite: out << ": Q_uu not positive definite (no regularisation)"; break;
     case TerminationReason::kNonFiniteInitialRollout: out << ": the initial rollout is not finite"; break;
+    case TerminationReason::kCallbackStop: out << ": the iteration callback asked to stop"; break;
   }
   return out.str();
 }

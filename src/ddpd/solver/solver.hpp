@@ -7,6 +7,8 @@
 
 #include <functional>
 #include <memory>
+#include <type_traits>
+#include <utility>
 
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/options.hpp"
@@ -15,17 +17,58 @@
 
 namespace ddpd {
 
+// Called with every iteration record (the initial rollout's too). A callable returning
+// IterationDecision can stop the solve (status kStopped, reason kCallbackStop, unless the
+// iteration already ended the solve for another reason); one returning void never stops it.
+class IterationCallback {
+ public:
+  IterationCallback() = default;
+  template <typename F, typename = std::enable_if_t<!std::is_same_v<std::decay_t<F>, IterationCallback>>>
+  IterationCallback(F f) {  // NOLINT: implicit, so that lambdas convert as before
+    using Result = std::invoke_result_t<F&, const IterationRecord&>;
+    if constexpr (std::is_constructible_v<bool, const F&>)
+      if (!static_cast<bool>(f)) return;  // an empty std::function is no callback
+    if constexpr (std::is_void_v<Result>) {
+      fn_ = [f = std::move(f)](const IterationRecord& r) mutable {
+        f(r);
+        return IterationDecision::kContinue;
+      };
+    } else {
+      static_assert(std::is_convertible_v<Result, IterationDecision>,
+                    "an iteration callback returns void or IterationDecision");
+      fn_ = std::move(f);
+    }
+  }
+  explicit operator bool() const { return static_cast<bool>(fn_); }
+  IterationDecision operator()(const IterationRecord& record) const {
+    return fn_ ? fn_(record) : IterationDecision::kContinue;
+  }
+
+ private:
+  std::function<IterationDecision(const IterationRecord&)> fn_;
+};
+
 class Solver {
  public:
-  using IterationCallback = std::function<void(const IterationRecord&)>;
+  using IterationCallback = ddpd::IterationCallback;
 
   // Throws std::invalid_argument if the problem or the options are invalid.
   Solver(const Problem& problem, const SolverOptions& options);
   Solver(const Solver&) = delete;  // the passes hold references into this object
   Solver& operator=(const Solver&) = delete;
 
-  // initial_controls: m x N.
+  // initial_history: n x (k+1), newest first (as Problem::initial_history); initial_controls:
+  // m x N. Re-entrant: every Solve starts from these arguments alone (nothing of an earlier
+  // Solve carries over) in the buffers sized by the constructor, so solving again on the same
+  // Solver gives the bits of a fresh one and allocates nothing inside its iterations.
+  SolveSummary Solve(const Matrix& initial_history, const Matrix& initial_controls,
+                     const IterationCallback& callback = {});
+  // The same from the problem's initial history.
   SolveSummary Solve(const Matrix& initial_controls, const IterationCallback& callback = {});
+  // The same into an existing summary, whose history's capacity is reused: once it holds
+  // max_iterations + 1 records, such a Solve allocates nothing at all (for repeated solves).
+  void Solve(const Matrix& initial_history, const Matrix& initial_controls,
+             SolveSummary& summary, const IterationCallback& callback = {});
 
   const Trajectory& trajectory() const { return nominal_; }
   const Policy& policy() const { return policy_; }
@@ -50,6 +93,7 @@ class Solver {
   Trajectory nominal_, candidate_;
   Policy policy_;        // the last complete backward pass
   Policy trial_policy_;  // where a backward pass writes until it completes
+  std::vector<double> fixed_alpha_;  // the one step of a fixed line search
   ExpectedReduction expected_;
   double mu_ = 0, mu_delta_ = 1;
   bool policy_matches_ = false;

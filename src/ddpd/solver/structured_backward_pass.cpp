@@ -20,20 +20,20 @@
 //   Q_jl += [l in A][j<k] V'_{j+1,0} f_l + [j in A][l<k] f_j^T V'_{0,l+1} + [j,l in A] Gram_jl
 // i.e. one column slab and one row slab per active block (the rows of Y already sit in the
 // relabelled slots), and the rank-2m value update V += K^T M + Q_wu K with M = Q_uu K + Q_uw
-// (rank m when mu = 0, where M = 0) on the kept blocks.
+// (rank m where M = 0: the control step solved the whole system and mu = 0) on the kept blocks.
 // Per step that is O(k n^2 S + k^2 n^2 m): inactive blocks cost nothing.
 
 #include "ddpd/solver/backward_pass.hpp"
+#include "ddpd/solver/control_step.hpp"
 #include "ddpd/solver/small_product.hpp"
-#include "ddpd/solver/small_spd_inverse.hpp"
 
 namespace ddpd {
 namespace {
 
 class StructuredBackwardPass final : public BackwardPass {
  public:
-  explicit StructuredBackwardPass(const Problem& problem);
-  bool Run(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
+  StructuredBackwardPass(const Problem& problem, std::unique_ptr<ControlStep> control_step);
+  bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
            const BackwardPassSettings& settings, Policy& policy,
            ExpectedReduction& expected) override;
 
@@ -54,8 +54,7 @@ class StructuredBackwardPass final : public BackwardPass {
   void InitializeTerminal(const Trajectory& nominal);
   void ComputeY(const Matrix& jac, int column_slot);
   void ComputeGram(const Matrix& jac, int row_slot);
-  bool ComputeGains();
-  void UpdateValueHessian(bool regularized);
+  void UpdateValueHessian(bool full);
   // The three s x m panels of update_: Q_wu, K^T, M^T (see UpdateValueHessian).
   auto q_wu() { return update_.leftCols(m_); }
   auto gains_t() { return update_.middleCols(m_, m_); }
@@ -66,6 +65,7 @@ class StructuredBackwardPass final : public BackwardPass {
   int n_, m_, k_, blocks_, size_, stacked_;
   int offset_ = 0;
   std::unique_ptr<ModelScratch> scratch_;
+  std::unique_ptr<ControlStep> control_step_;
   CostDerivatives cost_;
   Matrix hess_;      // V_{jl}, physical slots, logical lower triangle
   Vector grad_;      // V_j, physical slots
@@ -78,14 +78,14 @@ class StructuredBackwardPass final : public BackwardPass {
   Vector q_u_;
   Matrix q_uu_, q_uu_reg_;
   Matrix q_wu_reg_;  // physical rows
-  Matrix factor_, q_uu_inverse_;
   Vector d_, quu_d_plus_qu_;
   // [Q_wu  K^T  M^T], (k+1)n x 3m, physical rows, M = Q_uu K + Q_uw: the value update
   // [Q_wu K^T] [K^T M^T]^T reads two adjacent panel pairs, so nothing is transposed.
   Matrix update_;
 };
 
-StructuredBackwardPass::StructuredBackwardPass(const Problem& problem)
+StructuredBackwardPass::StructuredBackwardPass(const Problem& problem,
+                                               std::unique_ptr<ControlStep> control_step)
     : problem_(problem),
       active_(problem.dynamics->active_blocks()),
       n_(problem.state_dim()),
@@ -95,6 +95,7 @@ StructuredBackwardPass::StructuredBackwardPass(const Problem& problem)
       size_(blocks_ * n_),
       stacked_(problem.dynamics->stacked_dim()),
       scratch_(problem.dynamics->CreateScratch()),
+      control_step_(std::move(control_step)),
       hess_(size_, size_),
       grad_(size_),
       lambda_(n_),
@@ -107,8 +108,6 @@ StructuredBackwardPass::StructuredBackwardPass(const Problem& problem)
       q_uu_(m_, m_),
       q_uu_reg_(m_, m_),
       q_wu_reg_(size_, m_),
-      factor_(m_, m_),
-      q_uu_inverse_(m_, m_),
       d_(m_),
       quu_d_plus_qu_(m_),
       update_(size_, 3 * m_) {
@@ -157,25 +156,15 @@ void StructuredBackwardPass::ComputeGram(const Matrix& jac, int row_slot) {
     for (int a = 0; a < b; ++a) gram_(a, b) = gram_(b, a);
 }
 
-// K^T = -Q~_wu Q~_uu^{-1} as one small product over the (k+1)n rows; false if Q~_uu is not
-// positive definite.
-bool StructuredBackwardPass::ComputeGains() {
-  if (!InvertSymmetricPositiveDefinite(q_uu_reg_, factor_, q_uu_inverse_)) return false;
-  q_uu_inverse_ = -q_uu_inverse_;  // d and K both carry the minus sign
-  d_.noalias() = q_uu_inverse_.lazyProduct(q_u_);
-  SetSmallProduct(ViewOf(gains_t()), ViewOf(q_wu_reg_), ViewOf(q_uu_inverse_), size_, m_, m_);
-  return true;
-}
-
 // V_jl += K_j^T M_l + Q_ju K_l on the kept blocks, as one product of inner size 2m:
-// [Q_wu K^T] [K^T M^T]^T. Without regularisation K = -Q_uu^{-1} Q_uw makes M = 0, and the
-// update is Q_wu K alone.
-void StructuredBackwardPass::UpdateValueHessian(bool regularized) {
-  if (regularized) {
+// [Q_wu K^T] [K^T M^T]^T. When full is false the caller knows M = 0 (the gains solve
+// Q_uu K = -Q_uw: control_step.hpp), and the update is Q_wu K alone.
+void StructuredBackwardPass::UpdateValueHessian(bool full) {
+  if (full) {
     m_t() = q_wu();
     AddSmallProduct(ViewOf(m_t()), ViewOf(gains_t()), TransposeOf(ViewOf(q_uu_)), size_, m_, m_);
   }
-  const Eigen::Index inner = regularized ? 2 * m_ : m_;
+  const Eigen::Index inner = full ? 2 * m_ : m_;
   const auto h = ViewOf(hess_);
   const ConstColumnMajorView u = ViewOf(update_);
   for (int column = 0; column < blocks_; ++column) {
@@ -188,7 +177,7 @@ void StructuredBackwardPass::UpdateValueHessian(bool regularized) {
   }
 }
 
-bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
+bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
                                  const BackwardPassSettings& settings, Policy& policy,
                                  ExpectedReduction& expected) {
   const int num_active = static_cast<int>(active_.size());
@@ -276,7 +265,9 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     } else if (settings.mu > 0 && settings.regularization == RegularizationType::kControl) {
       q_uu_reg_.diagonal().array() += settings.mu;
     }
-    if (!q_uu_reg_.allFinite() || !ComputeGains()) return false;
+    // d and K^T = -Q~_wu Q~_uu^{-1} (one small product over the (k+1)n rows for the default step).
+    const ControlStepResult step = control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t());
+    if (!step.defined) return false;
 
     expected.linear += d_.dot(q_u_);
     quu_d_plus_qu_.noalias() = q_uu_.lazyProduct(d_);
@@ -286,7 +277,10 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
     // V_j = Q_j + K_j^T (Q_uu d + Q_u) + Q_ju d;  V_jl = Q_jl + K_j^T M_l + Q_ju K_l
     AddSmallProduct(ViewOf(grad_), ViewOf(gains_t()), ViewOf(quu_d_plus_qu_), size_, 1, m_);
     AddSmallProduct(ViewOf(grad_), ViewOf(q_wu()), ViewOf(d_), size_, 1, m_);
-    UpdateValueHessian(settings.mu > 0);
+    // M = Q_uu K + Q_uw vanishes only if the gains solve the whole system with Q~_uu = Q_uu;
+    // mu > 0 is taken as "Q~ differs from Q" for every regularisation type (the solver never
+    // sets mu > 0 with type none), which only ever keeps the always-valid full form.
+    UpdateValueHessian(!(step.gains_solve_full_system && settings.mu == 0));
 
     policy.feedforward.col(i) = d_;
     ForSlots(0, k_, [&](int first, int count) {
@@ -299,8 +293,10 @@ bool StructuredBackwardPass::Run(const Trajectory& nominal, const std::vector<Ma
 
 }  // namespace
 
-std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem) {
-  return std::make_unique<StructuredBackwardPass>(problem);
+std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem,
+                                                         std::unique_ptr<ControlStep> control_step) {
+  if (!control_step) control_step = MakeInverseControlStep(problem.control_dim());
+  return std::make_unique<StructuredBackwardPass>(problem, std::move(control_step));
 }
 
 }  // namespace ddpd

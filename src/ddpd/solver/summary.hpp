@@ -10,6 +10,7 @@ enum class SolverStatus {
   kConverged,        // a convergence test held
   kIterationLimit,   // max_iterations reached; the last accepted iterate is returned
   kStalled,          // no step could be accepted (line search, Q_uu, or mu > mu_max)
+  kStopped,          // the iteration callback asked to stop; the last accepted iterate is returned
   kNoFiniteSolution  // the initial rollout is not finite: nothing usable exists
 };
 
@@ -20,8 +21,12 @@ enum class TerminationReason {
   kRegularizationLimit,   // mu > regularization.max
   kLineSearchFailed,      // every step length failed and mu cannot grow (type none)
   kNotPositiveDefinite,   // Q_uu not positive definite and mu cannot grow (type none)
-  kNonFiniteInitialRollout
+  kNonFiniteInitialRollout,
+  kCallbackStop           // the iteration callback returned IterationDecision::kStop
 };
+
+// What an iteration callback tells the solver after seeing a record.
+enum class IterationDecision { kContinue, kStop };
 
 struct IterationRecord {
   int iteration = 0;            // 0 is the initial rollout

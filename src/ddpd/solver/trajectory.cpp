@@ -5,7 +5,11 @@ namespace ddpd {
 Trajectory::Trajectory(const Problem& p)
     : states(Matrix::Zero(p.state_dim(), p.horizon + 1 + p.num_delays())),
       controls(Matrix::Zero(p.control_dim(), p.horizon)) {
-  for (int j = 0; j <= p.num_delays(); ++j) state(-j) = p.initial_history.col(j);
+  SetHistory(p.initial_history);
+}
+
+void Trajectory::SetHistory(const Matrix& history) {
+  for (int j = 0; j <= num_delays(); ++j) state(-j) = history.col(j);
 }
 
 Policy::Policy(const Problem& p)

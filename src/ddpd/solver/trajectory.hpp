@@ -17,7 +17,10 @@ struct Trajectory {
   double cost = 0;
 
   Trajectory() = default;
-  explicit Trajectory(const Problem& problem);
+  explicit Trajectory(const Problem& problem);  // with the problem's initial history
+
+  // Writes x_0, x_{-1}, ..., x_{-k} from history's columns (n x (k+1), newest first).
+  void SetHistory(const Matrix& history);
 
   int num_delays() const { return static_cast<int>(states.cols() - controls.cols() - 1); }
   // x_i for i in -k..N.

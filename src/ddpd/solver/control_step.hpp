@@ -1,0 +1,45 @@
+#pragma once
+// The control step of a backward pass (algorithm.md, "Policy"): from the regularised Q~_uu, the
+// gradient Q_u and the regularised cross term Q~_wu = Q~_uw^T (one row per window state, s =
+// (k+1)n rows, in the caller's row order), the open-loop step d and the gains K, written as K^T
+// (s x m, the same rows). Both backward passes call it at every step; the unconstrained step is
+//   d = -Q~_uu^{-1} Q_u,   K^T = -Q~_wu Q~_uu^{-1}
+// and a box-constrained QP (Tassa, Mansard & Todorov 2014: projected Newton, clamped controls
+// get zero gain rows, the gains use the factor of the free subspace) can take its place.
+//
+// The value update after the step, V_jl = Q_jl + K_j^T M_l + Q_ju K_l with M = Q_uu K + Q_uw,
+// may drop K^T M only where M = 0, i.e. where the gains solve the whole system Q~_uu K = -Q~_uw
+// and Q~_uu = Q_uu (no regularisation). The first half is the step's to say (a QP that clamps a
+// control does not solve it), so it reports it per step; the second is the caller's.
+
+#include <memory>
+
+#include "ddpd/core/window.hpp"
+
+namespace ddpd {
+
+struct ControlStepResult {
+  bool defined = false;  // false: Q~_uu not positive definite (or not finite); d, K unspecified
+  // True when K solves Q~_uu K = -Q~_uw in every row (exactly, up to rounding), as the
+  // unconstrained step always does: then, with Q~_uu = Q_uu, M = Q_uu K + Q_uw vanishes.
+  bool gains_solve_full_system = false;
+};
+
+class ControlStep {
+ public:
+  virtual ~ControlStep() = default;
+  // q_uu_reg: m x m, symmetric (only its lower triangle need be read); q_u: m; q_wu_reg: s x m.
+  // Writes d (m) and gains_t = K^T (s x m). Allocates nothing (workspaces sized by the maker).
+  virtual ControlStepResult Compute(const Matrix& q_uu_reg, const Vector& q_u,
+                                    const Matrix& q_wu_reg, Vector& d, MatrixRef gains_t) = 0;
+};
+
+// The unconstrained step through an explicit inverse of Q~_uu (small_spd_inverse.hpp) and one
+// small product K^T = Q~_wu (-Q~_uu^{-1}): the structured pass's (cheapest for m of a few units).
+std::unique_ptr<ControlStep> MakeInverseControlStep(int m);
+
+// The unconstrained step through Eigen's LLT and its triangular solves on K = -Q~_uu^{-1} Q~_uw:
+// the dense reference's (an independent computation of the same step).
+std::unique_ptr<ControlStep> MakeLltControlStep(int m, int s);
+
+}  // namespace ddpd
