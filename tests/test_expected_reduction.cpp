@@ -28,7 +28,7 @@ Pass RunBackward(const Problem& problem, const Trajectory& nominal, Backend back
   Pass out;
   out.policy = Policy(problem);
   const BackwardPassSettings settings{method, RegularizationType::kNone, 0.0};
-  out.ok = pass->Run(nominal, JacobiansAlong(problem, nominal), settings, out.policy, out.expected);
+  out.ok = pass->ComputePolicy(nominal, JacobiansAlong(problem, nominal), settings, out.policy, out.expected);
   return out;
 }
 
