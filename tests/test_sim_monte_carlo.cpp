@@ -18,6 +18,29 @@ using namespace ddpd;
 
 namespace {
 
+// y = scale * x[0:dim] of a plant with plant_n states (dim <= plant_n), or padded with zeros.
+class ScaledObservation final : public Observation {
+ public:
+  ScaledObservation(int plant_n, int dim, double scale) : plant_n_(plant_n), dim_(dim), scale_(scale) {}
+  std::string name() const override { return "scaled"; }
+  int plant_state_dim() const override { return plant_n_; }
+  int dim() const override { return dim_; }
+  void Map(ConstVectorRef x, VectorRef y) const override {
+    y.setZero();
+    const int common = std::min(dim_, plant_n_);
+    y.head(common) = scale_ * x.head(common);
+  }
+  void Jacobian(ConstVectorRef, MatrixRef jacobian) const override {
+    jacobian.setZero();
+    for (int r = 0; r < std::min(dim_, plant_n_); ++r) jacobian(r, r) = scale_;
+  }
+  Vector RestValue() const override { return Vector::Zero(dim_); }
+
+ private:
+  int plant_n_, dim_;
+  double scale_;
+};
+
 Problem Cstr(int k) {
   Problem p;
   p.dynamics = std::make_shared<EulerDiscretization>(std::make_shared<TwoStageCstr>(), 0.05, k);
@@ -198,8 +221,7 @@ TEST_CASE("through an observation map only the observed gain columns act") {
   gain << 2.0, 3.0, 100.0, 1000.0, 1000.0, 1000.0;  // block 0: (2, 3, hidden 100); block 1 huge
   policy.gains.assign(3, gain);
   PlantObservation observation;
-  observation.dim = 2;
-  observation.map = [](ConstVectorRef x, VectorRef y) { y = 2.0 * x; };  // h(x) = 2x
+  observation.map = std::make_shared<ScaledObservation>(2, 2, 2.0);  // h(x) = 2x
   SimulationOptions options;
   const auto samples = SimulatePolicy(plant, policy, options, observation);
   // u_0 = K_0[:, 0:2] h(x_0) = 2*2 + 3*2 = 10 (no block 1 at i = 0: x_{-1} is history); the
@@ -209,9 +231,76 @@ TEST_CASE("through an observation map only the observed gain columns act") {
   CHECK(samples[0].states.col(1) == x1);
   // u_1 = [2 3] 2 x_1 + [1000 1000] 2 x_0 = 2 (22 + 18) + 2000 (1 + 1)
   CHECK(samples[0].controls(0, 1) == 2.0 * (2 * 11 + 3 * 6) + 1000.0 * 2 * 2);
-  PlantObservation too_wide;
-  too_wide.dim = 4;
-  too_wide.map = observation.map;
+  PlantObservation too_wide;  // 4 observed coordinates, but the policy has 3 states
+  too_wide.map = std::make_shared<ScaledObservation>(2, 4, 2.0);
   CHECK_THROWS_AS(SimulatePolicy(plant, policy, options, too_wide), std::invalid_argument);
   CHECK_THROWS_AS(SimulatePolicy(plant, policy, options), std::invalid_argument);  // 3 != 2, no map
+}
+
+TEST_CASE("CheckPolicyFitsPlant names each mismatch and passes a policy that fits") {
+  const Problem plant = Cstr(2);
+  ClosedLoopPolicy policy;
+  policy.nominal_states = Matrix::Zero(4, plant.horizon + 1);
+  policy.nominal_controls = Matrix::Zero(2, plant.horizon);
+  policy.gains.assign(plant.horizon, Matrix::Zero(2, 4 * 3));
+  CHECK(CheckPolicyFitsPlant(plant, policy).empty());
+  CHECK(PolicyFitIssues(plant, policy).empty());
+  auto fields = [&](const ClosedLoopPolicy& p, const PlantObservation& o, const FeedbackSelection& f) {
+    std::vector<std::string> names;
+    for (const PolicyFitIssue& issue : PolicyFitIssues(plant, p, o, f)) names.push_back(issue.field);
+    return names;
+  };
+  using Fields = std::vector<std::string>;
+  ClosedLoopPolicy wide = policy;  // n = 5 without an observation
+  wide.nominal_states = Matrix::Zero(5, plant.horizon + 1);
+  wide.gains.assign(plant.horizon, Matrix::Zero(2, 5 * 3));
+  CHECK(fields(wide, {}, {}) == Fields{"problem.state_dim"});
+  PlantObservation observed;  // ... which an observation of the plant's 4 states makes fit
+  observed.map = std::make_shared<ScaledObservation>(4, 4, 1.0);
+  CHECK(fields(wide, observed, {}).empty());
+  PlantObservation wrong_plant;
+  wrong_plant.map = std::make_shared<ScaledObservation>(2, 2, 1.0);
+  CHECK(fields(wide, wrong_plant, {}) == Fields{"observation"});
+  PlantObservation too_many;
+  too_many.map = std::make_shared<ScaledObservation>(4, 6, 1.0);
+  CHECK(fields(wide, too_many, {}) == Fields{"observation"});
+  ClosedLoopPolicy short_one = policy;
+  short_one.nominal_controls = Matrix::Zero(2, plant.horizon - 1);
+  CHECK(fields(short_one, {}, {}) == Fields{"problem.horizon"});
+  ClosedLoopPolicy three_controls = policy;
+  three_controls.nominal_controls = Matrix::Zero(3, plant.horizon);
+  CHECK(fields(three_controls, {}, {}) == Fields{"problem.control_dim"});
+  FeedbackSelection blocks{FeedbackSelection::Mode::kSelected, false, true, {0, 3}, {}};
+  CHECK(fields(policy, {}, blocks) == Fields{"simulation.feedback.blocks"});  // the policy has j = 0..2
+  blocks.blocks = {0, 2};
+  CHECK(fields(policy, {}, blocks).empty());
+  const std::string message = CheckPolicyFitsPlant(plant, three_controls);
+  CHECK(message == "problem.control_dim: expected the plant's m = 2, found the policy's m = 3\n");
+}
+
+TEST_CASE("the solver's forward pass and the simulator apply one feedback law (same bits)") {
+  // A closed-loop rollout at alpha around a nominal is a noiseless simulation of the policy
+  // (ubar + alpha d, K) on the same model: both go through AddFeedback (solver/feedback_law.hpp),
+  // so states and controls agree to the bit, not just to rounding.
+  const Problem problem = Cstr(10);
+  SolverOptions options;
+  options.max_iterations = 3;  // a nominal that is not the optimum: deviations are not zero
+  Solver solver(problem, options);
+  solver.Solve(Matrix::Zero(2, problem.horizon));
+  const Trajectory& nominal = solver.trajectory();
+  const double alpha = 0.5;
+  Trajectory candidate(problem);
+  RolloutWorkspace ws(problem);
+  REQUIRE(RolloutClosedLoop(problem, nominal, solver.policy(), alpha, candidate, ws));
+  ClosedLoopPolicy policy = PolicyOf(solver);
+  for (int i = 0; i < problem.horizon; ++i)
+    policy.nominal_controls.col(i) = nominal.controls.col(i) + alpha * solver.policy().feedforward.col(i);
+  const auto samples = SimulatePolicy(problem, policy, SimulationOptions());
+  const int k = problem.num_delays();
+  const Matrix candidate_states = candidate.states.rightCols(candidate.states.cols() - k);
+  REQUIRE(!samples[0].diverged);
+  CHECK((candidate_states - nominal.states.rightCols(candidate_states.cols())).cwiseAbs().maxCoeff() > 1e-6);
+  CHECK(samples[0].states == candidate_states);  // exact
+  CHECK(samples[0].controls == candidate.controls);
+  CHECK(samples[0].cost == candidate.cost);
 }

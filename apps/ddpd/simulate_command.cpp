@@ -9,6 +9,7 @@
 #include "ddpd/io/policy_file.hpp"
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/simulation_writer.hpp"
+#include "ddpd/plants/pendulum_observation.hpp"
 #include "exit_codes.hpp"
 
 namespace ddpd::app {
@@ -53,9 +54,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
   PlantObservation observation;
   const io::ModelConfig& plant_model = config.simulation.has_plant ? config.simulation.plant_model : config.model;
   if (policy.state_dim() != plant.state_dim() && plant_model.type == "pendulum" && policy.state_dim() >= 2) {
-    const PendulumParameters parameters = plant_model.pendulum;
-    observation.dim = 2;
-    observation.map = [parameters](ConstVectorRef x, VectorRef y) { y = PendulumObservation(parameters, x[0]); };
+    observation.map = std::make_shared<PendulumPositionObservation>(plant_model.pendulum.observation_scale);
     if (!o.quiet)
       spdlog::info("policy has n = {}, the pendulum plant n = 2: feedback on the observed (scale sin, -cos) "
                    "of theta against the policy's first 2 (visible) states; hidden-state gains dropped",
@@ -67,7 +66,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
   const std::string plant_key = config.simulation.has_plant ? "simulation.plant.model" : "model";
   const std::string plant_at = plant_key + " at " + config.Where(plant_key);
   std::vector<io::ConfigIssue> issues;
-  if (observation.dim == 0 && policy.state_dim() != plant.state_dim())
+  if (!observation.map && policy.state_dim() != plant.state_dim())
     issues.push_back({policy_file.Where("problem.state_dim"), "problem.state_dim",
                       "expected the plant's n = " + std::to_string(plant.state_dim()) + " (" + plant_at +
                           "), found the policy's n = " + std::to_string(policy.state_dim())});

@@ -49,7 +49,7 @@ std::string StatsCsv(const SimulationOutput& o, const StateStatistics& stats) {
     // With an observation map the policy's states are not the plant's: no nominal column.
     for (int r = 0; r < n; ++r) {
       out += ",";
-      if (o.observation.dim == 0) AppendNumber(out, o.policy.nominal_states(r, i));
+      if (o.observation.dim() == 0) AppendNumber(out, o.policy.nominal_states(r, i));
     }
     for (const Matrix* m : {&stats.mean, &stats.std_dev, &stats.std_error})
       for (int r = 0; r < n; ++r) {
@@ -85,10 +85,10 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
     }
     costs.push_back(s.cost);
     per_sample.push_back(s.cost);
-    if (o.observation.dim > 0) {  // distance in the observed coordinates
-      Vector observed(o.observation.dim);
-      o.observation.map(s.states.col(N), observed);
-      errors.push_back((observed - o.policy.nominal_states.col(N).head(o.observation.dim)).norm());
+    if (o.observation.dim() > 0) {  // distance in the observed coordinates
+      Vector observed(o.observation.dim());
+      o.observation.map->Map(s.states.col(N), observed);
+      errors.push_back((observed - o.policy.nominal_states.col(N).head(o.observation.dim())).norm());
     } else {
       errors.push_back((s.states.col(N) - o.policy.nominal_states.col(N)).norm());
     }

@@ -5,10 +5,13 @@
 // The policy may come from a model with another delay k_p than the plant's: gains exist for
 // the k_p + 1 blocks the policy has. Deviations before time 0 are zero, as in the solver.
 
-#include <functional>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "ddpd/core/window.hpp"
+#include "ddpd/model/problem.hpp"
+#include "ddpd/plants/observation.hpp"
 
 namespace ddpd {
 
@@ -23,13 +26,14 @@ struct ClosedLoopPolicy {
   int num_blocks() const { return gains.empty() ? 1 : static_cast<int>(gains[0].cols()) / state_dim(); }
 };
 
-// How the controller sees the plant. Identity (dim = 0): the plant's state is the policy's
-// state. Otherwise map writes y = h(x_plant) for the policy's first `dim` states (a network's
-// visible coordinates); only those gain columns act, the rest (hidden units) are dropped:
+// How the controller sees the plant. Identity (no map, dim() = 0): the plant's state is the
+// policy's state. Otherwise map (plants/observation.hpp) gives y = h(x_plant) for the policy's
+// first dim() states (a network's visible coordinates); only those gain columns act, the rest
+// (hidden units) are dropped (the law is solver/feedback_law.hpp):
 //   u_i = ubar_i + sum_j K_j(i)[:, 0:dim] (h(x^plant_{i-j}) - xbar_{i-j}[0:dim])
 struct PlantObservation {
-  int dim = 0;
-  std::function<void(ConstVectorRef plant_state, VectorRef observed)> map;
+  std::shared_ptr<const Observation> map;
+  int dim() const { return map ? map->dim() : 0; }
 };
 
 // Which gains act: none (open loop), all, or the listed delay blocks x state components.
@@ -43,5 +47,24 @@ struct FeedbackSelection {
 
 // Zeroes every gain entry the selection does not keep.
 void ApplyFeedbackSelection(const FeedbackSelection& selection, ClosedLoopPolicy& policy);
+
+// One reason why a policy cannot drive a plant. field names the policy's property (as the keys
+// of a result.json: "problem.state_dim", "problem.control_dim", "problem.horizon") or the
+// selection's ("simulation.feedback.blocks"), or "observation"; expected and found are phrases
+// for a message "field: expected ..., found ...".
+struct PolicyFitIssue {
+  std::string field, expected, found;
+};
+
+// Whether policy can run on plant through observation with the selection: same m; the plant's
+// n unless an observation maps the plant's n states to the policy's first dim() <= n_p; a
+// horizon at least the plant's; selected delay blocks that the policy has. Empty: it fits.
+std::vector<PolicyFitIssue> PolicyFitIssues(const Problem& plant, const ClosedLoopPolicy& policy,
+                                            const PlantObservation& observation = {},
+                                            const FeedbackSelection& selection = {});
+// The same as one message, one "field: expected ..., found ..." line per issue ("" if it fits).
+std::string CheckPolicyFitsPlant(const Problem& plant, const ClosedLoopPolicy& policy,
+                                 const PlantObservation& observation = {},
+                                 const FeedbackSelection& selection = {});
 
 }  // namespace ddpd

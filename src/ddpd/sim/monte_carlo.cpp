@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "ddpd/sim/normal_stream.hpp"
+#include "ddpd/solver/feedback_law.hpp"
 #include "ddpd/solver/rollout.hpp"
 
 namespace ddpd {
@@ -21,8 +22,18 @@ struct ControllerWorkspace {
 void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const SimulationOptions& options,
                const PlantObservation& observation, int sample, Trajectory& traj,
                RolloutWorkspace& ws, ControllerWorkspace& cw, SampleOutcome& out) {
-  const int n = plant.state_dim(), N = plant.horizon, blocks = policy.num_blocks();
-  const int policy_n = policy.state_dim(), seen = observation.dim > 0 ? observation.dim : n;
+  const int n = plant.state_dim(), N = plant.horizon;
+  const int seen = observation.map ? observation.dim() : n;
+  const FeedbackShape shape{policy.state_dim(), policy.num_blocks(), seen};
+  const auto deviation = [&](int t) -> const Vector& {
+    if (observation.map) {
+      observation.map->Map(traj.state(t), cw.observed);
+      cw.deviation = cw.observed - policy.nominal_states.col(t).head(seen);
+    } else {
+      cw.deviation = traj.state(t) - policy.nominal_states.col(t);
+    }
+    return cw.deviation;
+  };
   const double step_std = options.noise_sigma * std::sqrt(plant.time_step);
   NormalStream noise(options.seed, static_cast<uint64_t>(sample));
   out.states.resize(n, N + 1);
@@ -31,15 +42,7 @@ void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const Simul
   out.steps_completed = 0;
   for (int i = 0; i < N; ++i) {
     ws.control = policy.nominal_controls.col(i);
-    for (int j = 0; j <= std::min(i, blocks - 1); ++j) {
-      if (observation.dim > 0) {
-        observation.map(traj.state(i - j), cw.observed);
-        cw.deviation = cw.observed - policy.nominal_states.col(i - j).head(seen);
-      } else {
-        cw.deviation = traj.state(i - j) - policy.nominal_states.col(i - j);
-      }
-      ws.control.noalias() += policy.gains[i].block(0, j * policy_n, plant.control_dim(), seen) * cw.deviation;
-    }
+    AddFeedback(policy.gains[i], i, shape, deviation, ws.control);
     traj.controls.col(i) = ws.control;
     plant.dynamics->Next(traj.window(i), ws.control, traj.state(i + 1), ws.scratch.get());
     if (step_std > 0)
@@ -63,12 +66,8 @@ std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoop
                                           const SimulationOptions& options,
                                           const PlantObservation& observation) {
   if (const std::string why = plant.Validate(); !why.empty()) throw std::invalid_argument(why);
-  if (policy.control_dim() != plant.control_dim()) throw std::invalid_argument("policy and plant control dimensions differ");
-  if (observation.dim == 0 && policy.state_dim() != plant.state_dim())
-    throw std::invalid_argument("policy and plant state dimensions differ (and no observation map)");
-  if (observation.dim > policy.state_dim() || (observation.dim > 0 && !observation.map))
-    throw std::invalid_argument("observation does not fit the policy");
-  if (policy.horizon() < plant.horizon) throw std::invalid_argument("policy horizon is shorter than the plant's");
+  if (const std::string why = CheckPolicyFitsPlant(plant, policy, observation); !why.empty())
+    throw std::invalid_argument("policy does not fit the plant: " + why);
   if (options.samples < 1) throw std::invalid_argument("samples must be >= 1");
 
   std::vector<SampleOutcome> outcomes(options.samples);
@@ -78,7 +77,7 @@ std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoop
   auto worker = [&] {
     Trajectory traj(plant);
     RolloutWorkspace ws(plant);
-    ControllerWorkspace cw(observation.dim > 0 ? observation.dim : plant.state_dim());
+    ControllerWorkspace cw(observation.map ? observation.dim() : plant.state_dim());
     for (int s = next++; s < options.samples; s = next++)
       RunSample(plant, policy, options, observation, s, traj, ws, cw, outcomes[s]);
   };

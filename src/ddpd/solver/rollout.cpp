@@ -1,5 +1,7 @@
 #include "ddpd/solver/rollout.hpp"
 
+#include "ddpd/solver/feedback_law.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -32,15 +34,16 @@ bool RolloutOpenLoop(const Problem& problem, Trajectory& traj, RolloutWorkspace&
 
 bool RolloutClosedLoop(const Problem& problem, const Trajectory& nominal, const Policy& policy,
                        double alpha, Trajectory& candidate, RolloutWorkspace& ws) {
-  const int n = problem.state_dim(), k = problem.num_delays();
+  const int n = problem.state_dim();
+  const FeedbackShape shape{n, problem.num_delays() + 1, n};
+  const auto deviation = [&](int t) -> const Vector& {
+    ws.deviation = candidate.state(t) - nominal.state(t);
+    return ws.deviation;
+  };
   double cost = 0.0;
   for (int i = 0; i < problem.horizon; ++i) {
     ws.control = nominal.controls.col(i) + alpha * policy.feedforward.col(i);
-    for (int j = 0; j <= std::min(i, k); ++j) {
-      ws.deviation = candidate.state(i - j) - nominal.state(i - j);
-      // lazyProduct: an m x n product is too short for GEMV's set-up to pay.
-      ws.control.noalias() += policy.gains[i].middleCols(j * n, n).lazyProduct(ws.deviation);
-    }
+    AddFeedback(policy.gains[i], i, shape, deviation, ws.control);
     candidate.controls.col(i) = ws.control;
     const WindowView w = candidate.window(i);
     problem.dynamics->Next(w, ws.control, candidate.state(i + 1), ws.scratch.get());
