@@ -24,6 +24,7 @@
 #include "ddpd/models/pendulum_angle_cost.hpp"
 #include "ddpd/models/pendulum_dynamics.hpp"
 #include "ddpd/solver/solver.hpp"
+#include "ddpd/train/rnn_trainer.hpp"
 #include "malloc_counter.hpp"
 #include "test_helpers.hpp"
 
@@ -144,6 +145,43 @@ TEST_CASE("DelayedRnnDynamics: Next, Jacobian per block and Hessian contraction 
     // (1e-6: far above rounding, far below the O(0.01 .. 1) entries at these weights.)
     CHECK(H.block(0, 3 * n, n, n).cwiseAbs().maxCoeff() > 1e-6);
     CHECK(std::abs(H(size - 1, size - 1)) > 1e-6);
+  }
+}
+
+TEST_CASE("DelayedRnnDynamics::Next and the trainer's rollout share one forward pass (same bits)",
+          "[model][rnn][train]") {
+  // Both go through rnn_forward.hpp: with the trainer's tanh the model's Next, stepped from the
+  // rest window, gives training's rollout (train::RolloutNetwork) exactly; with std::tanh (the
+  // model's default, used by ddpd solve) it differs only by the two tanh forms' rounding.
+  std::mt19937 rng(11);
+  for (int k : {0, 2, 3}) {
+    for (int n : {4, 10, 32}) {  // short and long (blocked-product) inner sizes
+      INFO("k = " << k << ", n = " << n);
+      const RnnWeights w = RandomRnn(rng, n, 2, k, 1);
+      const Vector rest = RandomVector(rng, 2, -0.9, 0.9);
+      const int steps = 25;
+      const Matrix u = RandomMatrix(rng, 1, steps, -2.0, 2.0);
+      const Matrix trained = train::RolloutNetwork(w, rest, u);  // n x T, x_1..x_T
+      for (RnnTanh tanh : {RnnTanh::kExp, RnnTanh::kStd}) {
+        const DelayedRnnDynamics model(w, tanh);
+        auto scratch = model.CreateScratch();
+        // Columns oldest first, as a Trajectory stores them: x_{-k}..x_0, then x_1..x_T.
+        const Matrix history = RnnRestHistory(w, rest);
+        Matrix states(n, k + 1 + steps);
+        for (int j = 0; j <= k; ++j) states.col(k - j) = history.col(j);
+        for (int i = 0; i < steps; ++i)
+          model.Next(WindowView(states.data() + (k + i) * n, n, k), u.col(i), states.col(k + i + 1),
+                     scratch.get());
+        const Matrix stepped = states.rightCols(steps);
+        if (tanh == RnnTanh::kExp) {
+          CHECK(stepped == trained);  // exact: the same operations in the same order
+        } else {
+          // The two tanh forms differ by ~1e-16 per evaluation; 25 steps through a contraction
+          // of at most |W| (the random weights keep the rollout bounded) stay far below 1e-12.
+          CHECK((stepped - trained).cwiseAbs().maxCoeff() <= 1e-12);
+        }
+      }
+    }
   }
 }
 

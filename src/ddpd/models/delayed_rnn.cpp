@@ -27,7 +27,8 @@ struct RnnScratch final : ModelScratch {
 
 }  // namespace
 
-DelayedRnnDynamics::DelayedRnnDynamics(RnnWeights weights) : weights_(std::move(weights)) {
+DelayedRnnDynamics::DelayedRnnDynamics(RnnWeights weights, RnnTanh tanh)
+    : weights_(std::move(weights)), tanh_(tanh) {
   const std::string why = weights_.Validate();
   if (!why.empty()) throw std::invalid_argument("DelayedRnnDynamics: invalid weights: " + why);
   for (int j = 0; j <= weights_.delay_steps; ++j) active_.push_back(j);
@@ -39,17 +40,15 @@ std::unique_ptr<ModelScratch> DelayedRnnDynamics::CreateScratch() const {
 
 namespace {
 
-// Fills s.lag_outputs (h_j), s.output (y) and s.output_slope (1 - y^2) at (w, u).
-void Forward(const RnnWeights& net, const WindowView& w, ConstVectorRef u, RnnScratch& s) {
-  s.output.noalias() = net.input_weight * u;
-  s.output += net.input_bias;
-  for (int j = 0; j <= net.delay_steps; ++j) {
-    auto h = s.lag_outputs.col(j);
-    h.noalias() = net.lag_weights[j] * w.block(j);
-    h = (h + net.lag_biases[j]).array().tanh().matrix();
-    s.output += h;
-  }
-  s.output = s.output.array().tanh().matrix();  // s -> y in place
+// Fills s.lag_outputs (h_j), s.output (y) and s.output_slope (1 - y^2) at (w, u), through the
+// forward pass shared with training (rnn_forward.hpp).
+void Forward(const RnnWeights& net, RnnTanh tanh, const WindowView& w, ConstVectorRef u,
+             RnnScratch& s) {
+  const int blocks = net.delay_steps + 1;
+  for (int j = 0; j < blocks; ++j)
+    RnnLagActivation(tanh, net.lag_weights[j], net.lag_biases[j], w.block(j), s.lag_outputs.col(j));
+  RnnOutput(tanh, net.input_weight, net.input_bias, u, blocks,
+            [&](int j) { return s.lag_outputs.col(j); }, s.output);
   s.output_slope = 1.0 - s.output.array().square();
 }
 
@@ -67,7 +66,7 @@ void DelayedRnnDynamics::Next(const WindowView& w, ConstVectorRef u, VectorRef n
                               ModelScratch* scratch) const {
   std::unique_ptr<ModelScratch> fallback;
   RnnScratch& s = ScratchOf(scratch, fallback, *this);
-  Forward(weights_, w, u, s);
+  Forward(weights_, tanh_, w, u, s);
   next = s.output;
 }
 
@@ -75,7 +74,7 @@ void DelayedRnnDynamics::Jacobian(const WindowView& w, ConstVectorRef u, MatrixR
                                   ModelScratch* scratch) const {
   std::unique_ptr<ModelScratch> fallback;
   RnnScratch& s = ScratchOf(scratch, fallback, *this);
-  Forward(weights_, w, u, s);
+  Forward(weights_, tanh_, w, u, s);
   const int n = state_dim(), m = control_dim();
   for (int j = 0; j <= num_delays(); ++j) {
     // f_{x^j} = diag((1 - y^2) o (1 - h_j^2)) W_j.
@@ -90,7 +89,7 @@ void DelayedRnnDynamics::HessianContraction(const WindowView& w, ConstVectorRef 
                                             ModelScratch* scratch) const {
   std::unique_ptr<ModelScratch> fallback;
   RnnScratch& s = ScratchOf(scratch, fallback, *this);
-  Forward(weights_, w, u, s);
+  Forward(weights_, tanh_, w, u, s);
   const int n = state_dim(), m = control_dim(), blocks = num_delays() + 1;
   const int size = blocks * n + m;
 

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "ddpd/model/delayed_dynamics.hpp"
+#include "ddpd/models/rnn_forward.hpp"
 #include "ddpd/models/rnn_weights.hpp"
 
 namespace ddpd {
@@ -31,7 +32,9 @@ namespace ddpd {
 class DelayedRnnDynamics final : public DelayedDynamics {
  public:
   // Throws std::invalid_argument with RnnWeights::Validate()'s text if the weights are invalid.
-  explicit DelayedRnnDynamics(RnnWeights weights);
+  // tanh: std::tanh by default; RnnTanh::kExp is the trainer's, with which Next reproduces
+  // training's rollout (train::RolloutNetwork) to the bit (rnn_forward.hpp).
+  explicit DelayedRnnDynamics(RnnWeights weights, RnnTanh tanh = RnnTanh::kStd);
 
   int state_dim() const override { return weights_.state_dim; }
   int control_dim() const override { return weights_.control_dim; }
@@ -54,6 +57,7 @@ class DelayedRnnDynamics final : public DelayedDynamics {
 
  private:
   RnnWeights weights_;
+  RnnTanh tanh_;
   std::vector<int> active_;  // 0..k
 };
 

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "ddpd/models/rnn_forward.hpp"
 #include "ddpd/sim/normal_stream.hpp"
 
 namespace ddpd::train {
@@ -75,7 +76,7 @@ class ShardWork {
  public:
   // Sum of squared visible errors of the sequences data[indices[0..count-1]]. With gradient,
   // adds d(scale * sum)/dparams to *gradient (which must be zero-shaped like params).
-  double Run(const Params& p, const SequenceDataset& data, const int* indices, int count,
+  double SquaredError(const Params& p, const SequenceDataset& data, const int* indices, int count,
              double scale, Params* gradient) {
     const int n = static_cast<int>(p.Ws.cols());
     const int blocks = static_cast<int>(p.Ws.rows()) / n, k = blocks - 1;
@@ -99,10 +100,8 @@ class ShardWork {
     for (int i = 0; i < T; ++i) {
       const int c = i + k;
       LagActivations(p, c, B);
-      S_.noalias() = p.Wu * U_.middleCols(i * B, B);
-      S_.colwise() += p.bu;
-      for (int j = 0; j < blocks; ++j) S_ += A_.block(j * n, (c - j) * B, n, B);
-      TanhInPlace(S_);
+      RnnOutput(RnnTanh::kExp, p.Wu, p.bu, U_.middleCols(i * B, B), blocks,
+                [&](int j) { return A_.block(j * n, (c - j) * B, n, B); }, S_);
       X_.middleCols((c + 1) * B, B) = S_;
       const auto error = X_.block(0, (c + 1) * B, v, B) - Y_.middleCols(i * B, B);
       sse += error.squaredNorm();
@@ -143,15 +142,12 @@ class ShardWork {
     return sse;
   }
 
-  // n x B states x_1..x_T of the last Run (column block i-1 = time i).
+  // n x B states x_1..x_T of the last SquaredError (column block i-1 = time i).
   Matrix States(int n, int B, int T, int k) const { return X_.middleCols((k + 1) * B, T * B).topRows(n); }
 
  private:
   void LagActivations(const Params& p, int c, int B) {
-    auto a = A_.middleCols(c * B, B);
-    a.noalias() = p.Ws * X_.middleCols(c * B, B);
-    a.colwise() += p.bs;
-    TanhInPlace(a);
+    RnnLagActivation(RnnTanh::kExp, p.Ws, p.bs, X_.middleCols(c * B, B), A_.middleCols(c * B, B));
   }
 
   Matrix U_, Y_, X_, A_, S_, G_, dS_, D_;
@@ -164,7 +160,7 @@ class ShardedPass {
 
   // Mean-normalised loss of data[indices]: sum of squared errors / (count * T * v); with
   // gradient, its gradient.
-  double Run(const Params& p, const SequenceDataset& data, const std::vector<int>& indices,
+  double Loss(const Params& p, const SequenceDataset& data, const std::vector<int>& indices,
              Params* gradient) {
     const int count = static_cast<int>(indices.size());
     const int shards = (count + kShardColumns - 1) / kShardColumns;
@@ -181,7 +177,7 @@ class ShardedPass {
         grads_[s].SetZeroLike(shape_);
         g = &grads_[s];
       }
-      sse_[s] = work.Run(p, data, indices.data() + begin, size, scale, g);
+      sse_[s] = work.SquaredError(p, data, indices.data() + begin, size, scale, g);
     };
     if (threads <= 1) {
       for (int s = 0; s < shards; ++s) run_shard(s, work_[0]);
@@ -297,9 +293,8 @@ std::string SequenceDataset::Validate() const {
 
 void TanhInPlace(Eigen::Ref<Matrix> values) {
   // tanh(x) = 1 - 2 / (exp(2x) + 1): Eigen vectorises exp for doubles but not tanh (3.4), and
-  // tanh dominates the cost of training. exp overflowing to inf gives exactly 1.
-  auto a = values.array();
-  a = 1.0 - 2.0 / ((2.0 * a).exp() + 1.0);
+  // tanh dominates the cost of training.
+  RnnTanhInPlace(RnnTanh::kExp, values);
 }
 
 RnnWeights InitialWeights(const InitOptions& o, const Vector& rest_visible) {
@@ -355,7 +350,7 @@ double SequenceLoss(const RnnWeights& weights, const SequenceDataset& data, RnnW
   const Params p = Params::From(weights);
   ShardedPass pass(p, threads);
   Params g;
-  const double loss = pass.Run(p, data, Iota(data.size()), gradient ? &g : nullptr);
+  const double loss = pass.Loss(p, data, Iota(data.size()), gradient ? &g : nullptr);
   if (gradient) {
     *gradient = weights;
     g.To(*gradient);
@@ -378,7 +373,7 @@ Matrix RolloutNetwork(const RnnWeights& weights, const Vector& rest_visible, con
   const Params p = Params::From(weights);
   ShardWork work;
   const int index = 0, T = static_cast<int>(controls.cols());
-  work.Run(p, one, &index, 1, 1.0, nullptr);
+  work.SquaredError(p, one, &index, 1, 1.0, nullptr);
   return work.States(weights.state_dim, 1, T, weights.delay_steps);
 }
 
@@ -420,7 +415,7 @@ TrainingResult TrainRnn(const RnnWeights& initial, const SequenceDataset& train,
     for (int begin = 0; begin < train.size(); begin += batch) {
       const int end = std::min(train.size(), begin + batch);
       indices.assign(order.begin() + begin, order.begin() + end);
-      loss_sum += pass.Run(p, train, indices, &g);
+      loss_sum += pass.Loss(p, train, indices, &g);
       ++batches;
       if (o.gradient_clip > 0) {
         const double norm = std::sqrt(g.SquaredNorm());
@@ -433,7 +428,7 @@ TrainingResult TrainRnn(const RnnWeights& initial, const SequenceDataset& train,
     record.epochs = o.epochs;
     record.train_loss = loss_sum / batches;
     record.learning_rate = lr;
-    record.validation_rmse = has_validation ? std::sqrt(pass.Run(p, validation, all_validation, nullptr))
+    record.validation_rmse = has_validation ? std::sqrt(pass.Loss(p, validation, all_validation, nullptr))
                                             : std::numeric_limits<double>::quiet_NaN();
     // With no validation set, "best" is the last epoch.
     const double score = has_validation ? record.validation_rmse : -epoch;
@@ -454,8 +449,8 @@ TrainingResult TrainRnn(const RnnWeights& initial, const SequenceDataset& train,
   }
   result.weights = initial;
   best.To(result.weights);
-  result.train_rmse = std::sqrt(pass.Run(best, train, Iota(train.size()), nullptr));
-  result.validation_rmse = has_validation ? std::sqrt(pass.Run(best, validation, all_validation, nullptr))
+  result.train_rmse = std::sqrt(pass.Loss(best, train, Iota(train.size()), nullptr));
+  result.validation_rmse = has_validation ? std::sqrt(pass.Loss(best, validation, all_validation, nullptr))
                                           : std::numeric_limits<double>::quiet_NaN();
   result.seconds = elapsed();
   return result;
