@@ -194,6 +194,17 @@ TEST_CASE("EulerDiscretization of the CSTR: Jacobian and HessianContraction over
     // Symmetry: the k = 0 fold P^T H P is symmetric by construction when H is, term by term.
     CHECK((H - H.transpose()).cwiseAbs().maxCoeff() == 0.0);
 
+    // A null scratch is allowed (delayed_dynamics.hpp: a temporary one is made): same bits.
+    {
+      const WindowBuffer w = load(z);
+      Matrix J(n, A * n + m), J_null(n, A * n + m), H_null(A * n + m, A * n + m);
+      f.Jacobian(w.view(), z.tail(m), J, scratch.get());
+      f.Jacobian(w.view(), z.tail(m), J_null, nullptr);
+      f.HessianContraction(w.view(), z.tail(m), lambda, H_null, nullptr);
+      CHECK(J_null == J);
+      CHECK(H_null == H);
+    }
+
     // Inactive blocks really are inactive: changing them changes nothing, bit for bit.
     if (c.k > 1) {
       WindowBuffer w = load(z);

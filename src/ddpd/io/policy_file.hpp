@@ -28,8 +28,6 @@ struct PolicyFile {
 // Throws ConfigError naming the file (with line:column once parsed), the JSON key that is
 // missing or malformed, and a repeated key anywhere in the file.
 PolicyFile LoadPolicyFile(const std::string& path);
-// The same checks on the file's text; path names it in the issues.
-PolicyFile ParsePolicyText(const std::string& text, const std::string& path);
 // The same checks on the file's text; source names it in the issues.
 PolicyFile ParsePolicyText(const std::string& text, const std::string& source);
 

@@ -33,6 +33,10 @@ class DelayedDynamics {
 
   virtual std::unique_ptr<ModelScratch> CreateScratch() const { return nullptr; }
 
+  // scratch: null, or what this model's CreateScratch() returned (not another model's). Every
+  // model accepts null: one that needs scratch then makes a temporary one, which allocates, so
+  // the solver's and the simulator's loops always pass their own.
+
   // next = f(w, u).
   virtual void Next(const WindowView& w, ConstVectorRef u, VectorRef next,
                     ModelScratch* scratch) const = 0;

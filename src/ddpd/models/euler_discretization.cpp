@@ -12,15 +12,23 @@ struct EulerScratch final : ModelScratch {
   Matrix hessian;
 };
 
+// The caller's scratch, or a temporary one (allocates) when none was given (delayed_dynamics.hpp).
+EulerScratch& ScratchOf(ModelScratch* given, std::unique_ptr<ModelScratch>& fallback,
+                        const EulerDiscretization& model) {
+  if (given) return *static_cast<EulerScratch*>(given);
+  fallback = model.CreateScratch();
+  return *static_cast<EulerScratch*>(fallback.get());
+}
+
 }  // namespace
 
 EulerDiscretization::EulerDiscretization(std::shared_ptr<const ContinuousDelayedModel> model,
-                                         double dt, int delay_steps)
-    : model_(std::move(model)), dt_(dt), delay_steps_(delay_steps) {
-  if (!model_ || !(dt > 0) || delay_steps < 0)
-    throw std::invalid_argument("EulerDiscretization: need a model, dt > 0, delay_steps >= 0");
+                                         double dt, int num_delays)
+    : model_(std::move(model)), dt_(dt), num_delays_(num_delays) {
+  if (!model_ || !(dt > 0) || num_delays < 0)
+    throw std::invalid_argument("EulerDiscretization: need a model, dt > 0, num_delays >= 0");
   active_.push_back(0);
-  if (delay_steps_ > 0 && model_->uses_delayed_state()) active_.push_back(delay_steps_);
+  if (num_delays_ > 0 && model_->uses_delayed_state()) active_.push_back(num_delays_);
 }
 
 std::unique_ptr<ModelScratch> EulerDiscretization::CreateScratch() const {
@@ -29,15 +37,16 @@ std::unique_ptr<ModelScratch> EulerDiscretization::CreateScratch() const {
 
 void EulerDiscretization::Next(const WindowView& w, ConstVectorRef u, VectorRef next,
                                ModelScratch*) const {
-  model_->Rhs(w.block(0), w.block(delay_steps_), u, next);
+  model_->Rhs(w.block(0), w.block(num_delays_), u, next);
   next = w.block(0) + dt_ * next;
 }
 
 void EulerDiscretization::Jacobian(const WindowView& w, ConstVectorRef u, MatrixRef jacobian,
                                    ModelScratch* scratch) const {
   const int n = state_dim(), m = control_dim();
-  Matrix& F = static_cast<EulerScratch*>(scratch)->jacobian;
-  model_->RhsJacobian(w.block(0), w.block(delay_steps_), u, F);
+  std::unique_ptr<ModelScratch> fallback;
+  Matrix& F = ScratchOf(scratch, fallback, *this).jacobian;
+  model_->RhsJacobian(w.block(0), w.block(num_delays_), u, F);
   jacobian.leftCols(n) = dt_ * F.leftCols(n);
   jacobian.leftCols(n).diagonal().array() += 1.0;
   if (active_.size() == 2) {
@@ -52,8 +61,9 @@ void EulerDiscretization::HessianContraction(const WindowView& w, ConstVectorRef
                                              ConstVectorRef lambda, MatrixRef hessian,
                                              ModelScratch* scratch) const {
   const int n = state_dim(), m = control_dim();
-  Matrix& H = static_cast<EulerScratch*>(scratch)->hessian;
-  model_->RhsHessianContraction(w.block(0), w.block(delay_steps_), u, lambda, H);
+  std::unique_ptr<ModelScratch> fallback;
+  Matrix& H = ScratchOf(scratch, fallback, *this).hessian;
+  model_->RhsHessianContraction(w.block(0), w.block(num_delays_), u, lambda, H);
   if (active_.size() == 2) {
     hessian = dt_ * H;
     return;

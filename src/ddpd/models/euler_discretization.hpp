@@ -15,11 +15,11 @@ namespace ddpd {
 class EulerDiscretization final : public DelayedDynamics {
  public:
   EulerDiscretization(std::shared_ptr<const ContinuousDelayedModel> model, double dt,
-                      int delay_steps);
+                      int num_delays);
 
   int state_dim() const override { return model_->state_dim(); }
   int control_dim() const override { return model_->control_dim(); }
-  int num_delays() const override { return delay_steps_; }
+  int num_delays() const override { return num_delays_; }
   const std::vector<int>& active_blocks() const override { return active_; }
   std::unique_ptr<ModelScratch> CreateScratch() const override;
 
@@ -35,7 +35,7 @@ class EulerDiscretization final : public DelayedDynamics {
  private:
   std::shared_ptr<const ContinuousDelayedModel> model_;
   double dt_;
-  int delay_steps_;
+  int num_delays_;
   std::vector<int> active_;
 };
 
