@@ -2,12 +2,13 @@
 //
 // This executable counts heap allocations (tests/malloc_counter.hpp: the C allocation functions
 // are interposed, or under AddressSanitizer its allocation hook counts). The iteration callback records the counter into
-// preallocated storage (it allocates nothing itself); between the callback of iteration 1 and
-// the last one the counter must not move, nor between the last callback and the return (the
-// final policy recomputation). Iteration 1 is excluded because Solve builds a std::vector
-// (fixed_alpha, before its loop) between the initial callback and iteration 1; measured, that is
-// the only allocation there. Everything inside the loop, including iterations whose backward
-// pass restarts with a larger mu, whose line search fails, or where the solve stalls, is covered.
+// preallocated storage (it allocates nothing itself); between the callback of the initial
+// rollout and the last one the counter must not move, nor between the last callback and the
+// return (the final policy recomputation). (Iteration 1 used to be excluded: Solve built the
+// fixed line search's one-entry std::vector there; it is now a Solver member.) Everything inside
+// the loop, including iterations whose backward pass restarts with a larger mu, whose line
+// search fails, or where the solve stalls, is covered; the last test covers a whole repeated
+// Solve.
 // The dense backend is a reference and may allocate; it is not tested here.
 
 #include <errno.h>
@@ -61,7 +62,7 @@ Outcome SolveTraced(const Problem& problem, const SolverOptions& options, const 
   return out;
 }
 
-// Counts of what happened in iterations 2..last (the checked window).
+// Counts of what happened in iterations 1..last (the checked window).
 struct Coverage {
   int iterations = 0, restarts = 0, rejected = 0, backtracked = 0;
 };
@@ -72,13 +73,13 @@ Coverage CheckNoAllocation(const Outcome& out) {
   REQUIRE(t.size == static_cast<int>(out.summary.history.size()));  // one callback per record
   REQUIRE(t.size >= 3);  // at least one iteration inside the checked window
   Coverage c;
-  for (int it = 2; it < t.size; ++it) {
+  for (int it = 1; it < t.size; ++it) {
     const IterationRecord& r = t.records[it];
-    INFO("iteration " << it << ": allocations since iteration 1: "
-                      << t.allocations[it] - t.allocations[1] << " (backward passes "
+    INFO("iteration " << it << ": allocations since the initial rollout: "
+                      << t.allocations[it] - t.allocations[0] << " (backward passes "
                       << r.backward_passes << ", trials " << r.line_search_trials
                       << ", accepted " << r.accepted << ")");
-    CHECK(t.allocations[it] == t.allocations[1]);  // exactly zero allocations
+    CHECK(t.allocations[it] == t.allocations[0]);  // exactly zero allocations
     ++c.iterations;
     c.restarts += r.backward_passes - 1;
     c.rejected += r.accepted ? 0 : 1;

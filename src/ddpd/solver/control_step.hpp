@@ -8,9 +8,12 @@
 // get zero gain rows, the gains use the factor of the free subspace) can take its place.
 //
 // The value update after the step, V_jl = Q_jl + K_j^T M_l + Q_ju K_l with M = Q_uu K + Q_uw,
-// may drop K^T M only where M = 0, i.e. where the gains solve the whole system Q~_uu K = -Q~_uw
-// and Q~_uu = Q_uu (no regularisation). The first half is the step's to say (a QP that clamps a
-// control does not solve it), so it reports it per step; the second is the caller's.
+// may drop K^T M only where it vanishes. It does when every row r of K is either zero or solves
+// its row of Q~_uu K = -Q~_uw exactly (K^T M = sum_r K_r^T M_r, and M_r = 0 on the solved rows)
+// and Q~_uu = Q_uu, Q~_uw = Q_uw (no regularisation). The first half is the step's to say, per
+// step; the second is the caller's (mu = 0). The unconstrained step solves every row; a projected
+// Newton step with clamped rows zero and the free rows solved through the free block's exact
+// factor also qualifies; damped, clipped or approximately factored gains do not.
 
 #include <memory>
 
@@ -20,9 +23,9 @@ namespace ddpd {
 
 struct ControlStepResult {
   bool defined = false;  // false: Q~_uu not positive definite (or not finite); d, K unspecified
-  // True when K solves Q~_uu K = -Q~_uw in every row (exactly, up to rounding), as the
-  // unconstrained step always does: then, with Q~_uu = Q_uu, M = Q_uu K + Q_uw vanishes.
-  bool gains_solve_full_system = false;
+  // True when every row of K is zero or solves its row of Q~_uu K = -Q~_uw (exactly, up to
+  // rounding), as the unconstrained step's always do: then K^T (Q~_uu K + Q~_uw) = 0.
+  bool gain_rows_exact = false;
 };
 
 class ControlStep {

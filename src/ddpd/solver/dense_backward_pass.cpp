@@ -147,7 +147,7 @@ bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vect
     v_w_.noalias() += gains_.transpose() * q_u_;
     v_w_.noalias() += q_uw_.transpose() * d_;
     // V_ww = Q_ww + K^T Q_uu K + K^T Q_uw + Q_uw^T K: the full form, valid for any gains (it
-    // does not take the shortcut M = 0 of control_step.hpp).
+    // does not take the K^T M = 0 shortcut of control_step.hpp).
     v_ww_ = q_ww_;
     v_ww_.noalias() += gains_.transpose() * (q_uu_ * gains_);
     v_ww_.noalias() += gains_.transpose() * q_uw_;

@@ -20,7 +20,7 @@
 //   Q_jl += [l in A][j<k] V'_{j+1,0} f_l + [j in A][l<k] f_j^T V'_{0,l+1} + [j,l in A] Gram_jl
 // i.e. one column slab and one row slab per active block (the rows of Y already sit in the
 // relabelled slots), and the rank-2m value update V += K^T M + Q_wu K with M = Q_uu K + Q_uw
-// (rank m where M = 0: the control step solved the whole system and mu = 0) on the kept blocks.
+// (rank m where K^T M = 0: exact gain rows and mu = 0, control_step.hpp) on the kept blocks.
 // Per step that is O(k n^2 S + k^2 n^2 m): inactive blocks cost nothing.
 
 #include "ddpd/solver/backward_pass.hpp"
@@ -157,8 +157,8 @@ void StructuredBackwardPass::ComputeGram(const Matrix& jac, int row_slot) {
 }
 
 // V_jl += K_j^T M_l + Q_ju K_l on the kept blocks, as one product of inner size 2m:
-// [Q_wu K^T] [K^T M^T]^T. When full is false the caller knows M = 0 (the gains solve
-// Q_uu K = -Q_uw: control_step.hpp), and the update is Q_wu K alone.
+// [Q_wu K^T] [K^T M^T]^T. When full is false the caller knows K^T M = 0 (control_step.hpp),
+// and the update is Q_wu K alone.
 void StructuredBackwardPass::UpdateValueHessian(bool full) {
   if (full) {
     m_t() = q_wu();
@@ -277,10 +277,10 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
     // V_j = Q_j + K_j^T (Q_uu d + Q_u) + Q_ju d;  V_jl = Q_jl + K_j^T M_l + Q_ju K_l
     AddSmallProduct(ViewOf(grad_), ViewOf(gains_t()), ViewOf(quu_d_plus_qu_), size_, 1, m_);
     AddSmallProduct(ViewOf(grad_), ViewOf(q_wu()), ViewOf(d_), size_, 1, m_);
-    // M = Q_uu K + Q_uw vanishes only if the gains solve the whole system with Q~_uu = Q_uu;
+    // K^T M vanishes only if the step's gain rows are exact (control_step.hpp) and Q~ = Q;
     // mu > 0 is taken as "Q~ differs from Q" for every regularisation type (the solver never
     // sets mu > 0 with type none), which only ever keeps the always-valid full form.
-    UpdateValueHessian(!(step.gains_solve_full_system && settings.mu == 0));
+    UpdateValueHessian(!(step.gain_rows_exact && settings.mu == 0));
 
     policy.feedforward.col(i) = d_;
     ForSlots(0, k_, [&](int first, int count) {
