@@ -275,7 +275,7 @@ std::vector<BadCase> Cases() {
       {"policy with another m", "simulate", b, "--policy @POLICY_M@", "found the policy's m = 1", {},
        "wrong_m/result\\.json:1:[0-9]+: problem\\.control_dim: expected the plant's m = 2 \\(model at \\S*config\\.yaml:2:3\\)"},
       {"policy with a shorter horizon", "simulate", b, "--policy @POLICY_SHORT@",
-       "problem.horizon: expected a policy horizon of at least the config's horizon 20 (at @CFG@:6:10), found 10", {},
+       "problem.horizon: expected a policy horizon of at least the plant's 20 (horizon at @CFG@:6:10), found 10", {},
        "short/result\\.json:1:[0-9]+: problem\\.horizon"},
       {"policy file with a repeated key", "simulate", b, "--policy @POLICY_DUP@", "@POLICY_DUP_MESSAGE@"},
       {"policy gains missing a block", "simulate", b, "--policy @POLICY_BLOCK@",

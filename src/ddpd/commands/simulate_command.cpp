@@ -40,45 +40,42 @@ int RunSimulate(const SimulateCommandOptions& o) {
   const io::ModelConfig& plant_model = config.simulation.has_plant ? config.simulation.plant_model : config.model;
   const auto plant_observation = plant_model.spec->PlantObservation();
   if (policy.state_dim() != plant.state_dim() && plant_observation && policy.state_dim() >= plant_observation->dim()) {
-    observation.dim = plant_observation->dim();
-    observation.map = [plant_observation](ConstVectorRef x, VectorRef y) { plant_observation->Map(x, y); };
+    observation.map = plant_observation;
     if (!o.quiet)
       spdlog::info("policy has n = {}, the {} plant n = {}: feedback on its {} observation against the policy's "
                    "first {} (visible) states; hidden-state gains dropped",
                    policy.state_dim(), plant_model.type, plant.state_dim(), plant_observation->name(),
-                   observation.dim);
+                   observation.dim());
   }
   // The policy against the plant: each mismatch names the policy's key at its line and the
   // config key it must fit at its line.
   const auto& sim = config.simulation;
   const std::string plant_key = config.simulation.has_plant ? "simulation.plant.model" : "model";
   const std::string plant_at = plant_key + " at " + config.Where(plant_key);
+  // One check (sim/closed_loop_policy.hpp); here each issue gets the line of the key at fault
+  // and of the config key it must fit.
   std::vector<io::ConfigIssue> issues;
-  if (observation.dim == 0 && policy.state_dim() != plant.state_dim())
-    issues.push_back({policy_file.Where("problem.state_dim"), "problem.state_dim",
-                      "expected the plant's n = " + std::to_string(plant.state_dim()) + " (" + plant_at +
-                          "), found the policy's n = " + std::to_string(policy.state_dim())});
-  if (policy.control_dim() != plant.control_dim())
-    issues.push_back({policy_file.Where("problem.control_dim"), "problem.control_dim",
-                      "expected the plant's m = " + std::to_string(plant.control_dim()) + " (" + plant_at +
-                          "), found the policy's m = " + std::to_string(policy.control_dim())});
-  if (policy.horizon() < plant.horizon)
-    issues.push_back({policy_file.Where("problem.horizon"), "problem.horizon",
-                      "expected a policy horizon of at least the config's horizon " + std::to_string(plant.horizon) +
-                          " (at " + config.Where("horizon") + "), found " + std::to_string(policy.horizon()) +
-                          " (the policy horizon is shorter)"});
-  // The config reader cannot bound the blocks (the policy's k may differ from the config's);
-  // a block the policy does not have would silently select no gain, so it is an input error.
-  if (sim.feedback.mode == FeedbackSelection::Mode::kSelected && !sim.feedback.all_blocks)
-    for (int j : sim.feedback.blocks)
-      if (j >= policy.num_blocks()) {
-        issues.push_back({config.Where("simulation.feedback.blocks"), "simulation.feedback.blocks",
-                          "expected delay blocks j in 0.." + std::to_string(policy.num_blocks() - 1) +
-                              " (the policy has k = " + std::to_string(policy.num_blocks() - 1) +
-                              ", problem.delay_steps at " + policy_file.Where("problem.delay_steps") +
-                              "), found " + std::to_string(j)});
-        break;
-      }
+  for (const PolicyFitIssue& issue : PolicyFitIssues(plant, policy, observation, sim.feedback)) {
+    std::string location = policy_file.Where(issue.field), context;
+    if (issue.field == "problem.state_dim" || issue.field == "problem.control_dim") {
+      context = plant_at;
+    } else if (issue.field == "problem.horizon") {
+      context = "horizon at " + config.Where("horizon");
+    } else if (issue.field == "simulation.feedback.blocks") {
+      // The config reader cannot bound the blocks (the policy's k may differ from the config's).
+      location = config.Where(issue.field);
+      context = "problem.delay_steps at " + policy_file.Where("problem.delay_steps");
+    } else {
+      location = config.Where(plant_key);
+    }
+    // The context joins a closing parenthesis of the expected phrase, or opens its own.
+    std::string expected = issue.expected;
+    if (!context.empty() && !expected.empty() && expected.back() == ')')
+      expected.insert(expected.size() - 1, ", " + context);
+    else if (!context.empty())
+      expected += " (" + context + ")";
+    issues.push_back({location, issue.field, "expected " + expected + ", found " + issue.found});
+  }
   if (!issues.empty()) {
     ReportConfigError(io::ConfigError(issues), o.config_path);
     return kExitInvalidInput;
