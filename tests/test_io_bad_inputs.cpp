@@ -167,7 +167,7 @@ std::vector<BadCase> Cases() {
        "simulation.feedback.states"},
       {"feedback block beyond k", "simulate", b + "simulation: {feedback: {blocks: [3]}}\n", "--policy @POLICY@",
        "config.yaml:13:33: simulation.feedback.blocks: expected delay blocks j in 0..2 (the policy has k = 2, "
-       "problem.delay_steps at @POLICY@:1:"},
+       "problem.delay_steps at @POLICY@:"},  // result.json is indented: the key's own line
       // out of range
       {"negative delay", "solve", Sub(b, "delay: 0.1", "delay: -0.1"), "", "model.delay: expected a delay >= 0"},
       {"non-integer delay", "solve", Sub(b, "delay: 0.1", "delay: 0.12"), "", "model.delay:"},
@@ -271,12 +271,12 @@ std::vector<BadCase> Cases() {
        "config.yaml:13:19: output.timings: expected one of true, false; found 'yes'"},
       // simulate policies
       {"policy with another n", "simulate", b, "--policy @POLICY_N@", "found the policy's n = 2", {},
-       "wrong_n/result\\.json:1:[0-9]+: problem\\.state_dim: expected the plant's n = 4 \\(model at \\S*config\\.yaml:2:3\\)"},
+       "wrong_n/result\\.json:[1-9][0-9]+:[0-9]+: problem\\.state_dim: expected the plant's n = 4 \\(model at \\S*config\\.yaml:2:3\\)"},
       {"policy with another m", "simulate", b, "--policy @POLICY_M@", "found the policy's m = 1", {},
-       "wrong_m/result\\.json:1:[0-9]+: problem\\.control_dim: expected the plant's m = 2 \\(model at \\S*config\\.yaml:2:3\\)"},
+       "wrong_m/result\\.json:[1-9][0-9]+:[0-9]+: problem\\.control_dim: expected the plant's m = 2 \\(model at \\S*config\\.yaml:2:3\\)"},
       {"policy with a shorter horizon", "simulate", b, "--policy @POLICY_SHORT@",
        "problem.horizon: expected a policy horizon of at least the config's horizon 20 (at @CFG@:6:10), found 10", {},
-       "short/result\\.json:1:[0-9]+: problem\\.horizon"},
+       "short/result\\.json:[1-9][0-9]+:[0-9]+: problem\\.horizon"},
       {"policy file with a repeated key", "simulate", b, "--policy @POLICY_DUP@", "@POLICY_DUP_MESSAGE@"},
       {"policy gains missing a block", "simulate", b, "--policy @POLICY_BLOCK@",
        "policy.gains[5]: expected k+1 = 3 gain blocks (problem.delay_steps = 2), found a list of 2 entries", {},

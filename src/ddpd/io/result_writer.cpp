@@ -3,8 +3,10 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "ddpd/io/json_layout.hpp"
 #include "ddpd/io/number_format.hpp"
 #include "ddpd/io/output_directory.hpp"
+#include "ddpd/io/time_grid.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -36,8 +38,8 @@ std::string ResultJson(const SolveOutput& o) {
   nlohmann::json iterations = nlohmann::json::array();
   for (const auto& r : o.summary.history) iterations.push_back(IterationJson(r, o.config.output.timings));
   std::vector<double> t(N + 1), history_t(k + 1);
-  for (int i = 0; i <= N; ++i) t[i] = i * p.time_step;
-  for (int j = 0; j <= k; ++j) history_t[j] = (j - k) * p.time_step;
+  for (int i = 0; i <= N; ++i) t[i] = TimeAt(i, p.time_step);
+  for (int j = 0; j <= k; ++j) history_t[j] = TimeAt(j - k, p.time_step);
   nlohmann::json gains = nlohmann::json::array();
   for (int i = 0; i < N; ++i) {
     nlohmann::json blocks = nlohmann::json::array();
@@ -68,7 +70,7 @@ std::string ResultJson(const SolveOutput& o) {
         {"gains", gains},
         {"gains_layout", "gains[i][j] is K_j(i), m x n rows: u_i += K_j(i) (x_{i-j} - xbar_{i-j})"}}},
   };
-  return result.dump() + "\n";
+  return DumpIndented(result) + "\n";
 }
 
 std::string TrajectoryCsv(const SolveOutput& o) {
@@ -79,7 +81,7 @@ std::string TrajectoryCsv(const SolveOutput& o) {
   out += "\n";
   for (int i = 0; i <= N; ++i) {
     out += std::to_string(i) + ",";
-    AppendNumber(out, i * o.problem.time_step);
+    AppendNumber(out, TimeAt(i, o.problem.time_step));
     for (int r = 0; r < n; ++r) out += ",", AppendNumber(out, o.trajectory.state(i)[r]);
     for (int r = 0; r < m; ++r) {
       out += ",";

@@ -5,6 +5,7 @@
 
 #include "ddpd/io/number_format.hpp"
 #include "ddpd/io/output_directory.hpp"
+#include "ddpd/io/time_grid.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -19,7 +20,7 @@ std::string SamplesCsv(const SimulationOutput& o) {
     const SampleOutcome& sample = o.samples[s];
     for (int i = 0; i <= sample.steps_completed; ++i) {
       out += std::to_string(s) + "," + std::to_string(i) + ",";
-      AppendNumber(out, i * o.plant.time_step);
+      AppendNumber(out, TimeAt(i, o.plant.time_step));
       // A diverged sample's last state may be huge or non-finite: it is not written.
       const bool finite = sample.states.col(i).allFinite();
       for (int r = 0; r < n; ++r) {
@@ -44,7 +45,7 @@ std::string StatsCsv(const SimulationOutput& o, const StateStatistics& stats) {
   out += "\n";
   for (int i = 0; i <= o.plant.horizon; ++i) {
     out += std::to_string(i) + ",";
-    AppendNumber(out, i * o.plant.time_step);
+    AppendNumber(out, TimeAt(i, o.plant.time_step));
     out += "," + std::to_string(stats.count);
     // With an observation map the policy's states are not the plant's: no nominal column.
     for (int r = 0; r < n; ++r) {
