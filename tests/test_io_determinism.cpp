@@ -55,6 +55,16 @@ std::string WithoutThreadCount(std::string text, int threads, int occurrences) {
   return text;
 }
 
+// text with its one recorded output directory ("directory": "DIR", an input: -o) set to "OUT".
+std::string WithoutDirectory(std::string text, const fs::path& directory) {
+  const std::string from = "\"directory\": \"" + directory.string() + "\"", to = "\"directory\": \"OUT\"";
+  const auto at = text.find(from);
+  CHECK(at != std::string::npos);
+  CHECK(text.find(from, at + 1) == std::string::npos);
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
 }  // namespace
 
 TEST_CASE("solve --no-timings: two runs give byte-identical files, and timings are on by default") {
@@ -65,10 +75,14 @@ TEST_CASE("solve --no-timings: two runs give byte-identical files, and timings a
   REQUIRE(cli::Run("solve " + config + " -q --no-timings -o " + b.string()) == 0);
   // The config key does the same as the flag (and is recorded the same way).
   REQUIRE(cli::Run("solve " + config + " -q --set output.timings=false -o " + c.string()) == 0);
-  const auto files = Files(a);
+  // Each run records its own -o in config.output.directory: the one field that differs.
+  auto files = Files(a), files_b = Files(b), files_c = Files(c);
   CHECK(files.size() == 5);  // result.json and the four CSVs
-  CheckSameFiles(files, Files(b));
-  CheckSameFiles(files, Files(c));
+  files["result.json"] = WithoutDirectory(files["result.json"], a);
+  files_b["result.json"] = WithoutDirectory(files_b["result.json"], b);
+  files_c["result.json"] = WithoutDirectory(files_c["result.json"], c);
+  CheckSameFiles(files, files_b);
+  CheckSameFiles(files, files_c);
 
   // Off: every wall-clock field is null / an empty cell, and the file format is unchanged.
   const auto result = nlohmann::json::parse(files.at("result.json"));
@@ -109,6 +123,7 @@ TEST_CASE("simulate: byte-identical files with 1, 2 and all threads") {
     REQUIRE(runs[threads].size() == 3);  // samples.csv, stats.csv, summary.json
     // The thread count is recorded once, in the resolved config.
     runs[threads]["summary.json"] = WithoutThreadCount(runs[threads]["summary.json"], threads, 1);
+    runs[threads]["summary.json"] = WithoutDirectory(runs[threads]["summary.json"], out);  // its -o
   }
   CheckSameFiles(runs[1], runs[2]);
   CheckSameFiles(runs[1], runs[0]);

@@ -7,6 +7,7 @@
 
 #include "bench_command.hpp"
 #include "exit_codes.hpp"
+#include "interrupt_notice.hpp"
 #include "simulate_command.hpp"
 #include "solve_command.hpp"
 #include "train_command.hpp"
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   auto logger = spdlog::stderr_color_st("ddpd");
   logger->set_pattern("%^%l%$: %v");
   spdlog::set_default_logger(logger);
+  ddpd::app::InstallInterruptNotice();
 
   CLI::App app{"ddpd: Delayed Differential Dynamic Programming for time-delayed systems"};
   app.set_version_flag("--version", std::string("ddpd ") + DDPD_VERSION);

@@ -10,6 +10,7 @@
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/simulation_writer.hpp"
 #include "exit_codes.hpp"
+#include "interrupt_notice.hpp"
 
 namespace ddpd::app {
 
@@ -23,8 +24,9 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
   // simulate writes no wall-clock field; the flag (recorded as output.timings in summary.json)
   // is accepted so that one set of options serves solve, simulate and train.
   sim->add_flag("--no-timings", o.no_timings, "Write no wall-clock fields (simulate writes none; as for solve)");
-  sim->add_flag("-q,--quiet", o.quiet, "Errors only");
-  sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config");
+  CLI::Option* quiet = sim->add_flag("-q,--quiet", o.quiet, "Errors only");
+  sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config")
+      ->excludes(quiet);  // -q with -v is a usage error (exit 2)
   sim->callback([&o] { throw CLI::RuntimeError(RunSimulate(o)); });
 }
 
@@ -116,11 +118,14 @@ int RunSimulate(const SimulateCommandOptions& o) {
                           {"plant", {{"delay_steps", plant.num_delays()}, {"dt", plant.time_step}}},
                           {"horizon", plant.horizon},
                           {"seed", sim.seed},
+                          {"output", {{"directory", directory}}},  // -o or <output.directory>_simulate
                           {"config", io::ToJson(config)}};
   io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), sim.noise, extra, observation};
   const nlohmann::json summary = io::SimulationSummary(output);
   try {
+    OutputNotice notice(directory + "/");
     io::WriteSimulationOutput(output, directory);
+    notice.Written();
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", directory, e.what());
     return kExitInternalError;

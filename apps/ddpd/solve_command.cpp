@@ -6,6 +6,7 @@
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/result_writer.hpp"
 #include "exit_codes.hpp"
+#include "interrupt_notice.hpp"
 #include "progress_printer.hpp"
 
 namespace ddpd::app {
@@ -20,8 +21,9 @@ void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
       ->check(CLI::IsMember({"json", "csv", "both"}));
   solve->add_flag("--no-timings", o.no_timings,
                   "Write solve_time_s and time_s as null / empty cells, so the files are byte-identical on every run");
-  solve->add_flag("-q,--quiet", o.quiet, "No progress table or summary; errors only");
-  solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config");
+  CLI::Option* quiet = solve->add_flag("-q,--quiet", o.quiet, "No progress table or summary; errors only");
+  solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config")
+      ->excludes(quiet);  // -q with -v is a usage error (exit 2)
   solve->callback([&o] { throw CLI::RuntimeError(RunSolve(o)); });
 }
 
@@ -36,6 +38,8 @@ int RunSolve(const SolveCommandOptions& o) {
   if (o.no_timings) config.output.timings = false;
   const std::string directory = o.output_directory.empty() ? config.output.directory : o.output_directory;
   const std::string format = o.format.empty() ? config.output.format : o.format;
+  config.output.directory = directory;  // the recorded config says where and what was written
+  config.output.format = format;
   if (const std::string why = io::CheckOutputDirectory(directory); !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
@@ -66,9 +70,11 @@ int RunSolve(const SolveCommandOptions& o) {
     return kExitNoSolution;
   }
   try {
+    OutputNotice notice(directory + "/");
     io::WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(),
                           solver.policy_matches_trajectory(), DDPD_VERSION},
                          directory, format);
+    notice.Written();
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", directory, e.what());
     return kExitInternalError;

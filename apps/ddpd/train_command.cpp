@@ -14,6 +14,7 @@
 #include "ddpd/train/pendulum_dataset.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 #include "exit_codes.hpp"
+#include "interrupt_notice.hpp"
 
 namespace ddpd::app {
 namespace {
@@ -71,8 +72,9 @@ void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
       ->type_name("KEY.PATH=VALUE");
   train->add_flag("--no-timings", o.no_timings,
                   "Write training.wall_time_s as null, so the weights file is byte-identical on every run");
-  train->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
-  train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes");
+  CLI::Option* quiet = train->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
+  train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes")
+      ->excludes(quiet);  // -q with -v is a usage error (exit 2)
   train->callback([&o] { throw CLI::RuntimeError(RunTrain(o)); });
 }
 
@@ -167,7 +169,9 @@ int RunTrain(const TrainCommandOptions& o) {
   try {
     const fs::path parent = fs::absolute(config.weights_path).parent_path();
     fs::create_directories(parent);
+    OutputNotice notice(config.weights_path);
     io::SaveRnnWeightsFile(config.weights_path, file);
+    notice.Written();
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", config.weights_path, e.what());
     return kExitInternalError;
