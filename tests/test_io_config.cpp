@@ -133,7 +133,6 @@ TEST_CASE("bad configs are rejected with the key, the line, expected and found")
       {"wrong window", v + "  window: all\n", {}, "cost.window", "expected one of history, current", 11},
       {"solver method typo", v + "solver: {method: dpp}\n", {}, "solver.method", "did you mean 'ddp'", 11},
       {"alpha out of range", v + "solver: {line_search: {type: fixed, alpha: 0}}\n", {}, "solver.line_search.alpha", "in (0, 1]", 11},
-      {"fixed without alpha", v + "solver: {line_search: {type: fixed}}\n", {}, "solver.line_search.alpha", "missing required key", 11},
       {"regularization factor", v + "solver:\n  regularization: {factor: 1}\n", {}, "solver.regularization.factor", "a number > 1", 12},
       {"max_iterations", v + "solver: {max_iterations: -1}\n", {}, "solver.max_iterations", "expected an integer in 0..", 11},
       {"initial controls size", v + "initial_controls: [1, 2, 3]\n", {}, "initial_controls", "expected a list of 2 numbers", 11},

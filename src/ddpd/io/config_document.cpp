@@ -1,5 +1,6 @@
 #include "ddpd/io/config_document.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -61,6 +62,24 @@ std::string ReadConfigText(const std::string& path) {
   return text.str();
 }
 
+namespace {
+
+// YAML forbids tabs in indentation, and yaml-cpp then reports only a consequence ("illegal map
+// value"), often on another line. The first tab in a line's leading whitespace, at or before the
+// line of the error, is the likely cause: its 1-based line and column, or {0, 0}.
+std::pair<int, int> IndentationTab(const std::string& text, int error_line) {
+  int line = 1;
+  for (size_t start = 0; start <= text.size() && (error_line <= 0 || line <= error_line + 1); ++line) {
+    const size_t end = std::min(text.find('\n', start), text.size());
+    for (size_t c = start; c < end && (text[c] == ' ' || text[c] == '\t'); ++c)
+      if (text[c] == '\t') return {line, static_cast<int>(c - start) + 1};
+    start = end + 1;
+  }
+  return {0, 0};
+}
+
+}  // namespace
+
 YAML::Node ParseDocument(const std::string& text, const std::string& source,
                          const std::vector<Override>& overrides, IssueLog& log,
                          const std::string& empty_message) {
@@ -71,6 +90,11 @@ YAML::Node ParseDocument(const std::string& text, const std::string& source,
     const std::string where = e.mark.is_null() ? source
                                                : source + ":" + std::to_string(e.mark.line + 1) +
                                                      ":" + std::to_string(e.mark.column + 1);
+    const auto [tab_line, tab_column] = IndentationTab(text, e.mark.is_null() ? 0 : e.mark.line + 1);
+    if (tab_line > 0)
+      throw ConfigError({{source + ":" + std::to_string(tab_line) + ":" + std::to_string(tab_column), "",
+                          "YAML syntax error: a tab in the indentation; YAML forbids tabs for indentation, "
+                          "indent with spaces (the parser reported: " + e.msg + ")"}});
     throw ConfigError({{where, "", "YAML syntax error: " + e.msg}});
   }
   if (!document.IsDefined() || document.IsNull()) {

@@ -412,11 +412,7 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
   if (auto type = line_search.Choice("type", {"backtracking", "fixed"}, false))
     ls.type = *type == "fixed" ? LineSearchType::kFixed : LineSearchType::kBacktracking;
   if (ls.type == LineSearchType::kFixed) {
-    if (line_search.Has("alpha") || !line_search.node().IsMap())
-      ls.alpha = line_search.Number("alpha", ls.alpha);
-    else
-      line_search.log().Add(line_search.node(), line_search.PathOf("alpha"),
-                            "missing required key (expected a step length in (0, 1] for type fixed)");
+    ls.alpha = line_search.Number("alpha", ls.alpha);  // default 0.4, the paper's step
   } else {
     if (line_search.Has("alphas")) {
       auto alphas = ReadVector(line_search.log(), line_search.Get("alphas"),
@@ -493,7 +489,7 @@ std::optional<std::vector<int>> ReadIndexList(MapReader& map, const std::string&
   return indices;
 }
 
-void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
+void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool delay_known) {
   SimulationConfig& s = config.simulation;
   s.present = true;
   if (auto samples = sim.Integer("samples", false)) {
@@ -552,13 +548,17 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
   MapReader plant = sim.Map("plant");
   if (sim.Has("plant")) {
     s.has_plant = true;
-    MapReader model = plant.Map("model");
-    if (!plant.Has("model"))
-      plant.log().Add(plant.node(), plant.PathOf("model"), "missing required key (expected a model mapping)");
     ProblemConfig plant_config;
     bool plant_dims = false, plant_delay = false;
-    ReadModel(model, plant_config, plant_dims, plant_delay);
-    model.Finish();
+    if (plant.Has("model")) {
+      MapReader model = plant.Map("model");
+      ReadModel(model, plant_config, plant_dims, plant_delay);
+      model.Finish();
+    } else {  // plant.model defaults to the problem's model (e.g. only another initial_history)
+      plant_config.model = config.model;
+      plant_dims = dims_known;
+      plant_delay = delay_known;
+    }
     s.plant_model = plant_config.model;
     bool constant = true;
     ReadInitialHistory(plant, s.plant_model, plant_dims, plant_delay, s.plant_history, constant, false);
@@ -630,7 +630,7 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   ReadInitialControls(root, config, sized);
   if (root.Has("simulation")) {
     MapReader simulation = root.Map("simulation");
-    ReadSimulation(simulation, config, sized);
+    ReadSimulation(simulation, config, sized, delay_known);
   }
   MapReader output = root.Map("output");
   config.output.directory = output.String("directory", false)
