@@ -1,11 +1,21 @@
 #!/usr/bin/python3
 """Figures from ddpd output folders (matplotlib; Debian's python3-matplotlib).
 
-  plot.py DIR [DIR ...]
+  plot.py DIR [DIR ...] [--hidden]
       For each `ddpd solve` folder (trajectory.csv): states.png, controls.png, cost.png.
       For each `ddpd simulate` folder (samples.csv): samples.png (up to --traces sampled
-      trajectories over the nominal one) and stats.png (mean +- standard error bands).
-      Figures are written into the folder itself.
+      trajectories over the nominal one), stats.png (mean +- one standard deviation over the
+      samples that did not diverge, and how many samples are still running at each time) and
+      controls.png (the applied closed-loop controls of the sampled runs).
+      Figures are written into the folder itself. The configured cost target (cost.target, or
+      the target angle of a pendulum_angle cost) is the grey reference line, read from
+      result.json / summary.json. A network (model rnn) shows its visible states only;
+      --hidden adds the hidden units. A folder that cannot be plotted is reported on stderr and
+      the others are still plotted; the exit status is then 1.
+
+  plot.py --sweep DIR [--out FILE.png]
+      Final cost and iterations against the delay, from DIR/sweep.csv written by
+      scripts/sweep_delay.sh (default figure DIR/sweep.png).
 
   plot.py --overlay DIR[=LABEL] DIR[=LABEL] ... --out FILE.png [--title TEXT]
       States and controls of several runs on shared axes (a simulate folder contributes its
@@ -28,6 +38,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 
 def read_csv(path):
@@ -54,7 +65,9 @@ def names(columns, prefix):
 def grid(count):
     cols = 2 if count > 1 else 1
     rows = math.ceil(count / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(5.5 * cols, 2.8 * rows), squeeze=False, sharex=True)
+    # Constrained layout reserves room for the (multi-line) suptitle above the axes.
+    fig, axes = plt.subplots(rows, cols, figsize=(5.5 * cols, 2.8 * rows + 0.6), squeeze=False, sharex=True,
+                             layout="constrained")
     flat = [a for row in axes for a in row]
     for extra in flat[count:]:
         extra.set_visible(False)
@@ -64,10 +77,54 @@ def grid(count):
 def finish(fig, path, title=None):
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
     print(f"plot.py: wrote {path}")
+
+
+def load_json(path):
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        return json.load(f)
+
+
+def shown_states(columns, model, hidden):
+    """The state columns to draw: a network's visible states only, unless hidden is set."""
+    states = names(columns, "x")
+    if model and model.get("type") == "rnn" and not hidden:
+        return states[:int(model.get("visible_dim", len(states)))]
+    return states
+
+
+def reference_levels(config, model, n):
+    """Per state index, the level the cost drives it to (None: no reference)."""
+    levels = [None] * n
+    if not config:
+        return levels
+    cost = config.get("cost", {})
+    if cost.get("type", "quadratic") == "pendulum_angle":
+        angle = cost.get("target_angle", math.pi)
+        problem_type = config.get("model", {}).get("type")
+        source = cost.get("angle_from") if model.get("type") == problem_type else None
+        source = source or ("visible" if model.get("type") == "rnn" else "state")
+        if source == "state" and n >= 1:
+            levels[0] = angle
+        elif source == "visible" and n >= 2:
+            scale = model.get("observation", {}).get("scale", 1.0)
+            levels[0], levels[1] = scale * math.sin(angle), -scale * math.cos(angle)
+        return levels
+    target = cost.get("target")
+    if isinstance(target, list) and len(target) == n:
+        return list(target)
+    return [0.0] * n  # quadratic cost, default target x* = 0
+
+
+def draw_reference(ax, level):
+    if level is not None:
+        ax.axhline(level, color="0.6", lw=0.9, ls=":", label="cost target")
 
 
 def without_none(t, y):
@@ -75,18 +132,25 @@ def without_none(t, y):
     return [p[0] for p in pairs], [p[1] for p in pairs]
 
 
-def plot_solve(folder, title):
+def plot_solve(folder, title, hidden=False):
     traj = read_csv(os.path.join(folder, "trajectory.csv"))
+    result = load_json(os.path.join(folder, "result.json"))
+    config = result["config"] if result else None
+    model = config["model"] if config else {}
     label = title or os.path.basename(os.path.normpath(folder))
-    states = names(traj, "x")
+    all_states = names(traj, "x")
+    states = shown_states(traj, model, hidden)
+    levels = reference_levels(config, model, len(all_states))
     fig, axes = grid(len(states))
     for ax, name in zip(axes, states):
         ax.plot(traj["t"], traj[name], color="tab:blue")
-        ax.axhline(0.0, color="0.7", lw=0.8)
+        draw_reference(ax, levels[all_states.index(name)])
         ax.set_ylabel(name)
     for ax in axes[-2:]:
         ax.set_xlabel("t [s]")
-    finish(fig, os.path.join(folder, "states.png"), f"{label}: states")
+    shown = "" if len(states) == len(all_states) else f" ({len(states)} visible of n = {len(all_states)}; --hidden for all)"
+    target = "" if config else " (no result.json: no cost target drawn)"
+    finish(fig, os.path.join(folder, "states.png"), f"{label}: states{shown}{target}")
 
     controls = names(traj, "u")
     fig, axes = grid(len(controls))
@@ -98,7 +162,7 @@ def plot_solve(folder, title):
     finish(fig, os.path.join(folder, "controls.png"), f"{label}: controls")
 
     iterations = read_csv(os.path.join(folder, "iterations.csv"))
-    fig, (linear, gap) = plt.subplots(1, 2, figsize=(11, 3.2))
+    fig, (linear, gap) = plt.subplots(1, 2, figsize=(11, 3.4), layout="constrained")
     linear.plot(iterations["iteration"], iterations["cost"], "o-", ms=3)
     linear.set_xlabel("iteration")
     linear.set_ylabel("cost J")
@@ -108,6 +172,8 @@ def plot_solve(folder, title):
         gap.semilogy([d[0] for d in diffs], [d[1] for d in diffs], "o-", ms=3, color="tab:red")
     gap.set_xlabel("iteration")
     gap.set_ylabel("J - J_final")
+    for ax in (linear, gap):
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # iterations are whole numbers
     finish(fig, os.path.join(folder, "cost.png"), f"{label}: cost per iteration")
 
 
@@ -118,47 +184,131 @@ def samples_by_id(samples):
     return by_id
 
 
-def plot_simulate(folder, title, traces):
+def nominal_controls(summary):
+    """ubar_i of the simulated policy (its result.json, if it can still be found), else None."""
+    path = summary.get("policy", {}).get("file")
+    policy = load_json(path) if path else None
+    if not policy or "trajectory" not in policy:
+        return None
+    return policy["trajectory"]["t"][:-1], list(zip(*policy["trajectory"]["u"]))
+
+
+def plot_simulate(folder, title, traces, hidden=False):
     samples = read_csv(os.path.join(folder, "samples.csv"))
     stats = read_csv(os.path.join(folder, "stats.csv"))
     with open(os.path.join(folder, "summary.json")) as f:
         summary = json.load(f)
+    config = summary.get("config")
+    plant = (config or {}).get("simulation", {}).get("plant", {}).get("model") or (config or {}).get("model", {})
     label = title or os.path.basename(os.path.normpath(folder))
     detail = (f"sigma = {summary['noise']}, feedback = {json.dumps(summary['feedback'])}, "
               f"{summary['diverged']}/{summary['samples']} diverged")
-    states = names(samples, "x")
+    all_states = names(samples, "x")
+    states = shown_states(samples, plant, hidden)
+    levels = reference_levels(config, plant, len(all_states))
     by_id = samples_by_id(samples)
+    # A network policy on the pendulum has no nominal plant states: the nominal columns are empty.
+    has_nominal = all(v is not None for name in states for v in stats.get("nominal_" + name, [None]))
 
     fig, axes = grid(len(states))
     for ax, name in zip(axes, states):
+        drawn = []
         for sample in sorted(by_id)[:traces]:
             rows = by_id[sample]
             t, y = without_none([samples["t"][r] for r in rows], [samples[name][r] for r in rows])
             ax.plot(t, y, color="tab:blue", lw=0.7, alpha=0.6)
-        ax.plot(stats["t"], stats["nominal_" + name], color="tab:red", lw=1.5)
+            drawn.extend(y)
+        if has_nominal:
+            ax.plot(stats["t"], stats["nominal_" + name], color="tab:red", lw=1.5)
+            lo, hi = min(stats["nominal_" + name]), max(stats["nominal_" + name])
+            span = max(hi - lo, 0.05)
+            ax.set_ylim(lo - 1.5 * span, hi + 1.5 * span)  # diverging samples would hide everything
+        draw_reference(ax, levels[all_states.index(name)])
         ax.set_ylabel(name)
-        lo, hi = min(stats["nominal_" + name]), max(stats["nominal_" + name])
-        span = max(hi - lo, 0.05)
-        ax.set_ylim(lo - 1.5 * span, hi + 1.5 * span)  # diverging samples would hide everything
     for ax in axes[-2:]:
         ax.set_xlabel("t [s]")
+    what = "nominal (red) and " if has_nominal else "(no nominal plant states: policy observed through a map) "
     finish(fig, os.path.join(folder, "samples.png"),
-           f"{label}: nominal (red) and {min(traces, len(by_id))} samples (blue)\n{detail}")
+           f"{label}: {what}{min(traces, len(by_id))} samples (blue)\n{detail}")
 
-    if stats["count"][0] and stats["count"][0] > 0:
-        fig, axes = grid(len(states))
-        for ax, name in zip(axes, states):
-            mean, se = stats["mean_" + name], stats["se_" + name]
-            ax.fill_between(stats["t"], [m - s for m, s in zip(mean, se)], [m + s for m, s in zip(mean, se)],
-                            color="tab:blue", alpha=0.3, label="mean +- s.e.")
-            ax.plot(stats["t"], mean, color="tab:blue", lw=1)
+    controls = names(samples, "u")
+    nominal = nominal_controls(summary)
+    fig, axes = grid(len(controls))
+    for ax, name in zip(axes, controls):
+        for sample in sorted(by_id)[:traces]:
+            rows = by_id[sample]
+            t, u = without_none([samples["t"][r] for r in rows], [samples[name][r] for r in rows])
+            ax.step(t, u, where="post", color="tab:green", lw=0.7, alpha=0.6)
+        if nominal:
+            ax.step(nominal[0], nominal[1][controls.index(name)], where="post", color="tab:red", lw=1.2,
+                    label="policy's ubar")
+            ax.legend(fontsize=8)
+        ax.set_ylabel(name + " applied")
+    for ax in axes[-2:]:
+        ax.set_xlabel("t [s]")
+    finish(fig, os.path.join(folder, "controls.png"),
+           f"{label}: applied closed-loop controls, {min(traces, len(by_id))} samples\n{detail}")
+
+    survivors = [0] * len(stats["t"])  # samples still running at step i (a diverged one stops)
+    for rows in by_id.values():
+        for r in rows:
+            i = int(samples["i"][r])
+            if samples[all_states[0]][r] is not None:
+                survivors[i] += 1
+    count = int(stats["count"][0]) if stats["count"] and stats["count"][0] else 0
+    if count == 0:
+        print(f"plot.py: {folder}: every sample diverged: no stats.png", file=sys.stderr)
+        return
+    some_diverged = summary["diverged"] > 0
+    fig, axes = grid(len(states) + (1 if some_diverged else 0))
+    for ax, name in zip(axes, states):
+        mean, std = stats["mean_" + name], stats["std_" + name]
+        ax.fill_between(stats["t"], [m - s for m, s in zip(mean, std)], [m + s for m, s in zip(mean, std)],
+                        color="tab:blue", alpha=0.3, label="mean +- 1 std")
+        ax.plot(stats["t"], mean, color="tab:blue", lw=1)
+        if has_nominal:
             ax.plot(stats["t"], stats["nominal_" + name], color="tab:red", lw=1, ls="--", label="nominal")
-            ax.set_ylabel(name)
-        axes[0].legend(fontsize=8)
-        for ax in axes[-2:]:
-            ax.set_xlabel("t [s]")
-        finish(fig, os.path.join(folder, "stats.png"),
-               f"{label}: mean and standard error over {int(stats['count'][0])} samples\n{detail}")
+        draw_reference(ax, levels[all_states.index(name)])
+        ax.set_ylabel(name)
+    if some_diverged:
+        ax = axes[-1]
+        ax.step(stats["t"], survivors, where="post", color="tab:purple")
+        ax.set_ylim(0, summary["samples"] * 1.05)
+        ax.set_ylabel("samples running")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    axes[0].legend(fontsize=8)
+    for ax in axes[-2:]:
+        ax.set_xlabel("t [s]")
+    survived = (f"; {count} of {summary['samples']} samples never diverged (the statistics are over those; "
+                "samples running at each time in the last panel)" if some_diverged else "")
+    finish(fig, os.path.join(folder, "stats.png"),
+           f"{label}: mean +- one standard deviation over {count} samples{survived}\n{detail}")
+
+
+def plot_sweep(folder, out):
+    """Final cost and iterations against the delay, from scripts/sweep_delay.sh's sweep.csv."""
+    sweep = os.path.join(folder, "sweep.csv")
+    with open(sweep, newline="") as f:
+        rows = sorted(csv.DictReader(f), key=lambda r: float(r["delay"]))
+    if not rows:
+        raise ValueError(f"{sweep} has no solved delay")
+    delay = [float(r["delay"]) for r in rows]
+    cost = [float(r["final_cost"]) for r in rows]
+    iterations = [int(r["iterations"]) for r in rows]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.6), layout="constrained")
+    left.plot(delay, cost, "o-", color="tab:blue")
+    for d, c, r in zip(delay, cost, rows):
+        if r["status"] != "converged":
+            left.plot(d, c, "x", color="tab:red", ms=9)
+            left.annotate(r["status"], (d, c), textcoords="offset points", xytext=(4, 4), fontsize=7, color="tab:red")
+    left.set_xlabel("delay tau [s]")
+    left.set_ylabel("final cost J")
+    right.bar(delay, iterations, width=0.6 * (min(b - a for a, b in zip(delay, delay[1:])) if len(delay) > 1 else 1))
+    right.set_xlabel("delay tau [s]")
+    right.set_ylabel("iterations")
+    right.yaxis.set_major_locator(MaxNLocator(integer=True))
+    finish(fig, out or os.path.join(folder, "sweep.png"),
+           f"{os.path.basename(os.path.normpath(folder))}: final cost vs delay ({len(rows)} delays; x: not converged)")
 
 
 def first_run(folder):
@@ -230,14 +380,25 @@ def plot_pendulum(folders, out, title):
     finish(fig, out, title)
 
 
+def plot_folder(folder, args):
+    if os.path.exists(os.path.join(folder, "trajectory.csv")):
+        plot_solve(folder, args.title, args.hidden)
+    elif os.path.exists(os.path.join(folder, "samples.csv")):
+        plot_simulate(folder, args.title, args.traces, args.hidden)
+    else:
+        raise ValueError("no trajectory.csv or samples.csv (is it a ddpd output folder?)")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", nargs="+", help="ddpd output folders (or DIR=LABEL with --overlay)")
     parser.add_argument("--overlay", action="store_true", help="overlay the runs into one figure (--out)")
     parser.add_argument("--pendulum", action="store_true", help="the four panels of the pendulum figure (--out)")
-    parser.add_argument("--out", help="figure file for --overlay")
+    parser.add_argument("--sweep", action="store_true", help="cost vs delay of a sweep_delay.sh folder")
+    parser.add_argument("--out", help="figure file for --overlay, --pendulum and --sweep")
     parser.add_argument("--title", help="figure title")
     parser.add_argument("--traces", type=int, default=10, help="sampled trajectories drawn (default 10)")
+    parser.add_argument("--hidden", action="store_true", help="also plot a network's hidden units")
     args = parser.parse_args()
     if args.pendulum:
         if not args.out or len(args.folders) != 4:
@@ -249,17 +410,24 @@ def main():
             parser.error("--overlay needs --out FILE.png")
         plot_overlay(args.folders, args.out, args.title)
         return 0
-    status = 0
+    if args.sweep:
+        if len(args.folders) != 1:
+            parser.error("--sweep needs one folder (holding sweep.csv)")
+        plot_sweep(args.folders[0], args.out)
+        return 0
+    failed = []
     for folder in args.folders:
-        if os.path.exists(os.path.join(folder, "trajectory.csv")):
-            plot_solve(folder, args.title)
-        elif os.path.exists(os.path.join(folder, "samples.csv")):
-            plot_simulate(folder, args.title, args.traces)
-        else:
-            print(f"plot.py: {folder}: no trajectory.csv or samples.csv (is it a ddpd output folder?)",
-                  file=sys.stderr)
-            status = 2
-    return status
+        try:
+            plot_folder(folder, args)
+        except Exception as e:  # noqa: BLE001 -- report it and go on with the other folders
+            plt.close("all")
+            print(f"plot.py: {folder}: cannot plot: {type(e).__name__}: {e}", file=sys.stderr)
+            failed.append(folder)
+    if failed:
+        print(f"plot.py: plotted {len(args.folders) - len(failed)} of {len(args.folders)} folders; "
+              f"could not plot: {' '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
 
 
 if __name__ == "__main__":
