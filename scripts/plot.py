@@ -33,6 +33,7 @@ import json
 import math
 import os
 import sys
+import textwrap
 
 import matplotlib
 
@@ -74,13 +75,24 @@ def grid(count):
     return fig, flat[:count]
 
 
+# Tests set this to a list: finish() then appends (path, figure) and leaves the figure open, so
+# that tests/scripts/check_plot.py can inspect what was drawn.
+RECORD = None
+
+
 def finish(fig, path, title=None):
     if title:
-        fig.suptitle(title)
+        # Wrapped to the figure's width (about 10 characters per inch at the default size), so
+        # a long title is never cut off at the edges.
+        width = max(40, int(fig.get_figwidth() * 10))
+        fig.suptitle("\n".join(textwrap.fill(line, width) for line in title.split("\n")))
     if fig.get_layout_engine() is None:
         fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
+    if RECORD is not None:
+        RECORD.append((path, fig))
+    else:
+        plt.close(fig)
     print(f"plot.py: wrote {path}")
 
 
@@ -279,10 +291,9 @@ def plot_simulate(folder, title, traces, hidden=False):
     axes[0].legend(fontsize=8)
     for ax in axes[-2:]:
         ax.set_xlabel("t [s]")
-    survived = (f"; {count} of {summary['samples']} samples never diverged (the statistics are over those; "
-                "samples running at each time in the last panel)" if some_diverged else "")
-    finish(fig, os.path.join(folder, "stats.png"),
-           f"{label}: mean +- one standard deviation over {count} samples{survived}\n{detail}")
+    over = (f"the {count} of {summary['samples']} samples that never diverged (last panel: samples still "
+            "running)" if some_diverged else f"{count} samples")
+    finish(fig, os.path.join(folder, "stats.png"), f"{label}: mean +- one standard deviation over {over}\n{detail}")
 
 
 def plot_sweep(folder, out):

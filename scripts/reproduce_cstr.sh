@@ -38,7 +38,9 @@ echo "== 3. process noise sigma = 0.01, 100 samples, without and with feedback"
   --set simulation.feedback=all
 
 echo "== figures"
+# Every folder gets its figures (solve: states, controls, cost; simulate: samples, stats, controls).
 "$python" scripts/plot.py "$out"/uncontrolled "$out"/delayed_ddp "$out"/delayed_ilqr_fixed "$out"/classic_ddp \
+  "$out"/classic_open_loop_on_delayed_plant "$out"/classic_feedback_on_delayed_plant \
   "$out"/noise_open_loop "$out"/noise_feedback >/dev/null
 "$python" scripts/plot.py --overlay "$out/uncontrolled=no control" "$out/delayed_ddp=Delayed DDP" \
   --out "$out/twotank1_uncontrolled_vs_delayed_ddp.png" --title "CSTR, tau = 0.5 s: uncontrolled vs Delayed DDP"
