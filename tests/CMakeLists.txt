@@ -27,3 +27,24 @@ foreach(source ${test_sources})
   add_dependencies(${name} ddpd)  # the CLI tests run it: never an out-of-date binary
   catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endforeach()
+
+# The scripts and the README as a user meets them (issue 11): Python and shell checks on the
+# built ddpd. Debian's python3 has python3-matplotlib (scripts/setup.sh installs it).
+find_program(DDPD_TEST_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT DDPD_TEST_PYTHON)
+  find_program(DDPD_TEST_PYTHON python3)
+endif()
+set(ddpd_script_checks ${CMAKE_CURRENT_SOURCE_DIR}/scripts)
+add_test(NAME scripts_check_plot
+         COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_plot.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
+add_test(NAME scripts_check_sweep
+         COMMAND bash ${ddpd_script_checks}/check_sweep.sh $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
+add_test(NAME scripts_check_reproduce
+         COMMAND bash ${ddpd_script_checks}/check_reproduce.sh $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
+add_test(NAME scripts_check_readme
+         COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_readme.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
+set_tests_properties(scripts_check_plot scripts_check_sweep scripts_check_reproduce scripts_check_readme
+                     PROPERTIES ENVIRONMENT "PYTHON=${DDPD_TEST_PYTHON}")
+# reproduce_cstr.sh runs the paper's experiments and draws 26 figures: 6-10 s on an idle
+# machine, about 40 s measured while 5 other jobs shared the 2 cores. `ctest -LE slow` skips it.
+set_tests_properties(scripts_check_reproduce PROPERTIES LABELS slow)

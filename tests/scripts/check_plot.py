@@ -62,7 +62,7 @@ with tempfile.TemporaryDirectory() as tmp:
     check("Traceback" not in done.stderr, "no traceback: " + done.stderr[-300:])
     for png in ("net_sim/samples.png", "net_sim/stats.png", "net_sim/controls.png", "cstr_target/states.png",
                 "cstr_target/controls.png", "cstr_target/cost.png"):
-        check(os.path.getsize(T(png)) > 1000, f"{png} written")
+        check(os.path.exists(T(png)) and os.path.getsize(T(png)) > 1000, f"{png} written")
 
     plot.RECORD = []
     figures = lambda: {os.path.basename(p): f for p, f in plot.RECORD}  # noqa: E731

@@ -1,0 +1,87 @@
+#!/usr/bin/python3
+"""README claims a new user relies on (issue 11, points 7, 8, 12, 13): the CSTR's equations as
+written in the README reproduce ddpd's rollout; every built-in model's equation is given; the
+tools its examples use are installed by scripts/setup.sh or marked optional with their package;
+the exit-code table has the interrupt codes. Usage: check_readme.py DDPD_BINARY SOURCE_DIR"""
+
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+ddpd, source = sys.argv[1], sys.argv[2]
+readme = open(os.path.join(source, "README.md")).read()
+setup = open(os.path.join(source, "scripts", "setup.sh")).read()
+failures = []
+
+
+def check(condition, what):
+    print(("ok:   " if condition else "FAIL: ") + what)
+    if not condition:
+        failures.append(what)
+
+
+# 12. The CSTR block, evaluated as written, against ddpd's rollout of constant controls.
+block = re.search(r"Its right-hand side F.*?```\n(.*?)```", readme, re.S)
+check(block is not None, "the README gives the CSTR's right-hand side")
+lines = [l for l in block.group(1).splitlines() if l.strip()] if block else []
+
+
+def rhs(x, xd, u):
+    env = {"exp": math.exp, "x1": x[0], "x2": x[1], "x3": x[2], "x4": x[3], "x1d": xd[0], "x2d": xd[1],
+           "u1": u[0], "u2": u[1]}
+    for line in lines:
+        name, expression = (p.strip() for p in line.split("=", 1))
+        expression = expression.replace("x1(t - tau)", "x1d").replace("x2(t - tau)", "x2d")
+        env[name] = eval(expression, {"__builtins__": {}}, env)  # noqa: S307 -- the README's own text
+    return [env["dx1"], env["dx2"], env["dx3"], env["dx4"]]
+
+
+with tempfile.TemporaryDirectory() as tmp:
+    u = [0.3, -0.2]
+    history = ",".join(f"[{0.15 - 0.01 * j}, -0.03, 0.1, {0.002 * j}]" for j in range(11))  # newest first
+    with open(os.path.join(tmp, "cstr.yaml"), "w") as f:
+        f.write("model: {type: cstr, dt: 0.05, delay: 0.5}\n"
+                f"initial_history: [{history}]\nhorizon: 25\n"
+                "cost: {state_weight: 1, control_weight: 0.1, terminal_weight: 1}\n"
+                f"solver: {{max_iterations: 0}}\ninitial_controls: {u}\n")
+    done = subprocess.run([ddpd, "solve", os.path.join(tmp, "cstr.yaml"), "-q", "--format", "json",
+                           "-o", os.path.join(tmp, "r")], capture_output=True, text=True)
+    check(done.returncode == 0, "ddpd solve of the CSTR rollout " + done.stderr)
+    result = json.load(open(os.path.join(tmp, "r", "result.json"))) if done.returncode == 0 else None
+if result and lines:
+    dt, k = result["problem"]["dt"], result["problem"]["delay_steps"]
+    window = [list(x) for x in result["history"]["x"]]  # x_{-k} .. x_0, oldest first
+    ours = window[:]
+    for i in range(25):
+        x, xd = ours[-1], ours[-1 - k]
+        f = rhs(x, xd, u)
+        ours.append([a + dt * b for a, b in zip(x, f)])
+    theirs = window[:-1] + result["trajectory"]["x"]
+    # 25 Euler steps of the same formulas in another order of operations: agreement to ~1e-15
+    # per step, amplified by the reactor's growth; 1e-10 relative still catches any wrong term.
+    worst = max(abs(a - b) / max(1.0, abs(b)) for xa, xb in zip(ours, theirs) for a, b in zip(xa, xb))
+    check(len(ours) == len(theirs) and worst < 1e-10,
+          f"the README's CSTR equations reproduce ddpd's rollout (worst relative difference {worst:.2e})")
+
+for model, equation in (("linear", "x_{i+1} = Σ_j A_j x_{i-j} + B u_i + c"),
+                        ("rnn", "x_{i+1} = tanh(W_u u_i + b_u + Σ_{j=0}^{k} tanh(W_j x_{i−j} + b_j))"),
+                        ("pendulum", "θ̈ = −(g/l) sin θ − c/(m l²) θ̇ + u")):
+    check(equation in readme, f"the README gives the {model} model's equation")
+
+# 13. Tools the examples use: installed by setup.sh, or marked optional with their package.
+for tool, package in (("gnuplot", "gnuplot-nox"), ("pandas", "python3-pandas")):
+    installed = re.search(r"\b" + re.escape(package) + r"\b", setup) is not None
+    mentions = [m.start() for m in re.finditer(r"\b" + tool + r"\b", readme)]
+    marked = all(re.search(r"optional.{0,120}apt-get install " + re.escape(package),
+                           readme[max(0, at - 200):at + 200], re.S) for at in mentions)
+    check(installed or marked, f"{tool}: installed by setup.sh or marked optional with {package}")
+
+# 7, 8. -q with -v, and the interrupt exit codes.
+check("`-q` and `-v` exclude each other" in readme, "-q with -v is documented (a usage error)")
+check(re.search(r"^\| 130 \| interrupted by SIGINT.*143", readme, re.M) is not None, "exit codes 130 and 143")
+print(f"check_readme.py: {len(failures)} failure(s)")
+sys.exit(1 if failures else 0)

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# scripts/sweep_delay.sh as a user runs it from their own directory (issue 11, point 4): relative
+# config and output paths resolve against the caller's directory, a failed delay makes the exit
+# status 1 and is named, and no other script's usage text appears. Usage: check_sweep.sh DDPD SOURCE_DIR
+set -uo pipefail
+ddpd=$1 source=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+check() {  # check CONDITION-STATUS WHAT
+  if (($1 == 0)); then echo "ok:   $2"; else echo "FAIL: $2"; failures=$((failures + 1)); fi
+}
+cd "$work" || exit 1
+mkdir conf
+cp "$source/configs/cstr_paper.yaml" conf/mine.yaml
+
+# 0.123 is not a whole number of steps (dt = 0.05): that delay fails, the others are solved.
+DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.1 0.123 0.2" -j 2 -o res >out.txt 2>err.txt
+status=$?
+check $((status != 1)) "exit 1 when a delay fails (exit $status)"
+grep -q "delays failed: 0.123" err.txt; check $? "the failed delay is named"
+[[ -f $work/res/sweep.csv && -f $work/res/tau_0.1/result.json ]]; check $? "res/ is in the caller's directory"
+[[ ! -e $source/res ]]; check $? "nothing written under the repository"
+[[ $(cut -d, -f1 res/sweep.csv | tr '\n' ' ') == "delay 0.1 0.2 " ]]; check $? "sweep.csv holds the solved delays"
+
+# A stale tau_D/ of an earlier run does not pass for a solved delay; all failed: no usage text.
+DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.1" -o res --set-nothing >out2.txt 2>err2.txt
+status=$?
+check $((status != 2)) "an unknown option is a usage error (exit $status)"
+cp -r res/tau_0.1 res/tau_0.123
+DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.123" -o res >out3.txt 2>err3.txt
+status=$?
+check $((status != 1)) "exit 1 when every delay fails (exit $status)"
+[[ $(wc -l < res/sweep.csv) == 1 ]]; check $? "a stale res/tau_0.123/ is not counted as solved"
+! grep -q "summarize.py\|One line per ddpd output folder\|Usage" err3.txt out3.txt; check $? "no other script's usage text"
+grep -q "1 of 1 delays failed: 0.123" err3.txt; check $? "the failed delay is named when all fail"
+
+# --warm: in order, each from the previous solution; a failure is counted the same way.
+DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.2 0.123 0.1" --warm -o warm >out4.txt 2>err4.txt
+status=$?
+check $((status != 1)) "--warm: exit 1 when a delay fails (exit $status)"
+[[ $(cut -d, -f1 warm/sweep.csv | tr '\n' ' ') == "delay 0.2 0.1 " ]]; check $? "--warm: sweep.csv in the caller's directory"
+
+# All delays solved: exit 0.
+DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.1 0.2" -o ok >/dev/null 2>&1
+check $? "exit 0 when every delay is solved"
+echo "check_sweep.sh: $failures failure(s)"
+((failures == 0))
