@@ -8,10 +8,9 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
-#include <nlohmann/json.hpp>
-
 #include <cstdlib>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
@@ -66,12 +65,13 @@ TEST_CASE("t = i dt is the decimal i D 10^e of dt's shortest text D 10^e") {
   // Every i up to 10^5 on the usual grids: the double nearest to the exact decimal (strtod of
   // "q e E" is correctly rounded), which prints as that decimal.
   const std::vector<std::pair<double, std::pair<long long, int>>> grids = {
-      {0.05, {5, -2}}, {0.1, {1, -1}}, {0.02, {2, -2}}, {0.001, {1, -3}}, {0.3, {3, -1}}, {1.0, {1, 0}},
-      {0.0125, {125, -4}}};
+      {0.05, {5, -2}}, {0.1, {1, -1}}, {0.02, {2, -2}},    {0.001, {1, -3}},
+      {0.3, {3, -1}},  {1.0, {1, 0}},  {0.0125, {125, -4}}};
   int mismatches = 0;
   for (const auto& [dt, decimal] : grids)
     for (long long i = -200; i <= 100000; ++i) {
-      const std::string exact = std::to_string(i * decimal.first) + "e" + std::to_string(decimal.second);
+      const std::string exact =
+          std::to_string(i * decimal.first) + "e" + std::to_string(decimal.second);
       if (TimeAt(i, dt) != std::strtod(exact.c_str(), nullptr)) ++mismatches;
     }
   CHECK(mismatches == 0);
@@ -109,12 +109,16 @@ TEST_CASE("the t column and the JSON times print as the user expects") {
 }
 
 TEST_CASE("result.json is indented, one number row per line, and parses to the same content") {
-  const nlohmann::json value = {{"a", {1.5, 0.1, nullptr}}, {"b", {{"c", {{1, 2}, {3, 4}}}, {"e", nlohmann::json::array()}}},
-                                {"s", "text"}, {"o", nlohmann::json::object()}};
+  const nlohmann::json value = {{"a", {1.5, 0.1, nullptr}},
+                                {"b", {{"c", {{1, 2}, {3, 4}}}, {"e", nlohmann::json::array()}}},
+                                {"s", "text"},
+                                {"o", nlohmann::json::object()}};
   const std::string text = ddpd::io::DumpIndented(value);
   CHECK(nlohmann::json::parse(text) == value);
-  CHECK(text == "{\n  \"a\": [1.5, 0.1, null],\n  \"b\": {\n    \"c\": [\n      [1, 2],\n      [3, 4]\n    ],\n"
-                "    \"e\": []\n  },\n  \"o\": {},\n  \"s\": \"text\"\n}");
+  CHECK(text ==
+        "{\n  \"a\": [1.5, 0.1, null],\n  \"b\": {\n    \"c\": [\n      [1, 2],\n      [3, 4]\n    "
+        "],\n"
+        "    \"e\": []\n  },\n  \"o\": {},\n  \"s\": \"text\"\n}");
 
   TempDir tmp;
   const fs::path out = tmp.path / "paper";
@@ -136,7 +140,8 @@ TEST_CASE("result.json is indented, one number row per line, and parses to the s
 TEST_CASE("the recorded config holds -o and --format, like --set and --no-timings") {
   TempDir tmp;
   const fs::path out = tmp.path / "elsewhere";
-  REQUIRE(Run("solve " + Config("linear_delayed.yaml") + " -q --format json -o " + out.string()) == 0);
+  REQUIRE(Run("solve " + Config("linear_delayed.yaml") + " -q --format json -o " + out.string()) ==
+          0);
   CHECK(!fs::exists(out / "trajectory.csv"));
   const auto config = ReadJson(out / "result.json")["config"];
   CHECK(config["output"]["directory"] == out.string());
@@ -153,16 +158,20 @@ TEST_CASE("quiet and verbose together (-q -v) are a usage error (exit 2), and no
   TempDir tmp;
   const fs::path out = tmp.path / "o";
   CHECK(Run("solve " + Config("linear_delayed.yaml") + " -q -v -o " + out.string()) == 2);
-  CHECK(Run("simulate " + Config("linear_delayed.yaml") + " -v -q --policy x.json -o " + out.string()) == 2);
-  CHECK(Run("train " + Config("train_pendulum_tiny.yaml") + " -q -v -o " + (tmp.path / "w.json").string()) == 2);
+  CHECK(Run("simulate " + Config("linear_delayed.yaml") + " -v -q --policy x.json -o " +
+            out.string()) == 2);
+  CHECK(Run("train " + Config("train_pendulum_tiny.yaml") + " -q -v -o " +
+            (tmp.path / "w.json").string()) == 2);
   CHECK(!fs::exists(out));
   CHECK(!fs::exists(tmp.path / "w.json"));
   const fs::path err = tmp.path / "err.txt";
-  Run("solve " + Config("linear_delayed.yaml") + " --quiet --verbose -o " + out.string(), err.string());
+  Run("solve " + Config("linear_delayed.yaml") + " --quiet --verbose -o " + out.string(),
+      err.string());
   CHECK_THAT(Read(err), Catch::Contains("excludes"));
 }
 
-TEST_CASE("an interrupt prints one line saying nothing was written, and ends the run by the signal") {
+TEST_CASE(
+    "an interrupt prints one line saying nothing was written, and ends the run by the signal") {
   for (int signal_number : {SIGINT, SIGTERM}) {
     TempDir tmp;
     const fs::path out = tmp.path / "fine", err = tmp.path / "stderr.txt";
@@ -176,8 +185,8 @@ TEST_CASE("an interrupt prints one line saying nothing was written, and ends the
       if (!std::freopen(err.c_str(), "w", stderr)) ::_exit(126);
       // N = 6000 at k = 100: the solve takes seconds, so the signal at 0.3 s lands inside it.
       const std::string config = Config("cstr_luus_fine.yaml"), dir = out.string();
-      ::execl(DDPD_BINARY, DDPD_BINARY, "solve", config.c_str(), "-q", "--set", "horizon=6000", "-o", dir.c_str(),
-              nullptr);
+      ::execl(DDPD_BINARY, DDPD_BINARY, "solve", config.c_str(), "-q", "--set", "horizon=6000",
+              "-o", dir.c_str(), nullptr);
       ::_exit(127);
     }
     ::usleep(300 * 1000);
@@ -188,13 +197,15 @@ TEST_CASE("an interrupt prints one line saying nothing was written, and ends the
     CHECK(WTERMSIG(status) == signal_number);
     CHECK(!fs::exists(out));
     const std::string expected = std::string("ddpd: interrupted by ") +
-                                 (signal_number == SIGINT ? "SIGINT" : "SIGTERM") + "; nothing was written\n";
+                                 (signal_number == SIGINT ? "SIGINT" : "SIGTERM") +
+                                 "; nothing was written\n";
     CHECK(Read(err) == expected);
   }
 }
 
 TEST_CASE("a tab in the indentation is named as such, at the tab's line and column") {
-  for (const std::string& text : {std::string("model:\n\ttype: cstr\n"), std::string("horizon: 5\nmodel:\n  type: cstr\n \tdt: 0.05\n")}) {
+  for (const std::string& text : {std::string("model:\n\ttype: cstr\n"),
+                                  std::string("horizon: 5\nmodel:\n  type: cstr\n \tdt: 0.05\n")}) {
     try {
       ddpd::io::ParseProblemConfig(text, "tab.yaml");
       FAIL("accepted a tab in the indentation");
@@ -208,7 +219,8 @@ TEST_CASE("a tab in the indentation is named as such, at the tab's line and colu
 
 TEST_CASE("simulation.plant with only initial_history uses the problem's model") {
   const auto config = ddpd::io::ParseProblemConfig(
-      std::string(kLinear) + "simulation:\n  plant:\n    initial_history: [[2.0], [3.0]]\n", "plant.yaml");
+      std::string(kLinear) + "simulation:\n  plant:\n    initial_history: [[2.0], [3.0]]\n",
+      "plant.yaml");
   REQUIRE(config.simulation.has_plant);
   CHECK(config.simulation.plant_model.type == "linear");
   CHECK(config.simulation.plant_model.delay_steps == 1);
@@ -217,18 +229,20 @@ TEST_CASE("simulation.plant with only initial_history uses the problem's model")
   CHECK(config.simulation.plant_history(0, 1) == 3.0);
 
   TempDir tmp;
-  cli::Write(tmp.path / "plant.yaml", std::string(kLinear) + "simulation:\n  plant:\n    initial_history: [[2.0], [3.0]]\n");
-  REQUIRE(Run("solve " + (tmp.path / "plant.yaml").string() + " -q -o " + (tmp.path / "s").string()) == 0);
-  REQUIRE(Run("simulate " + (tmp.path / "plant.yaml").string() + " -q --policy " + (tmp.path / "s/result.json").string() +
-              " -o " + (tmp.path / "sim").string()) == 0);
+  cli::Write(tmp.path / "plant.yaml",
+             std::string(kLinear) + "simulation:\n  plant:\n    initial_history: [[2.0], [3.0]]\n");
+  REQUIRE(Run("solve " + (tmp.path / "plant.yaml").string() + " -q -o " +
+              (tmp.path / "s").string()) == 0);
+  REQUIRE(Run("simulate " + (tmp.path / "plant.yaml").string() + " -q --policy " +
+              (tmp.path / "s/result.json").string() + " -o " + (tmp.path / "sim").string()) == 0);
   const auto rows = Lines(Read(tmp.path / "sim/samples.csv"));
   REQUIRE(rows.size() > 1);
   CHECK(Cells(rows[1])[3] == "2");  // the plant starts from its own history, x_0 = 2
 }
 
 TEST_CASE("line_search type fixed takes alpha = 0.4 when alpha is left out, as documented") {
-  const auto config =
-      ddpd::io::ParseProblemConfig(std::string(kLinear) + "solver: {line_search: {type: fixed}}\n", "fixed.yaml");
+  const auto config = ddpd::io::ParseProblemConfig(
+      std::string(kLinear) + "solver: {line_search: {type: fixed}}\n", "fixed.yaml");
   CHECK(config.solver.line_search.type == ddpd::LineSearchType::kFixed);
   CHECK(config.solver.line_search.alpha == 0.4);
 }

@@ -48,7 +48,8 @@ sigset_t HeldSignals() {
 void InstallInterruptNotice() {
   for (int signal_number : {SIGINT, SIGTERM}) {
     struct sigaction previous {};
-    if (::sigaction(signal_number, nullptr, &previous) != 0 || previous.sa_handler == SIG_IGN) continue;
+    if (::sigaction(signal_number, nullptr, &previous) != 0 || previous.sa_handler == SIG_IGN)
+      continue;
     struct sigaction action {};
     action.sa_handler = OnInterrupt;
     sigemptyset(&action.sa_mask);

@@ -3,12 +3,11 @@
 // line (as summary.json, nlohmann's dump(2)), but an array of plain values (numbers, strings,
 // booleans, null) inside an array, or of at most 8 values under a key, stays on one line: a
 // state, a control or one row of a gain matrix is one line; a long list under a key (the
-// times t) has one value per line. A parse error in result.json then points at a line a reader can find, and the file does
-// not grow to a line per number. The numbers are nlohmann's (shortest round-trip) text, so the
-// parsed content is exactly that of the compact dump.
+// times t) has one value per line. A parse error in result.json then points at a line a reader can
+// find, and the file does not grow to a line per number. The numbers are nlohmann's (shortest
+// round-trip) text, so the parsed content is exactly that of the compact dump.
 
 #include <nlohmann/json.hpp>
-
 #include <string>
 
 namespace ddpd::io {

@@ -19,8 +19,10 @@ double TimeAt(long long i, double dt) {
   bool negative = false, point = false;
   const char* c = text;
   for (; c < printed.ptr && *c != 'e'; ++c) {
-    if (*c == '-') negative = true;
-    else if (*c == '.') point = true;
+    if (*c == '-')
+      negative = true;
+    else if (*c == '.')
+      point = true;
     else {
       digits = digits * 10 + (*c - '0');  // at most 17 digits: fits in 64 bits
       if (point) ++after_point;
