@@ -45,6 +45,6 @@ add_test(NAME scripts_check_readme
          COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_readme.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
 set_tests_properties(scripts_check_plot scripts_check_sweep scripts_check_reproduce scripts_check_readme
                      PROPERTIES ENVIRONMENT "PYTHON=${DDPD_TEST_PYTHON}")
-# reproduce_cstr.sh runs the paper's experiments and draws 26 figures: 6-10 s on an idle
-# machine, about 40 s measured while 5 other jobs shared the 2 cores. `ctest -LE slow` skips it.
+# reproduce_cstr.sh runs the paper's experiments and draws 26 figures: 22 s measured alone on a
+# loaded 2-core machine, 40 s inside the suite (load average 5-6). `ctest -LE slow` skips it.
 set_tests_properties(scripts_check_reproduce PROPERTIES LABELS slow)
