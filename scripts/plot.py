@@ -346,8 +346,14 @@ def plot_overlay(specs, out, title):
             t, u = without_none(run["t"], run[name])
             ax.step(t, u, where="post", label=label)
             ax.set_ylabel(name)
-    for ax in axes:
-        ax.axhline(0.0, color="0.8", lw=0.8)
+    # States: the first run's configured cost target; controls: 0 (R penalises u itself).
+    first = specs[0].partition("=")[0]
+    saved = load_json(os.path.join(first, "result.json")) or load_json(os.path.join(first, "summary.json")) or {}
+    config = saved.get("config")
+    levels = reference_levels(config, (config or {}).get("model", {}), len(states))
+    for ax, level in zip(axes, levels + [0.0] * len(controls)):
+        if level is not None:
+            ax.axhline(level, color="0.7", lw=0.8, ls=":")
     for ax in axes[-2:]:
         ax.set_xlabel("t [s]")
     axes[0].legend(fontsize=8)
