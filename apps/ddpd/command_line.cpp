@@ -16,8 +16,9 @@ void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
       ->check(CLI::IsMember({"json", "csv", "both"}));
   solve->add_flag("--no-timings", o.no_timings,
                   "Write solve_time_s and time_s as null / empty cells, so the files are byte-identical on every run");
-  solve->add_flag("-q,--quiet", o.quiet, "No progress table or summary; errors only");
-  solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config");
+  CLI::Option* quiet = solve->add_flag("-q,--quiet", o.quiet, "No progress table or summary; errors only");
+  solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config")
+      ->excludes(quiet);  // -q with -v is a usage error (exit 2)
   solve->callback([&o] { throw CLI::RuntimeError(commands::RunSolve(o)); });
 }
 
@@ -31,8 +32,9 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
   // simulate writes no wall-clock field; the flag (recorded as output.timings in summary.json)
   // is accepted so that one set of options serves solve, simulate and train.
   sim->add_flag("--no-timings", o.no_timings, "Write no wall-clock fields (simulate writes none; as for solve)");
-  sim->add_flag("-q,--quiet", o.quiet, "Errors only");
-  sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config");
+  CLI::Option* quiet = sim->add_flag("-q,--quiet", o.quiet, "Errors only");
+  sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config")
+      ->excludes(quiet);  // -q with -v is a usage error (exit 2)
   sim->callback([&o] { throw CLI::RuntimeError(commands::RunSimulate(o)); });
 }
 
@@ -45,8 +47,9 @@ void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
       ->type_name("KEY.PATH=VALUE");
   train->add_flag("--no-timings", o.no_timings,
                   "Write training.wall_time_s as null, so the weights file is byte-identical on every run");
-  train->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
-  train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes");
+  CLI::Option* quiet = train->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
+  train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes")
+      ->excludes(quiet);  // -q with -v is a usage error (exit 2)
   train->callback([&o] { throw CLI::RuntimeError(commands::RunTrain(o)); });
 }
 

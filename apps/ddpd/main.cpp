@@ -7,11 +7,13 @@
 
 #include "command_line.hpp"
 #include "ddpd/commands/exit_codes.hpp"
+#include "ddpd/commands/interrupt_notice.hpp"
 
 int main(int argc, char** argv) {
   auto logger = spdlog::stderr_color_st("ddpd");
   logger->set_pattern("%^%l%$: %v");
   spdlog::set_default_logger(logger);
+  ddpd::commands::InstallInterruptNotice();
 
   CLI::App app{"ddpd: Delayed Differential Dynamic Programming for time-delayed systems"};
   app.set_version_flag("--version", std::string("ddpd ") + DDPD_VERSION);

@@ -10,6 +10,7 @@
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/simulation_writer.hpp"
 #include "ddpd/commands/exit_codes.hpp"
+#include "ddpd/commands/interrupt_notice.hpp"
 
 namespace ddpd::commands {
 
@@ -100,11 +101,14 @@ int RunSimulate(const SimulateCommandOptions& o) {
                           {"plant", {{"delay_steps", plant.num_delays()}, {"dt", plant.time_step}}},
                           {"horizon", plant.horizon},
                           {"seed", sim.seed},
+                          {"output", {{"directory", directory}}},  // -o or <output.directory>_simulate
                           {"config", io::ToJson(config)}};
   io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), sim.noise, extra, observation};
   const nlohmann::json summary = io::SimulationSummary(output);
   try {
+    OutputNotice notice(directory + "/");
     io::WriteSimulationOutput(output, directory);
+    notice.Written();
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", directory, e.what());
     return kExitInternalError;

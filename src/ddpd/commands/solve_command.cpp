@@ -6,6 +6,7 @@
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/result_writer.hpp"
 #include "ddpd/commands/exit_codes.hpp"
+#include "ddpd/commands/interrupt_notice.hpp"
 #include "ddpd/commands/progress_printer.hpp"
 
 namespace ddpd::commands {
@@ -21,6 +22,8 @@ int RunSolve(const SolveCommandOptions& o) {
   if (o.no_timings) config.output.timings = false;
   const std::string directory = o.output_directory.empty() ? config.output.directory : o.output_directory;
   const std::string format = o.format.empty() ? config.output.format : o.format;
+  config.output.directory = directory;  // the recorded config says where and what was written
+  config.output.format = format;
   if (const std::string why = io::CheckOutputDirectory(directory); !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
@@ -51,9 +54,11 @@ int RunSolve(const SolveCommandOptions& o) {
     return kExitNoSolution;
   }
   try {
+    OutputNotice notice(directory + "/");
     io::WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(),
                           solver.policy_matches_trajectory(), DDPD_VERSION},
                          directory, format);
+    notice.Written();
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", directory, e.what());
     return kExitInternalError;

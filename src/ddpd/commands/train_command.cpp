@@ -14,6 +14,7 @@
 #include "ddpd/train/sequence_data.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 #include "ddpd/commands/exit_codes.hpp"
+#include "ddpd/commands/interrupt_notice.hpp"
 
 namespace ddpd::commands {
 namespace {
@@ -155,7 +156,9 @@ int RunTrain(const TrainCommandOptions& o) {
   try {
     const fs::path parent = fs::absolute(config.weights_path).parent_path();
     fs::create_directories(parent);
+    OutputNotice notice(config.weights_path);
     io::SaveRnnWeightsFile(config.weights_path, file);
+    notice.Written();
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", config.weights_path, e.what());
     return kExitInternalError;

@@ -79,11 +79,7 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
   auto& ls = options.line_search;
   if (auto type = line_search.Choice("type", kLineSearchTypeNames, false)) ls.type = *type;
   if (ls.type == LineSearchType::kFixed) {
-    if (line_search.Has("alpha") || !line_search.node().IsMap())
-      ls.alpha = line_search.Number("alpha", ls.alpha);
-    else
-      line_search.log().Add(line_search.node(), line_search.PathOf("alpha"),
-                            "missing required key (expected a step length in (0, 1] for type fixed)");
+    ls.alpha = line_search.Number("alpha", ls.alpha);  // default 0.4, the paper's step
   } else {
     if (line_search.Has("alphas")) {
       auto alphas = ReadVector(line_search.log(), line_search.Get("alphas"),
@@ -157,7 +153,7 @@ std::optional<std::vector<int>> ReadIndexList(MapReader& map, const std::string&
   return indices;
 }
 
-void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
+void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool delay_known) {
   SimulationConfig& s = config.simulation;
   s.present = true;
   if (auto samples = sim.Integer("samples", false)) {
@@ -216,11 +212,15 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known) {
   MapReader plant = sim.Map("plant");
   if (sim.Has("plant")) {
     s.has_plant = true;
-    MapReader model = plant.Map("model");
-    if (!plant.Has("model"))
-      plant.log().Add(plant.node(), plant.PathOf("model"), "missing required key (expected a model mapping)");
-    const ModelSizesKnown plant_known = ReadModelSection(model, s.plant_model);
-    model.Finish();
+    ModelSizesKnown plant_known;
+    if (plant.Has("model")) {
+      MapReader model = plant.Map("model");
+      plant_known = ReadModelSection(model, s.plant_model);
+      model.Finish();
+    } else {  // plant.model defaults to the problem's model (e.g. only another initial_history)
+      s.plant_model = config.model;
+      plant_known = {dims_known, delay_known};
+    }
     const bool plant_delay = plant_known.delay;
     bool constant = true;
     ReadInitialHistory(plant, s.plant_model, plant_known.dims, plant_delay, s.plant_history, constant, false);
@@ -284,7 +284,7 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   ReadInitialControls(root, config, sized);
   if (root.Has("simulation")) {
     MapReader simulation = root.Map("simulation");
-    ReadSimulation(simulation, config, sized);
+    ReadSimulation(simulation, config, sized, delay_known);
   }
   MapReader output = root.Map("output");
   config.output.directory = output.String("directory", false)
