@@ -1,0 +1,71 @@
+#pragma once
+// A stage or terminal cost written as an expression (issue 13), as a WindowCost acting on
+// block 0 of the window (the current state) and the control, with the exact gradient and
+// Hessian (symbolic, compiled into flat Programs like ExpressionDynamics).
+//   stage:    L(x_i, u_i, parameters, t)   names: states, controls, parameters, t, pi
+//   terminal: L_N(x_N, parameters, t)      no controls
+// lag() and delay() are not allowed: a WindowCost here acts on the current state only.
+//
+// WindowCost has no scratch argument, so registers are per thread (thread_local, sized on a
+// thread's first call for a given cost and reused afterwards: no allocation per call after it).
+// Time: as for ExpressionDynamics, a cost that uses t must be evaluated through ValueAt /
+// DerivativesAt; the plain overrides throw std::logic_error for it.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ddpd/expr/parser.hpp"
+#include "ddpd/expr/program.hpp"
+#include "ddpd/model/window_cost.hpp"
+
+namespace ddpd::expr {
+
+struct CostSpec {
+  std::vector<std::string> states;
+  std::vector<std::string> controls;  // declared in a terminal cost too (for the message)
+  std::vector<NamedValue> parameters;
+  std::string expression;
+  bool terminal = false;
+  int num_delays = 0;  // k of the problem's model (sizes the window's derivative blocks)
+};
+
+class ExpressionCost;
+
+// Throws ExpressionError (part kStageCost or kTerminalCost, with the column).
+std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec);
+
+class ExpressionCost final : public WindowCost {
+ public:
+  double Value(const WindowView& w, ConstVectorRef u) const override;
+  void Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out) const override;
+  bool HasStateHessianBlock(int j) const override { return j == 0 && has_state_hessian_; }
+
+  double ValueAt(const WindowView& w, ConstVectorRef u, double t) const;
+  void DerivativesAt(const WindowView& w, ConstVectorRef u, double t, CostDerivatives& out) const;
+
+  bool uses_time() const { return uses_time_; }
+
+ private:
+  friend std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec);
+  ExpressionCost() = default;
+  struct Load {
+    int reg, index;
+    bool control, time;
+  };
+  struct Store {
+    int reg, row, col;  // row, col in z = (x^0, u); col = -1: gradient entry row
+  };
+  double* Registers(const Program& program, int which) const;
+  void LoadInputs(const std::vector<Load>& loads, const WindowView& w, ConstVectorRef u, double t,
+                  double* regs) const;
+  void CheckTimeFree() const;
+
+  int n_ = 0, m_ = 0, k_ = 0;
+  bool terminal_ = false, uses_time_ = false, has_state_hessian_ = false;
+  Program value_, derivatives_;
+  std::vector<Load> value_loads_, derivative_loads_;
+  std::vector<Store> stores_;
+};
+
+}  // namespace ddpd::expr

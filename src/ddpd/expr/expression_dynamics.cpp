@@ -1,0 +1,311 @@
+#include "ddpd/expr/expression_dynamics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace ddpd::expr {
+
+struct ExpressionDynamics::Scratch final : ModelScratch {
+  explicit Scratch(const ExpressionDynamics& model)
+      : next(model.next_.program.NewRegisters()),
+        jacobian(model.jacobian_.program.NewRegisters()),
+        hessian(model.hessian_.program.NewRegisters()) {}
+  std::vector<double> next, jacobian, hessian;
+  const ExpressionDynamics* owner = nullptr;
+};
+
+namespace {
+
+std::string Fmt(double v) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.12g", v);
+  return buffer;
+}
+
+// The discrete map f (one node per state) over grid symbols, from the parsed right-hand sides.
+std::vector<int> DiscreteMap(const ModelSpec& spec, Graph& g, SymbolTable& symbols,
+                             const std::vector<int>& rhs) {
+  const int n = static_cast<int>(spec.states.size());
+  if (spec.kind == ModelSpec::Kind::kDiscrete) return rhs;
+  const int dt = g.Constant(spec.dt);
+  std::vector<int> x(n);
+  for (int s = 0; s < n; ++s) x[s] = g.Variable(symbols.State(s, 0));
+  if (spec.method == ModelSpec::Method::kEuler) {
+    std::vector<int> f(n);
+    for (int s = 0; s < n; ++s) f[s] = g.Add(x[s], g.Mul(dt, rhs[s]));
+    return f;
+  }
+  // RK4. Replacements by symbol for each stage (see the header for the stage values).
+  const int num_symbols = symbols.size();  // the parsed symbols; new ones below are grid only
+  const int half = g.Constant(0.5), half_dt = g.Constant(0.5 * spec.dt);
+  const int time = symbols.Time();
+  const int t = g.Variable(time);
+  const auto stage = [&](const std::vector<int>& k, int step, double theta) {
+    std::vector<int> replacement(std::max(num_symbols, time + 1), -1);
+    for (int sym = 0; sym < num_symbols; ++sym) {
+      const Symbol s = symbols[sym];
+      if (s.kind != Symbol::Kind::kState) continue;
+      if (s.lag == 0) {
+        if (!k.empty()) replacement[sym] = g.Add(x[s.index], g.Mul(step, k[s.index]));
+      } else if (theta == 0.5) {
+        const int older = g.Variable(symbols.State(s.index, s.lag));
+        const int newer = g.Variable(symbols.State(s.index, s.lag - 1));
+        replacement[sym] = g.Mul(half, g.Add(older, newer));
+      } else if (theta == 1.0) {
+        replacement[sym] = g.Variable(symbols.State(s.index, s.lag - 1));
+      }
+    }
+    if (theta > 0) replacement[time] = g.Add(t, g.Constant(theta * spec.dt));
+    return g.Substitute(rhs, replacement);
+  };
+  const std::vector<int> k1 = rhs;
+  const std::vector<int> k2 = stage(k1, half_dt, 0.5);
+  const std::vector<int> k3 = stage(k2, half_dt, 0.5);
+  const std::vector<int> k4 = stage(k3, dt, 1.0);
+  const int sixth = g.Constant(spec.dt / 6.0), two = g.Constant(2.0);
+  std::vector<int> f(n);
+  for (int s = 0; s < n; ++s) {
+    const int sum = g.Add(g.Add(g.Add(k1[s], g.Mul(two, k2[s])), g.Mul(two, k3[s])), k4[s]);
+    f[s] = g.Add(x[s], g.Mul(sixth, sum));
+  }
+  return f;
+}
+
+}  // namespace
+
+std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
+  std::vector<ExpressionIssue> issues;
+  CheckNames(spec.states, spec.controls, spec.parameters, issues);
+  const bool ode = spec.kind == ModelSpec::Kind::kOde;
+  if (ode && !(spec.dt > 0 && std::isfinite(spec.dt)))
+    issues.push_back({Part::kModel, -1, "dt", 0, "a time step dt > 0 for an ode model", Fmt(spec.dt), ""});
+  const int n = static_cast<int>(spec.states.size());
+  const int m = static_cast<int>(spec.controls.size());
+
+  Graph g;
+  SymbolTable symbols;
+  NameSpace names;
+  names.states = spec.states;
+  names.controls = spec.controls;
+  names.parameters = spec.parameters;
+  names.dt = ode && spec.dt > 0 && std::isfinite(spec.dt) ? spec.dt : 0;
+  std::vector<int> rhs(n, -1);
+  std::vector<int> defined_by(n, -1);
+  for (size_t e = 0; e < spec.equations.size(); ++e) {
+    const Equation& eq = spec.equations[e];
+    const ExpressionIssue where{Part::kEquation, static_cast<int>(e), eq.state, 0, "", "", ""};
+    const auto it = std::find(spec.states.begin(), spec.states.end(), eq.state);
+    if (it == spec.states.end()) {
+      ExpressionIssue issue = where;
+      issue.expected = "an equation for a declared state";
+      issue.found = "the unknown state '" + eq.state + "'";
+      const std::string close = ClosestName(eq.state, spec.states);
+      if (!close.empty()) issue.hint = "did you mean '" + close + "'?";
+      issues.push_back(issue);
+      continue;
+    }
+    const int s = static_cast<int>(it - spec.states.begin());
+    if (defined_by[s] >= 0) {
+      ExpressionIssue issue = where;
+      issue.expected = "one equation per state";
+      issue.found = "a second equation for '" + eq.state + "' (the first is equation " +
+                    std::to_string(defined_by[s]) + ")";
+      issues.push_back(issue);
+      continue;
+    }
+    defined_by[s] = static_cast<int>(e);
+    rhs[s] = ParseExpression(eq.text, names, g, symbols, where, issues);
+  }
+  for (int s = 0; s < n; ++s)
+    if (defined_by[s] < 0)
+      issues.push_back({Part::kStateName, s, spec.states[s], 0,
+                        std::string("an equation for every state (") + (ode ? "dx/dt" : "x_{i+1}") + ")",
+                        "none for '" + spec.states[s] + "'", ""});
+  if (!issues.empty()) throw ExpressionError(std::move(issues));
+
+  std::vector<int> f = DiscreteMap(spec, g, symbols, rhs);
+
+  auto model = std::shared_ptr<ExpressionDynamics>(new ExpressionDynamics());
+  model->n_ = n;
+  model->m_ = m;
+  // Active blocks: the lags of the state symbols f depends on.
+  const std::vector<char> reach = g.Reachable(f);
+  std::vector<int> lags;
+  for (int id = 0; id < g.size(); ++id) {
+    if (!reach[id] || g.node(id).op != Op::kVar) continue;
+    const Symbol& s = symbols[g.node(id).a];
+    if (s.kind == Symbol::Kind::kState) lags.push_back(s.lag);
+    if (s.kind == Symbol::Kind::kTime) model->uses_time_ = true;
+  }
+  if (lags.empty()) lags.push_back(0);
+  std::sort(lags.begin(), lags.end());
+  lags.erase(std::unique(lags.begin(), lags.end()), lags.end());
+  model->active_ = lags;
+  model->k_ = lags.back();
+
+  // The stacked variable z: (state s, active position a) at a n + s, control c at A n + c.
+  const int A = static_cast<int>(lags.size());
+  std::vector<int> z_symbol(A * n + m, -1);  // -1: f cannot depend on it
+  for (int sym = 0; sym < symbols.size(); ++sym) {
+    const Symbol& s = symbols[sym];
+    if (s.kind == Symbol::Kind::kState) {
+      const auto pos = std::lower_bound(lags.begin(), lags.end(), s.lag);
+      if (pos != lags.end() && *pos == s.lag) z_symbol[(pos - lags.begin()) * n + s.index] = sym;
+    } else if (s.kind == Symbol::Kind::kControl) {
+      z_symbol[A * n + s.index] = sym;
+    }
+  }
+  // First derivatives, one sweep per z variable.
+  std::vector<std::vector<int>> jac(z_symbol.size());  // jac[col][row]
+  for (size_t c = 0; c < z_symbol.size(); ++c)
+    jac[c] = z_symbol[c] >= 0 ? g.Derivative(f, z_symbol[c]) : std::vector<int>(n, g.zero());
+  // lambda . f_zz: G_c = sum_p lambda_p df_p/dz_c, then H(c, d) = dG_c/dz_d for c <= d.
+  std::vector<int> lambda(n);
+  for (int p = 0; p < n; ++p) lambda[p] = g.Variable(symbols.Auxiliary(p));
+  std::vector<int> contracted(z_symbol.size(), g.zero());
+  for (size_t c = 0; c < z_symbol.size(); ++c)
+    for (int p = 0; p < n; ++p) contracted[c] = g.Add(contracted[c], g.Mul(lambda[p], jac[c][p]));
+  std::vector<std::vector<int>> hess(z_symbol.size());  // hess[d][c]
+  for (size_t d = 0; d < z_symbol.size(); ++d)
+    hess[d] = z_symbol[d] >= 0 ? g.Derivative(contracted, z_symbol[d])
+                               : std::vector<int>(z_symbol.size(), g.zero());
+
+  // Programs and their loads and stores.
+  const auto loads_of = [&](const Program& program) {
+    std::vector<ExpressionDynamics::Input> loads;
+    for (int sym = 0; sym < symbols.size(); ++sym) {
+      const int reg = program.input_register(sym);
+      if (reg < 0) continue;
+      const Symbol& s = symbols[sym];
+      using Source = ExpressionDynamics::Input::Source;
+      switch (s.kind) {
+        case Symbol::Kind::kState: loads.push_back({Source::kState, reg, s.index, s.lag}); break;
+        case Symbol::Kind::kControl: loads.push_back({Source::kControl, reg, s.index, 0}); break;
+        case Symbol::Kind::kTime: loads.push_back({Source::kTime, reg, 0, 0}); break;
+        case Symbol::Kind::kAuxiliary: loads.push_back({Source::kLambda, reg, s.index, 0}); break;
+      }
+    }
+    return loads;
+  };
+  const auto compile = [&](const std::vector<int>& outputs, const std::vector<std::pair<int, int>>& where) {
+    ExpressionDynamics::Compiled c;
+    c.program = Program(g, outputs, symbols.size());
+    c.loads = loads_of(c.program);
+    for (size_t o = 0; o < outputs.size(); ++o)
+      c.stores.push_back({c.program.output_register(static_cast<int>(o)), where[o].first, where[o].second});
+    return c;
+  };
+  {
+    std::vector<std::pair<int, int>> where;
+    for (int p = 0; p < n; ++p) where.emplace_back(p, 0);
+    model->next_ = compile(f, where);
+  }
+  {
+    std::vector<int> outputs;
+    std::vector<std::pair<int, int>> where;
+    for (size_t c = 0; c < jac.size(); ++c)
+      for (int p = 0; p < n; ++p)
+        if (jac[c][p] != g.zero()) {
+          outputs.push_back(jac[c][p]);
+          where.emplace_back(p, static_cast<int>(c));
+        }
+    model->jacobian_ = compile(outputs, where);
+  }
+  {
+    std::vector<int> outputs;
+    std::vector<std::pair<int, int>> where;
+    for (size_t d = 0; d < hess.size(); ++d)
+      for (size_t c = 0; c <= d; ++c)
+        if (hess[d][c] != g.zero()) {
+          outputs.push_back(hess[d][c]);
+          where.emplace_back(static_cast<int>(c), static_cast<int>(d));
+        }
+    model->hessian_ = compile(outputs, where);
+  }
+  return model;
+}
+
+std::unique_ptr<ModelScratch> ExpressionDynamics::CreateScratch() const {
+  auto s = std::make_unique<Scratch>(*this);
+  s->owner = this;
+  return s;
+}
+
+ExpressionDynamics::Scratch& ExpressionDynamics::ScratchOf(ModelScratch* scratch) const {
+  if (scratch) return *static_cast<Scratch*>(scratch);
+  // No scratch from the caller: one per thread and model, made on first use.
+  thread_local std::unique_ptr<Scratch> local;
+  if (!local || local->owner != this) {
+    local = std::make_unique<Scratch>(*this);
+    local->owner = this;
+  }
+  return *local;
+}
+
+void ExpressionDynamics::LoadInputs(const Compiled& c, const WindowView& w, ConstVectorRef u, double t,
+                              const double* lambda, double* regs) const {
+  const double* newest = w.block(0).data();
+  for (const auto& l : c.loads) {
+    switch (l.source) {
+      case Input::Source::kState: regs[l.reg] = newest[l.index - static_cast<long>(l.lag) * n_]; break;
+      case Input::Source::kControl: regs[l.reg] = u[l.index]; break;
+      case Input::Source::kTime: regs[l.reg] = t; break;
+      case Input::Source::kLambda: regs[l.reg] = lambda[l.index]; break;
+    }
+  }
+}
+
+void ExpressionDynamics::CheckTimeFree() const {
+  if (uses_time_)
+    throw std::logic_error("ExpressionDynamics: the model uses t; evaluate it with NextAt/JacobianAt/"
+                           "HessianContractionAt");
+}
+
+void ExpressionDynamics::Next(const WindowView& w, ConstVectorRef u, VectorRef next,
+                              ModelScratch* scratch) const {
+  CheckTimeFree();
+  NextAt(w, u, 0.0, next, scratch);
+}
+
+void ExpressionDynamics::Jacobian(const WindowView& w, ConstVectorRef u, MatrixRef jacobian,
+                                  ModelScratch* scratch) const {
+  CheckTimeFree();
+  JacobianAt(w, u, 0.0, jacobian, scratch);
+}
+
+void ExpressionDynamics::HessianContraction(const WindowView& w, ConstVectorRef u,
+                                            ConstVectorRef lambda, MatrixRef hessian,
+                                            ModelScratch* scratch) const {
+  CheckTimeFree();
+  HessianContractionAt(w, u, 0.0, lambda, hessian, scratch);
+}
+
+void ExpressionDynamics::NextAt(const WindowView& w, ConstVectorRef u, double t, VectorRef next,
+                                ModelScratch* scratch) const {
+  double* regs = ScratchOf(scratch).next.data();
+  LoadInputs(next_, w, u, t, nullptr, regs);
+  next_.program.Run(regs);
+  for (const Store& s : next_.stores) next[s.row] = regs[s.reg];
+}
+
+void ExpressionDynamics::JacobianAt(const WindowView& w, ConstVectorRef u, double t,
+                                    MatrixRef jacobian, ModelScratch* scratch) const {
+  double* regs = ScratchOf(scratch).jacobian.data();
+  LoadInputs(jacobian_, w, u, t, nullptr, regs);
+  jacobian_.program.Run(regs);
+  jacobian.setZero();
+  for (const Store& s : jacobian_.stores) jacobian(s.row, s.col) = regs[s.reg];
+}
+
+void ExpressionDynamics::HessianContractionAt(const WindowView& w, ConstVectorRef u, double t,
+                                              ConstVectorRef lambda, MatrixRef hessian,
+                                              ModelScratch* scratch) const {
+  double* regs = ScratchOf(scratch).hessian.data();
+  LoadInputs(hessian_, w, u, t, lambda.data(), regs);
+  hessian_.program.Run(regs);
+  hessian.setZero();
+  for (const Store& s : hessian_.stores) hessian(s.row, s.col) = hessian(s.col, s.row) = regs[s.reg];
+}
+
+}  // namespace ddpd::expr

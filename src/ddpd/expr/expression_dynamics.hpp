@@ -1,0 +1,122 @@
+#pragma once
+// Delayed dynamics written as expressions (issue 13): a DelayedDynamics compiled from a
+// ModelSpec, with exact first and second derivatives (symbolic differentiation of the parsed
+// DAG, then one flat Program each for f, f_z and lambda . f_zz).
+//
+// Kinds and discretisations (block l of the window is x_{i-l}; t_i is the time of step i):
+//   discrete:  equations give x_{i+1}[s] = E_s(window, u, t_i); lag(s, l) is x_{i-l}[s], the
+//              bare name s is lag(s, 0). delay() is not allowed (no dt).
+//   ode euler: equations give dx/dt = F(x(t), x(t - tau_1), ..., u, t);
+//              x_{i+1} = x_i + dt F(x_i, x_{i-l_1}, ..., u_i, t_i), l = round(tau / dt).
+//   ode rk4:   the classical RK4 step with u_i held over the step:
+//                k1 = F(x_i,             D(0),   u_i, t_i)
+//                k2 = F(x_i + dt/2 k1,   D(1/2), u_i, t_i + dt/2)
+//                k3 = F(x_i + dt/2 k2,   D(1/2), u_i, t_i + dt/2)
+//                k4 = F(x_i + dt k3,     D(1),   u_i, t_i + dt)
+//                x_{i+1} = x_i + dt/6 (k1 + 2 k2 + 2 k3 + k4)
+//              A delayed argument x_s(t - l dt) with l >= 1 at the stage time t_i + theta dt is
+//              the linear interpolation between the neighbouring grid states,
+//                D(theta) = (1 - theta) x_{i-l}[s] + theta x_{i-l+1}[s]
+//              (theta = 0: x_{i-l}; 1/2: the mean of x_{i-l} and x_{i-l+1}; 1: x_{i-l+1}), so
+//              both lags l and l - 1 are active. A lag of 0 (delay(s, 0), lag(s, 0)) is the
+//              stage state itself, as the bare name. The derivatives are those of this
+//              discrete map (chain rule through the four stages, exact).
+// Active blocks: exactly the lags the discrete map depends on (for ode always including 0,
+// since x_i is added); k is the largest. A discrete map that depends on no state gets {0}.
+//
+// Time: the solver's DelayedDynamics interface has no step index, so a model that uses t
+// (uses_time()) must be evaluated through the *At methods with t_i; the plain overrides throw
+// std::logic_error for such a model (a program error, never reached by a time-free model).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ddpd/expr/parser.hpp"
+#include "ddpd/expr/program.hpp"
+#include "ddpd/model/delayed_dynamics.hpp"
+
+namespace ddpd::expr {
+
+struct Equation {
+  std::string state;  // the state this equation defines
+  std::string text;   // the expression
+};
+
+struct ModelSpec {
+  enum class Kind { kDiscrete, kOde };
+  enum class Method { kEuler, kRk4 };
+  Kind kind = Kind::kDiscrete;
+  Method method = Method::kEuler;  // ode only
+  double dt = 0;                   // ode: the step (> 0), also the unit of delay(); discrete: unused
+  std::vector<std::string> states;
+  std::vector<std::string> controls;
+  std::vector<NamedValue> parameters;  // constants; the caller overrides values before compiling
+  std::vector<Equation> equations;     // one per state, any order
+};
+
+class ExpressionDynamics;
+
+// Compiles spec; throws ExpressionError with every issue found (names, each equation's first
+// error, missing and unknown equations).
+std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec);
+
+class ExpressionDynamics final : public DelayedDynamics {
+ public:
+  int state_dim() const override { return n_; }
+  int control_dim() const override { return m_; }
+  int num_delays() const override { return k_; }
+  const std::vector<int>& active_blocks() const override { return active_; }
+  std::unique_ptr<ModelScratch> CreateScratch() const override;
+
+  void Next(const WindowView& w, ConstVectorRef u, VectorRef next,
+            ModelScratch* scratch) const override;
+  void Jacobian(const WindowView& w, ConstVectorRef u, MatrixRef jacobian,
+                ModelScratch* scratch) const override;
+  void HessianContraction(const WindowView& w, ConstVectorRef u, ConstVectorRef lambda,
+                          MatrixRef hessian, ModelScratch* scratch) const override;
+
+  // The same at time t (t_i of the step). scratch may be null (a per-thread one is used).
+  void NextAt(const WindowView& w, ConstVectorRef u, double t, VectorRef next, ModelScratch* scratch) const;
+  void JacobianAt(const WindowView& w, ConstVectorRef u, double t, MatrixRef jacobian,
+                  ModelScratch* scratch) const;
+  void HessianContractionAt(const WindowView& w, ConstVectorRef u, double t, ConstVectorRef lambda,
+                            MatrixRef hessian, ModelScratch* scratch) const;
+
+  bool uses_time() const { return uses_time_; }
+  // Sizes of the compiled programs (instructions), for benchmarks and reports.
+  int next_instructions() const { return next_.program.num_instructions(); }
+  int jacobian_instructions() const { return jacobian_.program.num_instructions(); }
+  int hessian_instructions() const { return hessian_.program.num_instructions(); }
+
+ private:
+  friend std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec);
+  ExpressionDynamics() = default;
+
+  // Where a program input comes from.
+  struct Input {
+    enum class Source { kState, kControl, kTime, kLambda } source;
+    int reg, index, lag;
+  };
+  // An output register and where it goes (row, col of a matrix, or index of a vector).
+  struct Store {
+    int reg, row, col;
+  };
+  struct Compiled {
+    Program program;
+    std::vector<Input> loads;
+    std::vector<Store> stores;
+  };
+  struct Scratch;
+  Scratch& ScratchOf(ModelScratch* scratch) const;
+  void LoadInputs(const Compiled& c, const WindowView& w, ConstVectorRef u, double t, const double* lambda,
+            double* regs) const;
+  void CheckTimeFree() const;
+
+  int n_ = 0, m_ = 0, k_ = 0;
+  std::vector<int> active_;
+  bool uses_time_ = false;
+  Compiled next_, jacobian_, hessian_;
+};
+
+}  // namespace ddpd::expr

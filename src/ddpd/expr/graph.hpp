@@ -1,0 +1,95 @@
+#pragma once
+// A hash-consed expression DAG: every distinct (operation, operands) exists once, so a
+// subexpression written twice (the CSTR's reaction rate in two equations), and every
+// derivative of it, is one node and is evaluated once. Building a node folds constants and
+// applies the identities that keep derivatives small (x + 0, x * 1, x * 0, x - x, --x, x^1).
+// Operands always have smaller ids than the node, so ascending id order is a topological
+// order: derivatives and substitutions are forward sweeps (no recursion, so a deep expression
+// cannot overflow the stack).
+//
+// x * 0 = 0 and x - x = 0 are applied symbolically, as every computer algebra system does:
+// where x is infinite or NaN at run time the compiled program gives 0 there, not NaN.
+
+#include <cstddef>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+namespace ddpd::expr {
+
+enum class Op : std::uint8_t {
+  kConst,     // c
+  kVar,       // symbol a
+  kAdd, kSub, kMul, kDiv,
+  kNeg,
+  kPowConst,  // a ^ c (constant exponent)
+  kPow,       // a ^ b
+  kSin, kCos, kTan, kExp, kLog, kSqrt, kTanh, kSinh, kCosh, kAtan,
+  kAtan2,     // atan2(a, b)
+};
+
+struct Node {
+  Op op = Op::kConst;
+  int a = -1, b = -1;  // operands (kVar: a is the symbol)
+  double c = 0;        // kConst: value; kPowConst: exponent
+};
+
+// The value of op applied to numbers (used for folding and by the evaluator).
+double Apply(Op op, double a, double b, double c);
+
+class Graph {
+ public:
+  Graph();
+
+  int Constant(double value);
+  int Variable(int symbol);
+  // Any operation; a binary op uses a and b, a unary one a, kPowConst a and c.
+  int Make(Op op, int a, int b = -1, double c = 0);
+  int Add(int a, int b) { return Make(Op::kAdd, a, b); }
+  int Sub(int a, int b) { return Make(Op::kSub, a, b); }
+  int Mul(int a, int b) { return Make(Op::kMul, a, b); }
+  int Div(int a, int b) { return Make(Op::kDiv, a, b); }
+  int Neg(int a) { return Make(Op::kNeg, a); }
+
+  const Node& node(int id) const { return nodes_[id]; }
+  int size() const { return static_cast<int>(nodes_.size()); }
+  bool IsConstant(int id) const { return nodes_[id].op == Op::kConst; }
+  bool IsConstant(int id, double value) const {
+    return nodes_[id].op == Op::kConst && nodes_[id].c == value;
+  }
+  int zero() const { return zero_; }
+  int one() const { return one_; }
+
+  // Marks every node reachable from roots (including the roots); a vector of size().
+  std::vector<char> Reachable(const std::vector<int>& roots) const;
+
+  // d root / d symbol for every root (exact symbolic derivatives, as nodes of this graph).
+  std::vector<int> Derivative(const std::vector<int>& roots, int symbol);
+
+  // The roots with every variable whose symbol s has replacement[s] >= 0 replaced by that
+  // node (symbols beyond replacement.size() are kept).
+  std::vector<int> Substitute(const std::vector<int>& roots, const std::vector<int>& replacement);
+
+  // Whether any root depends on symbol.
+  bool DependsOn(const std::vector<int>& roots, int symbol) const;
+
+ private:
+  struct Key {
+    Op op;
+    int a, b;
+    std::uint64_t c;
+    bool operator==(const Key& o) const { return op == o.op && a == o.a && b == o.b && c == o.c; }
+  };
+  struct KeyHash {
+    std::size_t operator()(const Key& k) const;
+  };
+  int Intern(Op op, int a, int b, double c);
+  int Simplify(Op op, int a, int b, double c);
+  int DerivativeOf(int id, const std::vector<int>& d);
+
+  std::vector<Node> nodes_;
+  std::unordered_map<Key, int, KeyHash> index_;
+  int zero_ = -1, one_ = -1;
+};
+
+}  // namespace ddpd::expr

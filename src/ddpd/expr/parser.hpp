@@ -1,0 +1,85 @@
+#pragma once
+// Parser of the expression language into a Graph.
+//
+//   expression := term (('+' | '-') term)*
+//   term       := unary (('*' | '/') unary)*
+//   unary      := ('-' | '+') unary | power
+//   power      := primary ('^' unary)?          right-associative, binds tighter than unary
+//                                                minus: -x^2 = -(x^2), 2^-1 = 0.5
+//   primary    := number | name | function '(' expression (',' expression)* ')'
+//               | 'lag' '(' state ',' steps ')' | 'delay' '(' state ',' seconds ')'
+//               | '(' expression ')'
+// Numbers are C's: 1, 1.5, .5, 1., 1e-3, 2.5E+4. Names: [A-Za-z_][A-Za-z0-9_]*. Built in:
+// pi, t, and the functions sin cos tan exp log sqrt tanh sinh cosh atan (one argument),
+// atan2 pow (two). Parameters are replaced by their values while parsing, so everything that
+// depends only on numbers and parameters is folded into one constant.
+// Columns in errors are 1-based byte offsets into the expression string.
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "ddpd/expr/expression_error.hpp"
+#include "ddpd/expr/graph.hpp"
+
+namespace ddpd::expr {
+
+// What a variable symbol of the graph stands for.
+struct Symbol {
+  enum class Kind { kState, kControl, kTime, kAuxiliary };
+  Kind kind;
+  int index;    // state, control or auxiliary index
+  int lag = 0;  // states: steps back (0 = current)
+};
+
+class SymbolTable {
+ public:
+  int State(int index, int lag) { return Find(Symbol{Symbol::Kind::kState, index, lag}); }
+  int Control(int index) { return Find(Symbol{Symbol::Kind::kControl, index, 0}); }
+  int Time() { return Find(Symbol{Symbol::Kind::kTime, 0, 0}); }
+  int Auxiliary(int index) { return Find(Symbol{Symbol::Kind::kAuxiliary, index, 0}); }
+  const Symbol& operator[](int symbol) const { return symbols_[symbol]; }
+  int size() const { return static_cast<int>(symbols_.size()); }
+
+ private:
+  int Find(const Symbol& s);
+  std::vector<Symbol> symbols_;
+};
+
+struct NamedValue {
+  std::string name;
+  double value = 0;
+};
+
+// The names an expression may use and what is allowed in it.
+struct NameSpace {
+  std::vector<std::string> states, controls;
+  std::vector<NamedValue> parameters;
+  bool controls_allowed = true;  // false in a terminal cost
+  bool lag_allowed = true;       // false in a cost (it acts on the current state only)
+  double dt = 0;                 // > 0: delay(name, seconds) is allowed, lag = seconds / dt
+  // Why lag()/delay()/a control are not allowed, for the message ("a cost ...").
+  std::string context;
+};
+
+// The reserved words: the functions, lag, delay, t and pi.
+const std::vector<std::string>& ReservedNames();
+
+// Parses text into graph (variables from symbols). On an error, appends one issue (a copy of
+// where with column, expected, found and hint filled in) and returns -1.
+int ParseExpression(const std::string& text, const NameSpace& names, Graph& graph,
+                    SymbolTable& symbols, const ExpressionIssue& where,
+                    std::vector<ExpressionIssue>& issues);
+
+// Checks the declared names: identifiers ([A-Za-z_][A-Za-z0-9_]*), none reserved, none
+// declared twice across states, controls and parameters, parameter values finite, at least
+// one state. Appends one issue per problem.
+void CheckNames(const std::vector<std::string>& states, const std::vector<std::string>& controls,
+                const std::vector<NamedValue>& parameters, std::vector<ExpressionIssue>& issues);
+
+// Largest lag (in steps) an expression may use: bounds the window the caller allocates.
+constexpr int kMaxLag = 1000000;
+// Deepest nesting of parentheses, function calls and unary signs.
+constexpr int kMaxNesting = 256;
+
+}  // namespace ddpd::expr
