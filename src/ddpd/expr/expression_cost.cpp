@@ -1,5 +1,6 @@
 #include "ddpd/expr/expression_cost.hpp"
 
+#include <atomic>
 #include <stdexcept>
 
 namespace ddpd::expr {
@@ -28,6 +29,8 @@ std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec) {
   auto cost = std::shared_ptr<ExpressionCost>(new ExpressionCost());
   const int n = static_cast<int>(spec.states.size());
   const int m = spec.terminal ? 0 : static_cast<int>(spec.controls.size());
+  static std::atomic<std::uint64_t> next_id{1};
+  cost->id_ = next_id.fetch_add(1);
   cost->n_ = n;
   cost->m_ = m;
   cost->k_ = spec.num_delays;
@@ -79,18 +82,7 @@ std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec) {
 }
 
 double* ExpressionCost::Registers(const Program& program, int which) const {
-  // One register array per thread and (cost, program); reused while the same cost is called.
-  struct Cache {
-    const ExpressionCost* owner = nullptr;
-    std::vector<double> regs;
-  };
-  thread_local Cache cache[2];
-  Cache& c = cache[which];
-  if (c.owner != this) {
-    c.regs = program.NewRegisters();
-    c.owner = this;
-  }
-  return c.regs.data();
+  return ThreadRegisters(2 * id_ + static_cast<std::uint64_t>(which), program);
 }
 
 void ExpressionCost::LoadInputs(const std::vector<Load>& loads, const WindowView& w, ConstVectorRef u,

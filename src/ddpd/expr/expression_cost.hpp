@@ -11,6 +11,7 @@
 // Time: as for ExpressionDynamics, a cost that uses t must be evaluated through ValueAt /
 // DerivativesAt; the plain overrides throw std::logic_error for it.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -61,6 +62,7 @@ class ExpressionCost final : public WindowCost {
                   double* regs) const;
   void CheckTimeFree() const;
 
+  std::uint64_t id_ = 0;  // unique per compiled cost (keys the per-thread registers)
   int n_ = 0, m_ = 0, k_ = 0;
   bool terminal_ = false, uses_time_ = false, has_state_hessian_ = false;
   Program value_, derivatives_;

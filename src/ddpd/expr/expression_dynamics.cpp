@@ -1,6 +1,7 @@
 #include "ddpd/expr/expression_dynamics.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
 
@@ -12,7 +13,7 @@ struct ExpressionDynamics::Scratch final : ModelScratch {
         jacobian(model.jacobian_.program.NewRegisters()),
         hessian(model.hessian_.program.NewRegisters()) {}
   std::vector<double> next, jacobian, hessian;
-  const ExpressionDynamics* owner = nullptr;
+  std::uint64_t owner = 0;  // the model's id, not its address (a new model may reuse it)
 };
 
 namespace {
@@ -127,6 +128,8 @@ std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
   std::vector<int> f = DiscreteMap(spec, g, symbols, rhs);
 
   auto model = std::shared_ptr<ExpressionDynamics>(new ExpressionDynamics());
+  static std::atomic<std::uint64_t> next_id{1};
+  model->id_ = next_id.fetch_add(1);
   model->n_ = n;
   model->m_ = m;
   // Active blocks: the lags of the state symbols f depends on.
@@ -228,7 +231,7 @@ std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
 
 std::unique_ptr<ModelScratch> ExpressionDynamics::CreateScratch() const {
   auto s = std::make_unique<Scratch>(*this);
-  s->owner = this;
+  s->owner = id_;
   return s;
 }
 
@@ -236,9 +239,9 @@ ExpressionDynamics::Scratch& ExpressionDynamics::ScratchOf(ModelScratch* scratch
   if (scratch) return *static_cast<Scratch*>(scratch);
   // No scratch from the caller: one per thread and model, made on first use.
   thread_local std::unique_ptr<Scratch> local;
-  if (!local || local->owner != this) {
+  if (!local || local->owner != id_) {
     local = std::make_unique<Scratch>(*this);
-    local->owner = this;
+    local->owner = id_;
   }
   return *local;
 }

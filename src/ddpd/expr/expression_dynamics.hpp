@@ -28,6 +28,7 @@
 // (uses_time()) must be evaluated through the *At methods with t_i; the plain overrides throw
 // std::logic_error for such a model (a program error, never reached by a time-free model).
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -113,6 +114,7 @@ class ExpressionDynamics final : public DelayedDynamics {
             double* regs) const;
   void CheckTimeFree() const;
 
+  std::uint64_t id_ = 0;  // unique per compiled model (keys the per-thread scratch)
   int n_ = 0, m_ = 0, k_ = 0;
   std::vector<int> active_;
   bool uses_time_ = false;

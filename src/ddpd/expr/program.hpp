@@ -5,6 +5,7 @@
 // instruction array writing into a caller-owned register array: no tree walk, no allocation.
 // Hash-consing already merged common subexpressions, so each is one instruction.
 
+#include <cstdint>
 #include <vector>
 
 #include "ddpd/expr/graph.hpp"
@@ -41,5 +42,13 @@ class Program {
   std::vector<int> inputs_;
   std::vector<int> outputs_;
 };
+
+// Registers of program on this thread for a caller without scratch (a WindowCost has no
+// scratch argument): key names the program (unique per compiled object and program). Each
+// thread keeps the last kThreadRegisterSlots programs' arrays, so alternating between a few
+// (stage and terminal cost, Value and Derivatives) allocates only on a thread's first call of
+// each. The constants are written when an array is (re)made; instructions never write them.
+constexpr int kThreadRegisterSlots = 16;
+double* ThreadRegisters(std::uint64_t key, const Program& program);
 
 }  // namespace ddpd::expr
