@@ -58,7 +58,7 @@ std::string ClosestName(const std::string& word, const std::vector<std::string>&
       std::swap(row, previous);
     }
     const size_t distance = previous[c.size()];
-    if (distance < best_distance && distance < std::max<size_t>(word.size(), 2)) {
+    if (distance < best_distance && distance < word.size()) {
       best_distance = distance;
       best = c;
     }

@@ -273,7 +273,7 @@ class Parser {
   }
 
   // Arguments of a call, after the '(' (current token); returns (node, start) per argument.
-  std::vector<std::pair<int, size_t>> Arguments(const Token& open) {
+  std::vector<std::pair<int, size_t>> Arguments(const Token open) {
     Enter(open);
     std::vector<std::pair<int, size_t>> args;
     Advance();  // '('
