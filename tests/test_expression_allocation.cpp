@@ -1,0 +1,93 @@
+// Evaluating compiled expression models and costs allocates nothing: Next, Jacobian and
+// HessianContraction with the model's scratch (and, after a thread's first call, without one),
+// and the cost's Value and Derivatives after a thread's first call of each (their registers are
+// per thread, tests/malloc_counter.hpp counts every heap allocation of this executable).
+
+#include <catch2/catch.hpp>
+
+#include "expression_models.hpp"
+#include "malloc_counter.hpp"
+#include "test_helpers.hpp"
+
+namespace ddpd {
+namespace test {
+namespace {
+
+using expr::ModelSpec;
+
+TEST_CASE("the allocation counter sees allocations", "[allocation]") {
+  const long before = g_allocations.load();
+  std::vector<double>* v = new std::vector<double>(10);
+  g_sink = v->data();
+  const long after = g_allocations.load();
+  delete v;
+  CHECK(after - before == 2);  // the vector object and its data
+}
+
+TEST_CASE("expression models: no allocation per Next, Jacobian, HessianContraction",
+          "[allocation][expr]") {
+  const std::vector<ModelSpec> specs = {
+      CstrOdeSpec(0.05, 0.5, ModelSpec::Method::kEuler), CstrOdeSpec(0.05, 0.5, ModelSpec::Method::kRk4),
+      TwoDelaySpec(ModelSpec::Kind::kDiscrete, ModelSpec::Method::kEuler), LinearDiscreteSpec()};
+  std::mt19937 rng(1);
+  for (const ModelSpec& spec : specs) {
+    const auto f = expr::CompileModel(spec);
+    const int n = f->state_dim(), size = f->stacked_dim();
+    WindowBuffer w(n, f->num_delays());
+    w.storage = RandomMatrix(rng, n, f->num_delays() + 1, -0.2, 0.3);
+    const Vector u = RandomVector(rng, f->control_dim()), lambda = RandomVector(rng, n);
+    Vector next(n);
+    Matrix jac(n, size), hess(size, size);
+    auto scratch = f->CreateScratch();
+    // A thread's first call without scratch makes its per-thread one: warm it up.
+    f->Next(w.view(), u, next, nullptr);
+    const long before = g_allocations.load();
+    for (int rep = 0; rep < 100; ++rep) {
+      f->Next(w.view(), u, next, scratch.get());
+      f->Jacobian(w.view(), u, jac, scratch.get());
+      f->HessianContraction(w.view(), u, lambda, hess, scratch.get());
+      f->Next(w.view(), u, next, nullptr);
+      f->Jacobian(w.view(), u, jac, nullptr);
+      f->HessianContraction(w.view(), u, lambda, hess, nullptr);
+    }
+    CHECK(g_allocations.load() == before);
+    CHECK(next.allFinite());
+  }
+}
+
+TEST_CASE("expression costs: no allocation per Value and Derivatives after the first",
+          "[allocation][expr]") {
+  expr::CostSpec spec;
+  spec.states = {"x1", "x2"};
+  spec.controls = {"u"};
+  spec.num_delays = 3;
+  spec.expression = "x1^2 + sin(x2)*u + exp(u)";
+  const auto stage = expr::CompileCost(spec);
+  spec.terminal = true;
+  spec.expression = "cosh(x1 - x2)";
+  const auto terminal = expr::CompileCost(spec);
+  WindowBuffer w(2, 3);
+  w.storage.setConstant(0.3);
+  const Vector u = Vector::Constant(1, 0.2), none(0);
+  CostDerivatives ds, dt;
+  ds.Resize(2, 1, 4);
+  dt.Resize(2, 0, 4);
+  double sum = 0;
+  // First calls on this thread: the per-thread registers are made here.
+  sum += stage->Value(w.view(), u) + terminal->Value(w.view(), none);
+  stage->Derivatives(w.view(), u, ds);
+  terminal->Derivatives(w.view(), none, dt);
+  const long before = g_allocations.load();
+  for (int rep = 0; rep < 100; ++rep) {  // alternating, as a rollout does
+    sum += stage->Value(w.view(), u);
+    sum += terminal->Value(w.view(), none);
+    stage->Derivatives(w.view(), u, ds);
+    terminal->Derivatives(w.view(), none, dt);
+  }
+  CHECK(g_allocations.load() == before);
+  CHECK(std::isfinite(sum));
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace ddpd
