@@ -62,12 +62,20 @@ printf '#set network.units=4\n#set training.keep=last\n' | cat - configs/train_p
 seed fuzz_weights data/*.json "$work/tiny_rnn.json"
 seed fuzz_policy "$work/solve_linear/result.json" "$work/solve_pendulum/result.json"
 seed fuzz_controls_csv "$work/solve_linear/trajectory.csv" "$work/solve_pendulum/trajectory.csv"
+# Expression seeds: a mode byte (0 discrete, 1 euler, 2 rk4), the x and y equations, a cost.
+mkdir -p "$work/corpus/fuzz_expression"
+printf '\x01-x + delay(y, tau)*u\n0.5 - y - (x + 0.5)*exp(25*y/(y + 2))\n0.5*(x^2 + y^2) + 0.05*u^2' \
+  >"$work/corpus/fuzz_expression/cstr_like"
+printf '\x02sin(lag(x, 2)) + atan2(y, 1 + x^2)*u\npow(1.5 + cos(y), 1.2) - tanh(x)/sqrt(2 + t)\ncosh(x - y) + log(2 + u^2)' \
+  >"$work/corpus/fuzz_expression/rk4_functions"
+printf '\x00x + 0.1*y\ny + 0.1*(u - 0.5*lag(x, 3))\nx^2 + 1e-3*u^2 + .5*y^2 + 2.5E+4*0' >"$work/corpus/fuzz_expression/linear"
 
 dictionary() {
   case $1 in
     fuzz_config) echo tests/fuzz/yaml.dict ;;
     fuzz_weights | fuzz_policy) echo tests/fuzz/json.dict ;;
     fuzz_controls_csv) echo tests/fuzz/csv.dict ;;
+    fuzz_expression) echo tests/fuzz/expression.dict ;;
   esac
 }
 

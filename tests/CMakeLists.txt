@@ -27,3 +27,7 @@ foreach(source ${test_sources})
   add_dependencies(${name} ddpd)  # the CLI tests run it: never an out-of-date binary
   catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endforeach()
+
+# Benchmarks: executables that print tables (never pass/fail tests, not registered with CTest).
+add_executable(bench_expression bench_expression.cpp)
+target_link_libraries(bench_expression PRIVATE ddpd_core)
