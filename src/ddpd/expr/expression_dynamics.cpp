@@ -159,16 +159,42 @@ std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
       z_symbol[A * n + s.index] = sym;
     }
   }
-  // First derivatives, one sweep per z variable.
+  // First derivatives: forward sweeps (one per z variable) or reverse sweeps (one per state),
+  // whichever compiles to fewer instructions (reverse wins for rk4's nested stages).
   std::vector<std::vector<int>> jac(z_symbol.size());  // jac[col][row]
-  for (size_t c = 0; c < z_symbol.size(); ++c)
-    jac[c] = z_symbol[c] >= 0 ? g.Derivative(f, z_symbol[c]) : std::vector<int>(n, g.zero());
-  // lambda . f_zz: G_c = sum_p lambda_p df_p/dz_c, then H(c, d) = dG_c/dz_d for c <= d.
+  {
+    std::vector<int> used;
+    for (int sym : z_symbol)
+      if (sym >= 0) used.push_back(sym);
+    std::vector<std::vector<int>> forward(z_symbol.size()), reverse(z_symbol.size(), std::vector<int>(n));
+    std::vector<int> all_forward, all_reverse;
+    for (size_t c = 0; c < z_symbol.size(); ++c) {
+      forward[c] = z_symbol[c] >= 0 ? g.Derivative(f, z_symbol[c]) : std::vector<int>(n, g.zero());
+      all_forward.insert(all_forward.end(), forward[c].begin(), forward[c].end());
+    }
+    for (int p = 0; p < n; ++p) {
+      const std::vector<int> row = g.Gradient({f[p]}, {g.one()}, used);
+      for (size_t c = 0, u = 0; c < z_symbol.size(); ++c) {
+        reverse[c][p] = z_symbol[c] >= 0 ? row[u++] : g.zero();
+        all_reverse.push_back(reverse[c][p]);
+      }
+    }
+    const auto instructions = [&](const std::vector<int>& outputs) {
+      return Program(g, outputs, symbols.size()).num_instructions();
+    };
+    jac = instructions(all_reverse) < instructions(all_forward) ? reverse : forward;
+  }
+  // lambda . f_zz: G = f_z^T lambda by reverse mode (one sweep, the size of f's DAG), then
+  // H(c, d) = dG_c/dz_d for c <= d by forward sweeps (forward over reverse).
   std::vector<int> lambda(n);
   for (int p = 0; p < n; ++p) lambda[p] = g.Variable(symbols.Auxiliary(p));
+  std::vector<int> used;  // the z symbols that exist
+  for (int sym : z_symbol)
+    if (sym >= 0) used.push_back(sym);
+  const std::vector<int> gradient = g.Gradient(f, lambda, used);
   std::vector<int> contracted(z_symbol.size(), g.zero());
-  for (size_t c = 0; c < z_symbol.size(); ++c)
-    for (int p = 0; p < n; ++p) contracted[c] = g.Add(contracted[c], g.Mul(lambda[p], jac[c][p]));
+  for (size_t c = 0, u = 0; c < z_symbol.size(); ++c)
+    if (z_symbol[c] >= 0) contracted[c] = gradient[u++];
   std::vector<std::vector<int>> hess(z_symbol.size());  // hess[d][c]
   for (size_t d = 0; d < z_symbol.size(); ++d)
     hess[d] = z_symbol[d] >= 0 ? g.Derivative(contracted, z_symbol[d])

@@ -206,6 +206,70 @@ std::vector<int> Graph::Derivative(const std::vector<int>& roots, int symbol) {
   return out;
 }
 
+std::vector<int> Graph::Gradient(const std::vector<int>& roots, const std::vector<int>& seeds,
+                                 const std::vector<int>& symbols) {
+  const std::vector<char> reach = Reachable(roots);
+  const int count = size();
+  std::vector<int> adjoint(count, zero_);
+  for (size_t r = 0; r < roots.size(); ++r) adjoint[roots[r]] = Add(adjoint[roots[r]], seeds[r]);
+  const auto add = [&](int child, int contribution) {
+    adjoint[child] = Add(adjoint[child], contribution);
+  };
+  for (int id = count - 1; id >= 0; --id) {
+    const int bar = adjoint[id];
+    if (!reach[id] || bar == zero_) continue;
+    const Node n = nodes_[id];  // a copy: making nodes may reallocate nodes_
+    const int a = n.a, b = n.b;
+    switch (n.op) {
+      case Op::kConst: case Op::kVar: break;
+      case Op::kAdd: add(a, bar); add(b, bar); break;
+      case Op::kSub: add(a, bar); add(b, Neg(bar)); break;
+      case Op::kMul: add(a, Mul(bar, b)); add(b, Mul(bar, a)); break;
+      case Op::kDiv: {  // d/da = 1/b, d/db = -(a/b)/b
+        const int q = Div(bar, b);
+        add(a, q);
+        add(b, Neg(Mul(q, id)));
+        break;
+      }
+      case Op::kNeg: add(a, Neg(bar)); break;
+      case Op::kPowConst:
+        add(a, Mul(bar, Mul(Constant(n.c), Make(Op::kPowConst, a, -1, n.c - 1.0))));
+        break;
+      case Op::kPow: {  // d/da = b x^y / a, d/db = x^y log a
+        const int scaled = Mul(bar, id);
+        add(a, Div(Mul(scaled, b), a));
+        add(b, Mul(scaled, Make(Op::kLog, a)));
+        break;
+      }
+      case Op::kSin: add(a, Mul(bar, Make(Op::kCos, a))); break;
+      case Op::kCos: add(a, Neg(Mul(bar, Make(Op::kSin, a)))); break;
+      case Op::kTan: add(a, Mul(bar, Add(one_, Mul(id, id)))); break;
+      case Op::kExp: add(a, Mul(bar, id)); break;
+      case Op::kLog: add(a, Div(bar, a)); break;
+      case Op::kSqrt: add(a, Div(bar, Mul(Constant(2.0), id))); break;
+      case Op::kTanh: add(a, Mul(bar, Sub(one_, Mul(id, id)))); break;
+      case Op::kSinh: add(a, Mul(bar, Make(Op::kCosh, a))); break;
+      case Op::kCosh: add(a, Mul(bar, Make(Op::kSinh, a))); break;
+      case Op::kAtan: add(a, Div(bar, Add(one_, Mul(a, a)))); break;
+      case Op::kAtan2: {  // atan2(y, x): d/dy = x / r2, d/dx = -y / r2
+        const int q = Div(bar, Add(Mul(a, a), Mul(b, b)));
+        add(a, Mul(q, b));
+        add(b, Neg(Mul(q, a)));
+        break;
+      }
+    }
+  }
+  std::vector<int> out;
+  out.reserve(symbols.size());
+  for (int symbol : symbols) {
+    int g = zero_;
+    for (int id = 0; id < count; ++id)
+      if (reach[id] && nodes_[id].op == Op::kVar && nodes_[id].a == symbol) g = adjoint[id];
+    out.push_back(g);
+  }
+  return out;
+}
+
 std::vector<int> Graph::Substitute(const std::vector<int>& roots,
                                    const std::vector<int>& replacement) {
   const std::vector<char> reach = Reachable(roots);

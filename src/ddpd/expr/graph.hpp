@@ -66,6 +66,12 @@ class Graph {
   // d root / d symbol for every root (exact symbolic derivatives, as nodes of this graph).
   std::vector<int> Derivative(const std::vector<int>& roots, int symbol);
 
+  // Reverse mode: d(sum_r seeds[r] * roots[r]) / d symbol for each of symbols, as nodes (one
+  // backward sweep over the DAG, however many symbols). With seeds = lambda this is the
+  // contracted gradient z -> f_z^T lambda whose forward derivatives are lambda . f_zz.
+  std::vector<int> Gradient(const std::vector<int>& roots, const std::vector<int>& seeds,
+                            const std::vector<int>& symbols);
+
   // The roots with every variable whose symbol s has replacement[s] >= 0 replaced by that
   // node (symbols beyond replacement.size() are kept).
   std::vector<int> Substitute(const std::vector<int>& roots, const std::vector<int>& replacement);
