@@ -55,10 +55,14 @@ int main(int argc, char** argv) {
     candidates[c].name = c == 1 ? "expression ode, euler" : "expression ode, rk4";
     candidates[c].problem = test::MakeCstrProblem(k);
     std::shared_ptr<const expr::ExpressionDynamics> model;
-    compile_s[c - 1] = Seconds([&] { model = expr::CompileModel(test::CstrOdeSpec(0.05, 0.5, method)); });
-    std::printf("%-24s compile %.2f ms; instructions: Next %d, Jacobian %d, Hessian %d; active blocks %zu\n",
-                candidates[c].name.c_str(), 1e3 * compile_s[c - 1], model->next_instructions(),
-                model->jacobian_instructions(), model->hessian_instructions(), model->active_blocks().size());
+    compile_s[c - 1] =
+        Seconds([&] { model = expr::CompileModel(test::CstrOdeSpec(0.05, 0.5, method)); });
+    std::printf(
+        "%-24s compile %.2f ms; instructions: Next %d, Jacobian %d, Hessian %d; active blocks "
+        "%zu\n",
+        candidates[c].name.c_str(), 1e3 * compile_s[c - 1], model->next_instructions(),
+        model->jacobian_instructions(), model->hessian_instructions(),
+        model->active_blocks().size());
     candidates[c].problem.dynamics = model;
   }
   const Matrix u0 = Matrix::Zero(2, 100);
@@ -80,24 +84,27 @@ int main(int argc, char** argv) {
       Vector next(4);
       Matrix jac(4, f.stacked_dim()), hess(f.stacked_dim(), f.stacked_dim());
       c.next_ns.push_back(1e9 / calls * Seconds([&] {
-        for (int i = 0; i < calls; ++i) f.Next(w.view(), u, next, scratch.get());
-      }));
+                            for (int i = 0; i < calls; ++i)
+                              f.Next(w.view(), u, next, scratch.get());
+                          }));
       c.jacobian_ns.push_back(1e9 / calls * Seconds([&] {
-        for (int i = 0; i < calls; ++i) f.Jacobian(w.view(), u, jac, scratch.get());
-      }));
+                                for (int i = 0; i < calls; ++i)
+                                  f.Jacobian(w.view(), u, jac, scratch.get());
+                              }));
       c.hessian_ns.push_back(1e9 / calls * Seconds([&] {
-        for (int i = 0; i < calls; ++i) f.HessianContraction(w.view(), u, lambda, hess, scratch.get());
-      }));
+                               for (int i = 0; i < calls; ++i)
+                                 f.HessianContraction(w.view(), u, lambda, hess, scratch.get());
+                             }));
       sink = sink + next[0] + jac(0, 0) + hess(0, 0);
     }
   }
   std::printf("\npaper CSTR, k = %d, N = 100, full DDP; medians of %d rounds\n", k, rounds);
-  std::printf("%-24s %10s %6s %14s %9s %11s %10s %8s\n", "model", "solve_ms", "iters", "J", "Next_ns",
-              "Jacobian_ns", "Hessian_ns", "solve/ref");
+  std::printf("%-24s %10s %6s %14s %9s %11s %10s %8s\n", "model", "solve_ms", "iters", "J",
+              "Next_ns", "Jacobian_ns", "Hessian_ns", "solve/ref");
   const double reference = Median(candidates[0].solve_s);
   for (const Candidate& c : candidates)
     std::printf("%-24s %10.3f %6d %14.10f %9.1f %11.1f %10.1f %8.2f\n", c.name.c_str(),
-                1e3 * Median(c.solve_s), c.iterations, c.cost, Median(c.next_ns), Median(c.jacobian_ns),
-                Median(c.hessian_ns), Median(c.solve_s) / reference);
+                1e3 * Median(c.solve_s), c.iterations, c.cost, Median(c.next_ns),
+                Median(c.jacobian_ns), Median(c.hessian_ns), Median(c.solve_s) / reference);
   return 0;
 }

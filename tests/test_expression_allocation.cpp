@@ -27,7 +27,8 @@ TEST_CASE("the allocation counter sees allocations", "[allocation]") {
 TEST_CASE("expression models: no allocation per Next, Jacobian, HessianContraction",
           "[allocation][expr]") {
   const std::vector<ModelSpec> specs = {
-      CstrOdeSpec(0.05, 0.5, ModelSpec::Method::kEuler), CstrOdeSpec(0.05, 0.5, ModelSpec::Method::kRk4),
+      CstrOdeSpec(0.05, 0.5, ModelSpec::Method::kEuler),
+      CstrOdeSpec(0.05, 0.5, ModelSpec::Method::kRk4),
       TwoDelaySpec(ModelSpec::Kind::kDiscrete, ModelSpec::Method::kEuler), LinearDiscreteSpec()};
   std::mt19937 rng(1);
   for (const ModelSpec& spec : specs) {

@@ -28,13 +28,15 @@ struct Point {
   Vector Stacked(const DelayedDynamics& f) const {
     const int n = f.state_dim();
     Vector z(f.stacked_dim());
-    for (int a = 0; a < f.num_active(); ++a) z.segment(a * n, n) = window.block(f.active_blocks()[a]);
+    for (int a = 0; a < f.num_active(); ++a)
+      z.segment(a * n, n) = window.block(f.active_blocks()[a]);
     z.tail(f.control_dim()) = u;
     return z;
   }
   void Set(const DelayedDynamics& f, const Vector& z) {
     const int n = f.state_dim();
-    for (int a = 0; a < f.num_active(); ++a) window.block(f.active_blocks()[a]) = z.segment(a * n, n);
+    for (int a = 0; a < f.num_active(); ++a)
+      window.block(f.active_blocks()[a]) = z.segment(a * n, n);
     u = z.tail(f.control_dim());
   }
 };
@@ -81,21 +83,25 @@ void CheckModelDerivatives(const expr::ExpressionDynamics& f, double t, std::uin
                    << eh.col << "), max_rel " << eh.max_rel);
     CHECK(eh.max_rel < kTolerance);
     CHECK((hess - hess.transpose()).cwiseAbs().maxCoeff() == 0.0);  // mirrored, not computed twice
-    CHECK(jac.cwiseAbs().maxCoeff() > 0.1);  // the check is not vacuous
+    CHECK(jac.cwiseAbs().maxCoeff() > 0.1);                         // the check is not vacuous
     CHECK(hess.cwiseAbs().maxCoeff() > 1e-3);
   }
 }
 
-TEST_CASE("two delays on different states: discrete, euler and rk4 derivatives match central "
-          "differences", "[expr][derivatives]") {
+TEST_CASE(
+    "two delays on different states: discrete, euler and rk4 derivatives match central "
+    "differences",
+    "[expr][derivatives]") {
   SECTION("discrete (lag)") {
-    const auto f = expr::CompileModel(TwoDelaySpec(ModelSpec::Kind::kDiscrete, ModelSpec::Method::kEuler));
+    const auto f =
+        expr::CompileModel(TwoDelaySpec(ModelSpec::Kind::kDiscrete, ModelSpec::Method::kEuler));
     CHECK(f->active_blocks() == std::vector<int>{0, 1, 3});
     CHECK(f->num_delays() == 3);
     CheckModelDerivatives(*f, 0.0, 11, -0.8, 0.8);
   }
   SECTION("ode euler (delay in seconds)") {
-    const auto f = expr::CompileModel(TwoDelaySpec(ModelSpec::Kind::kOde, ModelSpec::Method::kEuler));
+    const auto f =
+        expr::CompileModel(TwoDelaySpec(ModelSpec::Kind::kOde, ModelSpec::Method::kEuler));
     CHECK(f->active_blocks() == std::vector<int>{0, 1, 3});
     CheckModelDerivatives(*f, 0.0, 12, -0.8, 0.8);
   }
@@ -106,19 +112,21 @@ TEST_CASE("two delays on different states: discrete, euler and rk4 derivatives m
   }
 }
 
-TEST_CASE("CSTR as an ode: euler and rk4 derivatives match central differences", "[expr][derivatives]") {
+TEST_CASE("CSTR as an ode: euler and rk4 derivatives match central differences",
+          "[expr][derivatives]") {
   // Temperatures and concentrations in [-0.2, 0.3] as in test_model_derivatives (the
   // Arrhenius factor stays <= ~26); u in the same box is enough for the control terms.
   for (auto method : {ModelSpec::Method::kEuler, ModelSpec::Method::kRk4}) {
     const auto f = expr::CompileModel(CstrOdeSpec(0.05, 0.15, method));
     INFO((method == ModelSpec::Method::kEuler ? "euler" : "rk4"));
-    CHECK(f->active_blocks() ==
-          (method == ModelSpec::Method::kEuler ? std::vector<int>{0, 3} : std::vector<int>{0, 2, 3}));
+    CHECK(f->active_blocks() == (method == ModelSpec::Method::kEuler ? std::vector<int>{0, 3}
+                                                                     : std::vector<int>{0, 2, 3}));
     CheckModelDerivatives(*f, 0.0, 21, -0.2, 0.3);
   }
 }
 
-TEST_CASE("a time-varying ode: derivatives at t, and the plain overrides refuse it", "[expr][derivatives]") {
+TEST_CASE("a time-varying ode: derivatives at t, and the plain overrides refuse it",
+          "[expr][derivatives]") {
   ModelSpec spec;
   spec.kind = ModelSpec::Kind::kOde;
   spec.method = ModelSpec::Method::kRk4;
@@ -155,7 +163,8 @@ TEST_CASE("rk4 of a linear ode with a delay is the hand-written RK4 step with in
   u << 0.25;
   const double h = 0.2, x = 0.3, d0 = 0.9, dh = 0.5 * (0.9 - 0.4), d1 = -0.4;
   const auto F = [&](double state, double delayed) { return -state + 0.5 * delayed + u[0]; };
-  const double k1 = F(x, d0), k2 = F(x + h / 2 * k1, dh), k3 = F(x + h / 2 * k2, dh), k4 = F(x + h * k3, d1);
+  const double k1 = F(x, d0), k2 = F(x + h / 2 * k1, dh), k3 = F(x + h / 2 * k2, dh),
+               k4 = F(x + h * k3, d1);
   const double expected = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
   Vector next(1);
   f->Next(w.view(), u, next, f->CreateScratch().get());
@@ -238,7 +247,8 @@ void CostDerivativesAt(const expr::ExpressionCost& cost, const WindowBuffer& w, 
   gradient.resize(n + m);
   gradient << d.state_gradient.col(0), d.control_gradient;
   hessian.resize(n + m, n + m);
-  hessian << d.state_hessian.leftCols(n), d.cross_hessian, d.cross_hessian.transpose(), d.control_hessian;
+  hessian << d.state_hessian.leftCols(n), d.cross_hessian, d.cross_hessian.transpose(),
+      d.control_hessian;
   // Blocks j >= 1 are untouched by a current-state cost: exactly zero.
   CHECK(d.state_gradient.rightCols(k).cwiseAbs().sum() == 0.0);
   CHECK(d.state_hessian.rightCols(n * k).cwiseAbs().sum() == 0.0);
@@ -253,8 +263,9 @@ TEST_CASE("expression costs: gradient and Hessian match central differences", "[
   const int n = 3, k = 2;
   for (bool terminal : {false, true}) {
     spec.terminal = terminal;
-    spec.expression = terminal ? "cosh(a - b) + c^2*b + sqrt(1 + a^2 + c^2) + q*a"
-                               : "q*(a - 0.5)^2 + sin(a*b) + exp(0.3*c)*u^2 + 0.1*w^4 + u*w*b + log(2 + a^2)";
+    spec.expression =
+        terminal ? "cosh(a - b) + c^2*b + sqrt(1 + a^2 + c^2) + q*a"
+                 : "q*(a - 0.5)^2 + sin(a*b) + exp(0.3*c)*u^2 + 0.1*w^4 + u*w*b + log(2 + a^2)";
     const auto cost = expr::CompileCost(spec);
     const int m = terminal ? 0 : 2;
     INFO((terminal ? "terminal" : "stage"));
@@ -301,7 +312,8 @@ TEST_CASE("expression costs: gradient and Hessian match central differences", "[
   }
 }
 
-TEST_CASE("a quadratic expression cost equals QuadraticWindowCost (current window)", "[expr][cost]") {
+TEST_CASE("a quadratic expression cost equals QuadraticWindowCost (current window)",
+          "[expr][cost]") {
   expr::CostSpec spec;
   spec.states = {"x1", "x2", "x3", "x4"};
   spec.controls = {"u1", "u2"};

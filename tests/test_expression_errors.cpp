@@ -60,10 +60,10 @@ double Evaluate(const std::string& text, std::vector<expr::NamedValue> parameter
 TEST_CASE("numbers in every C form, precedence and associativity", "[expr][language]") {
   // Exact binary fractions and integers: the results are exact.
   CHECK(Evaluate("1 + 1.5 + .5 + 1. + 1e-3*1000 + 2.5E+4 + 2.5e4 - 5e+4") == 5.0);
-  CHECK(Evaluate("-x1^2") == -0.25);          // ^ binds tighter than unary minus
-  CHECK(Evaluate("2^-1") == 0.5);             // a signed exponent
-  CHECK(Evaluate("2^3^2") == 512.0);          // right-associative
-  CHECK(Evaluate("8 - 4 - 2") == 2.0);        // left-associative
+  CHECK(Evaluate("-x1^2") == -0.25);    // ^ binds tighter than unary minus
+  CHECK(Evaluate("2^-1") == 0.5);       // a signed exponent
+  CHECK(Evaluate("2^3^2") == 512.0);    // right-associative
+  CHECK(Evaluate("8 - 4 - 2") == 2.0);  // left-associative
   CHECK(Evaluate("8 / 4 / 2") == 1.0);
   CHECK(Evaluate("x1 + x2*u1") == 0.5 - 0.375);
   CHECK(Evaluate("-(x1 - x2) * -2") == 4.0);
@@ -71,7 +71,7 @@ TEST_CASE("numbers in every C form, precedence and associativity", "[expr][langu
   CHECK(Evaluate("pow(x1, 3) + atan2(0, 1)") == 0.125);
   CHECK(Evaluate("pi") == Approx(3.14159265358979).epsilon(1e-15));  // the double nearest pi
   CHECK(Evaluate("g*x1") == 1.0);
-  CHECK(Evaluate("g*x1", {{"g", 3.0}}) == 1.5);  // parameters are overridable
+  CHECK(Evaluate("g*x1", {{"g", 3.0}}) == 1.5);           // parameters are overridable
   CHECK(Evaluate("lag(x1, g - 2) + lag(x1, 1)") == 1.0);  // a constant parameter expression
 }
 
@@ -87,10 +87,10 @@ TEST_CASE("unknown names: column, expected, found and did-you-mean", "[expr][err
   CHECK(i.ToString() ==
         "equation 'x1', column 6: expected a state, control, parameter, t or pi, found the unknown "
         "name 'y2'; did you mean 'x2'?");
-  CHECK(IssueOf("x1*uu").hint == "did you mean 'u1'?");   // controls
-  CHECK(IssueOf("x1*gg").hint == "did you mean 'g'?");    // parameters
+  CHECK(IssueOf("x1*uu").hint == "did you mean 'u1'?");  // controls
+  CHECK(IssueOf("x1*gg").hint == "did you mean 'g'?");   // parameters
   CHECK(IssueOf("x1*tt").hint == "did you mean 't'?");
-  CHECK(IssueOf("zzzzzz").hint == "");                     // nothing close
+  CHECK(IssueOf("zzzzzz").hint == "");  // nothing close
   const ExpressionIssue f = IssueOf("2*sinn(x1)");
   CHECK(f.column == 3);
   CHECK(f.expected == "a function name before '('");
@@ -133,7 +133,8 @@ TEST_CASE("declared names: duplicates, reserved words, bad identifiers", "[expr]
   spec.controls = {"2u"};
   issues = Issues(spec);
   REQUIRE(issues.size() == 1);
-  CHECK(issues[0].expected == "a control name of letters, digits and '_', not starting with a digit");
+  CHECK(issues[0].expected ==
+        "a control name of letters, digits and '_', not starting with a digit");
   spec = Spec("x1");
   spec.parameters = {{"g", std::nan("")}};
   issues = Issues(spec);
@@ -192,7 +193,8 @@ TEST_CASE("delays: negative, not a multiple of dt, not constant, of a control, l
   CHECK(IssueOf("lag(x1, 1e7)").expected == "at most 1000000 steps");
   i = IssueOf("delay(x1, 0.1)");  // a discrete model has no dt
   CHECK(i.column == 1);
-  CHECK(i.expected == "lag(name, steps) (delay(name, seconds) needs an ode model with a time step dt)");
+  CHECK(i.expected ==
+        "lag(name, steps) (delay(name, seconds) needs an ode model with a time step dt)");
   CHECK(IssueOf("lag(x9, 1)").hint == "did you mean 'x1'?");
   CHECK(IssueOf("lag(x1 1)").expected == "',' and the number of steps");
   // 0.15 / 0.05 is 2.9999999999999996 in doubles: within 1e-9 of 3, so accepted as 3 steps.
@@ -248,10 +250,12 @@ TEST_CASE("every equation's first error is reported at once", "[expr][errors]") 
   try {
     expr::CompileModel(spec);
   } catch (const ExpressionError& e) {
-    CHECK(std::string(e.what()) ==
-          "equation 'x1', column 5: expected a number, a name or '(', found the end of the expression\n"
-          "equation 'x2', column 6: expected a state, control, parameter, t or pi, found the unknown "
-          "name 'y'");
+    CHECK(
+        std::string(e.what()) ==
+        "equation 'x1', column 5: expected a number, a name or '(', found the end of the "
+        "expression\n"
+        "equation 'x2', column 6: expected a state, control, parameter, t or pi, found the unknown "
+        "name 'y'");
   }
 }
 
@@ -269,7 +273,8 @@ TEST_CASE("costs: no control in a terminal cost, no lag in any cost", "[expr][er
     const ExpressionIssue& i = e.issues()[0];
     CHECK(i.part == Part::kTerminalCost);
     CHECK(i.column == 8);
-    CHECK(i.expected == "no control in the terminal cost (it depends on the final state, parameters and t)");
+    CHECK(i.expected ==
+          "no control in the terminal cost (it depends on the final state, parameters and t)");
     CHECK(i.found == "the control 'u1'");
     CHECK(i.ToString().rfind("terminal cost, column 8: expected no control", 0) == 0);
   }

@@ -20,13 +20,17 @@ TEST_CASE("CSTR as an expression ode: same iterations and J as the built-in mode
     INFO("k = " << k);
     const Problem builtin = MakeCstrProblem(k);
     Problem mine = builtin;
-    mine.dynamics = expr::CompileModel(CstrOdeSpec(0.05, 0.05 * k, expr::ModelSpec::Method::kEuler));
-    const SolverOptions options;  // the config's: ddp, structured, backtracking, state regularisation
+    mine.dynamics =
+        expr::CompileModel(CstrOdeSpec(0.05, 0.05 * k, expr::ModelSpec::Method::kEuler));
+    const SolverOptions
+        options;  // the config's: ddp, structured, backtracking, state regularisation
     const Matrix u0 = Matrix::Zero(2, builtin.horizon);
     Solver a(builtin, options), b(mine, options);
     const SolveSummary sa = a.Solve(u0), sb = b.Solve(u0);
-    INFO("built-in: " << sa.Message() << ", " << sa.iterations << " iterations, J = " << sa.final_cost);
-    INFO("expression: " << sb.Message() << ", " << sb.iterations << " iterations, J = " << sb.final_cost);
+    INFO("built-in: " << sa.Message() << ", " << sa.iterations
+                      << " iterations, J = " << sa.final_cost);
+    INFO("expression: " << sb.Message() << ", " << sb.iterations
+                        << " iterations, J = " << sb.final_cost);
     CHECK(sa.status == sb.status);
     CHECK(sa.iterations == sb.iterations);
     // The models agree to ~1e-15 per step (test_expression_derivatives); DDP from the same start
@@ -39,7 +43,8 @@ TEST_CASE("CSTR as an expression ode: same iterations and J as the built-in mode
   }
 }
 
-TEST_CASE("CSTR with an expression cost equal to the quadratic one: same J", "[expr][solve][cstr]") {
+TEST_CASE("CSTR with an expression cost equal to the quadratic one: same J",
+          "[expr][solve][cstr]") {
   // cost.window current: L = 1/2 |x|^2 + 0.05 |u|^2, terminal 1/2 |x|^2.
   const int k = 10;
   const Problem builtin = MakeCstrProblem(k, 100, 0.05, CostWindow::kCurrent);
@@ -57,8 +62,8 @@ TEST_CASE("CSTR with an expression cost equal to the quadratic one: same J", "[e
   const Matrix u0 = Matrix::Zero(2, builtin.horizon);
   Solver a(builtin, SolverOptions{}), b(mine, SolverOptions{});
   const SolveSummary sa = a.Solve(u0), sb = b.Solve(u0);
-  INFO("built-in J = " << sa.final_cost << " in " << sa.iterations << ", expression J = " << sb.final_cost
-                       << " in " << sb.iterations);
+  INFO("built-in J = " << sa.final_cost << " in " << sa.iterations
+                       << ", expression J = " << sb.final_cost << " in " << sb.iterations);
   CHECK(sa.iterations == sb.iterations);
   CHECK(RelativeDifference(sb.final_cost, sa.final_cost) < 1e-12);  // as above
 }

@@ -32,7 +32,8 @@ void ExpectCleanError(Body&& body, const std::vector<std::string>& texts) {
       for (const std::string& t : texts) longest = std::max(longest, t.size());
       fuzz::Check(issue.column >= 0 && static_cast<size_t>(issue.column) <= longest + 1,
                   "an issue column outside the expression: " + issue.ToString());
-      fuzz::Check(!issue.expected.empty() && !issue.found.empty(), "an issue without expected/found");
+      fuzz::Check(!issue.expected.empty() && !issue.found.empty(),
+                  "an issue without expected/found");
     }
   } catch (const std::exception& e) {
     fuzz::Finding(std::string("unexpected exception (not an ExpressionError): ") + e.what());
@@ -77,7 +78,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         const auto f = expr::CompileModel(spec);
         k = f->num_delays();
         fuzz::Check(f->state_dim() == 2 && f->control_dim() == 1, "wrong sizes");
-        fuzz::Check(!f->active_blocks().empty() && f->active_blocks().back() == k, "active blocks do not end at k");
+        fuzz::Check(!f->active_blocks().empty() && f->active_blocks().back() == k,
+                    "active blocks do not end at k");
         if (k > 10000) return;  // a legitimately long window; the model itself does not depend on k
         Matrix window = Matrix::Constant(2, k + 1, 0.3);
         for (int j = 0; j <= k; ++j) window(1, j) = -0.2 + 0.01 * j;

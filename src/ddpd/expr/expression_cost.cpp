@@ -10,20 +10,23 @@ std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec) {
   CheckNames(spec.states, spec.controls, spec.parameters, issues);
   const Part part = spec.terminal ? Part::kTerminalCost : Part::kStageCost;
   if (spec.num_delays < 0)
-    issues.push_back({Part::kModel, -1, "", 0, "a number of delay steps >= 0", std::to_string(spec.num_delays), ""});
+    issues.push_back({Part::kModel, -1, "", 0, "a number of delay steps >= 0",
+                      std::to_string(spec.num_delays), ""});
   NameSpace names;
   names.states = spec.states;
   names.controls = spec.controls;
   names.parameters = spec.parameters;
   names.controls_allowed = !spec.terminal;
   names.lag_allowed = false;
-  names.context = spec.terminal ? "the terminal cost (it depends on the final state, parameters and t)"
-                                : "a cost (it depends on the current state, the control, parameters and t)";
+  names.context = spec.terminal
+                      ? "the terminal cost (it depends on the final state, parameters and t)"
+                      : "a cost (it depends on the current state, the control, parameters and t)";
   Graph g;
   SymbolTable symbols;
   int root = -1;
   if (issues.empty())
-    root = ParseExpression(spec.expression, names, g, symbols, {part, -1, "", 0, "", "", ""}, issues);
+    root =
+        ParseExpression(spec.expression, names, g, symbols, {part, -1, "", 0, "", "", ""}, issues);
   if (!issues.empty()) throw ExpressionError(std::move(issues));
 
   auto cost = std::shared_ptr<ExpressionCost>(new ExpressionCost());
@@ -65,14 +68,16 @@ std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec) {
   }
   cost->value_ = Program(g, {root}, symbols.size());
   cost->derivatives_ = Program(g, outputs, symbols.size());
-  for (size_t o = 0; o < outputs.size(); ++o) cost->stores_[o].reg = cost->derivatives_.output_register(static_cast<int>(o));
+  for (size_t o = 0; o < outputs.size(); ++o)
+    cost->stores_[o].reg = cost->derivatives_.output_register(static_cast<int>(o));
   const auto loads_of = [&](const Program& program) {
     std::vector<ExpressionCost::Load> loads;
     for (int sym = 0; sym < symbols.size(); ++sym) {
       const int reg = program.input_register(sym);
       if (reg < 0) continue;
       const Symbol& s = symbols[sym];
-      loads.push_back({reg, s.index, s.kind == Symbol::Kind::kControl, s.kind == Symbol::Kind::kTime});
+      loads.push_back(
+          {reg, s.index, s.kind == Symbol::Kind::kControl, s.kind == Symbol::Kind::kTime});
     }
     return loads;
   };
@@ -85,15 +90,16 @@ double* ExpressionCost::Registers(const Program& program, int which) const {
   return ThreadRegisters(2 * id_ + static_cast<std::uint64_t>(which), program);
 }
 
-void ExpressionCost::LoadInputs(const std::vector<Load>& loads, const WindowView& w, ConstVectorRef u,
-                                double t, double* regs) const {
+void ExpressionCost::LoadInputs(const std::vector<Load>& loads, const WindowView& w,
+                                ConstVectorRef u, double t, double* regs) const {
   const double* x = w.block(0).data();
   for (const Load& l : loads) regs[l.reg] = l.time ? t : l.control ? u[l.index] : x[l.index];
 }
 
 void ExpressionCost::CheckTimeFree() const {
   if (uses_time_)
-    throw std::logic_error("ExpressionCost: the cost uses t; evaluate it with ValueAt/DerivativesAt");
+    throw std::logic_error(
+        "ExpressionCost: the cost uses t; evaluate it with ValueAt/DerivativesAt");
 }
 
 double ExpressionCost::Value(const WindowView& w, ConstVectorRef u) const {
@@ -101,7 +107,8 @@ double ExpressionCost::Value(const WindowView& w, ConstVectorRef u) const {
   return ValueAt(w, u, 0.0);
 }
 
-void ExpressionCost::Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out) const {
+void ExpressionCost::Derivatives(const WindowView& w, ConstVectorRef u,
+                                 CostDerivatives& out) const {
   CheckTimeFree();
   DerivativesAt(w, u, 0.0, out);
 }
@@ -127,8 +134,10 @@ void ExpressionCost::DerivativesAt(const WindowView& w, ConstVectorRef u, double
   for (const Store& s : stores_) {
     const double v = regs[s.reg];
     if (s.col < 0) {
-      if (s.row < n) out.state_gradient(s.row, 0) = v;
-      else out.control_gradient[s.row - n] = v;
+      if (s.row < n)
+        out.state_gradient(s.row, 0) = v;
+      else
+        out.control_gradient[s.row - n] = v;
     } else if (s.col < n) {  // both in x (row <= col)
       out.state_hessian(s.row, s.col) = out.state_hessian(s.col, s.row) = v;
     } else if (s.row < n) {

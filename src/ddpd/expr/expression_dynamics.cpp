@@ -80,7 +80,8 @@ std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
   CheckNames(spec.states, spec.controls, spec.parameters, issues);
   const bool ode = spec.kind == ModelSpec::Kind::kOde;
   if (ode && !(spec.dt > 0 && std::isfinite(spec.dt)))
-    issues.push_back({Part::kModel, -1, "dt", 0, "a time step dt > 0 for an ode model", Fmt(spec.dt), ""});
+    issues.push_back(
+        {Part::kModel, -1, "dt", 0, "a time step dt > 0 for an ode model", Fmt(spec.dt), ""});
   const int n = static_cast<int>(spec.states.size());
   const int m = static_cast<int>(spec.controls.size());
 
@@ -120,9 +121,10 @@ std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
   }
   for (int s = 0; s < n; ++s)
     if (defined_by[s] < 0)
-      issues.push_back({Part::kStateName, s, spec.states[s], 0,
-                        std::string("an equation for every state (") + (ode ? "dx/dt" : "x_{i+1}") + ")",
-                        "none for '" + spec.states[s] + "'", ""});
+      issues.push_back(
+          {Part::kStateName, s, spec.states[s], 0,
+           std::string("an equation for every state (") + (ode ? "dx/dt" : "x_{i+1}") + ")",
+           "none for '" + spec.states[s] + "'", ""});
   if (!issues.empty()) throw ExpressionError(std::move(issues));
 
   std::vector<int> f = DiscreteMap(spec, g, symbols, rhs);
@@ -166,7 +168,8 @@ std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
     std::vector<int> used;
     for (int sym : z_symbol)
       if (sym >= 0) used.push_back(sym);
-    std::vector<std::vector<int>> forward(z_symbol.size()), reverse(z_symbol.size(), std::vector<int>(n));
+    std::vector<std::vector<int>> forward(z_symbol.size()),
+        reverse(z_symbol.size(), std::vector<int>(n));
     std::vector<int> all_forward, all_reverse;
     for (size_t c = 0; c < z_symbol.size(); ++c) {
       forward[c] = z_symbol[c] >= 0 ? g.Derivative(f, z_symbol[c]) : std::vector<int>(n, g.zero());
@@ -209,20 +212,30 @@ std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
       const Symbol& s = symbols[sym];
       using Source = ExpressionDynamics::Input::Source;
       switch (s.kind) {
-        case Symbol::Kind::kState: loads.push_back({Source::kState, reg, s.index, s.lag}); break;
-        case Symbol::Kind::kControl: loads.push_back({Source::kControl, reg, s.index, 0}); break;
-        case Symbol::Kind::kTime: loads.push_back({Source::kTime, reg, 0, 0}); break;
-        case Symbol::Kind::kAuxiliary: loads.push_back({Source::kLambda, reg, s.index, 0}); break;
+        case Symbol::Kind::kState:
+          loads.push_back({Source::kState, reg, s.index, s.lag});
+          break;
+        case Symbol::Kind::kControl:
+          loads.push_back({Source::kControl, reg, s.index, 0});
+          break;
+        case Symbol::Kind::kTime:
+          loads.push_back({Source::kTime, reg, 0, 0});
+          break;
+        case Symbol::Kind::kAuxiliary:
+          loads.push_back({Source::kLambda, reg, s.index, 0});
+          break;
       }
     }
     return loads;
   };
-  const auto compile = [&](const std::vector<int>& outputs, const std::vector<std::pair<int, int>>& where) {
+  const auto compile = [&](const std::vector<int>& outputs,
+                           const std::vector<std::pair<int, int>>& where) {
     ExpressionDynamics::Compiled c;
     c.program = Program(g, outputs, symbols.size());
     c.loads = loads_of(c.program);
     for (size_t o = 0; o < outputs.size(); ++o)
-      c.stores.push_back({c.program.output_register(static_cast<int>(o)), where[o].first, where[o].second});
+      c.stores.push_back(
+          {c.program.output_register(static_cast<int>(o)), where[o].first, where[o].second});
     return c;
   };
   {
@@ -272,23 +285,32 @@ ExpressionDynamics::Scratch& ExpressionDynamics::ScratchOf(ModelScratch* scratch
   return *local;
 }
 
-void ExpressionDynamics::LoadInputs(const Compiled& c, const WindowView& w, ConstVectorRef u, double t,
-                              const double* lambda, double* regs) const {
+void ExpressionDynamics::LoadInputs(const Compiled& c, const WindowView& w, ConstVectorRef u,
+                                    double t, const double* lambda, double* regs) const {
   const double* newest = w.block(0).data();
   for (const auto& l : c.loads) {
     switch (l.source) {
-      case Input::Source::kState: regs[l.reg] = newest[l.index - static_cast<long>(l.lag) * n_]; break;
-      case Input::Source::kControl: regs[l.reg] = u[l.index]; break;
-      case Input::Source::kTime: regs[l.reg] = t; break;
-      case Input::Source::kLambda: regs[l.reg] = lambda[l.index]; break;
+      case Input::Source::kState:
+        regs[l.reg] = newest[l.index - static_cast<long>(l.lag) * n_];
+        break;
+      case Input::Source::kControl:
+        regs[l.reg] = u[l.index];
+        break;
+      case Input::Source::kTime:
+        regs[l.reg] = t;
+        break;
+      case Input::Source::kLambda:
+        regs[l.reg] = lambda[l.index];
+        break;
     }
   }
 }
 
 void ExpressionDynamics::CheckTimeFree() const {
   if (uses_time_)
-    throw std::logic_error("ExpressionDynamics: the model uses t; evaluate it with NextAt/JacobianAt/"
-                           "HessianContractionAt");
+    throw std::logic_error(
+        "ExpressionDynamics: the model uses t; evaluate it with NextAt/JacobianAt/"
+        "HessianContractionAt");
 }
 
 void ExpressionDynamics::Next(const WindowView& w, ConstVectorRef u, VectorRef next,
@@ -334,7 +356,8 @@ void ExpressionDynamics::HessianContractionAt(const WindowView& w, ConstVectorRe
   LoadInputs(hessian_, w, u, t, lambda.data(), regs);
   hessian_.program.Run(regs);
   hessian.setZero();
-  for (const Store& s : hessian_.stores) hessian(s.row, s.col) = hessian(s.col, s.row) = regs[s.reg];
+  for (const Store& s : hessian_.stores)
+    hessian(s.row, s.col) = hessian(s.col, s.row) = regs[s.reg];
 }
 
 }  // namespace ddpd::expr

@@ -49,7 +49,7 @@ struct ModelSpec {
   enum class Method { kEuler, kRk4 };
   Kind kind = Kind::kDiscrete;
   Method method = Method::kEuler;  // ode only
-  double dt = 0;                   // ode: the step (> 0), also the unit of delay(); discrete: unused
+  double dt = 0;  // ode: the step (> 0), also the unit of delay(); discrete: unused
   std::vector<std::string> states;
   std::vector<std::string> controls;
   std::vector<NamedValue> parameters;  // constants; the caller overrides values before compiling
@@ -78,7 +78,8 @@ class ExpressionDynamics final : public DelayedDynamics {
                           MatrixRef hessian, ModelScratch* scratch) const override;
 
   // The same at time t (t_i of the step). scratch may be null (a per-thread one is used).
-  void NextAt(const WindowView& w, ConstVectorRef u, double t, VectorRef next, ModelScratch* scratch) const;
+  void NextAt(const WindowView& w, ConstVectorRef u, double t, VectorRef next,
+              ModelScratch* scratch) const;
   void JacobianAt(const WindowView& w, ConstVectorRef u, double t, MatrixRef jacobian,
                   ModelScratch* scratch) const;
   void HessianContractionAt(const WindowView& w, ConstVectorRef u, double t, ConstVectorRef lambda,
@@ -110,8 +111,8 @@ class ExpressionDynamics final : public DelayedDynamics {
   };
   struct Scratch;
   Scratch& ScratchOf(ModelScratch* scratch) const;
-  void LoadInputs(const Compiled& c, const WindowView& w, ConstVectorRef u, double t, const double* lambda,
-            double* regs) const;
+  void LoadInputs(const Compiled& c, const WindowView& w, ConstVectorRef u, double t,
+                  const double* lambda, double* regs) const;
   void CheckTimeFree() const;
 
   std::uint64_t id_ = 0;  // unique per compiled model (keys the per-thread scratch)

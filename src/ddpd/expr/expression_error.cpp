@@ -8,13 +8,20 @@ namespace {
 std::string PartText(const ExpressionIssue& issue) {
   const std::string index = issue.index >= 0 ? "[" + std::to_string(issue.index) + "]" : "";
   switch (issue.part) {
-    case Part::kEquation: return "equation '" + issue.name + "'";
-    case Part::kStateName: return "states" + index;
-    case Part::kControlName: return "controls" + index;
-    case Part::kParameterName: return "parameters" + index;
-    case Part::kStageCost: return "stage cost";
-    case Part::kTerminalCost: return "terminal cost";
-    case Part::kModel: return "model";
+    case Part::kEquation:
+      return "equation '" + issue.name + "'";
+    case Part::kStateName:
+      return "states" + index;
+    case Part::kControlName:
+      return "controls" + index;
+    case Part::kParameterName:
+      return "parameters" + index;
+    case Part::kStageCost:
+      return "stage cost";
+    case Part::kTerminalCost:
+      return "terminal cost";
+    case Part::kModel:
+      return "model";
   }
   return "model";
 }
@@ -53,8 +60,8 @@ std::string ClosestName(const std::string& word, const std::vector<std::string>&
     for (size_t i = 1; i <= word.size(); ++i) {
       row[0] = i;
       for (size_t j = 1; j <= c.size(); ++j)
-        row[j] = std::min({previous[j] + 1, row[j - 1] + 1,
-                           previous[j - 1] + (word[i - 1] == c[j - 1] ? 0 : 1)});
+        row[j] = std::min(
+            {previous[j] + 1, row[j - 1] + 1, previous[j - 1] + (word[i - 1] == c[j - 1] ? 0 : 1)});
       std::swap(row, previous);
     }
     const size_t distance = previous[c.size()];

@@ -25,12 +25,12 @@ enum class Part {
 
 struct ExpressionIssue {
   Part part = Part::kModel;
-  int index = -1;      // position in its list (equations, states, ...), -1 if none
-  std::string name;    // the equation's state, the offending name, or "" (cost, model)
-  int column = 0;      // 1-based column inside the expression string, 0: not in an expression
+  int index = -1;    // position in its list (equations, states, ...), -1 if none
+  std::string name;  // the equation's state, the offending name, or "" (cost, model)
+  int column = 0;    // 1-based column inside the expression string, 0: not in an expression
   std::string expected;
   std::string found;
-  std::string hint;    // e.g. "did you mean 'x1'?", may be empty
+  std::string hint;  // e.g. "did you mean 'x1'?", may be empty
   // "equation 'x2', column 7: expected ..., found ...; did you mean 'x1'?"
   std::string ToString() const;
 };

@@ -9,9 +9,18 @@ namespace {
 
 bool IsUnary(Op op) {
   switch (op) {
-    case Op::kNeg: case Op::kPowConst: case Op::kSin: case Op::kCos: case Op::kTan:
-    case Op::kExp: case Op::kLog: case Op::kSqrt: case Op::kTanh: case Op::kSinh:
-    case Op::kCosh: case Op::kAtan:
+    case Op::kNeg:
+    case Op::kPowConst:
+    case Op::kSin:
+    case Op::kCos:
+    case Op::kTan:
+    case Op::kExp:
+    case Op::kLog:
+    case Op::kSqrt:
+    case Op::kTanh:
+    case Op::kSinh:
+    case Op::kCosh:
+    case Op::kAtan:
       return true;
     default:
       return false;
@@ -28,34 +37,56 @@ std::uint64_t Bits(double value) {
 
 double Apply(Op op, double a, double b, double c) {
   switch (op) {
-    case Op::kConst: return c;
-    case Op::kVar: return a;
-    case Op::kAdd: return a + b;
-    case Op::kSub: return a - b;
-    case Op::kMul: return a * b;
-    case Op::kDiv: return a / b;
-    case Op::kNeg: return -a;
-    case Op::kPowConst: return c == 2.0 ? a * a : std::pow(a, c);
-    case Op::kPow: return std::pow(a, b);
-    case Op::kSin: return std::sin(a);
-    case Op::kCos: return std::cos(a);
-    case Op::kTan: return std::tan(a);
-    case Op::kExp: return std::exp(a);
-    case Op::kLog: return std::log(a);
-    case Op::kSqrt: return std::sqrt(a);
-    case Op::kTanh: return std::tanh(a);
-    case Op::kSinh: return std::sinh(a);
-    case Op::kCosh: return std::cosh(a);
-    case Op::kAtan: return std::atan(a);
-    case Op::kAtan2: return std::atan2(a, b);
+    case Op::kConst:
+      return c;
+    case Op::kVar:
+      return a;
+    case Op::kAdd:
+      return a + b;
+    case Op::kSub:
+      return a - b;
+    case Op::kMul:
+      return a * b;
+    case Op::kDiv:
+      return a / b;
+    case Op::kNeg:
+      return -a;
+    case Op::kPowConst:
+      return c == 2.0 ? a * a : std::pow(a, c);
+    case Op::kPow:
+      return std::pow(a, b);
+    case Op::kSin:
+      return std::sin(a);
+    case Op::kCos:
+      return std::cos(a);
+    case Op::kTan:
+      return std::tan(a);
+    case Op::kExp:
+      return std::exp(a);
+    case Op::kLog:
+      return std::log(a);
+    case Op::kSqrt:
+      return std::sqrt(a);
+    case Op::kTanh:
+      return std::tanh(a);
+    case Op::kSinh:
+      return std::sinh(a);
+    case Op::kCosh:
+      return std::cosh(a);
+    case Op::kAtan:
+      return std::atan(a);
+    case Op::kAtan2:
+      return std::atan2(a, b);
   }
   return 0;
 }
 
 std::size_t Graph::KeyHash::operator()(const Key& k) const {
   std::uint64_t h = static_cast<std::uint64_t>(k.op) * 0x9E3779B97F4A7C15ull;
-  h ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.a)) + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
-  h ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.b)) + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
+  h ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.a)) + 0x9E3779B97F4A7C15ull +
+       (h << 6) + (h >> 2);
+  h ^= static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.b)) + 0x9E3779B97F4A7C15ull +
+       (h << 6) + (h >> 2);
   h ^= k.c + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
   return static_cast<size_t>(h);
 }
@@ -162,27 +193,43 @@ int Graph::DerivativeOf(int id, const std::vector<int>& d) {
   const bool za = da == zero_, zb = db == zero_;
   if (za && zb) return zero_;
   switch (n.op) {
-    case Op::kConst: case Op::kVar: return zero_;  // handled by the caller
-    case Op::kAdd: return Add(da, db);
-    case Op::kSub: return Sub(da, db);
-    case Op::kMul: return Add(Mul(da, b), Mul(a, db));
+    case Op::kConst:
+    case Op::kVar:
+      return zero_;  // handled by the caller
+    case Op::kAdd:
+      return Add(da, db);
+    case Op::kSub:
+      return Sub(da, db);
+    case Op::kMul:
+      return Add(Mul(da, b), Mul(a, db));
     case Op::kDiv:  // (da - (a/b) db) / b
       return Div(Sub(da, Mul(id, db)), b);
-    case Op::kNeg: return Neg(da);
+    case Op::kNeg:
+      return Neg(da);
     case Op::kPowConst:
       return Mul(Mul(Constant(n.c), Make(Op::kPowConst, a, -1, n.c - 1.0)), da);
     case Op::kPow:  // x^y (y' log x + y x'/x)
       return Mul(id, Add(Mul(db, Make(Op::kLog, a)), Div(Mul(b, da), a)));
-    case Op::kSin: return Mul(Make(Op::kCos, a), da);
-    case Op::kCos: return Neg(Mul(Make(Op::kSin, a), da));
-    case Op::kTan: return Mul(Add(one_, Mul(id, id)), da);
-    case Op::kExp: return Mul(id, da);
-    case Op::kLog: return Div(da, a);
-    case Op::kSqrt: return Div(da, Mul(Constant(2.0), id));
-    case Op::kTanh: return Mul(Sub(one_, Mul(id, id)), da);
-    case Op::kSinh: return Mul(Make(Op::kCosh, a), da);
-    case Op::kCosh: return Mul(Make(Op::kSinh, a), da);
-    case Op::kAtan: return Div(da, Add(one_, Mul(a, a)));
+    case Op::kSin:
+      return Mul(Make(Op::kCos, a), da);
+    case Op::kCos:
+      return Neg(Mul(Make(Op::kSin, a), da));
+    case Op::kTan:
+      return Mul(Add(one_, Mul(id, id)), da);
+    case Op::kExp:
+      return Mul(id, da);
+    case Op::kLog:
+      return Div(da, a);
+    case Op::kSqrt:
+      return Div(da, Mul(Constant(2.0), id));
+    case Op::kTanh:
+      return Mul(Sub(one_, Mul(id, id)), da);
+    case Op::kSinh:
+      return Mul(Make(Op::kCosh, a), da);
+    case Op::kCosh:
+      return Mul(Make(Op::kSinh, a), da);
+    case Op::kAtan:
+      return Div(da, Add(one_, Mul(a, a)));
     case Op::kAtan2:  // atan2(y, x)' = (x y' - y x') / (x^2 + y^2)
       return Div(Sub(Mul(b, da), Mul(a, db)), Add(Mul(a, a), Mul(b, b)));
   }
@@ -196,9 +243,12 @@ std::vector<int> Graph::Derivative(const std::vector<int>& roots, int symbol) {
   for (int id = 0; id < count; ++id) {
     if (!reach[id]) continue;
     const Node& n = nodes_[id];
-    if (n.op == Op::kConst) d[id] = zero_;
-    else if (n.op == Op::kVar) d[id] = n.a == symbol ? one_ : zero_;
-    else d[id] = DerivativeOf(id, d);
+    if (n.op == Op::kConst)
+      d[id] = zero_;
+    else if (n.op == Op::kVar)
+      d[id] = n.a == symbol ? one_ : zero_;
+    else
+      d[id] = DerivativeOf(id, d);
   }
   std::vector<int> out;
   out.reserve(roots.size());
@@ -221,17 +271,30 @@ std::vector<int> Graph::Gradient(const std::vector<int>& roots, const std::vecto
     const Node n = nodes_[id];  // a copy: making nodes may reallocate nodes_
     const int a = n.a, b = n.b;
     switch (n.op) {
-      case Op::kConst: case Op::kVar: break;
-      case Op::kAdd: add(a, bar); add(b, bar); break;
-      case Op::kSub: add(a, bar); add(b, Neg(bar)); break;
-      case Op::kMul: add(a, Mul(bar, b)); add(b, Mul(bar, a)); break;
+      case Op::kConst:
+      case Op::kVar:
+        break;
+      case Op::kAdd:
+        add(a, bar);
+        add(b, bar);
+        break;
+      case Op::kSub:
+        add(a, bar);
+        add(b, Neg(bar));
+        break;
+      case Op::kMul:
+        add(a, Mul(bar, b));
+        add(b, Mul(bar, a));
+        break;
       case Op::kDiv: {  // d/da = 1/b, d/db = -(a/b)/b
         const int q = Div(bar, b);
         add(a, q);
         add(b, Neg(Mul(q, id)));
         break;
       }
-      case Op::kNeg: add(a, Neg(bar)); break;
+      case Op::kNeg:
+        add(a, Neg(bar));
+        break;
       case Op::kPowConst:
         add(a, Mul(bar, Mul(Constant(n.c), Make(Op::kPowConst, a, -1, n.c - 1.0))));
         break;
@@ -241,16 +304,36 @@ std::vector<int> Graph::Gradient(const std::vector<int>& roots, const std::vecto
         add(b, Mul(scaled, Make(Op::kLog, a)));
         break;
       }
-      case Op::kSin: add(a, Mul(bar, Make(Op::kCos, a))); break;
-      case Op::kCos: add(a, Neg(Mul(bar, Make(Op::kSin, a)))); break;
-      case Op::kTan: add(a, Mul(bar, Add(one_, Mul(id, id)))); break;
-      case Op::kExp: add(a, Mul(bar, id)); break;
-      case Op::kLog: add(a, Div(bar, a)); break;
-      case Op::kSqrt: add(a, Div(bar, Mul(Constant(2.0), id))); break;
-      case Op::kTanh: add(a, Mul(bar, Sub(one_, Mul(id, id)))); break;
-      case Op::kSinh: add(a, Mul(bar, Make(Op::kCosh, a))); break;
-      case Op::kCosh: add(a, Mul(bar, Make(Op::kSinh, a))); break;
-      case Op::kAtan: add(a, Div(bar, Add(one_, Mul(a, a)))); break;
+      case Op::kSin:
+        add(a, Mul(bar, Make(Op::kCos, a)));
+        break;
+      case Op::kCos:
+        add(a, Neg(Mul(bar, Make(Op::kSin, a))));
+        break;
+      case Op::kTan:
+        add(a, Mul(bar, Add(one_, Mul(id, id))));
+        break;
+      case Op::kExp:
+        add(a, Mul(bar, id));
+        break;
+      case Op::kLog:
+        add(a, Div(bar, a));
+        break;
+      case Op::kSqrt:
+        add(a, Div(bar, Mul(Constant(2.0), id)));
+        break;
+      case Op::kTanh:
+        add(a, Mul(bar, Sub(one_, Mul(id, id))));
+        break;
+      case Op::kSinh:
+        add(a, Mul(bar, Make(Op::kCosh, a)));
+        break;
+      case Op::kCosh:
+        add(a, Mul(bar, Make(Op::kSinh, a)));
+        break;
+      case Op::kAtan:
+        add(a, Div(bar, Add(one_, Mul(a, a))));
+        break;
       case Op::kAtan2: {  // atan2(y, x): d/dy = x / r2, d/dx = -y / r2
         const int q = Div(bar, Add(Mul(a, a), Mul(b, b)));
         add(a, Mul(q, b));

@@ -18,14 +18,26 @@
 namespace ddpd::expr {
 
 enum class Op : std::uint8_t {
-  kConst,     // c
-  kVar,       // symbol a
-  kAdd, kSub, kMul, kDiv,
+  kConst,  // c
+  kVar,    // symbol a
+  kAdd,
+  kSub,
+  kMul,
+  kDiv,
   kNeg,
   kPowConst,  // a ^ c (constant exponent)
   kPow,       // a ^ b
-  kSin, kCos, kTan, kExp, kLog, kSqrt, kTanh, kSinh, kCosh, kAtan,
-  kAtan2,     // atan2(a, b)
+  kSin,
+  kCos,
+  kTan,
+  kExp,
+  kLog,
+  kSqrt,
+  kTanh,
+  kSinh,
+  kCosh,
+  kAtan,
+  kAtan2,  // atan2(a, b)
 };
 
 struct Node {

@@ -14,9 +14,9 @@ struct Function {
   int arity;
 };
 constexpr Function kFunctions[] = {
-    {"sin", Op::kSin, 1},   {"cos", Op::kCos, 1},   {"tan", Op::kTan, 1},
-    {"exp", Op::kExp, 1},   {"log", Op::kLog, 1},   {"sqrt", Op::kSqrt, 1},
-    {"tanh", Op::kTanh, 1}, {"sinh", Op::kSinh, 1}, {"cosh", Op::kCosh, 1},
+    {"sin", Op::kSin, 1},   {"cos", Op::kCos, 1},     {"tan", Op::kTan, 1},
+    {"exp", Op::kExp, 1},   {"log", Op::kLog, 1},     {"sqrt", Op::kSqrt, 1},
+    {"tanh", Op::kTanh, 1}, {"sinh", Op::kSinh, 1},   {"cosh", Op::kCosh, 1},
     {"atan", Op::kAtan, 1}, {"atan2", Op::kAtan2, 2}, {"pow", Op::kPow, 2},
 };
 
@@ -38,7 +38,19 @@ struct Failure {
   std::string expected, found, hint;
 };
 
-enum class Tok { kNumber, kName, kPlus, kMinus, kStar, kSlash, kCaret, kLParen, kRParen, kComma, kEnd };
+enum class Tok {
+  kNumber,
+  kName,
+  kPlus,
+  kMinus,
+  kStar,
+  kSlash,
+  kCaret,
+  kLParen,
+  kRParen,
+  kComma,
+  kEnd
+};
 
 struct Token {
   Tok kind = Tok::kEnd;
@@ -55,7 +67,8 @@ class Parser {
 
   int Parse() {
     if (token_.kind == Tok::kEnd)
-      throw Failure{token_.begin, "an expression", text_.empty() ? "an empty string" : "only spaces", ""};
+      throw Failure{token_.begin, "an expression",
+                    text_.empty() ? "an empty string" : "only spaces", ""};
     const int root = Expression();
     if (token_.kind != Tok::kEnd)
       throw Failure{token_.begin, "an operator or the end of the expression", Describe(token_), ""};
@@ -76,20 +89,31 @@ class Parser {
     const char c = text_[p];
     const auto single = [&](Tok kind) { token_ = Token{kind, p, p + 1, 0}; };
     switch (c) {
-      case '+': return single(Tok::kPlus);
-      case '-': return single(Tok::kMinus);
-      case '*': return single(Tok::kStar);
-      case '/': return single(Tok::kSlash);
-      case '^': return single(Tok::kCaret);
-      case '(': return single(Tok::kLParen);
-      case ')': return single(Tok::kRParen);
-      case ',': return single(Tok::kComma);
-      default: break;
+      case '+':
+        return single(Tok::kPlus);
+      case '-':
+        return single(Tok::kMinus);
+      case '*':
+        return single(Tok::kStar);
+      case '/':
+        return single(Tok::kSlash);
+      case '^':
+        return single(Tok::kCaret);
+      case '(':
+        return single(Tok::kLParen);
+      case ')':
+        return single(Tok::kRParen);
+      case ',':
+        return single(Tok::kComma);
+      default:
+        break;
     }
     if (std::isdigit(static_cast<unsigned char>(c)) || c == '.') return LexNumber(p);
     if (std::isalpha(static_cast<unsigned char>(c)) || c == '_') {
       size_t e = p;
-      while (e < text_.size() && (std::isalnum(static_cast<unsigned char>(text_[e])) || text_[e] == '_')) ++e;
+      while (e < text_.size() &&
+             (std::isalnum(static_cast<unsigned char>(text_[e])) || text_[e] == '_'))
+        ++e;
       token_ = Token{Tok::kName, p, e, 0};
       return;
     }
@@ -118,8 +142,9 @@ class Parser {
       if (q < text_.size() && (text_[q] == '+' || text_[q] == '-')) ++q;
       const size_t f = digits(q);
       if (f == q)
-        throw Failure{e, "digits after the exponent '" + std::string(1, text_[e]) + "'",
-                      q < text_.size() ? "'" + text_.substr(q, 1) + "'" : "the end of the expression", ""};
+        throw Failure{
+            e, "digits after the exponent '" + std::string(1, text_[e]) + "'",
+            q < text_.size() ? "'" + text_.substr(q, 1) + "'" : "the end of the expression", ""};
       e = f;
     }
     double value = 0;
@@ -131,12 +156,14 @@ class Parser {
 
   void Enter(const Token& at) {
     if (++depth_ > kMaxNesting)
-      throw Failure{at.begin, "at most " + std::to_string(kMaxNesting) + " nested levels", "deeper nesting", ""};
+      throw Failure{at.begin, "at most " + std::to_string(kMaxNesting) + " nested levels",
+                    "deeper nesting", ""};
   }
 
   int Checked(int id, size_t position) {
     if (graph_.IsConstant(id) && !std::isfinite(graph_.node(id).c))
-      throw Failure{position, "a finite value", Number(graph_.node(id).c) + " (a constant subexpression)", ""};
+      throw Failure{position, "a finite value",
+                    Number(graph_.node(id).c) + " (a constant subexpression)", ""};
     return id;
   }
 
@@ -147,7 +174,8 @@ class Parser {
       const Token op = token_;
       Advance();
       const int right = Term();
-      left = Checked(op.kind == Tok::kPlus ? graph_.Add(left, right) : graph_.Sub(left, right), op.begin);
+      left = Checked(op.kind == Tok::kPlus ? graph_.Add(left, right) : graph_.Sub(left, right),
+                     op.begin);
     }
     --depth_;
     return left;
@@ -159,7 +187,8 @@ class Parser {
       const Token op = token_;
       Advance();
       const int right = Unary();
-      left = Checked(op.kind == Tok::kStar ? graph_.Mul(left, right) : graph_.Div(left, right), op.begin);
+      left = Checked(op.kind == Tok::kStar ? graph_.Mul(left, right) : graph_.Div(left, right),
+                     op.begin);
     }
     return left;
   }
@@ -245,7 +274,8 @@ class Parser {
       return Delayed(t, name == "delay");
     }
     if (const Function* f = FindFunction(name)) {
-      if (!call) throw Failure{token_.begin, "'(' after the function '" + name + "'", Describe(token_), ""};
+      if (!call)
+        throw Failure{token_.begin, "'(' after the function '" + name + "'", Describe(token_), ""};
       return Call(t, *f);
     }
     if (call) {
@@ -268,7 +298,8 @@ class Parser {
     if (name == "t") return graph_.Variable(symbols_.Time());
     if (name == "pi") return graph_.Constant(3.141592653589793238462643383279502884);
     const std::string close = ClosestName(name, Candidates(true));
-    throw Failure{t.begin, "a state, control, parameter, t or pi", "the unknown name '" + name + "'",
+    throw Failure{t.begin, "a state, control, parameter, t or pi",
+                  "the unknown name '" + name + "'",
                   close.empty() ? "" : "did you mean '" + close + "'?"};
   }
 
@@ -289,19 +320,23 @@ class Parser {
         Advance();
         continue;
       }
-      Expect(Tok::kRParen, "',' or ')' to close the '(' at column " + std::to_string(open.begin + 1));
+      Expect(Tok::kRParen,
+             "',' or ')' to close the '(' at column " + std::to_string(open.begin + 1));
       break;
     }
     --depth_;
     return args;
   }
 
-  static std::string Count(size_t n) { return std::to_string(n) + (n == 1 ? " argument" : " arguments"); }
+  static std::string Count(size_t n) {
+    return std::to_string(n) + (n == 1 ? " argument" : " arguments");
+  }
 
   int Call(const Token& t, const Function& f) {
     const auto args = Arguments(token_);
     if (static_cast<int>(args.size()) != f.arity)
-      throw Failure{t.begin, std::string(f.name) + "() with " + Count(f.arity), Count(args.size()), ""};
+      throw Failure{t.begin, std::string(f.name) + "() with " + Count(f.arity), Count(args.size()),
+                    ""};
     const int node = graph_.Make(f.op, args[0].first, f.arity == 2 ? args[1].first : -1);
     return Checked(node, t.begin);
   }
@@ -311,40 +346,48 @@ class Parser {
     if (!names_.lag_allowed)
       throw Failure{t.begin, "no " + fn + "() in " + names_.context, "'" + fn + "('", ""};
     if (seconds && !(names_.dt > 0))
-      throw Failure{t.begin, "lag(name, steps) (delay(name, seconds) needs an ode model with a time step dt)",
-                    "'delay('", ""};
+      throw Failure{
+          t.begin, "lag(name, steps) (delay(name, seconds) needs an ode model with a time step dt)",
+          "'delay('", ""};
     const Token open = token_;
     Enter(open);
     Advance();
     const Token name_token = token_;
     if (name_token.kind != Tok::kName)
-      throw Failure{name_token.begin, "a state name as the first argument of " + fn + "()", Describe(name_token), ""};
+      throw Failure{name_token.begin, "a state name as the first argument of " + fn + "()",
+                    Describe(name_token), ""};
     const std::string name = Text(name_token);
     const int state = IndexOf(names_.states, name);
     if (state < 0) {
       if (IndexOf(names_.controls, name) >= 0)
-        throw Failure{name_token.begin, "a state as the first argument of " + fn + "() (only states can be delayed)",
+        throw Failure{name_token.begin,
+                      "a state as the first argument of " + fn + "() (only states can be delayed)",
                       "the control '" + name + "'", ""};
       const std::string close = ClosestName(name, names_.states);
-      throw Failure{name_token.begin, "a state as the first argument of " + fn + "()", "'" + name + "'",
-                    close.empty() ? "" : "did you mean '" + close + "'?"};
+      throw Failure{name_token.begin, "a state as the first argument of " + fn + "()",
+                    "'" + name + "'", close.empty() ? "" : "did you mean '" + close + "'?"};
     }
     Advance();
-    Expect(Tok::kComma, "',' and the " + std::string(seconds ? "delay in seconds" : "number of steps"));
+    Expect(Tok::kComma,
+           "',' and the " + std::string(seconds ? "delay in seconds" : "number of steps"));
     const size_t amount_at = token_.begin;
     const int amount = Expression();
     Expect(Tok::kRParen, "')' to close the '(' at column " + std::to_string(open.begin + 1));
     --depth_;
     if (!graph_.IsConstant(amount))
-      throw Failure{amount_at, std::string("a constant ") + (seconds ? "delay (numbers and parameters only)" : "number of steps (numbers and parameters only)"),
-                    "an expression of states, controls or t", ""};
+      throw Failure{
+          amount_at,
+          std::string("a constant ") + (seconds ? "delay (numbers and parameters only)"
+                                                : "number of steps (numbers and parameters only)"),
+          "an expression of states, controls or t", ""};
     const double value = graph_.node(amount).c;
     double steps = value;
     if (seconds) {
       if (!(value >= 0)) throw Failure{amount_at, "a delay >= 0 (seconds)", Number(value), ""};
       steps = value / names_.dt;
       if (!(std::abs(steps - std::round(steps)) <= 1e-9))
-        throw Failure{amount_at, "a whole multiple of dt = " + Number(names_.dt) + " (within 1e-9 steps)",
+        throw Failure{amount_at,
+                      "a whole multiple of dt = " + Number(names_.dt) + " (within 1e-9 steps)",
                       Number(value) + " s = " + Number(steps) + " steps", ""};
       steps = std::round(steps);
     } else {
@@ -352,7 +395,8 @@ class Parser {
         throw Failure{amount_at, "a non-negative whole number of steps", Number(value), ""};
     }
     if (steps > kMaxLag)
-      throw Failure{amount_at, "at most " + std::to_string(kMaxLag) + " steps", Number(steps) + " steps", ""};
+      throw Failure{amount_at, "at most " + std::to_string(kMaxLag) + " steps",
+                    Number(steps) + " steps", ""};
     return graph_.Variable(symbols_.State(state, static_cast<int>(steps)));
   }
 
@@ -395,17 +439,21 @@ void CheckNames(const std::vector<std::string>& states, const std::vector<std::s
   std::vector<std::pair<std::string, Declared>> seen;
   const auto check = [&](const std::string& name, Part part, int index, const char* kind) {
     ExpressionIssue issue{part, index, name, 0, "", "", ""};
-    bool identifier = !name.empty() && (std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_');
-    for (char c : name) identifier = identifier && (std::isalnum(static_cast<unsigned char>(c)) || c == '_');
+    bool identifier =
+        !name.empty() && (std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_');
+    for (char c : name)
+      identifier = identifier && (std::isalnum(static_cast<unsigned char>(c)) || c == '_');
     if (!identifier) {
-      issue.expected = std::string("a ") + kind + " name of letters, digits and '_', not starting with a digit";
+      issue.expected =
+          std::string("a ") + kind + " name of letters, digits and '_', not starting with a digit";
       issue.found = "'" + name + "'";
       issues.push_back(issue);
       return;
     }
     for (const std::string& r : ReservedNames())
       if (r == name) {
-        issue.expected = std::string("a ") + kind + " name that is not a function, lag, delay, t or pi";
+        issue.expected =
+            std::string("a ") + kind + " name that is not a function, lag, delay, t or pi";
         issue.found = "'" + name + "', which would shadow the built-in";
         issues.push_back(issue);
         return;
@@ -413,22 +461,24 @@ void CheckNames(const std::vector<std::string>& states, const std::vector<std::s
     for (const auto& [other, where] : seen)
       if (other == name) {
         issue.expected = std::string("a ") + kind + " name used once";
-        issue.found = "'" + name + "', already declared as " + where.kind + " " +
-                      std::to_string(where.index);
+        issue.found =
+            "'" + name + "', already declared as " + where.kind + " " + std::to_string(where.index);
         issues.push_back(issue);
         return;
       }
     seen.emplace_back(name, Declared{part, index, kind});
   };
-  if (states.empty()) issues.push_back({Part::kStateName, -1, "", 0, "at least one state", "none", ""});
-  for (size_t i = 0; i < states.size(); ++i) check(states[i], Part::kStateName, static_cast<int>(i), "state");
+  if (states.empty())
+    issues.push_back({Part::kStateName, -1, "", 0, "at least one state", "none", ""});
+  for (size_t i = 0; i < states.size(); ++i)
+    check(states[i], Part::kStateName, static_cast<int>(i), "state");
   for (size_t i = 0; i < controls.size(); ++i)
     check(controls[i], Part::kControlName, static_cast<int>(i), "control");
   for (size_t i = 0; i < parameters.size(); ++i) {
     check(parameters[i].name, Part::kParameterName, static_cast<int>(i), "parameter");
     if (!std::isfinite(parameters[i].value))
-      issues.push_back({Part::kParameterName, static_cast<int>(i), parameters[i].name, 0, "a finite value",
-                        Number(parameters[i].value), ""});
+      issues.push_back({Part::kParameterName, static_cast<int>(i), parameters[i].name, 0,
+                        "a finite value", Number(parameters[i].value), ""});
   }
 }
 

@@ -46,25 +46,63 @@ void Program::Run(double* r) const {
     const double a = r[in.a];
     double v;
     switch (in.op) {
-      case Op::kAdd: v = a + r[in.b]; break;
-      case Op::kSub: v = a - r[in.b]; break;
-      case Op::kMul: v = a * r[in.b]; break;
-      case Op::kDiv: v = a / r[in.b]; break;
-      case Op::kNeg: v = -a; break;
-      case Op::kPowConst: v = in.c == 2.0 ? a * a : std::pow(a, in.c); break;
-      case Op::kPow: v = std::pow(a, r[in.b]); break;
-      case Op::kSin: v = std::sin(a); break;
-      case Op::kCos: v = std::cos(a); break;
-      case Op::kTan: v = std::tan(a); break;
-      case Op::kExp: v = std::exp(a); break;
-      case Op::kLog: v = std::log(a); break;
-      case Op::kSqrt: v = std::sqrt(a); break;
-      case Op::kTanh: v = std::tanh(a); break;
-      case Op::kSinh: v = std::sinh(a); break;
-      case Op::kCosh: v = std::cosh(a); break;
-      case Op::kAtan: v = std::atan(a); break;
-      case Op::kAtan2: v = std::atan2(a, r[in.b]); break;
-      default: v = 0; break;  // kConst, kVar never appear as instructions
+      case Op::kAdd:
+        v = a + r[in.b];
+        break;
+      case Op::kSub:
+        v = a - r[in.b];
+        break;
+      case Op::kMul:
+        v = a * r[in.b];
+        break;
+      case Op::kDiv:
+        v = a / r[in.b];
+        break;
+      case Op::kNeg:
+        v = -a;
+        break;
+      case Op::kPowConst:
+        v = in.c == 2.0 ? a * a : std::pow(a, in.c);
+        break;
+      case Op::kPow:
+        v = std::pow(a, r[in.b]);
+        break;
+      case Op::kSin:
+        v = std::sin(a);
+        break;
+      case Op::kCos:
+        v = std::cos(a);
+        break;
+      case Op::kTan:
+        v = std::tan(a);
+        break;
+      case Op::kExp:
+        v = std::exp(a);
+        break;
+      case Op::kLog:
+        v = std::log(a);
+        break;
+      case Op::kSqrt:
+        v = std::sqrt(a);
+        break;
+      case Op::kTanh:
+        v = std::tanh(a);
+        break;
+      case Op::kSinh:
+        v = std::sinh(a);
+        break;
+      case Op::kCosh:
+        v = std::cosh(a);
+        break;
+      case Op::kAtan:
+        v = std::atan(a);
+        break;
+      case Op::kAtan2:
+        v = std::atan2(a, r[in.b]);
+        break;
+      default:
+        v = 0;
+        break;  // kConst, kVar never appear as instructions
     }
     r[in.out] = v;
   }
