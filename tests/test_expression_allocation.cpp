@@ -3,8 +3,10 @@
 // and the cost's Value and Derivatives after a thread's first call of each (their registers are
 // per thread, tests/malloc_counter.hpp counts every heap allocation of this executable).
 
+#include <array>
 #include <catch2/catch.hpp>
 
+#include "ddpd/solver/solver.hpp"
 #include "expression_models.hpp"
 #include "malloc_counter.hpp"
 #include "test_helpers.hpp"
@@ -87,6 +89,37 @@ TEST_CASE("expression costs: no allocation per Value and Derivatives after the f
   }
   CHECK(g_allocations.load() == before);
   CHECK(std::isfinite(sum));
+}
+
+TEST_CASE(
+    "a solve with an expression model and expression costs allocates nothing inside iterations",
+    "[allocation][expr][solve]") {
+  // As test_no_allocation: the counter at each iteration callback must not move after
+  // iteration 1 (Solve builds one vector before its loop), nor up to the return.
+  const int k = 10;
+  Problem problem = MakeCstrProblem(k, 100, 0.05, CostWindow::kCurrent);
+  problem.dynamics = expr::CompileModel(CstrOdeSpec(0.05, 0.5, ModelSpec::Method::kEuler));
+  expr::CostSpec cost;
+  cost.states = {"x1", "x2", "x3", "x4"};
+  cost.controls = {"u1", "u2"};
+  cost.num_delays = k;
+  cost.expression = "0.5*(x1^2 + x2^2 + x3^2 + x4^2) + 0.05*(u1^2 + u2^2)";
+  problem.stage_cost = expr::CompileCost(cost);
+  cost.terminal = true;
+  cost.expression = "0.5*(x1^2 + x2^2 + x3^2 + x4^2)";
+  problem.terminal_cost = expr::CompileCost(cost);
+  std::array<long, 256> seen{};
+  int calls = 0;
+  Solver solver(problem, SolverOptions{});
+  const Solver::IterationCallback callback = [&](const IterationRecord&) {
+    if (calls < static_cast<int>(seen.size())) seen[calls++] = g_allocations.load();
+  };
+  const SolveSummary summary = solver.Solve(Matrix::Zero(2, problem.horizon), callback);
+  const long after = g_allocations.load();
+  INFO(summary.Message());
+  REQUIRE(calls >= 3);
+  for (int i = 2; i < calls; ++i) CHECK(seen[i] == seen[1]);
+  CHECK(after == seen[calls - 1]);
 }
 
 }  // namespace
