@@ -342,13 +342,14 @@ std::vector<int> Graph::Gradient(const std::vector<int>& roots, const std::vecto
       }
     }
   }
+  std::unordered_map<int, int> variable;  // symbol -> its node, for the reachable variables
+  for (int id = 0; id < count; ++id)
+    if (reach[id] && nodes_[id].op == Op::kVar) variable.emplace(nodes_[id].a, id);
   std::vector<int> out;
   out.reserve(symbols.size());
   for (int symbol : symbols) {
-    int g = zero_;
-    for (int id = 0; id < count; ++id)
-      if (reach[id] && nodes_[id].op == Op::kVar && nodes_[id].a == symbol) g = adjoint[id];
-    out.push_back(g);
+    const auto it = variable.find(symbol);
+    out.push_back(it == variable.end() ? zero_ : adjoint[it->second]);
   }
   return out;
 }
