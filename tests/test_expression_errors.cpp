@@ -292,6 +292,22 @@ TEST_CASE("costs: no control in a terminal cost, no lag in any cost", "[expr][er
   }
 }
 
+TEST_CASE("a model too large to compile within the budget is a clean error", "[expr][errors]") {
+  // x_{i+1} = x * lag(x, 1) * ... * lag(x, 79): a dense 80 x 80 Hessian, ~0.5M units of work.
+  std::string product = "x1";
+  for (int l = 1; l < 80; ++l) product += "*lag(x1, " + std::to_string(l) + ")";
+  ModelSpec spec = Spec(product);
+  CHECK(expr::CompileModel(spec)->num_delays() == 79);  // within the default budget
+  spec.compile_budget = 100000;
+  const auto issues = Issues(spec);
+  REQUIRE(issues.size() == 1);
+  CHECK(issues[0].part == Part::kModel);
+  CHECK(issues[0].ToString() ==
+        "model: expected a model whose equations and their first and second derivatives take at "
+        "most 100000 operations to build, found more (split the expressions or use fewer delayed "
+        "states)");
+}
+
 }  // namespace
 }  // namespace test
 }  // namespace ddpd

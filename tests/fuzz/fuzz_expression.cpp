@@ -72,6 +72,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   spec.controls = {"u"};
   spec.parameters = {{"a", 0.5}, {"tau", 0.2}};
   spec.equations = {{"x", lines[0]}, {"y", lines[1]}};
+  // A tenth of the default: the largest model then compiles in well under libFuzzer's -timeout
+  // even under the sanitizers; the budget's error is a clean one like any other.
+  spec.compile_budget = expr::Graph::kDefaultBudget / 10;
   int k = 0;
   ExpectCleanError(
       [&] {
@@ -102,6 +105,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     cost.expression = lines[2];
     cost.terminal = terminal;
     cost.num_delays = 2;
+    cost.compile_budget = spec.compile_budget;
     ExpectCleanError(
         [&] {
           const auto c = expr::CompileCost(cost);

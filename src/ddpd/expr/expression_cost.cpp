@@ -5,7 +5,7 @@
 
 namespace ddpd::expr {
 
-std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec) {
+std::shared_ptr<const ExpressionCost> ExpressionCost::Compile(const CostSpec& spec) {
   std::vector<ExpressionIssue> issues;
   CheckNames(spec.states, spec.controls, spec.parameters, issues);
   const Part part = spec.terminal ? Part::kTerminalCost : Part::kStageCost;
@@ -21,7 +21,7 @@ std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec) {
   names.context = spec.terminal
                       ? "the terminal cost (it depends on the final state, parameters and t)"
                       : "a cost (it depends on the current state, the control, parameters and t)";
-  Graph g;
+  Graph g(spec.compile_budget);
   SymbolTable symbols;
   int root = -1;
   if (issues.empty())
@@ -145,6 +145,18 @@ void ExpressionCost::DerivativesAt(const WindowView& w, ConstVectorRef u, double
     } else {
       out.control_hessian(s.row - n, s.col - n) = out.control_hessian(s.col - n, s.row - n) = v;
     }
+  }
+}
+
+std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec) {
+  try {
+    return ExpressionCost::Compile(spec);
+  } catch (const GraphTooLarge& e) {
+    throw ExpressionError(
+        {{spec.terminal ? Part::kTerminalCost : Part::kStageCost, -1, "", 0,
+          "a cost whose expression and its first and second derivatives take at most " +
+              std::to_string(e.budget) + " operations to build",
+          "more (split the expressions or use fewer delayed states)", ""}});
   }
 }
 

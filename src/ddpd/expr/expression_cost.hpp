@@ -29,6 +29,8 @@ struct CostSpec {
   std::string expression;
   bool terminal = false;
   int num_delays = 0;  // k of the problem's model (sizes the window's derivative blocks)
+  // Most work the compiler may do (Graph budget) before giving up with an ExpressionError.
+  long compile_budget = Graph::kDefaultBudget;
 };
 
 class ExpressionCost;
@@ -49,6 +51,7 @@ class ExpressionCost final : public WindowCost {
 
  private:
   friend std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec);
+  static std::shared_ptr<const ExpressionCost> Compile(const CostSpec& spec);
   ExpressionCost() = default;
   struct Load {
     int reg, index;

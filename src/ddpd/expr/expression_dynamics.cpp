@@ -75,7 +75,7 @@ std::vector<int> DiscreteMap(const ModelSpec& spec, Graph& g, SymbolTable& symbo
 
 }  // namespace
 
-std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
+std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const ModelSpec& spec) {
   std::vector<ExpressionIssue> issues;
   CheckNames(spec.states, spec.controls, spec.parameters, issues);
   const bool ode = spec.kind == ModelSpec::Kind::kOde;
@@ -85,7 +85,7 @@ std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
   const int n = static_cast<int>(spec.states.size());
   const int m = static_cast<int>(spec.controls.size());
 
-  Graph g;
+  Graph g(spec.compile_budget);
   SymbolTable symbols;
   NameSpace names;
   names.states = spec.states;
@@ -171,8 +171,9 @@ std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
     std::vector<std::vector<int>> forward(z_symbol.size()),
         reverse(z_symbol.size(), std::vector<int>(n));
     std::vector<int> all_forward, all_reverse;
-    for (size_t c = 0; c < z_symbol.size(); ++c) {
-      forward[c] = z_symbol[c] >= 0 ? g.Derivative(f, z_symbol[c]) : std::vector<int>(n, g.zero());
+    const std::vector<std::vector<int>> by_symbol = g.Derivatives(f, used);
+    for (size_t c = 0, u = 0; c < z_symbol.size(); ++c) {
+      forward[c] = z_symbol[c] >= 0 ? by_symbol[u++] : std::vector<int>(n, g.zero());
       all_forward.insert(all_forward.end(), forward[c].begin(), forward[c].end());
     }
     for (int p = 0; p < n; ++p) {
@@ -199,9 +200,11 @@ std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
   for (size_t c = 0, u = 0; c < z_symbol.size(); ++c)
     if (z_symbol[c] >= 0) contracted[c] = gradient[u++];
   std::vector<std::vector<int>> hess(z_symbol.size());  // hess[d][c]
-  for (size_t d = 0; d < z_symbol.size(); ++d)
-    hess[d] = z_symbol[d] >= 0 ? g.Derivative(contracted, z_symbol[d])
-                               : std::vector<int>(z_symbol.size(), g.zero());
+  {
+    const std::vector<std::vector<int>> by_symbol = g.Derivatives(contracted, used);
+    for (size_t d = 0, u = 0; d < z_symbol.size(); ++d)
+      hess[d] = z_symbol[d] >= 0 ? by_symbol[u++] : std::vector<int>(z_symbol.size(), g.zero());
+  }
 
   // Programs and their loads and stores.
   const auto loads_of = [&](const Program& program) {
@@ -358,6 +361,18 @@ void ExpressionDynamics::HessianContractionAt(const WindowView& w, ConstVectorRe
   hessian.setZero();
   for (const Store& s : hessian_.stores)
     hessian(s.row, s.col) = hessian(s.col, s.row) = regs[s.reg];
+}
+
+std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {
+  try {
+    return ExpressionDynamics::Compile(spec);
+  } catch (const GraphTooLarge& e) {
+    throw ExpressionError(
+        {{Part::kModel, -1, "", 0,
+          "a model whose equations and their first and second derivatives take at most " +
+              std::to_string(e.budget) + " operations to build",
+          "more (split the expressions or use fewer delayed states)", ""}});
+  }
 }
 
 }  // namespace ddpd::expr

@@ -54,6 +54,8 @@ struct ModelSpec {
   std::vector<std::string> controls;
   std::vector<NamedValue> parameters;  // constants; the caller overrides values before compiling
   std::vector<Equation> equations;     // one per state, any order
+  // Most work the compiler may do (Graph budget) before giving up with an ExpressionError.
+  long compile_budget = Graph::kDefaultBudget;
 };
 
 class ExpressionDynamics;
@@ -93,6 +95,7 @@ class ExpressionDynamics final : public DelayedDynamics {
 
  private:
   friend std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec);
+  static std::shared_ptr<const ExpressionDynamics> Compile(const ModelSpec& spec);
   ExpressionDynamics() = default;
 
   // Where a program input comes from.

@@ -91,7 +91,7 @@ std::size_t Graph::KeyHash::operator()(const Key& k) const {
   return static_cast<size_t>(h);
 }
 
-Graph::Graph() {
+Graph::Graph(long budget) : budget_(budget) {
   zero_ = Constant(0.0);
   one_ = Constant(1.0);
 }
@@ -100,6 +100,7 @@ int Graph::Intern(Op op, int a, int b, double c) {
   const Key key{op, a, b, Bits(c)};
   const auto it = index_.find(key);
   if (it != index_.end()) return it->second;
+  Spend(10);  // a new node: a hash insertion and memory, ~10x a lookup
   const int id = size();
   nodes_.push_back(Node{op, a, b, c});
   index_.emplace(key, id);
@@ -120,6 +121,7 @@ int Graph::Make(Op op, int a, int b, double c) {
 }
 
 int Graph::Simplify(Op op, int a, int b, double c) {
+  Spend(1);
   const bool ca = IsConstant(a), cb = b >= 0 && IsConstant(b);
   if (ca && (b < 0 || cb)) return Constant(Apply(op, nodes_[a].c, cb ? nodes_[b].c : 0.0, c));
   switch (op) {
@@ -165,7 +167,7 @@ int Graph::Simplify(Op op, int a, int b, double c) {
 }
 
 std::vector<char> Graph::Reachable(const std::vector<int>& roots) const {
-  std::vector<char> reach(nodes_.size(), 0);
+  std::vector<char> reach(nodes_.size(), 0);  // O(size): callers Spend for it
   for (int r : roots) reach[r] = 1;
   for (int id = size() - 1; id >= 0; --id) {
     if (!reach[id]) continue;
@@ -237,27 +239,41 @@ int Graph::DerivativeOf(int id, const std::vector<int>& d) {
 }
 
 std::vector<int> Graph::Derivative(const std::vector<int>& roots, int symbol) {
+  return Derivatives(roots, {symbol})[0];
+}
+
+std::vector<std::vector<int>> Graph::Derivatives(const std::vector<int>& roots,
+                                                 const std::vector<int>& symbols) {
+  Spend(size());
   const std::vector<char> reach = Reachable(roots);
-  const int count = size();
-  std::vector<int> d(count, -1);
-  for (int id = 0; id < count; ++id) {
-    if (!reach[id]) continue;
-    const Node& n = nodes_[id];
-    if (n.op == Op::kConst)
-      d[id] = zero_;
-    else if (n.op == Op::kVar)
-      d[id] = n.a == symbol ? one_ : zero_;
-    else
-      d[id] = DerivativeOf(id, d);
+  std::vector<int> order;  // the reachable nodes, ascending (topological)
+  for (int id = 0; id < static_cast<int>(reach.size()); ++id)
+    if (reach[id]) order.push_back(id);
+  std::vector<int> d(reach.size(), -1);
+  std::vector<std::vector<int>> out;
+  out.reserve(symbols.size());
+  for (int symbol : symbols) {
+    Spend(static_cast<long>(order.size()));
+    for (int id : order) {
+      const Node& n = nodes_[id];
+      if (n.op == Op::kConst)
+        d[id] = zero_;
+      else if (n.op == Op::kVar)
+        d[id] = n.a == symbol ? one_ : zero_;
+      else
+        d[id] = DerivativeOf(id, d);
+    }
+    std::vector<int> column;
+    column.reserve(roots.size());
+    for (int r : roots) column.push_back(d[r]);
+    out.push_back(std::move(column));
   }
-  std::vector<int> out;
-  out.reserve(roots.size());
-  for (int r : roots) out.push_back(d[r]);
   return out;
 }
 
 std::vector<int> Graph::Gradient(const std::vector<int>& roots, const std::vector<int>& seeds,
                                  const std::vector<int>& symbols) {
+  Spend(2L * size());
   const std::vector<char> reach = Reachable(roots);
   const int count = size();
   std::vector<int> adjoint(count, zero_);
@@ -356,6 +372,7 @@ std::vector<int> Graph::Gradient(const std::vector<int>& roots, const std::vecto
 
 std::vector<int> Graph::Substitute(const std::vector<int>& roots,
                                    const std::vector<int>& replacement) {
+  Spend(2L * size());
   const std::vector<char> reach = Reachable(roots);
   const int count = size();
   std::vector<int> s(count, -1);

@@ -49,9 +49,22 @@ struct Node {
 // The value of op applied to numbers (used for folding and by the evaluator).
 double Apply(Op op, double a, double b, double c);
 
+// Thrown when building a graph needs more than its budget of operations (see Graph::work).
+struct GraphTooLarge {
+  long budget;
+};
+
 class Graph {
  public:
-  Graph();
+  // budget: the most work units this graph may perform (one per node construction request,
+  // ten per new node, one per node visited by a sweep); bounds the time a pathological
+  // specification can take to compile (e.g. the dense Hessian of a product of hundreds of lags).
+  // Measured on a loaded 2-core machine: 20M units took 2.5 s of CPU (hash lookups in a large table
+  // miss the cache), so the default is a few seconds at most; the paper CSTR as rk4 needs
+  // about 0.05M.
+  explicit Graph(long budget = kDefaultBudget);
+  static constexpr long kDefaultBudget = 50000000;
+  long work() const { return work_; }
 
   int Constant(double value);
   int Variable(int symbol);
@@ -77,6 +90,11 @@ class Graph {
 
   // d root / d symbol for every root (exact symbolic derivatives, as nodes of this graph).
   std::vector<int> Derivative(const std::vector<int>& roots, int symbol);
+
+  // The same for each of symbols: Derivative(roots, s) for s in symbols, one forward sweep
+  // each over the nodes reachable from roots (found once).
+  std::vector<std::vector<int>> Derivatives(const std::vector<int>& roots,
+                                            const std::vector<int>& symbols);
 
   // Reverse mode: d(sum_r seeds[r] * roots[r]) / d symbol for each of symbols, as nodes (one
   // backward sweep over the DAG, however many symbols). With seeds = lambda this is the
@@ -104,10 +122,15 @@ class Graph {
   int Intern(Op op, int a, int b, double c);
   int Simplify(Op op, int a, int b, double c);
   int DerivativeOf(int id, const std::vector<int>& d);
+  void Spend(long units) {
+    work_ += units;
+    if (work_ > budget_) throw GraphTooLarge{budget_};
+  }
 
   std::vector<Node> nodes_;
   std::unordered_map<Key, int, KeyHash> index_;
   int zero_ = -1, one_ = -1;
+  long budget_, work_ = 0;
 };
 
 }  // namespace ddpd::expr
