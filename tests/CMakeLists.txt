@@ -48,3 +48,7 @@ set_tests_properties(scripts_check_plot scripts_check_sweep scripts_check_reprod
 # reproduce_cstr.sh runs the paper's experiments and draws 26 figures: 22 s measured alone on a
 # loaded 2-core machine, 40 s inside the suite (load average 5-6). `ctest -LE slow` skips it.
 set_tests_properties(scripts_check_reproduce PROPERTIES LABELS slow)
+
+# Benchmarks: executables that print tables (never pass/fail tests, not registered with CTest).
+add_executable(bench_expression bench_expression.cpp)
+target_link_libraries(bench_expression PRIVATE ddpd_core)
