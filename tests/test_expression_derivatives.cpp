@@ -125,7 +125,7 @@ TEST_CASE("CSTR as an ode: euler and rk4 derivatives match central differences",
   }
 }
 
-TEST_CASE("a time-varying ode: derivatives at t, and the plain overrides refuse it",
+TEST_CASE("a time-varying ode: derivatives at t, and the plain overrides read t from the window",
           "[expr][derivatives]") {
   ModelSpec spec;
   spec.kind = ModelSpec::Kind::kOde;
@@ -138,8 +138,13 @@ TEST_CASE("a time-varying ode: derivatives at t, and the plain overrides refuse 
   CHECK(f->uses_time());
   CheckModelDerivatives(*f, 0.37, 31, -1.0, 1.0);
   WindowBuffer w(2, f->num_delays());
-  Vector u = Vector::Zero(1), next(2);
-  CHECK_THROWS_AS(f->Next(w.view(), u, next, nullptr), std::logic_error);
+  w.storage.setRandom();
+  Vector u = Vector::Constant(1, 0.3), next(2), at(2);
+  f->Next(w.view(0.37), u, next, nullptr);
+  f->NextAt(w.view(), u, 0.37, at, nullptr);
+  CHECK(next == at);  // the same program with the same t: bit for bit
+  f->Next(w.view(0.5), u, next, nullptr);
+  CHECK(next != at);  // t enters (cos(2 t), exp(-0.1 t))
 }
 
 TEST_CASE("rk4 of a linear ode with a delay is the hand-written RK4 step with interpolated delays",

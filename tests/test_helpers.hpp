@@ -136,8 +136,8 @@ struct WindowBuffer {
   int k_;
   auto block(int j) { return storage.col(k_ - j); }
   auto block(int j) const { return storage.col(k_ - j); }
-  WindowView view() const {
-    return WindowView(storage.data() + k_ * storage.rows(), static_cast<int>(storage.rows()), k_);
+  WindowView view(double time = 0.0) const {
+    return WindowView(storage.data() + k_ * storage.rows(), static_cast<int>(storage.rows()), k_, time);
   }
 };
 

@@ -15,15 +15,17 @@ using MatrixRef = Eigen::Ref<Matrix>;
 using ConstVectorRef = const Eigen::Ref<const Vector>&;
 using ConstMatrixRef = const Eigen::Ref<const Matrix>&;
 
-// Non-owning view of x_i, x_{i-1}, ..., x_{i-k} stored oldest-first and contiguous.
+// Non-owning view of x_i, x_{i-1}, ..., x_{i-k} stored oldest-first and contiguous, with the
+// time t_i = i dt of its newest state (for time-varying models and costs; 0 when unknown).
 class WindowView {
  public:
-  WindowView(const double* newest, int state_dim, int num_delays)
-      : newest_(newest), state_dim_(state_dim), num_delays_(num_delays) {}
+  WindowView(const double* newest, int state_dim, int num_delays, double time = 0.0)
+      : newest_(newest), state_dim_(state_dim), num_delays_(num_delays), time_(time) {}
 
   int state_dim() const { return state_dim_; }
   int num_delays() const { return num_delays_; }
   int num_blocks() const { return num_delays_ + 1; }
+  double time() const { return time_; }
 
   // Block j = x_{i-j}, j = 0..k.
   Eigen::Map<const Vector> block(int j) const {
@@ -34,6 +36,7 @@ class WindowView {
   const double* newest_;
   int state_dim_;
   int num_delays_;
+  double time_;
 };
 
 }  // namespace ddpd

@@ -96,21 +96,13 @@ void ExpressionCost::LoadInputs(const std::vector<Load>& loads, const WindowView
   for (const Load& l : loads) regs[l.reg] = l.time ? t : l.control ? u[l.index] : x[l.index];
 }
 
-void ExpressionCost::CheckTimeFree() const {
-  if (uses_time_)
-    throw std::logic_error(
-        "ExpressionCost: the cost uses t; evaluate it with ValueAt/DerivativesAt");
-}
-
 double ExpressionCost::Value(const WindowView& w, ConstVectorRef u) const {
-  CheckTimeFree();
-  return ValueAt(w, u, 0.0);
+  return ValueAt(w, u, w.time());
 }
 
 void ExpressionCost::Derivatives(const WindowView& w, ConstVectorRef u,
                                  CostDerivatives& out) const {
-  CheckTimeFree();
-  DerivativesAt(w, u, 0.0, out);
+  DerivativesAt(w, u, w.time(), out);
 }
 
 double ExpressionCost::ValueAt(const WindowView& w, ConstVectorRef u, double t) const {

@@ -63,7 +63,6 @@ class ExpressionCost final : public WindowCost {
   double* Registers(const Program& program, int which) const;
   void LoadInputs(const std::vector<Load>& loads, const WindowView& w, ConstVectorRef u, double t,
                   double* regs) const;
-  void CheckTimeFree() const;
 
   std::uint64_t id_ = 0;  // unique per compiled cost (keys the per-thread registers)
   int n_ = 0, m_ = 0, k_ = 0;

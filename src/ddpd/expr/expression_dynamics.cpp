@@ -309,30 +309,20 @@ void ExpressionDynamics::LoadInputs(const Compiled& c, const WindowView& w, Cons
   }
 }
 
-void ExpressionDynamics::CheckTimeFree() const {
-  if (uses_time_)
-    throw std::logic_error(
-        "ExpressionDynamics: the model uses t; evaluate it with NextAt/JacobianAt/"
-        "HessianContractionAt");
-}
-
 void ExpressionDynamics::Next(const WindowView& w, ConstVectorRef u, VectorRef next,
                               ModelScratch* scratch) const {
-  CheckTimeFree();
-  NextAt(w, u, 0.0, next, scratch);
+  NextAt(w, u, w.time(), next, scratch);
 }
 
 void ExpressionDynamics::Jacobian(const WindowView& w, ConstVectorRef u, MatrixRef jacobian,
                                   ModelScratch* scratch) const {
-  CheckTimeFree();
-  JacobianAt(w, u, 0.0, jacobian, scratch);
+  JacobianAt(w, u, w.time(), jacobian, scratch);
 }
 
 void ExpressionDynamics::HessianContraction(const WindowView& w, ConstVectorRef u,
                                             ConstVectorRef lambda, MatrixRef hessian,
                                             ModelScratch* scratch) const {
-  CheckTimeFree();
-  HessianContractionAt(w, u, 0.0, lambda, hessian, scratch);
+  HessianContractionAt(w, u, w.time(), lambda, hessian, scratch);
 }
 
 void ExpressionDynamics::NextAt(const WindowView& w, ConstVectorRef u, double t, VectorRef next,

@@ -24,9 +24,8 @@
 // Active blocks: exactly the lags the discrete map depends on (for ode always including 0,
 // since x_i is added); k is the largest. A discrete map that depends on no state gets {0}.
 //
-// Time: the solver's DelayedDynamics interface has no step index, so a model that uses t
-// (uses_time()) must be evaluated through the *At methods with t_i; the plain overrides throw
-// std::logic_error for such a model (a program error, never reached by a time-free model).
+// Time: t in an equation is t_i, the time of the window's newest state (WindowView::time(),
+// i dt in the solver's trajectories); the *At methods take it explicitly.
 
 #include <cstdint>
 #include <memory>
@@ -116,7 +115,6 @@ class ExpressionDynamics final : public DelayedDynamics {
   Scratch& ScratchOf(ModelScratch* scratch) const;
   void LoadInputs(const Compiled& c, const WindowView& w, ConstVectorRef u, double t,
                   const double* lambda, double* regs) const;
-  void CheckTimeFree() const;
 
   std::uint64_t id_ = 0;  // unique per compiled model (keys the per-thread scratch)
   int n_ = 0, m_ = 0, k_ = 0;

@@ -48,7 +48,7 @@ struct CostTypeEntry {
 };
 
 // The registry, in the order listed to users; the first is the default when `type` is absent.
-#define DDPD_COST_TYPES(X) X(Quadratic) X(PendulumAngle)
+#define DDPD_COST_TYPES(X) X(Quadratic) X(PendulumAngle) X(Expression)
 #define DDPD_DECLARE_COST_TYPE(Name) const CostTypeEntry& Name##CostType();
 DDPD_COST_TYPES(DDPD_DECLARE_COST_TYPE)
 #undef DDPD_DECLARE_COST_TYPE

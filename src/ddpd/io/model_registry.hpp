@@ -74,7 +74,7 @@ struct ModelTypeEntry {
 
 // The registry: each X(Name) is the entry `const ModelTypeEntry& NameModelType()` defined in
 // io/model_types/, in the order the types are listed to users.
-#define DDPD_MODEL_TYPES(X) X(Cstr) X(Linear) X(Rnn) X(Pendulum)
+#define DDPD_MODEL_TYPES(X) X(Cstr) X(Linear) X(Rnn) X(Pendulum) X(Ode) X(Discrete)
 #define DDPD_DECLARE_MODEL_TYPE(Name) const ModelTypeEntry& Name##ModelType();
 DDPD_MODEL_TYPES(DDPD_DECLARE_MODEL_TYPE)
 #undef DDPD_DECLARE_MODEL_TYPE

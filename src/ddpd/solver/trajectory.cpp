@@ -4,7 +4,8 @@ namespace ddpd {
 
 Trajectory::Trajectory(const Problem& p)
     : states(Matrix::Zero(p.state_dim(), p.horizon + 1 + p.num_delays())),
-      controls(Matrix::Zero(p.control_dim(), p.horizon)) {
+      controls(Matrix::Zero(p.control_dim(), p.horizon)),
+      time_step(p.time_step) {
   SetHistory(p.initial_history);
 }
 

@@ -15,6 +15,7 @@ struct Trajectory {
   Matrix states;
   Matrix controls;
   double cost = 0;
+  double time_step = 1.0;  // dt: window(i) is at time t_i = i dt
 
   Trajectory() = default;
   explicit Trajectory(const Problem& problem);  // with the problem's initial history
@@ -30,7 +31,7 @@ struct Trajectory {
   }
   WindowView window(int i) const {
     return WindowView(states.data() + (i + num_delays()) * states.rows(),
-                      static_cast<int>(states.rows()), num_delays());
+                      static_cast<int>(states.rows()), num_delays(), i * time_step);
   }
 };
 

@@ -58,7 +58,7 @@ Matrix ObservedRollout(const PlantUnderObservation& plant, const Matrix& control
   const auto scratch = f.CreateScratch();
   Matrix observed(plant.observation->dim(), T);
   for (int i = 0; i < T; ++i) {
-    const WindowView window(states.col(k + i).data(), n, k);
+    const WindowView window(states.col(k + i).data(), n, k, i * plant.dt);
     f.Next(window, controls.col(i), states.col(k + i + 1), scratch.get());
     plant.observation->Map(states.col(k + i + 1), observed.col(i));
   }
