@@ -66,7 +66,7 @@ TEST_CASE("solve --no-timings: two runs give byte-identical files, and timings a
   // The config key does the same as the flag (and is recorded the same way).
   REQUIRE(cli::Run("solve " + config + " -q --set output.timings=false -o " + c.string()) == 0);
   const auto files = Files(a);
-  CHECK(files.size() == 5);  // result.json and the four CSVs
+  CHECK(files.size() == 6);  // result.json, the four CSVs and the .ddpd-manifest
   CheckSameFiles(files, Files(b));
   CheckSameFiles(files, Files(c));
 
@@ -106,7 +106,7 @@ TEST_CASE("simulate: byte-identical files with 1, 2 and all threads") {
                      " --set simulation.samples=40 --set simulation.threads=" + std::to_string(threads) +
                      " -o " + out.string()) == 0);
     runs[threads] = Files(out);
-    REQUIRE(runs[threads].size() == 3);  // samples.csv, stats.csv, summary.json
+    REQUIRE(runs[threads].size() == 4);  // samples.csv, stats.csv, summary.json, .ddpd-manifest
     // The thread count is recorded once, in the resolved config.
     runs[threads]["summary.json"] = WithoutThreadCount(runs[threads]["summary.json"], threads, 1);
   }

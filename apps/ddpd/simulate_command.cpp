@@ -43,7 +43,9 @@ int RunSimulate(const SimulateCommandOptions& o) {
   if (o.no_timings) config.output.timings = false;
   const std::string directory =
       o.output_directory.empty() ? config.output.directory + "_simulate" : o.output_directory;
-  if (const std::string why = io::CheckOutputDirectory(directory); !why.empty()) {
+  auto inputs = io::InputFiles(config);
+  inputs.emplace_back("policy", o.policy_path);
+  if (const std::string why = io::CheckOutputDirectory(directory, inputs); !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
   }
@@ -120,7 +122,11 @@ int RunSimulate(const SimulateCommandOptions& o) {
   io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), sim.noise, extra, observation};
   const nlohmann::json summary = io::SimulationSummary(output);
   try {
-    io::WriteSimulationOutput(output, directory);
+    const io::WriteReport report = io::WriteSimulationOutput(output, directory);
+    if (!report.warning.empty()) spdlog::warn("{}", report.warning);
+  } catch (const io::OutputRefused& e) {
+    spdlog::error("output: {}", e.what());
+    return kExitInvalidInput;
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", directory, e.what());
     return kExitInternalError;

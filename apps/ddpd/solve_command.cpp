@@ -36,7 +36,7 @@ int RunSolve(const SolveCommandOptions& o) {
   if (o.no_timings) config.output.timings = false;
   const std::string directory = o.output_directory.empty() ? config.output.directory : o.output_directory;
   const std::string format = o.format.empty() ? config.output.format : o.format;
-  if (const std::string why = io::CheckOutputDirectory(directory); !why.empty()) {
+  if (const std::string why = io::CheckOutputDirectory(directory, io::InputFiles(config)); !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
   }
@@ -66,9 +66,13 @@ int RunSolve(const SolveCommandOptions& o) {
     return kExitNoSolution;
   }
   try {
-    io::WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(),
-                          solver.policy_matches_trajectory(), DDPD_VERSION},
-                         directory, format);
+    const io::WriteReport report = io::WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(),
+                                                         solver.policy_matches_trajectory(), DDPD_VERSION},
+                                                        directory, format);
+    if (!report.warning.empty()) spdlog::warn("{}", report.warning);
+  } catch (const io::OutputRefused& e) {
+    spdlog::error("output: {}", e.what());
+    return kExitInvalidInput;
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", directory, e.what());
     return kExitInternalError;

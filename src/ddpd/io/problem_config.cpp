@@ -16,6 +16,7 @@ namespace ddpd::io {
 namespace {
 
 constexpr long long kMaxHorizon = 10'000'000;
+constexpr double kMaxDelaySteps = 1'000'000;  // k = delay / dt
 
 std::string Fmt(double v) {
   std::ostringstream out;
@@ -184,7 +185,12 @@ void ReadModel(MapReader& model, ProblemConfig& config, bool& dims_known, bool& 
                       "expected a delay >= 0 (seconds), found " + Fmt(*delay));
     if (dt && delay && *dt > 0 && *delay >= 0) {
       const double steps = *delay / *dt;
-      if (std::abs(steps - std::round(steps)) > 1e-9 || steps > 1e6) {
+      if (steps > kMaxDelaySteps) {
+        model.log().Add(model.Get("delay"), model.PathOf("delay"),
+                        "expected k = delay / dt of at most " + std::to_string(kMaxDelaySteps) + ", found " +
+                            Fmt(*delay) + " / " + Fmt(*dt) + " = " + Fmt(steps) +
+                            ", which exceeds the limit on k");
+      } else if (std::abs(steps - std::round(steps)) > 1e-9) {
         model.log().Add(model.Get("delay"), model.PathOf("delay"),
                         "expected a whole number of time steps: delay / dt = " + Fmt(*delay) +
                             " / " + Fmt(*dt) + " = " + Fmt(steps) + " is not an integer");
@@ -635,6 +641,8 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   MapReader output = root.Map("output");
   config.output.directory = output.String("directory", false)
                                 .value_or("out/" + std::filesystem::path(source).stem().string());
+  if (config.output.directory.empty())
+    log.Add(output.Get("directory"), "output.directory", "expected a directory path, found an empty string");
   if (auto format = output.Choice("format", {"json", "csv", "both"}, false))
     config.output.format = *format;
   if (auto timings = output.Choice("timings", {"true", "false"}, false)) config.output.timings = *timings == "true";
@@ -652,6 +660,16 @@ std::string ProblemConfig::Where(const std::string& key) const {
     at = cut == std::string::npos ? "" : at.substr(0, cut);
   }
   return source;
+}
+
+std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig& config) {
+  std::vector<std::pair<std::string, std::string>> files{{"config", config.source}};
+  if (config.initial_controls.kind == InitialControlsConfig::Kind::kFile)
+    files.emplace_back("initial controls file", config.initial_controls.file);
+  if (!config.model.weights_path.empty()) files.emplace_back("weights file", config.model.weights_path);
+  if (config.simulation.has_plant && !config.simulation.plant_model.weights_path.empty())
+    files.emplace_back("plant weights file", config.simulation.plant_model.weights_path);
+  return files;
 }
 
 ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Override>& overrides) {

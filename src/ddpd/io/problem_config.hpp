@@ -117,6 +117,10 @@ ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Overr
 ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string& source,
                                  const std::vector<Override>& overrides = {});
 
+// The files a run of this config reads, as (kind, path): the config itself, the initial
+// controls file and the weights files of the model and the plant. An output must spare them.
+std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig& config);
+
 // The fully resolved config (every default filled in), as written into result.json.
 nlohmann::json ToJson(const ProblemConfig& config);
 nlohmann::json ToJson(const FeedbackSelection& feedback);

@@ -149,7 +149,7 @@ bool AllFinite(const SolveOutput& o) {
 
 }  // namespace
 
-void WriteSolveOutput(const SolveOutput& output, const std::string& directory,
+WriteReport WriteSolveOutput(const SolveOutput& output, const std::string& directory,
                       const std::string& format) {
   if (!AllFinite(output)) throw std::runtime_error("refusing to write non-finite results");
   std::vector<std::pair<std::string, std::string>> files;
@@ -160,7 +160,7 @@ void WriteSolveOutput(const SolveOutput& output, const std::string& directory,
     files.emplace_back("feedforward.csv", FeedforwardCsv(output));
     files.emplace_back("gains.csv", GainsCsv(output));
   }
-  WriteFilesAtomically(directory, files);
+  return WriteFilesAtomically(directory, files);
 }
 
 }  // namespace ddpd::io

@@ -22,8 +22,9 @@ struct SolveOutput {
 };
 
 // format: json | csv | both. Throws std::runtime_error on an I/O failure or a non-finite
-// value (nothing is then left behind).
-void WriteSolveOutput(const SolveOutput& output, const std::string& directory,
+// value (nothing is then left behind), OutputRefused (output_directory.hpp) if the target
+// stopped being replaceable during the run.
+WriteReport WriteSolveOutput(const SolveOutput& output, const std::string& directory,
                       const std::string& format);
 
 }  // namespace ddpd::io

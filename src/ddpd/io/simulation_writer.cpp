@@ -108,9 +108,9 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
   return summary;
 }
 
-void WriteSimulationOutput(const SimulationOutput& output, const std::string& directory) {
+WriteReport WriteSimulationOutput(const SimulationOutput& output, const std::string& directory) {
   const StateStatistics stats = ComputeStatistics(output.samples);
-  WriteFilesAtomically(directory, {{"samples.csv", SamplesCsv(output)},
+  return WriteFilesAtomically(directory, {{"samples.csv", SamplesCsv(output)},
                                    {"stats.csv", StatsCsv(output, stats)},
                                    {"summary.json", SimulationSummary(output).dump(2) + "\n"}});
 }

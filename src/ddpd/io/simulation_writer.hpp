@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "ddpd/io/output_directory.hpp"
 #include "ddpd/sim/monte_carlo.hpp"
 
 namespace ddpd::io {
@@ -24,6 +25,6 @@ struct SimulationOutput {
 };
 
 nlohmann::json SimulationSummary(const SimulationOutput& output);
-void WriteSimulationOutput(const SimulationOutput& output, const std::string& directory);
+WriteReport WriteSimulationOutput(const SimulationOutput& output, const std::string& directory);
 
 }  // namespace ddpd::io

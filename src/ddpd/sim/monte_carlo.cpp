@@ -4,6 +4,8 @@
 #include <atomic>
 #include <cmath>
 #include <stdexcept>
+#include <exception>
+#include <mutex>
 #include <thread>
 
 #include "ddpd/sim/normal_stream.hpp"
@@ -75,17 +77,38 @@ std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoop
   const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int threads = std::clamp(options.threads > 0 ? options.threads : hardware, 1, options.samples);
   std::atomic<int> next{0};
-  auto worker = [&] {
-    Trajectory traj(plant);
-    RolloutWorkspace ws(plant);
-    ControllerWorkspace cw(observation.dim > 0 ? observation.dim : plant.state_dim());
-    for (int s = next++; s < options.samples; s = next++)
-      RunSample(plant, policy, options, observation, s, traj, ws, cw, outcomes[s]);
+  // An exception (e.g. std::bad_alloc for a worker's buffers) must neither escape a thread
+  // (std::terminate) nor skip a join (a joinable std::thread's destructor terminates too): the
+  // first one is kept, the other workers stop at their next sample, every thread is joined,
+  // and then it is rethrown to the caller.
+  std::mutex failure_mutex;
+  std::exception_ptr failure;
+  auto fail = [&](std::exception_ptr error) {
+    const std::lock_guard<std::mutex> lock(failure_mutex);
+    if (!failure) failure = error;
+    next = options.samples;
+  };
+  auto worker = [&]() noexcept {
+    try {
+      Trajectory traj(plant);
+      RolloutWorkspace ws(plant);
+      ControllerWorkspace cw(observation.dim > 0 ? observation.dim : plant.state_dim());
+      for (int s = next++; s < options.samples; s = next++)
+        RunSample(plant, policy, options, observation, s, traj, ws, cw, outcomes[s]);
+    } catch (...) {
+      fail(std::current_exception());
+    }
   };
   std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  try {
+    pool.reserve(static_cast<size_t>(threads));
+    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  } catch (const std::exception&) {
+    // No more threads (std::system_error, std::bad_alloc): the ones started share the work.
+  }
   worker();
   for (auto& thread : pool) thread.join();
+  if (failure) std::rethrow_exception(failure);
   return outcomes;
 }
 
