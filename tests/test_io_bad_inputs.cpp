@@ -258,7 +258,8 @@ std::vector<BadCase> Cases() {
       {"--set empty path", "solve", b, "--set =3", "--set =3"},
       {"--set empty path segment", "solve", b, "--set model..dt=3", "model..dt: malformed key path"},
       {"--set indexed path", "solve", b, "--set cost.state_weight[0]=3", "cost.state_weight[0]: unknown key"},
-      {"--set alias to itself", "solve", b, "--set \"model=&a [*a]\"", "model: expected a mapping"},
+      // An endless tree: the node bound stops it (it used to be read as a list for model).
+      {"--set alias to itself", "solve", b, "--set \"model=&a [*a]\"", "the document expands to more than 4000000 YAML nodes"},
       {"non-scalar key", "solve", b + "? [1, 2]\n: 3\n", "", "?: unknown key"},
       {"ragged lag matrix", "solve",
        "model: {type: linear, A: [[[1, 0], [0]]], B: [[1], [0]]}\ninitial_state: [1, 0]\nhorizon: 5\n"

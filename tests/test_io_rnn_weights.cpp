@@ -269,7 +269,7 @@ TEST_CASE("weights file: every malformed file is rejected, naming the key and wh
     CHECK(issue.message.find(c.words) != std::string::npos);
   }
   const ConfigIssue missing = RejectionOf(dir.File("does_not_exist.json"));
-  CHECK(missing.message.find("cannot read") != std::string::npos);
+  CHECK(missing.message.find("cannot open") != std::string::npos);
 }
 
 TEST_CASE("config: model type rnn reads the weights file, starts at rest and builds the network") {

@@ -9,6 +9,7 @@
 
 #include "config_loading.hpp"
 #include "ddpd/io/number_format.hpp"
+#include "ddpd/io/output_file.hpp"
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/solver/solver.hpp"
 #include "exit_codes.hpp"
@@ -53,6 +54,16 @@ int RunBench(const BenchCommandOptions& o) {
     ReportConfigError(e, o.config_path);
     return kExitInvalidInput;
   }
+  // The CSV replaces only an earlier bench CSV, never an input (the config) or a user's file.
+  const auto is_bench_csv = [](const std::string& prefix) { return prefix.rfind("run,n,m,k,N,method,backend,", 0) == 0; };
+  const auto check_csv = [&] {
+    return io::CheckOutputFile(o.csv_path, is_bench_csv, "a ddpd bench CSV", io::InputFiles(config));
+  };
+  if (!o.csv_path.empty())
+    if (const std::string why = check_csv(); !why.empty()) {
+      spdlog::error("--csv: {}", why);
+      return kExitInvalidInput;
+    }
   const Problem problem = io::BuildProblem(config);
   std::vector<Run> runs;
   for (int r = 0; r < o.repeat; ++r) {
@@ -117,10 +128,13 @@ int RunBench(const BenchCommandOptions& o) {
     med.setup_s = rows[0].second, med.solve_s = rows[1].second, med.derivatives_s = rows[2].second;
     med.backward_s = rows[3].second, med.line_search_s = rows[4].second;
     row("median", med);
-    std::ofstream out(o.csv_path);
-    out << csv;
-    if (!out) {
-      spdlog::error("cannot write {}", o.csv_path);
+    try {
+      io::WriteFileAtomically(o.csv_path, csv, check_csv);  // a full disk leaves the old file whole
+    } catch (const io::OutputRefused& e) {
+      spdlog::error("--csv: {} (checked again before replacing); nothing was written", e.what());
+      return kExitInvalidInput;
+    } catch (const std::exception& e) {
+      spdlog::error("cannot write {}: {}", o.csv_path, e.what());
       return kExitInternalError;
     }
   }

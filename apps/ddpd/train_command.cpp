@@ -29,28 +29,6 @@ std::string Duration(double seconds) {
   return text;
 }
 
-// "" when path may receive the weights file, else why not. An existing file is replaced only if
-// it is a ddpd weights file (so that a mistyped -o never destroys a config or a data file).
-std::string CheckWeightsPath(const std::string& path) {
-  std::error_code error;
-  const fs::path target(path);
-  if (fs::is_directory(target, error)) return path + " is a directory; give a file name (e.g. " + path + "/model.json)";
-  if (fs::exists(target, error)) {
-    std::ifstream in(target, std::ios::binary);
-    const nlohmann::json existing = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-    if (!existing.is_object() || existing.value("format", "") != io::kRnnWeightsFormat)
-      return path + " exists and is not a ddpd weights file; refusing to replace it (choose another -o or remove it)";
-  }
-  for (fs::path parent = fs::absolute(target, error).parent_path(); !parent.empty(); parent = parent.parent_path()) {
-    if (fs::exists(parent, error)) {
-      if (!fs::is_directory(parent, error)) return parent.string() + " is not a directory";
-      break;
-    }
-    if (parent == parent.parent_path()) break;
-  }
-  return "";
-}
-
 nlohmann::json HistoryJson(const std::vector<train::EpochRecord>& history) {
   nlohmann::json loss = nlohmann::json::array(), validation = nlohmann::json::array();
   for (const auto& r : history) {
@@ -88,7 +66,8 @@ int RunTrain(const TrainCommandOptions& o) {
   }
   if (!o.weights_path.empty()) config.weights_path = o.weights_path;
   if (o.no_timings) config.timings = false;
-  if (const std::string why = CheckWeightsPath(config.weights_path); !why.empty()) {
+  if (const std::string why = io::CheckWeightsOutputPath(config.weights_path, {{"config", o.config_path}});
+      !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
   }
@@ -168,6 +147,9 @@ int RunTrain(const TrainCommandOptions& o) {
     const fs::path parent = fs::absolute(config.weights_path).parent_path();
     fs::create_directories(parent);
     io::SaveRnnWeightsFile(config.weights_path, file);
+  } catch (const io::OutputRefused& e) {
+    spdlog::error("output: {} (checked again before replacing); nothing was written", e.what());
+    return kExitInvalidInput;
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", config.weights_path, e.what());
     return kExitInternalError;

@@ -1,5 +1,7 @@
 #include "ddpd/io/config_document.hpp"
 
+#include "ddpd/io/input_file.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -50,15 +52,33 @@ void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log) {
 
 std::string ReadConfigText(const std::string& path) {
   // A directory opens as a stream but reads as nothing: it would pass for an empty config
-  // (all defaults for `train`), so it is rejected by name.
-  std::error_code ignored;
-  if (std::filesystem::is_directory(path, ignored))
-    throw ConfigError({{path, "", "is a directory; expected a YAML config file"}});
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError({{path, "", "cannot open the config file"}});
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  // (all defaults for `train`); /dev/zero would be read until memory runs out.
+  InputText input = ReadInputText(path, "a YAML config file", "config file");
+  if (!input.error.empty()) throw ConfigError({{path, "", input.error}});
+  return std::move(input.text);
+}
+
+std::size_t CountNodes(const YAML::Node& root, std::size_t limit) {
+  // Counted when pushed, so the stack never holds more than limit nodes (&a [*a, *a, ...]
+  // would otherwise grow it by the list's length at every step).
+  std::size_t count = 1;
+  std::vector<YAML::Node> pending{root};  // explicit stack: depth is no limit, cycles end at limit
+  auto push = [&](const YAML::Node& node) {
+    if (++count <= limit) pending.push_back(node);
+  };
+  while (!pending.empty() && count <= limit) {
+    const YAML::Node node = pending.back();
+    pending.pop_back();
+    if (node.IsSequence()) {
+      for (auto child = node.begin(); child != node.end() && count <= limit; ++child) push(*child);
+    } else if (node.IsMap()) {
+      for (auto entry = node.begin(); entry != node.end() && count <= limit; ++entry) {
+        push(entry->first);
+        push(entry->second);
+      }
+    }
+  }
+  return count;
 }
 
 YAML::Node ParseDocument(const std::string& text, const std::string& source,
@@ -83,6 +103,13 @@ YAML::Node ParseDocument(const std::string& text, const std::string& source,
     log.AddOverride(o.path, "--set " + o.text);
     ApplyOverride(document, o, log);
   }
+  // Aliases let a small file describe a huge tree (a 250 KB file, a 10000 x 10000 matrix) or
+  // an endless one (&a [*a]); the readers would then expand it. Count first, with a bound.
+  if (CountNodes(document, kMaxYamlNodes) > kMaxYamlNodes)
+    throw ConfigError({{source, "",
+                        "the document expands to more than " + std::to_string(kMaxYamlNodes) +
+                            " YAML nodes (values, lists and mappings, with every alias counted where it is "
+                            "used); that is the limit on a config"}});
   return document;
 }
 

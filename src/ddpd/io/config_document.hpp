@@ -29,9 +29,16 @@ void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log);
 // The whole file; throws ConfigError naming it if it cannot be read.
 std::string ReadConfigText(const std::string& path);
 
+// The most nodes a config document may expand to (aliases counted at every use).
+inline constexpr std::size_t kMaxYamlNodes = 4'000'000;
+
+// Nodes of the tree under root with aliases expanded, counting stops past limit.
+std::size_t CountNodes(const YAML::Node& root, std::size_t limit);
+
 // YAML text -> top-level mapping with the overrides applied (and registered in log, so that
 // their issues name the option). Throws ConfigError for a syntax error, a document that is not
-// a mapping, or an empty one when empty_message is not empty (else empty = all defaults).
+// a mapping, or an empty one when empty_message is not empty (else empty = all defaults), or
+// one that expands to more than kMaxYamlNodes nodes.
 YAML::Node ParseDocument(const std::string& text, const std::string& source,
                          const std::vector<Override>& overrides, IssueLog& log,
                          const std::string& empty_message);

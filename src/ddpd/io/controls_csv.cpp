@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "ddpd/io/config_error.hpp"
+#include "ddpd/io/input_file.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -44,12 +45,11 @@ Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
   auto fail_file = [&](const std::string& message) {
     return ConfigError({{config_location.empty() ? path : config_location, key, path + ": " + message}});
   };
-  // A directory opens as a stream but reads as nothing ("the file is empty" would mislead).
-  std::error_code ignored;
-  if (std::filesystem::is_directory(path, ignored))
-    throw fail_file("is a directory; expected a CSV file with columns " + columns_wanted);
-  std::ifstream in(path);
-  if (!in) throw fail_file("cannot open the initial controls file");
+  // A directory opens as a stream but reads as nothing ("the file is empty" would mislead);
+  // /dev/zero would be read until memory runs out.
+  const InputText input = ReadInputText(path, "a CSV file with columns " + columns_wanted, "initial controls file");
+  if (!input.error.empty()) throw fail_file(input.error);
+  std::istringstream in(input.text);
   return ReadControlsCsv(in, path, control_dim, horizon, horizon_location);
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "ddpd/io/config_error.hpp"
+#include "ddpd/io/input_file.hpp"
 #include "ddpd/io/json_reader.hpp"
 
 namespace ddpd::io {
@@ -71,15 +72,10 @@ class PolicyReader {
 
 PolicyFile LoadPolicyFile(const std::string& path) {
   // A directory opens as a stream, then fails inside the JSON parser with an I/O exception.
-  std::error_code ignored;
-  if (std::filesystem::is_directory(path, ignored))
-    PolicyReader(path).Fail("--policy", "is a directory; expected a result.json written by ddpd solve");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) PolicyReader(path).Fail("--policy", "cannot open the policy file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) PolicyReader(path).Fail("--policy", "error while reading the policy file");
-  return ParsePolicyText(text.str(), path);
+  // Nor a FIFO or a device (/dev/zero would be read until memory runs out), nor above the cap.
+  const InputText input = ReadInputText(path, "a result.json written by ddpd solve", "policy file");
+  if (!input.error.empty()) PolicyReader(path).Fail("--policy", input.error);
+  return ParsePolicyText(input.text, path);
 }
 
 PolicyFile ParsePolicyText(const std::string& text, const std::string& path) {

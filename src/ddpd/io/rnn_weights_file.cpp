@@ -12,7 +12,9 @@
 
 #include "ddpd/io/config_error.hpp"
 #include "ddpd/io/deferred_signals.hpp"
+#include "ddpd/io/input_file.hpp"
 #include "ddpd/io/json_reader.hpp"
+#include "ddpd/io/output_file.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -24,7 +26,6 @@ using nlohmann::json;
 constexpr long long kMaxDelaySteps = 100'000;
 constexpr long long kMaxStateDim = 100'000;
 constexpr long long kMaxControlDim = 10'000;
-constexpr std::uintmax_t kMaxFileBytes = 1ull << 31;  // 2 GiB
 
 // Short description of a JSON value for "found ..." in messages.
 std::string Describe(const json& v) {
@@ -124,16 +125,9 @@ const std::set<std::string>& TopLevelKeys() {
 }
 
 std::string ReadText(const WeightsReader& reader, const std::string& path) {
-  std::error_code error;
-  const std::uintmax_t bytes = std::filesystem::file_size(path, error);
-  if (error) reader.Fail("", "cannot read the weights file: " + error.message());
-  if (bytes > kMaxFileBytes) reader.Fail("", "the file is larger than 2 GiB; not a weights file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) reader.Fail("", "cannot open the weights file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) reader.Fail("", "error while reading the weights file");
-  return text.str();
+  InputText input = ReadInputText(path, "a ddpd weights file (JSON)", "weights file");
+  if (!input.error.empty()) reader.Fail("", input.error);
+  return std::move(input.text);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -326,6 +320,23 @@ json RnnWeightsToJson(const RnnWeightsFile& file) {
   return root;
 }
 
+bool LooksLikeWeightsFile(const std::string& prefix) {
+  // The writer puts "format" first; another JSON writer may not, so the whole prefix is searched.
+  const std::size_t start = prefix.find_first_not_of(" \t\r\n");
+  if (start == std::string::npos || prefix[start] != '{') return false;
+  for (std::size_t at = prefix.find("\"format\""); at != std::string::npos; at = prefix.find("\"format\"", at + 1)) {
+    std::size_t value = prefix.find_first_not_of(" \t\r\n", at + 8);
+    if (value == std::string::npos || prefix[value] != ':') continue;
+    value = prefix.find_first_not_of(" \t\r\n", value + 1);
+    if (value != std::string::npos && prefix.compare(value, 18, "\"ddpd-delayed-rnn\"") == 0) return true;
+  }
+  return false;
+}
+
+std::string CheckWeightsOutputPath(const std::string& path, const std::vector<InputFile>& inputs) {
+  return CheckOutputFile(path, LooksLikeWeightsFile, "a ddpd weights file", inputs);
+}
+
 void SaveRnnWeightsFile(const std::string& path, const RnnWeightsFile& file) {
   const json root = RnnWeightsToJson(file);  // checks the contents
   const RnnWeights& w = file.weights;
@@ -352,32 +363,10 @@ void SaveRnnWeightsFile(const std::string& path, const RnnWeightsFile& file) {
   add("training", Indented(root.at("training"), "  "), /*last=*/true);
   text += "}\n";
 
-  // Write aside, then rename over the target: readers see the old file or the new one, never
-  // a partial one. The temporary name carries the process id so that two writers do not clash.
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path temporary =
-      target.parent_path() / ("." + target.filename().string() + ".tmp-" + std::to_string(::getpid()));
-  // An interrupt waits until the file is renamed into place or the temporary removed.
-  const DeferredSignals deferred;
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot create " + temporary.string());
-    out << text;
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      fs::remove(temporary, ignored);
-      throw std::runtime_error("error while writing " + temporary.string());
-    }
-  }
-  std::error_code error;
-  fs::rename(temporary, target, error);
-  if (error) {
-    std::error_code ignored;
-    fs::remove(temporary, ignored);
-    throw std::runtime_error("cannot rename " + temporary.string() + " to " + path + ": " + error.message());
-  }
+  // Write aside, then rename over the target (under the directory's lock, after checking again
+  // that the target is still absent or a weights file): readers see the old file or the new
+  // one, never a partial one, and a file created at the path meanwhile is never replaced.
+  WriteFileAtomically(path, text, [&] { return CheckWeightsOutputPath(path); });
 }
 
 }  // namespace ddpd::io

@@ -34,6 +34,7 @@
 
 #include <string>
 
+#include "ddpd/io/output_directory.hpp"
 #include "ddpd/models/rnn_weights.hpp"
 
 namespace ddpd::io {
@@ -62,9 +63,16 @@ RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& s
 // are not valid, the observation is inconsistent, or dt is negative or not finite).
 nlohmann::json RnnWeightsToJson(const RnnWeightsFile& file);
 
+// "" if path may receive a weights file, else why not: an existing file is replaced only if it
+// is a ddpd weights file (judged from its first kOutputPrefixBytes: a 300 MB JSON is not
+// parsed to decide), never a directory, FIFO or device, nor one of inputs.
+std::string CheckWeightsOutputPath(const std::string& path, const std::vector<InputFile>& inputs = {});
+
 // Writes RnnWeightsToJson(file) to path atomically: to a temporary file beside it, then renamed
 // over path, so a reader never sees a half-written file. Throws std::invalid_argument (bad
-// contents) or std::runtime_error (I/O), leaving any previous file at path untouched.
+// contents), OutputRefused (path stopped being replaceable: CheckWeightsOutputPath is checked
+// again under the directory's lock right before the rename) or std::runtime_error (I/O),
+// leaving any previous file at path untouched.
 void SaveRnnWeightsFile(const std::string& path, const RnnWeightsFile& file);
 
 }  // namespace ddpd::io

@@ -8,6 +8,8 @@
 namespace ddpd::io {
 namespace {
 
+constexpr std::size_t kMaxQuoted = 100;  // characters of a value quoted in a message
+
 // Well-formed UTF-8 (RFC 3629: no overlong forms, surrogates or code points past U+10FFFF)?
 bool IsUtf8(const std::string& text) {
   const auto byte = [&](size_t i) { return i < text.size() ? static_cast<unsigned char>(text[i]) : 0u; };
@@ -76,7 +78,13 @@ void IssueLog::Add(const YAML::Node& node, const std::string& key, const std::st
 
 std::string Describe(const YAML::Node& node) {
   if (!node.IsDefined() || node.IsNull()) return "nothing (null)";
-  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsScalar()) {
+    // A text file that is not YAML is one big scalar: quote at most its first line, cut short,
+    // so that a large (or private) file is never echoed whole.
+    const std::string& text = node.Scalar();
+    const std::size_t end = std::min(text.find_first_of("\r\n"), kMaxQuoted);
+    return "'" + text.substr(0, end) + "'" + (end < text.size() ? " (cut; the value is " + std::to_string(text.size()) + " characters)" : "");
+  }
   if (node.IsSequence()) return "a list of " + std::to_string(node.size()) + " entries";
   return "a mapping";
 }
