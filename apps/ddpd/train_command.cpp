@@ -79,10 +79,14 @@ int RunTrain(const TrainCommandOptions& o) {
   RnnWeights initial;
   try {
     data = train::GeneratePendulumDataset(config.pendulum, config.data);
+    io::CheckGeneratedData(config, data);
     const train::InitOptions init = io::InitialNetworkOptions(config);
     initial = train::InitialWeights(init, train::PendulumRestVisible(config.pendulum));
   } catch (const std::invalid_argument& e) {
     spdlog::error("{}: {}", o.config_path, e.what());
+    return kExitInvalidInput;
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
     return kExitInvalidInput;
   }
   const double data_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

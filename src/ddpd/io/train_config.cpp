@@ -164,6 +164,20 @@ nlohmann::json ToJson(const TrainConfig& c) {
   };
 }
 
+void CheckGeneratedData(const TrainConfig& config, const train::PendulumDataset& data) {
+  for (const auto* set : {&data.train, &data.validation}) {
+    const std::string why = set->Validate();
+    if (why.empty()) continue;
+    const auto& p = config.pendulum;
+    throw ConfigError({{config.source, "pendulum.dt",
+                        "the generated " + std::string(set == &data.train ? "training" : "validation") +
+                            " data is not finite (" + why + "): the pendulum's integration or its inputs " +
+                            "overflow with pendulum.dt = " + Fmt(p.dt) + ", pendulum.substeps = " +
+                            std::to_string(p.substeps) + ", data.input_bound = " + Fmt(config.data.input_bound) +
+                            "; choose a smaller pendulum.dt or data.input_bound"}});
+  }
+}
+
 train::InitOptions InitialNetworkOptions(const TrainConfig& config) {
   train::InitOptions init;
   init.delay_steps = config.network.delay_steps;

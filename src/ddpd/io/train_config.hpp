@@ -51,6 +51,11 @@ TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& so
 // The resolved config (every default filled in), as recorded in the weights file.
 nlohmann::json ToJson(const TrainConfig& config);
 
+// A data set generated from config that training cannot use (a non-finite state or input: the
+// pendulum's integration blew up, e.g. pendulum.dt: 1e10, or the inputs overflow, e.g.
+// data.input_bound: 1e308) is a bad config: a ConfigError naming the keys that drive it.
+void CheckGeneratedData(const TrainConfig& config, const train::PendulumDataset& data);
+
 // The initial network's options for this config (`ddpd train` starts from these).
 train::InitOptions InitialNetworkOptions(const TrainConfig& config);
 
