@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "config_loading.hpp"
+#include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/number_format.hpp"
 #include "ddpd/io/output_file.hpp"
 #include "ddpd/io/problem_builder.hpp"
@@ -41,6 +42,7 @@ void AddBenchCommand(CLI::App& app, BenchCommandOptions& o) {
       ->check(CLI::Range(1, 100000));
   bench->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
   bench->add_option("--csv", o.csv_path, "Also write one row per solve and the medians to this CSV");
+  bench->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
   bench->callback([&o] { throw CLI::RuntimeError(RunBench(o)); });
 }
 
@@ -65,6 +67,12 @@ int RunBench(const BenchCommandOptions& o) {
       return kExitInvalidInput;
     }
   const Problem problem = io::BuildProblem(config);
+  try {
+    io::CheckMemoryBudget(io::EstimateSolveMemory(config, problem), o.max_memory, config.memory_limit, o.config_path);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
+  }
   std::vector<Run> runs;
   for (int r = 0; r < o.repeat; ++r) {
     const auto start = std::chrono::steady_clock::now();

@@ -12,6 +12,7 @@ namespace ddpd::app {
 struct BenchCommandOptions {
   std::string config_path;
   int repeat = 5;
+  std::string max_memory;  // --max-memory: "" = limits.memory or the default budget
   std::vector<std::string> overrides;
   std::string csv_path;
 };

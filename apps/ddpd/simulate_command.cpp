@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "config_loading.hpp"
+#include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/output_directory.hpp"
 #include "ddpd/io/policy_file.hpp"
 #include "ddpd/io/problem_builder.hpp"
@@ -25,6 +26,7 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
   sim->add_flag("--no-timings", o.no_timings, "Write no wall-clock fields (simulate writes none; as for solve)");
   sim->add_flag("-q,--quiet", o.quiet, "Errors only");
   sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config");
+  sim->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
   sim->callback([&o] { throw CLI::RuntimeError(RunSimulate(o)); });
 }
 
@@ -103,6 +105,12 @@ int RunSimulate(const SimulateCommandOptions& o) {
   ApplyFeedbackSelection(sim.feedback, policy);
   if (o.verbose) spdlog::info("resolved config: {}", io::ToJson(config).dump());
 
+  try {
+    io::CheckMemoryBudget(io::EstimateSimulateMemory(config, plant, policy.num_blocks()), o.max_memory, config.memory_limit, o.config_path);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
+  }
   SimulationOptions options;
   options.samples = sim.samples;
   options.seed = sim.seed;

@@ -12,6 +12,7 @@ struct SimulateCommandOptions {
   std::string config_path;
   std::string policy_path;
   std::string output_directory;  // default: <output.directory>_simulate
+  std::string max_memory;  // --max-memory: "" = limits.memory or the default budget
   std::vector<std::string> overrides;
   bool quiet = false;
   bool verbose = false;

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "config_loading.hpp"
+#include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/result_writer.hpp"
 #include "exit_codes.hpp"
@@ -22,6 +23,7 @@ void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
                   "Write solve_time_s and time_s as null / empty cells, so the files are byte-identical on every run");
   solve->add_flag("-q,--quiet", o.quiet, "No progress table or summary; errors only");
   solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config");
+  solve->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
   solve->callback([&o] { throw CLI::RuntimeError(RunSolve(o)); });
 }
 
@@ -48,6 +50,12 @@ int RunSolve(const SolveCommandOptions& o) {
     return kExitInvalidInput;
   }
   const Problem problem = io::BuildProblem(config);
+  try {
+    io::CheckMemoryBudget(io::EstimateSolveMemory(config, problem), o.max_memory, config.memory_limit, o.config_path);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
+  }
   if (o.verbose) {
     spdlog::info("problem: n = {}, m = {}, k = {} (active blocks: {}), N = {}, dt = {}",
                  problem.state_dim(), problem.control_dim(), problem.num_delays(),

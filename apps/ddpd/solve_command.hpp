@@ -11,6 +11,7 @@ namespace ddpd::app {
 struct SolveCommandOptions {
   std::string config_path;
   std::string output_directory;  // overrides output.directory
+  std::string max_memory;  // --max-memory: "" = limits.memory or the default budget
   std::vector<std::string> overrides;
   std::string format;            // overrides output.format
   bool quiet = false;

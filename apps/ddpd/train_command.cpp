@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "config_loading.hpp"
+#include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/rnn_weights_file.hpp"
 #include "ddpd/io/train_config.hpp"
 #include "ddpd/train/pendulum_dataset.hpp"
@@ -51,6 +52,7 @@ void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
                   "Write training.wall_time_s as null, so the weights file is byte-identical on every run");
   train->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
   train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes");
+  train->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
   train->callback([&o] { throw CLI::RuntimeError(RunTrain(o)); });
 }
 
@@ -72,6 +74,12 @@ int RunTrain(const TrainCommandOptions& o) {
     return kExitInvalidInput;
   }
   if (config.threads_auto) config.training.threads = std::max(1u, std::thread::hardware_concurrency());
+  try {
+    io::CheckMemoryBudget(io::EstimateTrainMemory(config), o.max_memory, config.memory_limit, o.config_path);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
+  }
 
   const auto start = std::chrono::steady_clock::now();
   train::PendulumDataset data;

@@ -13,6 +13,7 @@ namespace ddpd::app {
 struct TrainCommandOptions {
   std::string config_path;
   std::string weights_path;  // overrides output.weights
+  std::string max_memory;  // --max-memory: "" = limits.memory or the default budget
   std::vector<std::string> overrides;
   bool quiet = false;
   bool verbose = false;

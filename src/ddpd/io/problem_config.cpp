@@ -638,6 +638,11 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
     MapReader simulation = root.Map("simulation");
     ReadSimulation(simulation, config, sized);
   }
+  if (root.Has("limits")) {
+    MapReader limits = root.Map("limits");
+    config.memory_limit = limits.ByteSize("memory");
+    limits.Finish();
+  }
   MapReader output = root.Map("output");
   config.output.directory = output.String("directory", false)
                                 .value_or("out/" + std::filesystem::path(source).stem().string());

@@ -109,6 +109,7 @@ struct ProblemConfig {
   InitialControlsConfig initial_controls;
   OutputConfig output;
   SimulationConfig simulation;
+  double memory_limit = 0;  // limits.memory in bytes; 0: the default budget (memory_estimate.hpp)
 };
 
 // Reads, applies overrides and validates. Throws ConfigError listing every issue found.

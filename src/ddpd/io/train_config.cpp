@@ -124,6 +124,11 @@ TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& so
   ReadNetwork(network, config.network);
   MapReader training = root.Map("training");
   ReadTraining(training, config.training, config.threads_auto);
+  if (root.Has("limits")) {
+    MapReader limits = root.Map("limits");
+    config.memory_limit = limits.ByteSize("memory");
+    limits.Finish();
+  }
   MapReader output = root.Map("output");
   config.weights_path =
       output.String("weights", false).value_or("out/" + std::filesystem::path(source).stem().string() + ".json");

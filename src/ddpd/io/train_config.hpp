@@ -40,6 +40,7 @@ struct TrainConfig {
   bool threads_auto = false;
   std::string weights_path;            // output.weights; default out/<config stem>.json
   bool timings = true;                 // output.timings: false writes wall_time_s as null
+  double memory_limit = 0;             // limits.memory in bytes; 0: the default budget
 };
 
 // Reads, applies overrides (--set key.path=value) and validates. Throws ConfigError listing

@@ -1,5 +1,7 @@
 #include "ddpd/io/yaml_reader.hpp"
 
+#include "ddpd/io/memory_estimate.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <tuple>
@@ -192,6 +194,15 @@ std::optional<std::string> MapReader::Choice(const std::string& key,
   }
   log_.Add(value, PathOf(key), message);
   return std::nullopt;
+}
+
+double MapReader::ByteSize(const std::string& key) {
+  if (!Has(key)) return 0;
+  const YAML::Node value = Get(key);
+  const double bytes = value.IsScalar() ? ParseByteSize(value.Scalar()) : -1;
+  if (bytes > 0) return bytes;
+  log_.Add(value, PathOf(key), "expected a memory size such as 8G, 512M or 1000000 (bytes), found " + Describe(value));
+  return 0;
 }
 
 MapReader MapReader::Map(const std::string& key) {

@@ -73,6 +73,8 @@ class MapReader {
                                     bool required);
   std::optional<std::string> String(const std::string& key, bool required);
   MapReader Map(const std::string& key);  // absent: an empty reader
+  // A memory size ("8G", "512M", "1.5GiB" or a number of bytes): bytes, 0 if absent.
+  double ByteSize(const std::string& key);
 
   void Finish();  // logs unknown keys
 
