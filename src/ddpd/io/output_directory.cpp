@@ -226,7 +226,6 @@ WriteReport WriteFilesAtomically(const std::string& directory,
   // From here until the function returns (or throws, after cleaning up), an interrupt waits.
   const DeferredSignals deferred;
   const fs::path target = ResolveOutputPath(directory);
-  if (const std::string why = WhyNotTarget(target); !why.empty()) throw OutputRefused(why);
   const fs::path parent = target.parent_path();
   const std::string name = target.filename().string();
   const std::string tag = std::to_string(::getpid());
@@ -252,8 +251,9 @@ WriteReport WriteFilesAtomically(const std::string& directory,
   WriteReport report;
   const DirectoryLock lock(parent);  // one writer at a time replaces anything in parent
   RemoveStaleStaging(target, {".partial-", ".old-"});
-  // The target may have changed during the run (a file added, another run's result):
-  // decide again now, and keep the new result rather than delete anything.
+  // The commands checked the target before their run, but it may have changed since (a file
+  // added, another run's result): decide now, under the lock, and keep the new result rather
+  // than delete anything.
   if (const std::string why = WhyNotTarget(target); !why.empty()) {
     const fs::path kept = parent / (name + ".new-" + tag);
     std::error_code error;
