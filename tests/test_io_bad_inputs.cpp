@@ -44,6 +44,17 @@ std::string SubAll(std::string text, const std::string& from, const std::string&
   return text;
 }
 
+// A linear model whose A is a 10000 x 10000 matrix of aliases of one row: 50 KB of text.
+std::string AliasBomb() {
+  std::string row = "[1";
+  for (int c = 1; c < 10000; ++c) row += ",1";
+  row += "]";
+  std::string rows = "&r " + row;
+  for (int r = 1; r < 10000; ++r) rows += ",*r";
+  return "model:\n  type: linear\n  A: [[" + rows + "]]\n  B: [[1]]\ninitial_state: [1]\nhorizon: 5\n"
+         "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n";
+}
+
 struct BadCase {
   std::string name;
   std::string command;   // solve | simulate | train
@@ -306,6 +317,19 @@ std::vector<BadCase> Cases() {
       {"train NaN", "train", kTrainBase, "--set pendulum.mass=.nan", "pendulum.mass:"},
       {"train output.timings not a boolean", "train", kTrainBase, "--set output.timings=maybe",
        "output.timings: expected one of true, false; found 'maybe'"},
+      // Issue 10: limits and messages.
+      {"delay / dt beyond the limit on k", "solve", Sub(b, "dt: 0.05", "dt: 1e-8"), "",
+       "model.delay: expected k = delay / dt of at most 1000000, found 0.1 / 1e-08 = 10000000, which exceeds the limit on k"},
+      {"empty output directory", "solve", b, "--set 'output.directory=\"\"'",
+       "output.directory: expected a directory path, found an empty string"},
+      {"aliases expanding to a 10000 x 10000 matrix", "solve", AliasBomb(), "",
+       "the document expands to more than 4000000 YAML nodes"},
+      {"train data not finite: huge dt", "train", kTrainBase, "--set pendulum.dt=1e10",
+       "pendulum.dt: the generated training data is not finite"},
+      {"train data not finite: huge input bound", "train", kTrainBase, "--set data.input_bound=1e308",
+       "the generated training data is not finite"},
+      {"memory above --max-memory", "solve", b, "--set horizon=10000000 --max-memory 8G",
+       "this solve would need about"},
       // Strings that are not UTF-8 (found by tests/fuzz): they passed, and writing them into
       // result.json or the weights file failed with exit 1 after the whole solve or training.
       {"output directory not UTF-8", "solve", b + "output: {directory: \"out/\xe9" "t\"}\n", "",

@@ -187,7 +187,7 @@ void ReadModel(MapReader& model, ProblemConfig& config, bool& dims_known, bool& 
       const double steps = *delay / *dt;
       if (steps > kMaxDelaySteps) {
         model.log().Add(model.Get("delay"), model.PathOf("delay"),
-                        "expected k = delay / dt of at most " + std::to_string(kMaxDelaySteps) + ", found " +
+                        "expected k = delay / dt of at most " + Fmt(kMaxDelaySteps) + ", found " +
                             Fmt(*delay) + " / " + Fmt(*dt) + " = " + Fmt(steps) +
                             ", which exceeds the limit on k");
       } else if (std::abs(steps - std::round(steps)) > 1e-9) {
