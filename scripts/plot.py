@@ -67,7 +67,25 @@ def finish(fig, path, title=None):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+    add_to_manifest(path)
     print(f"plot.py: wrote {path}")
+
+
+MANIFEST_HEADER = "ddpd output manifest 1"
+
+
+def add_to_manifest(path):
+    """A figure written into a ddpd result folder goes on its .ddpd-manifest, so that the next
+    ddpd run writing there may replace the folder with it (README "Outputs")."""
+    manifest = os.path.join(os.path.dirname(os.path.abspath(path)), ".ddpd-manifest")
+    if not os.path.isfile(manifest) or os.path.islink(manifest):
+        return
+    with open(manifest, encoding="utf-8") as f:
+        lines = f.read().splitlines()
+    name = os.path.basename(path)
+    if lines and lines[0] == MANIFEST_HEADER and name not in lines[1:]:
+        with open(manifest, "a", encoding="utf-8") as f:
+            f.write(name + "\n")
 
 
 def without_none(t, y):
