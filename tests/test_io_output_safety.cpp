@@ -10,7 +10,6 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
-
 #include <chrono>
 #include <random>
 #include <string>
@@ -41,8 +40,9 @@ cost: {state_weight: 1, control_weight: 0.1, terminal_weight: 1}
 solver: {max_iterations: 3}
 )";
 
-const std::vector<std::string> kSolveFiles = {"result.json",     "trajectory.csv", "iterations.csv",
-                                              "feedforward.csv", "gains.csv",      ".ddpd-manifest"};
+const std::vector<std::string> kSolveFiles = {"result.json",    "trajectory.csv",
+                                              "iterations.csv", "feedforward.csv",
+                                              "gains.csv",      ".ddpd-manifest"};
 
 // A shell command with $D standing for ddpd; the exit code (-1 if it did not exit).
 int Shell(std::string command, const std::string& stderr_file = "/dev/null") {
@@ -104,7 +104,9 @@ int Wait(pid_t pid) {
 }  // namespace
 
 // 1
-TEST_CASE("output through link/../name: check and writer use the same resolved path and the user's ./name survives") {
+TEST_CASE(
+    "output through link/../name: check and writer use the same resolved path and the user's "
+    "./name survives") {
   TempDir tmp;
   const fs::path cfg = tmp.path / "c.yaml";
   Write(cfg, kTiny);
@@ -129,7 +131,9 @@ TEST_CASE("only an empty directory or a ddpd result (regular files on its manife
   TempDir tmp;
   const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt";
   Write(cfg, kTiny);
-  auto solve = [&](const fs::path& out) { return Run("solve " + cfg.string() + " -q -o " + out.string(), err.string()); };
+  auto solve = [&](const fs::path& out) {
+    return Run("solve " + cfg.string() + " -q -o " + out.string(), err.string());
+  };
 
   SECTION("a subdirectory named like a figure") {
     fs::create_directories(tmp.path / "V/thesis.png");
@@ -183,34 +187,40 @@ TEST_CASE("only an empty directory or a ddpd result (regular files on its manife
 }
 
 // 3
-TEST_CASE("an output directory that would replace an input (policy, config, controls file) is refused") {
+TEST_CASE(
+    "an output directory that would replace an input (policy, config, controls file) is refused") {
   TempDir tmp;
   const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt", run = tmp.path / "run";
   Write(cfg, kTiny);
   REQUIRE(Run("solve " + cfg.string() + " -q -o " + run.string()) == 0);
   const std::string policy = Read(run / "result.json");
-  CHECK(Run("simulate " + cfg.string() + " -q --policy " + (run / "result.json").string() + " -o " + run.string(),
+  CHECK(Run("simulate " + cfg.string() + " -q --policy " + (run / "result.json").string() + " -o " +
+                run.string(),
             err.string()) == 2);
   CHECK_THAT(Read(err), Catch::Contains("would replace the policy"));
-  CHECK(Run("simulate " + cfg.string() + " -q --policy " + (run / "result.json").string() + " -o " + run.string() +
-                "/", err.string()) == 2);
+  CHECK(Run("simulate " + cfg.string() + " -q --policy " + (run / "result.json").string() + " -o " +
+                run.string() + "/",
+            err.string()) == 2);
   CHECK(Read(run / "result.json") == policy);
   CHECK(CompleteSolveResult(run));
   // A warm start from the directory being replaced.
-  CHECK(Run("solve " + cfg.string() + " -q --set initial_controls.file=" + (run / "trajectory.csv").string() + " -o " +
-                run.string(), err.string()) == 2);
+  CHECK(Run("solve " + cfg.string() + " -q --set initial_controls.file=" +
+                (run / "trajectory.csv").string() + " -o " + run.string(),
+            err.string()) == 2);
   CHECK_THAT(Read(err), Catch::Contains("would replace the initial controls file"));
   // The config inside the output directory (a ddpd result that holds it cannot exist, but an
   // empty-looking path can): solve into the config's own directory.
   fs::create_directories(tmp.path / "cfgdir");
   Write(tmp.path / "cfgdir/c.yaml", kTiny);
-  CHECK(Run("solve " + (tmp.path / "cfgdir/c.yaml").string() + " -q -o " + (tmp.path / "cfgdir").string(),
+  CHECK(Run("solve " + (tmp.path / "cfgdir/c.yaml").string() + " -q -o " +
+                (tmp.path / "cfgdir").string(),
             err.string()) == 2);
   CHECK(fs::exists(tmp.path / "cfgdir/c.yaml"));
 }
 
 // 4: a run that is long enough to be stopped after its first check.
-TEST_CASE("a file the user adds during a run is never deleted: the check is repeated when replacing") {
+TEST_CASE(
+    "a file the user adds during a run is never deleted: the check is repeated when replacing") {
   TempDir tmp;
   const fs::path out = tmp.path / "r", err = tmp.path / "err.txt";
   REQUIRE(Run("solve " + Config("cstr_paper.yaml") + " -q -o " + out.string()) == 0);
@@ -225,12 +235,14 @@ TEST_CASE("a file the user adds during a run is never deleted: the check is repe
   // The new result is kept beside the target when the refusal came at the end.
   std::vector<std::string> kept;
   for (const auto& entry : fs::directory_iterator(tmp.path))
-    if (entry.path().filename().string().rfind("r.new-", 0) == 0) kept.push_back(entry.path().filename().string());
+    if (entry.path().filename().string().rfind("r.new-", 0) == 0)
+      kept.push_back(entry.path().filename().string());
   CHECK(kept.size() <= 1);
   for (const auto& name : kept) CHECK(CompleteSolveResult(tmp.path / name));
 }
 
-TEST_CASE("WriteFilesAtomically checks again when replacing and keeps the new result beside the target") {
+TEST_CASE(
+    "WriteFilesAtomically checks again when replacing and keeps the new result beside the target") {
   TempDir tmp;
   const fs::path out = tmp.path / "r";
   ddpd::io::WriteFilesAtomically(out.string(), {{"result.json", "{}\n"}});
@@ -248,7 +260,9 @@ TEST_CASE("WriteFilesAtomically checks again when replacing and keeps the new re
 }
 
 // 5
-TEST_CASE("train -o: a large JSON is judged from a prefix, a FIFO is refused, a file created meanwhile survives") {
+TEST_CASE(
+    "train -o: a large JSON is judged from a prefix, a FIFO is refused, a file created meanwhile "
+    "survives") {
   TempDir tmp;
   const fs::path err = tmp.path / "err.txt";
   const std::string train = "train " + Config("train_pendulum_tiny.yaml") + " -q -o ";
@@ -258,7 +272,8 @@ TEST_CASE("train -o: a large JSON is judged from a prefix, a FIFO is refused, a 
     fs::resize_file(big, 300u << 20);
     const auto start = std::chrono::steady_clock::now();
     CHECK(Run(train + big.string(), err.string()) == 2);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     INFO("seconds: " << seconds);
     CHECK_THAT(Read(err), Catch::Contains("is not a ddpd weights file"));
     CHECK(fs::file_size(big) == 300u << 20);
@@ -284,13 +299,15 @@ TEST_CASE("train -o: a large JSON is judged from a prefix, a FIFO is refused, a 
     // What the end of `ddpd train` does when a user's file appeared at the path meanwhile.
     const fs::path path = tmp.path / "w.json";
     Write(path, "{\"mine\": true}\n");
-    ddpd::io::RnnWeightsFile file = ddpd::io::LoadRnnWeightsFile(cli::kSource + "/data/pendulum_rnn.json");
+    ddpd::io::RnnWeightsFile file =
+        ddpd::io::LoadRnnWeightsFile(cli::kSource + "/data/pendulum_rnn.json");
     CHECK_THROWS_AS(ddpd::io::SaveRnnWeightsFile(path.string(), file), ddpd::io::OutputRefused);
     CHECK(Read(path) == "{\"mine\": true}\n");
     fs::remove(path);
     ddpd::io::SaveRnnWeightsFile(path.string(), file);
     ddpd::io::SaveRnnWeightsFile(path.string(), file);  // over its own kind
-    CHECK(ddpd::io::LoadRnnWeightsFile(path.string()).weights.delay_steps == file.weights.delay_steps);
+    CHECK(ddpd::io::LoadRnnWeightsFile(path.string()).weights.delay_steps ==
+          file.weights.delay_steps);
   }
   CHECK(Leftovers(tmp.path).empty());
 }
@@ -298,23 +315,28 @@ TEST_CASE("train -o: a large JSON is judged from a prefix, a FIFO is refused, a 
 // 6
 TEST_CASE("bench --csv never overwrites the config or a user's CSV and replaces its own CSV") {
   TempDir tmp;
-  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt", csv = tmp.path / "bench.csv";
+  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt",
+                 csv = tmp.path / "bench.csv";
   Write(cfg, kTiny);
   CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv " + cfg.string(), err.string()) == 2);
   CHECK(Read(cfg) == kTiny);
   CHECK_THAT(Read(err), Catch::Contains("would replace the config"));
   Write(tmp.path / "mine.csv", "a,b\n1,2\n");
-  CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv " + (tmp.path / "mine.csv").string(), err.string()) == 2);
+  CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv " + (tmp.path / "mine.csv").string(),
+            err.string()) == 2);
   CHECK(Read(tmp.path / "mine.csv") == "a,b\n1,2\n");
   CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv " + csv.string()) == 0);
   CHECK(Run("bench " + cfg.string() + " --repeat 2 --csv " + csv.string()) == 0);
   CHECK(Read(csv).rfind("run,n,m,k,N,method,backend,", 0) == 0);
-  CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv /dev/full", err.string()) == 2);  // not a regular file
+  CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv /dev/full", err.string()) ==
+        2);  // not a regular file
   CHECK(Leftovers(tmp.path).empty());
 }
 
 // 7
-TEST_CASE("concurrent writers on one directory: all succeed, the final directory is complete, no leftovers") {
+TEST_CASE(
+    "concurrent writers on one directory: all succeed, the final directory is complete, no "
+    "leftovers") {
   TempDir tmp;
   const fs::path cfg = tmp.path / "c.yaml", out = tmp.path / "shared";
   Write(cfg, kTiny);
@@ -322,7 +344,8 @@ TEST_CASE("concurrent writers on one directory: all succeed, the final directory
   std::vector<pid_t> pids;
   std::vector<int> codes;
   for (int round = 0; round < kRunsEach; ++round) {
-    for (int w = 0; w < kWriters; ++w) pids.push_back(Spawn({"solve", cfg.string(), "-q", "-o", out.string()}));
+    for (int w = 0; w < kWriters; ++w)
+      pids.push_back(Spawn({"solve", cfg.string(), "-q", "-o", out.string()}));
     for (pid_t pid : pids) codes.push_back(Wait(pid));
     pids.clear();
   }
@@ -360,7 +383,8 @@ TEST_CASE("SIGKILL at random points, then one more run: no leftovers and a compl
   CHECK(Leftovers(tmp.path).empty());
 }
 
-TEST_CASE("an old result that cannot be removed: exit 0 with a warning, the next run cleans it up") {
+TEST_CASE(
+    "an old result that cannot be removed: exit 0 with a warning, the next run cleans it up") {
   TempDir tmp;
   const fs::path cfg = tmp.path / "c.yaml", out = tmp.path / "r", err = tmp.path / "err.txt";
   Write(cfg, kTiny);
@@ -384,7 +408,9 @@ TEST_CASE("an old result that cannot be removed: exit 0 with a warning, the next
 }
 
 // 8
-TEST_CASE("a trailing slash or '.' in the output path is normalised first and -o . is used only over a ddpd result") {
+TEST_CASE(
+    "a trailing slash or '.' in the output path is normalised first and -o . is used only over a "
+    "ddpd result") {
   TempDir tmp;
   const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt";
   Write(cfg, kTiny);
@@ -412,7 +438,8 @@ TEST_CASE("a trailing slash or '.' in the output path is normalised first and -o
 }
 
 // 9
-TEST_CASE("memory estimates: the issue's cases are refused before allocating, shipped configs fit") {
+TEST_CASE(
+    "memory estimates: the issue's cases are refused before allocating, shipped configs fit") {
   TempDir tmp;
   const fs::path err = tmp.path / "err.txt";
   const std::string paper = Config("cstr_paper.yaml");
@@ -423,16 +450,21 @@ TEST_CASE("memory estimates: the issue's cases are refused before allocating, sh
   };
   std::vector<Case> cases = {
       {"solve " + paper + " --set horizon=10000000", "driven by horizon"},
-      {"solve " + paper + " --set model.dt=0.0001 --set model.delay=1 --set horizon=10", "k = 10000"},
-      {"train " + Config("train_pendulum_tiny.yaml") + " --set network.units=4096 --set network.delay_steps=1000",
+      {"solve " + paper + " --set model.dt=0.0001 --set model.delay=1 --set horizon=10",
+       "k = 10000"},
+      {"train " + Config("train_pendulum_tiny.yaml") +
+           " --set network.units=4096 --set network.delay_steps=1000",
        "network.units"},
-      {"train " + Config("train_pendulum_tiny.yaml") + " --set data.trajectories=10000000", "data.trajectories"},
+      {"train " + Config("train_pendulum_tiny.yaml") + " --set data.trajectories=10000000",
+       "data.trajectories"},
   };
   // A linear model with k = 1e5 lags (1 x 1).
   std::string lags;
   for (int j = 0; j <= 100000; ++j) lags += j ? ", [[0]]" : "[[1]]";
-  Write(tmp.path / "lags.yaml", "model: {type: linear, A: [" + lags + "], B: [[1]]}\ninitial_state: [1]\nhorizon: 10\n"
-                                "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n");
+  Write(tmp.path / "lags.yaml",
+        "model: {type: linear, A: [" + lags +
+            "], B: [[1]]}\ninitial_state: [1]\nhorizon: 10\n"
+            "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n");
   cases.push_back({"solve " + (tmp.path / "lags.yaml").string(), "k = 100000"});
   REQUIRE(Run("solve " + paper + " -q -o " + (tmp.path / "p").string()) == 0);
   cases.push_back({"simulate " + paper + " --policy " + (tmp.path / "p/result.json").string() +
@@ -445,16 +477,20 @@ TEST_CASE("memory estimates: the issue's cases are refused before allocating, sh
     CHECK(Run(c.args + limit, err.string()) == 2);
     const std::string message = Read(err);
     INFO(message);
-    CHECK_THAT(message, Catch::Contains("would need about") && Catch::Contains("more than the limit of 8 GiB (--max-memory)"));
+    CHECK_THAT(message, Catch::Contains("would need about") &&
+                            Catch::Contains("more than the limit of 8 GiB (--max-memory)"));
     CHECK_THAT(message, Catch::Contains(c.words));
     CHECK_FALSE(fs::exists(tmp.path / "o"));
   }
   // limits.memory in the config, and a bad --max-memory.
-  CHECK(Run("solve " + paper + " -q --set limits.memory=1M -o " + (tmp.path / "o").string(), err.string()) == 2);
+  CHECK(Run("solve " + paper + " -q --set limits.memory=1M -o " + (tmp.path / "o").string(),
+            err.string()) == 2);
   CHECK_THAT(Read(err), Catch::Contains("(limits.memory)"));
-  CHECK(Run("solve " + paper + " -q --set limits.memory=lots -o " + (tmp.path / "o").string(), err.string()) == 2);
+  CHECK(Run("solve " + paper + " -q --set limits.memory=lots -o " + (tmp.path / "o").string(),
+            err.string()) == 2);
   CHECK_THAT(Read(err), Catch::Contains("limits.memory: expected a memory size"));
-  CHECK(Run("solve " + paper + " -q --max-memory 12X -o " + (tmp.path / "o").string(), err.string()) == 2);
+  CHECK(Run("solve " + paper + " -q --max-memory 12X -o " + (tmp.path / "o").string(),
+            err.string()) == 2);
   CHECK(ddpd::io::ParseByteSize("1.5G") == 1.5 * (1 << 30));
   CHECK(ddpd::io::ParseByteSize("512MiB") == 512.0 * (1 << 20));
   CHECK(ddpd::io::ParseByteSize("-3") < 0);
@@ -464,16 +500,19 @@ TEST_CASE("memory estimates: the issue's cases are refused before allocating, sh
   const double four_gib = 4.0 * (1ull << 30);
   const fs::path here = fs::current_path();
   fs::current_path(cli::kSource);  // the configs name data/pendulum_rnn.json relative to it
-  for (const char* name : {"cstr_luus_fine.yaml", "cstr_nodelay.yaml", "cstr_paper.yaml", "cstr_paper_ilqr_fixed.yaml",
-                           "linear_delayed.yaml", "pendulum_rnn_swingup.yaml", "pendulum_swingup.yaml"}) {
+  for (const char* name :
+       {"cstr_luus_fine.yaml", "cstr_nodelay.yaml", "cstr_paper.yaml", "cstr_paper_ilqr_fixed.yaml",
+        "linear_delayed.yaml", "pendulum_rnn_swingup.yaml", "pendulum_swingup.yaml"}) {
     INFO(name);
     const auto config = ddpd::io::LoadProblemConfig(Config(name));
     const auto problem = ddpd::io::BuildProblem(config);
     CHECK(ddpd::io::EstimateSolveMemory(config, problem).bytes < four_gib);
     const auto plant = ddpd::io::BuildPlant(config);
-    CHECK(ddpd::io::EstimateSimulateMemory(config, plant, problem.num_delays() + 1).bytes < four_gib);
+    CHECK(ddpd::io::EstimateSimulateMemory(config, plant, problem.num_delays() + 1).bytes <
+          four_gib);
   }
-  for (const char* name : {"train_pendulum.yaml", "train_pendulum_paper.yaml", "train_pendulum_tiny.yaml"}) {
+  for (const char* name :
+       {"train_pendulum.yaml", "train_pendulum_paper.yaml", "train_pendulum_tiny.yaml"}) {
     INFO(name);
     auto config = ddpd::io::LoadTrainConfig(Config(name));
     config.training.threads = std::max(config.training.threads, 2);
@@ -489,9 +528,11 @@ TEST_CASE("simulate: a failed allocation in the sample loop exits 1 with a messa
   REQUIRE(Run("solve " + Config("cstr_paper.yaml") + " -q -o " + policy.string()) == 0);
   // 1e6 samples need about 5 GB of sample storage; the address space is capped at 200 MB and
   // the memory check lifted, so the allocation itself fails, in the worker threads.
-  const int code = Shell("ulimit -v 200000; $D simulate " + Q(Config("cstr_paper.yaml")) + " -q --policy " +
-                             Q(policy / "result.json") + " --set simulation.samples=1000000 --set simulation.threads=2 "
-                             "--max-memory 1T -o " + Q(tmp.path / "s"),
+  const int code = Shell("ulimit -v 200000; $D simulate " + Q(Config("cstr_paper.yaml")) +
+                             " -q --policy " + Q(policy / "result.json") +
+                             " --set simulation.samples=1000000 --set simulation.threads=2 "
+                             "--max-memory 1T -o " +
+                             Q(tmp.path / "s"),
                          err.string());
   INFO(Read(err));
   CHECK(code == 1);
@@ -512,12 +553,14 @@ TEST_CASE("unbounded inputs: devices, FIFOs and files above the cap are refused 
   CHECK_THAT(Read(err), Catch::Contains("/dev/urandom: is a character device"));
   CHECK(Run("simulate " + cfg.string() + " --policy /dev/zero" + out, err.string()) == 2);
   CHECK_THAT(Read(err), Catch::Contains("--policy: is a character device"));
-  CHECK(Run("solve " + cfg.string() + " --set initial_controls.file=/dev/zero" + out, err.string()) == 2);
+  CHECK(Run("solve " + cfg.string() + " --set initial_controls.file=/dev/zero" + out,
+            err.string()) == 2);
   CHECK_THAT(Read(err), Catch::Contains("initial_controls.file: /dev/zero: is a character device"));
   CHECK_THAT(Read(err), !Catch::Contains("empty"));
   Write(tmp.path / "w.yaml", Read(Config("pendulum_rnn_swingup.yaml")));
   CHECK(Shell("cd " + Q(cli::kSource) + " && $D solve " + Q(tmp.path / "w.yaml") +
-                  " --set model.weights=/dev/zero" + out, err.string()) == 2);
+                  " --set model.weights=/dev/zero" + out,
+              err.string()) == 2);
   CHECK_THAT(Read(err), Catch::Contains("is a character device"));
   // A FIFO config: refused at once (opening it for reading would wait for a writer).
   REQUIRE(::mkfifo((tmp.path / "fifo.yaml").c_str(), 0600) == 0);
@@ -528,11 +571,13 @@ TEST_CASE("unbounded inputs: devices, FIFOs and files above the cap are refused 
   Write(big, kTiny);
   fs::resize_file(big, 300u << 20);
   CHECK(Run("solve " + big.string() + out, err.string()) == 2);
-  CHECK_THAT(Read(err), Catch::Contains("more than the cap of 268435456 bytes (256 MiB) on input files"));
+  CHECK_THAT(Read(err),
+             Catch::Contains("more than the cap of 268435456 bytes (256 MiB) on input files"));
   const fs::path big_csv = tmp.path / "u.csv";
   Write(big_csv, "u1,u2\n");
   fs::resize_file(big_csv, 300u << 20);
-  CHECK(Run("solve " + cfg.string() + " --set initial_controls.file=" + big_csv.string() + out, err.string()) == 2);
+  CHECK(Run("solve " + cfg.string() + " --set initial_controls.file=" + big_csv.string() + out,
+            err.string()) == 2);
   CHECK_THAT(Read(err), Catch::Contains("cap of 268435456 bytes"));
   CHECK_FALSE(fs::exists(tmp.path / "o"));
 }
@@ -547,7 +592,8 @@ TEST_CASE("a config that is not YAML is quoted by at most its first line, cut to
   CHECK(Run("solve " + cfg.string() + " -q -o " + (tmp.path / "o").string(), err.string()) == 2);
   const std::string message = Read(err);
   INFO(message);
-  CHECK_THAT(message, Catch::Contains("expected a mapping at the top level, found 'Dear diary, xxx"));
+  CHECK_THAT(message,
+             Catch::Contains("expected a mapping at the top level, found 'Dear diary, xxx"));
   CHECK_THAT(message, !Catch::Contains("hunter2"));
   CHECK(message.size() < 600);
 }

@@ -29,7 +29,8 @@ struct Fd {
 
 }  // namespace
 
-InputText ReadInputText(const std::string& path, const std::string& expected, const std::string& what) {
+InputText ReadInputText(const std::string& path, const std::string& expected,
+                        const std::string& what) {
   InputText result;
   // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked right after.
   const Fd file{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
@@ -44,13 +45,14 @@ InputText ReadInputText(const std::string& path, const std::string& expected, co
   }
   if (!S_ISREG(info.st_mode)) {
     const std::string kind = KindOf(info.st_mode);
-    result.error = (S_ISDIR(info.st_mode) ? "is " + kind : "is " + kind + ", not a regular file") + "; expected " +
-                   expected;
+    result.error = (S_ISDIR(info.st_mode) ? "is " + kind : "is " + kind + ", not a regular file") +
+                   "; expected " + expected;
     return result;
   }
   const auto too_big = [&](std::uintmax_t bytes) {
-    return "is " + std::to_string(bytes) + " bytes long, more than the cap of " + std::to_string(kMaxInputFileBytes) +
-           " bytes (256 MiB) on input files; expected " + expected;
+    return "is " + std::to_string(bytes) + " bytes long, more than the cap of " +
+           std::to_string(kMaxInputFileBytes) + " bytes (256 MiB) on input files; expected " +
+           expected;
   };
   if (static_cast<std::uintmax_t>(info.st_size) > kMaxInputFileBytes) {
     result.error = too_big(static_cast<std::uintmax_t>(info.st_size));

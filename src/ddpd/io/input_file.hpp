@@ -18,7 +18,8 @@ struct InputText {
 
 // expected: what the file should be ("a YAML config file"), for the messages; what: its name in
 // "cannot open the ..." ("config file").
-InputText ReadInputText(const std::string& path, const std::string& expected, const std::string& what);
+InputText ReadInputText(const std::string& path, const std::string& expected,
+                        const std::string& what);
 
 // The first bytes (at most limit) of a regular file, "" if it is not one or cannot be read:
 // enough to recognise a file's kind without reading a large one whole.

@@ -42,9 +42,9 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
   const double w = (k + 1) * n, s = w + m;  // window and stacked dimensions
   const double active = problem.dynamics->num_active();
   double bytes = 0;
-  bytes += N * (n * s * kDouble + kMatrixOverhead);                  // Jacobians per step
+  bytes += N * (n * s * kDouble + kMatrixOverhead);                            // Jacobians per step
   bytes += 2 * N * (m * w * kDouble + kMatrixOverhead) + 2 * N * m * kDouble;  // two policies
-  bytes += 2 * ((N + 1 + k) * n + N * m) * kDouble;                   // two trajectories
+  bytes += 2 * ((N + 1 + k) * n + N * m) * kDouble;                            // two trajectories
   if (config.solver.backend == Backend::kDense)
     bytes += 12 * s * s * kDouble;  // the stacked value Hessian and its products
   else
@@ -56,20 +56,24 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
   e.what = "solve";
   e.keys = {"horizon"};
   for (const auto& key : ModelSizeKeys(config.model, "model.")) e.keys.push_back(key);
-  if (config.model.type == "cstr" || config.model.type == "linear") e.keys.push_back("initial_history");
+  if (config.model.type == "cstr" || config.model.type == "linear")
+    e.keys.push_back("initial_history");
   char sizes[160];
   std::snprintf(sizes, sizeof sizes, "n = %.0f, m = %.0f, k = %.0f, N = %.0f", n, m, k, N);
   e.sizes = sizes;
   return e;
 }
 
-MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem& plant, int policy_blocks) {
+MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem& plant,
+                                      int policy_blocks) {
   const double n = plant.state_dim(), m = plant.control_dim(), k = plant.num_delays();
   const double N = plant.horizon, samples = config.simulation.samples;
-  const double threads = std::max(1, config.simulation.threads > 0 ? config.simulation.threads : 64);
+  const double threads =
+      std::max(1, config.simulation.threads > 0 ? config.simulation.threads : 64);
   double bytes = 0;
   // Every sample's states and controls are kept, then written as samples.csv rows
-  // (sample,i,t,x..,u..: up to 25 characters a number, and the string growing) and their statistics.
+  // (sample,i,t,x..,u..: up to 25 characters a number, and the string growing) and their
+  // statistics.
   bytes += samples * (((N + 1) * n + N * m) * kDouble + 2 * kMatrixOverhead + 64);
   bytes += samples * (N + 1) * (n + m + 3) * 35;
   bytes += 8 * (N + 1) * n * kDouble;  // statistics
@@ -81,17 +85,20 @@ MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem
   e.bytes = kBaseline + kMargin * bytes;
   e.what = "simulate";
   e.keys = {"simulation.samples", "horizon"};
-  for (const auto& key : ModelSizeKeys(config.simulation.has_plant ? config.simulation.plant_model : config.model,
-                                       config.simulation.has_plant ? "simulation.plant.model." : "model."))
+  for (const auto& key :
+       ModelSizeKeys(config.simulation.has_plant ? config.simulation.plant_model : config.model,
+                     config.simulation.has_plant ? "simulation.plant.model." : "model."))
     e.keys.push_back(key);
   char sizes[160];
-  std::snprintf(sizes, sizeof sizes, "%.0f samples, n = %.0f, m = %.0f, k = %.0f, N = %.0f", samples, n, m, k, N);
+  std::snprintf(sizes, sizeof sizes, "%.0f samples, n = %.0f, m = %.0f, k = %.0f, N = %.0f",
+                samples, n, m, k, N);
   e.sizes = sizes;
   return e;
 }
 
 MemoryEstimate EstimateTrainMemory(const TrainConfig& config) {
-  const double n = config.network.units, k = config.network.delay_steps, m = 1, v = config.network.visible;
+  const double n = config.network.units, k = config.network.delay_steps, m = 1,
+               v = config.network.visible;
   const double trajectories = config.data.trajectories, steps = config.data.steps;
   const double threads = std::max(1, config.training.threads);
   const double shard = std::min<double>(64, std::max(1, config.training.batch_size));
@@ -102,16 +109,19 @@ MemoryEstimate EstimateTrainMemory(const TrainConfig& config) {
   bytes += (6 + threads) * parameters * kDouble;
   // The data set: pendulum states, inputs and visible observations per step, train and
   // validation copies and the sequences' matrices.
-  bytes += trajectories * (steps + 1) * (2 + m + v) * kDouble * 3 + trajectories * 4 * kMatrixOverhead;
+  bytes +=
+      trajectories * (steps + 1) * (2 + m + v) * kDouble * 3 + trajectories * 4 * kMatrixOverhead;
   // Back-propagation through time per worker: every step's states, lag pre-activations
   // (k+1 of n) and their adjoints for a shard of sequences; validation rollouts likewise.
   bytes += (threads + 1) * shard * (steps + k + 1) * ((k + 1) * n * 3 + n * 6) * kDouble;
   MemoryEstimate e;
   e.bytes = kBaseline + kMargin * bytes;
   e.what = "train";
-  e.keys = {"network.units", "network.delay_steps", "data.trajectories", "data.steps", "training.threads"};
+  e.keys = {"network.units", "network.delay_steps", "data.trajectories", "data.steps",
+            "training.threads"};
   char sizes[200];
-  std::snprintf(sizes, sizeof sizes, "%.0f units, k = %.0f, %.0f trajectories of %.0f steps, %.0f threads", n, k,
+  std::snprintf(sizes, sizeof sizes,
+                "%.0f units, k = %.0f, %.0f trajectories of %.0f steps, %.0f threads", n, k,
                 trajectories, steps, threads);
   e.sizes = sizes;
   return e;
@@ -119,9 +129,11 @@ MemoryEstimate EstimateTrainMemory(const TrainConfig& config) {
 
 double DefaultMemoryBudget() {
   const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
-  double total = pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 8.0 * (1ull << 30);
+  double total = pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page)
+                                       : 8.0 * (1ull << 30);
   // A cgroup (container, systemd slice) may allow less than the machine has.
-  for (const char* file : {"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"}) {
+  for (const char* file :
+       {"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"}) {
     std::ifstream in(file);
     double limit = 0;
     if (in >> limit && limit > 0) total = std::min(total, limit);
@@ -143,7 +155,8 @@ double ParseByteSize(const std::string& text) {
   double scale = 1;
   if (!unit.empty()) {
     const std::string prefixes = "KMGT";
-    const std::size_t p = prefixes.find(static_cast<char>(std::toupper(static_cast<unsigned char>(unit[0]))));
+    const std::size_t p =
+        prefixes.find(static_cast<char>(std::toupper(static_cast<unsigned char>(unit[0]))));
     if (p == std::string::npos) {
       if (unit != "B") return -1;
     } else {
@@ -167,21 +180,24 @@ std::string FormatBytes(double bytes) {
 void CheckMemoryBudget(const MemoryEstimate& estimate, const std::string& flag, double config_limit,
                        const std::string& source) {
   double budget = DefaultMemoryBudget();
-  std::string from = "the default, half of this machine's memory; raise it with --max-memory or limits.memory";
+  std::string from =
+      "the default, half of this machine's memory; raise it with --max-memory or limits.memory";
   if (!flag.empty()) {
     budget = ParseByteSize(flag);
     if (budget <= 0)
-      throw ConfigError({{"--max-memory " + flag, "", "expected a size such as 8G, 512M or 1000000 (bytes)"}});
+      throw ConfigError(
+          {{"--max-memory " + flag, "", "expected a size such as 8G, 512M or 1000000 (bytes)"}});
     from = "--max-memory";
   } else if (config_limit > 0) {
     budget = config_limit;
     from = "limits.memory";
   }
   if (estimate.bytes <= budget) return;
-  throw ConfigError({{source, "", "this " + estimate.what + " would need about " + FormatBytes(estimate.bytes) +
-                                      " of memory (" + estimate.sizes + "; driven by " + Join(estimate.keys) +
-                                      "), more than the limit of " + FormatBytes(budget) + " (" + from +
-                                      "); nothing was allocated"}});
+  throw ConfigError({{source, "",
+                      "this " + estimate.what + " would need about " + FormatBytes(estimate.bytes) +
+                          " of memory (" + estimate.sizes + "; driven by " + Join(estimate.keys) +
+                          "), more than the limit of " + FormatBytes(budget) + " (" + from +
+                          "); nothing was allocated"}});
 }
 
 }  // namespace ddpd::io

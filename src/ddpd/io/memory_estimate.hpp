@@ -23,7 +23,8 @@ struct MemoryEstimate {
 };
 
 MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& problem);
-MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem& plant, int policy_blocks);
+MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem& plant,
+                                      int policy_blocks);
 MemoryEstimate EstimateTrainMemory(const TrainConfig& config);
 
 // The default budget: half of the machine's physical memory (or of the cgroup's limit when

@@ -27,7 +27,7 @@ constexpr std::uintmax_t kMaxManifestBytes = 1 << 20;
 const std::set<std::string>& OwnFiles() {
   static const std::set<std::string> files{
       "result.json", "trajectory.csv", "iterations.csv", "feedforward.csv", "gains.csv",  // solve
-      "samples.csv", "stats.csv",      "summary.json",   kManifestName};                  // simulate
+      "samples.csv", "stats.csv",      "summary.json",   kManifestName};  // simulate
   return files;
 }
 
@@ -59,8 +59,10 @@ bool ReadManifest(const fs::path& dir, std::set<std::string>& names) {
 
 std::string Refusal(const fs::path& dir, const std::string& what) {
   return dir.string() + " " + what +
-         "; ddpd replaces a directory as a whole, and only an empty one or one holding nothing but the files "
-         "on its " + kManifestName + " (a ddpd result), so choose another one (-o DIR) or remove it";
+         "; ddpd replaces a directory as a whole, and only an empty one or one holding nothing but "
+         "the files "
+         "on its " +
+         kManifestName + " (a ddpd result), so choose another one (-o DIR) or remove it";
 }
 
 // "" if dir may be replaced: it does not exist, is empty (unless require_result), or is a ddpd
@@ -68,23 +70,30 @@ std::string Refusal(const fs::path& dir, const std::string& what) {
 std::string WhyNotReplaceable(const fs::path& dir, bool require_result) {
   const fs::file_status status = Status(dir);
   if (!fs::exists(status)) return "";
-  if (fs::is_symlink(status)) return dir.string() + " is a symbolic link that leads nowhere; refusing to write there";
+  if (fs::is_symlink(status))
+    return dir.string() + " is a symbolic link that leads nowhere; refusing to write there";
   if (!fs::is_directory(status)) return dir.string() + " exists and is not a directory";
   std::error_code error;
   std::set<std::string> listed;
   const bool has_manifest = ReadManifest(dir, listed);
   bool empty = true;
-  for (fs::directory_iterator entry(dir, error), end; !error && entry != end; entry.increment(error)) {
+  for (fs::directory_iterator entry(dir, error), end; !error && entry != end;
+       entry.increment(error)) {
     empty = false;
     const std::string name = entry->path().filename().string();
     const fs::file_status s = Status(entry->path());
-    if (!has_manifest) return Refusal(dir, "holds '" + name + "' and no " + std::string(kManifestName) + " (not a ddpd result)");
+    if (!has_manifest)
+      return Refusal(dir, "holds '" + name + "' and no " + std::string(kManifestName) +
+                              " (not a ddpd result)");
     if (fs::is_directory(s)) return Refusal(dir, "holds the directory '" + name + "'");
-    if (!fs::is_regular_file(s)) return Refusal(dir, "holds '" + name + "', which is not a regular file");
-    if (!listed.count(name)) return Refusal(dir, "holds '" + name + "', which ddpd did not write (not on its manifest)");
+    if (!fs::is_regular_file(s))
+      return Refusal(dir, "holds '" + name + "', which is not a regular file");
+    if (!listed.count(name))
+      return Refusal(dir, "holds '" + name + "', which ddpd did not write (not on its manifest)");
   }
   if (error) return "cannot read " + dir.string() + ": " + error.message();
-  if (empty && require_result) return Refusal(dir, "is the current directory and not a ddpd result");
+  if (empty && require_result)
+    return Refusal(dir, "is the current directory and not a ddpd result");
   return "";
 }
 
@@ -95,7 +104,8 @@ bool IsCurrentDirectory(const fs::path& dir) {
 }
 
 std::string WhyNotTarget(const fs::path& target) {
-  if (target == target.root_path() || !target.has_filename()) return target.string() + " is the root directory";
+  if (target == target.root_path() || !target.has_filename())
+    return target.string() + " is the root directory";
   return WhyNotReplaceable(target, IsCurrentDirectory(target));
 }
 
@@ -111,7 +121,8 @@ void WriteFile(const fs::path& path, const std::string& text) {
 std::string RemoveResultDirectory(const fs::path& dir) {
   std::error_code error;
   std::vector<fs::path> entries;
-  for (fs::directory_iterator entry(dir, error), end; !error && entry != end; entry.increment(error))
+  for (fs::directory_iterator entry(dir, error), end; !error && entry != end;
+       entry.increment(error))
     if (entry->path().filename() != kManifestName) entries.push_back(entry->path());
   if (error) return error.message();
   for (const auto& path : entries)
@@ -140,11 +151,13 @@ fs::path ResolveOutputPath(const std::string& path) {
   fs::path resolved = fs::weakly_canonical(cleaned, error);
   if (error) resolved = cleaned;
   resolved = resolved.lexically_normal();
-  if (!resolved.has_filename() && resolved != resolved.root_path()) resolved = resolved.parent_path();
+  if (!resolved.has_filename() && resolved != resolved.root_path())
+    resolved = resolved.parent_path();
   return resolved;
 }
 
-std::string CheckOutputDirectory(const std::string& directory, const std::vector<InputFile>& inputs) {
+std::string CheckOutputDirectory(const std::string& directory,
+                                 const std::vector<InputFile>& inputs) {
   try {
     if (std::string why = CheckOutputSparesInputs(directory, inputs); !why.empty()) return why;
     return WhyNotTarget(ResolveOutputPath(directory));
@@ -153,7 +166,8 @@ std::string CheckOutputDirectory(const std::string& directory, const std::vector
   }
 }
 
-std::string CheckOutputSparesInputs(const std::string& output, const std::vector<InputFile>& inputs) {
+std::string CheckOutputSparesInputs(const std::string& output,
+                                    const std::vector<InputFile>& inputs) {
   fs::path target;
   try {
     target = ResolveOutputPath(output);
@@ -168,14 +182,17 @@ std::string CheckOutputSparesInputs(const std::string& output, const std::vector
     // The input is the output, or inside the directory the output replaces.
     const auto [t, i] = std::mismatch(target.begin(), target.end(), input.begin(), input.end());
     if (t == target.end())
-      return output + " would replace the " + kind + " " + path + " (an input of this run); choose another output";
+      return output + " would replace the " + kind + " " + path +
+             " (an input of this run); choose another output";
   }
   return "";
 }
 
 DirectoryLock::DirectoryLock(const fs::path& directory) {
   fd_ = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd_ < 0) throw std::runtime_error("cannot open " + directory.string() + " to lock it: " + std::strerror(errno));
+  if (fd_ < 0)
+    throw std::runtime_error("cannot open " + directory.string() +
+                             " to lock it: " + std::strerror(errno));
   while (::flock(fd_, LOCK_EX) != 0) {
     if (errno == EINTR) continue;
     const std::string why = std::strerror(errno);
@@ -193,13 +210,15 @@ void RemoveStaleStaging(const fs::path& target, const std::vector<std::string>& 
   const std::string prefix = "." + target.filename().string();
   std::error_code error;
   std::vector<fs::path> stale;
-  for (fs::directory_iterator entry(parent, error), end; !error && entry != end; entry.increment(error)) {
+  for (fs::directory_iterator entry(parent, error), end; !error && entry != end;
+       entry.increment(error)) {
     const std::string name = entry->path().filename().string();
     for (const auto& suffix : suffixes) {
       const std::string head = prefix + suffix;
       if (name.size() <= head.size() || name.compare(0, head.size(), head) != 0) continue;
       const std::string digits = name.substr(head.size());
-      if (digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+      if (digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
+        continue;
       const long pid = std::stol(digits);
       if (pid != ::getpid() && !ProcessExists(pid)) stale.push_back(entry->path());
     }
@@ -215,8 +234,10 @@ void RemoveStaleStaging(const fs::path& target, const std::vector<std::string>& 
     std::set<std::string> allowed = OwnFiles();
     ReadManifest(path, allowed);
     bool ours = true;
-    for (fs::directory_iterator entry(path, error), end; !error && entry != end; entry.increment(error))
-      ours = ours && fs::is_regular_file(Status(entry->path())) && allowed.count(entry->path().filename().string());
+    for (fs::directory_iterator entry(path, error), end; !error && entry != end;
+         entry.increment(error))
+      ours = ours && fs::is_regular_file(Status(entry->path())) &&
+             allowed.count(entry->path().filename().string());
     if (ours && !error) RemoveResultDirectory(path);
   }
 }
@@ -234,7 +255,8 @@ WriteReport WriteFilesAtomically(const std::string& directory,
   fs::create_directories(parent);
   std::string manifest = std::string(kManifestHeader) + "\n";
   for (const auto& [file, text] : files) {
-    if (!PlainName(file) || file == kManifestName) throw std::logic_error("not an output file name: " + file);
+    if (!PlainName(file) || file == kManifestName)
+      throw std::logic_error("not an output file name: " + file);
     manifest += file + "\n";
   }
   std::error_code ignored;
@@ -266,14 +288,17 @@ WriteReport WriteFilesAtomically(const std::string& directory,
     if (replacing) fs::rename(target, old);
     fs::rename(stage, target);
   } catch (...) {
-    if (replacing && !fs::exists(Status(target)) && fs::exists(Status(old))) fs::rename(old, target, ignored);
+    if (replacing && !fs::exists(Status(target)) && fs::exists(Status(old)))
+      fs::rename(old, target, ignored);
     RemoveResultDirectory(stage);
     throw;
   }
   if (replacing)
     if (const std::string why = RemoveResultDirectory(old); !why.empty())
-      report.warning = "the new result is in " + target.string() + ", but the previous one could not be removed "
-                       "completely (" + why + "); what is left of it is in " + old.string() +
+      report.warning = "the new result is in " + target.string() +
+                       ", but the previous one could not be removed "
+                       "completely (" +
+                       why + "); what is left of it is in " + old.string() +
                        " (the next run writing here removes it)";
   return report;
 }

@@ -40,10 +40,12 @@ using InputFile = std::pair<std::string, std::string>;
 
 // "" if writing output (a directory replaced as a whole, or a file) replaces or removes none of
 // inputs, else why not.
-std::string CheckOutputSparesInputs(const std::string& output, const std::vector<InputFile>& inputs);
+std::string CheckOutputSparesInputs(const std::string& output,
+                                    const std::vector<InputFile>& inputs);
 
 // "" if directory may receive results (and spares inputs), else why not.
-std::string CheckOutputDirectory(const std::string& directory, const std::vector<InputFile>& inputs = {});
+std::string CheckOutputDirectory(const std::string& directory,
+                                 const std::vector<InputFile>& inputs = {});
 
 // What happened beyond success: e.g. the previous result could not be removed completely.
 struct WriteReport {
@@ -71,6 +73,7 @@ class DirectoryLock {
 // Removes the hidden siblings of target whose names are "." + target name + one of suffixes +
 // a process id, if that process no longer exists and the entry is what ddpd left there (a
 // directory of regular files with ddpd's names, or a regular file). Call under DirectoryLock.
-void RemoveStaleStaging(const std::filesystem::path& target, const std::vector<std::string>& suffixes);
+void RemoveStaleStaging(const std::filesystem::path& target,
+                        const std::vector<std::string>& suffixes);
 
 }  // namespace ddpd::io

@@ -20,11 +20,13 @@ inline constexpr std::size_t kOutputPrefixBytes = 4096;
 // "" if path may receive the file, else why not. is_ours(prefix) says whether an existing
 // regular file with this prefix is of the output's kind (kind names it in the messages, e.g.
 // "a ddpd weights file"). inputs: files of the run that the output must not replace.
-std::string CheckOutputFile(const std::string& path, const std::function<bool(const std::string&)>& is_ours,
+std::string CheckOutputFile(const std::string& path,
+                            const std::function<bool(const std::string&)>& is_ours,
                             const std::string& kind, const std::vector<InputFile>& inputs = {});
 
 // Writes text to path atomically; check() ("" = may replace) runs again under the lock right
 // before the rename. Throws OutputRefused (nothing changed) or std::runtime_error.
-void WriteFileAtomically(const std::string& path, const std::string& text, const std::function<std::string()>& check);
+void WriteFileAtomically(const std::string& path, const std::string& text,
+                         const std::function<std::string()>& check);
 
 }  // namespace ddpd::io
