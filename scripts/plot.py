@@ -93,6 +93,7 @@ def finish(fig, path, title=None):
         RECORD.append((path, fig))
     else:
         plt.close(fig)
+    add_to_manifest(path)
     print(f"plot.py: wrote {path}")
 
 
@@ -137,6 +138,22 @@ def reference_levels(config, model, n):
 def draw_reference(ax, level):
     if level is not None:
         ax.axhline(level, color="0.6", lw=0.9, ls=":", label="cost target")
+
+MANIFEST_HEADER = "ddpd output manifest 1"
+
+
+def add_to_manifest(path):
+    """A figure written into a ddpd result folder goes on its .ddpd-manifest, so that the next
+    ddpd run writing there may replace the folder with it (README "Outputs")."""
+    manifest = os.path.join(os.path.dirname(os.path.abspath(path)), ".ddpd-manifest")
+    if not os.path.isfile(manifest) or os.path.islink(manifest):
+        return
+    with open(manifest, encoding="utf-8") as f:
+        lines = f.read().splitlines()
+    name = os.path.basename(path)
+    if lines and lines[0] == MANIFEST_HEADER and name not in lines[1:]:
+        with open(manifest, "a", encoding="utf-8") as f:
+            f.write(name + "\n")
 
 
 def without_none(t, y):

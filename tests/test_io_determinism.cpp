@@ -77,7 +77,7 @@ TEST_CASE("solve --no-timings: two runs give byte-identical files, and timings a
   REQUIRE(cli::Run("solve " + config + " -q --set output.timings=false -o " + c.string()) == 0);
   // Each run records its own -o in config.output.directory: the one field that differs.
   auto files = Files(a), files_b = Files(b), files_c = Files(c);
-  CHECK(files.size() == 5);  // result.json and the four CSVs
+  CHECK(files.size() == 6);  // result.json, the four CSVs and the .ddpd-manifest
   files["result.json"] = WithoutDirectory(files["result.json"], a);
   files_b["result.json"] = WithoutDirectory(files_b["result.json"], b);
   files_c["result.json"] = WithoutDirectory(files_c["result.json"], c);
@@ -120,7 +120,7 @@ TEST_CASE("simulate: byte-identical files with 1, 2 and all threads") {
                      " --set simulation.samples=40 --set simulation.threads=" + std::to_string(threads) +
                      " -o " + out.string()) == 0);
     runs[threads] = Files(out);
-    REQUIRE(runs[threads].size() == 3);  // samples.csv, stats.csv, summary.json
+    REQUIRE(runs[threads].size() == 4);  // samples.csv, stats.csv, summary.json, .ddpd-manifest
     // The thread count is recorded once, in the resolved config.
     runs[threads]["summary.json"] = WithoutThreadCount(runs[threads]["summary.json"], threads, 1);
     runs[threads]["summary.json"] = WithoutDirectory(runs[threads]["summary.json"], out);  // its -o

@@ -19,6 +19,7 @@ void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
   CLI::Option* quiet = solve->add_flag("-q,--quiet", o.quiet, "No progress table or summary; errors only");
   solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config")
       ->excludes(quiet);  // -q with -v is a usage error (exit 2)
+  solve->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
   solve->callback([&o] { throw CLI::RuntimeError(commands::RunSolve(o)); });
 }
 
@@ -35,6 +36,7 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
   CLI::Option* quiet = sim->add_flag("-q,--quiet", o.quiet, "Errors only");
   sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config")
       ->excludes(quiet);  // -q with -v is a usage error (exit 2)
+  sim->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
   sim->callback([&o] { throw CLI::RuntimeError(commands::RunSimulate(o)); });
 }
 
@@ -50,6 +52,7 @@ void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
   CLI::Option* quiet = train->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
   train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes")
       ->excludes(quiet);  // -q with -v is a usage error (exit 2)
+  train->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
   train->callback([&o] { throw CLI::RuntimeError(commands::RunTrain(o)); });
 }
 
@@ -60,6 +63,7 @@ void AddBenchCommand(CLI::App& app, BenchCommandOptions& o) {
       ->check(CLI::Range(1, 100000));
   bench->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
   bench->add_option("--csv", o.csv_path, "Also write one row per solve and the medians to this CSV");
+  bench->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
   bench->callback([&o] { throw CLI::RuntimeError(commands::RunBench(o)); });
 }
 

@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/output_directory.hpp"
 #include "ddpd/io/policy_file.hpp"
 #include "ddpd/io/problem_builder.hpp"
@@ -29,7 +30,9 @@ int RunSimulate(const SimulateCommandOptions& o) {
   if (o.no_timings) config.output.timings = false;
   const std::string directory =
       o.output_directory.empty() ? config.output.directory + "_simulate" : o.output_directory;
-  if (const std::string why = io::CheckOutputDirectory(directory); !why.empty()) {
+  auto inputs = io::InputFiles(config);
+  inputs.emplace_back("policy", o.policy_path);
+  if (const std::string why = io::CheckOutputDirectory(directory, inputs); !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
   }
@@ -86,6 +89,13 @@ int RunSimulate(const SimulateCommandOptions& o) {
   ApplyFeedbackSelection(sim.feedback, policy);
   if (o.verbose) spdlog::info("resolved config: {}", io::ToJson(config).dump());
 
+  try {
+    io::CheckMemoryBudget(io::EstimateSimulateMemory(config, plant, policy.num_blocks()), o.max_memory,
+                          config.memory_limit, o.config_path);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
+  }
   SimulationOptions options;
   options.samples = sim.samples;
   options.seed = sim.seed;
@@ -107,8 +117,12 @@ int RunSimulate(const SimulateCommandOptions& o) {
   const nlohmann::json summary = io::SimulationSummary(output);
   try {
     OutputNotice notice(directory + "/");
-    io::WriteSimulationOutput(output, directory);
+    const io::WriteReport report = io::WriteSimulationOutput(output, directory);
     notice.Written();
+    if (!report.warning.empty()) spdlog::warn("{}", report.warning);
+  } catch (const io::OutputRefused& e) {
+    spdlog::error("output: {}", e.what());
+    return kExitInvalidInput;
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", directory, e.what());
     return kExitInternalError;

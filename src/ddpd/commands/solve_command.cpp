@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/result_writer.hpp"
 #include "ddpd/commands/exit_codes.hpp"
@@ -24,7 +25,7 @@ int RunSolve(const SolveCommandOptions& o) {
   const std::string format = o.format.empty() ? config.output.format : o.format;
   config.output.directory = directory;  // the recorded config says where and what was written
   config.output.format = format;
-  if (const std::string why = io::CheckOutputDirectory(directory); !why.empty()) {
+  if (const std::string why = io::CheckOutputDirectory(directory, io::InputFiles(config)); !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
   }
@@ -36,6 +37,12 @@ int RunSolve(const SolveCommandOptions& o) {
     return kExitInvalidInput;
   }
   const Problem problem = io::BuildProblem(config);
+  try {
+    io::CheckMemoryBudget(io::EstimateSolveMemory(config, problem), o.max_memory, config.memory_limit, o.config_path);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
+  }
   if (o.verbose) {
     spdlog::info("problem: n = {}, m = {}, k = {} (active blocks: {}), N = {}, dt = {}",
                  problem.state_dim(), problem.control_dim(), problem.num_delays(),
@@ -55,10 +62,14 @@ int RunSolve(const SolveCommandOptions& o) {
   }
   try {
     OutputNotice notice(directory + "/");
-    io::WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(),
-                          solver.policy_matches_trajectory(), DDPD_VERSION},
-                         directory, format);
+    const io::WriteReport report = io::WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(),
+                                                         solver.policy_matches_trajectory(), DDPD_VERSION},
+                                                        directory, format);
     notice.Written();
+    if (!report.warning.empty()) spdlog::warn("{}", report.warning);
+  } catch (const io::OutputRefused& e) {
+    spdlog::error("output: {}", e.what());
+    return kExitInvalidInput;
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", directory, e.what());
     return kExitInternalError;

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/rnn_weights_file.hpp"
 #include "ddpd/io/train_config.hpp"
 #include "ddpd/train/sequence_data.hpp"
@@ -28,28 +29,6 @@ std::string Duration(double seconds) {
   else
     std::snprintf(text, sizeof text, "%lld:%02lld", s / 60, s % 60);
   return text;
-}
-
-// "" when path may receive the weights file, else why not. An existing file is replaced only if
-// it is a ddpd weights file (so that a mistyped -o never destroys a config or a data file).
-std::string CheckWeightsPath(const std::string& path) {
-  std::error_code error;
-  const fs::path target(path);
-  if (fs::is_directory(target, error)) return path + " is a directory; give a file name (e.g. " + path + "/model.json)";
-  if (fs::exists(target, error)) {
-    std::ifstream in(target, std::ios::binary);
-    const nlohmann::json existing = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-    if (!existing.is_object() || existing.value("format", "") != io::kRnnWeightsFormat)
-      return path + " exists and is not a ddpd weights file; refusing to replace it (choose another -o or remove it)";
-  }
-  for (fs::path parent = fs::absolute(target, error).parent_path(); !parent.empty(); parent = parent.parent_path()) {
-    if (fs::exists(parent, error)) {
-      if (!fs::is_directory(parent, error)) return parent.string() + " is not a directory";
-      break;
-    }
-    if (parent == parent.parent_path()) break;
-  }
-  return "";
 }
 
 nlohmann::json HistoryJson(const std::vector<train::EpochRecord>& history) {
@@ -75,11 +54,18 @@ int RunTrain(const TrainCommandOptions& o) {
   }
   if (!o.weights_path.empty()) config.weights_path = o.weights_path;
   if (o.no_timings) config.timings = false;
-  if (const std::string why = CheckWeightsPath(config.weights_path); !why.empty()) {
+  if (const std::string why = io::CheckWeightsOutputPath(config.weights_path, {{"config", o.config_path}});
+      !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
   }
   if (config.threads_auto) config.training.threads = std::max(1u, std::thread::hardware_concurrency());
+  try {
+    io::CheckMemoryBudget(io::EstimateTrainMemory(config), o.max_memory, config.memory_limit, o.config_path);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
+  }
 
   const auto start = std::chrono::steady_clock::now();
   train::SplitDataset data;
@@ -89,10 +75,14 @@ int RunTrain(const TrainCommandOptions& o) {
   try {
     plant = io::BuildTrainingPlant(config);
     data = train::GenerateSequenceData(plant.View(), config.excitation, config.data);
+    io::CheckGeneratedData(config, data);
     const train::InitOptions init = io::InitialNetworkOptions(config, plant);
     initial = train::InitialWeights(init, plant.observation->RestValue());
   } catch (const std::invalid_argument& e) {
     spdlog::error("{}: {}", o.config_path, e.what());
+    return kExitInvalidInput;
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
     return kExitInvalidInput;
   }
   const double data_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -159,6 +149,9 @@ int RunTrain(const TrainCommandOptions& o) {
     OutputNotice notice(config.weights_path);
     io::SaveRnnWeightsFile(config.weights_path, file);
     notice.Written();
+  } catch (const io::OutputRefused& e) {
+    spdlog::error("output: {} (checked again before replacing); nothing was written", e.what());
+    return kExitInvalidInput;
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", config.weights_path, e.what());
     return kExitInternalError;

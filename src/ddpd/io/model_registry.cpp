@@ -88,9 +88,9 @@ bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int ma
   const double steps = delay / model.dt;
   if (steps > max_steps) {
     section.log().Add(section.Get("delay"), section.PathOf("delay"),
-                      "expected at most k = " + std::to_string(max_steps) + " delay steps: delay / dt = " +
+                      "expected k = delay / dt of at most " + std::to_string(max_steps) + ", found " +
                           DescribeNumber(delay) + " / " + DescribeNumber(model.dt) + " = " + DescribeNumber(steps) +
-                          " exceeds the limit on k");
+                          ", which exceeds the limit on k");
     return false;
   }
   if (std::abs(steps - std::round(steps)) > 1e-9) {

@@ -35,6 +35,8 @@ class ModelSpec {
   virtual std::string RestHistory(const ModelConfig& model, Matrix& history) const;
   // Whether leaving out both initial_state and initial_history means at_rest (the network).
   virtual bool RestIsDefaultHistory() const { return false; }
+  // Files the section reads (e.g. a network's weights file): an output must never replace them.
+  virtual std::vector<std::string> InputFiles() const { return {}; }
   // What a controller or a network trained on this plant sees of it; null: the whole state.
   virtual std::shared_ptr<const Observation> PlantObservation() const { return nullptr; }
   // cost.type pendulum_angle: where the angle is read when angle_from is not given, and why

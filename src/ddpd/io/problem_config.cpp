@@ -286,9 +286,16 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
     MapReader simulation = root.Map("simulation");
     ReadSimulation(simulation, config, sized, delay_known);
   }
+  if (root.Has("limits")) {
+    MapReader limits = root.Map("limits");
+    config.memory_limit = limits.ByteSize("memory");
+    limits.Finish();
+  }
   MapReader output = root.Map("output");
   config.output.directory = output.String("directory", false)
                                 .value_or("out/" + std::filesystem::path(source).stem().string());
+  if (config.output.directory.empty())
+    log.Add(output.Get("directory"), "output.directory", "expected a directory path, found an empty string");
   if (auto format = output.Choice("format", {"json", "csv", "both"}, false))
     config.output.format = *format;
   if (auto timings = output.Choice("timings", {"true", "false"}, false)) config.output.timings = *timings == "true";
@@ -306,6 +313,18 @@ std::string ProblemConfig::Where(const std::string& key) const {
     at = cut == std::string::npos ? "" : at.substr(0, cut);
   }
   return source;
+}
+
+std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig& config) {
+  std::vector<std::pair<std::string, std::string>> files{{"config", config.source}};
+  if (config.initial_controls.kind == InitialControlsConfig::Kind::kFile)
+    files.emplace_back("initial controls file", config.initial_controls.file);
+  if (config.model.spec)
+    for (const std::string& file : config.model.spec->InputFiles()) files.emplace_back("weights file", file);
+  if (config.simulation.has_plant && config.simulation.plant_model.spec)
+    for (const std::string& file : config.simulation.plant_model.spec->InputFiles())
+      files.emplace_back("plant weights file", file);
+  return files;
 }
 
 ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Override>& overrides) {

@@ -66,6 +66,7 @@ struct ProblemConfig {
   InitialControlsConfig initial_controls;
   OutputConfig output;
   SimulationConfig simulation;
+  double memory_limit = 0;  // limits.memory in bytes; 0: the default budget (memory_estimate.hpp)
 };
 
 // Reads, applies overrides and validates. Throws ConfigError listing every issue found.
@@ -73,6 +74,10 @@ ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Overr
 // Same, from YAML text (source names it in messages).
 ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string& source,
                                  const std::vector<Override>& overrides = {});
+
+// The files a run of this config reads, as (kind, path): the config itself, the initial
+// controls file and the weights files of the model and the plant. An output must spare them.
+std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig& config);
 
 // The fully resolved config (every default filled in), as written into result.json.
 nlohmann::json ToJson(const ProblemConfig& config);

@@ -80,6 +80,11 @@ TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& so
   ReadNetwork(network, config.network);
   MapReader training = root.Map("training");
   ReadTraining(training, config.training, config.threads_auto);
+  if (root.Has("limits")) {
+    MapReader limits = root.Map("limits");
+    config.memory_limit = limits.ByteSize("memory");
+    limits.Finish();
+  }
   MapReader output = root.Map("output");
   config.weights_path =
       output.String("weights", false).value_or("out/" + std::filesystem::path(source).stem().string() + ".json");
@@ -132,6 +137,20 @@ TrainingPlant BuildTrainingPlant(const TrainConfig& config) {
   if (const std::string why = spec->RestHistory(plant.model, plant.rest_history); !why.empty())
     throw std::invalid_argument(why);
   return plant;
+}
+
+void CheckGeneratedData(const TrainConfig& config, const train::SplitDataset& data) {
+  for (const auto* set : {&data.train, &data.validation}) {
+    const std::string why = set->Validate();
+    if (why.empty()) continue;
+    const auto& p = config.pendulum;
+    throw ConfigError({{config.source, "pendulum.dt",
+                        "the generated " + std::string(set == &data.train ? "training" : "validation") +
+                            " data is not finite (" + why + "): the pendulum's integration or its inputs " +
+                            "overflow with pendulum.dt = " + DescribeNumber(p.dt) + ", pendulum.substeps = " +
+                            std::to_string(p.substeps) + ", data.input_bound = " + DescribeNumber(config.excitation.input_bound.front()) +
+                            "; choose a smaller pendulum.dt or data.input_bound"}});
+  }
 }
 
 train::InitOptions InitialNetworkOptions(const TrainConfig& config, const TrainingPlant& plant) {

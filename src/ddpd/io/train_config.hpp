@@ -42,6 +42,7 @@ struct TrainConfig {
   bool threads_auto = false;
   std::string weights_path;            // output.weights; default out/<config stem>.json
   bool timings = true;                 // output.timings: false writes wall_time_s as null
+  double memory_limit = 0;             // limits.memory in bytes; 0: the default budget
 };
 
 // Reads, applies overrides (--set key.path=value) and validates. Throws ConfigError listing
@@ -63,6 +64,11 @@ struct TrainingPlant {
   train::PlantUnderObservation View() const { return {dynamics.get(), rest_history, model.dt, observation.get()}; }
 };
 TrainingPlant BuildTrainingPlant(const TrainConfig& config);
+
+// A data set generated from config that training cannot use (a non-finite state or input: the
+// plant's integration blew up, e.g. pendulum.dt: 1e10, or the inputs overflow, e.g.
+// data.input_bound: 1e308) is a bad config: a ConfigError naming the keys that drive it.
+void CheckGeneratedData(const TrainConfig& config, const train::SplitDataset& data);
 
 // The initial network's options for this config and plant (`ddpd train` starts from these).
 train::InitOptions InitialNetworkOptions(const TrainConfig& config, const TrainingPlant& plant);

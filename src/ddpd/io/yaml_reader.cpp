@@ -1,5 +1,7 @@
 #include "ddpd/io/yaml_reader.hpp"
 
+#include "ddpd/io/memory_estimate.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <tuple>
@@ -7,6 +9,8 @@
 
 namespace ddpd::io {
 namespace {
+
+constexpr std::size_t kMaxQuoted = 100;  // characters of a value quoted in a message
 
 // Well-formed UTF-8 (RFC 3629: no overlong forms, surrogates or code points past U+10FFFF)?
 bool IsUtf8(const std::string& text) {
@@ -76,7 +80,13 @@ void IssueLog::Add(const YAML::Node& node, const std::string& key, const std::st
 
 std::string Describe(const YAML::Node& node) {
   if (!node.IsDefined() || node.IsNull()) return "nothing (null)";
-  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsScalar()) {
+    // A text file that is not YAML is one big scalar: quote at most its first line, cut short,
+    // so that a large (or private) file is never echoed whole.
+    const std::string& text = node.Scalar();
+    const std::size_t end = std::min(text.find_first_of("\r\n"), kMaxQuoted);
+    return "'" + text.substr(0, end) + "'" + (end < text.size() ? " (cut; the value is " + std::to_string(text.size()) + " characters)" : "");
+  }
   if (node.IsSequence()) return "a list of " + std::to_string(node.size()) + " entries";
   return "a mapping";
 }
@@ -184,6 +194,15 @@ std::optional<std::string> MapReader::Choice(const std::string& key,
   }
   log_.Add(value, PathOf(key), message);
   return std::nullopt;
+}
+
+double MapReader::ByteSize(const std::string& key) {
+  if (!Has(key)) return 0;
+  const YAML::Node value = Get(key);
+  const double bytes = value.IsScalar() ? ParseByteSize(value.Scalar()) : -1;
+  if (bytes > 0) return bytes;
+  log_.Add(value, PathOf(key), "expected a memory size such as 8G, 512M or 1000000 (bytes), found " + Describe(value));
+  return 0;
 }
 
 MapReader MapReader::Map(const std::string& key) {

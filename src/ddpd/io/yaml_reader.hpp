@@ -84,6 +84,8 @@ class MapReader {
     const auto word = Choice(key, NamesOf(names), required);
     return word ? ValueOf(names, *word) : std::nullopt;
   }
+  // A memory size ("8G", "512M", "1.5GiB" or a number of bytes): bytes, 0 if absent.
+  double ByteSize(const std::string& key);
 
   void Finish();  // logs unknown keys
 

@@ -20,6 +20,7 @@ class RnnModelSpec final : public ModelSpec {
   // the window `ddpd train` starts every sequence from (RnnRestHistory).
   std::string RestHistory(const ModelConfig& model, Matrix& history) const override;
   bool RestIsDefaultHistory() const override { return true; }
+  std::vector<std::string> InputFiles() const override { return {weights_path}; }
   AngleSource DefaultAngleSource() const override { return AngleSource::kVisible; }
   std::string AngleSourceIssue(const ModelConfig& model, AngleSource source) const override;
 };
