@@ -67,4 +67,18 @@ void AddBenchCommand(CLI::App& app, BenchCommandOptions& o) {
   bench->callback([&o] { throw CLI::RuntimeError(commands::RunBench(o)); });
 }
 
+void AddCheckCommand(CLI::App& app, CheckCommandOptions& o) {
+  CLI::App* check = app.add_subcommand(
+      "check", "Check the config's model and cost derivatives against central finite differences");
+  check->add_option("config", o.config_path, "YAML problem spec")->required();
+  check->add_option("--points", o.points, "Random perturbations of the initial rollout to check at (default 3)")
+      ->check(CLI::Range(0, 1000));
+  check->add_option("--seed", o.seed, "Seed of the perturbations (default 0)");
+  check->add_option("--tolerance", o.tolerance, "Largest relative error that passes (default 1e-6)")
+      ->check(CLI::PositiveNumber);
+  check->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
+  check->add_flag("-q,--quiet", o.quiet, "Only the verdict line");
+  check->callback([&o] { throw CLI::RuntimeError(commands::RunCheck(o)); });
+}
+
 }  // namespace ddpd::app

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include "ddpd/commands/bench_command.hpp"
+#include "ddpd/commands/check_command.hpp"
 #include "ddpd/commands/simulate_command.hpp"
 #include "ddpd/commands/solve_command.hpp"
 #include "ddpd/commands/train_command.hpp"
@@ -11,6 +12,7 @@
 namespace ddpd::app {
 
 using commands::BenchCommandOptions;
+using commands::CheckCommandOptions;
 using commands::SimulateCommandOptions;
 using commands::SolveCommandOptions;
 using commands::TrainCommandOptions;
@@ -19,5 +21,6 @@ void AddSolveCommand(CLI::App& app, SolveCommandOptions& options);
 void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& options);
 void AddTrainCommand(CLI::App& app, TrainCommandOptions& options);
 void AddBenchCommand(CLI::App& app, BenchCommandOptions& options);
+void AddCheckCommand(CLI::App& app, CheckCommandOptions& options);
 
 }  // namespace ddpd::app

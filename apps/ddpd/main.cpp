@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
   ddpd::app::AddSimulateCommand(app, simulate);
   ddpd::app::BenchCommandOptions bench;
   ddpd::app::AddBenchCommand(app, bench);
+  ddpd::app::CheckCommandOptions check;
+  ddpd::app::AddCheckCommand(app, check);
   ddpd::app::TrainCommandOptions train;
   ddpd::app::AddTrainCommand(app, train);
   try {
