@@ -36,15 +36,10 @@ double Median(std::vector<double> values) {
 }  // namespace
 
 int RunBench(const BenchCommandOptions& o) {
-  io::ProblemConfig config;
-  Matrix initial_controls;
-  try {
-    config = LoadConfigOrThrow(o.config_path, o.overrides);
-    initial_controls = io::BuildInitialControls(config);
-  } catch (const io::ConfigError& e) {
-    ReportConfigError(e, o.config_path);
-    return kExitInvalidInput;
-  }
+  const LoadedProblemConfig loaded = LoadConfigAndControls(o.config_path, o.overrides);
+  if (loaded.exit_code != kExitSuccess) return loaded.exit_code;
+  const io::ProblemConfig& config = loaded.config;
+  const Matrix& initial_controls = loaded.initial_controls;
   // The CSV replaces only an earlier bench CSV, never an input (the config) or a user's file.
   const auto is_bench_csv = [](const std::string& prefix) { return prefix.rfind("run,n,m,k,N,method,backend,", 0) == 0; };
   const auto check_csv = [&] {

@@ -14,15 +14,10 @@
 namespace ddpd::commands {
 
 int RunCheck(const CheckCommandOptions& o) {
-  io::ProblemConfig config;
-  Matrix initial_controls;
-  try {
-    config = LoadConfigOrThrow(o.config_path, o.overrides);
-    initial_controls = io::BuildInitialControls(config);
-  } catch (const io::ConfigError& e) {
-    ReportConfigError(e, o.config_path);
-    return kExitInvalidInput;
-  }
+  const LoadedProblemConfig loaded = LoadConfigAndControls(o.config_path, o.overrides);
+  if (loaded.exit_code != kExitSuccess) return loaded.exit_code;
+  const io::ProblemConfig& config = loaded.config;
+  const Matrix& initial_controls = loaded.initial_controls;
   const Problem problem = io::BuildProblem(config);
   Trajectory rollout(problem);
   rollout.controls = initial_controls;

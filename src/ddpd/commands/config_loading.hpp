@@ -6,6 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "ddpd/commands/exit_codes.hpp"
+#include "ddpd/commands/interrupt_notice.hpp"
+#include "ddpd/io/output_directory.hpp"
+#include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/problem_config.hpp"
 
 namespace ddpd::commands {
@@ -21,6 +25,43 @@ inline void ReportConfigError(const io::ConfigError& error, const std::string& c
   for (const auto& issue : error.issues()) spdlog::error("{}", issue.ToString());
   spdlog::error("{}: {} problem{} found; nothing was written", config_path, error.issues().size(),
                 error.issues().size() == 1 ? "" : "s");
+}
+
+// The config and its initial controls, or the exit code after reporting why not.
+struct LoadedProblemConfig {
+  io::ProblemConfig config;
+  Matrix initial_controls;
+  int exit_code = 0;  // kExitSuccess, or kExitInvalidInput when reported
+};
+inline LoadedProblemConfig LoadConfigAndControls(const std::string& path, const std::vector<std::string>& overrides) {
+  LoadedProblemConfig loaded;
+  try {
+    loaded.config = LoadConfigOrThrow(path, overrides);
+    loaded.initial_controls = io::BuildInitialControls(loaded.config);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, path);
+    loaded.exit_code = kExitInvalidInput;
+  }
+  return loaded;
+}
+
+// Runs write() (a staged writer of io/output_directory) with the interrupt notice for `what`,
+// reporting a warning, a refusal (exit 2) or a failure (exit 1); 0 when written.
+template <class Write>
+int WriteAndReport(const std::string& what, Write&& write) {
+  try {
+    OutputNotice notice(what + "/");
+    const io::WriteReport report = write();
+    notice.Written();
+    if (!report.warning.empty()) spdlog::warn("{}", report.warning);
+  } catch (const io::OutputRefused& e) {
+    spdlog::error("output: {}", e.what());
+    return kExitInvalidInput;
+  } catch (const std::exception& e) {
+    spdlog::error("writing {}: {}", what, e.what());
+    return kExitInternalError;
+  }
+  return kExitSuccess;
 }
 
 }  // namespace ddpd::commands

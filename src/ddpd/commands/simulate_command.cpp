@@ -115,18 +115,9 @@ int RunSimulate(const SimulateCommandOptions& o) {
                           {"config", io::ToJson(config)}};
   io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), sim.noise, extra, observation};
   const nlohmann::json summary = io::SimulationSummary(output);
-  try {
-    OutputNotice notice(directory + "/");
-    const io::WriteReport report = io::WriteSimulationOutput(output, directory);
-    notice.Written();
-    if (!report.warning.empty()) spdlog::warn("{}", report.warning);
-  } catch (const io::OutputRefused& e) {
-    spdlog::error("output: {}", e.what());
-    return kExitInvalidInput;
-  } catch (const std::exception& e) {
-    spdlog::error("writing {}: {}", directory, e.what());
-    return kExitInternalError;
-  }
+  if (const int written = WriteAndReport(directory, [&] { return io::WriteSimulationOutput(output, directory); });
+      written != kExitSuccess)
+    return written;
   if (!o.quiet) {
     const auto& cost = summary["cost"];
     spdlog::info("{} samples ({} diverged) in {:.3f} s; cost mean {} (median {}), final-state error mean {}",

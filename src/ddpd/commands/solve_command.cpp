@@ -60,20 +60,13 @@ int RunSolve(const SolveCommandOptions& o) {
     spdlog::error("{}; nothing was written", summary.Message());
     return kExitNoSolution;
   }
-  try {
-    OutputNotice notice(directory + "/");
-    const io::WriteReport report = io::WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(),
-                                                         solver.policy_matches_trajectory(), DDPD_VERSION},
-                                                        directory, format);
-    notice.Written();
-    if (!report.warning.empty()) spdlog::warn("{}", report.warning);
-  } catch (const io::OutputRefused& e) {
-    spdlog::error("output: {}", e.what());
-    return kExitInvalidInput;
-  } catch (const std::exception& e) {
-    spdlog::error("writing {}: {}", directory, e.what());
-    return kExitInternalError;
-  }
+  if (const int written = WriteAndReport(directory, [&] {
+        return io::WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(),
+                                     solver.policy_matches_trajectory(), DDPD_VERSION},
+                                    directory, format);
+      });
+      written != kExitSuccess)
+    return written;
   if (!o.quiet) {
     spdlog::info("{}: J = {:.15g} (initial {:.15g}), solve time {:.4f} s", summary.Message(),
                  summary.final_cost, summary.initial_cost, summary.solve_time_s);

@@ -6,6 +6,16 @@
 
 namespace ddpd::io {
 
+nlohmann::json MatrixJson(const Matrix& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
 std::string ModelSpec::RestHistory(const ModelConfig& model, Matrix&) const {
   std::vector<std::string> with_rest;
   for (const ModelTypeEntry* entry : ModelTypes())

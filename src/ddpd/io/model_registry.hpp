@@ -96,7 +96,9 @@ nlohmann::json ToJson(const ModelConfig& model);
 // Throws std::logic_error if the section was not read successfully.
 std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model);
 
-// Shared by the model type readers.
+// Shared by the model and cost type readers.
+// A matrix as a list of rows, as configs give it.
+nlohmann::json MatrixJson(const Matrix& m);
 // Reads `dt` (required, or with fallback) and checks > 0; returns whether it is usable.
 bool ReadTimeStep(MapReader& section, ModelConfig& model, bool required, double fallback);
 // k = delay / dt when it is a whole number within 1e-9 (and at most max_steps); logs at `delay`.

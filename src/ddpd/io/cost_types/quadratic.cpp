@@ -7,16 +7,6 @@
 namespace ddpd::io {
 namespace {
 
-nlohmann::json MatrixJson(const Matrix& m) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    rows.push_back(row);
-  }
-  return rows;
-}
-
 // A weight: a scalar (s I), a diagonal list, or a full symmetric PSD matrix.
 std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const std::string& key, int dim) {
   Matrix weight;

@@ -7,16 +7,6 @@
 namespace ddpd::io {
 namespace {
 
-nlohmann::json MatrixJson(const Matrix& m) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    rows.push_back(row);
-  }
-  return rows;
-}
-
 class LinearSpec final : public ModelSpec {
  public:
   std::vector<Matrix> lag_matrices;  // A_0..A_k
