@@ -333,6 +333,25 @@ TEST_CASE("bench --csv never overwrites the config or a user's CSV and replaces 
   CHECK(Leftovers(tmp.path).empty());
 }
 
+TEST_CASE("bench --csv on a full disk leaves the existing CSV whole") {
+  // A full disk, simulated by a file size limit (bash's ulimit -f, in 1024-byte blocks, with
+  // SIGXFSZ ignored so the write fails with EFBIG instead of killing the process): the CSV of a
+  // 20-solve run is larger than the limit lets a new one grow, and the old one must survive.
+  TempDir tmp;
+  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt", csv = tmp.path / "bench.csv";
+  Write(cfg, kTiny);
+  REQUIRE(Run("bench " + cfg.string() + " --repeat 20 --csv " + csv.string()) == 0);
+  const std::string before = Read(csv);
+  REQUIRE(before.size() > 1024);  // over one block: a rewrite cannot fit
+  const std::string command = "trap '' XFSZ; ulimit -f 1; " + std::string(DDPD_BINARY) + " bench " + cfg.string() +
+                              " --repeat 20 --csv " + csv.string() + " >/dev/null 2>" + err.string();
+  const int status = std::system(("bash -c \"" + command + "\"").c_str());
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 1);  // an I/O error, reported
+  CHECK(Read(csv) == before);
+  CHECK(Leftovers(tmp.path).empty());
+}
+
 // 7
 TEST_CASE(
     "concurrent writers on one directory: all succeed, the final directory is complete, no "
