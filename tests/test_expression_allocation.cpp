@@ -122,6 +122,48 @@ TEST_CASE(
   CHECK(after == seen[calls - 1]);
 }
 
+TEST_CASE("a discrete expression model with N = 1000 and lag(x, 50) solves without allocating "
+          "inside iterations",
+          "[allocation][expr][solve]") {
+  // The size: k = 50 (only blocks 0 and 50 active), N = 1000, with a nonlinear delayed
+  // term, so that several iterations run (each with rollouts, backward passes, line searches).
+  ModelSpec spec;
+  spec.kind = ModelSpec::Kind::kDiscrete;
+  spec.states = {"x", "v"};
+  spec.controls = {"u"};
+  spec.parameters = {{"a", 0.3}};
+  spec.equations = {{"x", "x + 0.02*v"}, {"v", "0.98*v - a*0.02*sin(lag(x, 50)) + 0.02*u"}};
+  const auto model = expr::CompileModel(spec);
+  REQUIRE(model->num_delays() == 50);
+  REQUIRE(model->active_blocks() == std::vector<int>{0, 50});
+  const int k = 50;
+  Problem problem;
+  problem.dynamics = model;
+  problem.stage_cost = std::make_shared<QuadraticWindowCost>(
+      Matrix::Identity(2, 2), 0.1 * Matrix::Identity(1, 1), Vector::Zero(2), CostWindow::kCurrent, k);
+  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(
+      10 * Matrix::Identity(2, 2), Matrix(0, 0), Vector::Zero(2), CostWindow::kCurrent, k);
+  problem.horizon = 1000;
+  problem.time_step = 0.02;
+  Vector x0(2);
+  x0 << 1.0, 0.0;
+  problem.initial_history = x0.replicate(1, k + 1);
+  std::array<long, 256> seen{};
+  int calls = 0;
+  Solver solver(problem, SolverOptions{});
+  const Solver::IterationCallback callback = [&](const IterationRecord&) {
+    if (calls < static_cast<int>(seen.size())) seen[calls++] = g_allocations.load();
+  };
+  const SolveSummary summary = solver.Solve(Matrix::Zero(1, problem.horizon), callback);
+  const long after = g_allocations.load();
+  INFO(summary.Message());
+  CHECK(summary.status == SolverStatus::kConverged);
+  REQUIRE(calls >= 3);
+  // From the initial rollout's callback on, as test_no_allocation.
+  for (int i = 1; i < calls; ++i) CHECK(seen[i] == seen[0]);
+  CHECK(after == seen[calls - 1]);
+}
+
 }  // namespace
 }  // namespace test
 }  // namespace ddpd
