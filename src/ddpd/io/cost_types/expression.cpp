@@ -61,7 +61,8 @@ std::shared_ptr<const CostSpec> Read(MapReader& cost, const ModelConfig& model, 
   auto spec = std::make_shared<ExpressionCostSpec>();
   spec->stage = cost.String("stage", true).value_or("");
   spec->terminal = cost.String("terminal", false).value_or("0");
-  if (!sized || !model.spec || spec->stage.empty()) return spec;
+  // A missing stage is already reported; an empty one is compiled, to report it at its key.
+  if (!sized || !model.spec || !cost.Has("stage")) return spec;
   for (bool is_terminal : {false, true}) {
     const char* key = is_terminal ? "terminal" : "stage";
     try {

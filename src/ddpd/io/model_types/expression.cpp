@@ -1,5 +1,6 @@
 #include "ddpd/io/model_types/expression.hpp"
 
+#include <algorithm>
 #include <map>
 
 #include "ddpd/expr/expression_error.hpp"
@@ -92,7 +93,7 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
   std::vector<YAML::Node> parameter_nodes;
   s.parameters = ReadParameters(section, parameter_nodes);
   const YAML::Node equations = section.Get("equations");
-  std::map<std::string, YAML::Node> equation_nodes;
+  std::map<std::string, YAML::Node> equation_nodes, equation_keys;
   if (!section.Has("equations")) {
     section.log().Add(section.node(), section.PathOf("equations"),
                       std::string("missing required key (expected a mapping state: expression of ") +
@@ -110,6 +111,7 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
       }
       s.equations.push_back({state, entry.second.Scalar()});
       equation_nodes[state] = entry.second;
+      equation_keys[state] = entry.first;
       section.log().Remember(entry.second, section.PathOf("equations") + "." + state);
     }
   }
@@ -128,6 +130,10 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
       };
       switch (issue.part) {
         case expr::Part::kEquation:
+          // An equation for an unknown state: the key is wrong, not the expression.
+          if (std::find(s.states.begin(), s.states.end(), issue.name) == s.states.end() &&
+              equation_keys.count(issue.name))
+            return {equation_keys[issue.name], section.PathOf("equations") + "." + issue.name};
           if (const auto found = equation_nodes.find(issue.name); found != equation_nodes.end())
             return {found->second, section.PathOf("equations") + "." + issue.name};
           return {equations, section.PathOf("equations")};
