@@ -149,14 +149,14 @@ TEST_CASE("a policy file's declared sizes are checked against its contents befor
   };
   const std::string x = "[" + zeros(20000) + ", " + zeros(20000) + "]", u = "[" + zeros(100) + "]";
   CHECK(error_of(policy(20000, "99999", x, "[[[[0]]]]", 100, u)) ==
-        "policy.gains[0]: expected k+1 = 100000 gain blocks (problem.delay_steps = 99999), found a list of 1 entries");
+        "policy.gains[0]: expected k+1 = 100000 gain blocks (problem.delay_steps = 99999), found a list of 1 entry");
   // A declared state_dim beyond the bound is rejected before anything is sized by it (the old
   // reader allocated 2 x n, 32 GB) ...
   CHECK(error_of(policy(2000000000, "0", "[[0], [0]]", "[[[[0]]]]")) ==
         "problem.state_dim: expected an integer in 0..100000000, found 2000000000");
   // ... and within it a state row shorter than state_dim is reported before the matrix exists.
   CHECK(error_of(policy(100000000, "0", "[[0], [0]]", "[[[[0]]]]")) ==
-        "trajectory.x[0]: expected a list of 100000000 numbers, found a list of 1 entries");
+        "trajectory.x[0]: expected a list of 100000000 numbers, found a list of 1 entry");
   const ddpd::io::PolicyFile file = ddpd::io::ParsePolicyText(policy(1, "0", "[[0.5], [0.25]]", "[[[[2]]]]"), "p.json");
   CHECK(file.policy.nominal_states(0, 1) == 0.25);
   REQUIRE(file.policy.gains.size() == 1);

@@ -19,7 +19,7 @@ using nlohmann::json;
 
 // Short description of a JSON value for "found ..." in messages.
 std::string Describe(const json& v) {
-  if (v.is_array()) return "a list of " + std::to_string(v.size()) + " entries";
+  if (v.is_array()) return "a list of " + std::to_string(v.size()) + (v.size() == 1 ? " entry" : " entries");
   if (v.is_object()) return "an object";
   return v.dump();
 }

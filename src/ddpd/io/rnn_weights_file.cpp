@@ -33,7 +33,7 @@ std::string Describe(const json& v) {
     case json::value_t::null: return "null";
     case json::value_t::boolean: return std::string("the boolean ") + (v.get<bool>() ? "true" : "false");
     case json::value_t::string: return "the string " + v.dump();
-    case json::value_t::array: return "a list of " + std::to_string(v.size()) + " entries";
+    case json::value_t::array: return "a list of " + std::to_string(v.size()) + (v.size() == 1 ? " entry" : " entries");
     case json::value_t::object: return "an object";
     case json::value_t::number_float:
     case json::value_t::number_integer:

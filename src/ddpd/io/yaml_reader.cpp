@@ -87,7 +87,8 @@ std::string Describe(const YAML::Node& node) {
     const std::size_t end = std::min(text.find_first_of("\r\n"), kMaxQuoted);
     return "'" + text.substr(0, end) + "'" + (end < text.size() ? " (cut; the value is " + std::to_string(text.size()) + " characters)" : "");
   }
-  if (node.IsSequence()) return "a list of " + std::to_string(node.size()) + " entries";
+  if (node.IsSequence())
+    return "a list of " + std::to_string(node.size()) + (node.size() == 1 ? " entry" : " entries");
   return "a mapping";
 }
 
