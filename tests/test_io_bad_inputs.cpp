@@ -32,6 +32,27 @@ solver:
   max_iterations: 3
 )";
 
+// A small valid ode model (issue 13); every expression case breaks one thing in it.
+const std::string kOde = R"(model:
+  type: ode
+  dt: 0.1
+  states: [x, v]
+  controls: [u]
+  parameters: {a: 2.0, tau: 0.3}
+  equations:
+    x: v
+    v: -a*delay(x, tau) + u
+initial_state: [1, 0]
+horizon: 20
+cost:
+  state_weight: 1
+  control_weight: 0.1
+  terminal_weight: 1
+solver:
+  max_iterations: 3
+)";
+const std::string kQuadraticCost = "  state_weight: 1\n  control_weight: 0.1\n  terminal_weight: 1\n";
+
 std::string Sub(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
   REQUIRE(at != std::string::npos);
@@ -330,6 +351,92 @@ std::vector<BadCase> Cases() {
        "the generated training data is not finite"},
       {"memory above --max-memory", "solve", b, "--set horizon=10000000 --max-memory 8G",
        "this solve would need about"},
+      // Expression models and costs (issue 13): the YAML value's file:line:column, then the
+      // column inside the expression.
+      {"expression: unknown name with did-you-mean", "solve", Sub(kOde, "delay(x, tau)", "delay(x, taw)"), "",
+       "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a state, control, parameter, t or pi, "
+       "found the unknown name 'taw'; did you mean 'tau'?"},
+      {"expression: unknown function with did-you-mean", "solve", Sub(kOde, "-a*", "-sinn(a)*"), "",
+       "config.yaml:9:8: model.equations.v: column 2 of the expression: expected a function name before '(', found "
+       "'sinn'; did you mean 'sin'?"},
+      {"expression: a state without an equation", "solve", Sub(kOde, "    x: v\n", ""), "",
+       "config.yaml:4:12: model.states[0]: expected an equation for every state (dx/dt), found none for 'x'"},
+      {"expression: an equation for an unknown state", "solve", Sub(kOde, "    x: v\n", "    x: v\n    y: x\n"), "",
+       "config.yaml:9:5: model.equations.y: expected an equation for a declared state, found the unknown state 'y'"},
+      {"expression: a duplicate state", "solve", Sub(kOde, "states: [x, v]", "states: [x, v, x]"), "",
+       "config.yaml:4:18: model.states[2]: expected a state name used once, found 'x', already declared as state 0"},
+      {"expression: a control named like a state", "solve", Sub(kOde, "controls: [u]", "controls: [x]"), "",
+       "config.yaml:5:14: model.controls[0]: expected a control name used once, found 'x', already declared as state 0"},
+      {"expression: a parameter named like a state", "solve", Sub(kOde, "tau: 0.3}", "tau: 0.3, x: 1}"), "",
+       "config.yaml:6:37: model.parameters.x: expected a parameter name used once, found 'x', already declared as state 0"},
+      {"expression: a control that shadows a function", "solve", Sub(kOde, "controls: [u]", "controls: [sin]"), "",
+       "config.yaml:5:14: model.controls[0]: expected a control name that is not a function, lag, delay, t or pi, "
+       "found 'sin', which would shadow the built-in"},
+      {"expression: a parameter that shadows a function", "solve", Sub(kOde, "tau: 0.3}", "tau: 0.3, exp: 1}"), "",
+       "config.yaml:6:39: model.parameters.exp: expected a parameter name that is not a function"},
+      {"expression: a negative delay", "solve", Sub(kOde, "tau: 0.3", "tau: -0.3"), "",
+       "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a delay >= 0 (seconds), found -0.3"},
+      {"expression: a delay that is not a multiple of dt", "solve", Sub(kOde, "tau: 0.3", "tau: 0.33"), "",
+       "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a whole multiple of dt = 0.1 "
+       "(within 1e-9 steps), found 0.33 s = 3.3 steps"},
+      {"expression: a delay swept off the grid with --set", "solve", kOde, "--set model.parameters.tau=0.25",
+       "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a whole multiple of dt = 0.1 "
+       "(within 1e-9 steps), found 0.25 s = 2.5 steps"},
+      {"expression: a delay that is not a constant", "solve", Sub(kOde, "delay(x, tau)", "delay(x, tau*x)"), "",
+       "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a constant delay (numbers and "
+       "parameters only), found an expression of states, controls or t"},
+      {"expression: delay() of a control", "solve", Sub(kOde, "delay(x, tau)", "delay(u, tau)"), "",
+       "config.yaml:9:8: model.equations.v: column 10 of the expression: expected a state as the first argument of "
+       "delay() (only states can be delayed), found the control 'u'"},
+      {"expression: a negative lag", "solve", Sub(kOde, "delay(x, tau)", "lag(x, -1)"), "",
+       "config.yaml:9:8: model.equations.v: column 11 of the expression: expected a non-negative whole number of "
+       "steps, found -1"},
+      {"expression: delay() in a discrete model", "solve", Sub(kOde, "type: ode", "type: discrete"), "",
+       "config.yaml:9:8: model.equations.v: column 4 of the expression: expected lag(name, steps) (delay(name, "
+       "seconds) needs an ode model with a time step dt), found 'delay('"},
+      {"expression: a syntax error", "solve", Sub(kOde, "delay(x, tau) + u", "delay(x, tau) + * u"), "",
+       "config.yaml:9:8: model.equations.v: column 20 of the expression: expected a number, a name or '(', found '*'"},
+      {"expression: a malformed number", "solve", Sub(kOde, "-a*", "-1e*"), "",
+       "config.yaml:9:8: model.equations.v: column 3 of the expression: expected digits after the exponent 'e', found '*'"},
+      {"expression: a function with the wrong number of arguments", "solve", Sub(kOde, "+ u", "+ atan2(u)"), "",
+       "config.yaml:9:8: model.equations.v: column 20 of the expression: expected atan2() with 2 arguments, found 1 argument"},
+      {"expression: an empty equation", "solve", Sub(kOde, "    x: v", "    x: ''"), "",
+       "config.yaml:8:8: model.equations.x: column 1 of the expression: expected an expression, found an empty string"},
+      {"expression: a non-scalar equation", "solve", Sub(kOde, "    x: v", "    x: [v]"), "",
+       "config.yaml:8:8: model.equations.x: expected an expression (a string), found a list of 1 entry"},
+      {"expression: equations not a mapping", "solve", Sub(kOde, "  equations:\n    x: v\n    v: -a*delay(x, tau) + u\n",
+                                                          "  equations: [v, u]\n"), "",
+       "config.yaml:7:14: model.equations: expected a mapping state: expression, found a list of 2 entries"},
+      {"expression: states not a list", "solve", Sub(kOde, "states: [x, v]", "states: x"), "",
+       "config.yaml:4:11: model.states: expected a list of names, e.g. [x1, x2], found 'x'"},
+      {"expression: parameters not a mapping", "solve", Sub(kOde, "{a: 2.0, tau: 0.3}", "[a, tau]"), "",
+       "config.yaml:6:15: model.parameters: expected a mapping of name: number, e.g. {a: 2.0}, found a list of 2 entries"},
+      {"expression: a parameter that is not a number", "solve", Sub(kOde, "a: 2.0", "a: two"), "",
+       "model.parameters.a: expected a number"},
+      {"expression: a missing equations key", "solve", Sub(kOde, "  equations:\n    x: v\n    v: -a*delay(x, tau) + u\n", ""),
+       "", "model.equations: missing required key"},
+      {"expression cost: a syntax error", "solve", Sub(kOde, kQuadraticCost, "  type: expression\n  stage: x^2 + (u\n"), "",
+       "config.yaml:14:10: cost.stage: column 9 of the expression: expected ')' to close the '(' at column 7, found "
+       "the end of the expression"},
+      {"expression cost: an unknown name", "solve", Sub(kOde, kQuadraticCost, "  type: expression\n  stage: x^2 + vv\n"), "",
+       "config.yaml:14:10: cost.stage: column 7 of the expression: expected a state, control, parameter, t or pi, found "
+       "the unknown name 'vv'; did you mean 'v'?"},
+      {"expression cost: an empty stage", "solve", Sub(kOde, kQuadraticCost, "  type: expression\n  stage: ''\n"), "",
+       "config.yaml:14:10: cost.stage: column 1 of the expression: expected an expression, found an empty string"},
+      {"expression cost: a missing stage", "solve", Sub(kOde, kQuadraticCost, "  type: expression\n  terminal: x^2\n"), "",
+       "cost.stage: missing required key"},
+      {"expression cost: a control in the terminal cost", "solve",
+       Sub(kOde, kQuadraticCost, "  type: expression\n  stage: x^2\n  terminal: x^2 + u^2\n"), "",
+       "config.yaml:15:13: cost.terminal: column 7 of the expression: expected no control in the terminal cost (it "
+       "depends on the final state, parameters and t), found the control 'u'"},
+      {"expression cost: delay() in the terminal cost", "solve",
+       Sub(kOde, kQuadraticCost, "  type: expression\n  stage: x^2\n  terminal: delay(x, 0.1)\n"), "",
+       "config.yaml:15:13: cost.terminal: column 1 of the expression: expected no delay() in the terminal cost"},
+      {"expression cost: a list as the stage", "solve", Sub(kOde, kQuadraticCost, "  type: expression\n  stage: [x]\n"), "",
+       "config.yaml:14:10: cost.stage: expected a string, found a list of 1 entry"},
+      {"expression cost: x1 on a named model", "solve", Sub(kOde, kQuadraticCost, "  type: expression\n  stage: x1^2\n"), "",
+       "config.yaml:14:10: cost.stage: column 1 of the expression: expected a state, control, parameter, t or pi, found "
+       "the unknown name 'x1'"},
       // Strings that are not UTF-8 (found by tests/fuzz): they passed, and writing them into
       // result.json or the weights file failed with exit 1 after the whole solve or training.
       {"output directory not UTF-8", "solve", b + "output: {directory: \"out/\xe9" "t\"}\n", "",
