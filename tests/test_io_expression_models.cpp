@@ -110,7 +110,7 @@ TEST_CASE("the example expression configs converge to their measured costs on bo
   }
 }
 
-TEST_CASE("--set model.parameters.tau sweeps the delay of cstr_paper_expression.yaml") {
+TEST_CASE("cstr_paper_expression.yaml: model.parameters.tau set with --set sweeps the delay") {
   const Solved expression = SolveConfig("cstr_paper_expression.yaml", {"model.parameters.tau=0.3"});
   CHECK(expression.k == 6);  // 0.3 s / 0.05 s
   CHECK(expression.active_blocks == std::vector<int>{0, 6});
