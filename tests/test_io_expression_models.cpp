@@ -3,7 +3,6 @@
 // their measured costs on both backends, and model.parameters sweep with --set.
 
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <string>
 #include <vector>
@@ -17,7 +16,9 @@ using namespace ddpd::io;
 
 namespace {
 
-std::string Config(const std::string& name) { return std::string(DDPD_SOURCE_DIR) + "/configs/" + name; }
+std::string Config(const std::string& name) {
+  return std::string(DDPD_SOURCE_DIR) + "/configs/" + name;
+}
 
 struct Solved {
   SolveSummary summary;
@@ -43,7 +44,9 @@ Solved SolveConfig(const std::string& name, const std::vector<std::string>& sets
   return out;
 }
 
-double RelativeDifference(double a, double b) { return std::abs(a - b) / std::max(std::abs(a), std::abs(b)); }
+double RelativeDifference(double a, double b) {
+  return std::abs(a - b) / std::max(std::abs(a), std::abs(b));
+}
 
 }  // namespace
 
@@ -53,9 +56,10 @@ TEST_CASE("cstr_paper_expression.yaml reproduces the built-in cstr_paper.yaml") 
   CHECK(expression.k == builtin.k);
   CHECK(expression.active_blocks == builtin.active_blocks);
   CHECK(expression.summary.iterations == builtin.summary.iterations);
-  const double difference = RelativeDifference(expression.summary.final_cost, builtin.summary.final_cost);
-  INFO("J: built-in " << builtin.summary.final_cost << ", expression " << expression.summary.final_cost
-                      << ", relative difference " << difference);
+  const double difference =
+      RelativeDifference(expression.summary.final_cost, builtin.summary.final_cost);
+  INFO("J: built-in " << builtin.summary.final_cost << ", expression "
+                      << expression.summary.final_cost << ", relative difference " << difference);
   // The same Euler map evaluated in another operation order (the flat program vs the C++
   // model): per-step differences are a few ulp, and the converged J is a minimum, so first-order
   // changes in the iterate cancel; 1e-12 leaves room above round-off (measured 1.8e-16, x86-64).
@@ -75,7 +79,8 @@ TEST_CASE("linear_delayed_discrete.yaml matches type: linear to round-off") {
   CHECK(RelativeDifference(discrete.summary.final_cost, linear.summary.final_cost) <= 1e-13);
   REQUIRE(discrete.states.cols() == linear.states.cols());
   CHECK((discrete.states - linear.states).lpNorm<Eigen::Infinity>() <= 1e-13);
-  CHECK((discrete.controls - linear.controls).lpNorm<Eigen::Infinity>() <= 1e-13 * linear.controls.lpNorm<Eigen::Infinity>());
+  CHECK((discrete.controls - linear.controls).lpNorm<Eigen::Infinity>() <=
+        1e-13 * linear.controls.lpNorm<Eigen::Infinity>());
 }
 
 TEST_CASE("the example expression configs converge to their measured costs on both backends") {
