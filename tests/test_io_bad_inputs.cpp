@@ -382,6 +382,9 @@ std::vector<BadCase> Cases() {
       {"expression: a delay swept off the grid with --set", "solve", kOde, "--set model.parameters.tau=0.25",
        "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a whole multiple of dt = 0.1 "
        "(within 1e-9 steps), found 0.25 s = 2.5 steps"},
+      {"expression: --set of a parameter the file does not declare", "solve", kOde, "--set model.parameters.tauu=0.2",
+       "--set model.parameters.tauu=0.2: model.parameters.tauu: expected a parameter declared in the file's "
+       "model.parameters (--set changes a value, it does not add a name), found the new name 'tauu'; did you mean 'tau'?"},
       {"expression: a delay that is not a constant", "solve", Sub(kOde, "delay(x, tau)", "delay(x, tau*x)"), "",
        "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a constant delay (numbers and "
        "parameters only), found an expression of states, controls or t"},

@@ -53,8 +53,21 @@ std::vector<expr::NamedValue> ReadParameters(MapReader& section, std::vector<YAM
                       "expected a mapping of name: number, e.g. {a: 2.0}, found " + Describe(node));
     return parameters;
   }
+  std::vector<std::string> declared;  // in the file (a key made by --set has no position)
+  for (const auto& entry : node)
+    if (!entry.first.Mark().is_null()) declared.push_back(entry.first.Scalar());
   for (const auto& entry : node) {
     const std::string name = entry.first.Scalar();
+    // --set model.parameters.NAME=v changes a declared parameter; a new name is almost always a
+    // typo (the sweep would run unchanged), as an unknown key is.
+    if (entry.first.Mark().is_null()) {
+      const std::string close = expr::ClosestName(name, declared);
+      section.log().Add(entry.second, section.PathOf("parameters") + "." + name,
+                        "expected a parameter declared in the file's model.parameters (--set changes a "
+                        "value, it does not add a name), found the new name '" + name + "'" +
+                            (close.empty() ? "" : "; did you mean '" + close + "'?"));
+      continue;
+    }
     const auto value = ReadNumber(section.log(), entry.second, section.PathOf("parameters") + "." + name);
     if (!value) continue;
     parameters.push_back({name, *value});
