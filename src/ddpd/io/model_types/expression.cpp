@@ -1,5 +1,6 @@
 #include "ddpd/io/model_types/expression.hpp"
 
+#include <algorithm>
 #include <map>
 
 #include "ddpd/expr/expression_error.hpp"
@@ -52,8 +53,21 @@ std::vector<expr::NamedValue> ReadParameters(MapReader& section, std::vector<YAM
                       "expected a mapping of name: number, e.g. {a: 2.0}, found " + Describe(node));
     return parameters;
   }
+  std::vector<std::string> declared;  // in the file (a key made by --set has no position)
+  for (const auto& entry : node)
+    if (!entry.first.Mark().is_null()) declared.push_back(entry.first.Scalar());
   for (const auto& entry : node) {
     const std::string name = entry.first.Scalar();
+    // --set model.parameters.NAME=v changes a declared parameter; a new name is almost always a
+    // typo (the sweep would run unchanged), as an unknown key is.
+    if (entry.first.Mark().is_null()) {
+      const std::string close = expr::ClosestName(name, declared);
+      section.log().Add(entry.second, section.PathOf("parameters") + "." + name,
+                        "expected a parameter declared in the file's model.parameters (--set changes a "
+                        "value, it does not add a name), found the new name '" + name + "'" +
+                            (close.empty() ? "" : "; did you mean '" + close + "'?"));
+      continue;
+    }
     const auto value = ReadNumber(section.log(), entry.second, section.PathOf("parameters") + "." + name);
     if (!value) continue;
     parameters.push_back({name, *value});
@@ -92,7 +106,7 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
   std::vector<YAML::Node> parameter_nodes;
   s.parameters = ReadParameters(section, parameter_nodes);
   const YAML::Node equations = section.Get("equations");
-  std::map<std::string, YAML::Node> equation_nodes;
+  std::map<std::string, YAML::Node> equation_nodes, equation_keys;
   if (!section.Has("equations")) {
     section.log().Add(section.node(), section.PathOf("equations"),
                       std::string("missing required key (expected a mapping state: expression of ") +
@@ -110,6 +124,7 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
       }
       s.equations.push_back({state, entry.second.Scalar()});
       equation_nodes[state] = entry.second;
+      equation_keys[state] = entry.first;
       section.log().Remember(entry.second, section.PathOf("equations") + "." + state);
     }
   }
@@ -128,6 +143,10 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
       };
       switch (issue.part) {
         case expr::Part::kEquation:
+          // An equation for an unknown state: the key is wrong, not the expression.
+          if (std::find(s.states.begin(), s.states.end(), issue.name) == s.states.end() &&
+              equation_keys.count(issue.name))
+            return {equation_keys[issue.name], section.PathOf("equations") + "." + issue.name};
           if (const auto found = equation_nodes.find(issue.name); found != equation_nodes.end())
             return {found->second, section.PathOf("equations") + "." + issue.name};
           return {equations, section.PathOf("equations")};
