@@ -160,7 +160,17 @@ std::string CheckOutputDirectory(const std::string& directory,
                                  const std::vector<InputFile>& inputs) {
   try {
     if (std::string why = CheckOutputSparesInputs(directory, inputs); !why.empty()) return why;
-    return WhyNotTarget(ResolveOutputPath(directory));
+    const fs::path target = ResolveOutputPath(directory);
+    // Under the writers' lock: a concurrent writer swaps the target in two renames, and between
+    // them the target is missing (a listing taken before and a manifest read after would
+    // disagree). Without a parent there is nothing to swap; one we cannot open fails the write.
+    std::error_code error;
+    if (fs::is_directory(target.parent_path(), error)) try {
+        const DirectoryLock lock(target.parent_path());
+        return WhyNotTarget(target);
+      } catch (const std::runtime_error&) {
+      }
+    return WhyNotTarget(target);
   } catch (const OutputRefused& e) {
     return e.what();
   }
