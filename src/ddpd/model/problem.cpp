@@ -22,6 +22,7 @@ std::string Problem::Validate() const {
         << initial_history.rows() << " x " << initial_history.cols() << ". ";
   else if (!initial_history.allFinite())
     why << "initial history is not finite. ";
+  why << control_bounds.Validate(control_dim());
   return why.str();
 }
 

@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "ddpd/model/control_bounds.hpp"
 #include "ddpd/model/delayed_dynamics.hpp"
 #include "ddpd/model/window_cost.hpp"
 
@@ -18,6 +19,7 @@ struct Problem {
   int horizon = 0;         // N
   double time_step = 1.0;  // dt, for the t column of outputs
   Matrix initial_history;  // n x (k+1), column j = x_{-j} (newest first)
+  ControlBounds control_bounds;  // empty: unconstrained
 
   int state_dim() const { return dynamics->state_dim(); }
   int control_dim() const { return dynamics->control_dim(); }

@@ -37,6 +37,9 @@ class BackwardPass {
   virtual bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
                    const BackwardPassSettings& settings, Policy& policy,
                    ExpectedReduction& expected) = 0;
+  // Forgets any state carried from pass to pass (the control step's warm start); the solver
+  // calls it at the start of every solve.
+  virtual void Reset() = 0;
 };
 
 // Each pass computes d and K through a ControlStep (control_step.hpp); null means its default

@@ -35,6 +35,13 @@ class ControlStep {
   // Writes d (m) and gains_t = K^T (s x m). Allocates nothing (workspaces sized by the maker).
   virtual ControlStepResult Compute(const Matrix& q_uu_reg, const Vector& q_u,
                                     const Matrix& q_wu_reg, Vector& d, MatrixRef gains_t) = 0;
+  // Called by both passes just before Compute at step i with the nominal control u_i (a
+  // box-constrained step needs u_i for its bounds on d, lower - u_i <= d <= upper - u_i, and i
+  // for its warm start); the unconstrained steps ignore it.
+  virtual void BeginStep(int /*i*/, ConstVectorRef /*nominal_control*/) {}
+  // Called at the start of every solve: forgets whatever an earlier pass left (warm starts), so
+  // that a solve depends on its arguments alone.
+  virtual void Reset() {}
 };
 
 // The unconstrained step through an explicit inverse of Q~_uu (small_spd_inverse.hpp) and one

@@ -16,6 +16,7 @@ class DenseBackwardPass final : public BackwardPass {
   bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
            const BackwardPassSettings& settings, Policy& policy,
            ExpectedReduction& expected) override;
+  void Reset() override { control_step_->Reset(); }
 
  private:
   void AugmentedCost(const WindowCost& cost, const WindowView& w, ConstVectorRef u);
@@ -135,6 +136,7 @@ bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vect
       q_uu_reg_.diagonal().array() += settings.mu;
     }
     q_wu_reg_ = q_uw_reg_.transpose();
+    control_step_->BeginStep(i, u);
     if (!control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t_).defined) return false;
     gains_ = gains_t_.transpose();
 
@@ -155,6 +157,7 @@ bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vect
     v_ww_ = (0.5 * (v_ww_ + v_ww_.transpose())).eval();
 
     policy.feedforward.col(i) = d_;
+    policy.control_gradient.col(i) = q_u_;
     policy.gains[i] = gains_;
   }
   return true;

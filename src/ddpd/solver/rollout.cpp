@@ -36,6 +36,7 @@ bool RolloutClosedLoop(const Problem& problem, const Trajectory& nominal, const 
                        double alpha, Trajectory& candidate, RolloutWorkspace& ws) {
   const int n = problem.state_dim();
   const FeedbackShape shape{n, problem.num_delays() + 1, n};
+  const ControlBounds& bounds = problem.control_bounds;
   const auto deviation = [&](int t) -> const Vector& {
     ws.deviation = candidate.state(t) - nominal.state(t);
     return ws.deviation;
@@ -44,6 +45,8 @@ bool RolloutClosedLoop(const Problem& problem, const Trajectory& nominal, const 
   for (int i = 0; i < problem.horizon; ++i) {
     ws.control = nominal.controls.col(i) + alpha * policy.feedforward.col(i);
     AddFeedback(policy.gains[i], i, shape, deviation, ws.control);
+    if (bounds.active())  // the forward pass of box DDP: every control into the box
+      ws.control = ws.control.cwiseMax(bounds.lower).cwiseMin(bounds.upper);
     candidate.controls.col(i) = ws.control;
     const WindowView w = candidate.window(i);
     problem.dynamics->Next(w, ws.control, candidate.state(i + 1), ws.scratch.get());

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "ddpd/solver/box_control_step.hpp"
+
 namespace ddpd {
 
 namespace {
@@ -21,8 +23,17 @@ const Problem& Checked(const Problem& problem, const SolverOptions& options) {
 
 Solver::Solver(const Problem& problem, const SolverOptions& options)
     : problem_(Checked(problem, options)), options_(options), rollout_ws_(problem_) {
-  backward_ = options.backend == Backend::kDense ? MakeDenseBackwardPass(problem_)
-                                                 : MakeStructuredBackwardPass(problem_);
+  const bool dense = options.backend == Backend::kDense;
+  if (problem_.control_bounds.active()) {
+    // The box step around each backend's own unconstrained step (box_control_step.hpp).
+    const int m = problem_.control_dim(), s = (problem_.num_delays() + 1) * problem_.state_dim();
+    auto inner = dense ? MakeLltControlStep(m, s) : MakeInverseControlStep(m);
+    auto box = MakeBoxControlStep(std::move(inner), problem_.control_bounds, problem_.horizon);
+    backward_ = dense ? MakeDenseBackwardPass(problem_, std::move(box))
+                      : MakeStructuredBackwardPass(problem_, std::move(box));
+  } else {
+    backward_ = dense ? MakeDenseBackwardPass(problem_) : MakeStructuredBackwardPass(problem_);
+  }
   model_scratch_ = problem.dynamics->CreateScratch();
   jacobians_.assign(problem.horizon, Matrix(problem.state_dim(), problem.dynamics->stacked_dim()));
   nominal_ = Trajectory(problem_);
@@ -123,6 +134,8 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
   nominal_.SetHistory(initial_history);
   candidate_.SetHistory(initial_history);
   nominal_.controls = initial_controls;
+  summary.clipped_initial_controls = problem_.control_bounds.Clip(nominal_.controls);
+  backward_->Reset();
   if (!RolloutOpenLoop(problem_, nominal_, rollout_ws_)) {
     summary.status = SolverStatus::kNoFiniteSolution;
     summary.reason = TerminationReason::kNonFiniteInitialRollout;
@@ -251,6 +264,9 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
     policy_matches_ = BackwardPassWithRestarts(scratch_record, failure);
   }
   summary.final_cost = nominal_.cost;
+  summary.active_bounds = problem_.control_bounds.CountActive(nominal_.controls);
+  summary.kkt_residual =
+      problem_.control_bounds.KktResidual(nominal_.controls, policy_.control_gradient);
   summary.solve_time_s = elapsed();
 }
 

@@ -36,6 +36,7 @@ class StructuredBackwardPass final : public BackwardPass {
   bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
            const BackwardPassSettings& settings, Policy& policy,
            ExpectedReduction& expected) override;
+  void Reset() override { control_step_->Reset(); }
 
  private:
   int slot(int j) const { return (j + offset_) % blocks_; }
@@ -266,6 +267,7 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
       q_uu_reg_.diagonal().array() += settings.mu;
     }
     // d and K^T = -Q~_wu Q~_uu^{-1} (one small product over the (k+1)n rows for the default step).
+    control_step_->BeginStep(i, u);
     const ControlStepResult step = control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t());
     if (!step.defined) return false;
 
@@ -283,6 +285,7 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
     UpdateValueHessian(!(step.gain_rows_exact && settings.mu == 0));
 
     policy.feedforward.col(i) = d_;
+    policy.control_gradient.col(i) = q_u_;
     ForSlots(0, k_, [&](int first, int count) {
       policy.gains[i].middleCols(logical(first) * n_, count * n_) =
           gains_t().middleRows(first * n_, count * n_).transpose();

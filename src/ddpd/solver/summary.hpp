@@ -54,6 +54,12 @@ struct SolveSummary {
   double final_cost = 0;
   int iterations = 0;  // iterations performed (records beyond the initial one)
   double solve_time_s = 0;
+  // With control bounds: initial controls moved into the box, (i, c) pairs exactly at a bound at
+  // the returned trajectory, and the KKT residual there (ControlBounds::KktResidual, from the
+  // returned policy's Q_u).
+  int clipped_initial_controls = 0;
+  int active_bounds = 0;
+  double kkt_residual = 0;
   std::vector<IterationRecord> history;
 
   std::string Message() const;

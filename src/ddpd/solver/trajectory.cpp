@@ -14,6 +14,7 @@ void Trajectory::SetHistory(const Matrix& history) {
 
 Policy::Policy(const Problem& p)
     : feedforward(Matrix::Zero(p.control_dim(), p.horizon)),
+      control_gradient(Matrix::Zero(p.control_dim(), p.horizon)),
       gains(p.horizon, Matrix::Zero(p.control_dim(), p.state_dim() * (p.num_delays() + 1))) {}
 
 }  // namespace ddpd

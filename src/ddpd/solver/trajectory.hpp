@@ -36,6 +36,7 @@ struct Trajectory {
 
 struct Policy {
   Matrix feedforward;
+  Matrix control_gradient;  // Q_u of the backward pass at each step (m x N): dJ/du_i at d = 0
   std::vector<Matrix> gains;
 
   Policy() = default;
