@@ -115,6 +115,9 @@ std::vector<BadCase> Cases() {
   std::string csv_rows;
   for (int i = 0; i < 20; ++i) csv_rows += std::to_string(i) + ",0,0.1,0.2\n";
   const std::string csv_file = "initial_controls: {file: @IN@/u.csv}\n";
+  const auto box = [](const std::string& lower, const std::string& upper) {
+    return "constraints:\n  control:\n    lower: " + lower + "\n    upper: " + upper + "\n";
+  };
   const std::string rnn = Sub(cli::Read(cli::Config("pendulum_rnn_swingup.yaml")),
                               "weights: data/pendulum_rnn.json", "weights: @IN@/w.json");
   return {
@@ -220,6 +223,29 @@ std::vector<BadCase> Cases() {
        "u.csv:5:8: initial_controls.file: column u2: expected a finite number, found no field (the row has 3 fields)",
        {{"u.csv", csv_ok_header + Sub(csv_rows, "3,0,0.1,0.2", "3,0,0.1")}}},
       {"initial controls list size", "solve", b + "initial_controls: [1, 2, 3]\n", "", "initial_controls: expected a list of 2"},
+      // constraints.control (issue 14); the bounds start at line 15 of b + box(...)
+      {"control bounds of the wrong length", "solve", b + box("[-0.5, -0.5, -0.5]", "0.5"), "",
+       "config.yaml:15:12: constraints.control.lower: expected a number or a list of m = 2 numbers (one per "
+       "control), found 3"},
+      {"control bounds lower > upper", "solve", b + box("[0.5, -0.5]", "[-0.5, 0.5]"), "",
+       "config.yaml:16:12: constraints.control.upper: expected lower <= upper for control 1, found lower 0.5 > "
+       "upper -0.5"},
+      {"control bound NaN", "solve", b + box(".nan", "0.5"), "",
+       "config.yaml:15:12: constraints.control.lower: expected a number (-.inf and .inf allowed), found NaN"},
+      {"control bound NaN in a list", "solve", b + box("-0.5", "[0.5, .nan]"), "",
+       "config.yaml:16:18: constraints.control.upper[1]: expected a number (-.inf and .inf allowed), found NaN"},
+      {"control bound is a word", "solve", b + box("low", "0.5"), "",
+       "config.yaml:15:12: constraints.control.lower: expected a number (-.inf and .inf allowed), found 'low'"},
+      {"control bounds for another m (pendulum, m = 1)", "solve",
+       "model: {type: pendulum}\ninitial_state: at_rest\nhorizon: 10\ncost: {type: pendulum_angle}\n" +
+           box("[-1, -1]", "1"), "",
+       "config.yaml:7:12: constraints.control.lower: expected a number or a list of m = 1 numbers"},
+      {"control bounds without lower or upper", "solve", b + "constraints:\n  control: {}\n", "",
+       "constraints.control.lower: missing required key (expected lower and/or upper)"},
+      {"control bounds unknown key", "solve", b + "constraints:\n  control: {lowr: 1}\n", "",
+       "constraints.control.lowr: unknown key; did you mean 'lower'"},
+      {"simulation.saturate not a boolean", "solve", b + box("-1", "1") + "simulation: {saturate: maybe}\n", "",
+       "simulation.saturate: expected"},
       // weights files of an rnn
       {"weights file missing", "solve", rnn, "", "model.weights:"},
       {"weights file empty", "solve", rnn, "", "w.json", {{"w.json", ""}}},

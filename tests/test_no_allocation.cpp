@@ -147,6 +147,18 @@ TEST_CASE("structured solver: no allocation inside iterations on the paper CSTR 
     CHECK(total.rejected > 0);     // iterations where every step length failed
     CHECK(total.backtracked > 0);  // iterations accepted after trying alpha < 1
   }
+  SECTION("ddp and ilqr with control bounds (box QP, clamped forward pass)") {
+    for (int box = 0; box < 2; ++box)
+      for (Method method : {Method::kDdp, Method::kIlqr}) {
+        INFO("method " << ToString(method) << ", box " << box);
+        Problem bounded = problem;
+        bounded.control_bounds.lower = box == 0 ? Vector::Constant(2, -0.5) : Vector(Eigen::Vector2d(-0.2, -1.0));
+        bounded.control_bounds.upper = box == 0 ? Vector::Constant(2, 0.5) : Vector(Eigen::Vector2d(1.0, 0.25));
+        const Outcome out = SolveTraced(bounded, Structured(method), u0);
+        CHECK(out.summary.active_bounds > 0);  // the bounds bind at the solution
+        add(CheckNoAllocation(out));
+      }
+  }
   SECTION("ilqr, the paper's fixed step alpha = 0.4 without regularisation") {
     SolverOptions options = Structured(Method::kIlqr);
     options.line_search.type = LineSearchType::kFixed;

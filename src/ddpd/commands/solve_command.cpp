@@ -43,6 +43,12 @@ int RunSolve(const SolveCommandOptions& o) {
     spdlog::info("resolved config: {}", io::ToJson(config).dump());
   }
 
+  if (problem.control_bounds.active()) {
+    Matrix clipped = initial_controls;
+    if (const int moved = problem.control_bounds.Clip(clipped); moved > 0)
+      spdlog::warn("initial_controls: {} of {} initial control values lie outside constraints.control "
+                   "and were clipped into the box", moved, clipped.size());
+  }
   Solver solver(problem, config.solver);
   const ProgressPrinter printer(stderr);
   if (!o.quiet) printer.Header();
@@ -66,6 +72,9 @@ int RunSolve(const SolveCommandOptions& o) {
   if (!o.quiet) {
     spdlog::info("{}: J = {:.15g} (initial {:.15g}), solve time {:.4f} s", summary.Message(),
                  summary.final_cost, summary.initial_cost, summary.solve_time_s);
+    if (problem.control_bounds.active())
+      spdlog::info("control bounds: {} active (step, control) pairs, KKT residual {:.3g}",
+                   summary.active_bounds, summary.kkt_residual);
     spdlog::info("wrote {}/ ({})", directory, format == "both" ? "result.json and CSVs" : format);
   }
   return kExitSuccess;

@@ -22,7 +22,9 @@ Problem BuildFor(const ProblemConfig& config, const ModelConfig& model, const Ma
 }  // namespace
 
 Problem BuildProblem(const ProblemConfig& config) {
-  return BuildFor(config, config.model, config.initial_history);
+  Problem problem = BuildFor(config, config.model, config.initial_history);
+  problem.control_bounds = config.control_bounds;
+  return problem;
 }
 
 Problem BuildPlant(const ProblemConfig& config) {

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "ddpd/io/config_document.hpp"
+#include "ddpd/io/constraints_config.hpp"
 #include "ddpd/io/yaml_reader.hpp"
 
 namespace ddpd::io {
@@ -183,6 +184,7 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool
       s.threads = static_cast<int>(*threads);
   }
 
+  if (auto saturate = sim.Choice("saturate", {"true", "false"}, false)) s.saturate = *saturate == "true";
   using Mode = FeedbackSelection::Mode;
   const YAML::Node feedback = sim.Get("feedback");
   if (!sim.Has("feedback")) {
@@ -282,6 +284,7 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   MapReader solver = root.Map("solver");
   ReadSolver(solver, config.solver);
   ReadInitialControls(root, config, sized);
+  ReadConstraints(root, config.model.control_dim, sized, config.control_bounds);
   if (root.Has("simulation")) {
     MapReader simulation = root.Map("simulation");
     ReadSimulation(simulation, config, sized, delay_known);
@@ -376,11 +379,13 @@ nlohmann::json ToJson(const ProblemConfig& c) {
       {"initial_controls", initial_controls},
       {"output", {{"directory", c.output.directory}, {"format", c.output.format}, {"timings", c.output.timings}}},
   };
+  if (c.control_bounds.active()) result["constraints"] = ToJson(c.control_bounds);
   if (c.simulation.present) {
     const auto& s = c.simulation;
     json simulation = {{"samples", s.samples}, {"seed", s.seed}, {"noise", s.noise},
                        {"feedback", ToJson(s.feedback)}, {"divergence_bound", s.divergence_bound},
                        {"threads", s.threads}};
+    if (c.control_bounds.active()) simulation["saturate"] = s.saturate;
     if (s.has_plant)
       simulation["plant"] = {{"model", ToJson(s.plant_model)}, {"initial_history", HistoryJson(s.plant_history)}};
     result["simulation"] = simulation;

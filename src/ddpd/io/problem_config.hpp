@@ -13,6 +13,7 @@
 #include "ddpd/io/config_error.hpp"
 #include "ddpd/io/cost_registry.hpp"
 #include "ddpd/io/model_registry.hpp"
+#include "ddpd/model/control_bounds.hpp"
 #include "ddpd/sim/closed_loop_policy.hpp"
 #include "ddpd/solver/options.hpp"
 
@@ -42,6 +43,7 @@ struct SimulationConfig {
   FeedbackSelection feedback;
   double divergence_bound = 1e6;
   int threads = 0;  // 0: all cores
+  bool saturate = true;  // clamp the closed-loop control to constraints.control (when given)
   bool has_plant = false;
   ModelConfig plant_model;
   Matrix plant_history;  // n x (k_plant + 1), newest first
@@ -64,6 +66,7 @@ struct ProblemConfig {
   CostConfig cost;
   SolverOptions solver;
   InitialControlsConfig initial_controls;
+  ControlBounds control_bounds;  // constraints.control; empty: unconstrained
   OutputConfig output;
   SimulationConfig simulation;
 };

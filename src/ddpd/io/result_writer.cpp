@@ -70,6 +70,10 @@ std::string ResultJson(const SolveOutput& o) {
         {"gains", gains},
         {"gains_layout", "gains[i][j] is K_j(i), m x n rows: u_i += K_j(i) (x_{i-j} - xbar_{i-j})"}}},
   };
+  if (p.control_bounds.active()) {  // only then: unconstrained results keep their bytes
+    result["summary"]["active_bounds"] = o.summary.active_bounds;
+    result["summary"]["kkt_residual"] = o.summary.kkt_residual;
+  }
   return DumpIndented(result) + "\n";
 }
 

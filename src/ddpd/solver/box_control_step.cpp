@@ -152,8 +152,9 @@ class BoxControlStep final : public ControlStep {
   ControlStepResult Compute(const Matrix& q_uu_reg, const Vector& q_u, const Matrix& q_wu_reg,
                             Vector& d, MatrixRef gains_t) override {
     const ControlStepResult unconstrained = inner_->Compute(q_uu_reg, q_u, q_wu_reg, d, gains_t);
-    if (!unconstrained.defined) return unconstrained;  // Q~_uu not positive definite
-    if ((d.array() >= lo_.array() && d.array() <= hi_.array()).all()) {
+    // Q~_uu not positive definite: the box QP needs only the free block to be (Tassa 2014), as
+    // when a control clamped at a bound takes the indefinite direction.
+    if (unconstrained.defined && (d.array() >= lo_.array() && d.array() <= hi_.array()).all()) {
       warm_.col(step_) = d;
       return unconstrained;
     }
