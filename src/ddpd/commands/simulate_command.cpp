@@ -92,6 +92,16 @@ int RunSimulate(const SimulateCommandOptions& o) {
   options.noise_sigma = sim.noise;
   options.divergence_bound = sim.divergence_bound;
   options.threads = sim.threads;
+  if (sim.saturate && config.control_bounds.active()) {
+    if (config.control_bounds.lower.size() != plant.control_dim()) {
+      ReportConfigError(io::ConfigError({{config.Where("constraints.control"), "constraints.control",
+                                          "expected bounds for the plant's m = " +
+                                              std::to_string(plant.control_dim()) + " controls"}}),
+                        o.config_path);
+      return kExitInvalidInput;
+    }
+    options.saturation = config.control_bounds;
+  }
   const auto start = std::chrono::steady_clock::now();
   const auto samples = SimulatePolicy(plant, policy, options, observation);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -103,6 +113,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
                           {"seed", sim.seed},
                           {"output", {{"directory", directory}}},  // -o or <output.directory>_simulate
                           {"config", io::ToJson(config)}};
+  if (config.control_bounds.active()) extra["saturate"] = options.saturation.active();
   io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), sim.noise, extra, observation};
   const nlohmann::json summary = io::SimulationSummary(output);
   try {

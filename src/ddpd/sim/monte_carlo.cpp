@@ -43,6 +43,8 @@ void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const Simul
   for (int i = 0; i < N; ++i) {
     ws.control = policy.nominal_controls.col(i);
     AddFeedback(policy.gains[i], i, shape, deviation, ws.control);
+    if (options.saturation.active())
+      ws.control = ws.control.cwiseMax(options.saturation.lower).cwiseMin(options.saturation.upper);
     traj.controls.col(i) = ws.control;
     plant.dynamics->Next(traj.window(i), ws.control, traj.state(i + 1), ws.scratch.get());
     if (step_std > 0)

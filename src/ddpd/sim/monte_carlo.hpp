@@ -11,6 +11,8 @@
 #include "ddpd/model/problem.hpp"
 #include "ddpd/sim/closed_loop_policy.hpp"
 
+#include "ddpd/model/control_bounds.hpp"
+
 namespace ddpd {
 
 struct SimulationOptions {
@@ -19,6 +21,9 @@ struct SimulationOptions {
   double noise_sigma = 0;         // sigma; per step std is sigma * sqrt(dt)
   double divergence_bound = 1e6;  // max |x|_inf before a sample counts as diverged
   int threads = 0;                // 0: all hardware threads
+  // Non-empty: the closed-loop control ubar + sum K dx is clamped into this box (the actuator
+  // saturates at the limits the policy was solved with).
+  ControlBounds saturation;
 };
 
 struct SampleOutcome {
