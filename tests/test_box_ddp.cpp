@@ -36,8 +36,10 @@ Vector EnumerateBoxQp(const Matrix& h, const Vector& q, const Vector& lo, const 
     std::vector<int> free;
     bool finite = true;
     for (int c = 0, rest = code; c < m; ++c, rest /= 3) {
-      if (rest % 3 == 0) free.push_back(c);
-      else x[c] = rest % 3 == 1 ? lo[c] : hi[c];
+      if (rest % 3 == 0)
+        free.push_back(c);
+      else
+        x[c] = rest % 3 == 1 ? lo[c] : hi[c];
       if (!std::isfinite(x[c])) finite = false;
     }
     if (!finite) continue;
@@ -169,9 +171,12 @@ Vector SolveCondensedBox(const Condensed& c, const Vector& lo, const Vector& hi)
   for (Eigen::Index r = 0; r < size; ++r) {  // the polished point is the QP's KKT point
     REQUIRE(U[r] >= lo[r]);
     REQUIRE(U[r] <= hi[r]);
-    if (U[r] == lo[r]) REQUIRE(gradient[r] > -1e-12);
-    else if (U[r] == hi[r]) REQUIRE(gradient[r] < 1e-12);
-    else REQUIRE(std::abs(gradient[r]) < 1e-12);
+    if (U[r] == lo[r])
+      REQUIRE(gradient[r] > -1e-12);
+    else if (U[r] == hi[r])
+      REQUIRE(gradient[r] < 1e-12);
+    else
+      REQUIRE(std::abs(gradient[r]) < 1e-12);
   }
   return U;
 }
@@ -183,9 +188,9 @@ struct BoxLqCase {
 };
 
 TEST_CASE("box-constrained LQ delayed problem: the condensed QP's solution", "[box][lq]") {
-  const BoxLqCase lq = GENERATE(BoxLqCase{0, CostWindow::kHistory, {}},
-                                BoxLqCase{2, CostWindow::kHistory, {}},
-                                BoxLqCase{3, CostWindow::kCurrent, {1}});
+  const BoxLqCase lq =
+      GENERATE(BoxLqCase{0, CostWindow::kHistory, {}}, BoxLqCase{2, CostWindow::kHistory, {}},
+               BoxLqCase{3, CostWindow::kCurrent, {1}});
   const Backend backend = GENERATE(Backend::kStructured, Backend::kDense);
   const Method method = GENERATE(Method::kDdp, Method::kIlqr);
   std::mt19937 rng(1400 + lq.k);
@@ -241,9 +246,12 @@ TEST_CASE("box-constrained LQ delayed problem: the condensed QP's solution", "[b
   for (int i = 0; i < d.horizon; ++i)
     for (int j = 0; j < d.m; ++j) {
       INFO("step " << i << ", control " << j + 1 << ": u = " << u(j, i) << ", Q_u = " << q_u(j, i));
-      if (u(j, i) == lower[j]) CHECK(q_u(j, i) > -1e-10);
-      else if (u(j, i) == upper[j]) CHECK(q_u(j, i) < 1e-10);
-      else CHECK(std::abs(q_u(j, i)) < 1e-10);
+      if (u(j, i) == lower[j])
+        CHECK(q_u(j, i) > -1e-10);
+      else if (u(j, i) == upper[j])
+        CHECK(q_u(j, i) < 1e-10);
+      else
+        CHECK(std::abs(q_u(j, i)) < 1e-10);
     }
   CHECK(summary.kkt_residual < 1e-10);
   // The gains of the clamped controls are zero in every delay block.
@@ -268,8 +276,8 @@ Run SolveWith(const Problem& problem, SolverOptions options, Backend backend,
   options.backend = backend;
   Solver solver(problem, options);
   Run run;
-  run.summary = solver.Solve(initial_controls,
-                             [&](const IterationRecord& r) { run.records.push_back(r); });
+  run.summary =
+      solver.Solve(initial_controls, [&](const IterationRecord& r) { run.records.push_back(r); });
   run.controls = solver.trajectory().controls;
   run.states = solver.trajectory().states;
   run.policy = solver.policy();
@@ -277,8 +285,7 @@ Run SolveWith(const Problem& problem, SolverOptions options, Backend backend,
 }
 
 Run SolveWith(const Problem& problem, SolverOptions options, Backend backend) {
-  return SolveWith(problem, options, backend,
-                   Matrix::Zero(problem.control_dim(), problem.horizon));
+  return SolveWith(problem, options, backend, Matrix::Zero(problem.control_dim(), problem.horizon));
 }
 
 // Gain rows that are exactly zero in every delay block: the controls the box QP clamped.
@@ -344,7 +351,8 @@ TEST_CASE("paper CSTR with bounds active: structured and dense give the same ite
   for (size_t it = 0; it < s.records.size(); ++it) {
     INFO("iteration " << it);
     CHECK(RelativeDifference(s.records[it].cost, d.records[it].cost) < 1e-9);
-    CHECK(RelativeDifference(s.records[it].expected_reduction, d.records[it].expected_reduction) < 1e-9);
+    CHECK(RelativeDifference(s.records[it].expected_reduction, d.records[it].expected_reduction) <
+          1e-9);
     CHECK(s.records[it].alpha == d.records[it].alpha);
     CHECK(s.records[it].mu == d.records[it].mu);
   }

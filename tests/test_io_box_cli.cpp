@@ -5,10 +5,9 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -18,7 +17,8 @@ namespace {
 const std::string kConfigs = std::string(DDPD_SOURCE_DIR) + "/configs/";
 
 int Run(const std::string& args, const std::string& err = "/dev/null") {
-  const int status = std::system((std::string(DDPD_BINARY) + " " + args + " >/dev/null 2>" + err).c_str());
+  const int status =
+      std::system((std::string(DDPD_BINARY) + " " + args + " >/dev/null 2>" + err).c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -44,8 +44,10 @@ const double kLower[2] = {-0.2, -1.0}, kUpper[2] = {1.0, 0.25};
 
 }  // namespace
 
-TEST_CASE_METHOD(Dir, "solve with control bounds: controls inside the box, active_bounds, recorded config") {
-  REQUIRE(Run("solve " + kConfigs + "cstr_paper.yaml -q --set solver.method=ilqr" + kBox + " -o " + Out("box")) == 0);
+TEST_CASE_METHOD(
+    Dir, "solve with control bounds: controls inside the box, active_bounds, recorded config") {
+  REQUIRE(Run("solve " + kConfigs + "cstr_paper.yaml -q --set solver.method=ilqr" + kBox + " -o " +
+              Out("box")) == 0);
   const auto result = nlohmann::json::parse(Read(Out("box") + "/result.json"));
   const auto& summary = result["summary"];
   CHECK(summary["status"] == "converged");
@@ -69,8 +71,10 @@ TEST_CASE_METHOD(Dir, "solve with control bounds: controls inside the box, activ
   CHECK_FALSE(free["config"].contains("constraints"));
 
   // Infinite bounds are recorded as YAML's .inf words, never as a JSON infinity.
-  REQUIRE(Run("solve " + kConfigs + "cstr_paper.yaml -q --set 'constraints.control={lower: -.inf, upper: [.inf, 0.3]}' -o " +
-              Out("inf")) == 0);
+  REQUIRE(
+      Run("solve " + kConfigs +
+          "cstr_paper.yaml -q --set 'constraints.control={lower: -.inf, upper: [.inf, 0.3]}' -o " +
+          Out("inf")) == 0);
   const auto inf = nlohmann::json::parse(Read(Out("inf") + "/result.json"));
   CHECK(inf["config"]["constraints"]["control"]["lower"] == nlohmann::json({"-.inf", "-.inf"}));
   CHECK(inf["config"]["constraints"]["control"]["upper"] == nlohmann::json({".inf", 0.3}));
@@ -78,18 +82,24 @@ TEST_CASE_METHOD(Dir, "solve with control bounds: controls inside the box, activ
 
 TEST_CASE_METHOD(Dir, "initial controls outside the box: one warning with the count") {
   const std::string err = Out("stderr.txt");
-  REQUIRE(Run("solve " + kConfigs + "cstr_paper.yaml --set solver.max_iterations=1 --set 'initial_controls=[2, 0]'" +
+  REQUIRE(Run("solve " + kConfigs +
+                  "cstr_paper.yaml --set solver.max_iterations=1 --set 'initial_controls=[2, 0]'" +
                   kBox + " -o " + Out("clip"),
               err) == 0);
   const std::string text = Read(err);
-  CHECK(text.find("initial_controls: 100 of 200 initial control values lie outside constraints.control") !=
-        std::string::npos);
+  CHECK(
+      text.find(
+          "initial_controls: 100 of 200 initial control values lie outside constraints.control") !=
+      std::string::npos);
 }
 
-TEST_CASE_METHOD(Dir, "simulate saturates the closed-loop control at the bounds unless told not to") {
-  REQUIRE(Run("solve " + kConfigs + "cstr_paper.yaml -q --set solver.method=ilqr" + kBox + " -o " + Out("box")) == 0);
+TEST_CASE_METHOD(Dir,
+                 "simulate saturates the closed-loop control at the bounds unless told not to") {
+  REQUIRE(Run("solve " + kConfigs + "cstr_paper.yaml -q --set solver.method=ilqr" + kBox + " -o " +
+              Out("box")) == 0);
   const std::string sim = "simulate " + kConfigs + "cstr_paper.yaml -q --policy " + Out("box") +
-                          "/result.json --set simulation.samples=20 --set simulation.noise=0.05" + kBox;
+                          "/result.json --set simulation.samples=20 --set simulation.noise=0.05" +
+                          kBox;
   REQUIRE(Run(sim + " -o " + Out("sat")) == 0);
   REQUIRE(Run(sim + " --set simulation.saturate=false -o " + Out("raw")) == 0);
   auto extremes = [](const std::string& csv, int& outside) {

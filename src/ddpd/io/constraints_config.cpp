@@ -23,7 +23,8 @@ std::optional<double> ReadBound(IssueLog& log, const YAML::Node& node, const std
 // A scalar (the same bound on every control) or m numbers.
 std::optional<Vector> ReadBounds(MapReader& map, const std::string& key, int m, bool sized,
                                  double fallback) {
-  if (!map.Has(key)) return sized ? std::optional<Vector>(Vector::Constant(m, fallback)) : std::nullopt;
+  if (!map.Has(key))
+    return sized ? std::optional<Vector>(Vector::Constant(m, fallback)) : std::nullopt;
   const YAML::Node node = map.Get(key);
   const std::string path = map.PathOf(key);
   if (node.IsScalar()) {
@@ -36,8 +37,9 @@ std::optional<Vector> ReadBounds(MapReader& map, const std::string& key, int m, 
     return std::nullopt;
   }
   if (sized && static_cast<int>(node.size()) != m) {
-    map.log().Add(node, path, "expected a number or a list of m = " + std::to_string(m) +
-                                  " numbers (one per control), found " + std::to_string(node.size()));
+    map.log().Add(node, path,
+                  "expected a number or a list of m = " + std::to_string(m) +
+                      " numbers (one per control), found " + std::to_string(node.size()));
     return std::nullopt;
   }
   Vector values(node.size());
@@ -54,8 +56,10 @@ std::optional<Vector> ReadBounds(MapReader& map, const std::string& key, int m, 
 nlohmann::json BoundJson(const Vector& v) {
   nlohmann::json list = nlohmann::json::array();
   for (Eigen::Index c = 0; c < v.size(); ++c) {
-    if (std::isinf(v[c])) list.push_back(v[c] > 0 ? ".inf" : "-.inf");
-    else list.push_back(v[c]);
+    if (std::isinf(v[c]))
+      list.push_back(v[c] > 0 ? ".inf" : "-.inf");
+    else
+      list.push_back(v[c]);
   }
   return list;
 }

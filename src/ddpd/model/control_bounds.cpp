@@ -50,9 +50,12 @@ double ControlBounds::KktResidual(const Matrix& controls, const Matrix& gradient
     for (Eigen::Index c = 0; c < controls.rows(); ++c) {
       double g = gradient(c, i);
       scale = std::max(scale, std::abs(g));
-      if (active() && controls(c, i) == lower[c] && controls(c, i) == upper[c]) g = 0;
-      else if (active() && controls(c, i) == lower[c]) g = std::min(g, 0.0);
-      else if (active() && controls(c, i) == upper[c]) g = std::max(g, 0.0);
+      if (active() && controls(c, i) == lower[c] && controls(c, i) == upper[c])
+        g = 0;
+      else if (active() && controls(c, i) == lower[c])
+        g = std::min(g, 0.0);
+      else if (active() && controls(c, i) == upper[c])
+        g = std::max(g, 0.0);
       worst = std::max(worst, std::abs(g));
     }
   return worst / scale;

@@ -45,7 +45,13 @@ bool FactorFreeBlock(const Matrix& h, BoxQpWorkspace& ws) {
 }  // namespace
 
 BoxQpWorkspace::BoxQpWorkspace(int m)
-    : gradient(m), trial(m), target(m), rhs(m), free(m), previous_free(m), free_index(m),
+    : gradient(m),
+      trial(m),
+      target(m),
+      rhs(m),
+      free(m),
+      previous_free(m),
+      free_index(m),
       factor(m, m) {}
 
 void SolveFreeBlock(BoxQpWorkspace& ws) {

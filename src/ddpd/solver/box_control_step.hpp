@@ -30,7 +30,7 @@ struct BoxQpWorkspace {
   Eigen::VectorXi free_index;  // the first num_free entries: the free controls, in order
   Matrix factor;               // Cholesky factor L of the free block, top-left num_free square
   int num_free = 0;
-  int iterations = 0;          // projected-Newton iterations of the last solve
+  int iterations = 0;  // projected-Newton iterations of the last solve
 };
 
 // The box QP alone (for the step and for tests): minimises 1/2 x^T h x + q^T x over
