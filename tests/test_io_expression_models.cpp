@@ -126,3 +126,45 @@ TEST_CASE("cstr_paper_expression.yaml: model.parameters.tau set with --set sweep
   // and another problem than at tau = 0.5 (J = 2.44339009231126, README): the override is used.
   CHECK(std::abs(expression.summary.final_cost - 2.44339009231126) > 0.1);
 }
+
+TEST_CASE("t in an expression model is the time of each step in the solver's rollout") {
+  // x_{i+1} = x_i + dt cos(t_i) + u: the open-loop rollout of u = 0 is x_i = sum_{l<i} dt cos(l dt),
+  // summed here in the same order, so the states agree to the last bit or two (1e-15).
+  const std::string yaml = R"(model:
+  type: discrete
+  dt: 0.1
+  states: [x]
+  controls: [u]
+  equations: {x: x + 0.1*cos(t) + u}
+initial_state: [0]
+horizon: 30
+cost: {type: expression, stage: "x^2 + 0.1*u^2 + 0*t", terminal: "(x - sin(t))^2"}
+solver: {max_iterations: 0}
+)";
+  const ProblemConfig config = ParseProblemConfig(yaml, "t.yaml");
+  const Problem problem = BuildProblem(config);
+  Solver solver(problem, config.solver);
+  solver.Solve(Matrix::Zero(1, 30));
+  double x = 0;
+  for (int i = 0; i < 30; ++i) {
+    CHECK(std::abs(solver.trajectory().state(i)[0] - x) < 1e-15);
+    x += 0.1 * std::cos(i * 0.1);
+  }
+}
+
+TEST_CASE("an expression model whose rollout is not finite is reported, never written") {
+  // log of a negative number from the first step: status no finite solution (exit 3), no output.
+  const std::string yaml = R"(model:
+  type: discrete
+  states: [x]
+  controls: [u]
+  equations: {x: log(x - 10) + u}
+initial_state: [1]
+horizon: 5
+cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}
+)";
+  const ProblemConfig config = ParseProblemConfig(yaml, "nan.yaml");
+  const Problem problem = BuildProblem(config);
+  Solver solver(problem, config.solver);
+  CHECK(solver.Solve(Matrix::Zero(1, 5)).status == SolverStatus::kNoFiniteSolution);
+}
