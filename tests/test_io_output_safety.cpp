@@ -17,6 +17,22 @@
 #include <vector>
 
 #include "cli_runner.hpp"
+
+// The instrumented build (scripts/build_instrumented.sh) runs this suite on an ASan binary, about
+// 50-100x slower and unable to run under an address-space limit (its shadow memory alone
+// reserves terabytes of it).
+#if defined(__SANITIZE_ADDRESS__)
+#define DDPD_TEST_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DDPD_TEST_UNDER_ASAN 1
+#endif
+#endif
+#ifdef DDPD_TEST_UNDER_ASAN
+constexpr bool kUnderAddressSanitizer = true;
+#else
+constexpr bool kUnderAddressSanitizer = false;
+#endif
 #include "ddpd/io/config_error.hpp"
 #include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/output_directory.hpp"
@@ -224,8 +240,11 @@ TEST_CASE(
   TempDir tmp;
   const fs::path out = tmp.path / "r", err = tmp.path / "err.txt";
   REQUIRE(Run("solve " + Config("cstr_paper.yaml") + " -q -o " + out.string()) == 0);
-  // About 1 s of solving (k = 100, N = 2000), the file added after 150 ms.
-  const pid_t pid = Spawn({"solve", Config("cstr_luus_fine.yaml"), "-q", "-o", out.string()});
+  // About 1 s of solving (k = 100, N = 2000), the file added after 150 ms. Under ASan the full
+  // horizon took 95 s; N = 50 takes about 2 s there, still far longer than the 150 ms.
+  std::vector<std::string> args = {"solve", Config("cstr_luus_fine.yaml"), "-q", "-o", out.string()};
+  if (kUnderAddressSanitizer) args.insert(args.end(), {"--set", "horizon=50"});
+  const pid_t pid = Spawn(args);
   std::this_thread::sleep_for(std::chrono::milliseconds(150));
   Write(out / "my_notes.txt", "added during the run");
   const int code = Wait(pid);
@@ -542,6 +561,10 @@ TEST_CASE(
 
 // 10
 TEST_CASE("simulate: a failed allocation in the sample loop exits 1 with a message, never aborts") {
+  if (kUnderAddressSanitizer) {
+    WARN("skipped under AddressSanitizer: ulimit -v cannot bound an ASan process (the Release run covers it)");
+    return;
+  }
   TempDir tmp;
   const fs::path err = tmp.path / "err.txt", policy = tmp.path / "p";
   REQUIRE(Run("solve " + Config("cstr_paper.yaml") + " -q -o " + policy.string()) == 0);
