@@ -6,12 +6,18 @@
 # result.json and summary.json. Prints one line per compared file (same / DIFFERENT / missing) and a summary; exits 1
 # when any file differs or is missing, 0 when all are identical.
 # Usage: scripts/compare_outputs.sh OLD_BINARY NEW_BINARY
-#   OUT (default: a new temporary directory, removed at the end unless KEEP=1)
+#   OUT (default: a new temporary directory, removed at the end unless KEEP=1; if given it must
+#   be new or empty)
 set -uo pipefail
-[[ $# -eq 2 ]] || { sed -n '2,9p' "$0" >&2; exit 2; }
+[[ $# -eq 2 ]] || { sed -n '2,10p' "$0" >&2; exit 2; }
 old=$(realpath "$1") new=$(realpath "$2")
 for bin in "$old" "$new"; do [[ -x $bin ]] || { echo "compare_outputs.sh: $bin is not executable" >&2; exit 2; }; done
 cd "$(dirname "$0")/.."
+# OUT must be new or empty: the script moves and removes run directories inside it.
+if [[ -n ${OUT:-} && -e $OUT && -n $(ls -A "$OUT" 2>/dev/null) ]]; then
+  echo "compare_outputs.sh: OUT=$OUT exists and is not empty; give a new or empty directory" >&2
+  exit 2
+fi
 out=${OUT:-$(mktemp -d)}
 mkdir -p "$out"
 [[ -n ${OUT:-} || ${KEEP:-0} == 1 ]] || trap 'rm -rf "$out"' EXIT

@@ -51,12 +51,10 @@ int RunBench(const BenchCommandOptions& o) {
       return kExitInvalidInput;
     }
   const Problem problem = io::BuildProblem(config);
-  try {
-    io::CheckMemoryBudget(io::EstimateSolveMemory(config, problem), o.max_memory, config.memory_limit, o.config_path);
-  } catch (const io::ConfigError& e) {
-    ReportConfigError(e, o.config_path);
-    return kExitInvalidInput;
-  }
+  if (const int code = CheckMemoryOrReport([&] { return io::EstimateSolveMemory(config, problem); }, o.max_memory, config.memory_limit,
+                                           o.config_path);
+      code != kExitSuccess)
+    return code;
   std::vector<Run> runs;
   for (int r = 0; r < o.repeat; ++r) {
     const auto start = std::chrono::steady_clock::now();

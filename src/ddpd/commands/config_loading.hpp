@@ -8,6 +8,7 @@
 
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
+#include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/output_directory.hpp"
 #include "ddpd/io/problem_builder.hpp"
 #include "ddpd/io/problem_config.hpp"
@@ -43,6 +44,20 @@ inline LoadedProblemConfig LoadConfigAndControls(const std::string& path, const 
     loaded.exit_code = kExitInvalidInput;
   }
   return loaded;
+}
+
+// Checks estimate() (an io/memory_estimate.hpp estimate) against --max-memory, limits.memory or
+// the default budget; 0 when within it, else kExitInvalidInput after reporting why.
+template <class Estimate>
+int CheckMemoryOrReport(Estimate&& estimate, const std::string& max_memory, double memory_limit,
+                        const std::string& config_path) {
+  try {
+    io::CheckMemoryBudget(estimate(), max_memory, memory_limit, config_path);
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, config_path);
+    return kExitInvalidInput;
+  }
+  return kExitSuccess;
 }
 
 // Runs write() (a staged writer of io/output_directory) with the interrupt notice for `what`,

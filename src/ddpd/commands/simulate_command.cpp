@@ -89,13 +89,10 @@ int RunSimulate(const SimulateCommandOptions& o) {
   ApplyFeedbackSelection(sim.feedback, policy);
   if (o.verbose) spdlog::info("resolved config: {}", io::ToJson(config).dump());
 
-  try {
-    io::CheckMemoryBudget(io::EstimateSimulateMemory(config, plant, policy.num_blocks()), o.max_memory,
-                          config.memory_limit, o.config_path);
-  } catch (const io::ConfigError& e) {
-    ReportConfigError(e, o.config_path);
-    return kExitInvalidInput;
-  }
+  if (const int code = CheckMemoryOrReport([&] { return io::EstimateSimulateMemory(config, plant, policy.num_blocks()); }, o.max_memory, config.memory_limit,
+                                           o.config_path);
+      code != kExitSuccess)
+    return code;
   SimulationOptions options;
   options.samples = sim.samples;
   options.seed = sim.seed;

@@ -37,12 +37,10 @@ int RunSolve(const SolveCommandOptions& o) {
     return kExitInvalidInput;
   }
   const Problem problem = io::BuildProblem(config);
-  try {
-    io::CheckMemoryBudget(io::EstimateSolveMemory(config, problem), o.max_memory, config.memory_limit, o.config_path);
-  } catch (const io::ConfigError& e) {
-    ReportConfigError(e, o.config_path);
-    return kExitInvalidInput;
-  }
+  if (const int code = CheckMemoryOrReport([&] { return io::EstimateSolveMemory(config, problem); }, o.max_memory, config.memory_limit,
+                                           o.config_path);
+      code != kExitSuccess)
+    return code;
   if (o.verbose) {
     spdlog::info("problem: n = {}, m = {}, k = {} (active blocks: {}), N = {}, dt = {}",
                  problem.state_dim(), problem.control_dim(), problem.num_delays(),

@@ -60,12 +60,10 @@ int RunTrain(const TrainCommandOptions& o) {
     return kExitInvalidInput;
   }
   if (config.threads_auto) config.training.threads = std::max(1u, std::thread::hardware_concurrency());
-  try {
-    io::CheckMemoryBudget(io::EstimateTrainMemory(config), o.max_memory, config.memory_limit, o.config_path);
-  } catch (const io::ConfigError& e) {
-    ReportConfigError(e, o.config_path);
-    return kExitInvalidInput;
-  }
+  if (const int code = CheckMemoryOrReport([&] { return io::EstimateTrainMemory(config); }, o.max_memory, config.memory_limit,
+                                           o.config_path);
+      code != kExitSuccess)
+    return code;
 
   const auto start = std::chrono::steady_clock::now();
   train::SplitDataset data;
