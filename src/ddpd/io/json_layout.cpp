@@ -1,5 +1,7 @@
 #include "ddpd/io/json_layout.hpp"
 
+#include <cmath>
+
 namespace ddpd::io {
 namespace {
 
@@ -9,10 +11,11 @@ bool IsFlatArray(const nlohmann::json& value) {
   return true;
 }
 
+}  // namespace
+
 // in_array: value is an element of an array (a matrix row), which stays on one line however
 // long; a long list under a key (the times t, the line-search alphas) goes one entry per line.
-void Append(std::string& out, const nlohmann::json& value, int indent, int depth, bool in_array) {
-  constexpr size_t kLongList = 8;
+void AppendIndented(std::string& out, const nlohmann::json& value, int indent, int depth, bool in_array) {
   const bool object = value.is_object();
   if (!value.is_structured() || value.empty()) {
     out += value.dump();
@@ -33,17 +36,27 @@ void Append(std::string& out, const nlohmann::json& value, int indent, int depth
     if (it != value.begin()) out += ",\n";
     out += inner;
     if (object) out += nlohmann::json(it.key()).dump() + ": ";
-    Append(out, *it, indent, depth + 1, !object);
+    AppendIndented(out, *it, indent, depth + 1, !object);
   }
   out += '\n' + std::string(static_cast<size_t>(indent) * depth, ' ') + (object ? '}' : ']');
 }
 
-}  // namespace
-
 std::string DumpIndented(const nlohmann::json& value, int indent) {
   std::string out;
-  Append(out, value, indent, 0, false);
+  AppendIndented(out, value, indent, 0, false);
   return out;
+}
+
+void AppendJsonNumber(std::string& out, double value) {
+  // The serializer's own conversion (nlohmann/detail/conversions/to_chars.hpp, Grisu2), so that
+  // a streamed number has the bytes dump() gives it; test_io_json_stream checks that they agree.
+  if (!std::isfinite(value)) {  // as dump() writes it
+    out += "null";
+    return;
+  }
+  char buffer[64];
+  const char* end = nlohmann::detail::to_chars(buffer, buffer + sizeof buffer, value);
+  out.append(buffer, static_cast<std::size_t>(end - buffer));
 }
 
 }  // namespace ddpd::io

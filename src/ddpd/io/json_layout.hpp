@@ -12,6 +12,19 @@
 
 namespace ddpd::io {
 
+// A flat array under a key with more values than this has one value per line.
+inline constexpr std::size_t kLongList = 8;
+
 std::string DumpIndented(const nlohmann::json& value, int indent = 2);
+
+// The same text appended to out for a value at depth (its lines indented indent * depth), as an
+// element of an array (in_array) or under a key: lets json_stream.hpp write a document piece by
+// piece with exactly this layout.
+void AppendIndented(std::string& out, const nlohmann::json& value, int indent, int depth,
+                    bool in_array);
+
+// nlohmann's text for a finite double (what dump() writes for it): shortest round-trip digits,
+// always with a '.' or an exponent ("1.0", "1e-05").
+void AppendJsonNumber(std::string& out, double value);
 
 }  // namespace ddpd::io

@@ -109,11 +109,10 @@ std::string WhyNotTarget(const fs::path& target) {
   return WhyNotReplaceable(target, IsCurrentDirectory(target));
 }
 
-void WriteFile(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error("cannot write " + path.string());
+void WriteFile(const fs::path& path, const FileProducer& produce) {
+  TextSink sink(path.string());
+  produce(sink);
+  sink.Close();
 }
 
 // Removes a result directory, its manifest last: if this stops half way, what is left is still
@@ -254,6 +253,14 @@ void RemoveStaleStaging(const fs::path& target, const std::vector<std::string>& 
 
 WriteReport WriteFilesAtomically(const std::string& directory,
                                  const std::vector<std::pair<std::string, std::string>>& files) {
+  std::vector<std::pair<std::string, FileProducer>> producers;
+  for (const auto& [file, text] : files)
+    producers.emplace_back(file, [&text = text](TextSink& sink) { sink.text() += text; });
+  return WriteFilesAtomically(directory, producers);
+}
+
+WriteReport WriteFilesAtomically(const std::string& directory,
+                                 const std::vector<std::pair<std::string, FileProducer>>& files) {
   // From here until the function returns (or throws, after cleaning up), an interrupt waits.
   const DeferredSignals deferred;
   const fs::path target = ResolveOutputPath(directory);
@@ -264,7 +271,7 @@ WriteReport WriteFilesAtomically(const std::string& directory,
   const fs::path old = parent / ("." + name + ".old-" + tag);
   fs::create_directories(parent);
   std::string manifest = std::string(kManifestHeader) + "\n";
-  for (const auto& [file, text] : files) {
+  for (const auto& [file, produce] : files) {
     if (!PlainName(file) || file == kManifestName)
       throw std::logic_error("not an output file name: " + file);
     manifest += file + "\n";
@@ -273,8 +280,9 @@ WriteReport WriteFilesAtomically(const std::string& directory,
   fs::remove_all(stage, ignored);  // our own pid's: from a dead process that had this pid
   try {
     fs::create_directory(stage);
-    WriteFile(stage / kManifestName, manifest);  // first: whatever a kill leaves is recognisable
-    for (const auto& [file, text] : files) WriteFile(stage / file, text);
+    // first: whatever a kill leaves is recognisable
+    WriteFile(stage / kManifestName, [&](TextSink& sink) { sink.text() += manifest; });
+    for (const auto& [file, produce] : files) WriteFile(stage / file, produce);
   } catch (...) {
     RemoveResultDirectory(stage);
     throw;

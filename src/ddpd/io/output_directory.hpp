@@ -20,6 +20,8 @@
 #include <utility>
 #include <vector>
 
+#include "ddpd/io/text_sink.hpp"
+
 namespace ddpd::io {
 
 inline constexpr const char* kManifestName = ".ddpd-manifest";
@@ -57,6 +59,10 @@ struct WriteReport {
 // says where), std::runtime_error on an I/O failure (the target is left as it was).
 WriteReport WriteFilesAtomically(const std::string& directory,
                                  const std::vector<std::pair<std::string, std::string>>& files);
+// The same with each file's contents streamed by its producer into the staged file (a large
+// result is never held as text in memory).
+WriteReport WriteFilesAtomically(const std::string& directory,
+                                 const std::vector<std::pair<std::string, FileProducer>>& files);
 
 // Holds flock(LOCK_EX) on a directory for its lifetime (no lock file is left behind).
 class DirectoryLock {

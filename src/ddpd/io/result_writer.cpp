@@ -1,24 +1,18 @@
 #include "ddpd/io/result_writer.hpp"
 
+#include <charconv>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 
 #include "ddpd/io/json_layout.hpp"
+#include "ddpd/io/json_stream.hpp"
 #include "ddpd/io/number_format.hpp"
 #include "ddpd/io/output_directory.hpp"
 #include "ddpd/io/time_grid.hpp"
 
 namespace ddpd::io {
 namespace {
-
-nlohmann::json Rows(const Matrix& columns) {  // one JSON row per column
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index c = 0; c < columns.cols(); ++c)
-    rows.push_back(std::vector<double>(columns.col(c).data(), columns.col(c).data() + columns.rows()));
-  return rows;
-}
-
-nlohmann::json MatrixRows(const Matrix& m) { return Rows(m.transpose()); }
 
 // A wall-clock value, or null when timings are off (the file is then the same on every run).
 nlohmann::json Seconds(double seconds, bool timings) { return timings ? nlohmann::json(seconds) : nlohmann::json(); }
@@ -32,22 +26,21 @@ nlohmann::json IterationJson(const IterationRecord& r, bool timings) {
           {"backward_passes", r.backward_passes}, {"line_search_trials", r.line_search_trials}};
 }
 
-std::string ResultJson(const SolveOutput& o) {
+// One JSON row per column of a column-major block.
+template <class Block>
+void Rows(JsonStream& json, const Block& columns) {
+  json.BeginArray();
+  for (Eigen::Index c = 0; c < columns.cols(); ++c) json.Numbers(columns.col(c).data(), columns.rows());
+  json.End();
+}
+
+// The parts of result.json that are small: built as a document (its keys sorted, as nlohmann
+// keeps them). The large arrays (history, trajectory, policy) are streamed by ResultJson.
+nlohmann::json SmallParts(const SolveOutput& o) {
   const Problem& p = o.problem;
-  const int n = p.state_dim(), k = p.num_delays(), N = p.horizon;
   nlohmann::json iterations = nlohmann::json::array();
   for (const auto& r : o.summary.history) iterations.push_back(IterationJson(r, o.config.output.timings));
-  std::vector<double> t(N + 1), history_t(k + 1);
-  for (int i = 0; i <= N; ++i) t[i] = TimeAt(i, p.time_step);
-  for (int j = 0; j <= k; ++j) history_t[j] = TimeAt(j - k, p.time_step);
-  nlohmann::json gains = nlohmann::json::array();
-  for (int i = 0; i < N; ++i) {
-    nlohmann::json blocks = nlohmann::json::array();
-    for (int j = 0; j <= k; ++j) blocks.push_back(MatrixRows(o.policy.gains[i].middleCols(j * n, n)));
-    gains.push_back(blocks);
-  }
-  const Trajectory& x = o.trajectory;
-  nlohmann::json result = {
+  nlohmann::json small = {
       {"ddpd_version", o.version},
       {"summary",
        {{"status", ToString(o.summary.status)},
@@ -59,45 +52,102 @@ std::string ResultJson(const SolveOutput& o) {
         {"solve_time_s", Seconds(o.summary.solve_time_s, o.config.output.timings)},
         {"policy_at_final_trajectory", o.policy_matches_trajectory}}},
       {"problem",
-       {{"state_dim", n}, {"control_dim", p.control_dim()}, {"delay_steps", k}, {"horizon", N},
-        {"dt", p.time_step}, {"active_blocks", p.dynamics->active_blocks()}}},
+       {{"state_dim", p.state_dim()}, {"control_dim", p.control_dim()}, {"delay_steps", p.num_delays()},
+        {"horizon", p.horizon}, {"dt", p.time_step}, {"active_blocks", p.dynamics->active_blocks()}}},
       {"iterations", iterations},
       {"config", ToJson(o.config)},
-      {"history", {{"t", history_t}, {"x", Rows(x.states.leftCols(k + 1))}}},
-      {"trajectory", {{"t", t}, {"x", Rows(x.states.rightCols(N + 1))}, {"u", Rows(x.controls)}}},
-      {"policy",
-       {{"feedforward", Rows(o.policy.feedforward)},
-        {"gains", gains},
-        {"gains_layout", "gains[i][j] is K_j(i), m x n rows: u_i += K_j(i) (x_{i-j} - xbar_{i-j})"}}},
   };
   if (p.control_bounds.active()) {  // only then: unconstrained results keep their bytes
-    result["summary"]["active_bounds"] = o.summary.active_bounds;
-    result["summary"]["kkt_residual"] = o.summary.kkt_residual;
+    small["summary"]["active_bounds"] = o.summary.active_bounds;
+    small["summary"]["kkt_residual"] = o.summary.kkt_residual;
   }
-  return DumpIndented(result) + "\n";
+  return small;
 }
 
-std::string TrajectoryCsv(const SolveOutput& o) {
+void StreamLargePart(JsonStream& json, const std::string& key, const SolveOutput& o) {
+  const Problem& p = o.problem;
+  const int n = p.state_dim(), k = p.num_delays(), N = p.horizon;
+  const Trajectory& x = o.trajectory;
+  json.Key(key).BeginObject();
+  if (key == "history") {
+    std::vector<double> history_t(k + 1);
+    for (int j = 0; j <= k; ++j) history_t[j] = TimeAt(j - k, p.time_step);
+    json.Key("t").Numbers(history_t.data(), k + 1);
+    Rows(json.Key("x"), x.states.leftCols(k + 1));
+  } else if (key == "policy") {
+    Rows(json.Key("feedforward"), o.policy.feedforward);
+    json.Key("gains").BeginArray();  // gains[i][j] = rows of K_j(i)
+    for (int i = 0; i < N; ++i) {
+      json.BeginArray();
+      const Matrix& K = o.policy.gains[i];
+      for (int j = 0; j <= k; ++j) {
+        json.BeginArray();
+        for (Eigen::Index r = 0; r < K.rows(); ++r) json.Numbers(K.data() + r + K.rows() * j * n, n, K.rows());
+        json.End();
+      }
+      json.End();
+    }
+    json.End();
+    json.Key("gains_layout").Value("gains[i][j] is K_j(i), m x n rows: u_i += K_j(i) (x_{i-j} - xbar_{i-j})");
+  } else {  // trajectory
+    std::vector<double> t(N + 1);
+    for (int i = 0; i <= N; ++i) t[i] = TimeAt(i, p.time_step);
+    json.Key("t").Numbers(t.data(), N + 1);
+    Rows(json.Key("u"), x.controls);
+    Rows(json.Key("x"), x.states.rightCols(N + 1));
+  }
+  json.End();
+}
+
+// result.json: the layout of DumpIndented (json_layout.hpp) over the whole document, the
+// members in nlohmann's (sorted) key order, written as it is produced.
+void ResultJson(const SolveOutput& o, TextSink& sink) {
+  const nlohmann::json small = SmallParts(o);
+  std::map<std::string, const nlohmann::json*> members;  // sorted as nlohmann sorts its keys
+  for (auto it = small.begin(); it != small.end(); ++it) members[it.key()] = &it.value();
+  for (const char* large : {"history", "trajectory", "policy"}) members[large] = nullptr;
+  JsonStream json(sink);
+  json.BeginObject();
+  for (const auto& [key, value] : members) {
+    if (value)
+      json.Key(key).Value(*value);
+    else
+      StreamLargePart(json, key, o);
+  }
+  json.End();
+  sink.text() += '\n';
+}
+
+// Integers of the CSV files without a temporary string each.
+void AppendInt(std::string& out, long value) {
+  char buffer[24];
+  out.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, value).ptr);
+}
+
+void TrajectoryCsv(const SolveOutput& o, TextSink& sink) {
   const int n = o.problem.state_dim(), m = o.problem.control_dim(), N = o.problem.horizon;
-  std::string out = "i,t";
+  std::string& out = sink.text();
+  out += "i,t";
   for (int r = 1; r <= n; ++r) out += ",x" + std::to_string(r);
   for (int r = 1; r <= m; ++r) out += ",u" + std::to_string(r);
   out += "\n";
   for (int i = 0; i <= N; ++i) {
-    out += std::to_string(i) + ",";
+    AppendInt(out, i);
+    out += ',';
     AppendNumber(out, TimeAt(i, o.problem.time_step));
-    for (int r = 0; r < n; ++r) out += ",", AppendNumber(out, o.trajectory.state(i)[r]);
+    for (int r = 0; r < n; ++r) out += ',', AppendNumber(out, o.trajectory.state(i)[r]);
     for (int r = 0; r < m; ++r) {
-      out += ",";
+      out += ',';
       if (i < N) AppendNumber(out, o.trajectory.controls(r, i));  // no control at i = N
     }
-    out += "\n";
+    out += '\n';
+    sink.Chunk();
   }
-  return out;
 }
 
-std::string IterationsCsv(const SolveOutput& o) {
-  std::string out =
+void IterationsCsv(const SolveOutput& o, TextSink& sink) {
+  std::string& out = sink.text();
+  out +=
       "iteration,cost,expected_reduction,actual_reduction,alpha,mu,step_norm,time_s,accepted,"
       "backward_passes,line_search_trials\n";
   for (const auto& r : o.summary.history) {
@@ -108,37 +158,44 @@ std::string IterationsCsv(const SolveOutput& o) {
     if (o.config.output.timings) AppendNumber(out, r.time_s);
     out += "," + std::to_string(r.accepted ? 1 : 0) + "," + std::to_string(r.backward_passes) + "," +
            std::to_string(r.line_search_trials) + "\n";
+    sink.Chunk();
   }
-  return out;
 }
 
-std::string FeedforwardCsv(const SolveOutput& o) {
+void FeedforwardCsv(const SolveOutput& o, TextSink& sink) {
   const int m = o.problem.control_dim();
-  std::string out = "i";
+  std::string& out = sink.text();
+  out += "i";
   for (int r = 1; r <= m; ++r) out += ",d" + std::to_string(r);
   out += "\n";
   for (int i = 0; i < o.problem.horizon; ++i) {
-    out += std::to_string(i);
-    for (int r = 0; r < m; ++r) out += ",", AppendNumber(out, o.policy.feedforward(r, i));
-    out += "\n";
+    AppendInt(out, i);
+    for (int r = 0; r < m; ++r) out += ',', AppendNumber(out, o.policy.feedforward(r, i));
+    out += '\n';
+    sink.Chunk();
   }
-  return out;
 }
 
-std::string GainsCsv(const SolveOutput& o) {
+void GainsCsv(const SolveOutput& o, TextSink& sink) {
   const int n = o.problem.state_dim(), m = o.problem.control_dim(), k = o.problem.num_delays();
-  std::string out = "i,j,row,col,value\n";
-  out.reserve(static_cast<size_t>(o.problem.horizon) * (k + 1) * n * m * 24);
+  std::string& out = sink.text();
+  out += "i,j,row,col,value\n";
+  std::string prefix;  // "i,j,row,"
   for (int i = 0; i < o.problem.horizon; ++i)
-    for (int j = 0; j <= k; ++j)
-      for (int r = 0; r < m; ++r)
+    for (int j = 0; j <= k; ++j) {
+      for (int r = 0; r < m; ++r) {
+        prefix.clear();
+        AppendInt(prefix, i), prefix += ',', AppendInt(prefix, j), prefix += ',';
+        AppendInt(prefix, r + 1), prefix += ',';
         for (int c = 0; c < n; ++c) {
-          out += std::to_string(i) + "," + std::to_string(j) + "," + std::to_string(r + 1) + "," +
-                 std::to_string(c + 1) + ",";
+          out += prefix;
+          AppendInt(out, c + 1), out += ',';
           AppendNumber(out, o.policy.gains[i](r, j * n + c));
-          out += "\n";
+          out += '\n';
         }
-  return out;
+      }
+      sink.Chunk();
+    }
 }
 
 bool AllFinite(const SolveOutput& o) {
@@ -158,13 +215,18 @@ bool AllFinite(const SolveOutput& o) {
 WriteReport WriteSolveOutput(const SolveOutput& output, const std::string& directory,
                       const std::string& format) {
   if (!AllFinite(output)) throw std::runtime_error("refusing to write non-finite results");
-  std::vector<std::pair<std::string, std::string>> files;
-  if (format != "csv") files.emplace_back("result.json", ResultJson(output));
+  // Each file is streamed into the staging directory as it is produced: the text of a fine
+  // grid's gains (tens of MB) is never held in memory.
+  std::vector<std::pair<std::string, FileProducer>> files;
+  const auto from = [&output](void (*write)(const SolveOutput&, TextSink&)) {
+    return [&output, write](TextSink& sink) { write(output, sink); };
+  };
+  if (format != "csv") files.emplace_back("result.json", from(ResultJson));
   if (format != "json") {
-    files.emplace_back("trajectory.csv", TrajectoryCsv(output));
-    files.emplace_back("iterations.csv", IterationsCsv(output));
-    files.emplace_back("feedforward.csv", FeedforwardCsv(output));
-    files.emplace_back("gains.csv", GainsCsv(output));
+    files.emplace_back("trajectory.csv", from(TrajectoryCsv));
+    files.emplace_back("iterations.csv", from(IterationsCsv));
+    files.emplace_back("feedforward.csv", from(FeedforwardCsv));
+    files.emplace_back("gains.csv", from(GainsCsv));
   }
   return WriteFilesAtomically(directory, files);
 }
