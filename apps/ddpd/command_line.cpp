@@ -81,4 +81,31 @@ void AddCheckCommand(CLI::App& app, CheckCommandOptions& o) {
   check->callback([&o] { throw CLI::RuntimeError(commands::RunCheck(o)); });
 }
 
+void AddSweepCommand(CLI::App& app, SweepCommandOptions& o) {
+  CLI::App* sweep = app.add_subcommand(
+      "sweep", "Solve a config for every value of one key, in one process, one result directory per value");
+  sweep->add_option("config", o.config_path, "YAML problem spec")->required();
+  sweep->add_option("--param", o.param, "The config key to sweep, e.g. model.delay")->required()->type_name("KEY.PATH");
+  sweep->add_option("--values", o.values, "Comma-separated values (0,0.25,0.5) or a range START:STEP:STOP (0:0.05:1)")
+      ->required()
+      ->type_name("LIST|START:STEP:STOP");
+  sweep->add_option("-o,--output", o.output_directory,
+                    "Directory receiving <key>_<value>/ per value and sweep.csv")
+      ->required();
+  sweep->add_flag("--warm", o.warm,
+                  "Solve the values in the given order, each from the previous value's solution (one at a time)");
+  sweep->add_option("-j,--jobs", o.jobs, "Solves at once (default: every core; with --warm 1)")
+      ->check(CLI::Range(1, 1024));
+  sweep->add_option("--set", o.overrides, "Override a config key for every value (repeatable)")
+      ->type_name("KEY.PATH=VALUE");
+  sweep->add_option("--format", o.format, "Which files to write per value (overrides output.format)")
+      ->check(CLI::IsMember({"json", "csv", "both"}));
+  sweep->add_flag("--no-timings", o.no_timings,
+                  "Write every wall-clock field as null / an empty cell (byte-identical files on every run)");
+  sweep->add_flag("-q,--quiet", o.quiet, "No progress lines; errors only");
+  sweep->add_option("--max-memory", o.max_memory,
+                    "Refuse a sweep estimated to need more memory (all solves at once; e.g. 8G)");
+  sweep->callback([&o] { throw CLI::RuntimeError(commands::RunSweep(o)); });
+}
+
 }  // namespace ddpd::app

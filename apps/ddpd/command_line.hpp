@@ -7,6 +7,7 @@
 #include "ddpd/commands/check_command.hpp"
 #include "ddpd/commands/simulate_command.hpp"
 #include "ddpd/commands/solve_command.hpp"
+#include "ddpd/commands/sweep_command.hpp"
 #include "ddpd/commands/train_command.hpp"
 
 namespace ddpd::app {
@@ -15,6 +16,7 @@ using commands::BenchCommandOptions;
 using commands::CheckCommandOptions;
 using commands::SimulateCommandOptions;
 using commands::SolveCommandOptions;
+using commands::SweepCommandOptions;
 using commands::TrainCommandOptions;
 
 void AddSolveCommand(CLI::App& app, SolveCommandOptions& options);
@@ -22,5 +24,6 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& options);
 void AddTrainCommand(CLI::App& app, TrainCommandOptions& options);
 void AddBenchCommand(CLI::App& app, BenchCommandOptions& options);
 void AddCheckCommand(CLI::App& app, CheckCommandOptions& options);
+void AddSweepCommand(CLI::App& app, SweepCommandOptions& options);
 
 }  // namespace ddpd::app
