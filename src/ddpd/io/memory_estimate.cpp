@@ -17,9 +17,9 @@ constexpr double kMatrixOverhead = 64;  // an Eigen matrix in a std::vector, and
 constexpr double kMargin = 1.25;        // for what the terms below do not name
 constexpr double kBaseline = 64.0 * (1 << 20);  // the process itself, libraries, small buffers
 
-// Bytes per number held in an output: the double, its JSON value (16), its text in result.json
-// (up to 25) and its CSV row (a long-format gains row is about 50 characters).
-constexpr double kOutputNumber = 8 + 16 + 25 + 50;
+// The outputs of a solve are streamed into their files (io/text_sink.hpp): a chunk buffer and
+// the small JSON parts (summary, iterations, config), never the numbers' text as a whole.
+constexpr double kOutputBuffers = 4.0 * (1 << 20);
 
 std::string Join(const std::vector<std::string>& keys) {
   std::string text;
@@ -49,8 +49,7 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
     bytes += 12 * s * s * kDouble;  // the stacked value Hessian and its products
   else
     bytes += (w * w + 3 * std::pow(active * n + m, 2) + 4 * s * n) * kDouble;
-  // Outputs: every gain, feedforward and trajectory value as JSON value, text and CSV.
-  bytes += (N * m * w + N * m + (N + 1 + k) * n + N * m) * kOutputNumber;
+  bytes += kOutputBuffers;
   MemoryEstimate e;
   e.bytes = kBaseline + kMargin * bytes;
   e.what = "solve";

@@ -2,7 +2,7 @@
 // Memory a run will need, estimated from the config's sizes before anything large is
 // allocated, and the budget it must fit (README "Resource limits"). The estimates are
 // deliberately conservative (every buffer the solver, the simulation or the trainer keeps,
-// the outputs' text and JSON trees, and allocation overhead, with margins); a run whose
+// the outputs' buffers (they are streamed), and allocation overhead, with margins); a run whose
 // estimate exceeds the budget is refused with exit code 2, naming the keys that drive it.
 
 #include <cstdint>

@@ -7,11 +7,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <exception>
 #include <fstream>
+#include <mutex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "ddpd/io/deferred_signals.hpp"
 
@@ -282,7 +286,26 @@ WriteReport WriteFilesAtomically(const std::string& directory,
     fs::create_directory(stage);
     // first: whatever a kill leaves is recognisable
     WriteFile(stage / kManifestName, [&](TextSink& sink) { sink.text() += manifest; });
-    for (const auto& [file, produce] : files) WriteFile(stage / file, produce);
+    // The files on two threads when there are two cores: result.json and gains.csv of a fine
+    // grid are tens of MB of text each. The helper is started while the signals are held
+    // (DeferredSignals above), so it inherits that mask and an interrupt still waits for the
+    // main thread. Which file a failure names, if two fail, is not determined.
+    std::atomic<size_t> next{0};
+    std::mutex mutex;
+    std::exception_ptr failure;
+    const auto work = [&] {
+      for (size_t i; (i = next++) < files.size();) try {
+          WriteFile(stage / files[i].first, files[i].second);
+        } catch (...) {
+          const std::lock_guard<std::mutex> lock(mutex);
+          if (!failure) failure = std::current_exception();
+        }
+    };
+    std::thread helper;
+    if (files.size() > 1 && std::thread::hardware_concurrency() > 1) helper = std::thread(work);
+    work();
+    if (helper.joinable()) helper.join();
+    if (failure) std::rethrow_exception(failure);
   } catch (...) {
     RemoveResultDirectory(stage);
     throw;

@@ -180,18 +180,25 @@ void GainsCsv(const SolveOutput& o, TextSink& sink) {
   const int n = o.problem.state_dim(), m = o.problem.control_dim(), k = o.problem.num_delays();
   std::string& out = sink.text();
   out += "i,j,row,col,value\n";
-  std::string prefix;  // "i,j,row,"
+  // Each line is assembled in a small buffer and appended once (1.6 M lines on a fine grid):
+  // "i,j,row," once per gain row, then "col,value\n". 32 bytes hold any int or double's text.
+  const auto put = [](char* p, auto value) { return std::to_chars(p, p + 32, value).ptr; };
+  char line[4 * 32 + 8];
   for (int i = 0; i < o.problem.horizon; ++i)
     for (int j = 0; j <= k; ++j) {
       for (int r = 0; r < m; ++r) {
-        prefix.clear();
-        AppendInt(prefix, i), prefix += ',', AppendInt(prefix, j), prefix += ',';
-        AppendInt(prefix, r + 1), prefix += ',';
+        char* prefix = put(line, i);
+        *prefix++ = ',';
+        prefix = put(prefix, j);
+        *prefix++ = ',';
+        prefix = put(prefix, r + 1);
+        *prefix++ = ',';
         for (int c = 0; c < n; ++c) {
-          out += prefix;
-          AppendInt(out, c + 1), out += ',';
-          AppendNumber(out, o.policy.gains[i](r, j * n + c));
-          out += '\n';
+          char* p = put(prefix, c + 1);
+          *p++ = ',';
+          p = put(p, o.policy.gains[i](r, j * n + c));  // the text of AppendNumber
+          *p++ = '\n';
+          out.append(line, static_cast<std::size_t>(p - line));
         }
       }
       sink.Chunk();

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# In-process sweep against the shell loop it replaces: the paper CSTR over 21 delays
+# (0:0.05:1, so k = 0..20), --no-timings, in ROUNDS interleaved rounds of
+#   loop      for d in ...; do ddpd solve CONFIG -q --set model.delay=$d -o OUT/loop/delay_$d; done
+#   parallel  scripts/sweep_delay.sh CONFIG "..." -j JOBS (xargs -P / GNU parallel, one process per delay)
+#   sweep     ddpd sweep CONFIG --param model.delay --values 0:0.05:1 -j JOBS
+#   sweep1    the same with -j 1
+# Prints the median wall and CPU (user + sys) time of each over the rounds, and the ratios
+# loop/sweep; checks once that the sweep's result files equal the loop's byte for byte.
+# Usage: scripts/bench_sweep.sh [DDPD]   (default build/ddpd; ROUNDS default 5, JOBS default 2,
+#   CONFIG default configs/cstr_paper.yaml, OUT default a new temporary directory)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ddpd=$(realpath "${1:-build/ddpd}")
+[[ -x $ddpd ]] || { echo "bench_sweep.sh: $ddpd is not executable" >&2; exit 2; }
+rounds=${ROUNDS:-5} jobs=${JOBS:-2} config=${CONFIG:-configs/cstr_paper.yaml}
+out=${OUT:-$(mktemp -d)}
+[[ -n ${OUT:-} ]] || trap 'rm -rf "$out"' EXIT
+mkdir -p "$out"
+delays=$(awk 'BEGIN {for (i = 0; i <= 20; ++i) printf "%s ", i * 0.05}')
+times=$out/times.csv
+echo "round,what,wall_s,cpu_s" > "$times"
+
+measure() {  # measure ROUND WHAT COMMAND...: wall and user+sys of the command and its children
+  local round=$1 what=$2
+  shift 2
+  /usr/bin/time -f "%e %U %S" -o "$out/time.txt" "$@" >/dev/null 2>"$out/stderr.txt" ||
+    { cat "$out/stderr.txt" >&2; exit 1; }
+  awk -v r="$round" -v w="$what" '{print r "," w "," $1 "," $2 + $3}' "$out/time.txt" >> "$times"
+}
+loop() {
+  for d in $delays; do "$ddpd" solve "$config" -q --no-timings --set "model.delay=$d" -o "$out/loop/delay_$d"; done
+}
+export -f loop
+export ddpd config out delays
+
+for ((round = 1; round <= rounds; ++round)); do
+  rm -rf "$out/loop" "$out/parallel" "$out/sweep" "$out/sweep1"
+  measure "$round" loop bash -c loop
+  measure "$round" parallel env DDPD="$ddpd" scripts/sweep_delay.sh "$config" "$delays" -j "$jobs" -o "$out/parallel" -- --no-timings
+  measure "$round" sweep "$ddpd" sweep "$config" --param model.delay --values 0:0.05:1 -j "$jobs" --no-timings -q -o "$out/sweep"
+  measure "$round" sweep1 "$ddpd" sweep "$config" --param model.delay --values 0:0.05:1 -j 1 --no-timings -q -o "$out/sweep1"
+done
+
+# The loop wrote OUT/loop/delay_D, the sweep OUT/sweep/delay_D: the same files but for the
+# recorded output.directory; compare with that one line normalised.
+differ=0
+for d in $delays; do
+  for f in result.json trajectory.csv iterations.csv feedforward.csv gains.csv; do
+    cmp -s <(sed "s|$out/loop/|DIR/|" "$out/loop/delay_$d/$f") <(sed "s|$out/sweep/|DIR/|" "$out/sweep/delay_$d/$f") ||
+      { echo "bench_sweep.sh: delay_$d/$f differs between the loop and the sweep" >&2; differ=1; }
+  done
+done
+
+median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+pick() { awk -F, -v w="$1" -v f="$2" '$2 == w {print $f}' "$times" | median; }
+printf '%-9s %10s %10s\n' what wall_s cpu_s
+for what in loop parallel sweep sweep1; do printf '%-9s %10.3f %10.3f\n' "$what" "$(pick $what 3)" "$(pick $what 4)"; done
+awk -v lw="$(pick loop 3)" -v lc="$(pick loop 4)" -v sw="$(pick sweep 3)" -v sc="$(pick sweep 4)" \
+  -v pw="$(pick parallel 3)" -v s1="$(pick sweep1 3)" -v j="$jobs" \
+  'BEGIN {printf "loop/sweep(-j %s): wall %.2fx, CPU %.2fx; sweep_delay.sh -j %s / sweep: wall %.2fx; loop / sweep -j 1: wall %.2fx\n", j, lw / sw, lc / sc, j, pw / sw, lw / s1}'
+echo "bench_sweep.sh: $rounds interleaved rounds, 21 delays of $config, load: $(uptime | sed 's/.*load average: //')"
+((differ == 0)) && echo "bench_sweep.sh: the sweep's result files equal the loop's (output.directory aside)"
+exit "$differ"
