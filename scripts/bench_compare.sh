@@ -7,6 +7,10 @@
 #   default configs: configs/cstr_paper.yaml configs/cstr_luus_fine.yaml
 #   ROUNDS (default 5), REPEAT (default 20; 2 for configs whose solve takes over 0.5 s), OUT
 #   (default out/bench_compare). Both binaries must read the same config keys.
+# MODE=process times the whole process instead: `ddpd solve CONFIG -q -o OUT/run` (start, config,
+# solve, writing every output file), REPEAT runs per round (default 20; 2 above 0.5 s), reporting
+# per config the medians of wall time, CPU time (user + sys) and peak memory (max RSS) and the
+# ratios A/B; rounds in OUT/process.csv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [[ $# -ge 2 ]] || { sed -n '2,9p' "$0" >&2; exit 2; }
@@ -18,10 +22,49 @@ rounds=${ROUNDS:-5}
 out=${OUT:-out/bench_compare}
 for bin in "$a" "$b"; do [[ -x $bin ]] || { echo "bench_compare.sh: $bin is not executable" >&2; exit 2; }; done
 mkdir -p "$out"
+median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+
+if [[ ${MODE:-bench} == process ]]; then
+  TIMEFORMAT='%3R %3U %3S'
+  csv=$out/process.csv
+  echo "config,binary,round,wall_s,cpu_s,max_rss_kb" > "$csv"
+  for config in "${configs[@]}"; do
+    repeat=${REPEAT:-}
+    if [[ -z $repeat ]]; then  # one probe run decides how many fit in a round
+      /usr/bin/time -f "%e" -o "$out/probe.txt" "$a" solve "$config" -q -o "$out/run" >/dev/null
+      repeat=$(awk '{print ($1 > 0.5) ? 2 : 20}' "$out/probe.txt")
+    fi
+    for ((round = 1; round <= rounds; ++round)); do
+      for side in A B; do
+        bin=$a
+        [[ $side == B ]] && bin=$b
+        for ((r = 0; r < repeat; ++r)); do
+          # bash's time for wall and CPU to the millisecond (GNU time prints 10 ms), GNU time
+          # for the peak memory.
+          { time /usr/bin/time -f "%M" -o "$out/rss.txt" "$bin" solve "$config" -q -o "$out/run" >/dev/null; } \
+            2> "$out/time.txt"
+          awk -v c="$config" -v s="$side" -v r="$round" -v rss="$(cat "$out/rss.txt")" \
+            '{print c "," s "," r "," $1 "," $2 + $3 "," rss}' "$out/time.txt" >> "$csv"
+        done
+      done
+    done
+    pick() { awk -F, -v c="$config" -v s="$1" -v f="$2" '$1 == c && $2 == s {print $f}' "$csv" | median; }
+    wa=$(pick A 4) wb=$(pick B 4) ca=$(pick A 5) cb=$(pick B 5) ma=$(pick A 6) mb=$(pick B 6)
+    printf '%s (whole process, %d runs each): wall A %.1f ms, B %.1f ms (A/B %.2fx); CPU A %.1f ms, B %.1f ms (A/B %.2fx); max RSS A %.1f MB, B %.1f MB (A/B %.2fx)\n' \
+      "$config" "$((rounds * repeat))" "$(awk -v v="$wa" 'BEGIN {print 1e3 * v}')" "$(awk -v v="$wb" 'BEGIN {print 1e3 * v}')" \
+      "$(awk -v x="$wa" -v y="$wb" 'BEGIN {print (y > 0) ? x / y : 0}')" \
+      "$(awk -v v="$ca" 'BEGIN {print 1e3 * v}')" "$(awk -v v="$cb" 'BEGIN {print 1e3 * v}')" \
+      "$(awk -v x="$ca" -v y="$cb" 'BEGIN {print (y > 0) ? x / y : 0}')" \
+      "$(awk -v v="$ma" 'BEGIN {print v / 1024}')" "$(awk -v v="$mb" 'BEGIN {print v / 1024}')" \
+      "$(awk -v x="$ma" -v y="$mb" 'BEGIN {print x / y}')"
+  done
+  rm -rf "$out/run" "$out/time.txt" "$out/probe.txt" "$out/rss.txt"
+  echo "bench_compare.sh: rounds in $csv (A = $a, B = $b; load: $(uptime | sed 's/.*load average: //'))"
+  exit 0
+fi
+
 csv=$out/compare.csv
 echo "config,binary,round,iterations,backward_passes,solve_s,backward_s" > "$csv"
-
-median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
 
 for config in "${configs[@]}"; do
   repeat=${REPEAT:-}

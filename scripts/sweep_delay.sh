@@ -7,6 +7,10 @@
 # Writes OUTPUT_DIR/tau_<delay>/ per job and OUTPUT_DIR/sweep.csv (default out/sweep_<config>).
 # CONFIG, OUTPUT_DIR and DDPD are relative to the current directory. Exits 1 (naming them) if
 # any delay failed; sweep.csv then holds the delays that were solved.
+# One ddpd process per delay: the path for several machines or a job scheduler (the README's
+# Slurm array). On one machine `ddpd sweep CONFIG --param model.delay --values LIST -o DIR`
+# solves every delay in one process (about 3x faster on the paper CSTR, scripts/bench_sweep.sh);
+# this script keeps its own layout (tau_D/, sweep.csv with delay,k,...) for the scripts that read it.
 # Uses GNU parallel when installed, else xargs -P. --warm runs the delays one after another
 # in the given order, each warm-started from the previous solution (the problem is not convex:
 # neighbours often lead to a better local minimum). DDPD=path/to/ddpd overrides build/ddpd.
@@ -16,7 +20,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 # Debian's python3-matplotlib is installed for /usr/bin/python3 (not for a pyenv/venv python).
 python=${PYTHON:-/usr/bin/python3}
 [[ -x $python ]] || python=python3
-usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 (($# >= 2)) || usage
 config=$1 delays=$2
 shift 2
