@@ -24,8 +24,8 @@ echo "round,what,wall_s,cpu_s" > "$times"
 measure() {  # measure ROUND WHAT COMMAND...: wall and user+sys of the command and its children
   local round=$1 what=$2
   shift 2
-  /usr/bin/time -f "%e %U %S" -o "$out/time.txt" "$@" >/dev/null 2>"$out/stderr.txt" ||
-    { cat "$out/stderr.txt" >&2; exit 1; }
+  local TIMEFORMAT='%3R %3U %3S'  # bash's time: milliseconds (GNU time prints 10 ms)
+  { time "$@" >/dev/null 2>"$out/stderr.txt" || { cat "$out/stderr.txt" >&2; exit 1; }; } 2>"$out/time.txt"
   awk -v r="$round" -v w="$what" '{print r "," w "," $1 "," $2 + $3}' "$out/time.txt" >> "$times"
 }
 loop() {
