@@ -1,6 +1,7 @@
 #include "ddpd/io/json_layout.hpp"
 
 #include <cmath>
+#include <cstring>
 
 namespace ddpd::io {
 namespace {
@@ -47,16 +48,19 @@ std::string DumpIndented(const nlohmann::json& value, int indent) {
   return out;
 }
 
-void AppendJsonNumber(std::string& out, double value) {
+char* WriteJsonNumber(char* first, double value) {
+  if (!std::isfinite(value)) {  // as dump() writes it
+    std::memcpy(first, "null", 4);
+    return first + 4;
+  }
   // The serializer's own conversion (nlohmann/detail/conversions/to_chars.hpp, Grisu2), so that
   // a streamed number has the bytes dump() gives it; test_io_json_stream checks that they agree.
-  if (!std::isfinite(value)) {  // as dump() writes it
-    out += "null";
-    return;
-  }
-  char buffer[64];
-  const char* end = nlohmann::detail::to_chars(buffer, buffer + sizeof buffer, value);
-  out.append(buffer, static_cast<std::size_t>(end - buffer));
+  return nlohmann::detail::to_chars(first, first + kJsonNumberBytes, value);
+}
+
+void AppendJsonNumber(std::string& out, double value) {
+  char buffer[kJsonNumberBytes];
+  out.append(buffer, static_cast<std::size_t>(WriteJsonNumber(buffer, value) - buffer));
 }
 
 }  // namespace ddpd::io

@@ -26,5 +26,8 @@ void AppendIndented(std::string& out, const nlohmann::json& value, int indent, i
 // nlohmann's text for a finite double (what dump() writes for it): shortest round-trip digits,
 // always with a '.' or an exponent ("1.0", "1e-05").
 void AppendJsonNumber(std::string& out, double value);
+// The same text written at first, which must have kJsonNumberBytes of room; returns its end.
+inline constexpr std::size_t kJsonNumberBytes = 64;
+char* WriteJsonNumber(char* first, double value);
 
 }  // namespace ddpd::io

@@ -58,12 +58,17 @@ void JsonStream::Numbers(const double* data, std::ptrdiff_t count, std::ptrdiff_
   if (count == 0) {
     out += "[]";
   } else if (in_array || static_cast<std::size_t>(count) <= kLongList) {  // one line
-    out += '[';
+    // Written in place: room for every number, then cut to what was written.
+    const std::size_t start = out.size();
+    out.resize(start + 2 + static_cast<std::size_t>(count) * (kJsonNumberBytes + 2));
+    char* p = &out[start];
+    *p++ = '[';
     for (std::ptrdiff_t i = 0; i < count; ++i) {
-      if (i > 0) out += ", ";
-      AppendJsonNumber(out, data[i * stride]);
+      if (i > 0) *p++ = ',', *p++ = ' ';
+      p = WriteJsonNumber(p, data[i * stride]);
     }
-    out += ']';
+    *p++ = ']';
+    out.resize(static_cast<std::size_t>(p - out.data()));
   } else {  // a long list under a key: one value per line
     const std::string inner(static_cast<std::size_t>(indent_) * (depth() + 1), ' ');
     out += "[\n";
