@@ -125,3 +125,22 @@ TEST_CASE("TextSink writes every chunk of a text larger than its buffer") {
   CHECK(ReadAll(path) == expected);
   CHECK_THROWS_AS(ddpd::io::TextSink((tmp.path / "missing" / "x").string()), std::runtime_error);
 }
+
+TEST_CASE("DumpIndented writes every scalar as dump() does") {
+  const std::vector<nlohmann::json> scalars = {
+      nlohmann::json(0), nlohmann::json(-7), nlohmann::json(std::numeric_limits<std::int64_t>::min()),
+      nlohmann::json(std::numeric_limits<std::uint64_t>::max()), nlohmann::json(3.0), nlohmann::json(-0.0),
+      nlohmann::json(1e-300), nlohmann::json(std::nan("")), nlohmann::json(true), nlohmann::json(false),
+      nlohmann::json(nullptr), nlohmann::json("a \"quoted\"\n text"), nlohmann::json::array(),
+      nlohmann::json::object()};
+  nlohmann::json row = nlohmann::json::array();
+  std::string expected_row = "[";
+  for (const auto& value : scalars) {
+    INFO(value.dump());
+    CHECK(ddpd::io::DumpIndented(value) == value.dump());
+    if (value.is_structured()) continue;
+    expected_row += (row.empty() ? "" : ", ") + value.dump();
+    row.push_back(value);
+  }
+  CHECK(ddpd::io::DumpIndented(nlohmann::json::array({row})) == "[\n  " + expected_row + "]\n]");
+}

@@ -1,6 +1,8 @@
 #include "ddpd/io/json_layout.hpp"
 
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 namespace ddpd::io {
@@ -12,6 +14,25 @@ bool IsFlatArray(const nlohmann::json& value) {
   return true;
 }
 
+// A scalar's dump() text; numbers and literals without dump()'s temporary serializer and string.
+void AppendScalar(std::string& out, const nlohmann::json& value) {
+  char buffer[kJsonNumberBytes];
+  switch (value.type()) {
+    case nlohmann::json::value_t::number_float:
+      out.append(buffer, static_cast<std::size_t>(WriteJsonNumber(buffer, value.get<double>()) - buffer));
+      return;
+    case nlohmann::json::value_t::number_integer:
+      out.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, value.get<std::int64_t>()).ptr);
+      return;
+    case nlohmann::json::value_t::number_unsigned:
+      out.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, value.get<std::uint64_t>()).ptr);
+      return;
+    case nlohmann::json::value_t::boolean: out += value.get<bool>() ? "true" : "false"; return;
+    case nlohmann::json::value_t::null: out += "null"; return;
+    default: out += value.dump();  // strings (escaping), empty containers, binary
+  }
+}
+
 }  // namespace
 
 // in_array: value is an element of an array (a matrix row), which stays on one line however
@@ -19,14 +40,14 @@ bool IsFlatArray(const nlohmann::json& value) {
 void AppendIndented(std::string& out, const nlohmann::json& value, int indent, int depth, bool in_array) {
   const bool object = value.is_object();
   if (!value.is_structured() || value.empty()) {
-    out += value.dump();
+    AppendScalar(out, value);
     return;
   }
   if (!object && IsFlatArray(value) && (in_array || value.size() <= kLongList)) {
     out += '[';
     for (auto it = value.begin(); it != value.end(); ++it) {
       if (it != value.begin()) out += ", ";
-      out += it->dump();
+      AppendScalar(out, *it);
     }
     out += ']';
     return;
