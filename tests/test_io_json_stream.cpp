@@ -34,9 +34,23 @@ std::string ReadAll(const fs::path& path) {
 
 TEST_CASE("AppendJsonNumber writes the bytes nlohmann's dump writes, and they read back exactly") {
   std::mt19937_64 bits(17);
-  std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.1, 1e-5, 1e-4, 1e15, 1e16, 1e17, 123456789012345678.0,
-                                5e-324, std::numeric_limits<double>::min(), std::numeric_limits<double>::max(),
-                                std::numeric_limits<double>::epsilon(), 0.5011872336272722, 1.0 / 3.0};
+  std::vector<double> values = {0.0,
+                                -0.0,
+                                1.0,
+                                -1.0,
+                                0.1,
+                                1e-5,
+                                1e-4,
+                                1e15,
+                                1e16,
+                                1e17,
+                                123456789012345678.0,
+                                5e-324,
+                                std::numeric_limits<double>::min(),
+                                std::numeric_limits<double>::max(),
+                                std::numeric_limits<double>::epsilon(),
+                                0.5011872336272722,
+                                1.0 / 3.0};
   for (int i = 0; i < 20000; ++i) {  // random bit patterns: every exponent, every mantissa shape
     const std::uint64_t word = bits();
     double value;
@@ -64,15 +78,17 @@ TEST_CASE("JsonStream lays a document out exactly as DumpIndented does") {
   for (int i = 0; i < 11; ++i) long_list.push_back(0.1 * i);
   // matrix: 2 rows x 3 columns, column-major; rows go out with stride 2
   const std::vector<double> matrix = {1, 2, 3, 4, 5, 6};
-  const nlohmann::json small = {{"s", "text"}, {"o", nlohmann::json::object()}, {"n", {{"x", 1}, {"y", {1, 2}}}}};
+  const nlohmann::json small = {
+      {"s", "text"}, {"o", nlohmann::json::object()}, {"n", {{"x", 1}, {"y", {1, 2}}}}};
 
   nlohmann::json document = small;
   document["a_short"] = short_list;
   document["b_long"] = long_list;
   document["c_rows"] = {{1.0, 3.0, 5.0}, {2.0, 4.0, 6.0}};
   document["d_empty"] = nlohmann::json::array();
-  document["e_nested"] = nlohmann::json::array({nlohmann::json::array({short_list}), nlohmann::json::array(),
-                                                nlohmann::json::array({nlohmann::json::array()})});
+  document["e_nested"] =
+      nlohmann::json::array({nlohmann::json::array({short_list}), nlohmann::json::array(),
+                             nlohmann::json::array({nlohmann::json::array()})});
   document["f_long_in_array"] = {long_list};
 
   TempDir tmp;
@@ -128,10 +144,19 @@ TEST_CASE("TextSink writes every chunk of a text larger than its buffer") {
 
 TEST_CASE("DumpIndented writes every scalar as dump() does") {
   const std::vector<nlohmann::json> scalars = {
-      nlohmann::json(0), nlohmann::json(-7), nlohmann::json(std::numeric_limits<std::int64_t>::min()),
-      nlohmann::json(std::numeric_limits<std::uint64_t>::max()), nlohmann::json(3.0), nlohmann::json(-0.0),
-      nlohmann::json(1e-300), nlohmann::json(std::nan("")), nlohmann::json(true), nlohmann::json(false),
-      nlohmann::json(nullptr), nlohmann::json("a \"quoted\"\n text"), nlohmann::json::array(),
+      nlohmann::json(0),
+      nlohmann::json(-7),
+      nlohmann::json(std::numeric_limits<std::int64_t>::min()),
+      nlohmann::json(std::numeric_limits<std::uint64_t>::max()),
+      nlohmann::json(3.0),
+      nlohmann::json(-0.0),
+      nlohmann::json(1e-300),
+      nlohmann::json(std::nan("")),
+      nlohmann::json(true),
+      nlohmann::json(false),
+      nlohmann::json(nullptr),
+      nlohmann::json("a \"quoted\"\n text"),
+      nlohmann::json::array(),
       nlohmann::json::object()};
   nlohmann::json row = nlohmann::json::array();
   std::string expected_row = "[";

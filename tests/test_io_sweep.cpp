@@ -18,8 +18,8 @@ using cli::Read;
 using cli::Run;
 using cli::TempDir;
 
-const char* const kFiles[] = {"result.json", "trajectory.csv", "iterations.csv", "feedforward.csv", "gains.csv",
-                              ".ddpd-manifest"};
+const char* const kFiles[] = {"result.json",     "trajectory.csv", "iterations.csv",
+                              "feedforward.csv", "gains.csv",      ".ddpd-manifest"};
 
 void RequireSameResult(const fs::path& a, const fs::path& b) {
   for (const char* file : kFiles) {
@@ -44,8 +44,8 @@ TEST_CASE("sweep values: lists, ranges with decimal texts, and what is refused")
   CHECK(range.back() == "1");
   CHECK(ParseSweepValues("1:-0.5:0") == std::vector<std::string>{"1", "0.5", "0"});
   CHECK(ParseSweepValues("0:0.3:1") == std::vector<std::string>{"0", "0.3", "0.6", "0.9"});
-  for (const char* bad : {"", "0,,1", "0:0:1", "0:1:-1", "0:a:1", "0:1", "1:2:3:4", "0,0", "a/b", "..",
-                          "0:1e-9:100", "x y"})
+  for (const char* bad : {"", "0,,1", "0:0:1", "0:1:-1", "0:a:1", "0:1", "1:2:3:4", "0,0", "a/b",
+                          "..", "0:1e-9:100", "x y"})
     CHECK_THROWS_AS(ParseSweepValues(bad), ddpd::io::ConfigError);
   CHECK(ddpd::io::SweepDirectoryName("model.delay", "0.5") == "delay_0.5");
 }
@@ -53,11 +53,13 @@ TEST_CASE("sweep values: lists, ranges with decimal texts, and what is refused")
 TEST_CASE("sweep writes for each value the bytes of a separate solve, whatever -j is") {
   TempDir tmp;
   const fs::path out = tmp.path / "sweep";
-  REQUIRE(Run("sweep " + kPaper + " --param model.delay --values 0,0.25,0.5 -j 2 --no-timings -q -o " +
-              out.string()) == 0);
+  REQUIRE(Run("sweep " + kPaper +
+              " --param model.delay --values 0,0.25,0.5 -j 2 --no-timings -q -o " + out.string()) ==
+          0);
   const fs::path one = tmp.path / "one";  // -j 1, moved next to it to compare
-  REQUIRE(Run("sweep " + kPaper + " --param model.delay --values 0,0.25,0.5 -j 1 --no-timings -q -o " +
-              out.string()) == 0);  // replaces the sweep's own results
+  REQUIRE(Run("sweep " + kPaper +
+              " --param model.delay --values 0,0.25,0.5 -j 1 --no-timings -q -o " + out.string()) ==
+          0);  // replaces the sweep's own results
   fs::rename(out, one);
   for (const auto& d : kDelays)
     REQUIRE(Run("solve " + kPaper + " -q --no-timings --set model.delay=" + d + " -o " +
@@ -72,14 +74,17 @@ TEST_CASE("sweep writes for each value the bytes of a separate solve, whatever -
 TEST_CASE("sweep --warm equals the chain of solves each started from the previous trajectory.csv") {
   TempDir tmp;
   const fs::path out = tmp.path / "warm";
-  REQUIRE(Run("sweep " + kPaper + " --param model.delay --values 0,0.25,0.5 --warm --no-timings -q -o " +
+  REQUIRE(Run("sweep " + kPaper +
+              " --param model.delay --values 0,0.25,0.5 --warm --no-timings -q -o " +
               out.string()) == 0);
   const fs::path swept = tmp.path / "swept";
   fs::rename(out, swept);
   std::string previous;
   for (const auto& d : kDelays) {
-    const std::string start =
-        previous.empty() ? "" : " --set initial_controls.file=" + (out / ("delay_" + previous) / "trajectory.csv").string();
+    const std::string start = previous.empty()
+                                  ? ""
+                                  : " --set initial_controls.file=" +
+                                        (out / ("delay_" + previous) / "trajectory.csv").string();
     REQUIRE(Run("solve " + kPaper + " -q --no-timings --set model.delay=" + d + start + " -o " +
                 (out / ("delay_" + d)).string()) == 0);
     previous = d;
@@ -94,7 +99,8 @@ TEST_CASE("sweep refuses bad keys, values and outputs with exit 2 and writes not
   const fs::path err = tmp.path / "stderr.txt";
   CHECK(Run(base + " --param model.dealy --values 0,0.5", err.string()) == 2);
   CHECK(Read(err).find("unknown key; did you mean 'delay'") != std::string::npos);
-  CHECK(Run(base + " --param model.delay --values 0,0.33", err.string()) == 2);  // 0.33 / 0.05 is no integer
+  CHECK(Run(base + " --param model.delay --values 0,0.33", err.string()) ==
+        2);  // 0.33 / 0.05 is no integer
   CHECK(Read(err).find("--values 0.33 (--param model.delay)") != std::string::npos);
   CHECK(Run(base + " --param model.delay --values 0:0:1") == 2);
   CHECK(Run(base + " --param model.delay --values 0,0") == 2);
@@ -114,6 +120,7 @@ TEST_CASE("sweep refuses bad keys, values and outputs with exit 2 and writes not
   CHECK(Read(out / "sweep.csv") == "mine");
   const fs::path file = tmp.path / "file";
   cli::Write(file, "mine");
-  CHECK(Run("sweep " + kPaper + " -q -o " + file.string() + " --param model.delay --values 0") == 2);
+  CHECK(Run("sweep " + kPaper + " -q -o " + file.string() + " --param model.delay --values 0") ==
+        2);
   CHECK(Read(file) == "mine");
 }

@@ -86,8 +86,8 @@ void WriteValue(ValueRun& run, const Solution& s, const std::string& format, boo
     return;
   }
   run.exit_code = WriteAndReport(run.directory, [&] {
-    return io::WriteSolveOutput({run.config, *run.problem, s.summary, s.trajectory, s.policy, s.policy_matches,
-                                 DDPD_VERSION},
+    return io::WriteSolveOutput({run.config, *run.problem, s.summary, s.trajectory, s.policy,
+                                 s.policy_matches, DDPD_VERSION},
                                 run.directory, format);
   });
   run.solved = run.exit_code == kExitSuccess;
@@ -150,7 +150,8 @@ void SolveWarm(std::vector<ValueRun>& runs, const std::string& format, bool quie
     ValueRun& run = runs[i];
     if (previous_controls) {  // as `--set initial_controls.file=PREVIOUS/trajectory.csv`
       run.initial_controls = *previous_controls;
-      run.config.initial_controls = {io::InitialControlsConfig::Kind::kFile, {}, previous_directory + "/trajectory.csv"};
+      run.config.initial_controls = {
+          io::InitialControlsConfig::Kind::kFile, {}, previous_directory + "/trajectory.csv"};
     }
     const Solution s = SolveValue(i, run);
     WriteValue(run, s, format, quiet);
@@ -166,7 +167,8 @@ int RunSweep(const SweepCommandOptions& o) {
   std::string text;
   try {
     values = io::ParseSweepValues(o.values);
-    for (const auto& override_text : o.overrides) overrides.push_back(io::ParseOverride(override_text));
+    for (const auto& override_text : o.overrides)
+      overrides.push_back(io::ParseOverride(override_text));
     io::ParseOverride(o.param + "=0");  // the key path itself: a malformed one is reported here
     text = io::ReadConfigText(o.config_path);
   } catch (const io::ConfigError& e) {
@@ -174,8 +176,10 @@ int RunSweep(const SweepCommandOptions& o) {
     return kExitInvalidInput;
   }
   if (o.param == "output" || o.param.rfind("output.", 0) == 0) {
-    spdlog::error("--param {}: the sweep chooses each value's output (DIR/<name>_<value>/); sweep another key",
-                  o.param);
+    spdlog::error(
+        "--param {}: the sweep chooses each value's output (DIR/<name>_<value>/); sweep another "
+        "key",
+        o.param);
     return kExitInvalidInput;
   }
 
@@ -202,26 +206,32 @@ int RunSweep(const SweepCommandOptions& o) {
     run.config.output.directory = run.directory;
   }
   if (bad) {
-    spdlog::error("{}: the sweep's configs have problems (above); nothing was solved or written", o.config_path);
+    spdlog::error("{}: the sweep's configs have problems (above); nothing was solved or written",
+                  o.config_path);
     return kExitInvalidInput;
   }
   const std::string format = runs.front().config.output.format;
   if (o.warm && format == "json") {
-    spdlog::error("--warm starts each value from the previous value's trajectory.csv, which --format json "
-                  "does not write; use --format both or csv");
+    spdlog::error(
+        "--warm starts each value from the previous value's trajectory.csv, which --format json "
+        "does not write; use --format both or csv");
     return kExitInvalidInput;
   }
 
   // Where the results go: DIR is a plain directory (not itself a result), each value's
   // directory and sweep.csv replaceable by the rules of solve.
   const std::string csv_path = Join(o.output_directory, "sweep.csv");
-  const auto is_sweep_csv = [](const std::string& prefix) { return prefix.rfind(kSweepHeader, 0) == 0; };
+  const auto is_sweep_csv = [](const std::string& prefix) {
+    return prefix.rfind(kSweepHeader, 0) == 0;
+  };
   const auto check_csv = [&] {
-    return io::CheckOutputFile(csv_path, is_sweep_csv, "a ddpd sweep table", io::InputFiles(runs.front().config));
+    return io::CheckOutputFile(csv_path, is_sweep_csv, "a ddpd sweep table",
+                               io::InputFiles(runs.front().config));
   };
   {
     std::error_code error;
-    const fs::path dir = o.output_directory.empty() ? fs::path() : io::ResolveOutputPath(o.output_directory);
+    const fs::path dir =
+        o.output_directory.empty() ? fs::path() : io::ResolveOutputPath(o.output_directory);
     const fs::file_status status = fs::symlink_status(dir, error);
     std::string why;
     if (o.output_directory.empty())
@@ -229,8 +239,9 @@ int RunSweep(const SweepCommandOptions& o) {
     else if (fs::exists(status) && !fs::is_directory(fs::status(dir, error)))
       why = o.output_directory + " exists and is not a directory";
     else if (fs::exists(fs::symlink_status(dir / io::kManifestName, error)))
-      why = o.output_directory + " is a ddpd result directory; a sweep writes one directory per value into DIR, "
-                                 "so choose another (-o DIR)";
+      why = o.output_directory +
+            " is a ddpd result directory; a sweep writes one directory per value into DIR, "
+            "so choose another (-o DIR)";
     if (why.empty()) why = check_csv();
     for (size_t i = 0; i < runs.size() && why.empty(); ++i)
       why = io::CheckOutputDirectory(runs[i].directory, io::InputFiles(runs[i].config));
@@ -241,7 +252,8 @@ int RunSweep(const SweepCommandOptions& o) {
   }
 
   const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int jobs = o.warm ? 1 : std::min<int>(o.jobs > 0 ? o.jobs : hardware, static_cast<int>(runs.size()));
+  const int jobs =
+      o.warm ? 1 : std::min<int>(o.jobs > 0 ? o.jobs : hardware, static_cast<int>(runs.size()));
   io::MemoryEstimate largest;
   for (auto& run : runs) {
     run.problem.emplace(io::BuildProblem(run.config));
@@ -250,8 +262,8 @@ int RunSweep(const SweepCommandOptions& o) {
   }
   largest.bytes *= jobs;  // that many solves at once
   if (jobs > 1) largest.what = "sweep (" + std::to_string(jobs) + " solves at once, -j)";
-  if (const int code = CheckMemoryOrReport([&] { return largest; }, o.max_memory, runs.front().config.memory_limit,
-                                           o.config_path);
+  if (const int code = CheckMemoryOrReport([&] { return largest; }, o.max_memory,
+                                           runs.front().config.memory_limit, o.config_path);
       code != kExitSuccess)
     return code;
 
@@ -264,7 +276,8 @@ int RunSweep(const SweepCommandOptions& o) {
   std::error_code error;
   fs::create_directories(o.output_directory, error);
   try {
-    io::WriteFileAtomically(csv_path, SweepCsv(runs, runs.front().config.output.timings), check_csv);
+    io::WriteFileAtomically(csv_path, SweepCsv(runs, runs.front().config.output.timings),
+                            check_csv);
   } catch (const io::OutputRefused& e) {
     spdlog::error("output: {} (checked again before replacing)", e.what());
     return kExitInvalidInput;
@@ -276,10 +289,12 @@ int RunSweep(const SweepCommandOptions& o) {
   // without a finite solution (the others are written either way).
   int worst = kExitSuccess;
   for (const int code : {kExitInvalidInput, kExitInternalError, kExitNoSolution})
-    if (worst == kExitSuccess &&
-        std::any_of(runs.begin(), runs.end(), [&](const ValueRun& r) { return r.exit_code == code; }))
+    if (worst == kExitSuccess && std::any_of(runs.begin(), runs.end(), [&](const ValueRun& r) {
+          return r.exit_code == code;
+        }))
       worst = code;
-  const auto solved = std::count_if(runs.begin(), runs.end(), [](const ValueRun& r) { return r.solved; });
+  const auto solved =
+      std::count_if(runs.begin(), runs.end(), [](const ValueRun& r) { return r.solved; });
   if (worst != kExitSuccess)
     spdlog::warn("wrote {} ({} of {} values solved)", csv_path, solved, runs.size());
   else if (!o.quiet)

@@ -7,7 +7,8 @@
 namespace ddpd::io {
 
 JsonStream& JsonStream::Key(const std::string& key) {
-  if (frames_.empty() || !frames_.back().object) throw std::logic_error("JsonStream: a key outside an object");
+  if (frames_.empty() || !frames_.back().object)
+    throw std::logic_error("JsonStream: a key outside an object");
   key_ = key;
   return *this;
 }

@@ -5,10 +5,9 @@
 // The caller writes an object's keys in nlohmann's order (sorted), as the document would.
 
 #include <cstddef>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "ddpd/io/text_sink.hpp"
 

@@ -56,7 +56,8 @@ std::vector<std::string> ParseSweepValues(const std::string& text) {
   } else {
     for (size_t begin = 0;;) {
       const size_t comma = text.find(',', begin);
-      values.push_back(text.substr(begin, comma == std::string::npos ? std::string::npos : comma - begin));
+      values.push_back(
+          text.substr(begin, comma == std::string::npos ? std::string::npos : comma - begin));
       if (comma == std::string::npos) break;
       begin = comma + 1;
     }
@@ -66,10 +67,12 @@ std::vector<std::string> ParseSweepValues(const std::string& text) {
   std::set<std::string> seen;
   for (const auto& value : values) {
     if (value.empty()) Fail(text, "an empty value (expected LIST like 0.1,0.2 or START:STEP:STOP)");
-    if (value.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._+-") !=
+    if (value.find_first_not_of(
+            "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._+-") !=
             std::string::npos ||
         value == "." || value == "..")
-      Fail(text, "the value '" + value + "' cannot name a result directory (letters, digits and . _ + - only)");
+      Fail(text, "the value '" + value +
+                     "' cannot name a result directory (letters, digits and . _ + - only)");
     if (!seen.insert(value).second) Fail(text, "the value '" + value + "' is given twice");
   }
   return values;

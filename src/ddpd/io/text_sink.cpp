@@ -25,7 +25,8 @@ void TextSink::Flush() {
   while (left > 0) {
     const ssize_t written = ::write(fd_, p, left);
     if (written < 0 && errno == EINTR) continue;
-    if (written <= 0) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+    if (written <= 0)
+      throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
     p += written;
     left -= static_cast<std::size_t>(written);
   }
@@ -36,7 +37,8 @@ void TextSink::Close() {
   Flush();
   const int fd = fd_;
   fd_ = -1;
-  if (::close(fd) != 0) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+  if (::close(fd) != 0)
+    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
 }
 
 }  // namespace ddpd::io
