@@ -36,6 +36,15 @@ limited=configs/pendulum_rnn_swingup_limited.yaml
   --set simulation.feedback=none
 "$ddpd" simulate "$limited" -q --policy "$out/limited_network_ddp/result.json" -o "$out/limited_true_position_gains" \
   --set "simulation.feedback={blocks: [0], states: [1, 2]}"
+# The same without the Gauss-Newton fallback: full DDP then stops at another stationary point of
+# the network's problem (J = 203.94 against 170.77), one whose policy the true pendulum follows.
+never="solver.regularization.gauss_newton_fallback=never"
+"$ddpd" solve "$limited" -q -o "$out/limited_network_ddp_no_fallback" --set "$never"
+"$ddpd" simulate "$limited" -q --policy "$out/limited_network_ddp_no_fallback/result.json" \
+  -o "$out/limited_no_fallback_true_open_loop" --set simulation.feedback=none --set "$never"
+"$ddpd" simulate "$limited" -q --policy "$out/limited_network_ddp_no_fallback/result.json" \
+  -o "$out/limited_no_fallback_true_position_gains" --set "$never" \
+  --set "simulation.feedback={blocks: [0], states: [1, 2]}"
 
 echo "== figures"
 "$python" scripts/plot.py --pendulum "$out/network_ddp" "$out/classic_ddp" "$out/true_open_loop" \
@@ -52,7 +61,8 @@ import csv, json, math, sys
 out = sys.argv[1]
 def final_error(theta):
     return abs(math.degrees((theta - math.pi + math.pi) % (2 * math.pi) - math.pi))
-for name in ("true_open_loop", "true_position_gains", "limited_true_open_loop", "limited_true_position_gains"):
+for name in ("true_open_loop", "true_position_gains", "limited_true_open_loop", "limited_true_position_gains",
+             "limited_no_fallback_true_open_loop", "limited_no_fallback_true_position_gains"):
     rows = list(csv.DictReader(open(f"{out}/{name}/samples.csv")))
     cost = json.load(open(f"{out}/{name}/summary.json"))["cost"]["mean"]
     print(f"{name}: final angle error from upright {final_error(float(rows[-1]['x1'])):.2f} deg, cost {cost:.6g}")

@@ -358,13 +358,55 @@ TEST_CASE("paper CSTR with bounds active: structured and dense give the same ite
   }
   // Controls of O(1) and steps of O(0.1) compared on the controls' scale.
   CHECK((s.controls - d.controls).cwiseAbs().maxCoeff() < 1e-9);
-  CHECK((s.policy.feedforward - d.policy.feedforward).cwiseAbs().maxCoeff() < 1e-9);
+  // Steps of up to 0.84 here (Gauss-Newton fallback passes included): on the scale 1 + max |d|.
+  const double step_scale = 1 + s.policy.feedforward.cwiseAbs().maxCoeff();
+  CHECK((s.policy.feedforward - d.policy.feedforward).cwiseAbs().maxCoeff() < 1e-9 * step_scale);
   for (size_t i = 0; i < s.policy.gains.size(); ++i)
     CHECK(RelativeDifference(s.policy.gains[i], d.policy.gains[i]) < 1e-9);
-  CHECK(s.summary.active_bounds == d.summary.active_bounds);
+  // A control at a bound in one backend is at most rounding away from it in the other (the
+  // clamped forward pass puts it exactly there when its unclamped value crosses by 1e-12).
+  for (Eigen::Index i = 0; i < s.controls.cols(); ++i)
+    for (Eigen::Index c = 0; c < 2; ++c) {
+      const bool s_at = s.controls(c, i) == lower[c] || s.controls(c, i) == upper[c];
+      const bool d_at = d.controls(c, i) == lower[c] || d.controls(c, i) == upper[c];
+      if (s_at == d_at) continue;
+      const double gap = std::min(std::abs(s.controls(c, i) - lower[c]) + std::abs(d.controls(c, i) - lower[c]),
+                                  std::abs(s.controls(c, i) - upper[c]) + std::abs(d.controls(c, i) - upper[c]));
+      INFO("step " << i << ", control " << c);
+      CHECK(gap < 1e-9);
+    }
   CHECK(s.summary.active_bounds >= 5);  // the bounds bind at several steps
   CHECK(ZeroGainRows(s.policy) == ZeroGainRows(d.policy));
   CHECK(ZeroGainRows(s.policy) >= 2);  // and the QP clamps there (measured: 3 or more)
+}
+
+TEST_CASE("paper CSTR with bounds converges from zeros to a KKT point (default settings)",
+          "[box][cstr]") {
+  const int box = GENERATE(0, 1);
+  Problem problem = MakeCstrProblem(10);
+  Vector lower(2), upper(2);
+  if (box == 0) {
+    lower << -0.5, -0.5;
+    upper << 0.5, 0.5;
+  } else {
+    lower << -0.2, -1.0;
+    upper << 1.0, 0.25;
+  }
+  problem.control_bounds = Box(lower, upper);
+  const Run run = SolveWith(problem, SolverOptions(), Backend::kStructured);
+  INFO("box " << box);
+  CHECK(run.summary.status == SolverStatus::kConverged);
+  // The issue's acceptance bound; measured 8e-11 and 4e-11 (kkt_tolerance 1e-9 is the rule).
+  CHECK(run.summary.kkt_residual <= 1e-8);
+  CHECK(run.summary.active_bounds >= 3);  // measured 3 and 37
+  CHECK(run.summary.gauss_newton_passes > 0);  // the fallback is what gets it there
+  // With the fallback off the same solve creeps (mu ~ 1e5, J still ~ 100 after 100 iterations).
+  SolverOptions never;
+  never.regularization.gauss_newton_fallback = GaussNewtonFallback::kNever;
+  never.max_iterations = 40;
+  const Run creeping = SolveWith(problem, never, Backend::kStructured);
+  CHECK(creeping.summary.status == SolverStatus::kIterationLimit);
+  CHECK(creeping.summary.final_cost > 2 * run.summary.final_cost);
 }
 
 TEST_CASE("initial controls outside the box are clipped", "[box]") {

@@ -75,6 +75,7 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
   }
   options.cost_tolerance = solver.Number("cost_tolerance", options.cost_tolerance);
   options.step_tolerance = solver.Number("step_tolerance", options.step_tolerance);
+  options.kkt_tolerance = solver.Number("kkt_tolerance", options.kkt_tolerance);
 
   MapReader line_search = solver.Map("line_search");
   auto& ls = options.line_search;
@@ -98,6 +99,8 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
   reg.factor = regularization.Number("factor", reg.factor);
   reg.min = regularization.Number("min", reg.min);
   reg.max = regularization.Number("max", reg.max);
+  if (auto fallback = regularization.Choice("gauss_newton_fallback", kGaussNewtonFallbackNames, false))
+    reg.gauss_newton_fallback = *fallback;
   regularization.Finish();
   solver.Finish();
 
@@ -388,13 +391,15 @@ nlohmann::json ToJson(const ProblemConfig& c) {
         {"max_iterations", s.max_iterations},
         {"cost_tolerance", s.cost_tolerance},
         {"step_tolerance", s.step_tolerance},
+        {"kkt_tolerance", s.kkt_tolerance},
         {"line_search", line_search},
         {"regularization",
          {{"type", ToString(s.regularization.type)},
           {"initial", s.regularization.initial},
           {"factor", s.regularization.factor},
           {"min", s.regularization.min},
-          {"max", s.regularization.max}}}}},
+          {"max", s.regularization.max},
+          {"gauss_newton_fallback", ToString(s.regularization.gauss_newton_fallback)}}}}},
       {"initial_controls", initial_controls},
       {"output", {{"directory", c.output.directory}, {"format", c.output.format}, {"timings", c.output.timings}}},
   };

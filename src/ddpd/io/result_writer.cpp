@@ -74,6 +74,9 @@ std::string ResultJson(const SolveOutput& o) {
     result["summary"]["active_bounds"] = o.summary.active_bounds;
     result["summary"]["kkt_residual"] = o.summary.kkt_residual;
   }
+  if (o.summary.gauss_newton_fallback) {
+    result["summary"]["gauss_newton_passes"] = o.summary.gauss_newton_passes;
+  }
   return DumpIndented(result) + "\n";
 }
 

@@ -19,6 +19,7 @@ std::vector<SolverOptions::Issue> SolverOptions::Issues() const {
   rule(max_iterations >= 0, "max_iterations", max_iterations, "an integer >= 0");
   rule(cost_tolerance >= 0, "cost_tolerance", cost_tolerance, "a number >= 0");
   rule(step_tolerance >= 0, "step_tolerance", step_tolerance, "a number >= 0");
+  rule(kkt_tolerance >= 0, "kkt_tolerance", kkt_tolerance, "a number >= 0");
   const auto& reg = regularization;
   rule(reg.initial >= 0, "regularization.initial", reg.initial, "a number >= 0");
   rule(reg.factor > 1, "regularization.factor", reg.factor, "a number > 1");

@@ -13,6 +13,14 @@ enum class Method { kDdp, kIlqr };                       // ddp: with V'_0 . f_z
 enum class Backend { kStructured, kDense };              // dense: augmented-state reference
 enum class RegularizationType { kState, kControl, kNone };
 enum class LineSearchType { kBacktracking, kFixed };
+// What full DDP does when its regularised Q~_uu is not positive definite at the current mu:
+// never: raise mu and redo the pass (algorithm.md); always: first redo the pass once at the
+// same mu without the V'_0 . f_zz terms (a Gauss-Newton, i.e. iLQR, step) and raise mu only if
+// that fails too; auto: as always while some control of the nominal trajectory is at a bound,
+// as never otherwise (so bounds that never bind change nothing). Measured on the paper CSTR
+// with |u| <= 0.5: clamped controls leave the free block indefinite unless mu ~ 1e5, where the
+// steps are too short to converge in 100 iterations (README, Control limits).
+enum class GaussNewtonFallback { kAuto, kAlways, kNever };
 
 struct RegularizationOptions {
   RegularizationType type = RegularizationType::kState;
@@ -20,6 +28,7 @@ struct RegularizationOptions {
   double factor = 1.6;    // Delta_0 of Tassa's quadratic schedule
   double min = 1e-6;      // below this mu is set to 0
   double max = 1e10;      // above this the solve stops (status stalled)
+  GaussNewtonFallback gauss_newton_fallback = GaussNewtonFallback::kAuto;
 };
 
 struct LineSearchOptions {
@@ -40,6 +49,11 @@ struct SolverOptions {
   double cost_tolerance = 1e-12;
   // Converged when max_i |d_i|_inf / (1 + |u_i|_inf) <= step_tolerance before a line search.
   double step_tolerance = 1e-9;
+  // While control bounds bind, a cost change below cost_tolerance ends the solve only once the KKT
+  // residual (summary.hpp) is at most this, or the predicted change is at rounding level: a
+  // cost tolerance of 1e-12 leaves steps of ~1e-6 and residuals of ~1e-7 (paper CSTR, asymmetric
+  // box). Unused without bounds.
+  double kkt_tolerance = 1e-9;
   RegularizationOptions regularization;
   LineSearchOptions line_search;
 
@@ -63,9 +77,14 @@ inline constexpr EnumName<RegularizationType> kRegularizationTypeNames[] = {
 inline constexpr EnumName<LineSearchType> kLineSearchTypeNames[] = {
     {LineSearchType::kBacktracking, "backtracking"}, {LineSearchType::kFixed, "fixed"}};
 
+inline constexpr EnumName<GaussNewtonFallback> kGaussNewtonFallbackNames[] = {
+    {GaussNewtonFallback::kAuto, "auto"}, {GaussNewtonFallback::kAlways, "always"},
+    {GaussNewtonFallback::kNever, "never"}};
+
 inline const char* ToString(Method m) { return NameOf(kMethodNames, m); }
 inline const char* ToString(Backend b) { return NameOf(kBackendNames, b); }
 inline const char* ToString(RegularizationType t) { return NameOf(kRegularizationTypeNames, t); }
 inline const char* ToString(LineSearchType t) { return NameOf(kLineSearchTypeNames, t); }
+inline const char* ToString(GaussNewtonFallback f) { return NameOf(kGaussNewtonFallbackNames, f); }
 
 }  // namespace ddpd

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -43,6 +44,16 @@ Solver::Solver(const Problem& problem, const SolverOptions& options)
   fixed_alpha_.assign(1, options_.line_search.alpha);
 }
 
+bool Solver::FallBackToGaussNewton() const {
+  if (options_.method != Method::kDdp) return false;
+  switch (options_.regularization.gauss_newton_fallback) {
+    case GaussNewtonFallback::kAlways: return true;
+    case GaussNewtonFallback::kNever: return false;
+    case GaussNewtonFallback::kAuto: return BoundsBind();
+  }
+  return false;
+}
+
 void Solver::ComputeJacobians() {
   for (int i = 0; i < problem_.horizon; ++i)
     problem_.dynamics->Jacobian(nominal_.window(i), nominal_.controls.col(i), jacobians_[i],
@@ -61,6 +72,20 @@ void Solver::DecreaseMu() {
   const auto& reg = options_.regularization;
   mu_delta_ = std::min(1.0 / reg.factor, mu_delta_ / reg.factor);
   mu_ = mu_ * mu_delta_ < reg.min ? 0.0 : mu_ * mu_delta_;
+}
+
+bool Solver::BoundsBind() const {
+  return problem_.control_bounds.active() &&
+         problem_.control_bounds.CountActive(nominal_.controls) > 0;
+}
+
+bool Solver::KktSettled(double expected_reduction) const {
+  if (!BoundsBind()) return true;
+  // A predicted change of a few ulps of J: further steps would only compare rounding noise.
+  constexpr double kRoundingLevel = 64 * std::numeric_limits<double>::epsilon();
+  if (std::abs(expected_reduction) <= kRoundingLevel * std::abs(nominal_.cost)) return true;
+  return problem_.control_bounds.KktResidual(nominal_.controls, policy_.control_gradient) <=
+         options_.kkt_tolerance;
 }
 
 double Solver::StepNorm() const {
@@ -83,6 +108,16 @@ bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason
       std::swap(policy_, trial_policy_);
       record.mu = mu_;
       return true;
+    }
+    if (FallBackToGaussNewton()) {
+      const BackwardPassSettings gauss_newton{Method::kIlqr, settings.regularization, mu_};
+      ++record.backward_passes;
+      ++gauss_newton_passes_;
+      if (backward_->ComputePolicy(nominal_, jacobians_, gauss_newton, trial_policy_, expected_)) {
+        std::swap(policy_, trial_policy_);
+        record.mu = mu_;
+        return true;
+      }
     }
     record.mu = mu_;
     if (!can_regularize) {
@@ -155,6 +190,7 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
   const bool fixed_step = options_.line_search.type == LineSearchType::kFixed;
   mu_ = regularized ? options_.regularization.initial : 0.0;
   mu_delta_ = 1.0;
+  gauss_newton_passes_ = 0;
   summary.status = SolverStatus::kIterationLimit;
   summary.reason = TerminationReason::kMaxIterations;
   ComputeJacobians();
@@ -186,7 +222,8 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
         summary.reason = TerminationReason::kStepSize;
         stop = true;
       } else if (std::abs(record.expected_reduction) <=
-                 options_.cost_tolerance * std::abs(nominal_.cost)) {
+                     options_.cost_tolerance * std::abs(nominal_.cost) &&
+                 KktSettled(record.expected_reduction)) {
         // Even the full step predicts a change below rounding: a line search would only
         // compare noise (seen on the CSTR: predicted 1e-19, measured 4e-16).
         summary.status = SolverStatus::kConverged;
@@ -223,7 +260,9 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
         ComputeJacobians();
         record.derivatives_s = Seconds(phase);
         DecreaseMu();
-        if (std::abs(record.actual_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost)) {
+        // With bounds binding the next pass decides (KktSettled needs the gradient there).
+        if (std::abs(record.actual_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost) &&
+            !BoundsBind()) {
           summary.status = SolverStatus::kConverged;
           summary.reason = TerminationReason::kCostChange;
           stop = true;
@@ -265,6 +304,12 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
   }
   summary.final_cost = nominal_.cost;
   summary.active_bounds = problem_.control_bounds.CountActive(nominal_.controls);
+  summary.gauss_newton_fallback =
+      options_.method == Method::kDdp &&
+      (options_.regularization.gauss_newton_fallback == GaussNewtonFallback::kAlways ||
+       (options_.regularization.gauss_newton_fallback == GaussNewtonFallback::kAuto &&
+        problem_.control_bounds.active()));
+  summary.gauss_newton_passes = gauss_newton_passes_;
   summary.kkt_residual =
       problem_.control_bounds.KktResidual(nominal_.controls, policy_.control_gradient);
   summary.solve_time_s = elapsed();

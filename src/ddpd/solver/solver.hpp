@@ -83,6 +83,8 @@ class Solver {
   void IncreaseMu();
   void DecreaseMu();
   double StepNorm() const;
+  bool KktSettled(double expected_reduction) const;
+  bool BoundsBind() const;  // some control of nominal_ at a bound
 
   Problem problem_;
   SolverOptions options_;
@@ -96,6 +98,8 @@ class Solver {
   std::vector<double> fixed_alpha_;  // the one step of a fixed line search
   ExpectedReduction expected_;
   double mu_ = 0, mu_delta_ = 1;
+  bool FallBackToGaussNewton() const;
+  int gauss_newton_passes_ = 0;
   bool policy_matches_ = false;
 };
 

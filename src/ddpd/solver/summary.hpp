@@ -59,6 +59,8 @@ struct SolveSummary {
   // returned policy's Q_u).
   int clipped_initial_controls = 0;
   int active_bounds = 0;
+  bool gauss_newton_fallback = false;  // the option in effect (auto resolved)
+  int gauss_newton_passes = 0;         // backward passes taken without the f_zz terms
   double kkt_residual = 0;
   std::vector<IterationRecord> history;
 
