@@ -61,6 +61,8 @@ nlohmann::json SmallParts(const SolveOutput& o) {
     small["summary"]["active_bounds"] = o.summary.active_bounds;
     small["summary"]["kkt_residual"] = o.summary.kkt_residual;
   }
+  if (o.summary.gauss_newton_fallback)
+    small["summary"]["gauss_newton_passes"] = o.summary.gauss_newton_passes;
   return small;
 }
 
