@@ -22,7 +22,9 @@
 
 #include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/models/pendulum_angle_cost.hpp"
+#include "ddpd/models/cartpole_dynamics.hpp"
 #include "ddpd/models/pendulum_dynamics.hpp"
+#include "ddpd/plants/cartpole_observation.hpp"
 #include "ddpd/solver/solver.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 #include "malloc_counter.hpp"
@@ -518,6 +520,130 @@ TEST_CASE("PendulumDynamics inside the Solver: classic DDP swings the true pendu
 }
 
 // ---------------------------------------------------------------------------------------------
+// CartPoleDynamics
+
+TEST_CASE("CartPoleRhs: the accelerations solve the Lagrange equations", "[model][cartpole]") {
+  CartPoleParameters p;
+  p.cart_mass = 1.3;
+  p.pole_mass = 0.4;
+  p.pole_length = 0.7;
+  p.cart_friction = 0.2;
+  p.pole_friction = 0.05;
+  std::mt19937 rng(4242);
+  std::uniform_real_distribution<double> angle(-4.0, 4.0), rate(-8.0, 8.0), input(-20.0, 20.0);
+  for (int sample = 0; sample < 20; ++sample) {
+    const CartPoleState<double> x{rate(rng), angle(rng), rate(rng), rate(rng)};
+    const double u = input(rng);
+    const CartPoleState<double> d = CartPoleRhs(p, x, u);
+    const double M = p.cart_mass, m = p.pole_mass, l = p.pole_length, s = std::sin(x[1]), c = std::cos(x[1]);
+    CHECK(d[0] == x[2]);
+    CHECK(d[1] == x[3]);
+    // Residuals of the two equations of models/cartpole.hpp; terms are ~|u| + m l theta_dot^2 ~ 40,
+    // so a few ulps of that (1e-12) is rounding, anything larger a wrong solve.
+    const double cart = (M + m) * d[2] + m * l * c * d[3] - m * l * s * x[3] * x[3] - (u - p.cart_friction * x[2]);
+    const double pole = m * l * c * d[2] + m * l * l * d[3] + m * p.gravity * l * s + p.pole_friction * x[3];
+    CHECK(std::abs(cart) < 1e-12);
+    CHECK(std::abs(pole) < 1e-12);
+  }
+  // Hanging and upright at rest are equilibria; near hanging the pole's stiffness is
+  // g (M + m) / (M l) (the cart moves with it).
+  CHECK(CartPoleRhs(p, CartPoleState<double>{0, 0, 0, 0}, 0.0)[3] == 0.0);
+  CHECK(std::abs(CartPoleRhs(p, CartPoleState<double>{0, kPi, 0, 0}, 0.0)[3]) < 1e-14);  // sin(pi) ~ 1e-16
+  const double small = 1e-6;
+  const double stiffness = -CartPoleRhs(p, CartPoleState<double>{0, small, 0, 0}, 0.0)[3] / small;
+  // Linearization error is O(small^2) relative.
+  CHECK(stiffness == Approx(p.gravity * (p.cart_mass + p.pole_mass) / (p.cart_mass * p.pole_length)).epsilon(1e-9));
+}
+
+TEST_CASE("CartPoleDynamics: exact derivatives of the RK4 map vs central differences", "[model][cartpole]") {
+  const int substeps = GENERATE(1, 3);
+  CartPoleParameters p;
+  p.substeps = substeps;
+  const CartPoleDynamics f(p);
+  INFO("substeps " << substeps);
+  REQUIRE(f.stacked_dim() == 5);
+  std::mt19937 rng(1618 + substeps);
+  std::uniform_real_distribution<double> position(-2.0, 2.0), angle(-4.0, 4.0), rate(-8.0, 8.0), input(-20.0, 20.0);
+  for (int sample = 0; sample < 8; ++sample) {
+    Vector z(5);
+    z << position(rng), angle(rng), rate(rng), rate(rng), input(rng);
+    if (sample == 0) z << 0, 0, 0, 0, 0;    // hanging at rest
+    if (sample == 1) z << 0, kPi, 0, 0, 0;  // upright at rest
+    const Vector lambda = RandomVector(rng, 4, -3.0, 3.0);
+    INFO("sample " << sample << ", z = " << z.transpose());
+    StackedModel model{f, WindowBuffer(4, 0)};
+    Eigen::Matrix<double, 4, 5> first;
+    std::array<Eigen::Matrix<double, 5, 5>, 4> second;
+    const Eigen::Vector4d propagated = CartPoleStepDerivatives(p, z.head(4), z[4], first, &second);
+    CHECK(model.Next(z) == Vector(propagated));  // Dual2 values are the double operations
+
+    // Scales: |f| <~ 10, |f_z| <~ 1.5, |f_zz| <~ 0.5. At h = 1e-5 the rounding error is
+    // eps |f| / h ~ 2e-10 (the truncation, h^2/6 times the third derivative, is smaller),
+    // relative to the largest Jacobian entry (~1): bound 1e-8.
+    const double h = 1e-5;
+    const Matrix J = model.Jacobian(z);
+    const DerivativeError ej = CheckJacobian([&](const Vector& y) { return model.Next(y); }, z, J, h);
+    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col << "), max_rel " << ej.max_rel);
+    CHECK(ej.max_rel < 1e-8);
+    CHECK(J == Matrix(first));
+
+    // The contraction against the Jacobian of f_z^T lambda (entries ~ |lambda| ~ 3): rounding
+    // eps 3 / h ~ 1e-10 absolute; bound 1e-8 of the largest entry, floored at 1e-2 for the rest
+    // states where the contraction is small.
+    const Matrix H = model.Contraction(z, lambda);
+    const DerivativeError eh =
+        CheckJacobian([&](const Vector& y) { return Vector(model.Jacobian(y).transpose() * lambda); }, z, H, h);
+    INFO("Hessian: max_abs " << eh.max_abs << " at (" << eh.row << "," << eh.col << "), scale " << eh.scale);
+    CHECK(eh.max_abs < 1e-8 * std::max(eh.scale, 1e-2));
+    CHECK((H - H.transpose()).cwiseAbs().maxCoeff() == 0.0);  // exactly symmetric
+    if (sample >= 2) CHECK(eh.scale > 1e-4);  // away from rest the contraction is not trivially zero
+    for (int r = 0; r < 4; ++r) {
+      const DerivativeError er = CheckJacobian(
+          [&](const Vector& y) { return Vector(model.Jacobian(y).row(r).transpose()); }, z, second[r], h);
+      INFO("component " << r << ": max_abs " << er.max_abs << ", scale " << er.scale);
+      CHECK(er.max_abs < 1e-8 * std::max(er.scale, 1e-2));
+    }
+  }
+}
+
+TEST_CASE("CartPoleDynamics: invalid parameters are rejected; the position observation", "[model][cartpole]") {
+  for (auto change : std::vector<std::function<void(CartPoleParameters&)>>{
+           [](CartPoleParameters& p) { p.cart_mass = 0; }, [](CartPoleParameters& p) { p.pole_mass = -1; },
+           [](CartPoleParameters& p) { p.pole_length = NAN; }, [](CartPoleParameters& p) { p.dt = 0; },
+           [](CartPoleParameters& p) { p.substeps = 0; }, [](CartPoleParameters& p) { p.gravity = -1; },
+           [](CartPoleParameters& p) { p.cart_friction = -0.1; },
+           [](CartPoleParameters& p) { p.pole_friction = INFINITY; },
+           [](CartPoleParameters& p) { p.observation_scale = 1; },
+           [](CartPoleParameters& p) { p.position_scale = 0; }}) {
+    CartPoleParameters p;
+    change(p);
+    CHECK(!ValidateCartPoleParameters(p).empty());
+    CHECK_THROWS_AS(CartPoleDynamics(p), std::invalid_argument);
+  }
+  CHECK(ValidateCartPoleParameters(CartPoleParameters{}).empty());
+
+  const CartPolePositionObservation h(0.5, 0.9);
+  const Vector x = (Vector(4) << 0.4, 2.0, -1.0, 3.0).finished();
+  Vector y(3);
+  h.Map(x, y);
+  CHECK(y[0] == 0.5 * 0.4);
+  CHECK(y[1] == 0.9 * std::sin(2.0));
+  CHECK(y[2] == -0.9 * std::cos(2.0));
+  Matrix H(3, 4);
+  h.Jacobian(x, H);
+  // Central differences of smooth sin/cos at h = 1e-6: error ~ eps / h ~ 1e-10.
+  const DerivativeError e = CheckJacobian(
+      [&](const Vector& z) {
+        Vector out(3);
+        h.Map(z, out);
+        return out;
+      },
+      x, H, 1e-6);
+  CHECK(e.max_abs < 1e-8);
+  CHECK(h.RestValue() == Vector(Eigen::Vector3d(0.0, 0.0, -0.9)));
+}
+
+// ---------------------------------------------------------------------------------------------
 // No heap allocation
 
 TEST_CASE("allocation counter of this executable sees allocations", "[allocation]") {
@@ -533,6 +659,11 @@ TEST_CASE("the pendulum models evaluate without heap allocation", "[allocation]"
   std::mt19937 rng(5);
   const DelayedRnnDynamics rnn(RandomRnn(rng, 32, 2, 3, 1));  // the paper's size
   const PendulumDynamics pendulum(PendulumParameters{});
+  const CartPoleDynamics cartpole(CartPoleParameters{});
+  WindowBuffer cartpole_window(4, 0);
+  cartpole_window.storage << 0.1, 2.0, -0.3, 1.0;
+  Vector cartpole_next(4), cartpole_lambda = Vector::Constant(4, 0.5);
+  Matrix cartpole_jacobian(4, 5), cartpole_hessian(5, 5);
   const PendulumAngleCost visible_cost(AngleSource::kVisible, 1.0, 0.0008, kPi, 32);
   const PendulumAngleCost state_cost(AngleSource::kState, 1.0, 0.0008, kPi, 2);
 
@@ -557,6 +688,9 @@ TEST_CASE("the pendulum models evaluate without heap allocation", "[allocation]"
     pendulum.Next(pendulum_window.view(), u, pendulum_next, nullptr);
     pendulum.Jacobian(pendulum_window.view(), u, pendulum_jacobian, nullptr);
     pendulum.HessianContraction(pendulum_window.view(), u, pendulum_lambda, pendulum_hessian, nullptr);
+    cartpole.Next(cartpole_window.view(), u, cartpole_next, nullptr);
+    cartpole.Jacobian(cartpole_window.view(), u, cartpole_jacobian, nullptr);
+    cartpole.HessianContraction(cartpole_window.view(), u, cartpole_lambda, cartpole_hessian, nullptr);
     sink += visible_cost.Value(rnn_window.view(), u) + state_cost.Value(pendulum_window.view(), u);
     visible_cost.Derivatives(rnn_window.view(), u, rnn_cost);
     state_cost.Derivatives(pendulum_window.view(), u, pendulum_cost);

@@ -39,6 +39,9 @@ class ModelSpec {
   virtual std::vector<std::string> InputFiles() const { return {}; }
   // What a controller or a network trained on this plant sees of it; null: the whole state.
   virtual std::shared_ptr<const Observation> PlantObservation() const { return nullptr; }
+  // The names of the state components (what an observation's expressions may use); empty when
+  // the type has none of its own (then x1, ..., xn).
+  virtual std::vector<std::string> StateNames(const ModelConfig&) const { return {}; }
   // cost.type pendulum_angle: where the angle is read when angle_from is not given, and why
   // a given source does not fit this model ("" if it does).
   virtual AngleSource DefaultAngleSource() const { return AngleSource::kState; }
@@ -76,7 +79,7 @@ struct ModelTypeEntry {
 
 // The registry: each X(Name) is the entry `const ModelTypeEntry& NameModelType()` defined in
 // io/model_types/, in the order the types are listed to users.
-#define DDPD_MODEL_TYPES(X) X(Cstr) X(Linear) X(Rnn) X(Pendulum) X(Ode) X(Discrete)
+#define DDPD_MODEL_TYPES(X) X(Cstr) X(Linear) X(Rnn) X(Pendulum) X(Cartpole) X(Ode) X(Discrete)
 #define DDPD_DECLARE_MODEL_TYPE(Name) const ModelTypeEntry& Name##ModelType();
 DDPD_MODEL_TYPES(DDPD_DECLARE_MODEL_TYPE)
 #undef DDPD_DECLARE_MODEL_TYPE

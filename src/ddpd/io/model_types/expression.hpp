@@ -22,6 +22,7 @@ class ExpressionModelSpec final : public ModelSpec {
 
   std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig&) const override { return dynamics; }
   void AddJson(const ModelConfig& model, nlohmann::json& json) const override;
+  std::vector<std::string> StateNames(const ModelConfig&) const override { return source.states; }
 };
 
 // Reads `names` (a list of identifiers) for an expression model or cost; logs at node.

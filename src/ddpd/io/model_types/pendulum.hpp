@@ -19,6 +19,7 @@ class PendulumModelSpec final : public ModelSpec {
   // Positions only: scale (sin theta, -cos theta).
   std::shared_ptr<const Observation> PlantObservation() const override;
   std::string AngleSourceIssue(const ModelConfig& model, AngleSource source) const override;
+  std::vector<std::string> StateNames(const ModelConfig&) const override { return {"theta", "theta_dot"}; }
 };
 
 // mass, length, damping, gravity, dt, substeps, observation_scale: every key optional, each
