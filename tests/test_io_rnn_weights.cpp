@@ -246,7 +246,13 @@ TEST_CASE("weights file: every malformed file is rejected, naming the key and wh
       {"observation without kind", with([](json& j) { j["observation"].erase("kind"); }), "observation.kind",
        "missing"},
       {"observation of an unknown kind", with([](json& j) { j["observation"]["kind"] = "cartpole"; }),
-       "observation.kind", "\"pendulum\" or \"none\""},
+       "observation.kind", "expected one of \"pendulum\", \"cartpole_positions\", \"expressions\", \"state\", \"none\""},
+      {"cart-pole observation without its plant", with([](json& j) {
+         j["observation"] = {{"kind", "cartpole_positions"}};
+       }), "observation.plant", "missing required key"},
+      {"expressions observation of the wrong length", with([](json& j) {
+         j["observation"] = {{"kind", "expressions"}, {"plant", {{"type", "pendulum"}}}, {"expressions", {"theta"}}};
+       }), "observation.expressions", "expected a list of visible_dim = 2 expressions"},
       {"pendulum scale not positive", with([](json& j) { j["observation"]["scale"] = -0.9; }),
        "observation.scale", "> 0"},
       {"negative dt", with([](json& j) { j["dt"] = -0.02; }), "dt", "> 0"},
@@ -438,7 +444,7 @@ TEST_CASE("config: model type pendulum and cost type pendulum_angle") {
     issues = IssuesOf("model: {type: cstr, dt: 0.05, delay: 0}\ninitial_state: at_rest\nhorizon: 5\n"
                       "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n");
     INFO(Describe(issues));
-    CHECK(AnyIssue(issues, "initial_state", "rnn and pendulum"));
+    CHECK(AnyIssue(issues, "initial_state", "rnn, pendulum and cartpole"));
   }
   SECTION("an existing quadratic config may now say type: quadratic") {
     const ProblemConfig c = ParseProblemConfig(

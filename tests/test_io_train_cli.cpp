@@ -14,6 +14,7 @@
 
 #include "ddpd/io/rnn_weights_file.hpp"
 #include "ddpd/io/train_config.hpp"
+#include "ddpd/io/model_types/pendulum.hpp"
 
 namespace fs = std::filesystem;
 
@@ -74,7 +75,10 @@ TEST_CASE("ddpd train on the tiny config writes a loadable weights file with its
   CHECK(t["epochs"] == 10);
   CHECK(t["config"]["network"]["units"] == 8);
   CHECK(t["config"]["output"]["weights"] == out.string());  // -o is what the record says
-  CHECK(t["config"]["pendulum"]["mass"] == 0.1);           // defaults are filled in
+  CHECK(t["config"]["plant"]["type"] == "pendulum");       // the earlier pendulum: section
+  CHECK(t["config"]["plant"]["mass"] == 0.1);              // defaults are filled in
+  CHECK(t["config"]["observation"]["type"] == "pendulum");
+  CHECK(t["config"]["excitation"]["input_bound"] == nlohmann::json::array({100.0}));
   CHECK(t["train_sequences"] == 48);
   CHECK(t["validation_sequences"] == 16);
   CHECK(t["validation_rmse"].get<double>() > 0);
@@ -142,8 +146,12 @@ TEST_CASE("a bad train config exits 2, reports every problem with its position a
 
 TEST_CASE("the train config reader fills in every default and knows the shipped configs") {
   const auto defaults = ddpd::io::ParseTrainConfig("", "empty.yaml");
-  CHECK(defaults.pendulum.mass == 0.1);
-  CHECK(defaults.pendulum.dt == 0.02);
+  // Neither plant: nor pendulum: is the default pendulum, seen by its positions.
+  REQUIRE(defaults.plant.As<ddpd::io::PendulumModelSpec>() != nullptr);
+  CHECK(defaults.plant.As<ddpd::io::PendulumModelSpec>()->parameters.mass == 0.1);
+  CHECK(defaults.plant.dt == 0.02);
+  CHECK(defaults.observation.kind == "pendulum");
+  CHECK(defaults.network.visible == 2);
   CHECK(defaults.data.steps == 50);
   CHECK(defaults.excitation.input_bound == std::vector<double>{100});
   CHECK(defaults.network.delay_steps == 3);
@@ -151,7 +159,8 @@ TEST_CASE("the train config reader fills in every default and knows the shipped 
   CHECK(defaults.training.batch_size == 128);
   CHECK(defaults.training.keep_best);
   CHECK(defaults.weights_path == "out/empty.json");
-  for (const char* name : {"train_pendulum.yaml", "train_pendulum_paper.yaml", "train_pendulum_tiny.yaml"}) {
+  for (const char* name : {"train_pendulum.yaml", "train_pendulum_paper.yaml", "train_pendulum_tiny.yaml",
+                           "train_cartpole.yaml", "train_cartpole_paper.yaml"}) {
     INFO(name);
     CHECK_NOTHROW(ddpd::io::LoadTrainConfig(kSource + "/configs/" + name));
   }
@@ -181,4 +190,82 @@ TEST_CASE("a repeated key in the train config is an issue at its second occurren
     CHECK(e.issues()[0].location == "dup.yaml:4:3");
     CHECK(e.issues()[0].message == "duplicate key (first at line 2)");
   }
+}
+
+namespace {
+
+// A tiny cart-pole training config (well under a second): observation given by `observation`.
+std::string TinyCartPole(const std::string& observation, const std::string& plant_extra = "") {
+  return "plant:\n  type: cartpole\n  position_scale: 0.25\n" + plant_extra + observation +
+         "excitation:\n  input_bound: [10]\n  min_frequency: 0.5\n"
+         "data: {trajectories: 24, steps: 15, validation_fraction: 0.25, seed: 3}\n"
+         "network: {delay_steps: 3, units: 6}\n"
+         "training: {epochs: 3, batch_size: 8, learning_rate: 0.005, seed: 2}\n";
+}
+
+}  // namespace
+
+TEST_CASE("ddpd train on the cart-pole: positions, the same map as expressions, the recorded plant") {
+  TempDir tmp;
+  const fs::path builtin = tmp.path / "builtin.yaml", expressions = tmp.path / "expressions.yaml";
+  Write(builtin, TinyCartPole("observation: {type: cartpole_positions}\n"));
+  Write(expressions, TinyCartPole("observation:\n  expressions: [0.25*x, 0.9*sin(theta), -0.9*cos(theta)]\n"));
+  const fs::path a = tmp.path / "a.json", b = tmp.path / "b.json";
+  REQUIRE(Run("train " + builtin.string() + " -q -o " + a.string()) == 0);
+  REQUIRE(Run("train " + expressions.string() + " -q -o " + b.string()) == 0);
+  const auto wa = ddpd::io::LoadRnnWeightsFile(a.string()), wb = ddpd::io::LoadRnnWeightsFile(b.string());
+  CHECK(wa.weights.visible_dim == 3);
+  CHECK(wa.observation_kind == "cartpole_positions");
+  CHECK(wb.observation_kind == "expressions");
+  CHECK(wa.observation_extra["plant"]["type"] == "cartpole");
+  CHECK(wa.observation_extra["plant"]["position_scale"] == 0.25);
+  CHECK(wa.training["initial_window"]["visible"] == nlohmann::json::array({0.0, 0.0, -0.9}));
+  // The same map written both ways: the same data to the last bit (0.25*x, 0.9*sin and -0.9*cos
+  // are the same double operations as the built-in map; -(0.9 cos) = (-0.9) cos exactly), so the
+  // same weights.
+  for (int j = 0; j <= 3; ++j) CHECK(wa.weights.lag_weights[j] == wb.weights.lag_weights[j]);
+  CHECK(wa.weights.input_weight == wb.weights.input_weight);
+
+  // The network as a model: at_rest is the observed rest, and simulate drives the recorded
+  // cart-pole (n = 4) through the network's map with no simulation.plant keys.
+  for (const fs::path& weights : {a, b}) {
+    INFO(weights);
+    const fs::path problem = tmp.path / "problem.yaml", solved = tmp.path / "solved", simulated = tmp.path / "simulated";
+    fs::remove_all(solved);
+    fs::remove_all(simulated);
+    Write(problem, "model: {type: rnn, weights: " + weights.string() +
+                       "}\ninitial_state: at_rest\nhorizon: 10\ncost:\n  type: expression\n"
+                       "  stage: \"x1^2 + 0.01*u1^2\"\n  terminal: \"(x3 - 0.9)^2\"\n"
+                       "initial_controls: [1.0]\nsimulation: {samples: 1, feedback: {blocks: [0], states: [1, 2, 3]}}\n");
+    REQUIRE(Run("solve " + problem.string() + " -q -o " + solved.string()) == 0);
+    const auto result = nlohmann::json::parse(Read(solved / "result.json"));
+    const auto& x0 = result["trajectory"]["x"][0];
+    CHECK(x0[0] == 0.0);
+    CHECK(x0[2] == -0.9);  // -0.9 cos 0: the observed hanging pole
+    CHECK(x0[3] == 0.0);   // hidden units 0
+    REQUIRE(Run("simulate " + problem.string() + " -q --policy " + (solved / "result.json").string() + " -o " +
+                simulated.string()) == 0);
+    const std::string samples = Read(simulated / "samples.csv");
+    CHECK(samples.rfind("sample,i,t,x1,x2,x3,x4,u1\n", 0) == 0);  // the cart-pole's four states
+    CHECK(Count(samples, "\n") == 12);                            // header + steps 0..10
+  }
+}
+
+TEST_CASE("the earlier pendulum: and data: keys give the same weights as plant: and excitation:") {
+  TempDir tmp;
+  const fs::path old_form = tmp.path / "old.yaml", new_form = tmp.path / "new.yaml";
+  const std::string rest = "data: {trajectories: 24, steps: 10, validation_fraction: 0.25, seed: 1}\n"
+                           "network: {delay_steps: 2, units: 5}\ntraining: {epochs: 2, batch_size: 8, seed: 1}\n";
+  Write(old_form, "pendulum: {mass: 0.2, dt: 0.02}\n" + rest.substr(0, rest.find('}')) +
+                      ", input_bound: 50, min_frequency: 0.3}\n" + rest.substr(rest.find('\n') + 1));
+  Write(new_form, "plant: {type: pendulum, mass: 0.2, dt: 0.02}\nobservation: {type: pendulum_positions}\n"
+                  "excitation: {input_bound: [50], min_frequency: 0.3}\n" + rest);
+  const fs::path a = tmp.path / "a.json", b = tmp.path / "b.json";
+  REQUIRE(Run("train " + old_form.string() + " -q -o " + a.string()) == 0);
+  REQUIRE(Run("train " + new_form.string() + " -q -o " + b.string()) == 0);
+  const auto wa = ddpd::io::LoadRnnWeightsFile(a.string()), wb = ddpd::io::LoadRnnWeightsFile(b.string());
+  for (int j = 0; j <= 2; ++j) CHECK(wa.weights.lag_weights[j] == wb.weights.lag_weights[j]);
+  CHECK(wa.weights.input_bias == wb.weights.input_bias);
+  CHECK(wa.training["config"]["plant"] == wb.training["config"]["plant"]);
+  CHECK(wa.training["config"]["excitation"] == wb.training["config"]["excitation"]);
 }

@@ -42,7 +42,11 @@ int RunSimulate(const SimulateCommandOptions& o) {
   // of theta).
   PlantObservation observation;
   const io::ModelConfig& plant_model = config.simulation.has_plant ? config.simulation.plant_model : config.model;
-  const auto plant_observation = plant_model.spec->PlantObservation();
+  // A network's own map (the one its training data went through) before the plant's default.
+  const auto network_observation = config.model.spec->VisibleObservation();
+  const auto plant_observation = network_observation && network_observation->plant_state_dim() == plant.state_dim()
+                                      ? network_observation
+                                      : plant_model.spec->PlantObservation();
   if (policy.state_dim() != plant.state_dim() && plant_observation && policy.state_dim() >= plant_observation->dim()) {
     observation.map = plant_observation;
     if (!o.quiet)

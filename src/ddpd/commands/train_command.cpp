@@ -12,6 +12,8 @@
 #include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/rnn_weights_file.hpp"
 #include "ddpd/io/train_config.hpp"
+#include "ddpd/plants/expression_observation.hpp"
+#include "ddpd/plants/pendulum_observation.hpp"
 #include "ddpd/train/sequence_data.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 #include "ddpd/commands/exit_codes.hpp"
@@ -108,13 +110,19 @@ int RunTrain(const TrainCommandOptions& o) {
     return kExitNoSolution;
   }
 
-  const auto& p = config.pendulum;
   io::RnnWeightsFile file;
   file.weights = result.weights;
-  file.observation_kind = plant.observation->name();
-  file.observation_scale = p.observation_scale;
   file.dt = plant.model.dt;
-  file.observation_extra = {{"pendulum", io::ToJson(config).at("pendulum")}};
+  // The plant and the observation, so that solve and simulate drive the true plant through the
+  // same map with no extra keys.
+  file.observation_kind = plant.observation->name() == "identity" ? "state" : plant.observation->name();
+  file.observation_extra = {{"plant", io::ToJson(plant.model)}};
+  if (const auto* pendulum = dynamic_cast<const PendulumPositionObservation*>(plant.observation.get()))
+    file.observation_scale = pendulum->scale();
+  if (const auto* expressions = dynamic_cast<const ExpressionObservation*>(plant.observation.get())) {
+    file.observation_extra["expressions"] = expressions->expressions();
+    file.observation_extra["state_names"] = expressions->state_names();
+  }
   const Vector rest = plant.observation->RestValue();
   file.training = {
       {"tool", "ddpd train"},
@@ -123,9 +131,9 @@ int RunTrain(const TrainCommandOptions& o) {
       {"config", io::ToJson(config)},
       {"initial_window",
        {{"blocks", config.network.delay_steps + 1},
-        {"visible", {rest[0], rest[1]}},
+        {"visible", std::vector<double>(rest.data(), rest.data() + rest.size())},
         {"hidden", 0.0},
-        {"note", "every sequence starts from [visible at hanging rest; hidden = 0] repeated k+1 times"}}},
+        {"note", "every sequence starts from [the plant's rest observed; hidden = 0] repeated k+1 times"}}},
       {"train_sequences", data.train.size()},
       {"validation_sequences", data.validation.size()},
       {"steps", config.data.steps},

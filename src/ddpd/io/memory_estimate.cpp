@@ -97,7 +97,7 @@ MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem
 }
 
 MemoryEstimate EstimateTrainMemory(const TrainConfig& config) {
-  const double n = config.network.units, k = config.network.delay_steps, m = 1,
+  const double n = config.network.units, k = config.network.delay_steps, m = std::max(1, config.plant.control_dim),
                v = config.network.visible;
   const double trajectories = config.data.trajectories, steps = config.data.steps;
   const double threads = std::max(1, config.training.threads);

@@ -39,6 +39,10 @@ class ModelSpec {
   virtual std::vector<std::string> InputFiles() const { return {}; }
   // What a controller or a network trained on this plant sees of it; null: the whole state.
   virtual std::shared_ptr<const Observation> PlantObservation() const { return nullptr; }
+  // A network's: the plant its training data came from (simulate's default plant) and what its
+  // visible states are of that plant; null for other models.
+  virtual std::shared_ptr<const ModelConfig> RecordedPlant() const { return nullptr; }
+  virtual std::shared_ptr<const Observation> VisibleObservation() const { return nullptr; }
   // The names of the state components (what an observation's expressions may use); empty when
   // the type has none of its own (then x1, ..., xn).
   virtual std::vector<std::string> StateNames(const ModelConfig&) const { return {}; }

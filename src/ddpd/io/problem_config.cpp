@@ -241,6 +241,15 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool
                         "missing required key: the problem's initial_history does not fit this plant's "
                         "delay; give initial_state or initial_history for the plant");
     }
+  } else if (const auto recorded = config.model.spec ? config.model.spec->RecordedPlant() : nullptr) {
+    // A network made by `ddpd train` records the plant its data came from: simulate drives that
+    // plant from its rest state, with no simulation.plant keys.
+    Matrix rest;
+    if (recorded->spec && recorded->spec->RestHistory(*recorded, rest).empty()) {
+      s.has_plant = true;
+      s.plant_model = *recorded;
+      s.plant_history = rest;
+    }
   }
   plant.Finish();
   sim.Finish();

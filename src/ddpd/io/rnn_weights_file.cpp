@@ -124,6 +124,21 @@ const std::set<std::string>& TopLevelKeys() {
   return keys;
 }
 
+const std::vector<std::string>& ObservationKinds() {
+  static const std::vector<std::string> kinds = {"pendulum", "cartpole_positions", "expressions", "state", "none"};
+  return kinds;
+}
+bool IsObservationKind(const std::string& kind) {
+  for (const std::string& k : ObservationKinds())
+    if (k == kind) return true;
+  return false;
+}
+std::string ObservationKindList() {
+  std::string list;
+  for (const std::string& k : ObservationKinds()) list += (list.empty() ? "\"" : ", \"") + k + "\"";
+  return list;
+}
+
 std::string ReadText(const WeightsReader& reader, const std::string& path) {
   InputText input = ReadInputText(path, "a ddpd weights file (JSON)", "weights file");
   if (!input.error.empty()) reader.Fail("", input.error);
@@ -232,8 +247,8 @@ RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& p
     reader.Fail("observation", "expected an object with \"kind\", found " + Describe(observation));
   {
     const json& kind = reader.Required(observation, "kind", "observation.kind");
-    if (!kind.is_string() || (kind != "pendulum" && kind != "none"))
-      reader.Fail("observation.kind", "expected \"pendulum\" or \"none\", found " + Describe(kind));
+    if (!kind.is_string() || !IsObservationKind(kind.get<std::string>()))
+      reader.Fail("observation.kind", "expected one of " + ObservationKindList() + ", found " + Describe(kind));
     file.observation_kind = kind.get<std::string>();
   }
   file.observation_extra = json::object();
@@ -251,6 +266,25 @@ RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& p
       reader.Fail("visible_dim", "the pendulum observation has 2 visible coordinates, found visible_dim = " +
                                      std::to_string(w.visible_dim));
   }
+
+  if (file.observation_kind != "pendulum" && file.observation_kind != "none") {
+    // The map is the plant's own or written over its states: the plant must be recorded.
+    const json& plant = reader.Required(observation, "plant", "observation.plant");
+    if (!plant.is_object() || !plant.contains("type") || !plant.at("type").is_string())
+      reader.Fail("observation.plant", "expected the plant's model section (an object with \"type\"), found " + Describe(plant));
+  }
+  if (file.observation_kind == "expressions") {
+    const json& list = reader.Required(observation, "expressions", "observation.expressions");
+    if (!list.is_array() || static_cast<int>(list.size()) != w.visible_dim)
+      reader.Fail("observation.expressions", "expected a list of visible_dim = " + std::to_string(w.visible_dim) +
+                                                 " expressions, found " + Describe(list));
+    for (std::size_t i = 0; i < list.size(); ++i)
+      if (!list[i].is_string())
+        reader.Fail("observation.expressions[" + std::to_string(i) + "]", "expected a string, found " + Describe(list[i]));
+  }
+  if (file.observation_kind == "cartpole_positions" && w.visible_dim != 3)
+    reader.Fail("visible_dim", "the cartpole_positions observation has 3 visible coordinates, found visible_dim = " +
+                                   std::to_string(w.visible_dim));
 
   const json& training = reader.Required(root, "training");
   if (!training.is_object())
@@ -298,8 +332,11 @@ json RnnWeightsToJson(const RnnWeightsFile& file) {
   root["input_weight"] = rows_of(w.input_weight);
   root["input_bias"] = list_of(w.input_bias);
 
-  if (file.observation_kind != "pendulum" && file.observation_kind != "none")
-    throw std::invalid_argument("RnnWeightsToJson: observation kind must be pendulum or none");
+  if (!IsObservationKind(file.observation_kind))
+    throw std::invalid_argument("RnnWeightsToJson: observation kind must be one of " + ObservationKindList());
+  if (file.observation_kind != "pendulum" && file.observation_kind != "none" &&
+      !(file.observation_extra.is_object() && file.observation_extra.contains("plant")))
+    throw std::invalid_argument("RnnWeightsToJson: the " + file.observation_kind + " observation needs its plant");
   if (!file.observation_extra.is_object() || file.observation_extra.contains("kind") ||
       (file.observation_kind == "pendulum" && file.observation_extra.contains("scale")))
     throw std::invalid_argument(

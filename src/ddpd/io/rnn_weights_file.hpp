@@ -21,8 +21,15 @@
 //     "observation": {                     // what the visible states mean
 //       "kind": "pendulum",                // "pendulum": v = scale (sin theta, -cos theta),
 //       "scale": 0.9,                      //   needs visible_dim = 2 and scale > 0;
-//       ...                                //   "none": no observation map (no at-rest window)
-//     },                                   // other keys are free-form and kept as they are
+//       "plant": {"type": ..., ...},       // "cartpole_positions": the cart-pole's positions
+//       ...                                //   (visible_dim = 3); "expressions": the list
+//     },                                   //   "expressions" (visible_dim strings) of the
+//                                          //   plant's states; "state": the whole state;
+//                                          //   "none": no observation map (no at-rest window).
+//                                          // "plant" (the resolved model section the data came
+//                                          // from, io/observation_config.hpp) is required for
+//                                          // every kind but pendulum and none; other keys are
+//                                          // free-form and kept as they are
 //     "training": {...}                    // free-form record (config, epochs, loss,
 //   }                                      //   validation_rmse, seconds, seed, ...)
 //
@@ -44,10 +51,11 @@ inline constexpr int kRnnWeightsVersion = 1;
 
 struct RnnWeightsFile {
   RnnWeights weights;
-  std::string observation_kind = "pendulum";  // "pendulum" | "none"
+  std::string observation_kind = "pendulum";  // pendulum | cartpole_positions | expressions | state | none
   double observation_scale = 0.9;             // pendulum: v = scale (sin theta, -cos theta)
   double dt = 0;                              // seconds per step; 0: not recorded in the file
-  // The other keys of "observation" (e.g. the pendulum parameters the data came from).
+  // The other keys of "observation" ("plant": the model section the data came from; the
+  // expressions).
   nlohmann::json observation_extra = nlohmann::json::object();
   nlohmann::json training = nlohmann::json::object();  // free-form
 };

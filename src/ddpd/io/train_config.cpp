@@ -11,34 +11,145 @@
 
 #include "ddpd/io/model_types/pendulum.hpp"
 #include "ddpd/io/yaml_reader.hpp"
+#include "ddpd/expr/expression_error.hpp"
 
 namespace ddpd::io {
 namespace {
 
-void ReadData(MapReader& map, train::DataOptions& d, train::ExcitationOptions& e) {
+// One excitation key: from excitation: or (the earlier form) data:, not both.
+MapReader& ExcitationSource(MapReader& excitation, MapReader& data, const std::string& key) {
+  if (excitation.Has(key) && data.Has(key)) {
+    data.log().Add(data.Get(key), data.PathOf(key),
+                   "given twice: in excitation: (at " + excitation.log().LocationOf(excitation.Get(key), excitation.PathOf(key)) +
+                       ") and here; keep the one in excitation:");
+  }
+  return excitation.Has(key) ? excitation : data;
+}
+
+void ReadExcitation(MapReader& excitation, MapReader& data, int controls, train::ExcitationOptions& e) {
+  {
+    MapReader& map = ExcitationSource(excitation, data, "input_bound");
+    const double fallback = e.input_bound.front();
+    e.input_bound.assign(controls, fallback);
+    const YAML::Node node = map.Get("input_bound");
+    if (node.IsDefined() && node.IsSequence()) {
+      if (auto bounds = ReadVector(map.log(), node, map.PathOf("input_bound"), controls)) {
+        for (Eigen::Index c = 0; c < bounds->size(); ++c)
+          if (!((*bounds)[c] >= 0) || !std::isfinite((*bounds)[c]))
+            map.log().Add(node[c], map.PathOf("input_bound") + "[" + std::to_string(c) + "]",
+                          "expected a finite number >= 0, found " + DescribeNumber((*bounds)[c]));
+          else
+            e.input_bound[c] = (*bounds)[c];
+      }
+    } else {
+      e.input_bound.assign(controls, NumberIn(map, "input_bound", fallback, 0, false));
+    }
+  }
+  e.sinusoid_fraction =
+      NumberIn(ExcitationSource(excitation, data, "sinusoid_fraction"), "sinusoid_fraction", e.sinusoid_fraction, 0, false, 1, false);
+  MapReader& min_map = ExcitationSource(excitation, data, "min_frequency");
+  e.min_frequency = NumberIn(min_map, "min_frequency", e.min_frequency, 0, false);
+  MapReader& max_map = ExcitationSource(excitation, data, "max_frequency");
+  e.max_frequency = NumberIn(max_map, "max_frequency", e.max_frequency, 0, false);
+  if (e.max_frequency < e.min_frequency) {
+    MapReader& at = max_map.Has("max_frequency") ? max_map : min_map;
+    const char* key = max_map.Has("max_frequency") ? "max_frequency" : "min_frequency";
+    at.log().Add(at.Get(key), at.PathOf(key),
+                 "expected min_frequency <= max_frequency, found " + DescribeNumber(e.min_frequency) + " > " +
+                     DescribeNumber(e.max_frequency));
+  }
+}
+
+void ReadData(MapReader& map, train::DataOptions& d) {
   d.trajectories = static_cast<int>(IntegerIn(map, "trajectories", d.trajectories, 1, 10'000'000));
   d.steps = static_cast<int>(IntegerIn(map, "steps", d.steps, 1, 100'000));
-  e.input_bound = {NumberIn(map, "input_bound", e.input_bound.front(), 0, false)};
-  e.sinusoid_fraction = NumberIn(map, "sinusoid_fraction", e.sinusoid_fraction, 0, false, 1, false);
-  e.min_frequency = NumberIn(map, "min_frequency", e.min_frequency, 0, false);
-  e.max_frequency = NumberIn(map, "max_frequency", e.max_frequency, 0, false);
-  if (e.max_frequency < e.min_frequency)
-    map.log().Add(map.Has("max_frequency") ? map.Get("max_frequency") : map.Get("min_frequency"),
-                  map.PathOf(map.Has("max_frequency") ? "max_frequency" : "min_frequency"),
-                  "expected min_frequency <= max_frequency, found " + DescribeNumber(e.min_frequency) + " > " +
-                      DescribeNumber(e.max_frequency));
   d.validation_fraction = NumberIn(map, "validation_fraction", d.validation_fraction, 0, false, 1, true);
   if (d.validation_fraction > 0 && d.trajectories < 2)
     map.log().Add(map.Has("validation_fraction") ? map.Get("validation_fraction") : map.node(),
                   map.PathOf("validation_fraction"),
                   "a validation split needs at least 2 trajectories (set validation_fraction: 0)");
   d.seed = static_cast<uint64_t>(IntegerIn(map, "seed", 0, 0, std::numeric_limits<long long>::max()));
-  map.Finish();
 }
 
-void ReadNetwork(MapReader& map, NetworkConfig& n) {
+// The plant: plant: (any registry model) or the earlier pendulum: section (a pendulum).
+void ReadPlant(MapReader& root, TrainConfig& config) {
+  if (root.Has("plant") && root.Has("pendulum"))
+    root.log().Add(root.Get("pendulum"), "pendulum",
+                   "the plant is given twice: in plant: and in pendulum: (the earlier form of plant: {type: "
+                   "pendulum, ...}); keep one");
+  if (root.Has("plant")) {
+    config.plant_key = "plant";
+    MapReader plant = root.Map("plant");
+    ReadModelSection(plant, config.plant);
+    plant.Finish();
+    return;
+  }
+  config.plant_key = "pendulum";
+  MapReader pendulum = root.Map("pendulum");
+  config.plant.type = PendulumModelType().name;
+  PendulumModelType().read(pendulum, config.plant);
+  pendulum.Finish();
+}
+
+// What the network sees; sets config.observation and returns its dimension (0 if unknown).
+int ReadObservation(MapReader& root, TrainConfig& config) {
+  MapReader map = root.Map("observation");
+  ObservationChoice& choice = config.observation;
+  const bool has_type = map.Has("type"), has_expressions = map.Has("expressions");
+  if (has_type && has_expressions)
+    map.log().Add(map.Get("expressions"), map.PathOf("expressions"),
+                  "give either type: (a built-in map) or expressions:, not both");
+  std::vector<YAML::Node> expression_nodes;
+  if (has_expressions) {
+    const YAML::Node node = map.Get("expressions");
+    choice.kind = "expressions";
+    if (!node.IsSequence() || node.size() == 0) {
+      map.log().Add(node, map.PathOf("expressions"), "expected a list of expressions of the plant's state");
+    } else {
+      for (std::size_t i = 0; i < node.size(); ++i) {
+        expression_nodes.push_back(node[i]);
+        if (!node[i].IsScalar())
+          map.log().Add(node[i], map.PathOf("expressions") + "[" + std::to_string(i) + "]",
+                        "expected an expression (a string)");
+        else
+          choice.expressions.push_back(node[i].as<std::string>());
+      }
+    }
+  } else if (has_type) {
+    if (const auto type = map.String("type", true)) choice.kind = *type == "pendulum_positions" ? "pendulum" : *type;
+  }
+  map.Finish();
+  if (!config.plant.spec) return 0;
+  if (!has_type && !has_expressions) choice.kind = DefaultObservationKind(config.plant);
+  if (choice.kind == "expressions" && choice.expressions.size() != expression_nodes.size()) return 0;
+  try {
+    return BuildObservation(config.plant, choice)->dim();
+  } catch (const expr::ExpressionError& e) {
+    for (const expr::ExpressionIssue& issue : e.issues()) {
+      const bool at_one = issue.index >= 0 && issue.index < static_cast<int>(expression_nodes.size());
+      map.log().Add(at_one ? expression_nodes[issue.index] : map.Get("expressions"),
+                    map.PathOf("expressions") + (at_one ? "[" + std::to_string(issue.index) + "]" : ""),
+                    (issue.column > 0 ? "column " + std::to_string(issue.column) + ": " : std::string()) + "expected " +
+                        issue.expected + ", found " + issue.found + (issue.hint.empty() ? "" : "; " + issue.hint) +
+                        " (the " + config.plant.type + " plant's states: " + [&] {
+                      std::string names;
+                      for (const std::string& name : PlantStateNames(config.plant)) names += (names.empty() ? "" : ", ") + name;
+                      return names;
+                    }() + ")");
+    }
+  } catch (const std::invalid_argument& e) {
+    map.log().Add(has_type ? map.Get("type") : root.Get(config.plant_key), has_type ? map.PathOf("type") : config.plant_key,
+                  e.what());
+  }
+  return 0;
+}
+
+void ReadNetwork(MapReader& map, NetworkConfig& n, int observed) {
   n.delay_steps = static_cast<int>(IntegerIn(map, "delay_steps", n.delay_steps, 0, 1000));
-  n.visible = static_cast<int>(IntegerIn(map, "visible", n.visible, 2, 2, " (the pendulum's sin, -cos coordinates)"));
+  if (observed > 0)
+    n.visible = static_cast<int>(IntegerIn(map, "visible", observed, observed, observed, " (the observation's dimension)"));
+  else
+    map.Get("visible");  // the observation is wrong: that is the issue to report
   n.units = static_cast<int>(IntegerIn(map, "units", n.units, n.visible, 4096, " (visible + hidden units)"));
   n.init_gain = NumberIn(map, "init_gain", n.init_gain, 0, false);
   map.Finish();
@@ -71,13 +182,16 @@ TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& so
   TrainConfig config;
   config.source = source;
   MapReader root(log, document, "");
-  MapReader pendulum = root.Map("pendulum");
-  ReadPendulumParameters(pendulum, config.pendulum);
-  pendulum.Finish();
+  ReadPlant(root, config);
+  const int observed = ReadObservation(root, config);
   MapReader data = root.Map("data");
-  ReadData(data, config.data, config.excitation);
+  ReadData(data, config.data);
+  MapReader excitation = root.Map("excitation");
+  ReadExcitation(excitation, data, config.plant.spec ? config.plant.control_dim : 1, config.excitation);
+  excitation.Finish();
+  data.Finish();
   MapReader network = root.Map("network");
-  ReadNetwork(network, config.network);
+  ReadNetwork(network, config.network, observed);
   MapReader training = root.Map("training");
   ReadTraining(training, config.training, config.threads_auto);
   if (root.Has("limits")) {
@@ -106,12 +220,17 @@ nlohmann::json ToJson(const TrainConfig& c) {
   const auto& e = c.excitation;
   const auto& n = c.network;
   const auto& t = c.training;
+  nlohmann::json observation = {{"type", c.observation.kind}};
+  if (c.observation.kind == "expressions") observation = {{"expressions", c.observation.expressions}};
   return {
-      {"pendulum", PendulumParametersJson(c.pendulum, /*with_dt=*/true)},
+      {"plant", ToJson(c.plant)},
+      {"observation", observation},
+      {"excitation",
+       {{"sinusoid_fraction", e.sinusoid_fraction}, {"input_bound", e.input_bound},
+        {"min_frequency", e.min_frequency}, {"max_frequency", e.max_frequency}}},
       {"data",
-       {{"trajectories", d.trajectories}, {"steps", d.steps}, {"input_bound", e.input_bound.front()},
-        {"sinusoid_fraction", e.sinusoid_fraction}, {"min_frequency", e.min_frequency},
-        {"max_frequency", e.max_frequency}, {"validation_fraction", d.validation_fraction}, {"seed", d.seed}}},
+       {{"trajectories", d.trajectories}, {"steps", d.steps}, {"validation_fraction", d.validation_fraction},
+        {"seed", d.seed}}},
       {"network",
        {{"delay_steps", n.delay_steps}, {"units", n.units}, {"visible", n.visible}, {"init_gain", n.init_gain}}},
       {"training",
@@ -125,16 +244,10 @@ nlohmann::json ToJson(const TrainConfig& c) {
 
 TrainingPlant BuildTrainingPlant(const TrainConfig& config) {
   TrainingPlant plant;
-  auto spec = std::make_shared<PendulumModelSpec>();
-  spec->parameters = config.pendulum;
-  plant.model.type = PendulumModelType().name;
-  plant.model.dt = config.pendulum.dt;
-  plant.model.state_dim = 2;
-  plant.model.control_dim = 1;
-  plant.model.spec = spec;
+  plant.model = config.plant;
   plant.dynamics = BuildDynamics(plant.model);
-  plant.observation = spec->PlantObservation();
-  if (const std::string why = spec->RestHistory(plant.model, plant.rest_history); !why.empty())
+  plant.observation = BuildObservation(plant.model, config.observation);
+  if (const std::string why = PlantRestHistory(plant.model, plant.rest_history); !why.empty())
     throw std::invalid_argument(why);
   return plant;
 }
@@ -143,13 +256,15 @@ void CheckGeneratedData(const TrainConfig& config, const train::SplitDataset& da
   for (const auto* set : {&data.train, &data.validation}) {
     const std::string why = set->Validate();
     if (why.empty()) continue;
-    const auto& p = config.pendulum;
-    throw ConfigError({{config.source, "pendulum.dt",
+    std::string bounds;
+    for (double b : config.excitation.input_bound) bounds += (bounds.empty() ? "" : ", ") + DescribeNumber(b);
+    const std::string& key = config.plant_key;
+    throw ConfigError({{config.source, key + ".dt",
                         "the generated " + std::string(set == &data.train ? "training" : "validation") +
-                            " data is not finite (" + why + "): the pendulum's integration or its inputs " +
-                            "overflow with pendulum.dt = " + DescribeNumber(p.dt) + ", pendulum.substeps = " +
-                            std::to_string(p.substeps) + ", data.input_bound = " + DescribeNumber(config.excitation.input_bound.front()) +
-                            "; choose a smaller pendulum.dt or data.input_bound"}});
+                            " data is not finite (" + why + "): the " + config.plant.type +
+                            "'s integration, its observation or its inputs overflow with " + key + ".dt = " +
+                            DescribeNumber(config.plant.dt) + ", input_bound = " + bounds + "; choose a smaller " +
+                            key + ".dt or input_bound"}});
   }
 }
 

@@ -3,9 +3,14 @@
 // its strict reader (unknown keys, wrong types and out-of-range values are all reported at once,
 // each with file:line:column or the --set option that caused it).
 //
-//   pendulum: {mass, length, damping, gravity, dt, substeps, observation_scale}
-//   data:     {trajectories, steps, input_bound, sinusoid_fraction, min_frequency,
-//              max_frequency, validation_fraction, seed}
+//   plant:       any model section of the registry (type: pendulum | cartpole | ode | ...)
+//   observation: {type: <the plant's built-in map> | state} or {expressions: [...]}
+//   excitation:  {sinusoid_fraction, input_bound (one per control, or one for all),
+//                 min_frequency, max_frequency}
+//   data:        {trajectories, steps, validation_fraction, seed}
+// The earlier form still reads the same: `pendulum: {mass, length, damping, gravity, dt,
+// substeps, observation_scale}` is `plant: {type: pendulum, ...}` (the default when neither is
+// given), and the excitation keys may stand in `data:` instead of `excitation:`.
 //   network:  {delay_steps, units, visible, init_gain}
 //   training: {epochs, batch_size, learning_rate, final_learning_rate, beta1, beta2, epsilon,
 //              gradient_clip, keep, seed, threads}
@@ -20,6 +25,7 @@
 #include "ddpd/io/problem_config.hpp"  // Override, ParseOverride
 #include "ddpd/models/pendulum.hpp"
 #include "ddpd/io/model_registry.hpp"
+#include "ddpd/io/observation_config.hpp"
 #include "ddpd/train/sequence_data.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 
@@ -28,13 +34,15 @@ namespace ddpd::io {
 struct NetworkConfig {
   int delay_steps = 3;   // k: the network sees k+1 states
   int units = 32;        // n: visible + hidden
-  int visible = 2;       // the pendulum's (sin, -cos) coordinates
+  int visible = 2;       // the observation's dimension (the pendulum's (sin, -cos) coordinates)
   double init_gain = 1.0;
 };
 
 struct TrainConfig {
   std::string source;                  // the config file path
-  PendulumParameters pendulum;         // the plant (the pendulum: section)
+  ModelConfig plant;                   // the plant (plant: section, or the pendulum: section)
+  std::string plant_key = "plant";     // "pendulum" when the earlier pendulum: section gave it
+  ObservationChoice observation;       // what the network sees (default: the plant's own map)
   train::DataOptions data;             // data: trajectories, steps, validation_fraction, seed
   train::ExcitationOptions excitation; // data: input_bound, sinusoid_fraction, min/max_frequency
   NetworkConfig network;
@@ -66,7 +74,7 @@ struct TrainingPlant {
 TrainingPlant BuildTrainingPlant(const TrainConfig& config);
 
 // A data set generated from config that training cannot use (a non-finite state or input: the
-// plant's integration blew up, e.g. pendulum.dt: 1e10, or the inputs overflow, e.g.
+// plant's integration blew up, e.g. plant.dt: 1e10, or the inputs overflow, e.g.
 // data.input_bound: 1e308) is a bad config: a ConfigError naming the keys that drive it.
 void CheckGeneratedData(const TrainConfig& config, const train::SplitDataset& data);
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "ddpd/expr/expression_error.hpp"
+#include "ddpd/io/observation_config.hpp"
 #include "ddpd/io/rnn_weights_file.hpp"
 #include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/plants/pendulum_observation.hpp"
@@ -19,13 +21,14 @@ void RnnModelSpec::AddJson(const ModelConfig& m, nlohmann::json& model) const {
   model["control_dim"] = m.control_dim;
   model["observation"] = {{"kind", observation_kind}};
   if (observation_kind == "pendulum") model["observation"]["scale"] = observation_scale;
+  if (plant) model["observation"]["plant"] = ToJson(*plant);
 }
 
 std::string RnnModelSpec::RestHistory(const ModelConfig&, Matrix& history) const {
-  if (observation_kind != "pendulum")
-    return "the network in " + weights_path + " has no pendulum observation (observation.kind is '" +
+  if (!observation)
+    return "the network in " + weights_path + " has no observation of a plant (observation.kind is '" +
            observation_kind + "'), so it has no at-rest window; give initial_state (n numbers) or initial_history";
-  history = RnnRestHistory(weights, PendulumPositionObservation(observation_scale).RestValue());
+  history = RnnRestHistory(weights, observation->RestValue());
   return "";
 }
 
@@ -41,6 +44,37 @@ std::string RnnModelSpec::AngleSourceIssue(const ModelConfig& model, AngleSource
 }
 
 namespace {
+
+// The plant and the observation the file records (the plant is read back through the
+// registry); "" or what is wrong, naming the file's key.
+std::string ReadRecordedObservation(const RnnWeightsFile& file, RnnModelSpec& spec) {
+  const nlohmann::json& extra = file.observation_extra;
+  if (extra.contains("plant") && file.observation_kind != "none") {
+    IssueLog log(spec.weights_path);
+    auto plant = std::make_shared<ModelConfig>();
+    ReadRecordedModel(extra.at("plant"), *plant, log, "observation.plant");
+    if (!log.empty()) return log.issues().front().key + ": " + log.issues().front().message;
+    spec.plant = plant;
+  }
+  if (file.observation_kind == "pendulum") {
+    spec.observation = std::make_shared<PendulumPositionObservation>(file.observation_scale);
+  } else if (file.observation_kind != "none") {
+    if (!spec.plant) return "observation.plant: missing (the " + file.observation_kind + " observation needs its plant)";
+    ObservationChoice choice{file.observation_kind, {}};
+    if (extra.contains("expressions")) choice.expressions = extra.at("expressions").get<std::vector<std::string>>();
+    try {
+      spec.observation = BuildObservation(*spec.plant, choice);
+    } catch (const expr::ExpressionError& e) {
+      return "observation.expressions: " + e.issues().front().ToString();
+    } catch (const std::invalid_argument& e) {
+      return std::string("observation.kind: ") + e.what();
+    }
+  }
+  if (spec.observation && spec.observation->dim() != file.weights.visible_dim)
+    return "visible_dim: the " + file.observation_kind + " observation has " + std::to_string(spec.observation->dim()) +
+           " coordinates, found visible_dim = " + std::to_string(file.weights.visible_dim);
+  return "";
+}
 
 // The config may set dt (default: the file's, else 0.02 s) and may repeat the delay, which must
 // then be k dt.
@@ -67,6 +101,11 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
   spec->weights = file.weights;
   spec->observation_kind = file.observation_kind;
   spec->observation_scale = file.observation_scale;
+  if (const std::string why = ReadRecordedObservation(file, *spec); !why.empty()) {
+    section.log().Add(section.Get("weights"), section.PathOf("weights"),
+                      "cannot use the weights file " + spec->weights_path + ": " + why);
+    return {};
+  }
   m.state_dim = file.weights.state_dim;
   m.control_dim = file.weights.control_dim;
   m.delay_steps = file.weights.delay_steps;

@@ -11,8 +11,10 @@ class RnnModelSpec final : public ModelSpec {
  public:
   std::string weights_path;
   RnnWeights weights;
-  std::string observation_kind;    // the file's: "pendulum" | "none"
+  std::string observation_kind;    // the file's (io/rnn_weights_file.hpp)
   double observation_scale = 0.9;  // pendulum: visible = scale (sin theta, -cos theta)
+  std::shared_ptr<const ModelConfig> plant;        // the recorded plant, if the file has one
+  std::shared_ptr<const Observation> observation;  // the visible states' map (null: none)
 
   std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model) const override;
   void AddJson(const ModelConfig& model, nlohmann::json& json) const override;
@@ -20,6 +22,8 @@ class RnnModelSpec final : public ModelSpec {
   // the window `ddpd train` starts every sequence from (RnnRestHistory).
   std::string RestHistory(const ModelConfig& model, Matrix& history) const override;
   bool RestIsDefaultHistory() const override { return true; }
+  std::shared_ptr<const ModelConfig> RecordedPlant() const override { return plant; }
+  std::shared_ptr<const Observation> VisibleObservation() const override { return observation; }
   std::vector<std::string> InputFiles() const override { return {weights_path}; }
   AngleSource DefaultAngleSource() const override { return AngleSource::kVisible; }
   std::string AngleSourceIssue(const ModelConfig& model, AngleSource source) const override;
