@@ -25,6 +25,11 @@
       The paper's figure "pend": the control of Delayed DDP on the network vs classic DDP on the
       true pendulum; the network's response (angle from its visible states); the true pendulum
       under the network's control without and with the current-position feedback gains.
+
+  plot.py --cartpole NETWORK_SOLVE CLASSIC_SOLVE OPEN_LOOP_SIM FEEDBACK_SIM --out FILE.png
+      The same for the cart-pole (scripts/reproduce_cartpole.sh): pole angle and cart position
+      of the network (from its visible (ps x, s sin theta, -s cos theta)) and of the true
+      cart-pole (states x, theta).
 """
 
 import argparse
@@ -414,6 +419,55 @@ def plot_pendulum(folders, out, title):
     finish(fig, out, title)
 
 
+def unwrap(theta):
+    out = [theta[0]]
+    for t in theta[1:]:
+        step = t - out[-1]
+        out.append(out[-1] + step - 2 * math.pi * round(step / (2 * math.pi)))
+    return out
+
+
+def cartpole_of(run, position_scale):
+    """(theta, cart position) over time: a network's from its visible states, else x2, x1."""
+    if "x5" in run:  # a network: x1..x3 are (ps x, s sin theta, -s cos theta)
+        theta = unwrap([math.atan2(a, -b) for a, b in zip(run["x2"], run["x3"])])
+        return theta, [v / position_scale for v in run["x1"]]
+    return run["x2"], run["x1"]
+
+
+def network_position_scale(folder):
+    model = load_json(os.path.join(folder, "result.json"))["config"]["model"]
+    return model["observation"]["plant"]["position_scale"]
+
+
+def plot_cartpole(folders, out, title):
+    scale = network_position_scale(folders[0])
+    network, classic, open_loop, feedback = (first_run(f) for f in folders)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    (controls, response), (plain, gained) = axes
+    for run, label in ((network, "Delayed DDP on the network"), (classic, "classic DDP on the true cart-pole")):
+        t, u = without_none(run["t"], run["u1"])
+        controls.step(t, u, where="post", label=label)
+    controls.set_ylabel("u [N]")
+    controls.legend(fontsize=8)
+    controls.set_title("control")
+    panels = ((response, network, "network's response to its control"),
+              (plain, open_loop, "true cart-pole, network's control, no feedback"),
+              (gained, feedback, "true cart-pole, with current-position gains"))
+    for ax, run, name in panels:
+        theta, position = cartpole_of(run, scale)
+        ax.plot(run["t"][:len(theta)], theta, color="tab:blue", label="theta [rad]")
+        ax.plot(run["t"][:len(position)], position, color="tab:green", label="cart x [m]")
+        ax.axhline(math.pi, color="tab:red", lw=1, label="upright")
+        ax.axhline(0, color="grey", lw=0.5)
+        error = abs(math.degrees((theta[-1] - math.pi + math.pi) % (2 * math.pi) - math.pi))
+        ax.set_title(f"{name}\nfinal error {error:.1f} deg, cart at {position[-1]:+.2f} m", fontsize=9)
+        ax.legend(fontsize=7, loc="lower right")
+    for ax in axes[1]:
+        ax.set_xlabel("t [s]")
+    finish(fig, out, title)
+
+
 def plot_folder(folder, args):
     if os.path.exists(os.path.join(folder, "trajectory.csv")):
         plot_solve(folder, args.title, args.hidden)
@@ -428,6 +482,7 @@ def main():
     parser.add_argument("folders", nargs="+", help="ddpd output folders (or DIR=LABEL with --overlay)")
     parser.add_argument("--overlay", action="store_true", help="overlay the runs into one figure (--out)")
     parser.add_argument("--pendulum", action="store_true", help="the four panels of the pendulum figure (--out)")
+    parser.add_argument("--cartpole", action="store_true", help="the four panels of the cart-pole figure (--out)")
     parser.add_argument("--sweep", action="store_true", help="cost vs delay of a sweep_delay.sh folder")
     parser.add_argument("--out", help="figure file for --overlay, --pendulum and --sweep")
     parser.add_argument("--title", help="figure title")
@@ -438,6 +493,11 @@ def main():
         if not args.out or len(args.folders) != 4:
             parser.error("--pendulum needs 4 folders and --out FILE.png")
         plot_pendulum(args.folders, args.out, args.title)
+        return 0
+    if args.cartpole:
+        if not args.out or len(args.folders) != 4:
+            parser.error("--cartpole needs 4 folders and --out FILE.png")
+        plot_cartpole(args.folders, args.out, args.title)
         return 0
     if args.overlay:
         if not args.out:

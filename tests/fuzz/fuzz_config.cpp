@@ -99,8 +99,8 @@ void TrainConfigPath(const std::string& text, const std::vector<io::Override>& o
               "training options of a validated config are invalid: " + config.training.Validate());
   fuzz::Check(config.data.Validate().empty(),
               "data options of a validated config are invalid: " + config.data.Validate());
-  fuzz::Check(config.excitation.Validate(1).empty(),
-              "excitation options of a validated config are invalid: " + config.excitation.Validate(1));
+  fuzz::Check(config.excitation.Validate(config.plant.control_dim).empty(),
+              "excitation options of a validated config are invalid: " + config.excitation.Validate(config.plant.control_dim));
   fuzz::Check(!config.weights_path.empty(), "no weights path resolved");
   (void)io::ToJson(config).dump();
   // The initial network has (k+1) n^2 + ... weights; k <= 1000 and n <= 4096 are valid, so this
