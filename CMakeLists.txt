@@ -30,6 +30,27 @@ if(DDPD_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# DDPD_NATIVE: compile for the vector ISA of the build machine (-march=native: AVX2, FMA, AVX-512
+# where the CPU has them). Eigen's products then use the wide registers and FMA (the RNN
+# swing-up's 129-square products, training's GEMMs); the binary may not start on an older CPU.
+# Off by default so that a plain configure gives a portable x86-64 build; scripts/setup.sh
+# turns it on. Results may differ in the last bits between an ISA and another (FMA rounds
+# once); each build is deterministic, so byte-identity checks compare builds of one kind.
+option(DDPD_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
+if(DDPD_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native DDPD_HAS_MARCH_NATIVE)
+  if(NOT DDPD_HAS_MARCH_NATIVE)
+    message(FATAL_ERROR "DDPD_NATIVE: ${CMAKE_CXX_COMPILER} does not accept -march=native")
+  endif()
+  add_compile_options(-march=native)
+  # g++ 12 warns "'__Y' may be used uninitialized" inside its own avx512fintrin.h for Eigen's
+  # AVX-512 code (GCC bug 105593, fixed in 13): silence only that, only where it is wrong.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)

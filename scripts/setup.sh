@@ -18,6 +18,8 @@ if ((${#missing[@]})); then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+# DDPD_NATIVE: for this machine's vector ISA (CMakeLists.txt; README "Building"); pass
+# DDPD_NATIVE=OFF in the environment for a binary that runs on any x86-64.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "-DDDPD_NATIVE=${DDPD_NATIVE:-ON}"
 cmake --build build -j "$(nproc)"
 echo "setup: built build/ddpd ($(build/ddpd --version))"
