@@ -93,7 +93,9 @@ void DelayedRnnDynamics::HessianContraction(const WindowView& w, ConstVectorRef 
   const int n = state_dim(), m = control_dim(), blocks = num_delays() + 1;
   const int size = blocks * n + m;
 
-  // Outer term G^T diag(-2 lambda o y o (1 - y^2)) G, with G = [D_0 W_0, ..., D_k W_k, W_u].
+  // Outer term G^T diag(c) G with c = -2 lambda o y o (1 - y^2) and G = [D_0 W_0, ..., D_k W_k,
+  // W_u]: only its lower triangle is computed (one triangular product, half the multiply-adds
+  // of the full square), the upper one is mirrored at the end.
   Matrix& G = s.stacked_input_jacobian;
   for (int j = 0; j < blocks; ++j) {
     s.diagonal = 1.0 - s.lag_outputs.col(j).array().square();
@@ -102,21 +104,23 @@ void DelayedRnnDynamics::HessianContraction(const WindowView& w, ConstVectorRef 
   G.rightCols(m) = weights_.input_weight;
   s.diagonal = -2.0 * lambda.array() * s.output.array() * s.output_slope.array();
   s.weighted_input_jacobian.noalias() = s.diagonal.asDiagonal() * G;
-  hessian.noalias() = G.transpose() * s.weighted_input_jacobian;
+  hessian.triangularView<Eigen::Lower>() = G.transpose() * s.weighted_input_jacobian;
 
-  // Inner terms, one per lag block: W_j^T diag(lambda o (1 - y^2) o (-2 h_j o (1 - h_j^2))) W_j.
+  // Inner terms, one per lag block, on the diagonal blocks only (tanh of a lag activation has no
+  // cross-block curvature): W_j^T diag(lambda o (1 - y^2) o (-2 h_j o (1 - h_j^2))) W_j, lower
+  // triangle again.
   for (int j = 0; j < blocks; ++j) {
     const auto h = s.lag_outputs.col(j).array();
     s.diagonal = lambda.array() * s.output_slope.array() * (-2.0 * h * (1.0 - h.square()));
     s.weighted_lag.noalias() = s.diagonal.asDiagonal() * weights_.lag_weights[j];
-    hessian.block(j * n, j * n, n, n).noalias() +=
+    hessian.block(j * n, j * n, n, n).triangularView<Eigen::Lower>() +=
         weights_.lag_weights[j].transpose() * s.weighted_lag;
   }
 
-  // The products are symmetric only up to rounding; the backward pass expects an exactly
-  // symmetric contraction (it adds it to symmetric Q blocks), so average the two triangles.
-  for (int c = 0; c < size; ++c)
-    for (int r = c + 1; r < size; ++r) hessian(r, c) = hessian(c, r) = 0.5 * (hessian(r, c) + hessian(c, r));
+  // Exactly symmetric by construction (the backward pass adds it to symmetric Q blocks and reads
+  // both triangles): the upper triangle is a copy of the lower one.
+  for (int c = 1; c < size; ++c)
+    for (int r = 0; r < c; ++r) hessian(r, c) = hessian(c, r);
 }
 
 Matrix RnnRestHistory(const RnnWeights& weights, const Vector& visible_rest) {

@@ -14,7 +14,7 @@
 // output p, d2 y_p = -2 y_p (1 - y_p^2) ds_p ds_p^T + (1 - y_p^2) d2 s_p, and s_p depends on
 // x^j only through h_{j,p}, whose Hessian is -2 h_{j,p} (1 - h_{j,p}^2) W_j[p,:]^T W_j[p,:]
 // (zero across different blocks and in u). Both terms are matrix products; the rank-3 tensor
-// is never formed.
+// is never formed, and only their lower triangles are computed (the upper one is a copy).
 //
 // Evaluation allocates nothing on the heap when given the scratch of CreateScratch() (the
 // solver always does). With a null scratch a temporary one is made (allocates), for callers
@@ -32,8 +32,9 @@ namespace ddpd {
 class DelayedRnnDynamics final : public DelayedDynamics {
  public:
   // Throws std::invalid_argument with RnnWeights::Validate()'s text if the weights are invalid.
-  // tanh: std::tanh by default; RnnTanh::kExp is the trainer's, with which Next reproduces
-  // training's rollout (train::RolloutNetwork) to the bit (rnn_forward.hpp).
+  // tanh: std::tanh by default (ddpd solve); RnnTanh::kFast is the trainer's, with which Next
+  // reproduces training's rollout (train::RolloutNetwork) to the bit in a build without FMA
+  // (rnn_forward.hpp).
   explicit DelayedRnnDynamics(RnnWeights weights, RnnTanh tanh = RnnTanh::kStd);
 
   int state_dim() const override { return weights_.state_dim; }
