@@ -162,7 +162,7 @@ TEST_CASE("DelayedRnnDynamics::Next and the trainer's rollout share one forward 
       const int steps = 25;
       const Matrix u = RandomMatrix(rng, 1, steps, -2.0, 2.0);
       const Matrix trained = train::RolloutNetwork(w, rest, u);  // n x T, x_1..x_T
-      for (RnnTanh tanh : {RnnTanh::kExp, RnnTanh::kStd}) {
+      for (RnnTanh tanh : {RnnTanh::kFast, RnnTanh::kStd}) {
         const DelayedRnnDynamics model(w, tanh);
         auto scratch = model.CreateScratch();
         // Columns oldest first, as a Trajectory stores them: x_{-k}..x_0, then x_1..x_T.
@@ -173,8 +173,16 @@ TEST_CASE("DelayedRnnDynamics::Next and the trainer's rollout share one forward 
           model.Next(WindowView(states.data() + (k + i) * n, n, k), u.col(i), states.col(k + i + 1),
                      scratch.get());
         const Matrix stepped = states.rightCols(steps);
-        if (tanh == RnnTanh::kExp) {
+        if (tanh == RnnTanh::kFast) {
+#ifndef __FMA__
           CHECK(stepped == trained);  // exact: the same operations in the same order
+#else
+          // With FMA (DDPD_NATIVE) Eigen's matrix-vector kernels fuse the multiply-adds of
+          // full vector registers but not of a short remainder, and the model's n-row products
+          // and the trainer's (k+1)n-row one put a row in different parts: a few ulp per step,
+          // bounded here as for std::tanh below.
+          CHECK((stepped - trained).cwiseAbs().maxCoeff() <= 1e-12);
+#endif
         } else {
           // The two tanh forms differ by ~1e-16 per evaluation; 25 steps through a contraction
           // of at most |W| (the random weights keep the rollout bounded) stay far below 1e-12.
@@ -183,6 +191,39 @@ TEST_CASE("DelayedRnnDynamics::Next and the trainer's rollout share one forward 
       }
     }
   }
+}
+
+TEST_CASE("RnnFastTanh is within kFastTanhMaxError of tanh, relative, on a dense grid",
+          "[model][rnn][train]") {
+  // Reference: tanhl in x87 extended precision (64-bit mantissa; glibc's error there is a few
+  // of its ulp, ~1e-19, far below the 1e-15 being checked). Grid: every 2^-20 on [0, 1/4]
+  // (where the polynomial alone is used and relative error is the hard part), every 2^-14 on
+  // [1/4, 24] (past the cap at 20), and both signs; plus tiny and huge magnitudes.
+  double worst = 0, worst_x = 0;
+  auto check = [&](double x) {
+    const long double reference = tanhl(static_cast<long double>(x));
+    const double fast = RnnFastTanh(x);
+    const double error = reference == 0 ? std::fabs(fast)
+                                        : static_cast<double>(std::fabs((fast - reference) / reference));
+    if (error > worst) worst = error, worst_x = x;
+    const double mirrored = RnnFastTanh(-x);
+    if (mirrored != -fast) worst = 1, worst_x = -x;  // odd, exactly
+  };
+  for (double x = 0; x <= 0.25; x += 0x1p-20) check(x);
+  for (double x = 0.25; x <= 24.0; x += 0x1p-14) check(x);
+  for (double x : {1e-300, 1e-30, 1e-10, 1e-5, 19.0, 19.5, 20.0, 20.5, 1e3, 1e300}) check(x);
+  INFO("worst relative error " << worst << " at x = " << worst_x);
+  CHECK(worst <= kFastTanhMaxError);
+  CHECK(RnnFastTanh(0.0) == 0.0);
+  CHECK(RnnFastTanh(INFINITY) == 1.0);
+  CHECK(RnnFastTanh(-INFINITY) == -1.0);
+  CHECK(std::isnan(RnnFastTanh(NAN)));
+  // The in-place loop (vectorised) gives the same bits as the function, also in a remainder.
+  std::mt19937 rng(3);
+  Matrix values = RandomMatrix(rng, 13, 3, -6.0, 6.0), expected = values;
+  for (Eigen::Index i = 0; i < expected.size(); ++i) expected(i) = RnnFastTanh(expected(i));
+  RnnTanhInPlace(RnnTanh::kFast, values);
+  CHECK(values == expected);
 }
 
 TEST_CASE("DelayedRnnDynamics: invalid weights are rejected, and the rest window", "[model][rnn]") {

@@ -9,8 +9,13 @@
 // operations and their order per entry are the same, so for the same tanh the two agree to
 // the bit (tests/test_rnn_models.cpp).
 //
-// The tanh is a choice: std::tanh (the model's default) or the trainer's 1 - 2/(exp(2x) + 1),
-// which Eigen vectorises (tanh dominates training's cost). They differ by ~1e-16 absolute.
+// The tanh is a choice: std::tanh (the model's default, what `ddpd solve` uses) or the
+// trainer's RnnFastTanh (rnn_forward.cpp: a branch-free expm1 polynomial that the compiler
+// vectorises; tanh dominated training's cost). The fast one is within kFastTanhMaxError of the
+// true tanh, relative and so also absolute (|tanh| <= 1), about 4 ulp of 1, as std::tanh is
+// within about 1 ulp: a network trained with it and solved with std::tanh is the same map to
+// that accuracy, and the derivatives 1 - y^2 of both models are those of their forward map to
+// that accuracy.
 
 #include "ddpd/core/window.hpp"
 
@@ -18,8 +23,15 @@ namespace ddpd {
 
 enum class RnnTanh {
   kStd,  // std::tanh (what Eigen's array tanh computes for doubles)
-  kExp   // 1 - 2 / (exp(2x) + 1), vectorised; exp overflowing to inf gives exactly 1
+  kFast  // RnnFastTanh, vectorised; within kFastTanhMaxError of tanh
 };
+
+// Bound on |RnnFastTanh(x) - tanh(x)| / |tanh(x)| for every finite x (4.5 ulp of 1; the
+// derivation is in rnn_forward.cpp, the dense-grid check in tests/test_rnn_models.cpp).
+constexpr double kFastTanhMaxError = 1e-15;
+
+// tanh(x) by RnnTanh::kFast (one entry; RnnTanhInPlace applies the same function).
+double RnnFastTanh(double x);
 
 // values = tanh(values), entrywise, with the given tanh.
 void RnnTanhInPlace(RnnTanh tanh, Eigen::Ref<Matrix> values);

@@ -100,7 +100,7 @@ class ShardWork {
     for (int i = 0; i < T; ++i) {
       const int c = i + k;
       LagActivations(p, c, B);
-      RnnOutput(RnnTanh::kExp, p.Wu, p.bu, U_.middleCols(i * B, B), blocks,
+      RnnOutput(RnnTanh::kFast, p.Wu, p.bu, U_.middleCols(i * B, B), blocks,
                 [&](int j) { return A_.block(j * n, (c - j) * B, n, B); }, S_);
       X_.middleCols((c + 1) * B, B) = S_;
       const auto error = X_.block(0, (c + 1) * B, v, B) - Y_.middleCols(i * B, B);
@@ -147,7 +147,7 @@ class ShardWork {
 
  private:
   void LagActivations(const Params& p, int c, int B) {
-    RnnLagActivation(RnnTanh::kExp, p.Ws, p.bs, X_.middleCols(c * B, B), A_.middleCols(c * B, B));
+    RnnLagActivation(RnnTanh::kFast, p.Ws, p.bs, X_.middleCols(c * B, B), A_.middleCols(c * B, B));
   }
 
   Matrix U_, Y_, X_, A_, S_, G_, dS_, D_;
@@ -292,9 +292,9 @@ std::string SequenceDataset::Validate() const {
 }
 
 void TanhInPlace(Eigen::Ref<Matrix> values) {
-  // tanh(x) = 1 - 2 / (exp(2x) + 1): Eigen vectorises exp for doubles but not tanh (3.4), and
-  // tanh dominates the cost of training.
-  RnnTanhInPlace(RnnTanh::kExp, values);
+  // RnnFastTanh (rnn_forward.hpp): Eigen 3.4 vectorises no tanh for doubles, and tanh
+  // dominated the cost of training.
+  RnnTanhInPlace(RnnTanh::kFast, values);
 }
 
 RnnWeights InitialWeights(const InitOptions& o, const Vector& rest_visible) {

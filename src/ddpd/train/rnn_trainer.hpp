@@ -129,7 +129,7 @@ double MultiStepRmse(const RnnWeights& weights, const SequenceDataset& data, int
 // x_1..x_T. For checks against the true system.
 Matrix RolloutNetwork(const RnnWeights& weights, const Vector& rest_visible, const Matrix& controls);
 
-// tanh used by training (vectorised through exp; agrees with std::tanh to ~1e-16 absolute).
+// tanh used by training (RnnFastTanh: vectorised; within kFastTanhMaxError = 1e-15 of tanh).
 void TanhInPlace(Eigen::Ref<Matrix> values);
 
 }  // namespace ddpd::train
