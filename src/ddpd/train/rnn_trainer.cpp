@@ -71,7 +71,9 @@ struct Params {
 
 // Forward (and backward) pass of one shard of sequences. Column block c of X holds the states at
 // time c - k of every sequence of the shard (c = 0..k: the initial window); column block c of A
-// holds tanh(Ws x_{c-k} + bs) for c = 0..T+k-1.
+// holds tanh(Ws x_{c-k} + bs) for c = 0..T+k-1. With a gradient, column block i of Y is
+// overwritten by the loss's gradient with respect to the visible part of x_{i+1} once the error
+// is summed, and the backward pass carries dLoss/dx of one time (g_) instead of a buffer of all.
 class ShardWork {
  public:
   // Sum of squared visible errors of the sequences data[indices[0..count-1]]. With gradient,
@@ -94,29 +96,32 @@ class ShardWork {
     rest.head(v) = data.initial_visible;
     for (int c = 0; c <= k; ++c) X_.middleCols(c * B, B) = rest.replicate(1, B);
     for (int c = 0; c < k; ++c) LagActivations(p, c, B);
-    S_.resize(n, B);
     double sse = 0;
-    if (gradient) G_.setZero(n, B * (T + k + 1));
     for (int i = 0; i < T; ++i) {
       const int c = i + k;
       LagActivations(p, c, B);
       RnnOutput(RnnTanh::kFast, p.Wu, p.bu, U_.middleCols(i * B, B), blocks,
-                [&](int j) { return A_.block(j * n, (c - j) * B, n, B); }, S_);
-      X_.middleCols((c + 1) * B, B) = S_;
-      const auto error = X_.block(0, (c + 1) * B, v, B) - Y_.middleCols(i * B, B);
+                [&](int j) { return A_.block(j * n, (c - j) * B, n, B); }, X_.middleCols((c + 1) * B, B));
+      auto target = Y_.middleCols(i * B, B);
+      const auto error = X_.block(0, (c + 1) * B, v, B) - target;
       sse += error.squaredNorm();
-      if (gradient) G_.block(0, (c + 1) * B, v, B) = 2.0 * scale * error;
+      if (gradient) target = 2.0 * scale * error;  // entry by entry: reads what it overwrites
     }
     if (!gradient) return sse;
 
+    // g_ = dLoss/dx_{c+1} at the top of step c: the error term of x_{c+1} (Y_ block c - k) plus,
+    // for c + 1 > k, the lag blocks' Ws^T D_ of step c + 1.
     dS_.resize(n, B * T);
     D_.resize(blocks * n, B);
+    g_.resize(n, B);
+    g_.bottomRows(n - v).setZero();
+    g_.topRows(v) = Y_.middleCols((T - 1) * B, B);
     for (int c = T + k - 1; c >= 0; --c) {
       if (c >= k) {  // step i = c - k produced x_{c+1}; its gradient is complete now
         const int i = c - k;
         auto ds = dS_.middleCols(i * B, B);
         const auto x = X_.middleCols((c + 1) * B, B).array();
-        ds = (G_.middleCols((c + 1) * B, B).array() * (1.0 - x * x)).matrix();
+        ds = (g_.array() * (1.0 - x * x)).matrix();
         gradient->Wu.noalias() += ds * U_.middleCols(i * B, B).transpose();
         gradient->bu += ds.rowwise().sum();
       }
@@ -133,11 +138,20 @@ class ShardWork {
         d = (dS_.middleCols(i * B, B).array() * (1.0 - a * a)).matrix();
         any = true;
       }
-      if (!any) continue;
-      const auto x = X_.middleCols(c * B, B);
-      gradient->Ws.noalias() += D_ * x.transpose();
-      gradient->bs += D_.rowwise().sum();
-      if (c > k) G_.middleCols(c * B, B).noalias() += p.Ws.transpose() * D_;  // not the given window
+      if (c <= k && !any) continue;  // nothing flows into the given window
+      if (any) {
+        const auto x = X_.middleCols(c * B, B);
+        gradient->Ws.noalias() += D_ * x.transpose();
+        gradient->bs += D_.rowwise().sum();
+      }
+      if (c > k) {  // dLoss/dx_c for step c - 1 (the given window x_0..x_{-k} needs none)
+        if (any) {
+          g_.noalias() = p.Ws.transpose() * D_;
+        } else {
+          g_.setZero();
+        }
+        g_.topRows(v) += Y_.middleCols((c - k - 1) * B, B);
+      }
     }
     return sse;
   }
@@ -150,7 +164,7 @@ class ShardWork {
     RnnLagActivation(RnnTanh::kFast, p.Ws, p.bs, X_.middleCols(c * B, B), A_.middleCols(c * B, B));
   }
 
-  Matrix U_, Y_, X_, A_, S_, G_, dS_, D_;
+  Matrix U_, Y_, X_, A_, dS_, D_, g_;
 };
 
 // A set of shards computed by up to `threads` threads, summed in shard order.
