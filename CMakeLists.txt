@@ -44,11 +44,6 @@ if(DDPD_NATIVE)
     message(FATAL_ERROR "DDPD_NATIVE: ${CMAKE_CXX_COMPILER} does not accept -march=native")
   endif()
   add_compile_options(-march=native)
-  # g++ 12 warns "'__Y' may be used uninitialized" inside its own avx512fintrin.h for Eigen's
-  # AVX-512 code (GCC bug 105593, fixed in 13): silence only that, only where it is wrong.
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-    add_compile_options(-Wno-maybe-uninitialized)
-  endif()
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
