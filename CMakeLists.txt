@@ -63,6 +63,10 @@ file(GLOB ddpd_app_sources CONFIGURE_DEPENDS apps/ddpd/*.cpp)
 
 # Solver core: models, costs, solvers, simulation, training. Depends on Eigen only; no I/O.
 add_library(ddpd_core ${ddpd_core_sources})
+# The trainer's tanh loop (RnnFastTanh) clamps |x| with a compare that may raise FE_INVALID on
+# a NaN; g++ if-converts it, and so vectorises the loop for SSE2 too, only when told that the
+# floating-point exception flags do not matter (ddpd never reads them). Values are unchanged.
+set_source_files_properties(src/ddpd/models/rnn_forward.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 target_include_directories(ddpd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 find_package(Threads REQUIRED)
 target_link_libraries(ddpd_core PUBLIC Eigen3::Eigen Threads::Threads)

@@ -1,5 +1,7 @@
 #include "ddpd/models/rnn_forward.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 
@@ -23,8 +25,8 @@ inline double FastTanh(double x) {
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
   constexpr double kInvLn2 = 1.44269504088896338700e+00;
   constexpr double kShifter = 0x1.8p52;  // adding it rounds to an integer kept in the low bits
-  const double magnitude = x < 0 ? -x : x;
-  const double a = magnitude > 20.0 ? 20.0 : magnitude;  // NaN compares false: stays NaN
+  const double magnitude = std::fabs(x);
+  const double a = std::min(magnitude, 20.0);  // (20 < |x|) ? 20 : |x|, so NaN stays NaN
   const double y = -2.0 * a;
   const double shifted = y * kInvLn2 + kShifter;
   const double n = shifted - kShifter;
@@ -53,7 +55,7 @@ inline double FastTanh(double x) {
   std::memcpy(&scale, &scale_bits, sizeof scale);
   const double expm1_y = (scale - 1.0) + scale * expm1_r;
   const double t = -expm1_y / (2.0 + expm1_y);
-  return x < 0 ? -t : t;
+  return std::copysign(t, x);
 }
 
 }  // namespace
