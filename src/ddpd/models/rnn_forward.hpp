@@ -7,7 +7,8 @@
 // The model computes a_j(x_{i-j}) at each step; the trainer computes every block's activation
 // of a state at once (the stacked W_0; ...; W_k) and reads block j of it k+1 steps later. The
 // operations and their order per entry are the same, so for the same tanh the two agree to
-// the bit (tests/test_rnn_models.cpp).
+// the bit in a build without FMA (tests/test_rnn_models.cpp; with DDPD_NATIVE, Eigen fuses
+// multiply-adds in full vector registers only, and the two products split rows differently).
 //
 // The tanh is a choice: std::tanh (the model's default, what `ddpd solve` uses) or the
 // trainer's RnnFastTanh (rnn_forward.cpp: a branch-free expm1 polynomial that the compiler
