@@ -30,6 +30,22 @@ if(DDPD_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# DDPD_NATIVE: compile for the vector ISA of the build machine (-march=native: AVX2, FMA, AVX-512
+# where the CPU has them). Eigen's products then use the wide registers and FMA (the RNN
+# swing-up's 129-square products, training's GEMMs); the binary may not start on an older CPU.
+# Off by default so that a plain configure gives a portable x86-64 build; scripts/setup.sh
+# turns it on. Results may differ in the last bits between an ISA and another (FMA rounds
+# once); each build is deterministic, so byte-identity checks compare builds of one kind.
+option(DDPD_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
+if(DDPD_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native DDPD_HAS_MARCH_NATIVE)
+  if(NOT DDPD_HAS_MARCH_NATIVE)
+    message(FATAL_ERROR "DDPD_NATIVE: ${CMAKE_CXX_COMPILER} does not accept -march=native")
+  endif()
+  add_compile_options(-march=native)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -47,6 +63,10 @@ file(GLOB ddpd_app_sources CONFIGURE_DEPENDS apps/ddpd/*.cpp)
 
 # Solver core: models, costs, solvers, simulation, training. Depends on Eigen only; no I/O.
 add_library(ddpd_core ${ddpd_core_sources})
+# The trainer's tanh loop (RnnFastTanh) clamps |x| with a compare that may raise FE_INVALID on
+# a NaN; g++ if-converts it, and so vectorises the loop for SSE2 too, only when told that the
+# floating-point exception flags do not matter (ddpd never reads them). Values are unchanged.
+set_source_files_properties(src/ddpd/models/rnn_forward.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 target_include_directories(ddpd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 find_package(Threads REQUIRED)
 target_link_libraries(ddpd_core PUBLIC Eigen3::Eigen Threads::Threads)
