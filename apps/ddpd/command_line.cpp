@@ -40,6 +40,21 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
   sim->callback([&o] { throw CLI::RuntimeError(commands::RunSimulate(o)); });
 }
 
+void AddMpcCommand(CLI::App& app, MpcCommandOptions& o) {
+  CLI::App* mpc = app.add_subcommand(
+      "mpc", "Receding-horizon control: re-solve from the plant's measured window every step (the config's mpc: section)");
+  mpc->add_option("config", o.config_path, "YAML problem spec (its mpc: section; every key has a default)")->required();
+  mpc->add_option("-o,--output", o.output_directory, "Output directory (default <output.directory>_mpc)");
+  mpc->add_option("--set", o.overrides, "Override a config key, e.g. --set mpc.noise=0.05 (repeatable)")
+      ->type_name("KEY.PATH=VALUE");
+  mpc->add_flag("--no-timings", o.no_timings,
+                "Write solve times as empty cells / null, so the files are byte-identical on every run");
+  CLI::Option* quiet = mpc->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
+  mpc->add_flag("-v,--verbose", o.verbose, "Also print the resolved config")
+      ->excludes(quiet);  // -q with -v is a usage error (exit 2)
+  mpc->callback([&o] { throw CLI::RuntimeError(commands::RunMpc(o)); });
+}
+
 void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
   CLI::App* train = app.add_subcommand(
       "train", "Train a delayed recurrent network on pendulum positions and write its weights file");

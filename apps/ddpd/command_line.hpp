@@ -5,6 +5,7 @@
 
 #include "ddpd/commands/bench_command.hpp"
 #include "ddpd/commands/check_command.hpp"
+#include "ddpd/commands/mpc_command.hpp"
 #include "ddpd/commands/simulate_command.hpp"
 #include "ddpd/commands/solve_command.hpp"
 #include "ddpd/commands/train_command.hpp"
@@ -13,6 +14,7 @@ namespace ddpd::app {
 
 using commands::BenchCommandOptions;
 using commands::CheckCommandOptions;
+using commands::MpcCommandOptions;
 using commands::SimulateCommandOptions;
 using commands::SolveCommandOptions;
 using commands::TrainCommandOptions;
@@ -22,5 +24,6 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& options);
 void AddTrainCommand(CLI::App& app, TrainCommandOptions& options);
 void AddBenchCommand(CLI::App& app, BenchCommandOptions& options);
 void AddCheckCommand(CLI::App& app, CheckCommandOptions& options);
+void AddMpcCommand(CLI::App& app, MpcCommandOptions& options);
 
 }  // namespace ddpd::app

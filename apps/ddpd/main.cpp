@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   ddpd::app::AddBenchCommand(app, bench);
   ddpd::app::CheckCommandOptions check;
   ddpd::app::AddCheckCommand(app, check);
+  ddpd::app::MpcCommandOptions mpc;
+  ddpd::app::AddMpcCommand(app, mpc);
   ddpd::app::TrainCommandOptions train;
   ddpd::app::AddTrainCommand(app, train);
   try {

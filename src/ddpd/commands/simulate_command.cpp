@@ -47,9 +47,39 @@ int RunSimulate(const SimulateCommandOptions& o) {
     observation.map = plant_observation;
     if (!o.quiet)
       spdlog::info("policy has n = {}, the {} plant n = {}: feedback on its {} observation against the policy's "
-                   "first {} (visible) states; hidden-state gains dropped",
+                   "first {} (visible) states{}",
                    policy.state_dim(), plant_model.type, plant.state_dim(), plant_observation->name(),
-                   observation.dim());
+                   observation.dim(),
+                   config.simulation.network_observer ? "" : "; hidden-state gains dropped");
+  }
+  if (config.simulation.network_observer) {
+    // The observer runs the problem's model (the network the policy was solved on) from the
+    // problem's initial window, and every gain acts on observer - nominal.
+    if (!observation.map) {
+      ReportConfigError(io::ConfigError({{config.Where("simulation.observer"), "simulation.observer",
+                                          "expected none: observer network needs a policy solved on a network "
+                                          "(n = " + std::to_string(policy.state_dim()) +
+                                              ") driving a plant seen through an observation (the " +
+                                              plant_model.type + " plant has n = " +
+                                              std::to_string(plant.state_dim()) + ")"}}),
+                        o.config_path);
+      return kExitInvalidInput;
+    }
+    const Problem network = io::BuildProblem(config);
+    if (network.state_dim() != policy.state_dim()) {
+      ReportConfigError(io::ConfigError({{config.Where("simulation.observer"), "simulation.observer",
+                                          "expected the config's model to be the policy's network (n = " +
+                                              std::to_string(policy.state_dim()) + "), found n = " +
+                                              std::to_string(network.state_dim()) + " (model at " +
+                                              config.Where("model") + ")"}}),
+                        o.config_path);
+      return kExitInvalidInput;
+    }
+    observation.network = network.dynamics;
+    observation.network_history = network.initial_history;
+    if (!o.quiet)
+      spdlog::info("observer: network (the config's model); the gains of all {} states act on observer - nominal",
+                   policy.state_dim());
   }
   // The policy against the plant: each mismatch names the policy's key at its line and the
   // config key it must fit at its line.

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,9 @@ class ModelSpec {
   virtual std::vector<std::string> InputFiles() const { return {}; }
   // What a controller or a network trained on this plant sees of it; null: the whole state.
   virtual std::shared_ptr<const Observation> PlantObservation() const { return nullptr; }
+  // For a plant with a pole to hold upright (pendulum, cart-pole): how far the state's pole is
+  // from upright, in degrees (0..180); nullopt for every other plant (summary.json of ddpd mpc).
+  virtual std::optional<double> UprightAngleErrorDeg(ConstVectorRef) const { return std::nullopt; }
   // cost.type pendulum_angle: where the angle is read when angle_from is not given, and why
   // a given source does not fit this model ("" if it does).
   virtual AngleSource DefaultAngleSource() const { return AngleSource::kState; }

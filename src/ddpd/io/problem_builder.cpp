@@ -35,6 +35,20 @@ Problem BuildPlant(const ProblemConfig& config) {
   return BuildFor(config, s.plant_model, s.plant_history);
 }
 
+Problem BuildMpcPlant(const ProblemConfig& config) {
+  const MpcConfig& c = config.mpc;
+  Problem plant;
+  if (!c.has_plant) {
+    plant = BuildFor(config, config.model, config.initial_history);
+  } else {
+    if (const std::string why = config.cost.spec->PlantIssue(config, c.plant_model); !why.empty())
+      throw ConfigError({{config.Where("mpc.plant.model"), "mpc.plant.model", why}});
+    plant = BuildFor(config, c.plant_model, c.plant_history);
+  }
+  plant.horizon = c.steps;
+  return plant;
+}
+
 Matrix BuildInitialControls(const ProblemConfig& config) {
   const int m = config.model.control_dim, N = config.horizon;
   const auto& ic = config.initial_controls;

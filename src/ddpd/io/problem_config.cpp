@@ -1,6 +1,7 @@
 #include "ddpd/io/problem_config.hpp"
 
 #include <cmath>
+#include <limits>
 #include <filesystem>
 
 #include "ddpd/io/config_document.hpp"
@@ -154,6 +155,44 @@ std::optional<std::vector<int>> ReadIndexList(MapReader& map, const std::string&
   return indices;
 }
 
+// The plant: subsection of simulation: or mpc: (model mismatch): its model (default the
+// problem's) and its initial window (default the problem's, where it fits).
+void ReadPlant(MapReader& parent, ProblemConfig& config, bool dims_known, bool delay_known, bool& has_plant,
+               ModelConfig& plant_model, Matrix& plant_history) {
+  MapReader plant = parent.Map("plant");
+  if (parent.Has("plant")) {
+    has_plant = true;
+    ModelSizesKnown plant_known;
+    if (plant.Has("model")) {
+      MapReader model = plant.Map("model");
+      plant_known = ReadModelSection(model, plant_model);
+      model.Finish();
+    } else {  // plant.model defaults to the problem's model (e.g. only another initial_history)
+      plant_model = config.model;
+      plant_known = {dims_known, delay_known};
+    }
+    const bool plant_delay = plant_known.delay;
+    bool constant = true;
+    ReadInitialHistory(plant, plant_model, plant_known.dims, plant_delay, plant_history, constant, false);
+    const bool given = plant.Has("initial_state") || plant.Has("initial_history");
+    if (!given && plant_delay && config.initial_history.size() > 0) {
+      // Inherit the problem's history: a constant one fits any delay, a full one only the same k.
+      if (config.constant_history && config.model.state_dim == plant_model.state_dim)
+        plant_history = config.initial_history.col(0).replicate(1, plant_model.delay_steps + 1);
+      else if (config.initial_history.cols() == plant_model.delay_steps + 1 &&
+               config.model.state_dim == plant_model.state_dim)
+        plant_history = config.initial_history;
+      else if (plant_model.spec && plant_model.spec->RestIsDefaultHistory() && plant_history.size() > 0) {
+        // a plant whose default is its rest window (a network) keeps it (set by ReadInitialHistory)
+      } else
+        plant.log().Add(plant.node(), plant.PathOf("initial_state"),
+                        "missing required key: the problem's initial_history does not fit this plant's "
+                        "delay; give initial_state or initial_history for the plant");
+    }
+  }
+  plant.Finish();
+}
+
 void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool delay_known) {
   SimulationConfig& s = config.simulation;
   s.present = true;
@@ -185,6 +224,7 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool
   }
 
   if (auto saturate = sim.Choice("saturate", {"true", "false"}, false)) s.saturate = *saturate == "true";
+  if (auto observer = sim.Choice("observer", {"none", "network"}, false)) s.network_observer = *observer == "network";
   using Mode = FeedbackSelection::Mode;
   const YAML::Node feedback = sim.Get("feedback");
   if (!sim.Has("feedback")) {
@@ -211,41 +251,31 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool
     selection.Finish();
   }
 
-  MapReader plant = sim.Map("plant");
-  if (sim.Has("plant")) {
-    s.has_plant = true;
-    ModelSizesKnown plant_known;
-    if (plant.Has("model")) {
-      MapReader model = plant.Map("model");
-      plant_known = ReadModelSection(model, s.plant_model);
-      model.Finish();
-    } else {  // plant.model defaults to the problem's model (e.g. only another initial_history)
-      s.plant_model = config.model;
-      plant_known = {dims_known, delay_known};
-    }
-    const bool plant_delay = plant_known.delay;
-    bool constant = true;
-    ReadInitialHistory(plant, s.plant_model, plant_known.dims, plant_delay, s.plant_history, constant, false);
-    const bool given = plant.Has("initial_state") || plant.Has("initial_history");
-    if (!given && plant_delay && config.initial_history.size() > 0) {
-      // Inherit the problem's history: a constant one fits any delay, a full one only the same k.
-      if (config.constant_history && config.model.state_dim == s.plant_model.state_dim)
-        s.plant_history = config.initial_history.col(0).replicate(1, s.plant_model.delay_steps + 1);
-      else if (config.initial_history.cols() == s.plant_model.delay_steps + 1 &&
-               config.model.state_dim == s.plant_model.state_dim)
-        s.plant_history = config.initial_history;
-      else if (s.plant_model.spec && s.plant_model.spec->RestIsDefaultHistory() && s.plant_history.size() > 0) {
-        // a plant whose default is its rest window (a network) keeps it (set by ReadInitialHistory)
-      } else
-        plant.log().Add(plant.node(), plant.PathOf("initial_state"),
-                        "missing required key: the problem's initial_history does not fit this plant's "
-                        "delay; give initial_state or initial_history for the plant");
-    }
-  }
-  plant.Finish();
+  ReadPlant(sim, config, dims_known, delay_known, s.has_plant, s.plant_model, s.plant_history);
   sim.Finish();
 }
 
+
+void ReadMpc(MapReader& section, ProblemConfig& config, bool dims_known, bool delay_known) {
+  MpcConfig& c = config.mpc;
+  c.present = true;
+  const int horizon = config.horizon > 0 ? config.horizon : 1;
+  c.steps = static_cast<int>(IntegerIn(section, "steps", horizon, 1, kMaxHorizon));
+  c.horizon = static_cast<int>(IntegerIn(section, "horizon", horizon, 1, kMaxHorizon));
+  if (auto shrinking = section.Choice("shrinking", {"true", "false"}, false)) c.shrinking = *shrinking == "true";
+  // Between re-solves the last plan runs with its gains: it must reach the next re-solve.
+  c.resolve_every = static_cast<int>(
+      IntegerIn(section, "resolve_every", 1, 1, c.shrinking ? kMaxHorizon : c.horizon,
+                c.shrinking ? "" : " (at most mpc.horizon)"));
+  c.max_iterations = static_cast<int>(IntegerIn(section, "max_iterations", 3, 0, 1'000'000));
+  c.samples = static_cast<int>(IntegerIn(section, "samples", 20, 1, 10'000'000));
+  c.seed = static_cast<uint64_t>(IntegerIn(section, "seed", 0, 0, std::numeric_limits<long long>::max()));
+  c.noise = NumberIn(section, "noise", 0.0, 0.0, false);
+  c.divergence_bound = NumberIn(section, "divergence_bound", 1e6, 0.0, true);
+  c.threads = static_cast<int>(IntegerIn(section, "threads", 0, 0, 1024, " (0: all cores)"));
+  ReadPlant(section, config, dims_known, delay_known, c.has_plant, c.plant_model, c.plant_history);
+  section.Finish();
+}
 
 }  // namespace
 
@@ -289,6 +319,10 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
     MapReader simulation = root.Map("simulation");
     ReadSimulation(simulation, config, sized, delay_known);
   }
+  if (root.Has("mpc")) {
+    MapReader mpc = root.Map("mpc");
+    ReadMpc(mpc, config, sized, delay_known);
+  }
   if (root.Has("limits")) {
     MapReader limits = root.Map("limits");
     config.memory_limit = limits.ByteSize("memory");
@@ -324,6 +358,9 @@ std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig&
     files.emplace_back("initial controls file", config.initial_controls.file);
   if (config.model.spec)
     for (const std::string& file : config.model.spec->InputFiles()) files.emplace_back("weights file", file);
+  if (config.mpc.has_plant && config.mpc.plant_model.spec)
+    for (const std::string& file : config.mpc.plant_model.spec->InputFiles())
+      files.emplace_back("plant weights file", file);
   if (config.simulation.has_plant && config.simulation.plant_model.spec)
     for (const std::string& file : config.simulation.plant_model.spec->InputFiles())
       files.emplace_back("plant weights file", file);
@@ -405,9 +442,20 @@ nlohmann::json ToJson(const ProblemConfig& c) {
                        {"feedback", ToJson(s.feedback)}, {"divergence_bound", s.divergence_bound},
                        {"threads", s.threads}};
     if (c.control_bounds.active()) simulation["saturate"] = s.saturate;
+    if (s.network_observer) simulation["observer"] = "network";
     if (s.has_plant)
       simulation["plant"] = {{"model", ToJson(s.plant_model)}, {"initial_history", HistoryJson(s.plant_history)}};
     result["simulation"] = simulation;
+  }
+  if (c.mpc.present) {
+    const auto& p = c.mpc;
+    json mpc = {{"steps", p.steps}, {"horizon", p.horizon}, {"shrinking", p.shrinking},
+                {"resolve_every", p.resolve_every}, {"max_iterations", p.max_iterations},
+                {"samples", p.samples}, {"seed", p.seed}, {"noise", p.noise},
+                {"divergence_bound", p.divergence_bound}, {"threads", p.threads}};
+    if (p.has_plant)
+      mpc["plant"] = {{"model", ToJson(p.plant_model)}, {"initial_history", HistoryJson(p.plant_history)}};
+    result["mpc"] = mpc;
   }
   return result;
 }

@@ -44,9 +44,31 @@ struct SimulationConfig {
   double divergence_bound = 1e6;
   int threads = 0;  // 0: all cores
   bool saturate = true;  // clamp the closed-loop control to constraints.control (when given)
+  // observer: network. A policy solved on a network, on a plant seen through its observation:
+  // the gains of every network state act on (observer - nominal) (sim/network_observer.hpp).
+  bool network_observer = false;
   bool has_plant = false;
   ModelConfig plant_model;
   Matrix plant_history;  // n x (k_plant + 1), newest first
+};
+
+// The mpc: section (ddpd mpc): receding-horizon control of a plant (default the problem's own
+// model) by re-solving the problem from the plant's measured window (sim/receding_horizon.hpp).
+struct MpcConfig {
+  bool present = false;
+  int steps = 0;        // closed-loop steps; default the config's horizon
+  int horizon = 0;      // prediction horizon of each re-solve; default the config's horizon
+  bool shrinking = false;
+  int resolve_every = 1;
+  int max_iterations = 3;
+  int samples = 20;
+  uint64_t seed = 0;
+  double noise = 0.0;
+  double divergence_bound = 1e6;
+  int threads = 0;
+  bool has_plant = false;
+  ModelConfig plant_model;
+  Matrix plant_history;
 };
 
 struct ProblemConfig {
@@ -69,6 +91,7 @@ struct ProblemConfig {
   ControlBounds control_bounds;  // constraints.control; empty: unconstrained
   OutputConfig output;
   SimulationConfig simulation;
+  MpcConfig mpc;
   double memory_limit = 0;  // limits.memory in bytes; 0: the default budget (memory_estimate.hpp)
 };
 

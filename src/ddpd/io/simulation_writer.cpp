@@ -8,19 +8,18 @@
 #include "ddpd/io/time_grid.hpp"
 
 namespace ddpd::io {
-namespace {
 
-std::string SamplesCsv(const SimulationOutput& o) {
-  const int n = o.plant.state_dim(), m = o.plant.control_dim(), N = o.plant.horizon;
+std::string SamplesCsv(const Problem& plant, size_t count, const std::function<const SampleOutcome&(size_t)>& at) {
+  const int n = plant.state_dim(), m = plant.control_dim(), N = plant.horizon;
   std::string out = "sample,i,t";
   for (int r = 1; r <= n; ++r) out += ",x" + std::to_string(r);
   for (int r = 1; r <= m; ++r) out += ",u" + std::to_string(r);
   out += "\n";
-  for (size_t s = 0; s < o.samples.size(); ++s) {
-    const SampleOutcome& sample = o.samples[s];
+  for (size_t s = 0; s < count; ++s) {
+    const SampleOutcome& sample = at(s);
     for (int i = 0; i <= sample.steps_completed; ++i) {
       out += std::to_string(s) + "," + std::to_string(i) + ",";
-      AppendNumber(out, TimeAt(i, o.plant.time_step));
+      AppendNumber(out, TimeAt(i, plant.time_step));
       // A diverged sample's last state may be huge or non-finite: it is not written.
       const bool finite = sample.states.col(i).allFinite();
       for (int r = 0; r < n; ++r) {
@@ -36,6 +35,8 @@ std::string SamplesCsv(const SimulationOutput& o) {
   }
   return out;
 }
+
+namespace {
 
 std::string StatsCsv(const SimulationOutput& o, const StateStatistics& stats) {
   const int n = o.plant.state_dim();
@@ -111,7 +112,8 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
 
 WriteReport WriteSimulationOutput(const SimulationOutput& output, const std::string& directory) {
   const StateStatistics stats = ComputeStatistics(output.samples);
-  return WriteFilesAtomically(directory, {{"samples.csv", SamplesCsv(output)},
+  const auto at = [&](size_t s) -> const SampleOutcome& { return output.samples[s]; };
+  return WriteFilesAtomically(directory, {{"samples.csv", SamplesCsv(output.plant, output.samples.size(), at)},
                                    {"stats.csv", StatsCsv(output, stats)},
                                    {"summary.json", SimulationSummary(output).dump(2) + "\n"}});
 }

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,10 @@ struct SimulationOutput {
   nlohmann::json extra;     // merged into summary.json (policy path, seed, config, ...)
   PlantObservation observation = {};  // dim > 0: the policy's states are observed coordinates
 };
+
+// samples.csv: sample,i,t,x1..xn,u1..um for count samples (at(s) is sample s), every step a
+// sample completed; a diverged sample's non-finite last state and missing controls are empty.
+std::string SamplesCsv(const Problem& plant, size_t count, const std::function<const SampleOutcome&(size_t)>& at);
 
 nlohmann::json SimulationSummary(const SimulationOutput& output);
 WriteReport WriteSimulationOutput(const SimulationOutput& output, const std::string& directory);

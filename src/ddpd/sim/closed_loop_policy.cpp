@@ -41,6 +41,9 @@ std::vector<PolicyFitIssue> PolicyFitIssues(const Problem& plant, const ClosedLo
     issues.push_back({"observation", "an observation of 1.." + str(policy.state_dim()) +
                                          " coordinates (the policy's n)",
                       str(observation.dim()) + " (" + observation.map->name() + ")"});
+  if (observation.observer() && observation.network->state_dim() != policy.state_dim())
+    issues.push_back({"observer", "a network of the policy's n = " + str(policy.state_dim()) + " states",
+                      "n = " + str(observation.network->state_dim())});
   if (policy.control_dim() != plant_m)
     issues.push_back({"problem.control_dim", "the plant's m = " + str(plant_m),
                       "the policy's m = " + str(policy.control_dim())});

@@ -31,9 +31,17 @@ struct ClosedLoopPolicy {
 // first dim() states (a network's visible coordinates); only those gain columns act, the rest
 // (hidden units) are dropped (the law is solver/feedback_law.hpp):
 //   u_i = ubar_i + sum_j K_j(i)[:, 0:dim] (h(x^plant_{i-j}) - xbar_{i-j}[0:dim])
+//
+// With a network as well (simulation.observer: network, sim/network_observer.hpp), the
+// controller keeps a running estimate z of the network's full state from the applied controls
+// and the measured observations, and the gains of every state, hidden units included, act:
+//   u_i = ubar_i + sum_j K_j(i) (z_{i-j} - xbar_{i-j})
 struct PlantObservation {
   std::shared_ptr<const Observation> map;
+  std::shared_ptr<const DelayedDynamics> network;  // null: no observer
+  Matrix network_history;  // the network's initial window (n_p x (k_p+1), newest first)
   int dim() const { return map ? map->dim() : 0; }
+  bool observer() const { return map && network; }
 };
 
 // Which gains act: none (open loop), all, or the listed delay blocks x state components.

@@ -8,6 +8,7 @@
 #include <mutex>
 #include <thread>
 
+#include "ddpd/sim/network_observer.hpp"
 #include "ddpd/sim/normal_stream.hpp"
 #include "ddpd/solver/feedback_law.hpp"
 #include "ddpd/solver/rollout.hpp"
@@ -17,18 +18,26 @@ namespace {
 
 // Per-thread buffers for the controller's view of the plant.
 struct ControllerWorkspace {
-  explicit ControllerWorkspace(int dim) : observed(dim), deviation(dim) {}
+  ControllerWorkspace(int dim, const PlantObservation& observation, int steps) : observed(dim), deviation(dim) {
+    if (observation.observer())
+      observer = std::make_unique<NetworkObserver>(observation.network, observation.map,
+                                                   observation.network_history, steps);
+  }
   Vector observed, deviation;
+  std::unique_ptr<NetworkObserver> observer;  // simulation.observer: network
 };
 
 void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const SimulationOptions& options,
                const PlantObservation& observation, int sample, Trajectory& traj,
                RolloutWorkspace& ws, ControllerWorkspace& cw, SampleOutcome& out) {
   const int n = plant.state_dim(), N = plant.horizon;
-  const int seen = observation.map ? observation.dim() : n;
+  NetworkObserver* observer = cw.observer.get();
+  const int seen = observer ? policy.state_dim() : observation.map ? observation.dim() : n;
   const FeedbackShape shape{policy.state_dim(), policy.num_blocks(), seen};
   const auto deviation = [&](int t) -> const Vector& {
-    if (observation.map) {
+    if (observer) {
+      cw.deviation = observer->state(t) - policy.nominal_states.col(t);
+    } else if (observation.map) {
       observation.map->Map(traj.state(t), cw.observed);
       cw.deviation = cw.observed - policy.nominal_states.col(t).head(seen);
     } else {
@@ -42,6 +51,7 @@ void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const Simul
   out.controls.setZero(plant.control_dim(), N);
   out.diverged = false;
   out.steps_completed = 0;
+  if (observer) observer->Reset(traj.state(0));
   for (int i = 0; i < N; ++i) {
     ws.control = policy.nominal_controls.col(i);
     AddFeedback(policy.gains[i], i, shape, deviation, ws.control);
@@ -57,6 +67,7 @@ void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const Simul
       out.diverged = true;
       break;
     }
+    if (observer) observer->Advance(ws.control, traj.state(i + 1));
   }
   for (int i = 0; i <= out.steps_completed; ++i) out.states.col(i) = traj.state(i);
   out.controls.leftCols(out.steps_completed) = traj.controls.leftCols(out.steps_completed);
@@ -93,7 +104,10 @@ std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoop
     try {
       Trajectory traj(plant);
       RolloutWorkspace ws(plant);
-      ControllerWorkspace cw(observation.map ? observation.dim() : plant.state_dim());
+      ControllerWorkspace cw(observation.observer() ? policy.state_dim()
+                             : observation.map  ? observation.dim()
+                                                : plant.state_dim(),
+                             observation, plant.horizon);
       for (int s = next++; s < options.samples; s = next++)
         RunSample(plant, policy, options, observation, s, traj, ws, cw, outcomes[s]);
     } catch (...) {

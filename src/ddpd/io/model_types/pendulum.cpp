@@ -1,5 +1,7 @@
 #include "ddpd/io/model_types/pendulum.hpp"
 
+#include <cmath>
+
 #include "ddpd/models/pendulum_dynamics.hpp"
 #include "ddpd/plants/pendulum_observation.hpp"
 
@@ -20,6 +22,12 @@ std::string PendulumModelSpec::RestHistory(const ModelConfig&, Matrix& history) 
 
 std::shared_ptr<const Observation> PendulumModelSpec::PlantObservation() const {
   return std::make_shared<PendulumPositionObservation>(parameters.observation_scale);
+}
+
+std::optional<double> PendulumModelSpec::UprightAngleErrorDeg(ConstVectorRef state) const {
+  constexpr double kPi = 3.141592653589793;
+  const double wrapped = std::remainder(state[0] - kPi, 2 * kPi);  // in [-pi, pi]
+  return std::abs(wrapped) * 180.0 / kPi;
 }
 
 std::string PendulumModelSpec::AngleSourceIssue(const ModelConfig&, AngleSource source) const {

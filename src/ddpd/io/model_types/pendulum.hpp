@@ -19,6 +19,8 @@ class PendulumModelSpec final : public ModelSpec {
   // Positions only: scale (sin theta, -cos theta).
   std::shared_ptr<const Observation> PlantObservation() const override;
   std::string AngleSourceIssue(const ModelConfig& model, AngleSource source) const override;
+  // |theta - pi| wrapped into [0, 180] degrees (theta = 0 hangs, pi is upright).
+  std::optional<double> UprightAngleErrorDeg(ConstVectorRef state) const override;
 };
 
 // mass, length, damping, gravity, dt, substeps, observation_scale: every key optional, each

@@ -1,0 +1,204 @@
+// Receding-horizon control (sim/receding_horizon.hpp) and the network observer
+// (sim/network_observer.hpp) on problems built in code.
+
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "ddpd/models/delayed_rnn.hpp"
+#include "ddpd/sim/network_observer.hpp"
+#include "ddpd/sim/receding_horizon.hpp"
+#include "ddpd/solver/rollout.hpp"
+#include "ddpd/solver/solver.hpp"
+#include "test_helpers.hpp"
+
+namespace ddpd {
+namespace test {
+namespace {
+
+SolverOptions Tight() {
+  SolverOptions o;
+  o.max_iterations = 100;
+  // Converged to rounding: the open-loop optimum is then defined to ~1e-13, so the 1e-9
+  // comparison below measures the receding-horizon loop, not the first solve's tolerance.
+  o.cost_tolerance = 1e-15;
+  o.step_tolerance = 1e-13;
+  return o;
+}
+
+RecedingHorizonOptions Shrinking(int steps) {
+  RecedingHorizonOptions o;
+  o.steps = o.horizon = steps;
+  o.shrinking = true;
+  o.max_iterations = 3;
+  o.samples = 1;
+  o.threads = 1;
+  return o;
+}
+
+TEST_CASE("mpc: zero noise, no mismatch, full shrinking horizon reproduces the open-loop optimum",
+          "[mpc]") {
+  const int N = 40;
+  const Problem model = MakeCstrProblem(10, N);
+  Solver solver(model, Tight());
+  const Matrix u0 = Matrix::Zero(2, N);
+  const SolveSummary open_loop = solver.Solve(u0);
+  REQUIRE(open_loop.status == SolverStatus::kConverged);
+  Problem plant = model;  // the same model: no mismatch
+  for (int every : {1, 3}) {
+    INFO("resolve_every " << every);
+    RecedingHorizonOptions o = Shrinking(N);
+    o.resolve_every = every;
+    const RecedingHorizonResult r = RunRecedingHorizon(model, Tight(), u0, plant, o);
+    const SampleOutcome& run = r.samples[0].run;
+    REQUIRE_FALSE(run.diverged);
+    // Bellman: the tail of the optimum is optimal for every re-solve, which starts on it and
+    // stops at once (step below tolerance); differences are rounding, ~1e-13 per re-solve.
+    const Trajectory& opt = solver.trajectory();
+    CHECK((run.controls - opt.controls).cwiseAbs().maxCoeff() < 1e-9);
+    CHECK((run.states - opt.states.rightCols(N + 1)).cwiseAbs().maxCoeff() < 1e-9);
+    CHECK(std::abs(run.cost - open_loop.final_cost) < 1e-9 * open_loop.final_cost);
+    CHECK(r.samples[0].resolves.size() == static_cast<size_t>((N + every - 1) / every));
+    CHECK(r.samples[0].resolves[1].horizon == N - every);  // shrinking: ends at `steps`
+    // The first plan is the open-loop optimum (the final-state error's reference).
+    CHECK((r.first_plan_states - opt.states.rightCols(N + 1)).cwiseAbs().maxCoeff() == 0.0);
+  }
+}
+
+TEST_CASE("mpc: the warm start is the previous plan shifted, with its gains on the new window", "[mpc]") {
+  Matrix previous(2, 4);
+  previous << 1, 2, 3, 4, 5, 6, 7, 8;
+  Matrix warm(2, 4);
+  ShiftWarmStart(previous, 2, warm);
+  Matrix expected(2, 4);
+  expected << 3, 4, 4, 4, 7, 8, 8, 8;  // shifted by the elapsed steps, the last control repeated
+  CHECK(warm == expected);
+  ShiftWarmStart(previous, 0, warm);
+  CHECK(warm == previous);
+  Matrix in_place = previous;
+  ShiftWarmStart(in_place, 1, in_place);  // the fallback shifts its own warm start
+  expected << 2, 3, 4, 4, 6, 7, 8, 8;
+  CHECK(in_place == expected);
+
+  // The closed-loop shift on the CSTR (k = 2): solve, then warm-start a re-solve 3 steps later.
+  const int N = 12, e = 3;
+  const Problem model = MakeCstrProblem(2, N);
+  Solver solver(model, Tight());
+  solver.Solve(Matrix::Zero(2, N));
+  const Trajectory& plan = solver.trajectory();
+  Problem shorter = model;
+  shorter.horizon = N - e;
+  Trajectory warm_traj(shorter);
+  Vector deviation(4), control(2);
+  // On the plan: the window is the plan's own (x_3, x_2, x_1): every deviation is zero, so the
+  // controls are exactly the shifted plan.
+  Matrix window(4, 3);
+  for (int j = 0; j < 3; ++j) window.col(j) = plan.state(e - j);
+  warm_traj.SetHistory(window);
+  REQUIRE(ClosedLoopWarmStart(model, plan, solver.policy(), e, warm_traj, deviation, control, nullptr));
+  CHECK(warm_traj.controls == plan.controls.rightCols(N - e));
+  // Off the plan: the first control adds K_j(e) (x_{-j} - xbar_{e-j}) for j = 0..2, by hand.
+  Matrix disturbed = window;
+  disturbed(0, 0) += 0.02;
+  disturbed(2, 1) -= 0.01;
+  disturbed(3, 2) += 0.005;
+  warm_traj.SetHistory(disturbed);
+  REQUIRE(ClosedLoopWarmStart(model, plan, solver.policy(), e, warm_traj, deviation, control, nullptr));
+  Vector u = plan.controls.col(e);
+  for (int j = 0; j < 3; ++j) u += solver.policy().gains[e].middleCols(4 * j, 4) * (disturbed.col(j) - window.col(j));
+  // The same sums in another order: a few ulps.
+  CHECK((warm_traj.controls.col(0) - u).cwiseAbs().maxCoeff() < 1e-14);
+  // Its states are the model's rollout of its controls from the new window.
+  Trajectory check = warm_traj;
+  RolloutWorkspace ws(shorter);
+  REQUIRE(RolloutOpenLoop(shorter, check, ws));
+  CHECK(check.states == warm_traj.states);
+}
+
+TEST_CASE("mpc: results do not depend on the thread count", "[mpc]") {
+  const int N = 20;
+  const Problem model = MakeCstrProblem(4, N);
+  RecedingHorizonOptions o;
+  o.steps = 25;  // beyond the model's horizon: a fixed 20-step prediction
+  o.horizon = 10;
+  o.max_iterations = 2;
+  o.samples = 6;
+  o.noise_sigma = 0.05;
+  o.seed = 7;
+  Problem plant = model;
+  plant.horizon = o.steps;
+  std::vector<RecedingHorizonResult> runs;
+  for (int threads : {1, 2, 3}) {
+    o.threads = threads;
+    runs.push_back(RunRecedingHorizon(model, Tight(), Matrix::Zero(2, N), plant, o));
+  }
+  for (size_t t = 1; t < runs.size(); ++t)
+    for (int s = 0; s < o.samples; ++s) {
+      const MpcSampleOutcome &a = runs[0].samples[s], &b = runs[t].samples[s];
+      CHECK(a.run.states == b.run.states);  // bit for bit
+      CHECK(a.run.controls == b.run.controls);
+      CHECK(a.run.cost == b.run.cost);
+      REQUIRE(a.resolves.size() == b.resolves.size());
+      for (size_t i = 0; i < a.resolves.size(); ++i) {
+        CHECK(a.resolves[i].iterations == b.resolves[i].iterations);
+        CHECK(a.resolves[i].predicted_cost == b.resolves[i].predicted_cost);
+      }
+    }
+  // The samples differ from each other (their own noise streams): the check above can fail.
+  CHECK(runs[0].samples[0].run.states != runs[0].samples[1].run.states);
+}
+
+// The plant as the first `dim` states of a network: what the observer measures of it.
+class HeadObservation final : public Observation {
+ public:
+  HeadObservation(int n, int dim) : n_(n), dim_(dim) {}
+  std::string name() const override { return "head"; }
+  int plant_state_dim() const override { return n_; }
+  int dim() const override { return dim_; }
+  void Map(ConstVectorRef x, VectorRef y) const override { y = x.head(dim_); }
+  void Jacobian(ConstVectorRef, MatrixRef j) const override { j.setIdentity(); }
+  Vector RestValue() const override { return Vector::Zero(dim_); }
+
+ private:
+  int n_, dim_;
+};
+
+TEST_CASE("network observer: on a plant that is the network itself it tracks every hidden unit", "[mpc]") {
+  std::mt19937 rng(3);
+  const int n = 8, visible = 2, k = 2, m = 1, steps = 30;
+  const auto network = std::make_shared<DelayedRnnDynamics>(RandomRnn(rng, n, visible, k, m));
+  const auto observation = std::make_shared<HeadObservation>(n, visible);
+  const Matrix history = RandomMatrix(rng, n, k + 1, -0.5, 0.5);
+  NetworkObserver observer(network, observation, history, steps);
+  // The plant: the network from the same window; its hidden units are never shown to the observer.
+  Problem plant;
+  plant.dynamics = network;
+  plant.horizon = steps;
+  plant.initial_history = history;
+  Trajectory traj(plant);
+  observer.Reset(traj.state(0));
+  for (int i = 0; i < steps; ++i) {
+    const Vector u = RandomVector(rng, m);
+    traj.controls.col(i) = u;
+    network->Next(traj.window(i), u, traj.state(i + 1), nullptr);
+    observer.Advance(u, traj.state(i + 1));
+  }
+  for (int t = -k; t <= steps; ++t) CHECK(observer.state(t) == traj.state(t));  // the same arithmetic
+  // A wrong measurement moves the visible states at once and the hidden ones only through the
+  // network: the hidden units follow the measured history.
+  observer.Reset(traj.state(0));
+  Vector off = traj.state(1);
+  off.head(visible).array() += 0.1;
+  observer.Advance(traj.controls.col(0), off);
+  CHECK(observer.state(1).head(visible) == off.head(visible));
+  CHECK(observer.state(1).tail(n - visible) == traj.state(1).tail(n - visible));
+  observer.Advance(traj.controls.col(1), traj.state(2));
+  CHECK(observer.state(2).tail(n - visible) != traj.state(2).tail(n - visible));
+  Matrix window(n, k + 1);
+  observer.Window(2, window);
+  CHECK(window.col(1) == observer.state(1));
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace ddpd
