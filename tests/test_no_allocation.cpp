@@ -20,6 +20,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "ddpd/sim/receding_horizon.hpp"
 #include "ddpd/solver/solver.hpp"
 #include "malloc_counter.hpp"
 #include "test_helpers.hpp"
@@ -212,6 +213,7 @@ TEST_CASE("structured solver: no allocation inside iterations with long inner di
   }
 }
 
+
 }  // namespace
 }  // namespace test
 }  // namespace ddpd
@@ -251,6 +253,41 @@ TEST_CASE("structured solver: a repeated Solve on one Solver allocates nothing",
     CHECK(after - before == 0);
     CHECK(summary.iterations == first_iterations);
   }
+}
+
+
+TEST_CASE("mpc: a re-solve allocates nothing", "[allocation][mpc]") {
+  // Everything a run allocates is sized once per worker (solvers, trajectories) or once per
+  // sample (its states, controls and re-solve records: 3 allocations); a re-solve or a plant
+  // step that allocated would add to the count for each of the extra steps or re-solves.
+  const Problem model = MakeCstrProblem(4, 20);
+  SolverOptions options;
+  options.max_iterations = 30;
+  const auto count = [&](int steps, int samples, bool shrinking) {
+    RecedingHorizonOptions o;
+    o.steps = steps;
+    o.horizon = shrinking ? steps : 15;
+    o.shrinking = shrinking;
+    o.max_iterations = 2;
+    o.samples = samples;
+    o.threads = 1;  // no thread is started
+    o.noise_sigma = 0.05;
+    Problem plant = model;
+    plant.horizon = steps;
+    const Matrix u0 = Matrix::Zero(2, 20);
+    const long before = g_allocations.load();
+    const RecedingHorizonResult r = RunRecedingHorizon(model, options, u0, plant, o);
+    const long allocations = g_allocations.load() - before;
+    REQUIRE_FALSE(r.samples.back().run.diverged);
+    CHECK(r.samples.back().resolves.back().iterations > 0);  // re-solves iterated in the window
+    return allocations;
+  };
+  // A fixed horizon: 30 more steps (and re-solves), not one more allocation.
+  CHECK(count(10, 1, false) == count(40, 1, false));
+  // A shrinking horizon sizes one solver per length up front; a second sample of 40 re-solves
+  // on the same worker adds only its 3 outputs.
+  CHECK(count(40, 2, true) - count(40, 1, true) == 3);
+  CHECK(count(40, 2, false) - count(40, 1, false) == 3);
 }
 
 }  // namespace
