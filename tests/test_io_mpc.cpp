@@ -1,0 +1,120 @@
+// ddpd mpc end to end: the files and their columns, byte-identical output across thread counts
+// with --no-timings, the network observer on the pendulum, and simulation.observer: network.
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <sstream>
+
+#include "cli_runner.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kCstr = R"(model: {type: cstr, dt: 0.05, delay: 0.1}
+initial_state: [0.15, -0.03, 0.1, 0.0]
+horizon: 20
+cost: {state_weight: 1, control_weight: 0.1, terminal_weight: 1}
+mpc:
+  steps: 30
+  horizon: 10
+  max_iterations: 2
+  samples: 5
+  seed: 3
+  noise: 0.05
+)";
+
+std::string FirstLine(const std::string& text) { return text.substr(0, text.find('\n')); }
+
+size_t Lines(const std::string& text) { return static_cast<size_t>(std::count(text.begin(), text.end(), '\n')); }
+
+TEST_CASE("mpc: files, columns and summary fields", "[mpc]") {
+  cli::TempDir tmp;
+  cli::Write(tmp.path / "c.yaml", kCstr);
+  const fs::path out = tmp.path / "out";
+  REQUIRE(cli::Run("mpc " + (tmp.path / "c.yaml").string() + " -q -o " + out.string()) == 0);
+  const std::string samples = cli::Read(out / "samples.csv"), steps = cli::Read(out / "steps.csv");
+  CHECK(FirstLine(samples) == "sample,i,t,x1,x2,x3,x4,u1,u2");
+  CHECK(FirstLine(steps) == "sample,i,horizon,solve_time_s,iterations,status,predicted_cost");
+  CHECK(Lines(samples) == 1 + 5 * 31);  // steps + 1 states per sample (none diverges here)
+  CHECK(Lines(steps) == 1 + 5 * 30);    // a re-solve every step
+  const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));
+  CHECK(s["samples"] == 5);
+  CHECK(s["diverged"] == 0);
+  for (const char* key : {"mean", "std", "median", "p05", "p95"}) CHECK(s["cost"][key].is_number());
+  // The first plan (10 steps) does not reach step 30: no reference for the final-state error.
+  CHECK(s["final_state_error"]["mean"].is_null());
+  CHECK_FALSE(s.contains("final_angle_error_deg"));  // not a pendulum-like plant
+  for (const char* key : {"median", "p95", "max"}) CHECK(s["resolve_time_s"][key].get<double>() > 0);
+  CHECK(s["real_time_factor"].get<double>() ==
+        Approx(0.05 / s["resolve_time_s"]["p95"].get<double>()).epsilon(1e-12));  // the same division
+  CHECK(s["config"]["mpc"]["steps"] == 30);
+  CHECK(s["observer"] == "none");
+}
+
+TEST_CASE("mpc: the same files on 1 and 2 threads with --no-timings", "[mpc]") {
+  cli::TempDir tmp;
+  cli::Write(tmp.path / "c.yaml", kCstr);
+  std::vector<fs::path> outs;
+  for (int threads : {1, 2}) {
+    outs.push_back(tmp.path / ("t" + std::to_string(threads)));
+    REQUIRE(cli::Run("mpc " + (tmp.path / "c.yaml").string() + " -q --no-timings --set mpc.threads=" +
+                     std::to_string(threads) + " -o " + outs.back().string()) == 0);
+  }
+  for (const char* file : {"samples.csv", "steps.csv"}) CHECK(cli::Read(outs[0] / file) == cli::Read(outs[1] / file));
+  auto a = nlohmann::json::parse(cli::Read(outs[0] / "summary.json"));
+  auto b = nlohmann::json::parse(cli::Read(outs[1] / "summary.json"));
+  CHECK(a["resolve_time_s"]["p95"].is_null());
+  CHECK(cli::Read(outs[0] / "steps.csv").find(",,") != std::string::npos);  // empty time cells
+  for (auto* j : {&a, &b}) {
+    (*j)["config"]["mpc"].erase("threads");
+    (*j)["output"].erase("directory");
+    (*j)["config"]["output"].erase("directory");
+  }
+  CHECK(a == b);
+}
+
+TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
+  cli::TempDir tmp;
+  const fs::path out = tmp.path / "out";
+  // A short run (10 steps of the swing-up) keeps the test fast; the full one is scripts/mpc_pendulum.sh.
+  REQUIRE(cli::Run("mpc " + cli::Config("pendulum_rnn_swingup.yaml") + " -q --no-timings -o " + out.string() +
+                   " --set solver.max_iterations=5 --set 'mpc={steps: 10, horizon: 10, max_iterations: 1, samples: 2,"
+                   " noise: 0.2, plant: {model: {type: pendulum, dt: 0.02, damping: 0.05}, initial_state: [0, 0]}}'") == 0);
+  const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));
+  CHECK(s["observer"] == "network");
+  CHECK(FirstLine(cli::Read(out / "samples.csv")) == "sample,i,t,x1,x2,u1");  // the plant's states
+  REQUIRE(s["final_angle_error_deg"]["max"].is_number());
+  // From the last samples.csv row: |theta - pi| in degrees.
+  std::istringstream rows(cli::Read(out / "samples.csv"));
+  std::string line, last;
+  while (std::getline(rows, line)) last = line;
+  const double theta = std::stod(last.substr(last.find(',', last.find(',', last.find(',') + 1) + 1) + 1));
+  const double expected = std::abs(std::remainder(theta - M_PI, 2 * M_PI)) * 180 / M_PI;
+  const double max = s["final_angle_error_deg"]["max"].get<double>();
+  CHECK(max >= expected - 1e-12);  // sample 1 is the last row; max covers it
+}
+
+TEST_CASE("simulate: observer network acts with every gain and changes the outcome", "[mpc]") {
+  cli::TempDir tmp;
+  const std::string cfg = cli::Config("pendulum_rnn_swingup.yaml");
+  const fs::path policy = tmp.path / "solve";
+  REQUIRE(cli::Run("solve " + cfg + " -q --no-timings -o " + policy.string()) == 0);
+  const std::string plant = " --set 'simulation.plant.model={type: pendulum, dt: 0.02, damping: 0.05}'";
+  std::vector<std::string> finals;
+  for (const std::string mode : {"--set simulation.feedback=all", "--set simulation.feedback=all --set simulation.observer=network"}) {
+    const fs::path out = tmp.path / ("sim" + std::to_string(finals.size()));
+    REQUIRE(cli::Run("simulate " + cfg + " -q --policy " + (policy / "result.json").string() + " -o " + out.string() +
+                     plant + " " + mode) == 0);
+    const std::string samples = cli::Read(out / "samples.csv");
+    finals.push_back(samples.substr(samples.rfind('\n', samples.size() - 2)));
+    const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));
+    CHECK(s["config"]["simulation"].value("observer", "none") == (finals.size() == 2 ? "network" : "none"));
+  }
+  // Without the observer the hidden-state gains are dropped; with it they act: another path.
+  CHECK(finals[0] != finals[1]);
+}
+
+}  // namespace
