@@ -28,6 +28,18 @@ mpc:
 
 std::string FirstLine(const std::string& text) { return text.substr(0, text.find('\n')); }
 
+// The network config with its weights file by absolute path (ctest runs in the build folder).
+std::string NetworkConfig(const cli::TempDir& tmp) {
+  std::string text = cli::Read(cli::Config("pendulum_rnn_swingup.yaml"));
+  const std::string from = "weights: data/pendulum_rnn.json";
+  const auto at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  text.replace(at, from.size(), "weights: " + cli::kSource + "/data/pendulum_rnn.json");
+  const fs::path path = tmp.path / "network.yaml";
+  cli::Write(path, text);
+  return path.string();
+}
+
 size_t Lines(const std::string& text) { return static_cast<size_t>(std::count(text.begin(), text.end(), '\n')); }
 
 TEST_CASE("mpc: files, columns and summary fields", "[mpc]") {
@@ -80,7 +92,7 @@ TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
   cli::TempDir tmp;
   const fs::path out = tmp.path / "out";
   // A short run (10 steps of the swing-up) keeps the test fast; the full one is scripts/mpc_pendulum.sh.
-  REQUIRE(cli::Run("mpc " + cli::Config("pendulum_rnn_swingup.yaml") + " -q --no-timings -o " + out.string() +
+  REQUIRE(cli::Run("mpc " + NetworkConfig(tmp) + " -q --no-timings -o " + out.string() +
                    " --set solver.max_iterations=5 --set 'mpc={steps: 10, horizon: 10, max_iterations: 1, samples: 2,"
                    " noise: 0.2, plant: {model: {type: pendulum, dt: 0.02, damping: 0.05}, initial_state: [0, 0]}}'") == 0);
   const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));
@@ -99,7 +111,7 @@ TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
 
 TEST_CASE("simulate: observer network acts with every gain and changes the outcome", "[mpc]") {
   cli::TempDir tmp;
-  const std::string cfg = cli::Config("pendulum_rnn_swingup.yaml");
+  const std::string cfg = NetworkConfig(tmp);
   const fs::path policy = tmp.path / "solve";
   REQUIRE(cli::Run("solve " + cfg + " -q --no-timings -o " + policy.string()) == 0);
   const std::string plant = " --set 'simulation.plant.model={type: pendulum, dt: 0.02, damping: 0.05}'";
