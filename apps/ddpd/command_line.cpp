@@ -52,6 +52,7 @@ void AddMpcCommand(CLI::App& app, MpcCommandOptions& o) {
   CLI::Option* quiet = mpc->add_flag("-q,--quiet", o.quiet, "No progress lines or summary; errors only");
   mpc->add_flag("-v,--verbose", o.verbose, "Also print the resolved config")
       ->excludes(quiet);  // -q with -v is a usage error (exit 2)
+  mpc->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
   mpc->callback([&o] { throw CLI::RuntimeError(commands::RunMpc(o)); });
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/io/memory_estimate.hpp"
 #include "ddpd/io/mpc_writer.hpp"
 #include "ddpd/io/output_directory.hpp"
 #include "ddpd/io/problem_builder.hpp"
@@ -68,6 +69,10 @@ int RunMpc(const MpcCommandOptions& o) {
   if (std::abs(model.time_step - plant.time_step) > 1e-12 * plant.time_step)
     spdlog::warn("the model steps with dt = {}, the plant with dt = {}", model.time_step, plant.time_step);
   if (o.verbose) spdlog::info("resolved config: {}", io::ToJson(config).dump());
+  if (const int code = CheckMemoryOrReport([&] { return io::EstimateMpcMemory(config, model, plant); }, o.max_memory,
+                                           config.memory_limit, o.config_path);
+      code != kExitSuccess)
+    return code;
 
   RecedingHorizonOptions options;
   options.steps = mpc.steps;

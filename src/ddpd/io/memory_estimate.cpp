@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <thread>
 
 #include "ddpd/io/config_error.hpp"
 
@@ -60,6 +61,38 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
     e.keys.push_back("initial_history");
   char sizes[160];
   std::snprintf(sizes, sizeof sizes, "n = %.0f, m = %.0f, k = %.0f, N = %.0f", n, m, k, N);
+  e.sizes = sizes;
+  return e;
+}
+
+MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& model, const Problem& plant) {
+  const MpcConfig& c = config.mpc;
+  // One worker's solvers: one of horizon H, or (shrinking) one per distinct horizon length,
+  // each costing its share of a solve of H steps.
+  std::vector<char> needed(static_cast<size_t>(c.horizon) + 1, 0);
+  double steps_sized = 0;
+  for (long long i = 0; i < c.steps; i += c.resolve_every) {
+    const int h = c.shrinking ? static_cast<int>(std::min<long long>(c.horizon, c.steps - i)) : c.horizon;
+    if (!needed[h]) needed[h] = 1, steps_sized += h;
+  }
+  Problem sized = model;
+  sized.horizon = c.horizon;
+  const MemoryEstimate solve = EstimateSolveMemory(config, sized);
+  const double per_worker = (solve.bytes - kBaseline) * steps_sized / c.horizon;
+  const unsigned hardware = std::max(1u, std::thread::hardware_concurrency());
+  const double workers = std::min<double>(c.samples, c.threads > 0 ? c.threads : hardware);
+  const double n = plant.state_dim(), m = plant.control_dim(), steps = c.steps;
+  // Per sample: its plant states and controls, as doubles and as samples.csv text, and its
+  // steps.csv rows.
+  const double outputs = c.samples * ((steps + 1) * (n + m) * (kDouble + kOutputNumber) +
+                                      steps / c.resolve_every * 4 * kOutputNumber);
+  MemoryEstimate e;
+  e.bytes = kBaseline + per_worker * workers + kMargin * outputs;
+  e.what = "mpc run";
+  e.keys = {"mpc.horizon", "mpc.steps", "mpc.shrinking", "mpc.samples", "mpc.threads"};
+  char sizes[200];
+  std::snprintf(sizes, sizeof sizes, "n = %d, k = %d, H = %d, %g solver steps per worker, %g workers, %d samples",
+                model.state_dim(), model.num_delays(), c.horizon, steps_sized, workers, c.samples);
   e.sizes = sizes;
   return e;
 }

@@ -25,6 +25,8 @@ struct MemoryEstimate {
 MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& problem);
 MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem& plant,
                                       int policy_blocks);
+// ddpd mpc: every worker's solvers (one per horizon length when shrinking) and the outputs.
+MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& model, const Problem& plant);
 MemoryEstimate EstimateTrainMemory(const TrainConfig& config);
 
 // The default budget: half of the machine's physical memory (or of the cgroup's limit when
