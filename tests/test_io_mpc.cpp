@@ -109,6 +109,29 @@ TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
   CHECK(max >= expected - 1e-12);  // sample 1 is the last row; max covers it
 }
 
+TEST_CASE("mpc: control limits hold in every re-solve and in the applied control", "[mpc]") {
+  cli::TempDir tmp;
+  const fs::path out = tmp.path / "out";
+  // |u| <= 5 on the pendulum; noise pushes the gains' corrections against the limit.
+  REQUIRE(cli::Run("mpc " + cli::Config("pendulum_swingup_limited.yaml") + " -q --no-timings -o " + out.string() +
+                   " --set 'mpc={steps: 40, horizon: 40, shrinking: true, max_iterations: 2, samples: 3, noise: 1.0}'") == 0);
+  std::istringstream rows(cli::Read(out / "samples.csv"));
+  std::string line;
+  std::getline(rows, line);
+  REQUIRE(line == "sample,i,t,x1,x2,u1");
+  int at_limit = 0, controls = 0;
+  while (std::getline(rows, line)) {
+    const std::string u = line.substr(line.rfind(',') + 1);
+    if (u.empty()) continue;  // the last state has no control
+    ++controls;
+    const double value = std::stod(u);
+    CHECK(std::abs(value) <= 5.0);  // exactly: the clamp returns the bound itself
+    if (std::abs(value) == 5.0) ++at_limit;
+  }
+  CHECK(controls == 3 * 40);
+  CHECK(at_limit > 0);  // the limit is active: the check above could fail
+}
+
 TEST_CASE("simulate: observer network acts with every gain and changes the outcome", "[mpc]") {
   cli::TempDir tmp;
   const std::string cfg = NetworkConfig(tmp);
