@@ -2,7 +2,7 @@
 // so one target and one corpus serve both; every input goes through each):
 // - a problem config from YAML text to a validated Problem, as `ddpd solve` and `ddpd simulate`
 //   get there (src/ddpd/commands/config_loading.hpp, solve_command.cpp, simulate_command.cpp):
-//   --set overrides -> ParseProblemConfig -> BuildProblem / BuildPlant -> BuildInitialControls,
+//   --set overrides -> ParseProblemConfig -> BuildProblem / BuildPlant / BuildMpcPlant -> BuildInitialControls,
 //   plus the resolved-config JSON of `-v`;
 // - a training config to the checked options `ddpd train` gives the trainer
 //   (src/ddpd/commands/train_command.cpp). Generating the data set and training are not run: they are
@@ -69,6 +69,12 @@ void ProblemConfigPath(const std::string& text, const std::vector<io::Override>&
     const Problem plant = io::BuildPlant(config);
     CheckProblem(plant, config.simulation.has_plant ? config.simulation.plant_model : config.model, "the plant");
   });
+  // `ddpd mpc`: its plant the same way.
+  if (config.mpc.present)
+    fuzz::CleanErrorOr([&] {
+      const Problem plant = io::BuildMpcPlant(config);
+      CheckProblem(plant, config.mpc.has_plant ? config.mpc.plant_model : config.model, "the mpc plant");
+    });
 
   // The initial controls are m x N doubles. horizon may legitimately be up to 10^7 and m is
   // whatever the model says, so a valid config can ask for gigabytes here; that is the user's
