@@ -2,9 +2,8 @@
 // with --no-timings, the network observer on the pendulum, and simulation.observer: network.
 
 #include <catch2/catch.hpp>
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cli_runner.hpp"
@@ -40,7 +39,9 @@ std::string NetworkConfig(const cli::TempDir& tmp) {
   return path.string();
 }
 
-size_t Lines(const std::string& text) { return static_cast<size_t>(std::count(text.begin(), text.end(), '\n')); }
+size_t Lines(const std::string& text) {
+  return static_cast<size_t>(std::count(text.begin(), text.end(), '\n'));
+}
 
 TEST_CASE("mpc: files, columns and summary fields", "[mpc]") {
   cli::TempDir tmp;
@@ -59,9 +60,11 @@ TEST_CASE("mpc: files, columns and summary fields", "[mpc]") {
   // The first plan (10 steps) does not reach step 30: no reference for the final-state error.
   CHECK(s["final_state_error"]["mean"].is_null());
   CHECK_FALSE(s.contains("final_angle_error_deg"));  // not a pendulum-like plant
-  for (const char* key : {"median", "p95", "max"}) CHECK(s["resolve_time_s"][key].get<double>() > 0);
-  CHECK(s["real_time_factor"].get<double>() ==
-        Approx(0.05 / s["resolve_time_s"]["p95"].get<double>()).epsilon(1e-12));  // the same division
+  for (const char* key : {"median", "p95", "max"})
+    CHECK(s["resolve_time_s"][key].get<double>() > 0);
+  CHECK(
+      s["real_time_factor"].get<double>() ==
+      Approx(0.05 / s["resolve_time_s"]["p95"].get<double>()).epsilon(1e-12));  // the same division
   CHECK(s["config"]["mpc"]["steps"] == 30);
   CHECK(s["observer"] == "none");
 }
@@ -72,10 +75,12 @@ TEST_CASE("mpc: the same files on 1 and 2 threads with --no-timings", "[mpc]") {
   std::vector<fs::path> outs;
   for (int threads : {1, 2}) {
     outs.push_back(tmp.path / ("t" + std::to_string(threads)));
-    REQUIRE(cli::Run("mpc " + (tmp.path / "c.yaml").string() + " -q --no-timings --set mpc.threads=" +
-                     std::to_string(threads) + " -o " + outs.back().string()) == 0);
+    REQUIRE(cli::Run("mpc " + (tmp.path / "c.yaml").string() +
+                     " -q --no-timings --set mpc.threads=" + std::to_string(threads) + " -o " +
+                     outs.back().string()) == 0);
   }
-  for (const char* file : {"samples.csv", "steps.csv"}) CHECK(cli::Read(outs[0] / file) == cli::Read(outs[1] / file));
+  for (const char* file : {"samples.csv", "steps.csv"})
+    CHECK(cli::Read(outs[0] / file) == cli::Read(outs[1] / file));
   auto a = nlohmann::json::parse(cli::Read(outs[0] / "summary.json"));
   auto b = nlohmann::json::parse(cli::Read(outs[1] / "summary.json"));
   CHECK(a["resolve_time_s"]["p95"].is_null());
@@ -91,10 +96,13 @@ TEST_CASE("mpc: the same files on 1 and 2 threads with --no-timings", "[mpc]") {
 TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
   cli::TempDir tmp;
   const fs::path out = tmp.path / "out";
-  // A short run (10 steps of the swing-up) keeps the test fast; the full one is scripts/mpc_pendulum.sh.
+  // A short run (10 steps of the swing-up) keeps the test fast; the full one is
+  // scripts/mpc_pendulum.sh.
   REQUIRE(cli::Run("mpc " + NetworkConfig(tmp) + " -q --no-timings -o " + out.string() +
-                   " --set solver.max_iterations=5 --set 'mpc={steps: 10, horizon: 10, max_iterations: 1, samples: 2,"
-                   " noise: 0.2, plant: {model: {type: pendulum, dt: 0.02, damping: 0.05}, initial_state: [0, 0]}}'") == 0);
+                   " --set solver.max_iterations=5 --set 'mpc={steps: 10, horizon: 10, "
+                   "max_iterations: 1, samples: 2,"
+                   " noise: 0.2, plant: {model: {type: pendulum, dt: 0.02, damping: 0.05}, "
+                   "initial_state: [0, 0]}}'") == 0);
   const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));
   CHECK(s["observer"] == "network");
   CHECK(FirstLine(cli::Read(out / "samples.csv")) == "sample,i,t,x1,x2,u1");  // the plant's states
@@ -103,7 +111,8 @@ TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
   std::istringstream rows(cli::Read(out / "samples.csv"));
   std::string line, last;
   while (std::getline(rows, line)) last = line;
-  const double theta = std::stod(last.substr(last.find(',', last.find(',', last.find(',') + 1) + 1) + 1));
+  const double theta =
+      std::stod(last.substr(last.find(',', last.find(',', last.find(',') + 1) + 1) + 1));
   const double expected = std::abs(std::remainder(theta - M_PI, 2 * M_PI)) * 180 / M_PI;
   const double max = s["final_angle_error_deg"]["max"].get<double>();
   CHECK(max >= expected - 1e-12);  // sample 1 is the last row; max covers it
@@ -113,8 +122,10 @@ TEST_CASE("mpc: control limits hold in every re-solve and in the applied control
   cli::TempDir tmp;
   const fs::path out = tmp.path / "out";
   // |u| <= 5 on the pendulum; noise pushes the gains' corrections against the limit.
-  REQUIRE(cli::Run("mpc " + cli::Config("pendulum_swingup_limited.yaml") + " -q --no-timings -o " + out.string() +
-                   " --set 'mpc={steps: 40, horizon: 40, shrinking: true, max_iterations: 2, samples: 3, noise: 1.0}'") == 0);
+  REQUIRE(cli::Run("mpc " + cli::Config("pendulum_swingup_limited.yaml") + " -q --no-timings -o " +
+                   out.string() +
+                   " --set 'mpc={steps: 40, horizon: 40, shrinking: true, max_iterations: 2, "
+                   "samples: 3, noise: 1.0}'") == 0);
   std::istringstream rows(cli::Read(out / "samples.csv"));
   std::string line;
   std::getline(rows, line);
@@ -137,16 +148,20 @@ TEST_CASE("simulate: observer network acts with every gain and changes the outco
   const std::string cfg = NetworkConfig(tmp);
   const fs::path policy = tmp.path / "solve";
   REQUIRE(cli::Run("solve " + cfg + " -q --no-timings -o " + policy.string()) == 0);
-  const std::string plant = " --set 'simulation.plant.model={type: pendulum, dt: 0.02, damping: 0.05}'";
+  const std::string plant =
+      " --set 'simulation.plant.model={type: pendulum, dt: 0.02, damping: 0.05}'";
   std::vector<std::string> finals;
-  for (const std::string mode : {"--set simulation.feedback=all", "--set simulation.feedback=all --set simulation.observer=network"}) {
+  for (const std::string mode :
+       {"--set simulation.feedback=all",
+        "--set simulation.feedback=all --set simulation.observer=network"}) {
     const fs::path out = tmp.path / ("sim" + std::to_string(finals.size()));
-    REQUIRE(cli::Run("simulate " + cfg + " -q --policy " + (policy / "result.json").string() + " -o " + out.string() +
-                     plant + " " + mode) == 0);
+    REQUIRE(cli::Run("simulate " + cfg + " -q --policy " + (policy / "result.json").string() +
+                     " -o " + out.string() + plant + " " + mode) == 0);
     const std::string samples = cli::Read(out / "samples.csv");
     finals.push_back(samples.substr(samples.rfind('\n', samples.size() - 2)));
     const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));
-    CHECK(s["config"]["simulation"].value("observer", "none") == (finals.size() == 2 ? "network" : "none"));
+    CHECK(s["config"]["simulation"].value("observer", "none") ==
+          (finals.size() == 2 ? "network" : "none"));
   }
   // Without the observer the hidden-state gains are dropped; with it they act: another path.
   CHECK(finals[0] != finals[1]);

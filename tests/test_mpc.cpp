@@ -2,7 +2,6 @@
 // (sim/network_observer.hpp) on problems built in code.
 
 #include <catch2/catch.hpp>
-
 #include <random>
 
 #include "ddpd/models/delayed_rnn.hpp"
@@ -65,7 +64,8 @@ TEST_CASE("mpc: zero noise, no mismatch, full shrinking horizon reproduces the o
   }
 }
 
-TEST_CASE("mpc: the warm start is the previous plan shifted, with its gains on the new window", "[mpc]") {
+TEST_CASE("mpc: the warm start is the previous plan shifted, with its gains on the new window",
+          "[mpc]") {
   Matrix previous(2, 4);
   previous << 1, 2, 3, 4, 5, 6, 7, 8;
   Matrix warm(2, 4);
@@ -95,7 +95,8 @@ TEST_CASE("mpc: the warm start is the previous plan shifted, with its gains on t
   Matrix window(4, 3);
   for (int j = 0; j < 3; ++j) window.col(j) = plan.state(e - j);
   warm_traj.SetHistory(window);
-  REQUIRE(ClosedLoopWarmStart(model, plan, solver.policy(), e, warm_traj, deviation, control, nullptr));
+  REQUIRE(
+      ClosedLoopWarmStart(model, plan, solver.policy(), e, warm_traj, deviation, control, nullptr));
   CHECK(warm_traj.controls == plan.controls.rightCols(N - e));
   // Off the plan: the first control adds K_j(e) (x_{-j} - xbar_{e-j}) for j = 0..2, by hand.
   Matrix disturbed = window;
@@ -103,9 +104,11 @@ TEST_CASE("mpc: the warm start is the previous plan shifted, with its gains on t
   disturbed(2, 1) -= 0.01;
   disturbed(3, 2) += 0.005;
   warm_traj.SetHistory(disturbed);
-  REQUIRE(ClosedLoopWarmStart(model, plan, solver.policy(), e, warm_traj, deviation, control, nullptr));
+  REQUIRE(
+      ClosedLoopWarmStart(model, plan, solver.policy(), e, warm_traj, deviation, control, nullptr));
   Vector u = plan.controls.col(e);
-  for (int j = 0; j < 3; ++j) u += solver.policy().gains[e].middleCols(4 * j, 4) * (disturbed.col(j) - window.col(j));
+  for (int j = 0; j < 3; ++j)
+    u += solver.policy().gains[e].middleCols(4 * j, 4) * (disturbed.col(j) - window.col(j));
   // The same sums in another order: a few ulps.
   CHECK((warm_traj.controls.col(0) - u).cwiseAbs().maxCoeff() < 1e-14);
   // Its states are the model's rollout of its controls from the new window.
@@ -163,7 +166,8 @@ class HeadObservation final : public Observation {
   int n_, dim_;
 };
 
-TEST_CASE("network observer: on a plant that is the network itself it tracks every hidden unit", "[mpc]") {
+TEST_CASE("network observer: on a plant that is the network itself it tracks every hidden unit",
+          "[mpc]") {
   std::mt19937 rng(3);
   const int n = 8, visible = 2, k = 2, m = 1, steps = 30;
   const auto network = std::make_shared<DelayedRnnDynamics>(RandomRnn(rng, n, visible, k, m));
@@ -183,7 +187,8 @@ TEST_CASE("network observer: on a plant that is the network itself it tracks eve
     network->Next(traj.window(i), u, traj.state(i + 1), nullptr);
     observer.Advance(u, traj.state(i + 1));
   }
-  for (int t = -k; t <= steps; ++t) CHECK(observer.state(t) == traj.state(t));  // the same arithmetic
+  for (int t = -k; t <= steps; ++t)
+    CHECK(observer.state(t) == traj.state(t));  // the same arithmetic
   // A wrong measurement moves the visible states at once and the hidden ones only through the
   // network: the hidden units follow the measured history.
   observer.Reset(traj.state(0));

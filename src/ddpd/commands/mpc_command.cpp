@@ -22,8 +22,10 @@ int RunMpc(const MpcCommandOptions& o) {
   if (!mpc.present) {  // every key has a default: no section is the defaults
     mpc.steps = mpc.horizon = config.horizon;
   }
-  const std::string directory = o.output_directory.empty() ? config.output.directory + "_mpc" : o.output_directory;
-  if (const std::string why = io::CheckOutputDirectory(directory, io::InputFiles(config)); !why.empty()) {
+  const std::string directory =
+      o.output_directory.empty() ? config.output.directory + "_mpc" : o.output_directory;
+  if (const std::string why = io::CheckOutputDirectory(directory, io::InputFiles(config));
+      !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
   }
@@ -43,11 +45,13 @@ int RunMpc(const MpcCommandOptions& o) {
     const auto map = plant_model.spec->PlantObservation();
     if (!map || map->dim() > model.state_dim()) {
       ReportConfigError(
-          io::ConfigError({{config.Where(plant_key), plant_key,
-                            "expected a plant with the model's n = " + std::to_string(model.state_dim()) +
-                                " states (model at " + config.Where("model") +
-                                ") or one seen through an observation of at most that many coordinates, found a " +
-                                plant_model.type + " plant of n = " + std::to_string(plant.state_dim())}}),
+          io::ConfigError(
+              {{config.Where(plant_key), plant_key,
+                "expected a plant with the model's n = " + std::to_string(model.state_dim()) +
+                    " states (model at " + config.Where("model") +
+                    ") or one seen through an observation of at most that many coordinates, found "
+                    "a " +
+                    plant_model.type + " plant of n = " + std::to_string(plant.state_dim())}}),
           o.config_path);
       return kExitInvalidInput;
     }
@@ -55,22 +59,28 @@ int RunMpc(const MpcCommandOptions& o) {
     observation.network = model.dynamics;
     observation.network_history = model.initial_history;
     if (!o.quiet)
-      spdlog::info("model n = {}, the {} plant n = {}: each re-solve starts from the network observer's window "
-                   "({} observation replaces the {} visible states)",
-                   model.state_dim(), plant_model.type, plant.state_dim(), map->name(), map->dim());
+      spdlog::info(
+          "model n = {}, the {} plant n = {}: each re-solve starts from the network observer's "
+          "window "
+          "({} observation replaces the {} visible states)",
+          model.state_dim(), plant_model.type, plant.state_dim(), map->name(), map->dim());
   }
   if (model.control_dim() != plant.control_dim()) {
-    ReportConfigError(io::ConfigError({{config.Where(plant_key), plant_key,
-                                        "expected a plant with the model's m = " + std::to_string(model.control_dim()) +
-                                            " controls, found m = " + std::to_string(plant.control_dim())}}),
-                      o.config_path);
+    ReportConfigError(
+        io::ConfigError(
+            {{config.Where(plant_key), plant_key,
+              "expected a plant with the model's m = " + std::to_string(model.control_dim()) +
+                  " controls, found m = " + std::to_string(plant.control_dim())}}),
+        o.config_path);
     return kExitInvalidInput;
   }
   if (std::abs(model.time_step - plant.time_step) > 1e-12 * plant.time_step)
-    spdlog::warn("the model steps with dt = {}, the plant with dt = {}", model.time_step, plant.time_step);
+    spdlog::warn("the model steps with dt = {}, the plant with dt = {}", model.time_step,
+                 plant.time_step);
   if (o.verbose) spdlog::info("resolved config: {}", io::ToJson(config).dump());
-  if (const int code = CheckMemoryOrReport([&] { return io::EstimateMpcMemory(config, model, plant); }, o.max_memory,
-                                           config.memory_limit, o.config_path);
+  if (const int code =
+          CheckMemoryOrReport([&] { return io::EstimateMpcMemory(config, model, plant); },
+                              o.max_memory, config.memory_limit, o.config_path);
       code != kExitSuccess)
     return code;
 
@@ -86,11 +96,13 @@ int RunMpc(const MpcCommandOptions& o) {
   options.divergence_bound = mpc.divergence_bound;
   options.threads = mpc.threads;
   if (!o.quiet)
-    spdlog::info("mpc: {} samples x {} steps, horizon {}{}, re-solve every {} step{} with at most {} iterations "
-                 "(first solve {}), noise {}",
-                 options.samples, options.steps, options.horizon, options.shrinking ? " (shrinking)" : "",
-                 options.resolve_every, options.resolve_every == 1 ? "" : "s", options.max_iterations,
-                 config.solver.max_iterations, options.noise_sigma);
+    spdlog::info(
+        "mpc: {} samples x {} steps, horizon {}{}, re-solve every {} step{} with at most {} "
+        "iterations "
+        "(first solve {}), noise {}",
+        options.samples, options.steps, options.horizon, options.shrinking ? " (shrinking)" : "",
+        options.resolve_every, options.resolve_every == 1 ? "" : "s", options.max_iterations,
+        config.solver.max_iterations, options.noise_sigma);
   const int every = std::max(1, options.samples / 10);
   const auto progress = [&](int done) {
     if (!o.quiet && (done % every == 0 || done == options.samples))
@@ -99,12 +111,14 @@ int RunMpc(const MpcCommandOptions& o) {
   RecedingHorizonResult result;
   const auto start = std::chrono::steady_clock::now();
   try {
-    result = RunRecedingHorizon(model, config.solver, loaded.initial_controls, plant, options, observation, progress);
+    result = RunRecedingHorizon(model, config.solver, loaded.initial_controls, plant, options,
+                                observation, progress);
   } catch (const std::exception& e) {
     spdlog::error("mpc: {}; nothing was written", e.what());
     return kExitInternalError;
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   nlohmann::json extra = {{"steps", options.steps},
                           {"horizon", options.horizon},
@@ -121,21 +135,28 @@ int RunMpc(const MpcCommandOptions& o) {
   const auto spec = plant_model.spec;
   output.upright_error_deg = [spec](ConstVectorRef x) { return spec->UprightAngleErrorDeg(x); };
   const nlohmann::json summary = io::MpcSummary(output);
-  if (const int written = WriteAndReport(directory, [&] { return io::WriteMpcOutput(output, directory); });
+  if (const int written =
+          WriteAndReport(directory, [&] { return io::WriteMpcOutput(output, directory); });
       written != kExitSuccess)
     return written;
   if (!o.quiet) {
-    spdlog::info("{} samples ({} diverged) in {:.3f} s; cost mean {} (median {}), final-state error mean {}",
-                 result.samples.size(), summary["diverged"].get<int>(), seconds, summary["cost"]["mean"].dump(),
-                 summary["cost"]["median"].dump(), summary["final_state_error"]["mean"].dump());
+    spdlog::info(
+        "{} samples ({} diverged) in {:.3f} s; cost mean {} (median {}), final-state error mean {}",
+        result.samples.size(), summary["diverged"].get<int>(), seconds,
+        summary["cost"]["mean"].dump(), summary["cost"]["median"].dump(),
+        summary["final_state_error"]["mean"].dump());
     if (summary.contains("final_angle_error_deg"))
-      spdlog::info("final angle from upright: mean {} deg, max {} deg", summary["final_angle_error_deg"]["mean"].dump(),
+      spdlog::info("final angle from upright: mean {} deg, max {} deg",
+                   summary["final_angle_error_deg"]["mean"].dump(),
                    summary["final_angle_error_deg"]["max"].dump());
     if (config.output.timings && summary["resolve_time_s"]["p95"].is_number())
-      spdlog::info("re-solve time median {:.3f} ms, p95 {:.3f} ms, max {:.3f} ms; real-time factor dt/p95 = {:.1f}",
-                   1e3 * summary["resolve_time_s"]["median"].get<double>(),
-                   1e3 * summary["resolve_time_s"]["p95"].get<double>(),
-                   1e3 * summary["resolve_time_s"]["max"].get<double>(), summary["real_time_factor"].get<double>());
+      spdlog::info(
+          "re-solve time median {:.3f} ms, p95 {:.3f} ms, max {:.3f} ms; real-time factor dt/p95 = "
+          "{:.1f}",
+          1e3 * summary["resolve_time_s"]["median"].get<double>(),
+          1e3 * summary["resolve_time_s"]["p95"].get<double>(),
+          1e3 * summary["resolve_time_s"]["max"].get<double>(),
+          summary["real_time_factor"].get<double>());
     spdlog::info("wrote {}/ (samples.csv, steps.csv, summary.json)", directory);
   }
   return kExitSuccess;

@@ -11,7 +11,7 @@ namespace ddpd::commands {
 struct MpcCommandOptions {
   std::string config_path;
   std::string output_directory;  // default: <output.directory>_mpc
-  std::string max_memory;  // --max-memory: "" = limits.memory or the default budget
+  std::string max_memory;        // --max-memory: "" = limits.memory or the default budget
   std::vector<std::string> overrides;
   bool quiet = false;
   bool verbose = false;

@@ -14,7 +14,8 @@ std::string StepsCsv(const MpcOutput& o) {
   std::string out = "sample,i,horizon,solve_time_s,iterations,status,predicted_cost\n";
   for (size_t s = 0; s < o.result.samples.size(); ++s)
     for (const ResolveRecord& r : o.result.samples[s].resolves) {
-      out += std::to_string(s) + "," + std::to_string(r.step) + "," + std::to_string(r.horizon) + ",";
+      out +=
+          std::to_string(s) + "," + std::to_string(r.step) + "," + std::to_string(r.horizon) + ",";
       if (o.timings) AppendNumber(out, r.solve_time_s);
       out += "," + std::to_string(r.iterations) + "," + ToString(r.status) + ",";
       if (r.status != SolverStatus::kNoFiniteSolution) AppendNumber(out, r.predicted_cost);
@@ -33,7 +34,8 @@ nlohmann::json Stats(const std::vector<double>& values, bool with_max) {
   const double mean = std::accumulate(values.begin(), values.end(), 0.0) / values.size();
   double sum = 0;
   for (double v : values) sum += (v - mean) * (v - mean);
-  json stats = {{"mean", mean}, {"std", values.size() > 1 ? std::sqrt(sum / (values.size() - 1)) : 0.0}};
+  json stats = {{"mean", mean},
+                {"std", values.size() > 1 ? std::sqrt(sum / (values.size() - 1)) : 0.0}};
   if (with_max) stats["max"] = *std::max_element(values.begin(), values.end());
   return stats;
 }
@@ -59,7 +61,8 @@ nlohmann::json MpcSummary(const MpcOutput& o) {
   int diverged = 0;
   Vector observed(std::max(o.observation.dim(), 1));
   for (const MpcSampleOutcome& sample : o.result.samples) {
-    for (const ResolveRecord& r : sample.resolves) (r.step == 0 ? first_times : resolve_times).push_back(r.solve_time_s);
+    for (const ResolveRecord& r : sample.resolves)
+      (r.step == 0 ? first_times : resolve_times).push_back(r.solve_time_s);
     if (sample.run.diverged) {
       ++diverged;
       per_sample.push_back(nullptr);
@@ -80,7 +83,8 @@ nlohmann::json MpcSummary(const MpcOutput& o) {
       if (const auto angle = o.upright_error_deg(final_state)) angles.push_back(*angle);
   }
   json cost = Stats(costs, false);
-  for (const auto& [name, p] : {std::pair<const char*, double>{"median", 50}, {"p05", 5}, {"p95", 95}})
+  for (const auto& [name, p] :
+       {std::pair<const char*, double>{"median", 50}, {"p05", 5}, {"p95", 95}})
     cost[name] = costs.empty() ? json(nullptr) : json(Percentile(costs, p));
   cost["per_sample"] = per_sample;
   json summary = {{"samples", o.result.samples.size()},
@@ -92,18 +96,19 @@ nlohmann::json MpcSummary(const MpcOutput& o) {
   summary["resolve_time_s"] = Times(resolve_times, o.timings);
   summary["first_solve_time_s"] = Times(first_times, o.timings);
   const json& p95 = summary["resolve_time_s"]["p95"];
-  summary["real_time_factor"] =
-      p95.is_number() && p95.get<double>() > 0 ? json(o.plant.time_step / p95.get<double>()) : json(nullptr);
+  summary["real_time_factor"] = p95.is_number() && p95.get<double>() > 0
+                                    ? json(o.plant.time_step / p95.get<double>())
+                                    : json(nullptr);
   summary.update(o.extra);
   return summary;
 }
 
 WriteReport WriteMpcOutput(const MpcOutput& output, const std::string& directory) {
   const auto at = [&](size_t s) -> const SampleOutcome& { return output.result.samples[s].run; };
-  return WriteFilesAtomically(directory,
-                              {{"samples.csv", SamplesCsv(output.plant, output.result.samples.size(), at)},
-                               {"steps.csv", StepsCsv(output)},
-                               {"summary.json", MpcSummary(output).dump(2) + "\n"}});
+  return WriteFilesAtomically(
+      directory, {{"samples.csv", SamplesCsv(output.plant, output.result.samples.size(), at)},
+                  {"steps.csv", StepsCsv(output)},
+                  {"summary.json", MpcSummary(output).dump(2) + "\n"}});
 }
 
 }  // namespace ddpd::io

@@ -5,9 +5,8 @@
 // the angle from upright for a pendulum-like plant, divergence count, re-solve times and the
 // real-time factor dt / p95).
 
-#include <nlohmann/json.hpp>
-
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 

@@ -6,16 +6,17 @@
 namespace ddpd {
 
 NetworkObserver::NetworkObserver(std::shared_ptr<const DelayedDynamics> network,
-                                 std::shared_ptr<const Observation> observation, const Matrix& network_history,
-                                 int steps)
+                                 std::shared_ptr<const Observation> observation,
+                                 const Matrix& network_history, int steps)
     : network_(std::move(network)), observation_(std::move(observation)) {
-  if (!network_ || !observation_) throw std::invalid_argument("observer: a network and an observation are needed");
+  if (!network_ || !observation_)
+    throw std::invalid_argument("observer: a network and an observation are needed");
   const int n = network_->state_dim();
   k_ = network_->num_delays();
   if (observation_->dim() < 1 || observation_->dim() > n)
     throw std::invalid_argument("observer: the " + observation_->name() + " observation has " +
-                                std::to_string(observation_->dim()) + " coordinates, the network n = " +
-                                std::to_string(n));
+                                std::to_string(observation_->dim()) +
+                                " coordinates, the network n = " + std::to_string(n));
   if (network_history.rows() != n || network_history.cols() != k_ + 1)
     throw std::invalid_argument("observer: the network's initial window must be n x (k+1)");
   if (steps < 0) throw std::invalid_argument("observer: steps must be >= 0");
@@ -33,7 +34,8 @@ void NetworkObserver::Reset(ConstVectorRef plant_state) {
 }
 
 void NetworkObserver::Advance(ConstVectorRef control, ConstVectorRef plant_state_next) {
-  if (time_ + 1 + k_ >= states_.cols()) throw std::out_of_range("observer: more steps than it was sized for");
+  if (time_ + 1 + k_ >= states_.cols())
+    throw std::out_of_range("observer: more steps than it was sized for");
   const int c = time_ + k_;  // column of z_i
   const WindowView window(states_.data() + c * states_.rows(), state_dim(), k_);
   network_->Next(window, control, states_.col(c + 1), scratch_.get());

@@ -3,7 +3,8 @@
 // drives a plant that shows only an observation y = h(x_plant) of itself (plants/observation.hpp):
 //   z_0            = the network's initial window, with its visible part set to h(x_0)
 //   z_{i+1}        = f_net(z_i, ..., z_{i-k}, u_i)       advanced with the applied control
-//   z_{i+1}[0:dim] = h(x^plant_{i+1})                     the visible states replaced by the measurement
+//   z_{i+1}[0:dim] = h(x^plant_{i+1})                     the visible states replaced by the
+//   measurement
 // The hidden units are never measured: they follow the measured visible history through the
 // network's own recurrence (the network was trained that way: its hidden state is what its
 // visible inputs made it). The window (z_i, ..., z_{i-k}) is then a full network state, so a
@@ -27,8 +28,9 @@ class NetworkObserver {
   // network_history: n x (k+1), newest first (the network's initial window, e.g. its rest
   // window); steps: how many Advance calls a run makes at most. Throws std::invalid_argument
   // when the observation does not fit the network (dim > n) or the history has the wrong size.
-  NetworkObserver(std::shared_ptr<const DelayedDynamics> network, std::shared_ptr<const Observation> observation,
-                  const Matrix& network_history, int steps);
+  NetworkObserver(std::shared_ptr<const DelayedDynamics> network,
+                  std::shared_ptr<const Observation> observation, const Matrix& network_history,
+                  int steps);
 
   // Starts a run at time 0 from the plant's state x_0.
   void Reset(ConstVectorRef plant_state);
@@ -39,7 +41,9 @@ class NetworkObserver {
   int state_dim() const { return static_cast<int>(states_.rows()); }
   int num_delays() const { return k_; }
   // z_t for -k <= t <= time().
-  Eigen::Block<const Matrix, Eigen::Dynamic, 1, true> state(int t) const { return states_.col(t + k_); }
+  Eigen::Block<const Matrix, Eigen::Dynamic, 1, true> state(int t) const {
+    return states_.col(t + k_);
+  }
   // (z_t, ..., z_{t-k}) into window (n x (k+1), newest first).
   void Window(int t, MatrixRef window) const;
 

@@ -21,12 +21,15 @@ namespace ddpd {
 void ShiftWarmStart(const Matrix& previous, int elapsed, MatrixRef warm) {
   const Eigen::Index last = previous.cols() - 1;
   // Ascending c reads columns >= c: safe in place (previous and warm the same matrix).
-  for (Eigen::Index c = 0; c < warm.cols(); ++c) warm.col(c) = previous.col(std::min<Eigen::Index>(c + elapsed, last));
+  for (Eigen::Index c = 0; c < warm.cols(); ++c)
+    warm.col(c) = previous.col(std::min<Eigen::Index>(c + elapsed, last));
 }
 
-bool ClosedLoopWarmStart(const Problem& model, const Trajectory& previous, const Policy& policy, int elapsed,
-                         Trajectory& warm, Vector& deviation, Vector& control, ModelScratch* scratch) {
-  const int h = static_cast<int>(warm.controls.cols()), h_prev = static_cast<int>(previous.controls.cols());
+bool ClosedLoopWarmStart(const Problem& model, const Trajectory& previous, const Policy& policy,
+                         int elapsed, Trajectory& warm, Vector& deviation, Vector& control,
+                         ModelScratch* scratch) {
+  const int h = static_cast<int>(warm.controls.cols()),
+            h_prev = static_cast<int>(previous.controls.cols());
   const int n = model.state_dim(), blocks = model.num_delays() + 1;
   const FeedbackShape shape{n, blocks, n};
   for (int c = 0; c < h; ++c) {
@@ -59,8 +62,12 @@ class MpcWorker {
  public:
   MpcWorker(const Problem& model, const SolverOptions& solver_options, const Problem& plant,
             const RecedingHorizonOptions& o, const PlantObservation& observation)
-      : model_(model), plant_(plant), o_(o), first_limit_(solver_options.max_iterations),
-        plant_traj_(plant), plant_ws_(plant) {
+      : model_(model),
+        plant_(plant),
+        o_(o),
+        first_limit_(solver_options.max_iterations),
+        plant_traj_(plant),
+        plant_ws_(plant) {
     SolverOptions options = solver_options;
     options.max_iterations = std::max(solver_options.max_iterations, o.max_iterations);
     solvers_.resize(o.horizon + 1);
@@ -120,8 +127,10 @@ class MpcWorker {
         const int h = ResolveHorizon(o_, i);
         Solver& solver = *solvers_[h];
         for (int j = 0; j <= k_model; ++j) {
-          if (observer_) history_.col(j) = observer_->state(i - j);
-          else history_.col(j) = plant_traj_.state(std::max(i - j, -k_plant));
+          if (observer_)
+            history_.col(j) = observer_->state(i - j);
+          else
+            history_.col(j) = plant_traj_.state(std::max(i - j, -k_plant));
         }
         Trajectory& warm_traj = warm_[h];
         Matrix& warm = warm_traj.controls;
@@ -129,8 +138,8 @@ class MpcWorker {
           ShiftWarmStart(initial_controls, 0, warm);
         } else if (plan) {
           warm_traj.SetHistory(history_);
-          if (!ClosedLoopWarmStart(model_, plan->trajectory(), plan->policy(), i - plan_start, warm_traj,
-                                   warm_deviation_, warm_control_, warm_scratch_.get()))
+          if (!ClosedLoopWarmStart(model_, plan->trajectory(), plan->policy(), i - plan_start,
+                                   warm_traj, warm_deviation_, warm_control_, warm_scratch_.get()))
             ShiftWarmStart(plan->trajectory().controls, i - plan_start, warm);
         } else {
           ShiftWarmStart(*fallback, i - plan_start, warm);
@@ -142,8 +151,10 @@ class MpcWorker {
         record.horizon = h;
         record.solve_time_s = summary_.solve_time_s;
         record.iterations = summary_.iterations;
-        record.status = summary_.status == SolverStatus::kStopped ? SolverStatus::kIterationLimit : summary_.status;
-        record.predicted_cost = summary_.status == SolverStatus::kNoFiniteSolution ? 0.0 : summary_.final_cost;
+        record.status = summary_.status == SolverStatus::kStopped ? SolverStatus::kIterationLimit
+                                                                  : summary_.status;
+        record.predicted_cost =
+            summary_.status == SolverStatus::kNoFiniteSolution ? 0.0 : summary_.final_cost;
         out.resolves.push_back(record);
         plan_start = i;
         if (summary_.status == SolverStatus::kNoFiniteSolution) {
@@ -166,7 +177,8 @@ class MpcWorker {
       if (model_.control_bounds.active())
         u = u.cwiseMax(model_.control_bounds.lower).cwiseMin(model_.control_bounds.upper);
       plant_traj_.controls.col(i) = u;
-      plant_.dynamics->Next(plant_traj_.window(i), u, plant_traj_.state(i + 1), plant_ws_.scratch.get());
+      plant_.dynamics->Next(plant_traj_.window(i), u, plant_traj_.state(i + 1),
+                            plant_ws_.scratch.get());
       if (step_std > 0)
         for (int r = 0; r < n; ++r) plant_traj_.state(i + 1)[r] += step_std * noise.Next();
       run.steps_completed = i + 1;
@@ -213,8 +225,10 @@ std::string CheckFit(const Problem& model, const Matrix& initial_controls, const
   if (initial_controls.rows() != model.control_dim() || initial_controls.cols() < 1)
     return "initial controls must be m x N";
   if (observation.observer()) {
-    if (observation.map->plant_state_dim() != plant.state_dim()) return "the observation is not of the plant";
-    if (observation.network->state_dim() != model.state_dim()) return "the observer's network is not the model";
+    if (observation.map->plant_state_dim() != plant.state_dim())
+      return "the observation is not of the plant";
+    if (observation.network->state_dim() != model.state_dim())
+      return "the observer's network is not the model";
   } else if (model.state_dim() != plant.state_dim()) {
     return "the model's n differs from the plant's and there is no observer";
   }
@@ -228,13 +242,16 @@ RecedingHorizonResult RunRecedingHorizon(const Problem& model, const SolverOptio
                                          const RecedingHorizonOptions& options,
                                          const PlantObservation& observation,
                                          const std::function<void(int done)>& progress) {
-  if (const std::string why = CheckFit(model, initial_controls, plant, options, observation); !why.empty())
+  if (const std::string why = CheckFit(model, initial_controls, plant, options, observation);
+      !why.empty())
     throw std::invalid_argument("mpc: " + why);
-  if (const std::string why = solver_options.Validate(); !why.empty()) throw std::invalid_argument(why);
+  if (const std::string why = solver_options.Validate(); !why.empty())
+    throw std::invalid_argument(why);
   RecedingHorizonResult result;
   result.samples.resize(options.samples);
   const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int threads = std::clamp(options.threads > 0 ? options.threads : hardware, 1, options.samples);
+  const int threads =
+      std::clamp(options.threads > 0 ? options.threads : hardware, 1, options.samples);
   std::atomic<int> next{0};
   std::mutex mutex;  // guards failure, done and progress
   std::exception_ptr failure;

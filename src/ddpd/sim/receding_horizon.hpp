@@ -99,7 +99,8 @@ void ShiftWarmStart(const Matrix& previous, int elapsed, MatrixRef warm);
 // (the window on the previous plan) every deviation is zero and this is ShiftWarmStart.
 // warm: the model's trajectory of the new horizon with its history set; fills its controls and
 // states. false when the rollout stops being finite.
-bool ClosedLoopWarmStart(const Problem& model, const Trajectory& previous, const Policy& policy, int elapsed,
-                         Trajectory& warm, Vector& deviation, Vector& control, ModelScratch* scratch);
+bool ClosedLoopWarmStart(const Problem& model, const Trajectory& previous, const Policy& policy,
+                         int elapsed, Trajectory& warm, Vector& deviation, Vector& control,
+                         ModelScratch* scratch);
 
 }  // namespace ddpd
