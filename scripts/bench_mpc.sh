@@ -3,9 +3,9 @@
 # horizon from 100, 2 iterations per re-solve, sigma = 0.05) and on the pendulum network
 # (shrinking from 50, 3 iterations, sigma = 0.2, damping-0.05 plant, observer), one thread, run
 # ROUNDS times interleaved. Per round: the wall-clock re-solve time median / p95 / max from
-# summary.json (first solves at i = 0 excluded) and the process's user CPU time per re-solve
-# (everything the run does, divided by the re-solves: an upper bound that the machine's load
-# does not inflate). The real-time targets: p95 < 2 ms (CSTR, dt = 50 ms), < 20 ms (network,
+# summary.json (first solves at i = 0 excluded), the same in the worker thread's CPU time
+# (resolve_cpu_time_s: what the solve itself costs, not inflated by other load), and the
+# process's user CPU time divided by the re-solves (everything the run does: an upper bound). The real-time targets: p95 < 2 ms (CSTR, dt = 50 ms), < 20 ms (network,
 # dt = 20 ms). Prints the load next to the numbers.
 # Usage: scripts/bench_mpc.sh [OUTPUT_DIR]  (default out/bench_mpc; DDPD=path; ROUNDS=3)
 set -euo pipefail
@@ -26,8 +26,10 @@ d, cpu, name = sys.argv[1], float(sys.argv[2]), sys.argv[3]
 s = json.load(open(f"{d}/summary.json"))
 t = s["resolve_time_s"]
 n = sum(1 for r in csv.DictReader(open(f"{d}/steps.csv")) if r["i"] != "0")
-print(f"{name:<8} re-solves {n:>5}  wall median {1e3*t['median']:7.3f} ms  p95 {1e3*t['p95']:7.3f} ms"
-      f"  max {1e3*t['max']:7.3f} ms  user CPU per re-solve {1e3*cpu/n:7.3f} ms  dt/p95 {s['real_time_factor']:.1f}")
+c = s["resolve_cpu_time_s"]
+print(f"{name:<8} re-solves {n:>5}  wall median {1e3*t['median']:7.3f} p95 {1e3*t['p95']:7.3f} max {1e3*t['max']:7.3f} ms"
+      f"  thread CPU median {1e3*c['median']:7.3f} p95 {1e3*c['p95']:7.3f} max {1e3*c['max']:7.3f} ms"
+      f"  process user CPU / re-solve {1e3*cpu/n:7.3f} ms  dt/p95(wall) {s['real_time_factor']:.1f}")
 PY
 }
 echo "uptime before: $(uptime | sed 's/.*load/load/')"

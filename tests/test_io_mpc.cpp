@@ -50,7 +50,8 @@ TEST_CASE("mpc: files, columns and summary fields", "[mpc]") {
   REQUIRE(cli::Run("mpc " + (tmp.path / "c.yaml").string() + " -q -o " + out.string()) == 0);
   const std::string samples = cli::Read(out / "samples.csv"), steps = cli::Read(out / "steps.csv");
   CHECK(FirstLine(samples) == "sample,i,t,x1,x2,x3,x4,u1,u2");
-  CHECK(FirstLine(steps) == "sample,i,horizon,solve_time_s,iterations,status,predicted_cost");
+  CHECK(FirstLine(steps) ==
+        "sample,i,horizon,solve_time_s,solve_cpu_s,iterations,status,predicted_cost");
   CHECK(Lines(samples) == 1 + 5 * 31);  // steps + 1 states per sample (none diverges here)
   CHECK(Lines(steps) == 1 + 5 * 30);    // a re-solve every step
   const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));

@@ -11,12 +11,14 @@ namespace ddpd::io {
 namespace {
 
 std::string StepsCsv(const MpcOutput& o) {
-  std::string out = "sample,i,horizon,solve_time_s,iterations,status,predicted_cost\n";
+  std::string out = "sample,i,horizon,solve_time_s,solve_cpu_s,iterations,status,predicted_cost\n";
   for (size_t s = 0; s < o.result.samples.size(); ++s)
     for (const ResolveRecord& r : o.result.samples[s].resolves) {
       out +=
           std::to_string(s) + "," + std::to_string(r.step) + "," + std::to_string(r.horizon) + ",";
       if (o.timings) AppendNumber(out, r.solve_time_s);
+      out += ",";
+      if (o.timings) AppendNumber(out, r.solve_cpu_s);
       out += "," + std::to_string(r.iterations) + "," + ToString(r.status) + ",";
       if (r.status != SolverStatus::kNoFiniteSolution) AppendNumber(out, r.predicted_cost);
       out += "\n";
@@ -56,13 +58,15 @@ nlohmann::json MpcSummary(const MpcOutput& o) {
   // The reference of the final-state error: the first plan's state at time `steps` (the
   // open-loop optimum the controller starts with), when its horizon reaches that far.
   const bool has_reference = plan.cols() > steps;
-  std::vector<double> costs, errors, angles, resolve_times, first_times;
+  std::vector<double> costs, errors, angles, resolve_times, resolve_cpu, first_times;
   json per_sample = json::array();
   int diverged = 0;
   Vector observed(std::max(o.observation.dim(), 1));
   for (const MpcSampleOutcome& sample : o.result.samples) {
-    for (const ResolveRecord& r : sample.resolves)
+    for (const ResolveRecord& r : sample.resolves) {
       (r.step == 0 ? first_times : resolve_times).push_back(r.solve_time_s);
+      if (r.step != 0) resolve_cpu.push_back(r.solve_cpu_s);
+    }
     if (sample.run.diverged) {
       ++diverged;
       per_sample.push_back(nullptr);
@@ -94,6 +98,7 @@ nlohmann::json MpcSummary(const MpcOutput& o) {
   if (o.upright_error_deg && o.upright_error_deg(o.plant.initial_history.col(0)))
     summary["final_angle_error_deg"] = Stats(angles, true);
   summary["resolve_time_s"] = Times(resolve_times, o.timings);
+  summary["resolve_cpu_time_s"] = Times(resolve_cpu, o.timings);
   summary["first_solve_time_s"] = Times(first_times, o.timings);
   const json& p95 = summary["resolve_time_s"]["p95"];
   summary["real_time_factor"] = p95.is_number() && p95.get<double>() > 0

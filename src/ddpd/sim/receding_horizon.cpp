@@ -1,5 +1,7 @@
 #include "ddpd/sim/receding_horizon.hpp"
 
+#include <time.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -56,6 +58,13 @@ bool ClosedLoopWarmStart(const Problem& model, const Trajectory& previous, const
 }
 
 namespace {
+
+// CPU seconds of the calling thread (0 where the clock is unavailable).
+double ThreadCpuSeconds() {
+  timespec t{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t) != 0) return 0.0;
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 // One thread's solvers and buffers, sized once and reused for every sample it runs.
 class MpcWorker {
@@ -145,11 +154,14 @@ class MpcWorker {
           ShiftWarmStart(*fallback, i - plan_start, warm);
         }
         limit_ = i == 0 ? first_limit_ : o_.max_iterations;
+        const double cpu_start = ThreadCpuSeconds();
         solver.Solve(history_, warm, summary_, callback_);
+        const double cpu = ThreadCpuSeconds() - cpu_start;
         ResolveRecord record;
         record.step = i;
         record.horizon = h;
         record.solve_time_s = summary_.solve_time_s;
+        record.solve_cpu_s = cpu;
         record.iterations = summary_.iterations;
         record.status = summary_.status == SolverStatus::kStopped ? SolverStatus::kIterationLimit
                                                                   : summary_.status;

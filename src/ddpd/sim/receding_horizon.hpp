@@ -47,7 +47,8 @@ struct RecedingHorizonOptions {
 struct ResolveRecord {
   int step = 0;  // i
   int horizon = 0;
-  double solve_time_s = 0;
+  double solve_time_s = 0;  // wall clock (the solver's own)
+  double solve_cpu_s = 0;   // this thread's CPU time over the Solve call (not inflated by other load)
   int iterations = 0;
   // kStopped by the per-re-solve limit is reported as kIterationLimit.
   SolverStatus status = SolverStatus::kNoFiniteSolution;
