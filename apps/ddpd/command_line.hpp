@@ -8,6 +8,7 @@
 #include "ddpd/commands/mpc_command.hpp"
 #include "ddpd/commands/simulate_command.hpp"
 #include "ddpd/commands/solve_command.hpp"
+#include "ddpd/commands/sweep_command.hpp"
 #include "ddpd/commands/train_command.hpp"
 
 namespace ddpd::app {
@@ -17,6 +18,7 @@ using commands::CheckCommandOptions;
 using commands::MpcCommandOptions;
 using commands::SimulateCommandOptions;
 using commands::SolveCommandOptions;
+using commands::SweepCommandOptions;
 using commands::TrainCommandOptions;
 
 void AddSolveCommand(CLI::App& app, SolveCommandOptions& options);
@@ -25,5 +27,6 @@ void AddTrainCommand(CLI::App& app, TrainCommandOptions& options);
 void AddBenchCommand(CLI::App& app, BenchCommandOptions& options);
 void AddCheckCommand(CLI::App& app, CheckCommandOptions& options);
 void AddMpcCommand(CLI::App& app, MpcCommandOptions& options);
+void AddSweepCommand(CLI::App& app, SweepCommandOptions& options);
 
 }  // namespace ddpd::app

@@ -28,6 +28,8 @@ int main(int argc, char** argv) {
   ddpd::app::AddCheckCommand(app, check);
   ddpd::app::MpcCommandOptions mpc;
   ddpd::app::AddMpcCommand(app, mpc);
+  ddpd::app::SweepCommandOptions sweep;
+  ddpd::app::AddSweepCommand(app, sweep);
   ddpd::app::TrainCommandOptions train;
   ddpd::app::AddTrainCommand(app, train);
   try {

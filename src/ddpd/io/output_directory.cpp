@@ -7,11 +7,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <exception>
 #include <fstream>
+#include <mutex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "ddpd/io/deferred_signals.hpp"
 
@@ -109,11 +113,10 @@ std::string WhyNotTarget(const fs::path& target) {
   return WhyNotReplaceable(target, IsCurrentDirectory(target));
 }
 
-void WriteFile(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error("cannot write " + path.string());
+void WriteFile(const fs::path& path, const FileProducer& produce) {
+  TextSink sink(path.string());
+  produce(sink);
+  sink.Close();
 }
 
 // Removes a result directory, its manifest last: if this stops half way, what is left is still
@@ -254,6 +257,14 @@ void RemoveStaleStaging(const fs::path& target, const std::vector<std::string>& 
 
 WriteReport WriteFilesAtomically(const std::string& directory,
                                  const std::vector<std::pair<std::string, std::string>>& files) {
+  std::vector<std::pair<std::string, FileProducer>> producers;
+  for (const auto& [file, text] : files)
+    producers.emplace_back(file, [&text = text](TextSink& sink) { sink.text() += text; });
+  return WriteFilesAtomically(directory, producers);
+}
+
+WriteReport WriteFilesAtomically(const std::string& directory,
+                                 const std::vector<std::pair<std::string, FileProducer>>& files) {
   // From here until the function returns (or throws, after cleaning up), an interrupt waits.
   const DeferredSignals deferred;
   const fs::path target = ResolveOutputPath(directory);
@@ -264,7 +275,7 @@ WriteReport WriteFilesAtomically(const std::string& directory,
   const fs::path old = parent / ("." + name + ".old-" + tag);
   fs::create_directories(parent);
   std::string manifest = std::string(kManifestHeader) + "\n";
-  for (const auto& [file, text] : files) {
+  for (const auto& [file, produce] : files) {
     if (!PlainName(file) || file == kManifestName)
       throw std::logic_error("not an output file name: " + file);
     manifest += file + "\n";
@@ -273,8 +284,28 @@ WriteReport WriteFilesAtomically(const std::string& directory,
   fs::remove_all(stage, ignored);  // our own pid's: from a dead process that had this pid
   try {
     fs::create_directory(stage);
-    WriteFile(stage / kManifestName, manifest);  // first: whatever a kill leaves is recognisable
-    for (const auto& [file, text] : files) WriteFile(stage / file, text);
+    // first: whatever a kill leaves is recognisable
+    WriteFile(stage / kManifestName, [&](TextSink& sink) { sink.text() += manifest; });
+    // The files on two threads when there are two cores: result.json and gains.csv of a fine
+    // grid are tens of MB of text each. The helper is started while the signals are held
+    // (DeferredSignals above), so it inherits that mask and an interrupt still waits for the
+    // main thread. Which file a failure names, if two fail, is not determined.
+    std::atomic<size_t> next{0};
+    std::mutex mutex;
+    std::exception_ptr failure;
+    const auto work = [&] {
+      for (size_t i; (i = next++) < files.size();) try {
+          WriteFile(stage / files[i].first, files[i].second);
+        } catch (...) {
+          const std::lock_guard<std::mutex> lock(mutex);
+          if (!failure) failure = std::current_exception();
+        }
+    };
+    std::thread helper;
+    if (files.size() > 1 && std::thread::hardware_concurrency() > 1) helper = std::thread(work);
+    work();
+    if (helper.joinable()) helper.join();
+    if (failure) std::rethrow_exception(failure);
   } catch (...) {
     RemoveResultDirectory(stage);
     throw;
