@@ -83,8 +83,11 @@ MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& mod
   const double n = plant.state_dim(), m = plant.control_dim(), steps = c.steps;
   // Per sample: its plant states and controls, as doubles and as samples.csv text, and its
   // steps.csv rows.
-  const double outputs = c.samples * ((steps + 1) * (n + m) * (kDouble + kOutputNumber) +
-                                      steps / c.resolve_every * 4 * kOutputNumber);
+  // samples.csv and steps.csv are built as text in memory (io/mpc_writer.cpp): up to 25
+  // characters per number, and the string's growth doubling it at worst.
+  constexpr double kCsvNumber = 2 * 25;
+  const double outputs = c.samples * ((steps + 1) * (n + m) * (kDouble + kCsvNumber) +
+                                      steps / c.resolve_every * 4 * kCsvNumber);
   MemoryEstimate e;
   e.bytes = kBaseline + per_worker * workers + kMargin * outputs;
   e.what = "mpc run";
