@@ -5,6 +5,7 @@
 
 #include "ddpd/commands/bench_command.hpp"
 #include "ddpd/commands/check_command.hpp"
+#include "ddpd/commands/mpc_command.hpp"
 #include "ddpd/commands/simulate_command.hpp"
 #include "ddpd/commands/solve_command.hpp"
 #include "ddpd/commands/sweep_command.hpp"
@@ -14,6 +15,7 @@ namespace ddpd::app {
 
 using commands::BenchCommandOptions;
 using commands::CheckCommandOptions;
+using commands::MpcCommandOptions;
 using commands::SimulateCommandOptions;
 using commands::SolveCommandOptions;
 using commands::SweepCommandOptions;
@@ -24,6 +26,7 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& options);
 void AddTrainCommand(CLI::App& app, TrainCommandOptions& options);
 void AddBenchCommand(CLI::App& app, BenchCommandOptions& options);
 void AddCheckCommand(CLI::App& app, CheckCommandOptions& options);
+void AddMpcCommand(CLI::App& app, MpcCommandOptions& options);
 void AddSweepCommand(CLI::App& app, SweepCommandOptions& options);
 
 }  // namespace ddpd::app

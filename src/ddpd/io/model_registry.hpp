@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,9 @@ class ModelSpec {
   // The names of the state components (what an observation's expressions may use); empty when
   // the type has none of its own (then x1, ..., xn).
   virtual std::vector<std::string> StateNames(const ModelConfig&) const { return {}; }
+  // For a plant with a pole to hold upright (pendulum, cart-pole): how far the state's pole is
+  // from upright, in degrees (0..180); nullopt for every other plant (summary.json of ddpd mpc).
+  virtual std::optional<double> UprightAngleErrorDeg(ConstVectorRef) const { return std::nullopt; }
   // cost.type pendulum_angle: where the angle is read when angle_from is not given, and why
   // a given source does not fit this model ("" if it does).
   virtual AngleSource DefaultAngleSource() const { return AngleSource::kState; }

@@ -1,5 +1,7 @@
 #include "ddpd/io/model_types/cartpole.hpp"
 
+#include <cmath>
+
 #include "ddpd/models/cartpole_dynamics.hpp"
 #include "ddpd/plants/cartpole_observation.hpp"
 
@@ -74,6 +76,11 @@ const ModelTypeEntry& CartpoleModelType() {
                                     true,
                                     &Read};
   return entry;
+}
+
+std::optional<double> CartPoleModelSpec::UprightAngleErrorDeg(ConstVectorRef state) const {
+  constexpr double kPi = 3.141592653589793;
+  return std::abs(std::remainder(state[1] - kPi, 2 * kPi)) * 180.0 / kPi;
 }
 
 }  // namespace ddpd::io

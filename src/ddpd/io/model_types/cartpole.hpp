@@ -1,4 +1,6 @@
 #pragma once
+
+#include <optional>
 // model.type cartpole: the true cart-pole (models/cartpole_dynamics.hpp), k = 0, n = 4, m = 1.
 
 #include "ddpd/io/model_registry.hpp"
@@ -17,6 +19,8 @@ class CartPoleModelSpec final : public ModelSpec {
   // Positions only: (position_scale x, scale sin theta, -scale cos theta).
   std::shared_ptr<const Observation> PlantObservation() const override;
   std::vector<std::string> StateNames(const ModelConfig& model) const override;
+  // |theta - pi| wrapped into [0, 180] degrees (theta = 0 hangs; the state is x, theta, ...).
+  std::optional<double> UprightAngleErrorDeg(ConstVectorRef state) const override;
 };
 
 }  // namespace ddpd::io

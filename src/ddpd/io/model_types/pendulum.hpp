@@ -20,6 +20,8 @@ class PendulumModelSpec final : public ModelSpec {
   std::shared_ptr<const Observation> PlantObservation() const override;
   std::string AngleSourceIssue(const ModelConfig& model, AngleSource source) const override;
   std::vector<std::string> StateNames(const ModelConfig&) const override { return {"theta", "theta_dot"}; }
+  // |theta - pi| wrapped into [0, 180] degrees (theta = 0 hangs, pi is upright).
+  std::optional<double> UprightAngleErrorDeg(ConstVectorRef state) const override;
 };
 
 // mass, length, damping, gravity, dt, substeps, observation_scale: every key optional, each
