@@ -44,6 +44,12 @@ if(DDPD_NATIVE)
     message(FATAL_ERROR "DDPD_NATIVE: ${CMAKE_CXX_COMPILER} does not accept -march=native")
   endif()
   add_compile_options(-march=native)
+  # g++ 12 warns "may be used uninitialized" inside its own avx512fintrin.h for every Eigen
+  # product compiled with AVX-512 (GCC bug 105593, fixed in 13): about 2,300 lines per build that
+  # bury real warnings. Only there: other compilers and portable builds keep the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -616,7 +616,10 @@ TEST_CASE("CartPoleDynamics: exact derivatives of the RK4 map vs central differe
     Eigen::Matrix<double, 4, 5> first;
     std::array<Eigen::Matrix<double, 5, 5>, 4> second;
     const Eigen::Vector4d propagated = CartPoleStepDerivatives(p, z.head(4), z[4], first, &second);
-    CHECK(model.Next(z) == Vector(propagated));  // Dual2 values are the double operations
+    // The Dual2 values are the double operations, so equal bits in a portable build; with FMA
+    // (-march=native) the compiler contracts a*b+c differently in the two code paths: a few ulps.
+    CHECK((model.Next(z) - Vector(propagated)).cwiseAbs().maxCoeff() <=
+          1e-14 * (1 + propagated.cwiseAbs().maxCoeff()));
 
     // Scales: |f| <~ 10, |f_z| <~ 1.5, |f_zz| <~ 0.5. At h = 1e-5 the rounding error is
     // eps |f| / h ~ 2e-10 (the truncation, h^2/6 times the third derivative, is smaller),
