@@ -4,8 +4,10 @@
 # delayed recurrent network data/cartpole_rnn.json (k = 3, trained on the cart's and the pole
 # tip's positions only, configs/train_cartpole.yaml); its control then runs on the true
 # cart-pole (the plant recorded in the weights file) without feedback and with the current-time
-# gains of the visible (position) states; classic DDP (k = 0) on the true cart-pole is the
-# reference. Prints the final pole angle error from upright and the cart position of each, and
+# gains of the visible (position) states, with the network observer and all gains (hidden units
+# included: simulation.observer: network), and with `ddpd mpc` (the network re-solved from the
+# observer's window at every step, shrinking horizon, 3 iterations per re-solve); classic DDP
+# (k = 0) on the true cart-pole is the reference. Prints the final pole angle error from upright and the cart position of each, and
 # the network's validation RMSE; figure cartpole.png.
 # Usage: scripts/reproduce_cartpole.sh [OUTPUT_DIR]  (default out/reproduce_cartpole; DDPD=path)
 # To retrain the network first: build/ddpd train configs/train_cartpole.yaml -o data/cartpole_rnn.json
@@ -28,6 +30,16 @@ echo "== the network's policy on the true cart-pole"
   --set simulation.feedback=none
 "$ddpd" simulate "$network" -q --policy "$out/network_ddp/result.json" -o "$out/true_position_gains" \
   --set "simulation.feedback={blocks: [0], states: [1, 2, 3]}"
+
+"$ddpd" simulate "$network" -q --policy "$out/network_ddp/result.json" -o "$out/true_observer_all_gains" \
+  --set simulation.feedback=all --set simulation.observer=network
+"$ddpd" mpc "$network" -q -o "$out/true_mpc" \
+  --set "mpc={shrinking: true, max_iterations: 3, samples: 1, seed: 0, noise: 0}"
+# One iteration per re-solve stays nearer the first plan and its gains (measured: 3.6 deg
+# against 36.6 deg with 3 and 53.4 deg with 10 iterations; it is also the more fragile: with
+# noise 0.01, 10 samples, 19 deg mean and 69 deg max).
+"$ddpd" mpc "$network" -q -o "$out/true_mpc_1_iteration" \
+  --set "mpc={shrinking: true, max_iterations: 1, samples: 1, seed: 0, noise: 0}"
 
 echo "== figure"
 "$python" scripts/plot.py --cartpole "$out/network_ddp" "$out/classic_ddp" "$out/true_open_loop" \
@@ -54,7 +66,8 @@ print(f"network_ddp (the network's own prediction): pole {angle_error(math.atan2
       f"cart at {x[0] / scale:+.3f} m")
 classic = json.load(open(f"{out}/classic_ddp/result.json"))["trajectory"]["x"][-1]
 print(f"classic_ddp (true cart-pole): pole {angle_error(classic[1]):.2f} deg from upright, cart at {classic[0]:+.3f} m")
-for name in ("true_open_loop", "true_position_gains"):
+for name in ("true_open_loop", "true_position_gains", "true_observer_all_gains", "true_mpc",
+             "true_mpc_1_iteration"):
     rows = list(csv.DictReader(open(f"{out}/{name}/samples.csv")))
     last = rows[-1]
     print(f"{name} (true cart-pole, t = {float(last['t']):.2f} s): pole {angle_error(float(last['x2'])):.2f} deg from "

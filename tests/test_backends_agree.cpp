@@ -43,7 +43,10 @@ Recorded SolveWith(const Problem& problem, SolverOptions options, Backend backen
 
 // Costs of the first `count` iterations (after the initial rollout) agree between backends, and
 // so do the decisions taken (step length, backward-pass restarts, mu).
-void CheckSameIterates(const Problem& problem, const SolverOptions& options, int count) {
+void CheckSameIterates(const Problem& problem, SolverOptions options, int count) {
+  // Only the first `count` iterations are compared: the solves stop there (running the dense
+  // reference to convergence took 35-40 s per case under the sanitizers).
+  options.max_iterations = std::min(options.max_iterations, count);
   const Recorded structured = SolveWith(problem, options, Backend::kStructured);
   const Recorded dense = SolveWith(problem, options, Backend::kDense);
   INFO("structured: " << structured.summary.Message() << ", J = " << structured.summary.final_cost);

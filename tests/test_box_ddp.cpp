@@ -148,11 +148,19 @@ Condensed Condense(const LinearQuadraticData& d) {
 Vector SolveCondensedBox(const Condensed& c, const Vector& lo, const Vector& hi) {
   const Eigen::Index size = c.g.size();
   Vector U = Vector::Zero(size);
-  for (int sweep = 0; sweep < 20000; ++sweep)
+  // Until a sweep moves nothing by more than 1e-13: the polish below makes the point exact and
+  // the KKT checks after it would catch a wrong free set (20,000 fixed sweeps took 45 s under
+  // the sanitizers).
+  for (int sweep = 0; sweep < 20000; ++sweep) {
+    double moved = 0;
     for (Eigen::Index r = 0; r < size; ++r) {
       const double rest = c.g[r] + c.H.row(r).dot(U) - c.H(r, r) * U[r];
-      U[r] = std::min(std::max(-rest / c.H(r, r), lo[r]), hi[r]);
+      const double next = std::min(std::max(-rest / c.H(r, r), lo[r]), hi[r]);
+      moved = std::max(moved, std::abs(next - U[r]));
+      U[r] = next;
     }
+    if (moved <= 1e-13) break;
+  }
   std::vector<Eigen::Index> free;
   for (Eigen::Index r = 0; r < size; ++r)
     if (U[r] != lo[r] && U[r] != hi[r]) free.push_back(r);
@@ -302,7 +310,8 @@ TEST_CASE("bounds that never bind reproduce the unconstrained iterates bit for b
   Problem problem = MakeCstrProblem(10);
   SolverOptions options;
   options.method = method;
-  options.max_iterations = backend == Backend::kDense ? 8 : 100;
+  // The dense reference: 8 iterations (3 under the sanitizers, where 8 took 40 s).
+  options.max_iterations = backend == Backend::kDense ? (kUnderSanitizers ? 3 : 8) : 100;
   const Run free = SolveWith(problem, options, backend);
   problem.control_bounds = Box(Vector::Constant(2, -50.0), Vector::Constant(2, 50.0));
   const Run boxed = SolveWith(problem, options, backend);

@@ -22,6 +22,20 @@
 namespace ddpd {
 namespace test {
 
+// The instrumented build (clang, ASan + UBSan, scripts/build_instrumented.sh) runs the suite
+// 100-400x slower on Eigen-heavy code; tests that repeat a dense reference shorten it there.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kUnderSanitizers = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr bool kUnderSanitizers = true;
+#else
+inline constexpr bool kUnderSanitizers = false;
+#endif
+#else
+inline constexpr bool kUnderSanitizers = false;
+#endif
+
 // ---------------------------------------------------------------------------------------------
 // Random numbers
 
