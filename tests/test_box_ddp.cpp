@@ -5,6 +5,7 @@
 // unconstrained iterates bit for bit.
 
 #include <Eigen/Cholesky>
+#include <utility>
 #include <catch2/catch.hpp>
 
 #include "ddpd/solver/box_control_step.hpp"
@@ -329,11 +330,8 @@ TEST_CASE("bounds that never bind reproduce the unconstrained iterates bit for b
   CHECK(boxed.summary.active_bounds == 0);
 }
 
-TEST_CASE("paper CSTR with bounds active: structured and dense give the same iterates",
-          "[box][backends][cstr]") {
-  const Method method = GENERATE(Method::kDdp, Method::kIlqr);
-  const int box = GENERATE(0, 1);
-  Problem problem = MakeCstrProblem(10);
+// The issue's two boxes on the paper CSTR: 0 is |u| <= 0.5, 1 is [-0.2, -1] ... [1, 0.25].
+std::pair<Vector, Vector> PaperBox(int box) {
   Vector lower(2), upper(2);
   if (box == 0) {
     lower << -0.5, -0.5;
@@ -342,6 +340,15 @@ TEST_CASE("paper CSTR with bounds active: structured and dense give the same ite
     lower << -0.2, -1.0;
     upper << 1.0, 0.25;
   }
+  return {lower, upper};
+}
+
+TEST_CASE("paper CSTR with bounds active: structured and dense give the same iterates",
+          "[box][backends][cstr]") {
+  const Method method = GENERATE(Method::kDdp, Method::kIlqr);
+  const int box = GENERATE(0, 1);
+  Problem problem = MakeCstrProblem(10);
+  const auto [lower, upper] = PaperBox(box);
   problem.control_bounds = Box(lower, upper);
   SolverOptions options;
   options.method = method;
@@ -395,14 +402,7 @@ TEST_CASE("paper CSTR with bounds converges from zeros to a KKT point (default s
           "[box][cstr]") {
   const int box = GENERATE(0, 1);
   Problem problem = MakeCstrProblem(10);
-  Vector lower(2), upper(2);
-  if (box == 0) {
-    lower << -0.5, -0.5;
-    upper << 0.5, 0.5;
-  } else {
-    lower << -0.2, -1.0;
-    upper << 1.0, 0.25;
-  }
+  const auto [lower, upper] = PaperBox(box);
   problem.control_bounds = Box(lower, upper);
   const Run run = SolveWith(problem, SolverOptions(), Backend::kStructured);
   INFO("box " << box);

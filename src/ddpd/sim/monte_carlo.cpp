@@ -10,6 +10,7 @@
 
 #include "ddpd/sim/network_observer.hpp"
 #include "ddpd/sim/normal_stream.hpp"
+#include "ddpd/sim/worker_threads.hpp"
 #include "ddpd/solver/feedback_law.hpp"
 #include "ddpd/solver/rollout.hpp"
 
@@ -114,15 +115,7 @@ std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoop
       fail(std::current_exception());
     }
   };
-  std::vector<std::thread> pool;
-  try {
-    pool.reserve(static_cast<size_t>(threads));
-    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  } catch (const std::exception&) {
-    // No more threads (std::system_error, std::bad_alloc): the ones started share the work.
-  }
-  worker();
-  for (auto& thread : pool) thread.join();
+  RunOnWorkerThreads(threads, worker);
   if (failure) std::rethrow_exception(failure);
   return outcomes;
 }

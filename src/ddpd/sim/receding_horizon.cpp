@@ -14,6 +14,7 @@
 
 #include "ddpd/sim/network_observer.hpp"
 #include "ddpd/sim/normal_stream.hpp"
+#include "ddpd/sim/worker_threads.hpp"
 #include "ddpd/solver/feedback_law.hpp"
 #include "ddpd/solver/rollout.hpp"
 #include "ddpd/solver/solver.hpp"
@@ -284,15 +285,7 @@ RecedingHorizonResult RunRecedingHorizon(const Problem& model, const SolverOptio
       next = options.samples;
     }
   };
-  std::vector<std::thread> pool;
-  try {
-    pool.reserve(static_cast<size_t>(threads));
-    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  } catch (const std::exception&) {
-    // No more threads: the ones started share the work.
-  }
-  worker();
-  for (auto& thread : pool) thread.join();
+  RunOnWorkerThreads(threads, worker);
   if (failure) std::rethrow_exception(failure);
   return result;
 }
