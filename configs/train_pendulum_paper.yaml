@@ -1,7 +1,8 @@
 # ddpd train at the size of the paper's Section V: 12,500 trajectories of 1 s at 20 ms, k = 3,
 # 32 units of which 2 visible, Adam with batch 128, 1000 epochs. Measured on the 2-core test
-# machine: 1.0-1.1 s per epoch with 2 threads (1.7-1.8 s with 1), so about 18 minutes (30 with
-# one thread) for the 1000 epochs.
+# machine with the portable build: 1.0-1.1 s per epoch with 2 threads (1.7-1.8 s with 1), so
+# about 18 minutes (30 with one thread) for the 1000 epochs; the DDPD_NATIVE build with the fast
+# tanh takes about a third of that CPU per epoch (README, Performance; not run to the end).
 pendulum:
   mass: 0.1
   length: 1.0
