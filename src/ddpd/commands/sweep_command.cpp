@@ -115,20 +115,26 @@ void SolveInParallel(std::vector<ValueRun>& runs, int jobs, const std::string& f
   std::condition_variable ready;
   std::deque<Solution> done;
   std::vector<std::thread> workers;
-  for (int w = 0; w < jobs; ++w)
-    workers.emplace_back([&] {
-      sigset_t held;  // interrupts go to the main thread, which holds them back while writing
-      sigemptyset(&held);
-      sigaddset(&held, SIGINT);
-      sigaddset(&held, SIGTERM);
-      pthread_sigmask(SIG_BLOCK, &held, nullptr);
-      for (size_t i; (i = next++) < runs.size();) {
-        Solution s = SolveValue(i, runs[i]);
-        const std::lock_guard<std::mutex> lock(mutex);
-        done.push_back(std::move(s));
-        ready.notify_one();
-      }
-    });
+  const auto solve_some = [&] {
+    sigset_t held;  // interrupts go to the main thread, which holds them back while writing
+    sigemptyset(&held);
+    sigaddset(&held, SIGINT);
+    sigaddset(&held, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &held, nullptr);
+    for (size_t i; (i = next++) < runs.size();) {
+      Solution s = SolveValue(i, runs[i]);
+      const std::lock_guard<std::mutex> lock(mutex);
+      done.push_back(std::move(s));
+      ready.notify_one();
+    }
+  };
+  try {
+    for (int w = 0; w < jobs; ++w) workers.emplace_back(solve_some);
+  } catch (const std::exception&) {
+    // The system refused a thread: the ones started share the values (none started: the error
+    // is reported, and no thread is left unjoined).
+    if (workers.empty()) throw;
+  }
   for (size_t written = 0; written < runs.size(); ++written) {
     Solution s;
     {

@@ -44,14 +44,17 @@ Solver::Solver(const Problem& problem, const SolverOptions& options)
   fixed_alpha_.assign(1, options_.line_search.alpha);
 }
 
+bool Solver::GaussNewtonFallbackInEffect() const {
+  const auto fallback = options_.regularization.gauss_newton_fallback;
+  return options_.method == Method::kDdp &&
+         (fallback == GaussNewtonFallback::kAlways ||
+          (fallback == GaussNewtonFallback::kAuto && problem_.control_bounds.active()));
+}
+
 bool Solver::FallBackToGaussNewton() const {
-  if (options_.method != Method::kDdp) return false;
-  switch (options_.regularization.gauss_newton_fallback) {
-    case GaussNewtonFallback::kAlways: return true;
-    case GaussNewtonFallback::kNever: return false;
-    case GaussNewtonFallback::kAuto: return BoundsBind();
-  }
-  return false;
+  if (!GaussNewtonFallbackInEffect()) return false;
+  return options_.regularization.gauss_newton_fallback == GaussNewtonFallback::kAlways ||
+         BoundsBind();  // auto: only while some control is at a bound
 }
 
 void Solver::ComputeJacobians() {
@@ -304,11 +307,7 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
   }
   summary.final_cost = nominal_.cost;
   summary.active_bounds = problem_.control_bounds.CountActive(nominal_.controls);
-  summary.gauss_newton_fallback =
-      options_.method == Method::kDdp &&
-      (options_.regularization.gauss_newton_fallback == GaussNewtonFallback::kAlways ||
-       (options_.regularization.gauss_newton_fallback == GaussNewtonFallback::kAuto &&
-        problem_.control_bounds.active()));
+  summary.gauss_newton_fallback = GaussNewtonFallbackInEffect();
   summary.gauss_newton_passes = gauss_newton_passes_;
   summary.kkt_residual =
       problem_.control_bounds.KktResidual(nominal_.controls, policy_.control_gradient);

@@ -98,7 +98,8 @@ class Solver {
   std::vector<double> fixed_alpha_;  // the one step of a fixed line search
   ExpectedReduction expected_;
   double mu_ = 0, mu_delta_ = 1;
-  bool FallBackToGaussNewton() const;
+  bool GaussNewtonFallbackInEffect() const;  // the option, auto resolved for this problem
+  bool FallBackToGaussNewton() const;        // ... and for the current nominal
   int gauss_newton_passes_ = 0;
   bool policy_matches_ = false;
 };

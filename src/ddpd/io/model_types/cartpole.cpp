@@ -4,6 +4,7 @@
 
 #include "ddpd/models/cartpole_dynamics.hpp"
 #include "ddpd/plants/cartpole_observation.hpp"
+#include "ddpd/plants/upright_angle.hpp"
 
 namespace ddpd::io {
 
@@ -79,8 +80,7 @@ const ModelTypeEntry& CartpoleModelType() {
 }
 
 std::optional<double> CartPoleModelSpec::UprightAngleErrorDeg(ConstVectorRef state) const {
-  constexpr double kPi = 3.141592653589793;
-  return std::abs(std::remainder(state[1] - kPi, 2 * kPi)) * 180.0 / kPi;
+  return UprightAngleErrorDegrees(state[1]);
 }
 
 }  // namespace ddpd::io

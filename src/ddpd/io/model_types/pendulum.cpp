@@ -4,6 +4,7 @@
 
 #include "ddpd/models/pendulum_dynamics.hpp"
 #include "ddpd/plants/pendulum_observation.hpp"
+#include "ddpd/plants/upright_angle.hpp"
 
 namespace ddpd::io {
 
@@ -25,9 +26,7 @@ std::shared_ptr<const Observation> PendulumModelSpec::PlantObservation() const {
 }
 
 std::optional<double> PendulumModelSpec::UprightAngleErrorDeg(ConstVectorRef state) const {
-  constexpr double kPi = 3.141592653589793;
-  const double wrapped = std::remainder(state[0] - kPi, 2 * kPi);  // in [-pi, pi]
-  return std::abs(wrapped) * 180.0 / kPi;
+  return UprightAngleErrorDegrees(state[0]);
 }
 
 std::string PendulumModelSpec::AngleSourceIssue(const ModelConfig&, AngleSource source) const {
