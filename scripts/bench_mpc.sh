@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Issue 15 benchmark (not a test): the time of one MPC re-solve on the paper CSTR (shrinking
 # horizon from 100, 2 iterations per re-solve, sigma = 0.05) and on the pendulum network
-# (shrinking from 50, 3 iterations, sigma = 0.2, damping-0.05 plant, observer), one thread, run
+# (shrinking from 50, 3 iterations, sigma = 0.2, damping-0.05 plant, observer network, and again
+# with observer kalman: its filter step is in the process CPU column), one thread, run
 # ROUNDS times interleaved. Per round: the wall-clock re-solve time median / p95 / max from
 # summary.json (first solves at i = 0 excluded), the same in the worker thread's CPU time
 # (resolve_cpu_time_s: what the solve itself costs, not inflated by other load), and the
@@ -37,5 +38,8 @@ for round in $(seq "$rounds"); do
   run cstr configs/cstr_paper.yaml "{shrinking: true, max_iterations: 2, noise: 0.05, samples: 20, seed: 1, threads: 1}"
   run network configs/pendulum_rnn_swingup.yaml "{shrinking: true, max_iterations: 3, noise: 0.2, samples: 4,
     seed: 0, threads: 1, plant: {model: {type: pendulum, dt: 0.02, damping: 0.05}, initial_state: [0, 0]}}"
+  run kalman configs/pendulum_rnn_swingup.yaml "{shrinking: true, max_iterations: 3, noise: 0.2, samples: 4,
+    seed: 0, threads: 1, observer: kalman,
+    plant: {model: {type: pendulum, dt: 0.02, damping: 0.05}, initial_state: [0, 0]}}"
 done
 echo "uptime after: $(uptime | sed 's/.*load/load/')"

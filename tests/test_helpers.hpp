@@ -16,6 +16,7 @@
 #include "ddpd/models/linear_delayed.hpp"
 #include "ddpd/models/quadratic_window_cost.hpp"
 #include "ddpd/models/rnn_weights.hpp"
+#include "ddpd/plants/observation.hpp"
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/rollout.hpp"
 
@@ -267,6 +268,24 @@ inline double RelativeDifference(double a, double b) {
   if (!std::isfinite(a)) return INFINITY;
   return b != 0 ? std::abs(a - b) / std::abs(b) : std::abs(a - b);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Observations
+
+// The plant as the first `dim` states of a network: what the observer measures of it.
+class HeadObservation final : public Observation {
+ public:
+  HeadObservation(int n, int dim) : n_(n), dim_(dim) {}
+  std::string name() const override { return "head"; }
+  int plant_state_dim() const override { return n_; }
+  int dim() const override { return dim_; }
+  void Map(ConstVectorRef x, VectorRef y) const override { y = x.head(dim_); }
+  void Jacobian(ConstVectorRef, MatrixRef j) const override { j.setIdentity(); }
+  Vector RestValue() const override { return Vector::Zero(dim_); }
+
+ private:
+  int n_, dim_;
+};
 
 }  // namespace test
 }  // namespace ddpd

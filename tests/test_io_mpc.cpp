@@ -1,5 +1,6 @@
 // ddpd mpc end to end: the files and their columns, byte-identical output across thread counts
-// with --no-timings, the network observer on the pendulum, and simulation.observer: network.
+// with --no-timings, the network observer on the pendulum (replacing and Kalman), and
+// simulation.observer: network / kalman.
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -7,6 +8,7 @@
 #include <sstream>
 
 #include "cli_runner.hpp"
+#include "test_helpers.hpp"
 
 namespace fs = std::filesystem;
 
@@ -105,7 +107,7 @@ TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
                    " noise: 0.2, plant: {model: {type: pendulum, dt: 0.02, damping: 0.05}, "
                    "initial_state: [0, 0]}}'") == 0);
   const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));
-  CHECK(s["observer"] == "network");
+  CHECK(s["observer"] == "network");  // the default for a network on an observed plant
   CHECK(FirstLine(cli::Read(out / "samples.csv")) == "sample,i,t,x1,x2,u1");  // the plant's states
   REQUIRE(s["final_angle_error_deg"]["max"].is_number());
   // From the last samples.csv row: |theta - pi| in degrees.
@@ -117,6 +119,30 @@ TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
   const double expected = std::abs(std::remainder(theta - M_PI, 2 * M_PI)) * 180 / M_PI;
   const double max = s["final_angle_error_deg"]["max"].get<double>();
   CHECK(max >= expected - 1e-12);  // sample 1 is the last row; max covers it
+}
+
+TEST_CASE("mpc: with the kalman observer the network swing-up ends upright on a more damped pendulum",
+          "[mpc]") {
+  // Issue 15's pendulum target on one of its plants (damping 0.05 instead of 0.01), noiseless:
+  // the whole 50-step shrinking-horizon swing-up, 3 iterations per re-solve. Measured: 0.80
+  // degrees from upright with the Kalman filter, 27.7 with the visible states replaced (the
+  // hidden velocity then follows the network's lightly damped dynamics). 5 degrees is the
+  // issue's bound; the replacing observer's run shows that the bound can fail.
+  if (ddpd::test::kUnderSanitizers) return;  // a full swing-up: minutes there; Release runs it
+  cli::TempDir tmp;
+  std::vector<double> errors;
+  for (const std::string observer : {"kalman", "network"}) {
+    const fs::path out = tmp.path / observer;
+    REQUIRE(cli::Run("mpc " + NetworkConfig(tmp) + " -q --no-timings -o " + out.string() +
+                     " --set 'mpc={shrinking: true, max_iterations: 3, samples: 1, observer: " +
+                     observer + ", plant: {model: {type: pendulum, dt: 0.02, damping: 0.05}, " +
+                     "initial_state: [0, 0]}}'") == 0);
+    const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));
+    errors.push_back(s["final_angle_error_deg"]["max"].get<double>());
+  }
+  INFO("final angle from upright: kalman " << errors[0] << " deg, network " << errors[1] << " deg");
+  CHECK(errors[0] < 5.0);
+  CHECK(errors[1] > 5.0);
 }
 
 TEST_CASE("mpc: control limits hold in every re-solve and in the applied control", "[mpc]") {
@@ -154,18 +180,24 @@ TEST_CASE("simulate: observer network acts with every gain and changes the outco
   std::vector<std::string> finals;
   for (const std::string mode :
        {"--set simulation.feedback=all",
-        "--set simulation.feedback=all --set simulation.observer=network"}) {
+        "--set simulation.feedback=all --set simulation.observer=network",
+        "--set simulation.feedback=all --set simulation.observer=kalman"}) {
     const fs::path out = tmp.path / ("sim" + std::to_string(finals.size()));
     REQUIRE(cli::Run("simulate " + cfg + " -q --policy " + (policy / "result.json").string() +
                      " -o " + out.string() + plant + " " + mode) == 0);
     const std::string samples = cli::Read(out / "samples.csv");
     finals.push_back(samples.substr(samples.rfind('\n', samples.size() - 2)));
     const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));
-    CHECK(s["config"]["simulation"].value("observer", "none") ==
-          (finals.size() == 2 ? "network" : "none"));
+    const nlohmann::json observer = s["config"]["simulation"].value("observer", nlohmann::json("none"));
+    if (finals.size() == 3)
+      CHECK(observer["type"] == "kalman");
+    else
+      CHECK(observer == (finals.size() == 2 ? "network" : "none"));
   }
-  // Without the observer the hidden-state gains are dropped; with it they act: another path.
+  // Without the observer the hidden-state gains are dropped; with it they act: another path;
+  // and the Kalman filter's estimate is another again.
   CHECK(finals[0] != finals[1]);
+  CHECK(finals[1] != finals[2]);
 }
 
 }  // namespace

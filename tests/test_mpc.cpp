@@ -151,21 +151,6 @@ TEST_CASE("mpc: results do not depend on the thread count", "[mpc]") {
   CHECK(runs[0].samples[0].run.states != runs[0].samples[1].run.states);
 }
 
-// The plant as the first `dim` states of a network: what the observer measures of it.
-class HeadObservation final : public Observation {
- public:
-  HeadObservation(int n, int dim) : n_(n), dim_(dim) {}
-  std::string name() const override { return "head"; }
-  int plant_state_dim() const override { return n_; }
-  int dim() const override { return dim_; }
-  void Map(ConstVectorRef x, VectorRef y) const override { y = x.head(dim_); }
-  void Jacobian(ConstVectorRef, MatrixRef j) const override { j.setIdentity(); }
-  Vector RestValue() const override { return Vector::Zero(dim_); }
-
- private:
-  int n_, dim_;
-};
-
 TEST_CASE("network observer: on a plant that is the network itself it tracks every hidden unit",
           "[mpc]") {
   std::mt19937 rng(3);
@@ -202,6 +187,100 @@ TEST_CASE("network observer: on a plant that is the network itself it tracks eve
   Matrix window(n, k + 1);
   observer.Window(2, window);
   CHECK(window.col(1) == observer.state(1));
+}
+
+NetworkObserverSettings Kalman(double process, double measurement, double initial) {
+  NetworkObserverSettings s;
+  s.correction = ObserverCorrection::kKalman;
+  s.noise.hidden_process = s.noise.visible_process = process;
+  s.noise.measurement = measurement;
+  s.noise.initial = initial;
+  return s;
+}
+
+TEST_CASE("kalman observer: without process noise and initial variance it only predicts",
+          "[mpc]") {
+  std::mt19937 rng(5);
+  const int n = 8, visible = 2, k = 2, m = 1, steps = 20;
+  const auto network = std::make_shared<DelayedRnnDynamics>(RandomRnn(rng, n, visible, k, m));
+  const auto plant_network = std::make_shared<DelayedRnnDynamics>(RandomRnn(rng, n, visible, k, m));
+  const auto observation = std::make_shared<HeadObservation>(n, visible);
+  const Matrix history = RandomMatrix(rng, n, k + 1, -0.5, 0.5);
+  // P_0 = 0 and Q = 0 keep P = 0, so the gain is exactly 0: the measurements of another
+  // network (which disagree with the prediction) must not move the estimate by a single bit.
+  NetworkObserver observer(network, observation, history, steps, Kalman(0, 1e-6, 0));
+  Problem own;
+  own.dynamics = network;
+  own.horizon = steps;
+  own.initial_history = history;
+  Trajectory predicted(own), plant_traj(own);
+  plant_traj.SetHistory(history);
+  observer.Reset(plant_traj.state(0));
+  for (int i = 0; i < steps; ++i) {
+    const Vector u = RandomVector(rng, m);
+    network->Next(predicted.window(i), u, predicted.state(i + 1), nullptr);
+    plant_network->Next(plant_traj.window(i), u, plant_traj.state(i + 1), nullptr);
+    observer.Advance(u, plant_traj.state(i + 1));
+  }
+  REQUIRE(plant_traj.state(steps).head(visible) != predicted.state(steps).head(visible));
+  for (int t = -k; t <= steps; ++t) CHECK(observer.state(t) == predicted.state(t));
+}
+
+TEST_CASE("kalman observer: it recovers hidden units that replacing the visible ones leaves wrong",
+          "[mpc]") {
+  std::mt19937 rng(7);
+  const int n = 8, visible = 2, k = 2, m = 1, steps = 60;
+  const auto network = std::make_shared<DelayedRnnDynamics>(RandomRnn(rng, n, visible, k, m));
+  const auto observation = std::make_shared<HeadObservation>(n, visible);
+  // The plant is the network itself from a window whose hidden units the observer does not know
+  // (it starts from zeros there); both observers see the same visible states.
+  const Matrix truth = RandomMatrix(rng, n, k + 1, -0.8, 0.8);
+  Matrix guess = truth;
+  guess.bottomRows(n - visible).setZero();
+  Problem plant;
+  plant.dynamics = network;
+  plant.horizon = steps;
+  plant.initial_history = truth;
+  Trajectory traj(plant);
+  traj.SetHistory(truth);
+  // The model is exact here: tiny process and measurement noise, an initial variance that covers
+  // the unknown hidden units (|h| <= 0.8).
+  NetworkObserver replace(network, observation, guess, steps);
+  NetworkObserver kalman(network, observation, guess, steps, Kalman(1e-10, 1e-10, 0.25));
+  replace.Reset(traj.state(0));
+  kalman.Reset(traj.state(0));
+  for (int i = 0; i < steps; ++i) {
+    const Vector u = 0.5 * RandomVector(rng, m);
+    network->Next(traj.window(i), u, traj.state(i + 1), nullptr);
+    replace.Advance(u, traj.state(i + 1));
+    kalman.Advance(u, traj.state(i + 1));
+  }
+  const double replace_error = (replace.state(steps) - traj.state(steps)).tail(n - visible).norm();
+  const double kalman_error = (kalman.state(steps) - traj.state(steps)).tail(n - visible).norm();
+  const double initial_error = truth.col(0).tail(n - visible).norm();
+  INFO("hidden-unit error: initial " << initial_error << ", replace " << replace_error
+                                     << ", kalman " << kalman_error);
+  // Measured: replace keeps ~0.05-0.1 of the initial error here (the network forgets slowly),
+  // the filter drives it to ~1e-6; 1e-3 of the initial error leaves a wide margin on both sides.
+  CHECK(kalman_error < 1e-3 * initial_error);
+  CHECK(replace_error > 1e-3 * initial_error);  // the check above measures the filter, not luck
+}
+
+TEST_CASE("kalman observer: a precise measurement fixes the visible units", "[mpc]") {
+  std::mt19937 rng(9);
+  const int n = 6, visible = 2, k = 1, m = 1, steps = 10;
+  const auto network = std::make_shared<DelayedRnnDynamics>(RandomRnn(rng, n, visible, k, m));
+  const auto observation = std::make_shared<HeadObservation>(n, visible);
+  const Matrix history = RandomMatrix(rng, n, k + 1, -0.5, 0.5);
+  // r = 1e-14 against P⁻ >= q_v = 1e-2: the visible estimate keeps r / (P⁻ + r) <= 1e-12 of the
+  // innovation (|innovation| <= 2 here: tanh units against measurements in [-1, 1]).
+  NetworkObserver observer(network, observation, history, steps, Kalman(1e-2, 1e-14, 1e-2));
+  observer.Reset(Vector::Zero(n));
+  for (int i = 0; i < steps; ++i) {
+    const Vector y = RandomVector(rng, n);
+    observer.Advance(RandomVector(rng, m), y);
+    CHECK((observer.state(i + 1).head(visible) - y.head(visible)).cwiseAbs().maxCoeff() < 1e-11);
+  }
 }
 
 }  // namespace

@@ -20,6 +20,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "ddpd/models/delayed_rnn.hpp"
+#include "ddpd/sim/network_observer.hpp"
 #include "ddpd/sim/receding_horizon.hpp"
 #include "ddpd/solver/solver.hpp"
 #include "malloc_counter.hpp"
@@ -288,6 +290,29 @@ TEST_CASE("mpc: a re-solve allocates nothing", "[allocation][mpc]") {
   // on the same worker adds only its 3 outputs.
   CHECK(count(40, 2, true) - count(40, 1, true) == 3);
   CHECK(count(40, 2, false) - count(40, 1, false) == 3);
+}
+
+TEST_CASE("kalman observer: a step allocates nothing", "[allocation][mpc]") {
+  // The pendulum network's size (n = 32, k = 3: a 128-unit window), where Eigen's products are
+  // large enough to want blocking buffers.
+  std::mt19937 rng(11);
+  const int n = 32, visible = 2, k = 3, m = 1, steps = 40;
+  const auto network = std::make_shared<DelayedRnnDynamics>(RandomRnn(rng, n, visible, k, m));
+  const auto observation = std::make_shared<HeadObservation>(n, visible);
+  NetworkObserverSettings settings;
+  settings.correction = ObserverCorrection::kKalman;
+  NetworkObserver observer(network, observation, RandomMatrix(rng, n, k + 1, -0.5, 0.5), steps,
+                           settings);
+  const Vector u = Vector::Constant(m, 0.3);
+  const Vector y = Vector::Constant(n, 0.1);
+  const auto count = [&](int advances) {
+    const long before = g_allocations.load();
+    observer.Reset(y);
+    for (int i = 0; i < advances; ++i) observer.Advance(u, y);
+    return g_allocations.load() - before;
+  };
+  CHECK(count(5) == 0);
+  CHECK(count(40) == 0);
 }
 
 }  // namespace

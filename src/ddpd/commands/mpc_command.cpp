@@ -58,12 +58,24 @@ int RunMpc(const MpcCommandOptions& o) {
     observation.map = map;
     observation.network = model.dynamics;
     observation.network_history = model.initial_history;
+    observation.observer_settings = mpc.observer_settings;
+    const bool kalman = mpc.observer_settings.correction == ObserverCorrection::kKalman;
     if (!o.quiet)
       spdlog::info(
           "model n = {}, the {} plant n = {}: each re-solve starts from the network observer's "
-          "window "
-          "({} observation replaces the {} visible states)",
-          model.state_dim(), plant_model.type, plant.state_dim(), map->name(), map->dim());
+          "window ({} observation {} the {} visible states)",
+          model.state_dim(), plant_model.type, plant.state_dim(), map->name(),
+          kalman ? "corrects, by a Kalman filter on the window, the hidden and" : "replaces",
+          map->dim());
+  } else if (mpc.observer_given) {
+    ReportConfigError(
+        io::ConfigError({{config.Where("mpc.observer"), "mpc.observer",
+                          "expected no observer: the model has the plant's n = " +
+                              std::to_string(plant.state_dim()) +
+                              " states and re-solves from the measured window (the observer is "
+                              "for a network model on a plant seen through an observation)"}}),
+        o.config_path);
+    return kExitInvalidInput;
   }
   if (model.control_dim() != plant.control_dim()) {
     ReportConfigError(
@@ -127,7 +139,9 @@ int RunMpc(const MpcCommandOptions& o) {
                           {"max_iterations", options.max_iterations},
                           {"noise", options.noise_sigma},
                           {"seed", options.seed},
-                          {"observer", observation.observer() ? "network" : "none"},
+                          {"observer", observation.observer()
+                                           ? io::ObserverJson(observation.observer_settings)
+                                           : nlohmann::json("none")},
                           {"plant", {{"delay_steps", plant.num_delays()}, {"dt", plant.time_step}}},
                           {"output", {{"directory", directory}}},
                           {"config", io::ToJson(config)}};

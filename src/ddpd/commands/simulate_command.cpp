@@ -61,7 +61,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
     // problem's initial window, and every gain acts on observer - nominal.
     if (!observation.map) {
       ReportConfigError(io::ConfigError({{config.Where("simulation.observer"), "simulation.observer",
-                                          "expected none: observer network needs a policy solved on a network "
+                                          "expected none: an observer needs a policy solved on a network "
                                           "(n = " + std::to_string(policy.state_dim()) +
                                               ") driving a plant seen through an observation (the " +
                                               plant_model.type + " plant has n = " +
@@ -81,8 +81,14 @@ int RunSimulate(const SimulateCommandOptions& o) {
     }
     observation.network = network.dynamics;
     observation.network_history = network.initial_history;
+    observation.observer_settings = config.simulation.observer_settings;
     if (!o.quiet)
-      spdlog::info("observer: network (the config's model); the gains of all {} states act on observer - nominal",
+      spdlog::info("observer: {} (the config's model{}); the gains of all {} states act on observer - nominal",
+                   config.simulation.observer_settings.correction == ObserverCorrection::kKalman ? "kalman"
+                                                                                                 : "network",
+                   config.simulation.observer_settings.correction == ObserverCorrection::kKalman
+                       ? ", corrected by a Kalman filter on its window"
+                       : ", its visible states replaced by the measurement",
                    policy.state_dim());
   }
   // The policy against the plant: each mismatch names the policy's key at its line and the

@@ -205,6 +205,27 @@ void ReadPlant(MapReader& parent, ProblemConfig& config, bool dims_known, bool d
   plant.Finish();
 }
 
+// observer: one of choices (fallback when not given), and its kalman: section (only with
+// observer: kalman). Returns the observer's name.
+std::string ReadObserver(MapReader& section, const std::vector<std::string>& choices,
+                         const std::string& fallback, NetworkObserverSettings& settings) {
+  std::string name = fallback;
+  if (auto observer = section.Choice("observer", choices, false)) name = *observer;
+  settings.correction = name == "kalman" ? ObserverCorrection::kKalman : ObserverCorrection::kReplace;
+  if (!section.Has("kalman")) return name;
+  MapReader kalman = section.Map("kalman");
+  if (name != "kalman")
+    section.log().Add(section.Get("kalman"), section.PathOf("kalman"),
+                      "expected no kalman section: it tunes observer: kalman, and the observer is " + name);
+  KalmanNoise& q = settings.noise;
+  q.hidden_process = NumberIn(kalman, "hidden_process_noise", q.hidden_process, 0.0, false);
+  q.visible_process = NumberIn(kalman, "visible_process_noise", q.visible_process, 0.0, false);
+  q.measurement = NumberIn(kalman, "measurement_noise", q.measurement, 0.0, true);
+  q.initial = NumberIn(kalman, "initial_variance", q.initial, 0.0, false);
+  kalman.Finish();
+  return name;
+}
+
 void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool delay_known) {
   SimulationConfig& s = config.simulation;
   s.present = true;
@@ -236,7 +257,8 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool
   }
 
   if (auto saturate = sim.Choice("saturate", {"true", "false"}, false)) s.saturate = *saturate == "true";
-  if (auto observer = sim.Choice("observer", {"none", "network"}, false)) s.network_observer = *observer == "network";
+  if (ReadObserver(sim, {"none", "network", "kalman"}, "none", s.observer_settings) != "none")
+    s.network_observer = true;
   using Mode = FeedbackSelection::Mode;
   const YAML::Node feedback = sim.Get("feedback");
   if (!sim.Has("feedback")) {
@@ -285,6 +307,8 @@ void ReadMpc(MapReader& section, ProblemConfig& config, bool dims_known, bool de
   c.noise = NumberIn(section, "noise", 0.0, 0.0, false);
   c.divergence_bound = NumberIn(section, "divergence_bound", 1e6, 0.0, true);
   c.threads = static_cast<int>(IntegerIn(section, "threads", 0, 0, 1024, " (0: all cores)"));
+  c.observer_given = section.Has("observer") || section.Has("kalman");
+  ReadObserver(section, {"network", "kalman"}, "network", c.observer_settings);
   ReadPlant(section, config, dims_known, delay_known, c.has_plant, c.plant_model, c.plant_history);
   section.Finish();
 }
@@ -456,7 +480,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
                        {"feedback", ToJson(s.feedback)}, {"divergence_bound", s.divergence_bound},
                        {"threads", s.threads}};
     if (c.control_bounds.active()) simulation["saturate"] = s.saturate;
-    if (s.network_observer) simulation["observer"] = "network";
+    if (s.network_observer) simulation["observer"] = ObserverJson(s.observer_settings);
     if (s.has_plant)
       simulation["plant"] = {{"model", ToJson(s.plant_model)}, {"initial_history", HistoryJson(s.plant_history)}};
     result["simulation"] = simulation;
@@ -467,11 +491,21 @@ nlohmann::json ToJson(const ProblemConfig& c) {
                 {"resolve_every", p.resolve_every}, {"max_iterations", p.max_iterations},
                 {"samples", p.samples}, {"seed", p.seed}, {"noise", p.noise},
                 {"divergence_bound", p.divergence_bound}, {"threads", p.threads}};
+    if (p.observer_given) mpc["observer"] = ObserverJson(p.observer_settings);
     if (p.has_plant)
       mpc["plant"] = {{"model", ToJson(p.plant_model)}, {"initial_history", HistoryJson(p.plant_history)}};
     result["mpc"] = mpc;
   }
   return result;
+}
+
+nlohmann::json ObserverJson(const NetworkObserverSettings& settings) {
+  if (settings.correction != ObserverCorrection::kKalman) return "network";
+  return {{"type", "kalman"},
+          {"hidden_process_noise", settings.noise.hidden_process},
+          {"visible_process_noise", settings.noise.visible_process},
+          {"measurement_noise", settings.noise.measurement},
+          {"initial_variance", settings.noise.initial}};
 }
 
 }  // namespace ddpd::io

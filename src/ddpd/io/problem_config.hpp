@@ -44,9 +44,11 @@ struct SimulationConfig {
   double divergence_bound = 1e6;
   int threads = 0;  // 0: all cores
   bool saturate = true;  // clamp the closed-loop control to constraints.control (when given)
-  // observer: network. A policy solved on a network, on a plant seen through its observation:
-  // the gains of every network state act on (observer - nominal) (sim/network_observer.hpp).
+  // observer: network or kalman. A policy solved on a network, on a plant seen through its
+  // observation: the gains of every network state act on (observer - nominal)
+  // (sim/network_observer.hpp); observer_settings say how the observer corrects its estimate.
   bool network_observer = false;
+  NetworkObserverSettings observer_settings;
   bool has_plant = false;
   ModelConfig plant_model;
   Matrix plant_history;  // n x (k_plant + 1), newest first
@@ -66,6 +68,10 @@ struct MpcConfig {
   double noise = 0.0;
   double divergence_bound = 1e6;
   int threads = 0;
+  // A network model on an observed plant re-solves from the observer's window: observer
+  // network (kReplace, the default) or kalman (kKalman). observer_given: the key was written.
+  NetworkObserverSettings observer_settings;
+  bool observer_given = false;
   bool has_plant = false;
   ModelConfig plant_model;
   Matrix plant_history;
@@ -108,5 +114,8 @@ std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig&
 // The fully resolved config (every default filled in), as written into result.json.
 nlohmann::json ToJson(const ProblemConfig& config);
 nlohmann::json ToJson(const FeedbackSelection& feedback);
+
+// The observer as the resolved config writes it: "network", or {type: kalman, its variances}.
+nlohmann::json ObserverJson(const NetworkObserverSettings& settings);
 
 }  // namespace ddpd::io

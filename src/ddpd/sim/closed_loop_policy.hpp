@@ -12,6 +12,7 @@
 #include "ddpd/core/window.hpp"
 #include "ddpd/model/problem.hpp"
 #include "ddpd/plants/observation.hpp"
+#include "ddpd/sim/network_observer_settings.hpp"
 
 namespace ddpd {
 
@@ -40,6 +41,7 @@ struct PlantObservation {
   std::shared_ptr<const Observation> map;
   std::shared_ptr<const DelayedDynamics> network;  // null: no observer
   Matrix network_history;  // the network's initial window (n_p x (k_p+1), newest first)
+  NetworkObserverSettings observer_settings;  // how the observer corrects its estimate
   int dim() const { return map ? map->dim() : 0; }
   bool observer() const { return map && network; }
 };

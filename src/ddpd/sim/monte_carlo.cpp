@@ -22,7 +22,8 @@ struct ControllerWorkspace {
   ControllerWorkspace(int dim, const PlantObservation& observation, int steps) : observed(dim), deviation(dim) {
     if (observation.observer())
       observer = std::make_unique<NetworkObserver>(observation.network, observation.map,
-                                                   observation.network_history, steps);
+                                                   observation.network_history, steps,
+                                                    observation.observer_settings);
   }
   Vector observed, deviation;
   std::unique_ptr<NetworkObserver> observer;  // simulation.observer: network

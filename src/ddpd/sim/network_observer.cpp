@@ -7,7 +7,8 @@ namespace ddpd {
 
 NetworkObserver::NetworkObserver(std::shared_ptr<const DelayedDynamics> network,
                                  std::shared_ptr<const Observation> observation,
-                                 const Matrix& network_history, int steps)
+                                 const Matrix& network_history, int steps,
+                                 const NetworkObserverSettings& settings)
     : network_(std::move(network)), observation_(std::move(observation)) {
   if (!network_ || !observation_)
     throw std::invalid_argument("observer: a network and an observation are needed");
@@ -24,6 +25,8 @@ NetworkObserver::NetworkObserver(std::shared_ptr<const DelayedDynamics> network,
   history_ = network_history.rowwise().reverse();
   states_ = Matrix::Zero(n, steps + 1 + k_);
   observed_ = Vector::Zero(observation_->dim());
+  if (settings.correction == ObserverCorrection::kKalman)
+    filter_ = std::make_unique<WindowKalmanFilter>(*network_, observation_->dim(), settings.noise);
 }
 
 void NetworkObserver::Reset(ConstVectorRef plant_state) {
@@ -31,6 +34,7 @@ void NetworkObserver::Reset(ConstVectorRef plant_state) {
   time_ = 0;
   observation_->Map(plant_state, observed_);
   states_.col(k_).head(observed_.size()) = observed_;
+  if (filter_) filter_->Reset();
 }
 
 void NetworkObserver::Advance(ConstVectorRef control, ConstVectorRef plant_state_next) {
@@ -40,7 +44,11 @@ void NetworkObserver::Advance(ConstVectorRef control, ConstVectorRef plant_state
   const WindowView window(states_.data() + c * states_.rows(), state_dim(), k_);
   network_->Next(window, control, states_.col(c + 1), scratch_.get());
   observation_->Map(plant_state_next, observed_);
-  states_.col(c + 1).head(observed_.size()) = observed_;
+  // The filter refuses only a singular innovation covariance (measurement variance 0): then
+  // the measurement is taken as exact, as kReplace does.
+  if (!filter_ || !filter_->Step(window, control, states_.middleCols(c + 1 - k_, k_ + 1),
+                                 observed_, scratch_.get()))
+    states_.col(c + 1).head(observed_.size()) = observed_;
   ++time_;
 }
 

@@ -11,6 +11,12 @@
 // policy's gains of every state (hidden ones included) can act on z - zbar, and an MPC re-solve
 // can start from it.
 //
+// Correction kKalman replaces the last line by an extended Kalman filter on the window
+// (sim/window_kalman_filter.hpp): every unit of the window, hidden ones included, moves by its
+// covariance with the measured error. On a plant that differs from the one the network learned
+// (more damping, a longer pendulum), replacing the visible units leaves the hidden velocity on
+// the network's own dynamics; the filter pulls it towards what the measurements say.
+//
 // Generic over the observation and the network: the first dim() states of the network are the
 // observation's coordinates (as for training, train/sequence_data). Sized once; Reset and
 // Advance allocate nothing.
@@ -20,6 +26,7 @@
 #include "ddpd/core/window.hpp"
 #include "ddpd/model/delayed_dynamics.hpp"
 #include "ddpd/plants/observation.hpp"
+#include "ddpd/sim/window_kalman_filter.hpp"
 
 namespace ddpd {
 
@@ -30,7 +37,7 @@ class NetworkObserver {
   // when the observation does not fit the network (dim > n) or the history has the wrong size.
   NetworkObserver(std::shared_ptr<const DelayedDynamics> network,
                   std::shared_ptr<const Observation> observation, const Matrix& network_history,
-                  int steps);
+                  int steps, const NetworkObserverSettings& settings = {});
 
   // Starts a run at time 0 from the plant's state x_0.
   void Reset(ConstVectorRef plant_state);
@@ -54,6 +61,7 @@ class NetworkObserver {
   Matrix history_;  // the initial window, oldest first
   Matrix states_;   // n x (steps + 1 + k), column c = z_{c-k}
   Vector observed_;
+  std::unique_ptr<WindowKalmanFilter> filter_;  // kKalman only
   int k_ = 0, time_ = 0;
 };
 

@@ -97,7 +97,8 @@ class MpcWorker {
     warm_scratch_ = model.dynamics->CreateScratch();
     if (observation.observer())
       observer_ = std::make_unique<NetworkObserver>(observation.network, observation.map,
-                                                    observation.network_history, o.steps);
+                                                    observation.network_history, o.steps,
+                                                    observation.observer_settings);
     // A pointer fits std::function's small buffer: constructing the callback allocates nothing.
     callback_ = [limit = &limit_](const IterationRecord& r) {
       return r.iteration >= *limit ? IterationDecision::kStop : IterationDecision::kContinue;
