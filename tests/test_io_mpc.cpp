@@ -96,6 +96,24 @@ TEST_CASE("mpc: the same files on 1 and 2 threads with --no-timings", "[mpc]") {
   CHECK(a == b);
 }
 
+TEST_CASE("mpc: the kalman observer gives the same files on 1 and 2 threads", "[mpc]") {
+  // Each worker keeps its own filter, reset per sample: the thread count must not show.
+  cli::TempDir tmp;
+  const std::string cfg = NetworkConfig(tmp);
+  std::vector<std::string> samples;
+  for (int threads : {1, 2}) {
+    const fs::path out = tmp.path / ("t" + std::to_string(threads));
+    REQUIRE(cli::Run("mpc " + cfg + " -q --no-timings -o " + out.string() +
+                     " --set solver.max_iterations=5 --set 'mpc={steps: 8, horizon: 8, "
+                     "max_iterations: 1, samples: 3, noise: 0.2, observer: kalman, threads: " +
+                     std::to_string(threads) +
+                     ", plant: {model: {type: pendulum, dt: 0.02, length: 1.1}, "
+                     "initial_state: [0, 0]}}'") == 0);
+    samples.push_back(cli::Read(out / "samples.csv") + cli::Read(out / "steps.csv"));
+  }
+  CHECK(samples[0] == samples[1]);
+}
+
 TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
   cli::TempDir tmp;
   const fs::path out = tmp.path / "out";
