@@ -63,10 +63,13 @@ int RunMpc(const MpcCommandOptions& o) {
     if (!o.quiet)
       spdlog::info(
           "model n = {}, the {} plant n = {}: each re-solve starts from the network observer's "
-          "window ({} observation {} the {} visible states)",
-          model.state_dim(), plant_model.type, plant.state_dim(), map->name(),
-          kalman ? "corrects, by a Kalman filter on the window, the hidden and" : "replaces",
-          map->dim());
+          "window ({})",
+          model.state_dim(), plant_model.type, plant.state_dim(),
+          kalman ? fmt::format("observer kalman: a Kalman filter on the window corrects all {} "
+                               "states from the {} observation's {} coordinates",
+                               model.state_dim(), map->name(), map->dim())
+                 : fmt::format("observer network: the {} observation replaces the {} visible "
+                               "states", map->name(), map->dim()));
   } else if (mpc.observer_given) {
     ReportConfigError(
         io::ConfigError({{config.Where("mpc.observer"), "mpc.observer",
