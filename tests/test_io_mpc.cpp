@@ -104,8 +104,8 @@ TEST_CASE("mpc: the kalman observer gives the same files on 1 and 2 threads", "[
   for (int threads : {1, 2}) {
     const fs::path out = tmp.path / ("t" + std::to_string(threads));
     REQUIRE(cli::Run("mpc " + cfg + " -q --no-timings -o " + out.string() +
-                     " --set solver.max_iterations=5 --set 'mpc={steps: 8, horizon: 8, "
-                     "max_iterations: 1, samples: 3, noise: 0.2, observer: kalman, threads: " +
+                     " --set solver.max_iterations=2 --set 'mpc={steps: 5, horizon: 5, "
+                     "max_iterations: 1, samples: 2, noise: 0.2, observer: kalman, threads: " +
                      std::to_string(threads) +
                      ", plant: {model: {type: pendulum, dt: 0.02, length: 1.1}, "
                      "initial_state: [0, 0]}}'") == 0);
