@@ -1,12 +1,14 @@
 // The command line of ddpd: one CLI11 subcommand per library command (src/ddpd/commands/),
-// each filling that command's options struct and running it; the exit code travels out of
-// CLI11's parse as a CLI::RuntimeError.
+// each filling that command's options struct and running it; the exit code is stored in the
+// caller's variable (CLI11 runs the one subcommand's callback last in parse, so nothing follows
+// it). Not thrown out of parse: the first exception a static binary throws sorts every unwind
+// table entry of the executable (libgcc's frame registry), about 2 ms for a normal run.
 
 #include "command_line.hpp"
 
 namespace ddpd::app {
 
-void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
+void AddSolveCommand(CLI::App& app, SolveCommandOptions& o, int& exit_code) {
   CLI::App* solve = app.add_subcommand("solve", "Solve a delayed optimal control problem");
   solve->add_option("config", o.config_path, "YAML problem spec")->required();
   solve->add_option("-o,--output", o.output_directory, "Output directory (overrides output.directory)");
@@ -20,10 +22,10 @@ void AddSolveCommand(CLI::App& app, SolveCommandOptions& o) {
   solve->add_flag("-v,--verbose", o.verbose, "Also print the problem sizes and the resolved config")
       ->excludes(quiet);  // -q with -v is a usage error (exit 2)
   solve->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
-  solve->callback([&o] { throw CLI::RuntimeError(commands::RunSolve(o)); });
+  solve->callback([&o, &exit_code] { exit_code = commands::RunSolve(o); });
 }
 
-void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
+void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o, int& exit_code) {
   CLI::App* sim = app.add_subcommand(
       "simulate", "Run a solved policy on a plant (the config's simulation: section), with noise");
   sim->add_option("config", o.config_path, "YAML problem spec with a simulation: section")->required();
@@ -37,10 +39,10 @@ void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& o) {
   sim->add_flag("-v,--verbose", o.verbose, "Also print the resolved config")
       ->excludes(quiet);  // -q with -v is a usage error (exit 2)
   sim->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
-  sim->callback([&o] { throw CLI::RuntimeError(commands::RunSimulate(o)); });
+  sim->callback([&o, &exit_code] { exit_code = commands::RunSimulate(o); });
 }
 
-void AddMpcCommand(CLI::App& app, MpcCommandOptions& o) {
+void AddMpcCommand(CLI::App& app, MpcCommandOptions& o, int& exit_code) {
   CLI::App* mpc = app.add_subcommand(
       "mpc", "Receding-horizon control: re-solve from the plant's measured window every step (the config's mpc: section)");
   mpc->add_option("config", o.config_path, "YAML problem spec (its mpc: section; every key has a default)")->required();
@@ -53,10 +55,10 @@ void AddMpcCommand(CLI::App& app, MpcCommandOptions& o) {
   mpc->add_flag("-v,--verbose", o.verbose, "Also print the resolved config")
       ->excludes(quiet);  // -q with -v is a usage error (exit 2)
   mpc->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
-  mpc->callback([&o] { throw CLI::RuntimeError(commands::RunMpc(o)); });
+  mpc->callback([&o, &exit_code] { exit_code = commands::RunMpc(o); });
 }
 
-void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
+void AddTrainCommand(CLI::App& app, TrainCommandOptions& o, int& exit_code) {
   CLI::App* train = app.add_subcommand(
       "train", "Train a delayed recurrent network on pendulum positions and write its weights file");
   train->add_option("config", o.config_path, "YAML training config")->required();
@@ -69,10 +71,10 @@ void AddTrainCommand(CLI::App& app, TrainCommandOptions& o) {
   train->add_flag("-v,--verbose", o.verbose, "Also print the resolved config and the data set sizes")
       ->excludes(quiet);  // -q with -v is a usage error (exit 2)
   train->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
-  train->callback([&o] { throw CLI::RuntimeError(commands::RunTrain(o)); });
+  train->callback([&o, &exit_code] { exit_code = commands::RunTrain(o); });
 }
 
-void AddBenchCommand(CLI::App& app, BenchCommandOptions& o) {
+void AddBenchCommand(CLI::App& app, BenchCommandOptions& o, int& exit_code) {
   CLI::App* bench = app.add_subcommand("bench", "Time the solve of a problem, phase by phase");
   bench->add_option("config", o.config_path, "YAML problem spec")->required();
   bench->add_option("--repeat", o.repeat, "Number of timed solves (median reported)")
@@ -80,10 +82,10 @@ void AddBenchCommand(CLI::App& app, BenchCommandOptions& o) {
   bench->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
   bench->add_option("--csv", o.csv_path, "Also write one row per solve and the medians to this CSV");
   bench->add_option("--max-memory", o.max_memory, "Refuse a run estimated to need more memory (e.g. 8G; default: half of the machine's)");
-  bench->callback([&o] { throw CLI::RuntimeError(commands::RunBench(o)); });
+  bench->callback([&o, &exit_code] { exit_code = commands::RunBench(o); });
 }
 
-void AddCheckCommand(CLI::App& app, CheckCommandOptions& o) {
+void AddCheckCommand(CLI::App& app, CheckCommandOptions& o, int& exit_code) {
   CLI::App* check = app.add_subcommand(
       "check", "Check the config's model and cost derivatives against central finite differences");
   check->add_option("config", o.config_path, "YAML problem spec")->required();
@@ -94,10 +96,10 @@ void AddCheckCommand(CLI::App& app, CheckCommandOptions& o) {
       ->check(CLI::PositiveNumber);
   check->add_option("--set", o.overrides, "Override a config key (repeatable)")->type_name("KEY.PATH=VALUE");
   check->add_flag("-q,--quiet", o.quiet, "Only the verdict line");
-  check->callback([&o] { throw CLI::RuntimeError(commands::RunCheck(o)); });
+  check->callback([&o, &exit_code] { exit_code = commands::RunCheck(o); });
 }
 
-void AddSweepCommand(CLI::App& app, SweepCommandOptions& o) {
+void AddSweepCommand(CLI::App& app, SweepCommandOptions& o, int& exit_code) {
   CLI::App* sweep = app.add_subcommand(
       "sweep", "Solve a config for every value of one key, in one process, one result directory per value");
   sweep->add_option("config", o.config_path, "YAML problem spec")->required();
@@ -121,7 +123,7 @@ void AddSweepCommand(CLI::App& app, SweepCommandOptions& o) {
   sweep->add_flag("-q,--quiet", o.quiet, "No progress lines; errors only");
   sweep->add_option("--max-memory", o.max_memory,
                     "Refuse a sweep estimated to need more memory (all solves at once; e.g. 8G)");
-  sweep->callback([&o] { throw CLI::RuntimeError(commands::RunSweep(o)); });
+  sweep->callback([&o, &exit_code] { exit_code = commands::RunSweep(o); });
 }
 
 }  // namespace ddpd::app

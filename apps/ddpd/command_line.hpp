@@ -1,5 +1,6 @@
 #pragma once
-// The subcommands' flags (CLI11), one Add function per command of src/ddpd/commands/.
+// The subcommands' flags (CLI11), one Add function per command of src/ddpd/commands/; the
+// command that runs stores its exit code in exit_code.
 
 #include <CLI/CLI.hpp>
 
@@ -21,12 +22,12 @@ using commands::SolveCommandOptions;
 using commands::SweepCommandOptions;
 using commands::TrainCommandOptions;
 
-void AddSolveCommand(CLI::App& app, SolveCommandOptions& options);
-void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& options);
-void AddTrainCommand(CLI::App& app, TrainCommandOptions& options);
-void AddBenchCommand(CLI::App& app, BenchCommandOptions& options);
-void AddCheckCommand(CLI::App& app, CheckCommandOptions& options);
-void AddMpcCommand(CLI::App& app, MpcCommandOptions& options);
-void AddSweepCommand(CLI::App& app, SweepCommandOptions& options);
+void AddSolveCommand(CLI::App& app, SolveCommandOptions& options, int& exit_code);
+void AddSimulateCommand(CLI::App& app, SimulateCommandOptions& options, int& exit_code);
+void AddTrainCommand(CLI::App& app, TrainCommandOptions& options, int& exit_code);
+void AddBenchCommand(CLI::App& app, BenchCommandOptions& options, int& exit_code);
+void AddCheckCommand(CLI::App& app, CheckCommandOptions& options, int& exit_code);
+void AddMpcCommand(CLI::App& app, MpcCommandOptions& options, int& exit_code);
+void AddSweepCommand(CLI::App& app, SweepCommandOptions& options, int& exit_code);
 
 }  // namespace ddpd::app

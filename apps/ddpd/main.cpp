@@ -18,24 +18,23 @@ int main(int argc, char** argv) {
   CLI::App app{"ddpd: Delayed Differential Dynamic Programming for time-delayed systems"};
   app.set_version_flag("--version", std::string("ddpd ") + DDPD_VERSION);
   app.require_subcommand(1);
+  int exit_code = ddpd::commands::kExitSuccess;  // set by the subcommand that runs
   ddpd::app::SolveCommandOptions solve;
-  ddpd::app::AddSolveCommand(app, solve);
+  ddpd::app::AddSolveCommand(app, solve, exit_code);
   ddpd::app::SimulateCommandOptions simulate;
-  ddpd::app::AddSimulateCommand(app, simulate);
+  ddpd::app::AddSimulateCommand(app, simulate, exit_code);
   ddpd::app::BenchCommandOptions bench;
-  ddpd::app::AddBenchCommand(app, bench);
+  ddpd::app::AddBenchCommand(app, bench, exit_code);
   ddpd::app::CheckCommandOptions check;
-  ddpd::app::AddCheckCommand(app, check);
+  ddpd::app::AddCheckCommand(app, check, exit_code);
   ddpd::app::MpcCommandOptions mpc;
-  ddpd::app::AddMpcCommand(app, mpc);
+  ddpd::app::AddMpcCommand(app, mpc, exit_code);
   ddpd::app::SweepCommandOptions sweep;
-  ddpd::app::AddSweepCommand(app, sweep);
+  ddpd::app::AddSweepCommand(app, sweep, exit_code);
   ddpd::app::TrainCommandOptions train;
-  ddpd::app::AddTrainCommand(app, train);
+  ddpd::app::AddTrainCommand(app, train, exit_code);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::RuntimeError& done) {
-    return done.get_exit_code();  // a subcommand ran and returned its exit code
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
@@ -49,5 +48,5 @@ int main(int argc, char** argv) {
     spdlog::error("internal error: {}", e.what());
     return ddpd::commands::kExitInternalError;
   }
-  return ddpd::commands::kExitSuccess;
+  return exit_code;
 }
