@@ -57,6 +57,41 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.2 REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(Threads REQUIRED)
+
+# DDPD_STATIC: link the executable statically (libc, libm, libstdc++, libgcc and yaml-cpp from
+# Debian's .a files; spdlog and fmt, which Debian ships only as shared libraries, header-only).
+# A paper-size solve takes a few milliseconds, and a dynamically linked process spends about as
+# long again in the loader (relocations and symbol lookups of five shared libraries) and in the
+# page faults of mapping them (README "Performance", whole process). Off by default: a plain
+# configure links against the shared libraries like any Debian program; scripts/setup.sh turns
+# it on. The tests stay dynamically linked (they use the same static yaml-cpp and header-only
+# spdlog, so they run the same code).
+option(DDPD_STATIC "Link the ddpd executable statically (yaml-cpp, libstdc++, glibc; spdlog/fmt header-only)" OFF)
+if(DDPD_STATIC AND DDPD_SANITIZE)
+  message(FATAL_ERROR "DDPD_STATIC cannot be combined with DDPD_SANITIZE/DDPD_FUZZ (the sanitizers' runtimes are shared)")
+endif()
+if(DDPD_STATIC)
+  find_library(DDPD_YAML_CPP_ARCHIVE NAMES libyaml-cpp.a)
+  if(NOT DDPD_YAML_CPP_ARCHIVE)
+    message(FATAL_ERROR "DDPD_STATIC: libyaml-cpp.a not found (Debian's libyaml-cpp-dev has it)")
+  endif()
+  add_library(ddpd_yaml_cpp STATIC IMPORTED)
+  # Debian's yaml-cpp target names only the .so (its headers are in the default include path).
+  set_target_properties(ddpd_yaml_cpp PROPERTIES IMPORTED_LOCATION ${DDPD_YAML_CPP_ARCHIVE})
+  # Debian's spdlog::spdlog_header_only still links the shared fmt::fmt; this one uses
+  # fmt::fmt-header-only (FMT_HEADER_ONLY) instead.
+  add_library(ddpd_spdlog INTERFACE)
+  get_target_property(ddpd_spdlog_includes spdlog::spdlog_header_only INTERFACE_INCLUDE_DIRECTORIES)
+  target_include_directories(ddpd_spdlog SYSTEM INTERFACE ${ddpd_spdlog_includes})
+  target_compile_definitions(ddpd_spdlog INTERFACE SPDLOG_FMT_EXTERNAL)
+  target_link_libraries(ddpd_spdlog INTERFACE fmt::fmt-header-only Threads::Threads)
+  set(ddpd_yaml_cpp_target ddpd_yaml_cpp)
+  set(ddpd_spdlog_target ddpd_spdlog)
+else()
+  set(ddpd_yaml_cpp_target yaml-cpp)
+  set(ddpd_spdlog_target spdlog::spdlog)
+endif()
 
 # Every .cpp under these folders belongs to the target: adding a file needs no edit here.
 file(GLOB ddpd_core_sources CONFIGURE_DEPENDS
@@ -74,23 +109,25 @@ add_library(ddpd_core ${ddpd_core_sources})
 # floating-point exception flags do not matter (ddpd never reads them). Values are unchanged.
 set_source_files_properties(src/ddpd/models/rnn_forward.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 target_include_directories(ddpd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-find_package(Threads REQUIRED)
 target_link_libraries(ddpd_core PUBLIC Eigen3::Eigen Threads::Threads)
 
 # Config, registry and result writers: YAML/JSON/CSV around the core.
 add_library(ddpd_io ${ddpd_io_sources})
 target_include_directories(ddpd_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(ddpd_io PUBLIC ddpd_core yaml-cpp nlohmann_json::nlohmann_json)
+target_link_libraries(ddpd_io PUBLIC ddpd_core ${ddpd_yaml_cpp_target} nlohmann_json::nlohmann_json)
 
 # The subcommands' bodies (read, call the library, write, report), usable without the CLI.
 add_library(ddpd_commands ${ddpd_commands_sources})
 target_include_directories(ddpd_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(ddpd_commands PUBLIC ddpd_io spdlog::spdlog)
+target_link_libraries(ddpd_commands PUBLIC ddpd_io ${ddpd_spdlog_target})
 target_compile_definitions(ddpd_commands PUBLIC DDPD_VERSION="${PROJECT_VERSION}")
 
 # The executable: flags (CLI11), a call into ddpd_commands, the exit code.
 add_executable(ddpd ${ddpd_app_sources})
 target_link_libraries(ddpd PRIVATE ddpd_commands CLI11::CLI11)
+if(DDPD_STATIC)
+  target_link_options(ddpd PRIVATE -static)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

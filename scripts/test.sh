@@ -34,7 +34,7 @@ summary() {
 }
 trap summary EXIT
 
-[[ -f build/CMakeCache.txt ]] || cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "-DDDPD_NATIVE=${DDPD_NATIVE:-ON}"  # as setup.sh
+[[ -f build/CMakeCache.txt ]] || cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "-DDDPD_NATIVE=${DDPD_NATIVE:-ON}" "-DDDPD_STATIC=${DDPD_STATIC:-ON}"  # as setup.sh
 cmake --build build -j "$(nproc)"
 mark "build (Release)"
 ctest --test-dir build --output-on-failure -j "$(nproc)" "$@"
