@@ -11,7 +11,10 @@ namespace ddpd::io {
 
 class TextSink {
  public:
-  static constexpr std::size_t kChunkBytes = 1 << 16;
+  // 32 KB: the buffer (twice this) then comes from the heap, not a fresh mmap per file, and
+  // the next file reuses its pages; every new page costs a page fault (tens of microseconds on
+  // a virtual machine), more than the extra write calls of smaller chunks on a large output.
+  static constexpr std::size_t kChunkBytes = 1 << 15;
 
   // Creates (or truncates) path; throws std::runtime_error naming it if it cannot.
   explicit TextSink(const std::string& path);
