@@ -1,6 +1,10 @@
 // ddpd: trajectory optimisation for time-delayed systems (Delayed DDP).
 // A table of subcommands; each parses its options, reads, calls the library and writes.
 
+#include <algorithm>
+#include <iterator>
+#include <string>
+
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -19,20 +23,28 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("ddpd ") + DDPD_VERSION);
   app.require_subcommand(1);
   int exit_code = ddpd::commands::kExitSuccess;  // set by the subcommand that runs
+  // When the first argument names a subcommand only that one's flags are set up (CLI11 builds
+  // every option of seven subcommands in about half a millisecond, a tenth of a small solve's
+  // whole process); anything else (--help, --version, a typo, nothing) gets the whole table, so
+  // its messages list every command. A subcommand's own help and errors are the same either way.
+  const std::string first = argc > 1 ? argv[1] : "";
+  constexpr const char* kCommands[] = {"solve", "simulate", "bench", "check", "mpc", "sweep", "train"};
+  const bool named = std::find(std::begin(kCommands), std::end(kCommands), first) != std::end(kCommands);
+  const auto wanted = [&](const char* name) { return !named || first == name; };
   ddpd::app::SolveCommandOptions solve;
-  ddpd::app::AddSolveCommand(app, solve, exit_code);
+  if (wanted("solve")) ddpd::app::AddSolveCommand(app, solve, exit_code);
   ddpd::app::SimulateCommandOptions simulate;
-  ddpd::app::AddSimulateCommand(app, simulate, exit_code);
+  if (wanted("simulate")) ddpd::app::AddSimulateCommand(app, simulate, exit_code);
   ddpd::app::BenchCommandOptions bench;
-  ddpd::app::AddBenchCommand(app, bench, exit_code);
+  if (wanted("bench")) ddpd::app::AddBenchCommand(app, bench, exit_code);
   ddpd::app::CheckCommandOptions check;
-  ddpd::app::AddCheckCommand(app, check, exit_code);
+  if (wanted("check")) ddpd::app::AddCheckCommand(app, check, exit_code);
   ddpd::app::MpcCommandOptions mpc;
-  ddpd::app::AddMpcCommand(app, mpc, exit_code);
+  if (wanted("mpc")) ddpd::app::AddMpcCommand(app, mpc, exit_code);
   ddpd::app::SweepCommandOptions sweep;
-  ddpd::app::AddSweepCommand(app, sweep, exit_code);
+  if (wanted("sweep")) ddpd::app::AddSweepCommand(app, sweep, exit_code);
   ddpd::app::TrainCommandOptions train;
-  ddpd::app::AddTrainCommand(app, train, exit_code);
+  if (wanted("train")) ddpd::app::AddTrainCommand(app, train, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
