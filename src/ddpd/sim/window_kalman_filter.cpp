@@ -18,8 +18,8 @@ WindowKalmanFilter::WindowKalmanFilter(const DelayedDynamics& model, int measure
     throw std::invalid_argument("Kalman filter: variances must be >= 0");
   const int N = n_ * (k_ + 1);
   jacobian_ = Matrix::Zero(n_, model.stacked_dim());
-  transition_ = Matrix::Zero(N, N);
-  for (int j = 0; j < k_; ++j) transition_.block((j + 1) * n_, j * n_, n_, n_).setIdentity();
+  state_row_ = Matrix::Zero(n_, N);
+  row_product_ = Matrix::Zero(n_, N);
   product_ = Matrix::Zero(N, N);
   covariance_ = Matrix::Zero(N, N);
   gain_ = Matrix::Zero(N, d_);
@@ -39,10 +39,19 @@ bool WindowKalmanFilter::Step(const WindowView& window, ConstVectorRef control,
   model_.Jacobian(window, control, jacobian_, scratch);
   const auto& blocks = model_.active_blocks();
   for (size_t a = 0; a < blocks.size(); ++a)
-    transition_.block(0, blocks[a] * n_, n_, n_) = jacobian_.middleCols(a * n_, n_);
-  // P⁻ = A P Aᵀ + Q, in covariance_ (two products through product_; no temporaries).
-  product_.noalias() = transition_ * covariance_;
-  covariance_.noalias() = product_ * transition_.transpose();
+    state_row_.middleCols(blocks[a] * n_, n_) = jacobian_.middleCols(a * n_, n_);
+  // P⁻ = A P Aᵀ + Q. A is F (the state row) over a shift, so only F P is a product:
+  //   P⁻ = [ F P Fᵀ          (F P)[:, :N-n]  ]
+  //        [ (F P)[:, :N-n]ᵀ  P[:N-n, :N-n]   ]
+  // (2 n N² flops instead of the 4 N³ of two dense products). Built in product_, then swapped
+  // in: the swap exchanges the buffers, it allocates and copies nothing.
+  const int N = static_cast<int>(covariance_.rows()), shifted = N - n_;
+  row_product_.noalias() = state_row_ * covariance_;
+  product_.bottomRightCorner(shifted, shifted) = covariance_.topLeftCorner(shifted, shifted);
+  product_.topRightCorner(n_, shifted) = row_product_.leftCols(shifted);
+  product_.bottomLeftCorner(shifted, n_) = row_product_.leftCols(shifted).transpose();
+  product_.topLeftCorner(n_, n_).noalias() = row_product_ * state_row_.transpose();
+  covariance_.swap(product_);
   covariance_.diagonal().head(d_).array() += noise_.visible_process;
   covariance_.diagonal().segment(d_, n_ - d_).array() += noise_.hidden_process;
 

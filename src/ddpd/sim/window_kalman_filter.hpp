@@ -3,7 +3,7 @@
 // (sim/network_observer.hpp). The filtered variable is the stacked window
 //   X_i = (z_i, z_{i-1}, ..., z_{i-k})                       (N = n (k+1))
 // whose step is X_{i+1} = (f(X_i, u_i), z_i, ..., z_{i-k+1}): linearised, a block companion
-//   A = [ f_{x^0} ... f_{x^k} ]   (the model's Jacobian, inactive blocks zero)
+//   A = [ f_{x^0} ... f_{x^k} ]   (F: the model's Jacobian, inactive blocks zero)
 //       [ I                0 ]
 //       [    ...           0 ]
 // Predict:  P⁻ = A P Aᵀ + Q,  Q = diag(q_v on the new state's visible units, q_h on its hidden
@@ -43,9 +43,10 @@ class WindowKalmanFilter {
   const DelayedDynamics& model_;
   KalmanNoise noise_;
   int n_, k_, d_;
-  Matrix jacobian_;    // n x (A n + m)
-  Matrix transition_;  // N x N, the companion A; its shift blocks are set once
-  Matrix product_;     // N x N: A P
+  Matrix jacobian_;     // n x (A n + m)
+  Matrix state_row_;    // n x N: F, the companion's first block row (inactive blocks zero)
+  Matrix row_product_;  // n x N: F P
+  Matrix product_;      // N x N: P⁻ while it is built, then K H P⁻
   Matrix covariance_;  // N x N: P
   Matrix gain_;        // N x d: K
   Matrix innovation_covariance_;  // d x d
