@@ -23,10 +23,10 @@ struct ControllerWorkspace {
     if (observation.observer())
       observer = std::make_unique<NetworkObserver>(observation.network, observation.map,
                                                    observation.network_history, steps,
-                                                    observation.observer_settings);
+                                                   observation.observer_settings);
   }
   Vector observed, deviation;
-  std::unique_ptr<NetworkObserver> observer;  // simulation.observer: network
+  std::unique_ptr<NetworkObserver> observer;  // simulation.observer: network or kalman
 };
 
 void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const SimulationOptions& options,
