@@ -102,7 +102,6 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
   reg.max = regularization.Number("max", reg.max);
   if (auto fallback = regularization.Choice("gauss_newton_fallback", kGaussNewtonFallbackNames, false))
     reg.gauss_newton_fallback = *fallback;
-  if (auto rule = regularization.Choice("on_failure", kFailedStepRuleNames, false)) reg.on_failure = *rule;
   regularization.Finish();
   solver.Finish();
 
@@ -446,8 +445,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
           {"factor", s.regularization.factor},
           {"min", s.regularization.min},
           {"max", s.regularization.max},
-          {"gauss_newton_fallback", ToString(s.regularization.gauss_newton_fallback)},
-          {"on_failure", ToString(s.regularization.on_failure)}}}}},
+          {"gauss_newton_fallback", ToString(s.regularization.gauss_newton_fallback)}}}}},
       {"initial_controls", initial_controls},
       {"output", {{"directory", c.output.directory}, {"format", c.output.format}, {"timings", c.output.timings}}},
   };

@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "ddpd/solver/control_step.hpp"
-#include "ddpd/solver/mu_schedule.hpp"
 #include "ddpd/solver/options.hpp"
 #include "ddpd/solver/trajectory.hpp"
 
@@ -25,12 +24,7 @@ struct ExpectedReduction {
 struct BackwardPassSettings {
   Method method = Method::kDdp;
   RegularizationType regularization = RegularizationType::kState;
-  double mu = 0;  // at step N-1
-  // Null: a step whose Q~_uu is not positive definite fails the pass. Otherwise such a step
-  // raises this schedule (which starts at mu) until it factors or mu exceeds its maximum, and
-  // the pass continues from it with the raised mu (regularization.on_failure: continue); the
-  // schedule then holds the mu of step 0.
-  MuSchedule* raise_at_step = nullptr;
+  double mu = 0;
 };
 
 class BackwardPass {
@@ -39,8 +33,7 @@ class BackwardPass {
   // jacobians[i]: the model Jacobian at (w_i, u_i) of nominal (see delayed_dynamics.hpp).
   // Computes the policy (d_i, K_j(i)) and the expected reduction along nominal.
   // Returns false when the control step is undefined at some step (a regularised Q_uu not
-  // positive definite, at every mu up to the maximum with settings.raise_at_step); the policy
-  // then is partly written and must not be used.
+  // positive definite); the policy then is partly written and must not be used.
   virtual bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
                    const BackwardPassSettings& settings, Policy& policy,
                    ExpectedReduction& expected) = 0;

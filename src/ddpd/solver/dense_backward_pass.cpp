@@ -94,7 +94,6 @@ bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vect
   AugmentedCost(*problem_.terminal_cost, nominal.window(problem_.horizon), Vector());
   v_w_ = l_w_;
   v_ww_ = l_ww_;
-  double mu = settings.mu;
 
   for (int i = problem_.horizon - 1; i >= 0; --i) {
     const WindowView w = nominal.window(i);
@@ -127,26 +126,18 @@ bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vect
       q_uu_ += contraction_.bottomRightCorner(m_, m_);
     }
 
-    // As the structured pass: with settings.raise_at_step a failure raises mu for this step
-    // and the remaining ones.
-    for (;;) {
-      q_uu_reg_ = q_uu_;
-      q_uw_reg_ = q_uw_;
-      if (mu > 0 && settings.regularization == RegularizationType::kState) {
-        // V'_ww + mu I on the whole augmented next state.
-        q_uu_reg_.noalias() += mu * (f_u_.transpose() * f_u_);
-        q_uw_reg_.noalias() += mu * (f_u_.transpose() * f_w_);
-      } else if (mu > 0 && settings.regularization == RegularizationType::kControl) {
-        q_uu_reg_.diagonal().array() += mu;
-      }
-      q_wu_reg_ = q_uw_reg_.transpose();
-      control_step_->BeginStep(i, u);
-      if (control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t_).defined) break;
-      if (!settings.raise_at_step) return false;
-      settings.raise_at_step->Increase();
-      if (settings.raise_at_step->Exceeded()) return false;
-      mu = settings.raise_at_step->mu();
+    q_uu_reg_ = q_uu_;
+    q_uw_reg_ = q_uw_;
+    if (settings.mu > 0 && settings.regularization == RegularizationType::kState) {
+      // V'_ww + mu I on the whole augmented next state.
+      q_uu_reg_.noalias() += settings.mu * (f_u_.transpose() * f_u_);
+      q_uw_reg_.noalias() += settings.mu * (f_u_.transpose() * f_w_);
+    } else if (settings.mu > 0 && settings.regularization == RegularizationType::kControl) {
+      q_uu_reg_.diagonal().array() += settings.mu;
     }
+    q_wu_reg_ = q_uw_reg_.transpose();
+    control_step_->BeginStep(i, u);
+    if (!control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t_).defined) return false;
     gains_ = gains_t_.transpose();
 
     expected.linear += d_.dot(q_u_);

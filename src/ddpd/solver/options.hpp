@@ -21,11 +21,6 @@ enum class LineSearchType { kBacktracking, kFixed };
 // with |u| <= 0.5: clamped controls leave the free block indefinite unless mu ~ 1e5, where the
 // steps are too short to converge in 100 iterations (README, Control limits).
 enum class GaussNewtonFallback { kAuto, kAlways, kNever };
-// What a backward pass does when Q~_uu is not positive definite at step i: continue: raise mu
-// (the schedule's next value, repeatedly) until step i factors and go on to steps i-1..0 with
-// the raised mu, keeping steps N-1..i+1 as computed (one pass per iteration); restart: raise mu
-// once and redo the whole pass from N-1 (algorithm.md's rule before issue 17).
-enum class FailedStepRule { kContinue, kRestart };
 
 struct RegularizationOptions {
   RegularizationType type = RegularizationType::kState;
@@ -34,7 +29,6 @@ struct RegularizationOptions {
   double min = 1e-6;      // below this mu is set to 0
   double max = 1e10;      // above this the solve stops (status stalled)
   GaussNewtonFallback gauss_newton_fallback = GaussNewtonFallback::kAuto;
-  FailedStepRule on_failure = FailedStepRule::kContinue;
 };
 
 struct LineSearchOptions {
@@ -87,14 +81,10 @@ inline constexpr EnumName<GaussNewtonFallback> kGaussNewtonFallbackNames[] = {
     {GaussNewtonFallback::kAuto, "auto"}, {GaussNewtonFallback::kAlways, "always"},
     {GaussNewtonFallback::kNever, "never"}};
 
-inline constexpr EnumName<FailedStepRule> kFailedStepRuleNames[] = {
-    {FailedStepRule::kContinue, "continue"}, {FailedStepRule::kRestart, "restart"}};
-
 inline const char* ToString(Method m) { return NameOf(kMethodNames, m); }
 inline const char* ToString(Backend b) { return NameOf(kBackendNames, b); }
 inline const char* ToString(RegularizationType t) { return NameOf(kRegularizationTypeNames, t); }
 inline const char* ToString(LineSearchType t) { return NameOf(kLineSearchTypeNames, t); }
 inline const char* ToString(GaussNewtonFallback f) { return NameOf(kGaussNewtonFallbackNames, f); }
-inline const char* ToString(FailedStepRule r) { return NameOf(kFailedStepRuleNames, r); }
 
 }  // namespace ddpd

@@ -23,10 +23,7 @@ const Problem& Checked(const Problem& problem, const SolverOptions& options) {
 }  // namespace
 
 Solver::Solver(const Problem& problem, const SolverOptions& options)
-    : problem_(Checked(problem, options)),
-      options_(options),
-      rollout_ws_(problem_),
-      mu_(options_.regularization) {
+    : problem_(Checked(problem, options)), options_(options), rollout_ws_(problem_) {
   const bool dense = options.backend == Backend::kDense;
   if (problem_.control_bounds.active()) {
     // The box step around each backend's own unconstrained step (box_control_step.hpp).
@@ -66,6 +63,20 @@ void Solver::ComputeJacobians() {
                                 model_scratch_.get());
 }
 
+// Tassa's quadratic schedule: the factor itself grows on repeated failures and shrinks on
+// repeated successes.
+void Solver::IncreaseMu() {
+  const auto& reg = options_.regularization;
+  mu_delta_ = std::max(reg.factor, mu_delta_ * reg.factor);
+  mu_ = std::max(reg.min, mu_ * mu_delta_);
+}
+
+void Solver::DecreaseMu() {
+  const auto& reg = options_.regularization;
+  mu_delta_ = std::min(1.0 / reg.factor, mu_delta_ / reg.factor);
+  mu_ = mu_ * mu_delta_ < reg.min ? 0.0 : mu_ * mu_delta_;
+}
+
 bool Solver::BoundsBind() const {
   return problem_.control_bounds.active() &&
          problem_.control_bounds.CountActive(nominal_.controls) > 0;
@@ -92,45 +103,33 @@ double Solver::StepNorm() const {
 bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure) {
   const bool can_regularize = options_.regularization.type != RegularizationType::kNone;
   for (;;) {
-    // on_failure continue: the pass raises mu_ itself at a failing step, so it fails only past
-    // regularization.max. Where the Gauss-Newton fallback applies, it keeps the restart rule
-    // (the fallback is a redone pass).
-    const bool fallback = FallBackToGaussNewton();
-    const bool raise_at_step = can_regularize && !fallback &&
-                               options_.regularization.on_failure == FailedStepRule::kContinue;
-    const BackwardPassSettings settings{options_.method, options_.regularization.type, mu_.mu(),
-                                        raise_at_step ? &mu_ : nullptr};
+    const BackwardPassSettings settings{options_.method, options_.regularization.type, mu_};
     ++record.backward_passes;
     // A pass that fails part-way has overwritten some steps: it writes into trial_policy_,
     // which replaces policy_ only when complete.
     if (backward_->ComputePolicy(nominal_, jacobians_, settings, trial_policy_, expected_)) {
       std::swap(policy_, trial_policy_);
-      record.mu = mu_.mu();
+      record.mu = mu_;
       return true;
     }
-    if (raise_at_step) {  // mu_ went past regularization.max
-      record.mu = mu_.mu();
-      failure = TerminationReason::kRegularizationLimit;
-      return false;
-    }
-    if (fallback) {
-      const BackwardPassSettings gauss_newton{Method::kIlqr, settings.regularization, mu_.mu()};
+    if (FallBackToGaussNewton()) {
+      const BackwardPassSettings gauss_newton{Method::kIlqr, settings.regularization, mu_};
       ++record.backward_passes;
       ++gauss_newton_passes_;
       if (backward_->ComputePolicy(nominal_, jacobians_, gauss_newton, trial_policy_, expected_)) {
         std::swap(policy_, trial_policy_);
-        record.mu = mu_.mu();
+        record.mu = mu_;
         return true;
       }
     }
-    record.mu = mu_.mu();
+    record.mu = mu_;
     if (!can_regularize) {
       failure = TerminationReason::kNotPositiveDefinite;
       return false;
     }
-    mu_.Increase();
-    if (mu_.Exceeded()) {
-      record.mu = mu_.mu();
+    IncreaseMu();
+    if (mu_ > options_.regularization.max) {
+      record.mu = mu_;
       failure = TerminationReason::kRegularizationLimit;
       return false;
     }
@@ -192,7 +191,8 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
 
   const bool regularized = options_.regularization.type != RegularizationType::kNone;
   const bool fixed_step = options_.line_search.type == LineSearchType::kFixed;
-  mu_.Start(regularized ? options_.regularization.initial : 0.0);
+  mu_ = regularized ? options_.regularization.initial : 0.0;
+  mu_delta_ = 1.0;
   gauss_newton_passes_ = 0;
   summary.status = SolverStatus::kIterationLimit;
   summary.reason = TerminationReason::kMaxIterations;
@@ -262,7 +262,7 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
         phase = Clock::now();
         ComputeJacobians();
         record.derivatives_s = Seconds(phase);
-        mu_.Decrease();
+        DecreaseMu();
         // With bounds binding the next pass decides (KktSettled needs the gradient there).
         if (std::abs(record.actual_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost) &&
             !BoundsBind()) {
@@ -275,9 +275,9 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
         summary.reason = TerminationReason::kLineSearchFailed;
         stop = true;
       } else {
-        mu_.Increase();
-        if (mu_.Exceeded()) {
-          record.mu = mu_.mu();
+        IncreaseMu();
+        if (mu_ > options_.regularization.max) {
+          record.mu = mu_;
           summary.status = SolverStatus::kStalled;
           summary.reason = TerminationReason::kRegularizationLimit;
           stop = true;
@@ -302,7 +302,7 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
     IterationRecord scratch_record;
     TerminationReason failure{};
     // Start within the limits, so that "matches" means a pass at an admissible mu.
-    mu_.Set(regularized ? std::min(mu_.mu(), options_.regularization.max) : 0.0);
+    mu_ = regularized ? std::min(mu_, options_.regularization.max) : 0.0;
     policy_matches_ = BackwardPassWithRestarts(scratch_record, failure);
   }
   summary.final_cost = nominal_.cost;

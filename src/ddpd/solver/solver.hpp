@@ -1,8 +1,7 @@
 #pragma once
 // Delayed DDP / iLQR solver. Construct once per problem (sizes every buffer), then Solve.
-// One iteration: model Jacobians along the nominal, a backward pass (where Q~_uu is not positive
-// definite, mu is raised at that step, or the pass restarted with a larger mu, as
-// regularization.on_failure says), a line search over closed-loop rollouts.
+// One iteration: model Jacobians along the nominal, a backward pass (restarted with a larger
+// mu when Q~_uu is not positive definite), a line search over closed-loop rollouts.
 // After the last iteration the policy is recomputed at the returned trajectory, so d, K
 // always belong to the x, u that are returned.
 
@@ -81,6 +80,8 @@ class Solver {
  private:
   void ComputeJacobians();
   bool BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure);
+  void IncreaseMu();
+  void DecreaseMu();
   double StepNorm() const;
   bool KktSettled(double expected_reduction) const;
   bool BoundsBind() const;  // some control of nominal_ at a bound
@@ -96,7 +97,7 @@ class Solver {
   Policy trial_policy_;  // where a backward pass writes until it completes
   std::vector<double> fixed_alpha_;  // the one step of a fixed line search
   ExpectedReduction expected_;
-  MuSchedule mu_;
+  double mu_ = 0, mu_delta_ = 1;
   bool GaussNewtonFallbackInEffect() const;  // the option, auto resolved for this problem
   bool FallBackToGaussNewton() const;        // ... and for the current nominal
   int gauss_newton_passes_ = 0;

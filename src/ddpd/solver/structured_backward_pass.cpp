@@ -56,7 +56,6 @@ class StructuredBackwardPass final : public BackwardPass {
   void ComputeY(const Matrix& jac, int column_slot);
   void ComputeGram(const Matrix& jac, int row_slot);
   void UpdateValueHessian(bool full);
-  void Regularize(const Matrix& jac, double mu, RegularizationType type);
   // The three s x m panels of update_: Q_wu, K^T, M^T (see UpdateValueHessian).
   auto q_wu() { return update_.leftCols(m_); }
   auto gains_t() { return update_.middleCols(m_, m_); }
@@ -179,27 +178,6 @@ void StructuredBackwardPass::UpdateValueHessian(bool full) {
   }
 }
 
-// q_uu_reg_, q_wu_reg_ from q_uu_, q_wu() at this step: Q~_uu = Q_uu + mu f_u^T f_u and
-// Q~_ju = Q_ju + mu f_j^T f_u (state), Q~_uu = Q_uu + mu I (control).
-void StructuredBackwardPass::Regularize(const Matrix& jac, double mu, RegularizationType type) {
-  const int num_active = static_cast<int>(active_.size());
-  const auto f_u = jac.rightCols(m_);
-  q_uu_reg_ = q_uu_;
-  q_wu_reg_ = q_wu();
-  if (mu > 0 && type == RegularizationType::kState) {
-    // f_z^T f_u: the mu I on V'_00 (jac_t_ is current: ComputeGram set it for short n)
-    if (UseSmallProduct(n_))
-      SetSmallProduct(ViewOf(jac_t_fu_), ViewOf(jac_t_), At(ViewOf(jac), 0, num_active * n_), stacked_, m_, n_);
-    else
-      jac_t_fu_.noalias() = jac.transpose() * f_u;
-    q_uu_reg_ += mu * jac_t_fu_.bottomRows(m_);
-    for (int a = 0; a < num_active; ++a)
-      q_wu_reg_.middleRows(slot(active_[a]) * n_, n_) += mu * jac_t_fu_.middleRows(a * n_, n_);
-  } else if (mu > 0 && type == RegularizationType::kControl) {
-    q_uu_reg_.diagonal().array() += mu;
-  }
-}
-
 bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
                                  const BackwardPassSettings& settings, Policy& policy,
                                  ExpectedReduction& expected) {
@@ -207,7 +185,6 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
   const int u_col = num_active * n_;  // where f_u starts in jac
   expected = ExpectedReduction();
   InitializeTerminal(nominal);
-  double mu = settings.mu;
 
   for (int i = problem_.horizon - 1; i >= 0; --i) {
     const Matrix& jac = jacobians[i];
@@ -274,19 +251,25 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
       if (problem_.stage_cost->HasStateHessianBlock(j))
         AddBlock(At(h, slot(j) * n_, slot(j) * n_), At(ViewOf(cost_.state_hessian), 0, j * n_), n_, n_);
 
-    // Regularise and factor; with settings.raise_at_step a failure raises mu here and redoes
-    // only this step (nothing of it is written before the factor succeeds).
-    ControlStepResult step;
-    for (;;) {
-      Regularize(jac, mu, settings.regularization);
-      control_step_->BeginStep(i, u);
-      step = control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t());
-      if (step.defined) break;
-      if (!settings.raise_at_step) return false;
-      settings.raise_at_step->Increase();
-      if (settings.raise_at_step->Exceeded()) return false;
-      mu = settings.raise_at_step->mu();
+    // Regularise and factor.
+    q_uu_reg_ = q_uu_;
+    q_wu_reg_ = q_wu();
+    if (settings.mu > 0 && settings.regularization == RegularizationType::kState) {
+      // f_z^T f_u: the mu I on V'_00 (jac_t_ is current: ComputeGram set it for short n)
+      if (UseSmallProduct(n_))
+        SetSmallProduct(ViewOf(jac_t_fu_), ViewOf(jac_t_), At(ViewOf(jac), 0, u_col), stacked_, m_, n_);
+      else
+        jac_t_fu_.noalias() = jac.transpose() * f_u;
+      q_uu_reg_ += settings.mu * jac_t_fu_.bottomRows(m_);
+      for (int a = 0; a < num_active; ++a)
+        q_wu_reg_.middleRows(slot(active_[a]) * n_, n_) += settings.mu * jac_t_fu_.middleRows(a * n_, n_);
+    } else if (settings.mu > 0 && settings.regularization == RegularizationType::kControl) {
+      q_uu_reg_.diagonal().array() += settings.mu;
     }
+    // d and K^T = -Q~_wu Q~_uu^{-1} (one small product over the (k+1)n rows for the default step).
+    control_step_->BeginStep(i, u);
+    const ControlStepResult step = control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t());
+    if (!step.defined) return false;
 
     expected.linear += d_.dot(q_u_);
     quu_d_plus_qu_.noalias() = q_uu_.lazyProduct(d_);
@@ -299,7 +282,7 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
     // K^T M vanishes only if the step's gain rows are exact (control_step.hpp) and Q~ = Q;
     // mu > 0 is taken as "Q~ differs from Q" for every regularisation type (the solver never
     // sets mu > 0 with type none), which only ever keeps the always-valid full form.
-    UpdateValueHessian(!(step.gain_rows_exact && mu == 0));
+    UpdateValueHessian(!(step.gain_rows_exact && settings.mu == 0));
 
     policy.feedforward.col(i) = d_;
     policy.control_gradient.col(i) = q_u_;
