@@ -102,7 +102,6 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
   reg.max = regularization.Number("max", reg.max);
   if (auto fallback = regularization.Choice("gauss_newton_fallback", kGaussNewtonFallbackNames, false))
     reg.gauss_newton_fallback = *fallback;
-  if (auto restart = regularization.Choice("restart", kRestartRuleNames, false)) reg.restart = *restart;
   regularization.Finish();
   solver.Finish();
 
@@ -446,8 +445,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
           {"factor", s.regularization.factor},
           {"min", s.regularization.min},
           {"max", s.regularization.max},
-          {"gauss_newton_fallback", ToString(s.regularization.gauss_newton_fallback)},
-          {"restart", ToString(s.regularization.restart)}}}}},
+          {"gauss_newton_fallback", ToString(s.regularization.gauss_newton_fallback)}}}}},
       {"initial_controls", initial_controls},
       {"output", {{"directory", c.output.directory}, {"format", c.output.format}, {"timings", c.output.timings}}},
   };

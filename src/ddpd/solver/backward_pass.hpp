@@ -37,11 +37,6 @@ class BackwardPass {
   virtual bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
                    const BackwardPassSettings& settings, Policy& policy,
                    ExpectedReduction& expected) = 0;
-  // After ComputePolicy returned false at step i: whether step i's control step would be
-  // defined at regularisation mu, from that pass's own Q_uu, Q_wu and f_u at step i (the value
-  // expansion at i+1 computed at the failing mu). Cheap (one m x m factor); predicts, for the
-  // solver's restart rule, whether redoing the pass at mu could get past step i.
-  virtual bool FailedStepDefinedAt(double mu) = 0;
   // Forgets any state carried from pass to pass (the control step's warm start); the solver
   // calls it at the start of every solve.
   virtual void Reset() = 0;

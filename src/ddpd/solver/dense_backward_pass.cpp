@@ -16,13 +16,11 @@ class DenseBackwardPass final : public BackwardPass {
   bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
            const BackwardPassSettings& settings, Policy& policy,
            ExpectedReduction& expected) override;
-  bool FailedStepDefinedAt(double mu) override;
   void Reset() override { control_step_->Reset(); }
 
  private:
   void AugmentedCost(const WindowCost& cost, const WindowView& w, ConstVectorRef u);
   void AugmentedDynamics(const Matrix& jac);
-  bool ControlStepAt(double mu, RegularizationType type, int i, ConstVectorRef u);
 
   const Problem& problem_;
   int n_, m_, k_, size_;
@@ -40,9 +38,6 @@ class DenseBackwardPass final : public BackwardPass {
   Matrix contraction_;
   Vector d_;
   Matrix gains_, gains_t_;  // K and K^T
-  int failed_step_ = -1;     // where the last ComputePolicy failed (-1: it did not)
-  RegularizationType failed_regularization_ = RegularizationType::kNone;
-  Vector failed_control_;
 };
 
 DenseBackwardPass::DenseBackwardPass(const Problem& problem,
@@ -61,7 +56,7 @@ DenseBackwardPass::DenseBackwardPass(const Problem& problem,
       q_uu_reg_(m_, m_), q_uw_reg_(m_, size_), q_wu_reg_(size_, m_),
       v_f_w_(size_, size_), v_f_u_(size_, m_),
       contraction_(problem.dynamics->stacked_dim(), problem.dynamics->stacked_dim()),
-      d_(m_), gains_(m_, size_), gains_t_(size_, m_), failed_control_(m_) {
+      d_(m_), gains_(m_, size_), gains_t_(size_, m_) {
   cost_.Resize(n_, m_, k_ + 1);
 }
 
@@ -90,34 +85,12 @@ void DenseBackwardPass::AugmentedDynamics(const Matrix& jac) {
   f_u_.topRows(n_) = jac.rightCols(m_);
 }
 
-// d_, gains_t_ from q_uu_, q_uw_, f_u_, f_w_ of step i, regularised at mu.
-bool DenseBackwardPass::ControlStepAt(double mu, RegularizationType type, int i, ConstVectorRef u) {
-  q_uu_reg_ = q_uu_;
-  q_uw_reg_ = q_uw_;
-  if (mu > 0 && type == RegularizationType::kState) {
-    // V'_ww + mu I on the whole augmented next state.
-    q_uu_reg_.noalias() += mu * (f_u_.transpose() * f_u_);
-    q_uw_reg_.noalias() += mu * (f_u_.transpose() * f_w_);
-  } else if (mu > 0 && type == RegularizationType::kControl) {
-    q_uu_reg_.diagonal().array() += mu;
-  }
-  q_wu_reg_ = q_uw_reg_.transpose();
-  control_step_->BeginStep(i, u);
-  return control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t_).defined;
-}
-
-bool DenseBackwardPass::FailedStepDefinedAt(double mu) {
-  if (failed_step_ < 0) return false;
-  return ControlStepAt(mu, failed_regularization_, failed_step_, failed_control_);
-}
-
 bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
                             const BackwardPassSettings& settings, Policy& policy,
                             ExpectedReduction& expected) {
   const auto& active = problem_.dynamics->active_blocks();
   const int num_active = static_cast<int>(active.size());
   expected = ExpectedReduction();
-  failed_step_ = -1;
   AugmentedCost(*problem_.terminal_cost, nominal.window(problem_.horizon), Vector());
   v_w_ = l_w_;
   v_ww_ = l_ww_;
@@ -153,12 +126,18 @@ bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vect
       q_uu_ += contraction_.bottomRightCorner(m_, m_);
     }
 
-    if (!ControlStepAt(settings.mu, settings.regularization, i, u)) {
-      failed_step_ = i;
-      failed_regularization_ = settings.regularization;
-      failed_control_ = u;
-      return false;
+    q_uu_reg_ = q_uu_;
+    q_uw_reg_ = q_uw_;
+    if (settings.mu > 0 && settings.regularization == RegularizationType::kState) {
+      // V'_ww + mu I on the whole augmented next state.
+      q_uu_reg_.noalias() += settings.mu * (f_u_.transpose() * f_u_);
+      q_uw_reg_.noalias() += settings.mu * (f_u_.transpose() * f_w_);
+    } else if (settings.mu > 0 && settings.regularization == RegularizationType::kControl) {
+      q_uu_reg_.diagonal().array() += settings.mu;
     }
+    q_wu_reg_ = q_uw_reg_.transpose();
+    control_step_->BeginStep(i, u);
+    if (!control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t_).defined) return false;
     gains_ = gains_t_.transpose();
 
     expected.linear += d_.dot(q_u_);

@@ -21,12 +21,6 @@ enum class LineSearchType { kBacktracking, kFixed };
 // with |u| <= 0.5: clamped controls leave the free block indefinite unless mu ~ 1e5, where the
 // steps are too short to converge in 100 iterations (README, Control limits).
 enum class GaussNewtonFallback { kAuto, kAlways, kNever };
-// Which raised mu a failed backward pass is redone at: every: the schedule's next value
-// (algorithm.md); predicted: the first of the schedule's next values at which the failing step
-// itself factors, its Q_uu and f_u taken from the failed pass (the values skipped would fail at
-// that step again unless the larger mu of the redone later steps changed its Q_uu: a
-// prediction, so it can differ from every). Used without control bounds only.
-enum class RestartRule { kPredicted, kEvery };
 
 struct RegularizationOptions {
   RegularizationType type = RegularizationType::kState;
@@ -35,7 +29,6 @@ struct RegularizationOptions {
   double min = 1e-6;      // below this mu is set to 0
   double max = 1e10;      // above this the solve stops (status stalled)
   GaussNewtonFallback gauss_newton_fallback = GaussNewtonFallback::kAuto;
-  RestartRule restart = RestartRule::kPredicted;
 };
 
 struct LineSearchOptions {
@@ -88,14 +81,10 @@ inline constexpr EnumName<GaussNewtonFallback> kGaussNewtonFallbackNames[] = {
     {GaussNewtonFallback::kAuto, "auto"}, {GaussNewtonFallback::kAlways, "always"},
     {GaussNewtonFallback::kNever, "never"}};
 
-inline constexpr EnumName<RestartRule> kRestartRuleNames[] = {
-    {RestartRule::kPredicted, "predicted"}, {RestartRule::kEvery, "every"}};
-
 inline const char* ToString(Method m) { return NameOf(kMethodNames, m); }
 inline const char* ToString(Backend b) { return NameOf(kBackendNames, b); }
 inline const char* ToString(RegularizationType t) { return NameOf(kRegularizationTypeNames, t); }
 inline const char* ToString(LineSearchType t) { return NameOf(kLineSearchTypeNames, t); }
 inline const char* ToString(GaussNewtonFallback f) { return NameOf(kGaussNewtonFallbackNames, f); }
-inline const char* ToString(RestartRule r) { return NameOf(kRestartRuleNames, r); }
 
 }  // namespace ddpd

@@ -1,7 +1,6 @@
 #include "ddpd/solver/solver.hpp"
 
 #include <algorithm>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -128,22 +127,12 @@ bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason
       failure = TerminationReason::kNotPositiveDefinite;
       return false;
     }
-    // restart: predicted skips the raised mu at which the failing step itself still fails
-    // (options.hpp); not with bounds, where the box step's warm start makes a trial step
-    // change the next pass.
-    const bool predict = options_.regularization.restart == RestartRule::kPredicted &&
-                         !problem_.control_bounds.active();
-    static const int cap = std::getenv("DDPD_CAP") ? std::atoi(std::getenv("DDPD_CAP")) : 1000;
-    int raises = 0;
-    do {
-      if (raises++ > cap) break;
-      IncreaseMu();
-      if (mu_ > options_.regularization.max) {
-        record.mu = mu_;
-        failure = TerminationReason::kRegularizationLimit;
-        return false;
-      }
-    } while (predict && !backward_->FailedStepDefinedAt(mu_));
+    IncreaseMu();
+    if (mu_ > options_.regularization.max) {
+      record.mu = mu_;
+      failure = TerminationReason::kRegularizationLimit;
+      return false;
+    }
   }
 }
 

@@ -36,7 +36,6 @@ class StructuredBackwardPass final : public BackwardPass {
   bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
            const BackwardPassSettings& settings, Policy& policy,
            ExpectedReduction& expected) override;
-  bool FailedStepDefinedAt(double mu) override;
   void Reset() override { control_step_->Reset(); }
 
  private:
@@ -65,7 +64,6 @@ class StructuredBackwardPass final : public BackwardPass {
   void ComputeY(const Matrix& jac, int column_slot);
   void ComputeGram(const Matrix& jac, int row_slot);
   void UpdateValueHessian(bool full);
-  void Regularize(const Matrix& jac, double mu, RegularizationType type);
   // The three s x m panels of update_: Q_wu, K^T, M^T (see UpdateValueHessian).
   auto q_wu() { return update_.leftCols(m_); }
   auto gains_t() { return update_.middleCols(m_, m_); }
@@ -93,12 +91,6 @@ class StructuredBackwardPass final : public BackwardPass {
   // [Q_wu  K^T  M^T], (k+1)n x 3m, physical rows, M = Q_uu K + Q_uw: the value update
   // [Q_wu K^T] [K^T M^T]^T reads two adjacent panel pairs, so nothing is transposed.
   Matrix update_;
-  struct FailedStep {  // where the last ComputePolicy failed (jac null: it did not)
-    int step = -1;
-    const Matrix* jac = nullptr;
-    RegularizationType regularization = RegularizationType::kNone;
-  } failed_;
-  Vector failed_control_;  // u_i of that step
 };
 
 StructuredBackwardPass::StructuredBackwardPass(const Problem& problem,
@@ -127,8 +119,7 @@ StructuredBackwardPass::StructuredBackwardPass(const Problem& problem,
       q_wu_reg_(size_, m_),
       d_(m_),
       quu_d_plus_qu_(m_),
-      update_(size_, 3 * m_),
-      failed_control_(m_) {
+      update_(size_, 3 * m_) {
   cost_.Resize(n_, m_, blocks_);
 }
 
@@ -195,42 +186,12 @@ void StructuredBackwardPass::UpdateValueHessian(bool full) {
   }
 }
 
-// q_uu_reg_, q_wu_reg_ from q_uu_, q_wu() at this step: Q~_uu = Q_uu + mu f_u^T f_u and
-// Q~_ju = Q_ju + mu f_j^T f_u (state), Q~_uu = Q_uu + mu I (control).
-void StructuredBackwardPass::Regularize(const Matrix& jac, double mu, RegularizationType type) {
-  const int num_active = static_cast<int>(active_.size());
-  q_uu_reg_ = q_uu_;
-  q_wu_reg_ = q_wu();
-  if (mu > 0 && type == RegularizationType::kState) {
-    // f_z^T f_u: the mu I on V'_00 (jac_t_ is current: ComputeGram set it for short n)
-    if (UseSmallProduct(n_))
-      SetSmallProduct(ViewOf(jac_t_fu_), ViewOf(jac_t_), At(ViewOf(jac), 0, num_active * n_),
-                      stacked_, m_, n_);
-    else
-      jac_t_fu_.noalias() = jac.transpose() * jac.rightCols(m_);
-    q_uu_reg_ += mu * jac_t_fu_.bottomRows(m_);
-    for (int a = 0; a < num_active; ++a)
-      q_wu_reg_.middleRows(slot(active_[a]) * n_, n_) += mu * jac_t_fu_.middleRows(a * n_, n_);
-  } else if (mu > 0 && type == RegularizationType::kControl) {
-    q_uu_reg_.diagonal().array() += mu;
-  }
-}
-
-// The failed pass left q_uu_, q_wu(), jac_t_ and the relabelled offset of step failed_.step.
-bool StructuredBackwardPass::FailedStepDefinedAt(double mu) {
-  if (!failed_.jac) return false;
-  Regularize(*failed_.jac, mu, failed_.regularization);
-  control_step_->BeginStep(failed_.step, failed_control_);
-  return control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t()).defined;
-}
-
 bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
                                  const BackwardPassSettings& settings, Policy& policy,
                                  ExpectedReduction& expected) {
   const int num_active = static_cast<int>(active_.size());
   const int u_col = num_active * n_;  // where f_u starts in jac
   expected = ExpectedReduction();
-  failed_ = FailedStep();
   InitializeTerminal(nominal);
 
   for (int i = problem_.horizon - 1; i >= 0; --i) {
@@ -299,15 +260,24 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
         AddBlock(At(h, slot(j) * n_, slot(j) * n_), At(ViewOf(cost_.state_hessian), 0, j * n_), n_, n_);
 
     // Regularise and factor.
-    Regularize(jac, settings.mu, settings.regularization);
+    q_uu_reg_ = q_uu_;
+    q_wu_reg_ = q_wu();
+    if (settings.mu > 0 && settings.regularization == RegularizationType::kState) {
+      // f_z^T f_u: the mu I on V'_00 (jac_t_ is current: ComputeGram set it for short n)
+      if (UseSmallProduct(n_))
+        SetSmallProduct(ViewOf(jac_t_fu_), ViewOf(jac_t_), At(ViewOf(jac), 0, u_col), stacked_, m_, n_);
+      else
+        jac_t_fu_.noalias() = jac.transpose() * f_u;
+      q_uu_reg_ += settings.mu * jac_t_fu_.bottomRows(m_);
+      for (int a = 0; a < num_active; ++a)
+        q_wu_reg_.middleRows(slot(active_[a]) * n_, n_) += settings.mu * jac_t_fu_.middleRows(a * n_, n_);
+    } else if (settings.mu > 0 && settings.regularization == RegularizationType::kControl) {
+      q_uu_reg_.diagonal().array() += settings.mu;
+    }
     // d and K^T = -Q~_wu Q~_uu^{-1} (one small product over the (k+1)n rows for the default step).
     control_step_->BeginStep(i, u);
     const ControlStepResult step = control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t());
-    if (!step.defined) {
-      failed_ = {i, &jac, settings.regularization};
-      failed_control_ = u;
-      return false;
-    }
+    if (!step.defined) return false;
 
     expected.linear += d_.dot(q_u_);
     quu_d_plus_qu_.noalias() = q_uu_.lazyProduct(d_);
