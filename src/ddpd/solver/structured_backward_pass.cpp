@@ -39,16 +39,8 @@ class StructuredBackwardPass final : public BackwardPass {
   void Reset() override { control_step_->Reset(); }
 
  private:
-  // 0 <= j, physical, offset_ < blocks_: one conditional subtraction instead of an integer
-  // division (these run a few dozen times per step).
-  int slot(int j) const {
-    const int s = j + offset_;
-    return s >= blocks_ ? s - blocks_ : s;
-  }
-  int logical(int physical) const {
-    const int l = physical - offset_;
-    return l < 0 ? l + blocks_ : l;
-  }
+  int slot(int j) const { return (j + offset_) % blocks_; }
+  int logical(int physical) const { return (physical - offset_ + blocks_) % blocks_; }
   auto hess_block(int j, int l) { return hess_.block(slot(j) * n_, slot(l) * n_, n_, n_); }
   // Calls fn(first_slot, count) for the physical slots of logical blocks first..last: one
   // contiguous range, or two where the ring wraps.
@@ -212,7 +204,7 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
 
     // Relabel: new logical j < k is old j + 1; new block k takes the slot of V'_0, and its
     // kept blocks (k, l) are the physical row of that slot.
-    offset_ = offset_ + 1 == blocks_ ? 0 : offset_ + 1;
+    offset_ = (offset_ + 1) % blocks_;
     ZeroBlock(At(ViewOf(hess_), old_zero * n_, 0), n_, size_);
     ZeroBlock(At(ViewOf(y_), old_zero * n_, 0), n_, stacked_);
     grad_.segment(old_zero * n_, n_).setZero();
