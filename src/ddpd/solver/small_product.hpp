@@ -64,23 +64,6 @@ void AddSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView
 void SetSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
                      Eigen::Index rows, Eigen::Index cols, Eigen::Index r);
 
-// The same accumulation on a set of column blocks, each with up to two row ranges, in one call:
-// for every block b and column c in [blocks[b].column, + block_cols), every row in its ranges,
-//   dst(row, c) += sum_p left(row, p) right(p, c)      (p = 0..r-1, in this order)
-// i.e. AddSmallProduct on each (range, block) piece, with the same bits, but the coefficients
-// of a column loaded once and no call per piece (the value update's kept lower triangle).
-struct RowRange {
-  Eigen::Index first = 0, count = 0;
-};
-struct ColumnBlockRanges {
-  Eigen::Index column = 0;
-  int num_ranges = 0;
-  RowRange ranges[2];
-};
-void AddSmallProductOnBlocks(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
-                             const ColumnBlockRanges* blocks, int num_blocks,
-                             Eigen::Index block_cols, Eigen::Index r);
-
 // Where the small product is used instead of Eigen's GEMM. Measured with callgrind on the
 // paper CSTR (r = 2..4: the small product wins by far); beyond a few units GEMM's packing pays.
 inline bool UseSmallProduct(Eigen::Index r) { return r <= 8; }

@@ -83,7 +83,6 @@ class StructuredBackwardPass final : public BackwardPass {
   // [Q_wu  K^T  M^T], (k+1)n x 3m, physical rows, M = Q_uu K + Q_uw: the value update
   // [Q_wu K^T] [K^T M^T]^T reads two adjacent panel pairs, so nothing is transposed.
   Matrix update_;
-  std::vector<ColumnBlockRanges> value_update_blocks_;  // the kept lower triangle, per column block
 };
 
 StructuredBackwardPass::StructuredBackwardPass(const Problem& problem,
@@ -112,8 +111,7 @@ StructuredBackwardPass::StructuredBackwardPass(const Problem& problem,
       q_wu_reg_(size_, m_),
       d_(m_),
       quu_d_plus_qu_(m_),
-      update_(size_, 3 * m_),
-      value_update_blocks_(blocks_) {
+      update_(size_, 3 * m_) {
   cost_.Resize(n_, m_, blocks_);
 }
 
@@ -168,17 +166,16 @@ void StructuredBackwardPass::UpdateValueHessian(bool full) {
     AddSmallProduct(ViewOf(m_t()), ViewOf(gains_t()), TransposeOf(ViewOf(q_uu_)), size_, m_, m_);
   }
   const Eigen::Index inner = full ? 2 * m_ : m_;
+  const auto h = ViewOf(hess_);
   const ConstColumnMajorView u = ViewOf(update_);
   for (int column = 0; column < blocks_; ++column) {
-    ColumnBlockRanges& block = value_update_blocks_[column];
-    block.column = slot(column) * n_;
-    block.num_ranges = 0;
+    const Eigen::Index c0 = slot(column) * n_;
+    const StridedView right = TransposeOf(At(u, c0, m_));
     ForSlots(column, k_, [&](int first, int count) {
-      block.ranges[block.num_ranges++] = {first * n_, count * n_};
+      const Eigen::Index r0 = first * n_;
+      AddSmallProduct(At(h, r0, c0), At(u, r0, 0), right, count * n_, n_, inner);
     });
   }
-  AddSmallProductOnBlocks(ViewOf(hess_), u, TransposeOf(At(u, 0, m_)), value_update_blocks_.data(),
-                          blocks_, n_, inner);
 }
 
 bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
