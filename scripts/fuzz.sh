@@ -6,8 +6,9 @@
 # Exit status 1 if any target found something; its input is kept in the artifacts directory.
 #
 # Environment:
-#   DDPD_FUZZ_SECONDS   seconds per target (default 30: five targets on two cores run in three
-#                       rounds, about 1.7 min, which the 20-minute CI budget needs)
+#   DDPD_FUZZ_SECONDS   seconds per target (default 15: five targets on two cores run in three
+#                       rounds, under a minute; the clean-clone CI run at 5e3234f took 19 min 46 s
+#                       with 30, too close to the 20-minute budget)
 #   DDPD_FUZZ_JOBS      targets run at the same time (default: nproc; each is single-threaded)
 #   DDPD_FUZZ_TARGETS   space-separated subset of the targets (default: all of tests/fuzz)
 #   DDPD_FUZZ_ARTIFACTS where crashing inputs and each target's log go
@@ -23,7 +24,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=${DDPD_ASAN_DIR:-build-asan}
-seconds=${DDPD_FUZZ_SECONDS:-30}
+seconds=${DDPD_FUZZ_SECONDS:-15}
 jobs=${DDPD_FUZZ_JOBS:-$(nproc)}
 artifacts=${DDPD_FUZZ_ARTIFACTS:-$dir/fuzz-artifacts}
 if [[ -n ${DDPD_FUZZ_TARGETS:-} ]]; then

@@ -3,7 +3,7 @@
 #   DDPD_SANITIZE=1  the whole suite again on the instrumented build (clang, ASan + UBSan, -O1;
 #                    DDPD_ASAN_DIR, default build-asan; see scripts/build_instrumented.sh)
 #   DDPD_FUZZ=1      bounded libFuzzer runs of tests/fuzz on the same build (scripts/fuzz.sh;
-#                    DDPD_FUZZ_SECONDS per target, default 30)
+#                    DDPD_FUZZ_SECONDS per target, default 15)
 # Both default to 1 when CI is set (as CI services do, e.g. CI=true) and to 0 otherwise, so a
 # developer's scripts/test.sh stays quick; set them explicitly to override either way.
 # Ends with the time each phase took. Arguments are passed to every ctest run.
@@ -57,5 +57,5 @@ fi
 
 if [[ $fuzz == 1 ]]; then
   DDPD_ASAN_DIR=$asan bash scripts/fuzz.sh
-  mark "fuzz (${DDPD_FUZZ_SECONDS:-30} s per target)"
+  mark "fuzz (${DDPD_FUZZ_SECONDS:-15} s per target)"
 fi
