@@ -2,8 +2,10 @@
 // A table of subcommands; each parses its options, reads, calls the library and writes.
 
 #include <algorithm>
+#include <functional>
 #include <iterator>
 #include <string>
+#include <utility>
 
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -27,24 +29,28 @@ int main(int argc, char** argv) {
   // every option of seven subcommands in about half a millisecond, a tenth of a small solve's
   // whole process); anything else (--help, --version, a typo, nothing) gets the whole table, so
   // its messages list every command. A subcommand's own help and errors are the same either way.
-  const std::string first = argc > 1 ? argv[1] : "";
-  constexpr const char* kCommands[] = {"solve", "simulate", "bench", "check", "mpc", "sweep", "train"};
-  const bool named = std::find(std::begin(kCommands), std::end(kCommands), first) != std::end(kCommands);
-  const auto wanted = [&](const char* name) { return !named || first == name; };
   ddpd::app::SolveCommandOptions solve;
-  if (wanted("solve")) ddpd::app::AddSolveCommand(app, solve, exit_code);
   ddpd::app::SimulateCommandOptions simulate;
-  if (wanted("simulate")) ddpd::app::AddSimulateCommand(app, simulate, exit_code);
   ddpd::app::BenchCommandOptions bench;
-  if (wanted("bench")) ddpd::app::AddBenchCommand(app, bench, exit_code);
   ddpd::app::CheckCommandOptions check;
-  if (wanted("check")) ddpd::app::AddCheckCommand(app, check, exit_code);
   ddpd::app::MpcCommandOptions mpc;
-  if (wanted("mpc")) ddpd::app::AddMpcCommand(app, mpc, exit_code);
   ddpd::app::SweepCommandOptions sweep;
-  if (wanted("sweep")) ddpd::app::AddSweepCommand(app, sweep, exit_code);
   ddpd::app::TrainCommandOptions train;
-  if (wanted("train")) ddpd::app::AddTrainCommand(app, train, exit_code);
+  using namespace ddpd::app;
+  const std::pair<const char*, std::function<void()>> commands[] = {
+      {"solve", [&] { AddSolveCommand(app, solve, exit_code); }},
+      {"simulate", [&] { AddSimulateCommand(app, simulate, exit_code); }},
+      {"bench", [&] { AddBenchCommand(app, bench, exit_code); }},
+      {"check", [&] { AddCheckCommand(app, check, exit_code); }},
+      {"mpc", [&] { AddMpcCommand(app, mpc, exit_code); }},
+      {"sweep", [&] { AddSweepCommand(app, sweep, exit_code); }},
+      {"train", [&] { AddTrainCommand(app, train, exit_code); }},
+  };
+  const std::string first = argc > 1 ? argv[1] : "";
+  const bool named = std::any_of(std::begin(commands), std::end(commands),
+                                 [&](const auto& command) { return first == command.first; });
+  for (const auto& [name, add] : commands)
+    if (!named || first == name) add();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

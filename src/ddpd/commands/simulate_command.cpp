@@ -82,13 +82,12 @@ int RunSimulate(const SimulateCommandOptions& o) {
     observation.network = network.dynamics;
     observation.network_history = network.initial_history;
     observation.observer_settings = config.simulation.observer_settings;
+    const bool kalman = observation.observer_settings.correction == ObserverCorrection::kKalman;
     if (!o.quiet)
-      spdlog::info("observer: {} (the config's model{}); the gains of all {} states act on observer - nominal",
-                   config.simulation.observer_settings.correction == ObserverCorrection::kKalman ? "kalman"
-                                                                                                 : "network",
-                   config.simulation.observer_settings.correction == ObserverCorrection::kKalman
-                       ? ", corrected by a Kalman filter on its window"
-                       : ", its visible states replaced by the measurement",
+      spdlog::info("observer: {} (the config's model, {}); the gains of all {} states act on observer - nominal",
+                   kalman ? "kalman" : "network",
+                   kalman ? "corrected by a Kalman filter on its window"
+                          : "its visible states replaced by the measurement",
                    policy.state_dim());
   }
   // The policy against the plant: each mismatch names the policy's key at its line and the
