@@ -18,8 +18,7 @@ ddpd=${DDPD:-build/ddpd}
 rounds=${ROUNDS:-3}
 [[ -x $ddpd ]] || { echo "bench_mpc.sh: $ddpd not found; run scripts/setup.sh first" >&2; exit 2; }
 mkdir -p "$out"
-run() {  # name config mpc-section
-  rm -rf "$out/$1"
+run() {  # name config mpc-section (ddpd replaces its own earlier result in $out/name)
   /usr/bin/time -f "%U" -o "$out/$1.cpu" "$ddpd" mpc "$2" -q -o "$out/$1" --set "mpc=$3"
   "$python" - "$out/$1" "$(cat "$out/$1.cpu")" "$1" <<'PY'
 import csv, json, sys

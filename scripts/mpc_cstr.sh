@@ -14,7 +14,8 @@ ddpd=${DDPD:-build/ddpd}
 mkdir -p "$out"
 cfg=configs/cstr_paper.yaml
 noise="--set simulation.noise=0.05 --set simulation.samples=100 --set simulation.seed=1"
-rm -rf "$out/solve" "$out/open_loop" "$out/all_gains" "$out/mpc"
+# No rm of earlier runs: ddpd replaces a directory holding its own earlier result and refuses
+# one holding anything else, so a file of yours in OUTPUT_DIR is never deleted.
 "$ddpd" solve $cfg -q -o "$out/solve"
 "$ddpd" simulate $cfg -q --policy "$out/solve/result.json" -o "$out/open_loop" $noise --set simulation.feedback=none
 "$ddpd" simulate $cfg -q --policy "$out/solve/result.json" -o "$out/all_gains" $noise --set simulation.feedback=all

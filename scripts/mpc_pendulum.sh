@@ -18,7 +18,8 @@ samples=${SAMPLES:-20}
 [[ -x $ddpd ]] || { echo "mpc_pendulum.sh: $ddpd not found; run scripts/setup.sh first" >&2; exit 2; }
 mkdir -p "$out"
 cfg=configs/pendulum_rnn_swingup.yaml
-rm -rf "$out"/solve "$out"/*_{open,pos,obs,kf,mpc,mpckf}_s*
+# No rm of earlier runs: ddpd replaces a directory holding its own earlier result and refuses
+# one holding anything else, so a file of yours in OUTPUT_DIR is never deleted.
 "$ddpd" solve $cfg -q -o "$out/solve"
 echo "uptime: $(uptime | sed 's/.*load/load/')"
 for plant in damping length mass; do
