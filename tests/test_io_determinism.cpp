@@ -11,6 +11,7 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <map>
 #include <string>
 
@@ -30,13 +31,28 @@ std::map<std::string, std::string> Files(const fs::path& directory) {
   return files;
 }
 
+// "line L: A | B" for the first line where a and b differ, "" when they are equal: a failure
+// then shows where, not two whole files.
+std::string FirstDifference(const std::string& a, const std::string& b) {
+  std::size_t line = 1, start = 0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+    if (a[i] != b[i]) {
+      const auto end_of = [&](const std::string& s) { return s.find('\n', i) == std::string::npos ? s.size() : s.find('\n', i); };
+      return "line " + std::to_string(line) + ": " + a.substr(start, end_of(a) - start) + " | " +
+             b.substr(start, end_of(b) - start);
+    }
+    if (a[i] == '\n') ++line, start = i + 1;
+  }
+  return a.size() == b.size() ? "" : "one is a prefix of the other, sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
+}
+
 void CheckSameFiles(const std::map<std::string, std::string>& a, const std::map<std::string, std::string>& b) {
   REQUIRE(a.size() == b.size());
   for (const auto& [name, text] : a) {
     INFO("file " << name);
     REQUIRE(b.count(name) == 1);
     CHECK(!text.empty());
-    CHECK(text == b.at(name));  // byte for byte
+    CHECK(FirstDifference(text, b.at(name)) == "");  // byte for byte
   }
 }
 
@@ -65,16 +81,26 @@ std::string WithoutDirectory(std::string text, const fs::path& directory) {
   return text;
 }
 
+// cli::Run with ddpd's stderr kept: when the exit code is not 0 the failure shows what ddpd (or
+// a sanitizer in the instrumented build) printed, not only the code.
+int RunLogged(const std::string& args) {
+  const cli::TempDir log_dir;
+  const fs::path log = log_dir.path / "stderr.txt";
+  const int code = cli::Run(args, log.string());
+  if (code != 0) FAIL_CHECK("ddpd " << args << " exited with " << code << ", stderr:\n" << cli::Read(log));
+  return code;
+}
+
 }  // namespace
 
 TEST_CASE("solve --no-timings: two runs give byte-identical files, and timings are on by default") {
   cli::TempDir tmp;
   const std::string config = cli::Config("cstr_paper.yaml");
   const fs::path a = tmp.path / "a", b = tmp.path / "b", c = tmp.path / "c", timed = tmp.path / "timed";
-  REQUIRE(cli::Run("solve " + config + " -q --no-timings -o " + a.string()) == 0);
-  REQUIRE(cli::Run("solve " + config + " -q --no-timings -o " + b.string()) == 0);
+  REQUIRE(RunLogged("solve " + config + " -q --no-timings -o " + a.string()) == 0);
+  REQUIRE(RunLogged("solve " + config + " -q --no-timings -o " + b.string()) == 0);
   // The config key does the same as the flag (and is recorded the same way).
-  REQUIRE(cli::Run("solve " + config + " -q --set output.timings=false -o " + c.string()) == 0);
+  REQUIRE(RunLogged("solve " + config + " -q --set output.timings=false -o " + c.string()) == 0);
   // Each run records its own -o in config.output.directory: the one field that differs.
   auto files = Files(a), files_b = Files(b), files_c = Files(c);
   CHECK(files.size() == 6);  // result.json, the four CSVs and the .ddpd-manifest
@@ -97,7 +123,7 @@ TEST_CASE("solve --no-timings: two runs give byte-identical files, and timings a
   CHECK(csv.find(",,1,") != std::string::npos);  // time_s empty, then accepted = 1
 
   // On (the default): numbers, and the rest of the run is the same.
-  REQUIRE(cli::Run("solve " + config + " -q -o " + timed.string()) == 0);
+  REQUIRE(RunLogged("solve " + config + " -q -o " + timed.string()) == 0);
   const auto with_times = nlohmann::json::parse(cli::Read(timed / "result.json"));
   CHECK(with_times["summary"]["solve_time_s"].is_number());
   CHECK(with_times["iterations"][1]["time_s"].is_number());
@@ -111,12 +137,12 @@ TEST_CASE("simulate: byte-identical files with 1, 2 and all threads") {
   cli::TempDir tmp;
   const std::string config = cli::Config("cstr_paper.yaml");
   const fs::path policy = tmp.path / "policy";
-  REQUIRE(cli::Run("solve " + config + " -q --no-timings -o " + policy.string()) == 0);
+  REQUIRE(RunLogged("solve " + config + " -q --no-timings -o " + policy.string()) == 0);
   // The paper's noise experiment (sigma = 0.01, seed 1), 40 samples: several per thread.
   std::map<int, std::map<std::string, std::string>> runs;
   for (int threads : {1, 2, 0}) {
     const fs::path out = tmp.path / ("sim" + std::to_string(threads));
-    REQUIRE(cli::Run("simulate " + config + " -q --no-timings --policy " + (policy / "result.json").string() +
+    REQUIRE(RunLogged("simulate " + config + " -q --no-timings --policy " + (policy / "result.json").string() +
                      " --set simulation.samples=40 --set simulation.threads=" + std::to_string(threads) +
                      " -o " + out.string()) == 0);
     runs[threads] = Files(out);
@@ -143,7 +169,7 @@ TEST_CASE("train --no-timings: byte-identical weights files with 1, 2 and all th
   const fs::path weights = tmp.path / "w.json";
   std::map<int, std::string> runs;
   for (int threads : {1, 2, 0}) {
-    REQUIRE(cli::Run(args + " --set training.threads=" + std::to_string(threads) + " -o " + weights.string()) == 0);
+    REQUIRE(RunLogged(args + " --set training.threads=" + std::to_string(threads) + " -o " + weights.string()) == 0);
     const std::string text = cli::Read(weights);
     // Recorded twice: the resolved config (0 = all cores) and the count used.
     if (threads == 0) {

@@ -79,6 +79,30 @@ TEST_CASE("t = i dt is the decimal i D 10^e of dt's shortest text D 10^e") {
   CHECK(TimeAt(1LL << 52, 0.05) == static_cast<double>(1LL << 52) * 0.05);
 }
 
+namespace {
+// Leaves digits in the stack below the caller's frame: the bytes a callee's buffer starts with.
+[[gnu::noinline]] void FillStackWithDigits() {
+  volatile char junk[8192];
+  for (auto& c : junk) c = '7';
+}
+}  // namespace
+
+TEST_CASE("TimeAt reads dt's exponent from its own text only, whatever the stack holds") {
+  // TimeAt once parsed the exponent of to_chars' text (no NUL after it) with atoi, which read on
+  // into stale stack bytes: with digits there the exponent was misread and t was wrong (this
+  // test then saw 15 for 3 x 0.05, 2.1 for 7 x 3e5; valgrind: an uninitialised read; in CI a
+  // flaky byte comparison of two runs in the instrumented build). Each expected value also
+  // differs from the plain product where that would be the fallback.
+  for (int round = 0; round < 3; ++round) {
+    FillStackWithDigits();
+    CHECK(ddpd::io::TimeAt(3, 0.1) == 0.3);  // the plain product is 0.30000000000000004
+    FillStackWithDigits();
+    CHECK(ddpd::io::TimeAt(3, 0.05) == 0.15);  // plain 0.15000000000000002
+    FillStackWithDigits();
+    CHECK(ddpd::io::TimeAt(7, 3e5) == 2100000);  // "3e+05": the '+' of a positive exponent
+  }
+}
+
 TEST_CASE("the t column and the JSON times print as the user expects") {
   TempDir tmp;
   const fs::path out = tmp.path / "paper";

@@ -2,7 +2,7 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstdlib>
+#include <cstdlib>  // llabs
 #include <string>
 
 namespace ddpd::io {
@@ -28,7 +28,13 @@ double TimeAt(long long i, double dt) {
       if (point) ++after_point;
     }
   }
-  if (c < printed.ptr) exponent = std::atoi(c + 1);
+  // The exponent is read inside the printed range: to_chars writes no terminating NUL, and a
+  // C-string parse (atoi, as here before) read on into whatever the stack held after it.
+  if (c < printed.ptr) {
+    const char* e = c + 1;
+    if (e < printed.ptr && *e == '+') ++e;  // from_chars takes '-' but not '+'
+    if (std::from_chars(e, printed.ptr, exponent).ec != std::errc()) return plain;
+  }
   exponent -= after_point;
   constexpr long long kExact = 1LL << 53;  // integers up to 2^53 are exact doubles
   if (digits >= kExact || std::llabs(i) >= kExact / digits) return plain;
