@@ -14,8 +14,9 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # DDPD_SANITIZE: ASan + UBSan on every target; any undefined behaviour aborts
 # (-fno-sanitize-recover), so a test that hits it fails instead of printing and passing.
 # DDPD_FUZZ (clang only, implies DDPD_SANITIZE): coverage instrumentation for libFuzzer on
-# every target (-fsanitize=fuzzer-no-link, harmless for the test executables, so one build
-# serves both the sanitized suite and the fuzzers) and the targets of tests/fuzz.
+# every target (-fsanitize=fuzzer-no-link; scripts/build_instrumented.sh leaves it and UBSan out
+# of the tests' own sources, see tests/CMakeLists.txt), so one build serves both the sanitized
+# suite and the fuzzers, and the targets of tests/fuzz.
 option(DDPD_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DDPD_FUZZ "Also build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
 if(DDPD_FUZZ)

@@ -4,7 +4,7 @@
 # coverage and the tests/fuzz targets (-DDDPD_FUZZ=ON), into DDPD_ASAN_DIR (default build-asan).
 # Arguments: the targets to build (default: all).
 #
-# The tests' own sources are compiled at -O0 (tests/CMakeLists.txt says why).
+# The tests' own sources are compiled at -O0 with ASan only (tests/CMakeLists.txt says why).
 # -O1 and line tables only: the full RelWithDebInfo (-O2 -g) sanitizer build measured 812 s on
 # 2 cores, too slow for CI; -O1 keeps ASan's reports exact (no inlining across the report) and
 # the stack traces still name file:line. One build serves both uses, so CI compiles the code
@@ -18,7 +18,7 @@ if ! command -v clang++ >/dev/null; then
   exit 1
 fi
 cmake -S . -B "$dir" -DCMAKE_CXX_COMPILER=clang++ -DDDPD_FUZZ=ON -DCMAKE_BUILD_TYPE=Sanitize \
-  "-DCMAKE_CXX_FLAGS_SANITIZE=-O1 -gline-tables-only -DNDEBUG" -DDDPD_TEST_COMPILE_OPTIONS=-O0 >/dev/null
+  "-DCMAKE_CXX_FLAGS_SANITIZE=-O1 -gline-tables-only -DNDEBUG" "-DDDPD_TEST_COMPILE_OPTIONS=-O0;-fno-sanitize=undefined,fuzzer-no-link" >/dev/null
 if (($#)); then
   cmake --build "$dir" -j "$(nproc)" --target "$@"
 else

@@ -1,23 +1,23 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-add_library(ddpd_catch_main STATIC catch_main.cpp)
-target_link_libraries(ddpd_catch_main PUBLIC Catch2::Catch2)
-
 # Every tests/test_*.cpp is one executable; its TEST_CASEs are registered with CTest one by one.
-# Files named test_io_*.cpp also link the I/O layer.
+# Files named test_io_*.cpp also link the I/O layer. Catch2's main() is Debian's prebuilt
+# libCatch2WithMain.a: compiling CATCH_CONFIG_MAIN ourselves took 65 s (gcc -O2) and 78 s (the
+# instrumented build) on a loaded 2-core machine, the longest single file of either build.
+#
 # Extra compile options for the tests' own sources only. The instrumented build
-# (scripts/build_instrumented.sh) passes -O0: those sources are set-up and assertions (the
-# computations they check run in the libraries, which keep the build's -O1), and at -O0 they
-# compile in about half the time, which the CI time budget needs.
+# (scripts/build_instrumented.sh) passes -O0 and leaves UBSan and the fuzzer's coverage out of
+# them (ASan stays): those sources are set-up and assertions, the computations they check run
+# in the libraries, which keep every sanitizer and the build's -O1. Measured on test_box_ddp.cpp
+# (load 3): 30 s with all of it, 16 s without UBSan and coverage; the CI time budget needs it.
 set(DDPD_TEST_COMPILE_OPTIONS "" CACHE STRING "Extra compile options for the test sources")
-target_compile_options(ddpd_catch_main PRIVATE ${DDPD_TEST_COMPILE_OPTIONS})
 
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(source ${test_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ddpd_core ddpd_catch_main)
+  target_link_libraries(${name} PRIVATE ddpd_core Catch2::Catch2WithMain)
   target_compile_options(${name} PRIVATE ${DDPD_TEST_COMPILE_OPTIONS})
   if(name MATCHES "^test_io_")
     target_link_libraries(${name} PRIVATE ddpd_io)
@@ -50,5 +50,9 @@ set_tests_properties(scripts_check_plot scripts_check_sweep scripts_check_reprod
 set_tests_properties(scripts_check_reproduce PROPERTIES LABELS slow)
 
 # Benchmarks: executables that print tables (never pass/fail tests, not registered with CTest).
+# Not built by default in the sanitized build (timings there mean nothing; 20 s of its compile).
 add_executable(bench_expression bench_expression.cpp)
 target_link_libraries(bench_expression PRIVATE ddpd_core)
+if(DDPD_SANITIZE)
+  set_target_properties(bench_expression PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()
