@@ -22,6 +22,10 @@ rounds=${ROUNDS:-5}
 out=${OUT:-out/bench_compare}
 for bin in "$a" "$b"; do [[ -x $bin ]] || { echo "bench_compare.sh: $bin is not executable" >&2; exit 2; }; done
 mkdir -p "$out"
+# The runs' own files (results, timings) go to a scratch directory removed at the end: nothing
+# of the user's in OUT is replaced or deleted but compare.csv / process.csv.
+scratch=$(mktemp -d)
+trap 'rm -rf "$scratch"' EXIT
 median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
 
 if [[ ${MODE:-bench} == process ]]; then
@@ -31,8 +35,8 @@ if [[ ${MODE:-bench} == process ]]; then
   for config in "${configs[@]}"; do
     repeat=${REPEAT:-}
     if [[ -z $repeat ]]; then  # one probe run decides how many fit in a round
-      /usr/bin/time -f "%e" -o "$out/probe.txt" "$a" solve "$config" -q -o "$out/run" >/dev/null
-      repeat=$(awk '{print ($1 > 0.5) ? 2 : 20}' "$out/probe.txt")
+      /usr/bin/time -f "%e" -o "$scratch/probe.txt" "$a" solve "$config" -q -o "$scratch/run" >/dev/null
+      repeat=$(awk '{print ($1 > 0.5) ? 2 : 20}' "$scratch/probe.txt")
     fi
     for ((round = 1; round <= rounds; ++round)); do
       for side in A B; do
@@ -41,10 +45,10 @@ if [[ ${MODE:-bench} == process ]]; then
         for ((r = 0; r < repeat; ++r)); do
           # bash's time for wall and CPU to the millisecond (GNU time prints 10 ms), GNU time
           # for the peak memory.
-          { time /usr/bin/time -f "%M" -o "$out/rss.txt" "$bin" solve "$config" -q -o "$out/run" >/dev/null; } \
-            2> "$out/time.txt"
-          awk -v c="$config" -v s="$side" -v r="$round" -v rss="$(cat "$out/rss.txt")" \
-            '{print c "," s "," r "," $1 "," $2 + $3 "," rss}' "$out/time.txt" >> "$csv"
+          { time /usr/bin/time -f "%M" -o "$scratch/rss.txt" "$bin" solve "$config" -q -o "$scratch/run" >/dev/null; } \
+            2> "$scratch/time.txt"
+          awk -v c="$config" -v s="$side" -v r="$round" -v rss="$(cat "$scratch/rss.txt")" \
+            '{print c "," s "," r "," $1 "," $2 + $3 "," rss}' "$scratch/time.txt" >> "$csv"
         done
       done
     done
@@ -58,7 +62,6 @@ if [[ ${MODE:-bench} == process ]]; then
       "$(awk -v v="$ma" 'BEGIN {print v / 1024}')" "$(awk -v v="$mb" 'BEGIN {print v / 1024}')" \
       "$(awk -v x="$ma" -v y="$mb" 'BEGIN {print x / y}')"
   done
-  rm -rf "$out/run" "$out/time.txt" "$out/probe.txt" "$out/rss.txt"
   echo "bench_compare.sh: rounds in $csv (A = $a, B = $b; load: $(uptime | sed 's/.*load average: //'))"
   exit 0
 fi
@@ -69,17 +72,17 @@ echo "config,binary,round,iterations,backward_passes,solve_s,backward_s" > "$csv
 for config in "${configs[@]}"; do
   repeat=${REPEAT:-}
   if [[ -z $repeat ]]; then  # one probe solve decides how many fit in a round
-    "$a" bench "$config" --repeat 1 --csv "$out/probe.csv" >/dev/null
-    solve=$(awk -F, '$1 == "median" {print $11}' "$out/probe.csv")
+    "$a" bench "$config" --repeat 1 --csv "$scratch/probe.csv" >/dev/null
+    solve=$(awk -F, '$1 == "median" {print $11}' "$scratch/probe.csv")
     repeat=$(awk -v s="$solve" 'BEGIN {print (s > 0.5) ? 2 : 20}')
   fi
   for ((round = 1; round <= rounds; ++round)); do
     for side in A B; do
       bin=$a
       [[ $side == B ]] && bin=$b
-      "$bin" bench "$config" --repeat "$repeat" --csv "$out/point.csv" >/dev/null
+      "$bin" bench "$config" --repeat "$repeat" --csv "$scratch/point.csv" >/dev/null
       awk -F, -v c="$config" -v s="$side" -v r="$round" \
-        '$1 == "median" {print c "," s "," r "," $8 "," $9 "," $11 "," $13}' "$out/point.csv" >> "$csv"
+        '$1 == "median" {print c "," s "," r "," $8 "," $9 "," $11 "," $13}' "$scratch/point.csv" >> "$csv"
     done
   done
   pick() { awk -F, -v c="$config" -v s="$1" -v f="$2" '$1 == c && $2 == s {print $f}' "$csv" | median; }
@@ -90,5 +93,4 @@ for config in "${configs[@]}"; do
     "$(awk -v x="$sa" -v y="$sb" 'BEGIN {print x / y}')" "$(awk -v v="$ba" 'BEGIN {print 1e3 * v}')" \
     "$(awk -v v="$bb" 'BEGIN {print 1e3 * v}')" "$(awk -v x="$ba" -v y="$bb" 'BEGIN {print x / y}')"
 done
-rm -f "$out/point.csv" "$out/probe.csv"
 echo "bench_compare.sh: rounds in $csv (A = $a, B = $b)"

@@ -14,6 +14,11 @@ cd "$(dirname "$0")/.."
 ddpd=$(realpath "${1:-build/ddpd}")
 [[ -x $ddpd ]] || { echo "bench_sweep.sh: $ddpd is not executable" >&2; exit 2; }
 rounds=${ROUNDS:-5} jobs=${JOBS:-2} config=${CONFIG:-configs/cstr_paper.yaml}
+# OUT must be new or empty: each round removes the run directories of the one before.
+if [[ -n ${OUT:-} && -e $OUT && -n $(ls -A "$OUT" 2>/dev/null) ]]; then
+  echo "bench_sweep.sh: OUT=$OUT exists and is not empty; give a new or empty directory" >&2
+  exit 2
+fi
 out=${OUT:-$(mktemp -d)}
 [[ -n ${OUT:-} ]] || trap 'rm -rf "$out"' EXIT
 mkdir -p "$out"
