@@ -25,6 +25,9 @@ foreach(source ${test_sources})
   target_compile_definitions(${name} PRIVATE
     DDPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DDPD_BINARY="$<TARGET_FILE:ddpd>")
   add_dependencies(${name} ddpd)  # the CLI tests run it: never an out-of-date binary
+  if(name STREQUAL "test_heap_prefault")  # a piece of the executable, not of a library
+    target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/apps/ddpd/heap_prefault.cpp)
+  endif()
   catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endforeach()
 

@@ -2,6 +2,7 @@
 // A table of subcommands; each parses its options, reads, calls the library and writes.
 
 #include <algorithm>
+#include <cstdlib>
 #include <functional>
 #include <iterator>
 #include <string>
@@ -12,10 +13,15 @@
 #include <spdlog/spdlog.h>
 
 #include "command_line.hpp"
+#include "heap_prefault.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
 
 int main(int argc, char** argv) {
+  // Before anything allocates: parsing, the solver's workspaces and the writers then find the
+  // heap mapped (heap_prefault.hpp has the measurements). DDPD_PREFAULT_KB=0 turns it off.
+  const char* prefault_kb = std::getenv("DDPD_PREFAULT_KB");
+  ddpd::app::PrefaultHeap((prefault_kb ? std::strtoul(prefault_kb, nullptr, 10) : 512) << 10);
   auto logger = spdlog::stderr_color_st("ddpd");
   logger->set_pattern("%^%l%$: %v");
   spdlog::set_default_logger(logger);
