@@ -25,11 +25,28 @@
 
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/control_step.hpp"
+//
+// The pass is compiled for the few (n, m) of the shipped problems and picked once per problem
+// (MakeStructuredBackwardPass), with a fallback for any other size: with compile-time n and m
+// the block loops below (4 x 4 additions, n-row slabs, m-column panels) unroll instead of
+// paying a loop set-up and an alignment check per block, which was most of a step's
+// instructions at n = 4, m = 2. Every variant does the same operations on every entry in the
+// same order, so all give the same bits. The loops work on raw column-major storage (all
+// (k+1)n-row buffers share the leading dimension size_).
+
+#include <vector>
+
+#include "ddpd/solver/backward_pass.hpp"
+#include "ddpd/solver/control_step.hpp"
 #include "ddpd/solver/small_product.hpp"
 
 namespace ddpd {
 namespace {
 
+using Index = Eigen::Index;
+
+// N, M > 0: compiled for n = N, m = M; N = M = 0: any n, m.
+template <int N, int M>
 class StructuredBackwardPass final : public BackwardPass {
  public:
   StructuredBackwardPass(const Problem& problem, std::unique_ptr<ControlStep> control_step);
@@ -39,9 +56,12 @@ class StructuredBackwardPass final : public BackwardPass {
   void Reset() override { control_step_->Reset(); }
 
  private:
+  static constexpr bool kFixed = N > 0;
+  static_assert((N > 0) == (M > 0), "both sizes fixed or both run-time");
+  int n() const { return kFixed ? N : n_; }
+  int m() const { return kFixed ? M : m_; }
   int slot(int j) const { return (j + offset_) % blocks_; }
   int logical(int physical) const { return (physical - offset_ + blocks_) % blocks_; }
-  auto hess_block(int j, int l) { return hess_.block(slot(j) * n_, slot(l) * n_, n_, n_); }
   // Calls fn(first_slot, count) for the physical slots of logical blocks first..last: one
   // contiguous range, or two where the ring wraps.
   template <typename Fn>
@@ -52,14 +72,29 @@ class StructuredBackwardPass final : public BackwardPass {
     fn(begin, head);
     if (count > head) fn(0, count - head);
   }
+  // dst(rows x n) += src(rows x n), both with leading dimension size_.
+  void AddColumnSlab(double* dst, const double* src, Index rows) const {
+    for (int c = 0; c < n(); ++c)
+      for (Index r = 0; r < rows; ++r) dst[r + c * size_] += src[r + c * size_];
+  }
+  // dst(n x cols) += src^T, src cols x n; both with leading dimension size_.
+  void AddTransposedSlab(double* dst, const double* src, Index cols) const {
+    for (Index c = 0; c < cols; ++c)
+      for (int r = 0; r < n(); ++r) dst[r + c * size_] += src[c + r * size_];
+  }
+  // dst(n x n, leading dimension size_) += src(n x n, leading dimension src_stride).
+  void AddSquareBlock(double* dst, const double* src, Index src_stride) const {
+    for (int c = 0; c < n(); ++c)
+      for (int r = 0; r < n(); ++r) dst[r + c * size_] += src[r + c * src_stride];
+  }
   void InitializeTerminal(const Trajectory& nominal);
   void ComputeY(const Matrix& jac, int column_slot);
   void ComputeGram(const Matrix& jac, int row_slot);
   void UpdateValueHessian(bool full);
   // The three s x m panels of update_: Q_wu, K^T, M^T (see UpdateValueHessian).
-  auto q_wu() { return update_.leftCols(m_); }
-  auto gains_t() { return update_.middleCols(m_, m_); }
-  auto m_t() { return update_.rightCols(m_); }
+  double* q_wu() { return update_.data(); }
+  double* gains_t() { return update_.data() + m() * size_; }
+  double* m_t() { return update_.data() + 2 * m() * size_; }
 
   const Problem& problem_;
   const std::vector<int>& active_;
@@ -68,13 +103,13 @@ class StructuredBackwardPass final : public BackwardPass {
   std::unique_ptr<ModelScratch> scratch_;
   std::unique_ptr<ControlStep> control_step_;
   CostDerivatives cost_;
+  std::vector<char> stage_hessian_block_;  // the stage cost's HasStateHessianBlock(j)
   Matrix hess_;      // V_{jl}, physical slots, logical lower triangle
   Vector grad_;      // V_j, physical slots
   Vector lambda_;    // V'_0
   Matrix y_;         // V'_{:,0} jac, physical rows
   Matrix gram_;      // jac^T V'_00 jac + contraction
   Matrix contraction_;
-  Matrix jac_t_;     // jac^T, so that the short products with jac^T on the left vectorise
   Matrix jac_t_fu_;  // jac^T f_u, for state regularisation
   Vector q_u_;
   Matrix q_uu_, q_uu_reg_;
@@ -85,8 +120,9 @@ class StructuredBackwardPass final : public BackwardPass {
   Matrix update_;
 };
 
-StructuredBackwardPass::StructuredBackwardPass(const Problem& problem,
-                                               std::unique_ptr<ControlStep> control_step)
+template <int N, int M>
+StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
+                                                     std::unique_ptr<ControlStep> control_step)
     : problem_(problem),
       active_(problem.dynamics->active_blocks()),
       n_(problem.state_dim()),
@@ -97,13 +133,13 @@ StructuredBackwardPass::StructuredBackwardPass(const Problem& problem,
       stacked_(problem.dynamics->stacked_dim()),
       scratch_(problem.dynamics->CreateScratch()),
       control_step_(std::move(control_step)),
+      stage_hessian_block_(blocks_),
       hess_(size_, size_),
       grad_(size_),
       lambda_(n_),
       y_(size_, stacked_),
       gram_(stacked_, stacked_),
       contraction_(stacked_, stacked_),
-      jac_t_(stacked_, n_),
       jac_t_fu_(stacked_, m_),
       q_u_(m_),
       q_uu_(m_, m_),
@@ -115,24 +151,26 @@ StructuredBackwardPass::StructuredBackwardPass(const Problem& problem,
   cost_.Resize(n_, m_, blocks_);
 }
 
-void StructuredBackwardPass::InitializeTerminal(const Trajectory& nominal) {
+template <int N, int M>
+void StructuredBackwardPass<N, M>::InitializeTerminal(const Trajectory& nominal) {
   offset_ = 0;
   problem_.terminal_cost->Derivatives(nominal.window(problem_.horizon), Vector(), cost_);
   hess_.setZero();
   for (int j = 0; j < blocks_; ++j) {
     grad_.segment(slot(j) * n_, n_) = cost_.state_gradient.col(j);
     if (problem_.terminal_cost->HasStateHessianBlock(j))
-      hess_block(j, j) = cost_.state_hessian.middleCols(j * n_, n_);
+      hess_.block(slot(j) * n_, slot(j) * n_, n_, n_) = cost_.state_hessian.middleCols(j * n_, n_);
   }
 }
 
 // y_ = V'_{:,0} jac, V'_{:,0} being the whole physical column block column_slot. Its diagonal
 // block is made exactly symmetric first: the updates write both of its triangles, in
 // different rounding orders.
-void StructuredBackwardPass::ComputeY(const Matrix& jac, int column_slot) {
-  auto diagonal = hess_.block(column_slot * n_, column_slot * n_, n_, n_);
-  for (int c = 1; c < n_; ++c)
-    for (int r = 0; r < c; ++r) diagonal(r, c) = diagonal(c, r);
+template <int N, int M>
+void StructuredBackwardPass<N, M>::ComputeY(const Matrix& jac, int column_slot) {
+  double* diagonal = hess_.data() + column_slot * n() * (size_ + 1);
+  for (int c = 1; c < n(); ++c)
+    for (int r = 0; r < c; ++r) diagonal[r + c * size_] = diagonal[c + r * size_];
   const auto column = hess_.middleCols(column_slot * n_, n_);
   if (UseSmallProduct(n_)) {
     SetSmallProduct(ViewOf(y_), ViewOf(column), ViewOf(jac), size_, stacked_, n_);
@@ -141,51 +179,86 @@ void StructuredBackwardPass::ComputeY(const Matrix& jac, int column_slot) {
   }
 }
 
-// gram_ = jac^T (V'_00 jac), symmetric: for short n a small product from jac^T; for long n (the RNN, n = 32) Eigen's blocked product on the lower triangle, since the
-// plain dot products do not vectorise (no reassociation without -ffast-math).
-void StructuredBackwardPass::ComputeGram(const Matrix& jac, int row_slot) {
+// gram_ = jac^T (V'_00 jac), symmetric: for short n the dot products of inner size n on the
+// lower triangle, mirrored (each entry summed from 0 in the order p = 0..n-1, as the small
+// product does); for long n (the RNN, n = 32) Eigen's blocked product on the lower triangle,
+// since the plain dot products do not vectorise (no reassociation without -ffast-math).
+template <int N, int M>
+void StructuredBackwardPass<N, M>::ComputeGram(const Matrix& jac, int row_slot) {
   if (!UseSmallProduct(n_)) {
-    gram_.triangularView<Eigen::Lower>() = jac.transpose() * y_.middleRows(row_slot * n_, n_);
+    gram_.template triangularView<Eigen::Lower>() = jac.transpose() * y_.middleRows(row_slot * n_, n_);
     for (int b = 1; b < stacked_; ++b)
       for (int a = 0; a < b; ++a) gram_(a, b) = gram_(b, a);
     return;
   }
-  jac_t_ = jac.transpose();
-  const ConstColumnMajorView y0 = At(ViewOf(y_), row_slot * n_, 0);
-  SetSmallProduct(ViewOf(gram_), ViewOf(jac_t_), y0, stacked_, stacked_, n_);
-  for (int b = 1; b < stacked_; ++b)  // exactly symmetric
-    for (int a = 0; a < b; ++a) gram_(a, b) = gram_(b, a);
+  const double* y0 = y_.data() + row_slot * n();
+  const double* f = jac.data();
+  const Index f_stride = jac.outerStride();
+  double* g = gram_.data();
+  for (int b = 0; b < stacked_; ++b) {
+    const double* yb = y0 + b * size_;
+    for (int a = b; a < stacked_; ++a) {
+      const double* fa = f + a * f_stride;
+      double sum = 0.0;
+      for (int p = 0; p < n(); ++p) sum += fa[p] * yb[p];
+      g[a + b * stacked_] = sum;
+      g[b + a * stacked_] = sum;
+    }
+  }
 }
 
 // V_jl += K_j^T M_l + Q_ju K_l on the kept blocks, as one product of inner size 2m:
 // [Q_wu K^T] [K^T M^T]^T. When full is false the caller knows K^T M = 0 (control_step.hpp),
 // and the update is Q_wu K alone.
-void StructuredBackwardPass::UpdateValueHessian(bool full) {
+template <int N, int M>
+void StructuredBackwardPass<N, M>::UpdateValueHessian(bool full) {
   if (full) {
-    m_t() = q_wu();
-    AddSmallProduct(ViewOf(m_t()), ViewOf(gains_t()), TransposeOf(ViewOf(q_uu_)), size_, m_, m_);
+    // M^T = Q_wu + K^T Q_uu^T, each entry from Q_wu in the order p = 0..m-1.
+    const double* q = q_wu();
+    const double* g = gains_t();
+    const double* quu = q_uu_.data();
+    double* mt = m_t();
+    for (int c = 0; c < m(); ++c)
+      for (Index r = 0; r < size_; ++r) {
+        double sum = q[r + c * size_];
+        for (int p = 0; p < m(); ++p) sum += g[r + p * size_] * quu[p * m() + c];
+        mt[r + c * size_] = sum;
+      }
   }
-  const Eigen::Index inner = full ? 2 * m_ : m_;
+  const Index inner = full ? 2 * m() : m();
   const auto h = ViewOf(hess_);
   const ConstColumnMajorView u = ViewOf(update_);
   for (int column = 0; column < blocks_; ++column) {
-    const Eigen::Index c0 = slot(column) * n_;
-    const StridedView right = TransposeOf(At(u, c0, m_));
+    const Index c0 = slot(column) * n();
+    const StridedView right = TransposeOf(At(u, c0, m()));
     ForSlots(column, k_, [&](int first, int count) {
-      const Eigen::Index r0 = first * n_;
-      AddSmallProduct(At(h, r0, c0), At(u, r0, 0), right, count * n_, n_, inner);
+      const Index r0 = first * n();
+      AddSmallProduct(At(h, r0, c0), At(u, r0, 0), right, count * n(), n(), inner);
     });
   }
 }
 
-bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
-                                 const BackwardPassSettings& settings, Policy& policy,
-                                 ExpectedReduction& expected) {
+template <int N, int M>
+bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
+                                                 const std::vector<Matrix>& jacobians,
+                                                 const BackwardPassSettings& settings,
+                                                 Policy& policy, ExpectedReduction& expected) {
+  const int n = this->n(), m = this->m();
   const int num_active = static_cast<int>(active_.size());
-  const int u_col = num_active * n_;  // where f_u starts in jac
+  const int u_col = num_active * n;  // where f_u starts in jac
+  const Index ld = size_;            // of hess_, y_, update_, q_wu_reg_
   expected = ExpectedReduction();
+  for (int j = 0; j < blocks_; ++j)
+    stage_hessian_block_[j] = problem_.stage_cost->HasStateHessianBlock(j);
   InitializeTerminal(nominal);
 
+  double* const hess = hess_.data();
+  double* const grad = grad_.data();
+  double* const y = y_.data();
+  double* const gram = gram_.data();
+  double* const q_wu = this->q_wu();
+  double* const gains_t = this->gains_t();
+  double* const q_wu_reg = q_wu_reg_.data();
   for (int i = problem_.horizon - 1; i >= 0; --i) {
     const Matrix& jac = jacobians[i];
     const auto f_u = jac.rightCols(m_);
@@ -194,81 +267,112 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
 
     // Everything that reads V'_{:,0} first.
     const int old_zero = slot(0);
-    lambda_ = grad_.segment(old_zero * n_, n_);
+    for (int r = 0; r < n; ++r) lambda_[r] = grad[old_zero * n + r];
     ComputeY(jac, old_zero);
     ComputeGram(jac, old_zero);
     if (settings.method == Method::kDdp) {
       problem_.dynamics->HessianContraction(w, u, lambda_, contraction_, scratch_.get());
-      gram_ += contraction_;
+      const double* c = contraction_.data();
+      for (Index e = 0; e < Index{stacked_} * stacked_; ++e) gram[e] += c[e];
     }
 
     // Relabel: new logical j < k is old j + 1; new block k takes the slot of V'_0, and its
     // kept blocks (k, l) are the physical row of that slot.
     offset_ = (offset_ + 1) % blocks_;
-    ZeroBlock(At(ViewOf(hess_), old_zero * n_, 0), n_, size_);
-    ZeroBlock(At(ViewOf(y_), old_zero * n_, 0), n_, stacked_);
-    grad_.segment(old_zero * n_, n_).setZero();
+    for (Index c = 0; c < size_; ++c)
+      for (int r = 0; r < n; ++r) hess[old_zero * n + r + c * ld] = 0;
+    for (int c = 0; c < stacked_; ++c)
+      for (int r = 0; r < n; ++r) y[old_zero * n + r + c * ld] = 0;
+    for (int r = 0; r < n; ++r) grad[old_zero * n + r] = 0;
 
     problem_.stage_cost->Derivatives(w, u, cost_);
 
     // Q_j = L_j + f_j^T V'_0 + [j<k] V'_{j+1}   (the last term is already in place)
     ForSlots(0, k_, [&](int first, int count) {
-      grad_.segment(first * n_, count * n_) +=
-          Eigen::Map<const Vector>(cost_.state_gradient.data() + logical(first) * n_, count * n_);
+      const double* l = cost_.state_gradient.data() + logical(first) * n;
+      double* g = grad + first * n;
+      for (Index r = 0; r < Index{count} * n; ++r) g[r] += l[r];
     });
     for (int a = 0; a < num_active; ++a)
       grad_.segment(slot(active_[a]) * n_, n_).noalias() +=
           jac.middleCols(a * n_, n_).transpose().lazyProduct(lambda_);
     q_u_ = cost_.control_gradient;
     q_u_.noalias() += f_u.transpose().lazyProduct(lambda_);
-    q_uu_ = cost_.control_hessian + gram_.bottomRightCorner(m_, m_);
+    for (int c = 0; c < m; ++c)
+      for (int r = 0; r < m; ++r)
+        q_uu_(r, c) = cost_.control_hessian(r, c) + gram[u_col + r + (u_col + c) * stacked_];
 
     // Q_ju = L_ju + [j in A] (f_j^T V'_00 f_u + V'_0 . f_ju) + [j<k] V'_{j+1,0} f_u
-    q_wu() = y_.rightCols(m_);
-    for (int a = 0; a < num_active; ++a)
-      q_wu().middleRows(slot(active_[a]) * n_, n_) += gram_.block(a * n_, u_col, n_, m_);
-    q_wu().middleRows(slot(0) * n_, n_) += cost_.cross_hessian;
+    for (int c = 0; c < m; ++c)
+      for (Index r = 0; r < size_; ++r) q_wu[r + c * ld] = y[r + (u_col + c) * ld];
+    for (int a = 0; a < num_active; ++a) {
+      double* q = q_wu + slot(active_[a]) * n;
+      for (int c = 0; c < m; ++c)
+        for (int r = 0; r < n; ++r) q[r + c * ld] += gram[a * n + r + (u_col + c) * stacked_];
+    }
+    {
+      double* q = q_wu + slot(0) * n;
+      const double* l = cost_.cross_hessian.data();
+      for (int c = 0; c < m; ++c)
+        for (int r = 0; r < n; ++r) q[r + c * ld] += l[r + c * n];
+    }
 
     // Q_jl on the kept blocks: the shifted V' is in place; add the slabs (column l from row l
     // on, row j up to column j), the active Gram blocks and L_jj. Row k of y_ is zero.
-    const auto h = ViewOf(hess_);
-    const ConstColumnMajorView y = ViewOf(y_);
     for (int a = 0; a < num_active; ++a) {
       const int j = active_[a];
       const int s = slot(j);
       ForSlots(j, k_, [&](int first, int count) {
-        AddBlock(At(h, first * n_, s * n_), At(y, first * n_, a * n_), count * n_, n_);
+        AddColumnSlab(hess + first * n + s * n * ld, y + first * n + a * n * ld, Index{count} * n);
       });
       ForSlots(0, std::min(j, k_ - 1), [&](int first, int count) {
-        AddTransposedBlock(At(h, s * n_, first * n_), At(y, first * n_, a * n_), n_, count * n_);
+        AddTransposedSlab(hess + s * n + first * n * ld, y + first * n + a * n * ld,
+                          Index{count} * n);
       });
     }
     for (int a = 0; a < num_active; ++a)
       for (int b = 0; b < num_active; ++b)
         if (active_[a] >= active_[b])
-          hess_block(active_[a], active_[b]) += gram_.block(a * n_, b * n_, n_, n_);
+          AddSquareBlock(hess + slot(active_[a]) * n + slot(active_[b]) * n * ld,
+                         gram + a * n + b * n * stacked_, stacked_);
     for (int j = 0; j < blocks_; ++j)
-      if (problem_.stage_cost->HasStateHessianBlock(j))
-        AddBlock(At(h, slot(j) * n_, slot(j) * n_), At(ViewOf(cost_.state_hessian), 0, j * n_), n_, n_);
+      if (stage_hessian_block_[j])
+        AddSquareBlock(hess + slot(j) * n * (ld + 1), cost_.state_hessian.data() + j * n * n, n);
 
     // Regularise and factor.
-    q_uu_reg_ = q_uu_;
-    q_wu_reg_ = q_wu();
+    for (int e = 0; e < m * m; ++e) q_uu_reg_.data()[e] = q_uu_.data()[e];
+    for (Index e = 0; e < ld * m; ++e) q_wu_reg[e] = q_wu[e];
     if (settings.mu > 0 && settings.regularization == RegularizationType::kState) {
-      // f_z^T f_u: the mu I on V'_00 (jac_t_ is current: ComputeGram set it for short n)
-      if (UseSmallProduct(n_))
-        SetSmallProduct(ViewOf(jac_t_fu_), ViewOf(jac_t_), At(ViewOf(jac), 0, u_col), stacked_, m_, n_);
-      else
+      // f_z^T f_u: the mu I on V'_00 (for short n each entry summed from 0 in the order
+      // p = 0..n-1, as the small product does; for long n Eigen's product).
+      double* ff = jac_t_fu_.data();
+      if (UseSmallProduct(n)) {
+        const double* f = jac.data();
+        const Index f_stride = jac.outerStride();
+        for (int c = 0; c < m; ++c)
+          for (int a = 0; a < stacked_; ++a) {
+            double sum = 0.0;
+            for (int p = 0; p < n; ++p) sum += f[p + a * f_stride] * f[p + (u_col + c) * f_stride];
+            ff[a + c * stacked_] = sum;
+          }
+      } else {
         jac_t_fu_.noalias() = jac.transpose() * f_u;
-      q_uu_reg_ += settings.mu * jac_t_fu_.bottomRows(m_);
-      for (int a = 0; a < num_active; ++a)
-        q_wu_reg_.middleRows(slot(active_[a]) * n_, n_) += settings.mu * jac_t_fu_.middleRows(a * n_, n_);
+      }
+      const double mu = settings.mu;
+      for (int c = 0; c < m; ++c)
+        for (int r = 0; r < m; ++r) q_uu_reg_(r, c) += mu * ff[u_col + r + c * stacked_];
+      for (int a = 0; a < num_active; ++a) {
+        double* q = q_wu_reg + slot(active_[a]) * n;
+        for (int c = 0; c < m; ++c)
+          for (int r = 0; r < n; ++r) q[r + c * ld] += mu * ff[a * n + r + c * stacked_];
+      }
     } else if (settings.mu > 0 && settings.regularization == RegularizationType::kControl) {
       q_uu_reg_.diagonal().array() += settings.mu;
     }
     // d and K^T = -Q~_wu Q~_uu^{-1} (one small product over the (k+1)n rows for the default step).
     control_step_->BeginStep(i, u);
-    const ControlStepResult step = control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t());
+    const ControlStepResult step =
+        control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, update_.middleCols(m_, m_));
     if (!step.defined) return false;
 
     expected.linear += d_.dot(q_u_);
@@ -277,18 +381,33 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
     quu_d_plus_qu_ += q_u_;
 
     // V_j = Q_j + K_j^T (Q_uu d + Q_u) + Q_ju d;  V_jl = Q_jl + K_j^T M_l + Q_ju K_l
-    AddSmallProduct(ViewOf(grad_), ViewOf(gains_t()), ViewOf(quu_d_plus_qu_), size_, 1, m_);
-    AddSmallProduct(ViewOf(grad_), ViewOf(q_wu()), ViewOf(d_), size_, 1, m_);
+    // (each entry of V_j: first the K^T terms, then the Q_ju ones, p = 0..m-1 in each).
+    for (Index r = 0; r < size_; ++r) {
+      double sum = grad[r];
+      for (int p = 0; p < m; ++p) sum += gains_t[r + p * ld] * quu_d_plus_qu_[p];
+      grad[r] = sum;
+    }
+    for (Index r = 0; r < size_; ++r) {
+      double sum = grad[r];
+      for (int p = 0; p < m; ++p) sum += q_wu[r + p * ld] * d_[p];
+      grad[r] = sum;
+    }
     // K^T M vanishes only if the step's gain rows are exact (control_step.hpp) and Q~ = Q;
     // mu > 0 is taken as "Q~ differs from Q" for every regularisation type (the solver never
     // sets mu > 0 with type none), which only ever keeps the always-valid full form.
     UpdateValueHessian(!(step.gain_rows_exact && settings.mu == 0));
 
-    policy.feedforward.col(i) = d_;
-    policy.control_gradient.col(i) = q_u_;
+    for (int r = 0; r < m; ++r) {
+      policy.feedforward(r, i) = d_[r];
+      policy.control_gradient(r, i) = q_u_[r];
+    }
+    Matrix& gains = policy.gains[i];  // m x (k+1)n, logical column order
+    const Index gains_stride = gains.outerStride();
     ForSlots(0, k_, [&](int first, int count) {
-      policy.gains[i].middleCols(logical(first) * n_, count * n_) =
-          gains_t().middleRows(first * n_, count * n_).transpose();
+      double* dst = gains.data() + logical(first) * n * gains_stride;
+      const double* src = gains_t + first * n;
+      for (Index c = 0; c < Index{count} * n; ++c)
+        for (int r = 0; r < m; ++r) dst[r + c * gains_stride] = src[c + r * ld];
     });
   }
   return true;
@@ -299,7 +418,15 @@ bool StructuredBackwardPass::ComputePolicy(const Trajectory& nominal, const std:
 std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem,
                                                          std::unique_ptr<ControlStep> control_step) {
   if (!control_step) control_step = MakeInverseControlStep(problem.control_dim());
-  return std::make_unique<StructuredBackwardPass>(problem, std::move(control_step));
+  const int n = problem.state_dim(), m = problem.control_dim();
+  // The sizes of the shipped problems (CSTR 4/2, cart-pole 4/1, SIR 3/1, pendulum and linear
+  // 2/1, heated tanks 2/2); any other takes the run-time-size pass (the same bits).
+  if (n == 4 && m == 2) return std::make_unique<StructuredBackwardPass<4, 2>>(problem, std::move(control_step));
+  if (n == 4 && m == 1) return std::make_unique<StructuredBackwardPass<4, 1>>(problem, std::move(control_step));
+  if (n == 3 && m == 1) return std::make_unique<StructuredBackwardPass<3, 1>>(problem, std::move(control_step));
+  if (n == 2 && m == 1) return std::make_unique<StructuredBackwardPass<2, 1>>(problem, std::move(control_step));
+  if (n == 2 && m == 2) return std::make_unique<StructuredBackwardPass<2, 2>>(problem, std::move(control_step));
+  return std::make_unique<StructuredBackwardPass<0, 0>>(problem, std::move(control_step));
 }
 
 }  // namespace ddpd
