@@ -45,6 +45,56 @@ namespace {
 
 using Index = Eigen::Index;
 
+// Block loops on column-major storage with distinct (restrict) operands, so that they vectorise
+// without run-time overlap checks; inlined where rows or cols is a compile-time n or m.
+// dst(rows x cols) += src.
+inline void AddBlock(double* __restrict dst, Index dst_stride, const double* __restrict src,
+                     Index src_stride, Index rows, Index cols) {
+  for (Index c = 0; c < cols; ++c)
+    for (Index r = 0; r < rows; ++r) dst[r + c * dst_stride] += src[r + c * src_stride];
+}
+// dst(rows x cols) += scale * src.
+inline void AddScaledBlock(double* __restrict dst, Index dst_stride, double scale,
+                           const double* __restrict src, Index src_stride, Index rows, Index cols) {
+  for (Index c = 0; c < cols; ++c)
+    for (Index r = 0; r < rows; ++r) dst[r + c * dst_stride] += scale * src[r + c * src_stride];
+}
+// dst(rows x cols) += src^T, src cols x rows.
+inline void AddTransposedBlock(double* __restrict dst, Index dst_stride,
+                               const double* __restrict src, Index src_stride, Index rows,
+                               Index cols) {
+  for (Index c = 0; c < cols; ++c)
+    for (Index r = 0; r < rows; ++r) dst[r + c * dst_stride] += src[c + r * src_stride];
+}
+// dst(rows x cols) = src^T, src cols x rows.
+inline void CopyTransposedBlock(double* __restrict dst, Index dst_stride,
+                                const double* __restrict src, Index src_stride, Index rows,
+                                Index cols) {
+  for (Index c = 0; c < cols; ++c)
+    for (Index r = 0; r < rows; ++r) dst[r + c * dst_stride] = src[c + r * src_stride];
+}
+inline void CopyRange(double* __restrict dst, const double* __restrict src, Index count) {
+  for (Index e = 0; e < count; ++e) dst[e] = src[e];
+}
+inline void AddRange(double* __restrict dst, const double* __restrict src, Index count) {
+  for (Index e = 0; e < count; ++e) dst[e] += src[e];
+}
+inline void ZeroBlock(double* __restrict dst, Index dst_stride, Index rows, Index cols) {
+  for (Index c = 0; c < cols; ++c)
+    for (Index r = 0; r < rows; ++r) dst[r + c * dst_stride] = 0;
+}
+// dst(rows) += left(rows x r) v (entry p of v at v[p * v_stride]), each entry from dst in the
+// order p = 0..r-1 (as the small product does).
+inline void AddProductWithVector(double* __restrict dst, const double* __restrict left,
+                                 Index left_stride, const double* __restrict v, Index v_stride,
+                                 Index rows, Index r) {
+  for (Index row = 0; row < rows; ++row) {
+    double sum = dst[row];
+    for (Index p = 0; p < r; ++p) sum += left[row + p * left_stride] * v[p * v_stride];
+    dst[row] = sum;
+  }
+}
+
 // N, M > 0: compiled for n = N, m = M; N = M = 0: any n, m.
 template <int N, int M>
 class StructuredBackwardPass final : public BackwardPass {
@@ -60,8 +110,15 @@ class StructuredBackwardPass final : public BackwardPass {
   static_assert((N > 0) == (M > 0), "both sizes fixed or both run-time");
   int n() const { return kFixed ? N : n_; }
   int m() const { return kFixed ? M : m_; }
-  int slot(int j) const { return (j + offset_) % blocks_; }
-  int logical(int physical) const { return (physical - offset_ + blocks_) % blocks_; }
+  // (j + offset_) mod (k+1) and its inverse, for 0 <= j, physical <= k (no integer division).
+  int slot(int j) const {
+    const int s = j + offset_;
+    return s >= blocks_ ? s - blocks_ : s;
+  }
+  int logical(int physical) const {
+    const int j = physical - offset_;
+    return j < 0 ? j + blocks_ : j;
+  }
   // Calls fn(first_slot, count) for the physical slots of logical blocks first..last: one
   // contiguous range, or two where the ring wraps.
   template <typename Fn>
@@ -71,21 +128,6 @@ class StructuredBackwardPass final : public BackwardPass {
     const int head = std::min(count, blocks_ - begin);
     fn(begin, head);
     if (count > head) fn(0, count - head);
-  }
-  // dst(rows x n) += src(rows x n), both with leading dimension size_.
-  void AddColumnSlab(double* dst, const double* src, Index rows) const {
-    for (int c = 0; c < n(); ++c)
-      for (Index r = 0; r < rows; ++r) dst[r + c * size_] += src[r + c * size_];
-  }
-  // dst(n x cols) += src^T, src cols x n; both with leading dimension size_.
-  void AddTransposedSlab(double* dst, const double* src, Index cols) const {
-    for (Index c = 0; c < cols; ++c)
-      for (int r = 0; r < n(); ++r) dst[r + c * size_] += src[c + r * size_];
-  }
-  // dst(n x n, leading dimension size_) += src(n x n, leading dimension src_stride).
-  void AddSquareBlock(double* dst, const double* src, Index src_stride) const {
-    for (int c = 0; c < n(); ++c)
-      for (int r = 0; r < n(); ++r) dst[r + c * size_] += src[r + c * src_stride];
   }
   void InitializeTerminal(const Trajectory& nominal);
   void ComputeY(const Matrix& jac, int column_slot);
@@ -110,6 +152,7 @@ class StructuredBackwardPass final : public BackwardPass {
   Matrix y_;         // V'_{:,0} jac, physical rows
   Matrix gram_;      // jac^T V'_00 jac + contraction
   Matrix contraction_;
+  Matrix jac_t_;     // jac^T
   Matrix jac_t_fu_;  // jac^T f_u, for state regularisation
   Vector q_u_;
   Matrix q_uu_, q_uu_reg_;
@@ -140,6 +183,7 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
       y_(size_, stacked_),
       gram_(stacked_, stacked_),
       contraction_(stacked_, stacked_),
+      jac_t_(stacked_, n_),
       jac_t_fu_(stacked_, m_),
       q_u_(m_),
       q_uu_(m_, m_),
@@ -191,20 +235,22 @@ void StructuredBackwardPass<N, M>::ComputeGram(const Matrix& jac, int row_slot) 
       for (int a = 0; a < b; ++a) gram_(a, b) = gram_(b, a);
     return;
   }
-  const double* y0 = y_.data() + row_slot * n();
-  const double* f = jac.data();
-  const Index f_stride = jac.outerStride();
-  double* g = gram_.data();
+  // jac^T first, so that each column of the lower triangle is a few vector loops.
+  double* __restrict jac_t = jac_t_.data();
+  CopyTransposedBlock(jac_t, stacked_, jac.data(), jac.outerStride(), stacked_, n());
+  const double* __restrict y0 = y_.data() + row_slot * n();
   for (int b = 0; b < stacked_; ++b) {
+    double* __restrict column = gram_.data() + b * stacked_;
     const double* yb = y0 + b * size_;
-    for (int a = b; a < stacked_; ++a) {
-      const double* fa = f + a * f_stride;
-      double sum = 0.0;
-      for (int p = 0; p < n(); ++p) sum += fa[p] * yb[p];
-      g[a + b * stacked_] = sum;
-      g[b + a * stacked_] = sum;
+    for (int a = b; a < stacked_; ++a) column[a] = 0.0;
+    for (int p = 0; p < n(); ++p) {
+      const double coefficient = yb[p];
+      for (int a = b; a < stacked_; ++a) column[a] += jac_t[a + p * stacked_] * coefficient;
     }
   }
+  double* g = gram_.data();
+  for (int b = 1; b < stacked_; ++b)  // exactly symmetric
+    for (int a = 0; a < b; ++a) g[a + b * stacked_] = g[b + a * stacked_];
 }
 
 // V_jl += K_j^T M_l + Q_ju K_l on the kept blocks, as one product of inner size 2m:
@@ -214,16 +260,9 @@ template <int N, int M>
 void StructuredBackwardPass<N, M>::UpdateValueHessian(bool full) {
   if (full) {
     // M^T = Q_wu + K^T Q_uu^T, each entry from Q_wu in the order p = 0..m-1.
-    const double* q = q_wu();
-    const double* g = gains_t();
-    const double* quu = q_uu_.data();
-    double* mt = m_t();
-    for (int c = 0; c < m(); ++c)
-      for (Index r = 0; r < size_; ++r) {
-        double sum = q[r + c * size_];
-        for (int p = 0; p < m(); ++p) sum += g[r + p * size_] * quu[p * m() + c];
-        mt[r + c * size_] = sum;
-      }
+    CopyRange(m_t(), q_wu(), Index{size_} * m());
+    for (int c = 0; c < m(); ++c)  // column c of M^T: K^T times row c of Q_uu
+      AddProductWithVector(m_t() + c * size_, gains_t(), size_, q_uu_.data() + c, m(), size_, m());
   }
   const Index inner = full ? 2 * m() : m();
   const auto h = ViewOf(hess_);
@@ -267,55 +306,40 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
 
     // Everything that reads V'_{:,0} first.
     const int old_zero = slot(0);
-    for (int r = 0; r < n; ++r) lambda_[r] = grad[old_zero * n + r];
+    CopyRange(lambda_.data(), grad + old_zero * n, n);
     ComputeY(jac, old_zero);
     ComputeGram(jac, old_zero);
     if (settings.method == Method::kDdp) {
       problem_.dynamics->HessianContraction(w, u, lambda_, contraction_, scratch_.get());
-      const double* c = contraction_.data();
-      for (Index e = 0; e < Index{stacked_} * stacked_; ++e) gram[e] += c[e];
+      AddRange(gram, contraction_.data(), Index{stacked_} * stacked_);
     }
 
     // Relabel: new logical j < k is old j + 1; new block k takes the slot of V'_0, and its
     // kept blocks (k, l) are the physical row of that slot.
     offset_ = (offset_ + 1) % blocks_;
-    for (Index c = 0; c < size_; ++c)
-      for (int r = 0; r < n; ++r) hess[old_zero * n + r + c * ld] = 0;
-    for (int c = 0; c < stacked_; ++c)
-      for (int r = 0; r < n; ++r) y[old_zero * n + r + c * ld] = 0;
-    for (int r = 0; r < n; ++r) grad[old_zero * n + r] = 0;
+    ZeroBlock(hess + old_zero * n, ld, n, size_);
+    ZeroBlock(y + old_zero * n, ld, n, stacked_);
+    ZeroBlock(grad + old_zero * n, ld, n, 1);
 
     problem_.stage_cost->Derivatives(w, u, cost_);
 
     // Q_j = L_j + f_j^T V'_0 + [j<k] V'_{j+1}   (the last term is already in place)
     ForSlots(0, k_, [&](int first, int count) {
-      const double* l = cost_.state_gradient.data() + logical(first) * n;
-      double* g = grad + first * n;
-      for (Index r = 0; r < Index{count} * n; ++r) g[r] += l[r];
+      AddRange(grad + first * n, cost_.state_gradient.data() + logical(first) * n, Index{count} * n);
     });
     for (int a = 0; a < num_active; ++a)
       grad_.segment(slot(active_[a]) * n_, n_).noalias() +=
           jac.middleCols(a * n_, n_).transpose().lazyProduct(lambda_);
     q_u_ = cost_.control_gradient;
     q_u_.noalias() += f_u.transpose().lazyProduct(lambda_);
-    for (int c = 0; c < m; ++c)
-      for (int r = 0; r < m; ++r)
-        q_uu_(r, c) = cost_.control_hessian(r, c) + gram[u_col + r + (u_col + c) * stacked_];
+    CopyRange(q_uu_.data(), cost_.control_hessian.data(), m * m);
+    AddBlock(q_uu_.data(), m, gram + u_col + u_col * stacked_, stacked_, m, m);
 
     // Q_ju = L_ju + [j in A] (f_j^T V'_00 f_u + V'_0 . f_ju) + [j<k] V'_{j+1,0} f_u
-    for (int c = 0; c < m; ++c)
-      for (Index r = 0; r < size_; ++r) q_wu[r + c * ld] = y[r + (u_col + c) * ld];
-    for (int a = 0; a < num_active; ++a) {
-      double* q = q_wu + slot(active_[a]) * n;
-      for (int c = 0; c < m; ++c)
-        for (int r = 0; r < n; ++r) q[r + c * ld] += gram[a * n + r + (u_col + c) * stacked_];
-    }
-    {
-      double* q = q_wu + slot(0) * n;
-      const double* l = cost_.cross_hessian.data();
-      for (int c = 0; c < m; ++c)
-        for (int r = 0; r < n; ++r) q[r + c * ld] += l[r + c * n];
-    }
+    CopyRange(q_wu, y + u_col * ld, ld * m);
+    for (int a = 0; a < num_active; ++a)
+      AddBlock(q_wu + slot(active_[a]) * n, ld, gram + a * n + u_col * stacked_, stacked_, n, m);
+    AddBlock(q_wu + slot(0) * n, ld, cost_.cross_hessian.data(), n, n, m);
 
     // Q_jl on the kept blocks: the shifted V' is in place; add the slabs (column l from row l
     // on, row j up to column j), the active Gram blocks and L_jj. Row k of y_ is zero.
@@ -323,49 +347,45 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
       const int j = active_[a];
       const int s = slot(j);
       ForSlots(j, k_, [&](int first, int count) {
-        AddColumnSlab(hess + first * n + s * n * ld, y + first * n + a * n * ld, Index{count} * n);
+        AddBlock(hess + first * n + s * n * ld, ld, y + first * n + a * n * ld, ld,
+                 Index{count} * n, n);
       });
       ForSlots(0, std::min(j, k_ - 1), [&](int first, int count) {
-        AddTransposedSlab(hess + s * n + first * n * ld, y + first * n + a * n * ld,
-                          Index{count} * n);
+        AddTransposedBlock(hess + s * n + first * n * ld, ld, y + first * n + a * n * ld, ld, n,
+                           Index{count} * n);
       });
     }
     for (int a = 0; a < num_active; ++a)
       for (int b = 0; b < num_active; ++b)
         if (active_[a] >= active_[b])
-          AddSquareBlock(hess + slot(active_[a]) * n + slot(active_[b]) * n * ld,
-                         gram + a * n + b * n * stacked_, stacked_);
+          AddBlock(hess + slot(active_[a]) * n + slot(active_[b]) * n * ld, ld,
+                   gram + a * n + b * n * stacked_, stacked_, n, n);
     for (int j = 0; j < blocks_; ++j)
       if (stage_hessian_block_[j])
-        AddSquareBlock(hess + slot(j) * n * (ld + 1), cost_.state_hessian.data() + j * n * n, n);
+        AddBlock(hess + slot(j) * n * (ld + 1), ld, cost_.state_hessian.data() + j * n * n, n, n, n);
 
     // Regularise and factor.
-    for (int e = 0; e < m * m; ++e) q_uu_reg_.data()[e] = q_uu_.data()[e];
-    for (Index e = 0; e < ld * m; ++e) q_wu_reg[e] = q_wu[e];
+    CopyRange(q_uu_reg_.data(), q_uu_.data(), m * m);
+    CopyRange(q_wu_reg, q_wu, ld * m);
     if (settings.mu > 0 && settings.regularization == RegularizationType::kState) {
       // f_z^T f_u: the mu I on V'_00 (for short n each entry summed from 0 in the order
       // p = 0..n-1, as the small product does; for long n Eigen's product).
       double* ff = jac_t_fu_.data();
       if (UseSmallProduct(n)) {
-        const double* f = jac.data();
-        const Index f_stride = jac.outerStride();
-        for (int c = 0; c < m; ++c)
-          for (int a = 0; a < stacked_; ++a) {
-            double sum = 0.0;
-            for (int p = 0; p < n; ++p) sum += f[p + a * f_stride] * f[p + (u_col + c) * f_stride];
-            ff[a + c * stacked_] = sum;
-          }
+        // jac_t_ is current: ComputeGram set it for short n.
+        const double* f_u_data = jac.data() + u_col * jac.outerStride();
+        for (int c = 0; c < m; ++c) {
+          ZeroBlock(ff + c * stacked_, stacked_, stacked_, 1);
+          AddProductWithVector(ff + c * stacked_, jac_t_.data(), stacked_,
+                               f_u_data + c * jac.outerStride(), 1, stacked_, n);
+        }
       } else {
         jac_t_fu_.noalias() = jac.transpose() * f_u;
       }
       const double mu = settings.mu;
-      for (int c = 0; c < m; ++c)
-        for (int r = 0; r < m; ++r) q_uu_reg_(r, c) += mu * ff[u_col + r + c * stacked_];
-      for (int a = 0; a < num_active; ++a) {
-        double* q = q_wu_reg + slot(active_[a]) * n;
-        for (int c = 0; c < m; ++c)
-          for (int r = 0; r < n; ++r) q[r + c * ld] += mu * ff[a * n + r + c * stacked_];
-      }
+      AddScaledBlock(q_uu_reg_.data(), m, mu, ff + u_col, stacked_, m, m);
+      for (int a = 0; a < num_active; ++a)
+        AddScaledBlock(q_wu_reg + slot(active_[a]) * n, ld, mu, ff + a * n, stacked_, n, m);
     } else if (settings.mu > 0 && settings.regularization == RegularizationType::kControl) {
       q_uu_reg_.diagonal().array() += settings.mu;
     }
@@ -382,16 +402,8 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
 
     // V_j = Q_j + K_j^T (Q_uu d + Q_u) + Q_ju d;  V_jl = Q_jl + K_j^T M_l + Q_ju K_l
     // (each entry of V_j: first the K^T terms, then the Q_ju ones, p = 0..m-1 in each).
-    for (Index r = 0; r < size_; ++r) {
-      double sum = grad[r];
-      for (int p = 0; p < m; ++p) sum += gains_t[r + p * ld] * quu_d_plus_qu_[p];
-      grad[r] = sum;
-    }
-    for (Index r = 0; r < size_; ++r) {
-      double sum = grad[r];
-      for (int p = 0; p < m; ++p) sum += q_wu[r + p * ld] * d_[p];
-      grad[r] = sum;
-    }
+    AddProductWithVector(grad, gains_t, ld, quu_d_plus_qu_.data(), 1, size_, m);
+    AddProductWithVector(grad, q_wu, ld, d_.data(), 1, size_, m);
     // K^T M vanishes only if the step's gain rows are exact (control_step.hpp) and Q~ = Q;
     // mu > 0 is taken as "Q~ differs from Q" for every regularisation type (the solver never
     // sets mu > 0 with type none), which only ever keeps the always-valid full form.
@@ -404,10 +416,8 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
     Matrix& gains = policy.gains[i];  // m x (k+1)n, logical column order
     const Index gains_stride = gains.outerStride();
     ForSlots(0, k_, [&](int first, int count) {
-      double* dst = gains.data() + logical(first) * n * gains_stride;
-      const double* src = gains_t + first * n;
-      for (Index c = 0; c < Index{count} * n; ++c)
-        for (int r = 0; r < m; ++r) dst[r + c * gains_stride] = src[c + r * ld];
+      CopyTransposedBlock(gains.data() + logical(first) * n * gains_stride, gains_stride,
+                          gains_t + first * n, ld, m, Index{count} * n);
     });
   }
   return true;
