@@ -73,6 +73,18 @@ inline void CopyTransposedBlock(double* __restrict dst, Index dst_stride,
   for (Index c = 0; c < cols; ++c)
     for (Index r = 0; r < rows; ++r) dst[r + c * dst_stride] = src[c + r * src_stride];
 }
+// dst(rows) = left(rows x r) v, left with leading dimension left_stride: each entry summed from
+// 0 in the order p = 0..r-1 (as the small product does). Called with compile-time rows and r
+// (n or m), it unrolls into a few vector multiply-adds.
+inline void SetProductWithVector(double* __restrict dst, const double* __restrict left,
+                                 Index left_stride, const double* __restrict v, Index rows,
+                                 Index r) {
+  for (Index row = 0; row < rows; ++row) {
+    double sum = 0.0;
+    for (Index p = 0; p < r; ++p) sum += left[row + p * left_stride] * v[p];
+    dst[row] = sum;
+  }
+}
 inline void CopyRange(double* __restrict dst, const double* __restrict src, Index count) {
   for (Index e = 0; e < count; ++e) dst[e] = src[e];
 }
@@ -235,18 +247,20 @@ void StructuredBackwardPass<N, M>::ComputeGram(const Matrix& jac, int row_slot) 
       for (int a = 0; a < b; ++a) gram_(a, b) = gram_(b, a);
     return;
   }
-  // jac^T first, so that each column of the lower triangle is a few vector loops.
+  // jac^T first; then each column of the lower triangle, from the start of the n-row chunk
+  // (active block) or m-row chunk (control) that holds its diagonal entry, one fixed-size
+  // chunk at a time (the few entries above the diagonal this computes are overwritten by the
+  // mirror below).
   double* __restrict jac_t = jac_t_.data();
   CopyTransposedBlock(jac_t, stacked_, jac.data(), jac.outerStride(), stacked_, n());
   const double* __restrict y0 = y_.data() + row_slot * n();
+  const int u_col = stacked_ - m();
   for (int b = 0; b < stacked_; ++b) {
     double* __restrict column = gram_.data() + b * stacked_;
     const double* yb = y0 + b * size_;
-    for (int a = b; a < stacked_; ++a) column[a] = 0.0;
-    for (int p = 0; p < n(); ++p) {
-      const double coefficient = yb[p];
-      for (int a = b; a < stacked_; ++a) column[a] += jac_t[a + p * stacked_] * coefficient;
-    }
+    for (int a = b < u_col ? b / n() * n() : u_col; a < u_col; a += n())
+      SetProductWithVector(column + a, jac_t + a, stacked_, yb, n(), n());
+    SetProductWithVector(column + u_col, jac_t + u_col, stacked_, yb, m(), n());
   }
   double* g = gram_.data();
   for (int b = 1; b < stacked_; ++b)  // exactly symmetric
@@ -375,9 +389,10 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
         // jac_t_ is current: ComputeGram set it for short n.
         const double* f_u_data = jac.data() + u_col * jac.outerStride();
         for (int c = 0; c < m; ++c) {
-          ZeroBlock(ff + c * stacked_, stacked_, stacked_, 1);
-          AddProductWithVector(ff + c * stacked_, jac_t_.data(), stacked_,
-                               f_u_data + c * jac.outerStride(), 1, stacked_, n);
+          const double* f_uc = f_u_data + c * jac.outerStride();
+          for (int a = 0; a < u_col; a += n)
+            SetProductWithVector(ff + a + c * stacked_, jac_t_.data() + a, stacked_, f_uc, n, n);
+          SetProductWithVector(ff + u_col + c * stacked_, jac_t_.data() + u_col, stacked_, f_uc, m, n);
         }
       } else {
         jac_t_fu_.noalias() = jac.transpose() * f_u;
