@@ -124,6 +124,69 @@ inline void ZeroBlock(ColumnMajorView dst, Eigen::Index rows, Eigen::Index cols)
   });
 }
 
+namespace detail {
+
+// W consecutive doubles as one GCC vector (lowered to the target's registers: two SSE2 or one
+// AVX2 register for W = 4, one AVX-512 register for W = 8), loaded and stored unaligned.
+// Passed by reference only: a vector argument or return value would depend on the target's ABI.
+template <int W>
+struct Lanes {
+  typedef double type __attribute__((vector_size(8 * W)));
+  __attribute__((always_inline)) static void Load(type& v, const double* p) {
+    __builtin_memcpy(&v, p, sizeof v);
+  }
+  __attribute__((always_inline)) static void Store(double* p, const type& v) {
+    __builtin_memcpy(p, &v, sizeof v);
+  }
+};
+
+// Rows row..row+W-1 of the C columns of FixedColumnsProduct below.
+template <int W, int C, int R>
+__attribute__((always_inline)) inline void FixedColumnsRows(double* __restrict dst,
+                                                            Eigen::Index dst_stride,
+                                                            const double* __restrict left,
+                                                            Eigen::Index left_stride,
+                                                            const double (&coefficient)[C][R],
+                                                            Eigen::Index row) {
+  using V = typename Lanes<W>::type;
+  V in[R];
+  for (int p = 0; p < R; ++p) Lanes<W>::Load(in[p], left + p * left_stride + row);
+  for (int c = 0; c < C; ++c) {
+    V sum;
+    Lanes<W>::Load(sum, dst + c * dst_stride + row);
+    for (int p = 0; p < R; ++p) sum += in[p] * coefficient[c][p];
+    Lanes<W>::Store(dst + c * dst_stride + row, sum);
+  }
+}
+
+}  // namespace detail
+
+// dst(rows x C) += left(rows x R) * right(R x C), right(p, c) = right[p * right_row_stride + c *
+// right_col_stride], for compile-time C and R (the structured pass's value update: one block
+// column of C = n columns, R = m or 2m): the C x R coefficients are loaded once, and each
+// vector of left is loaded once for all C columns, 8 rows at a time. Every entry adds its R
+// terms to dst in the order p = 0..r-1, as AddSmallProduct does (the same bits where no
+// multiply-add is fused; with -march=native the compiler may fuse either differently).
+template <int C, int R>
+inline void AddFixedColumnsProduct(double* __restrict dst, Eigen::Index dst_stride,
+                                   const double* __restrict left, Eigen::Index left_stride,
+                                   const double* __restrict right, Eigen::Index right_row_stride,
+                                   Eigen::Index right_col_stride, Eigen::Index rows) {
+  double coefficient[C][R];
+  for (int c = 0; c < C; ++c)
+    for (int p = 0; p < R; ++p)
+      coefficient[c][p] = right[c * right_col_stride + p * right_row_stride];
+  Eigen::Index row = 0;
+  for (; row + 8 <= rows; row += 8)
+    detail::FixedColumnsRows<8, C, R>(dst, dst_stride, left, left_stride, coefficient, row);
+  if (row + 4 <= rows) {
+    detail::FixedColumnsRows<4, C, R>(dst, dst_stride, left, left_stride, coefficient, row);
+    row += 4;
+  }
+  for (; row < rows; ++row)
+    detail::FixedColumnsRows<1, C, R>(dst, dst_stride, left, left_stride, coefficient, row);
+}
+
 // Pointer to entry (row, col) of a view.
 inline ColumnMajorView At(ColumnMajorView v, Eigen::Index row, Eigen::Index col) {
   return {v.data + row + col * v.stride, v.stride};

@@ -145,6 +145,8 @@ class StructuredBackwardPass final : public BackwardPass {
   void ComputeY(const Matrix& jac, int column_slot);
   void ComputeGram(const Matrix& jac, int row_slot);
   void UpdateValueHessian(bool full);
+  template <int R>
+  void UpdateValueHessianFixed();
   // The three s x m panels of update_: Q_wu, K^T, M^T (see UpdateValueHessian).
   double* q_wu() { return update_.data(); }
   double* gains_t() { return update_.data() + m() * size_; }
@@ -278,6 +280,13 @@ void StructuredBackwardPass<N, M>::UpdateValueHessian(bool full) {
     for (int c = 0; c < m(); ++c)  // column c of M^T: K^T times row c of Q_uu
       AddProductWithVector(m_t() + c * size_, gains_t(), size_, q_uu_.data() + c, m(), size_, m());
   }
+  if constexpr (kFixed) {
+    if (full)
+      UpdateValueHessianFixed<2 * M>();
+    else
+      UpdateValueHessianFixed<M>();
+    return;
+  }
   const Index inner = full ? 2 * m() : m();
   const auto h = ViewOf(hess_);
   const ConstColumnMajorView u = ViewOf(update_);
@@ -287,6 +296,25 @@ void StructuredBackwardPass<N, M>::UpdateValueHessian(bool full) {
     ForSlots(column, k_, [&](int first, int count) {
       const Index r0 = first * n();
       AddSmallProduct(At(h, r0, c0), At(u, r0, 0), right, count * n(), n(), inner);
+    });
+  }
+}
+
+// The same for compile-time n and inner size R: one fixed-size kernel call per block column
+// and wrap, its n x R coefficients loaded once.
+template <int N, int M>
+template <int R>
+void StructuredBackwardPass<N, M>::UpdateValueHessianFixed() {
+  const Index ld = size_;
+  double* const h = hess_.data();
+  const double* const u = update_.data();
+  for (int column = 0; column < blocks_; ++column) {
+    const Index c0 = slot(column) * N;
+    const double* right = u + c0 + M * ld;  // right(p, c) = [K^T M^T](c0 + c, p)
+    ForSlots(column, k_, [&](int first, int count) {
+      const Index r0 = first * N;
+      AddFixedColumnsProduct<N, R>(h + r0 + c0 * ld, ld, u + r0, ld, right, ld, 1,
+                                   Index{count} * N);
     });
   }
 }
