@@ -95,17 +95,6 @@ inline void ZeroBlock(double* __restrict dst, Index dst_stride, Index rows, Inde
   for (Index c = 0; c < cols; ++c)
     for (Index r = 0; r < rows; ++r) dst[r + c * dst_stride] = 0;
 }
-// dst(rows) += left(rows x r) v (entry p of v at v[p * v_stride]), each entry from dst in the
-// order p = 0..r-1 (as the small product does).
-inline void AddProductWithVector(double* __restrict dst, const double* __restrict left,
-                                 Index left_stride, const double* __restrict v, Index v_stride,
-                                 Index rows, Index r) {
-  for (Index row = 0; row < rows; ++row) {
-    double sum = dst[row];
-    for (Index p = 0; p < r; ++p) sum += left[row + p * left_stride] * v[p * v_stride];
-    dst[row] = sum;
-  }
-}
 
 // N, M > 0: compiled for n = N, m = M; N = M = 0: any n, m.
 template <int N, int M>
@@ -276,9 +265,16 @@ template <int N, int M>
 void StructuredBackwardPass<N, M>::UpdateValueHessian(bool full) {
   if (full) {
     // M^T = Q_wu + K^T Q_uu^T, each entry from Q_wu in the order p = 0..m-1.
-    CopyRange(m_t(), q_wu(), Index{size_} * m());
-    for (int c = 0; c < m(); ++c)  // column c of M^T: K^T times row c of Q_uu
-      AddProductWithVector(m_t() + c * size_, gains_t(), size_, q_uu_.data() + c, m(), size_, m());
+    const double* __restrict q = q_wu();
+    const double* __restrict kt = gains_t();
+    const double* __restrict quu = q_uu_.data();
+    double* __restrict mt = m_t();
+    for (int c = 0; c < m(); ++c)  // column c of M^T: Q_wu + K^T times row c of Q_uu
+      for (Index r = 0; r < size_; ++r) {
+        double sum = q[r + c * size_];
+        for (int p = 0; p < m(); ++p) sum += kt[r + p * size_] * quu[c + p * m()];
+        mt[r + c * size_] = sum;
+      }
   }
   if constexpr (kFixed) {
     if (full)
@@ -445,8 +441,19 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
 
     // V_j = Q_j + K_j^T (Q_uu d + Q_u) + Q_ju d;  V_jl = Q_jl + K_j^T M_l + Q_ju K_l
     // (each entry of V_j: first the K^T terms, then the Q_ju ones, p = 0..m-1 in each).
-    AddProductWithVector(grad, gains_t, ld, quu_d_plus_qu_.data(), 1, size_, m);
-    AddProductWithVector(grad, q_wu, ld, d_.data(), 1, size_, m);
+    {
+      const double* __restrict kt = gains_t;
+      const double* __restrict qw = q_wu;
+      const double* __restrict v = quu_d_plus_qu_.data();
+      const double* __restrict dd = d_.data();
+      double* __restrict g = grad;
+      for (Index r = 0; r < size_; ++r) {
+        double sum = g[r];
+        for (int p = 0; p < m; ++p) sum += kt[r + p * ld] * v[p];
+        for (int p = 0; p < m; ++p) sum += qw[r + p * ld] * dd[p];
+        g[r] = sum;
+      }
+    }
     // K^T M vanishes only if the step's gain rows are exact (control_step.hpp) and Q~ = Q;
     // mu > 0 is taken as "Q~ differs from Q" for every regularisation type (the solver never
     // sets mu > 0 with type none), which only ever keeps the always-valid full form.
