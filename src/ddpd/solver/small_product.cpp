@@ -97,7 +97,56 @@ ProductFunction SelectProduct() {
 }
 #endif
 
+template <int C, int R>
+void BaselineFixedColumns(double* dst, Index dst_stride, const double* left, Index left_stride,
+                          const double* right, Index right_row_stride, Index right_col_stride,
+                          Index rows) {
+  AddFixedColumnsProduct<C, R>(dst, dst_stride, left, left_stride, right, right_row_stride,
+                               right_col_stride, rows);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+template <int C, int R>
+__attribute__((target("avx2"))) void Avx2FixedColumns(double* dst, Index dst_stride,
+                                                      const double* left, Index left_stride,
+                                                      const double* right, Index right_row_stride,
+                                                      Index right_col_stride, Index rows) {
+  AddFixedColumnsProduct<C, R>(dst, dst_stride, left, left_stride, right, right_row_stride,
+                               right_col_stride, rows);
+}
+
+template <int C, int R>
+FixedColumnsProductFunction FixedColumnsFor() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") ? &Avx2FixedColumns<C, R> : &BaselineFixedColumns<C, R>;
+}
+#else
+template <int C, int R>
+FixedColumnsProductFunction FixedColumnsFor() {
+  return &BaselineFixedColumns<C, R>;
+}
+#endif
+
+template <int C>
+FixedColumnsProductFunction FixedColumnsForInner(int r) {
+  switch (r) {
+    case 1: return FixedColumnsFor<C, 1>();
+    case 2: return FixedColumnsFor<C, 2>();
+    case 4: return FixedColumnsFor<C, 4>();
+    default: return nullptr;
+  }
+}
+
 }  // namespace
+
+FixedColumnsProductFunction SelectFixedColumnsProduct(int columns, int r) {
+  switch (columns) {
+    case 2: return FixedColumnsForInner<2>(r);
+    case 3: return FixedColumnsForInner<3>(r);
+    case 4: return FixedColumnsForInner<4>(r);
+    default: return nullptr;
+  }
+}
 
 void AddSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
                      Index rows, Index cols, Index r) {

@@ -168,7 +168,8 @@ __attribute__((always_inline)) inline void FixedColumnsRows(double* __restrict d
 // terms to dst in the order p = 0..r-1, as AddSmallProduct does (the same bits where no
 // multiply-add is fused; with -march=native the compiler may fuse either differently).
 template <int C, int R>
-inline void AddFixedColumnsProduct(double* __restrict dst, Eigen::Index dst_stride,
+__attribute__((always_inline)) inline void AddFixedColumnsProduct(
+    double* __restrict dst, Eigen::Index dst_stride,
                                    const double* __restrict left, Eigen::Index left_stride,
                                    const double* __restrict right, Eigen::Index right_row_stride,
                                    Eigen::Index right_col_stride, Eigen::Index rows) {
@@ -186,6 +187,14 @@ inline void AddFixedColumnsProduct(double* __restrict dst, Eigen::Index dst_stri
   for (; row < rows; ++row)
     detail::FixedColumnsRows<1, C, R>(dst, dst_stride, left, left_stride, coefficient, row);
 }
+
+// AddFixedColumnsProduct<C, R> compiled for baseline x86-64 and for AVX2 (chosen at run time,
+// as the small product above), for C in {2, 3, 4} and R in {1, 2, 4}; null for other sizes.
+// The structured pass looks it up once per problem.
+using FixedColumnsProductFunction = void (*)(double*, Eigen::Index, const double*, Eigen::Index,
+                                             const double*, Eigen::Index, Eigen::Index,
+                                             Eigen::Index);
+FixedColumnsProductFunction SelectFixedColumnsProduct(int columns, int r);
 
 // Pointer to entry (row, col) of a view.
 inline ColumnMajorView At(ColumnMajorView v, Eigen::Index row, Eigen::Index col) {

@@ -134,8 +134,7 @@ class StructuredBackwardPass final : public BackwardPass {
   void ComputeY(const Matrix& jac, int column_slot);
   void ComputeGram(const Matrix& jac, int row_slot);
   void UpdateValueHessian(bool full);
-  template <int R>
-  void UpdateValueHessianFixed();
+  void UpdateValueHessianFixed(FixedColumnsProductFunction product);
   // The three s x m panels of update_: Q_wu, K^T, M^T (see UpdateValueHessian).
   double* q_wu() { return update_.data(); }
   double* gains_t() { return update_.data() + m() * size_; }
@@ -164,6 +163,9 @@ class StructuredBackwardPass final : public BackwardPass {
   // [Q_wu  K^T  M^T], (k+1)n x 3m, physical rows, M = Q_uu K + Q_uw: the value update
   // [Q_wu K^T] [K^T M^T]^T reads two adjacent panel pairs, so nothing is transposed.
   Matrix update_;
+  // The value update's block-column kernel for inner size 2m and m (small_product.hpp), looked
+  // up once: null where n or m has none (then the run-time-size product).
+  FixedColumnsProductFunction full_update_ = nullptr, gains_update_ = nullptr;
 };
 
 template <int N, int M>
@@ -196,6 +198,10 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
       quu_d_plus_qu_(m_),
       update_(size_, 3 * m_) {
   cost_.Resize(n_, m_, blocks_);
+  if (kFixed) {
+    full_update_ = SelectFixedColumnsProduct(N, 2 * M);
+    gains_update_ = SelectFixedColumnsProduct(N, M);
+  }
 }
 
 template <int N, int M>
@@ -277,11 +283,10 @@ void StructuredBackwardPass<N, M>::UpdateValueHessian(bool full) {
       }
   }
   if constexpr (kFixed) {
-    if (full)
-      UpdateValueHessianFixed<2 * M>();
-    else
-      UpdateValueHessianFixed<M>();
-    return;
+    if (full ? full_update_ : gains_update_) {
+      UpdateValueHessianFixed(full ? full_update_ : gains_update_);
+      return;
+    }
   }
   const Index inner = full ? 2 * m() : m();
   const auto h = ViewOf(hess_);
@@ -296,11 +301,10 @@ void StructuredBackwardPass<N, M>::UpdateValueHessian(bool full) {
   }
 }
 
-// The same for compile-time n and inner size R: one fixed-size kernel call per block column
-// and wrap, its n x R coefficients loaded once.
+// The same through the fixed-size block-column kernel (n columns, inner 2m or m): one call
+// per block column and wrap, its coefficients loaded once.
 template <int N, int M>
-template <int R>
-void StructuredBackwardPass<N, M>::UpdateValueHessianFixed() {
+void StructuredBackwardPass<N, M>::UpdateValueHessianFixed(FixedColumnsProductFunction product) {
   const Index ld = size_;
   double* const h = hess_.data();
   const double* const u = update_.data();
@@ -309,8 +313,7 @@ void StructuredBackwardPass<N, M>::UpdateValueHessianFixed() {
     const double* right = u + c0 + M * ld;  // right(p, c) = [K^T M^T](c0 + c, p)
     ForSlots(column, k_, [&](int first, int count) {
       const Index r0 = first * N;
-      AddFixedColumnsProduct<N, R>(h + r0 + c0 * ld, ld, u + r0, ld, right, ld, 1,
-                                   Index{count} * N);
+      product(h + r0 + c0 * ld, ld, u + r0, ld, right, ld, 1, Index{count} * N);
     });
   }
 }
