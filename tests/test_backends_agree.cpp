@@ -185,6 +185,24 @@ TEST_CASE("long inner dimensions: backends agree on a linear model (n = 12, m = 
   CheckSameIterates(d.problem, options, 5);
 }
 
+// The structured pass is compiled for the (n, m) of the shipped problems (4/2, 4/1, 3/1, 2/1,
+// 2/2) and has a run-time-size fallback for the rest: each kind against the dense reference on
+// a linear model with every lag active (so both slab directions and the value update's wrap
+// run), full DDP with state regularisation (the rank-2m update).
+TEST_CASE("fixed-size and run-time-size structured passes agree with the dense reference",
+          "[backends][linear]") {
+  const auto sizes = GENERATE(std::pair<int, int>{2, 1}, std::pair<int, int>{2, 2},
+                              std::pair<int, int>{3, 1}, std::pair<int, int>{4, 1},
+                              std::pair<int, int>{4, 2}, std::pair<int, int>{5, 3},
+                              std::pair<int, int>{3, 2});
+  INFO("n = " << sizes.first << ", m = " << sizes.second);
+  std::mt19937 rng(17 + 10 * sizes.first + sizes.second);
+  const LinearQuadraticData d =
+      MakeLinearQuadratic(rng, sizes.first, sizes.second, 3, 20, CostWindow::kHistory, {});
+  SolverOptions options;
+  CheckSameIterates(d.problem, options, 5);
+}
+
 // A delayed tanh network, all k + 1 = 4 blocks active, n = 10 (> 8; the paper's pendulum
 // network has n = 32): full DDP with the network's Hessian contraction on the long-n path. Small
 // enough that the dense reference stays quick under the sanitizers (n = 16, N = 30 took 137 s there).
