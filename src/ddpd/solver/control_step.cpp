@@ -1,5 +1,7 @@
 #include "ddpd/solver/control_step.hpp"
 
+#include <cmath>
+
 #include <Eigen/Cholesky>
 
 #include "ddpd/solver/small_product.hpp"
@@ -27,6 +29,69 @@ class InverseControlStep final : public ControlStep {
   Matrix factor_, inverse_;
 };
 
+// The same step for a compile-time m (1 or 2, the shipped problems'), on raw storage: for
+// m x m blocks Eigen's run-time-size expressions and the kernel call cost more than the
+// arithmetic. The same operations in the same order as InverseControlStep: the factor and
+// inverse of small_spd_inverse.hpp, d_i = sum_p inv(i, p) q_u(p) from its first term, and every
+// gain entry summed from 0 over p = 0..m-1 (as SetSmallProduct).
+template <int M>
+class FixedInverseControlStep final : public ControlStep {
+ public:
+  ControlStepResult Compute(const Matrix& q_uu_reg, const Vector& q_u, const Matrix& q_wu_reg,
+                            Vector& d, MatrixRef gains_t) override {
+    const double* a = q_uu_reg.data();
+    for (int e = 0; e < M * M; ++e)
+      if (!std::isfinite(a[e])) return {};
+    double factor[M][M], inverse[M][M];  // [row][column]
+    for (int j = 0; j < M; ++j) {
+      double pivot = a[j + j * M];
+      for (int p = 0; p < j; ++p) pivot -= factor[j][p] * factor[j][p];
+      if (!(pivot > 0) || !std::isfinite(pivot)) return {};
+      const double diagonal = std::sqrt(pivot);
+      factor[j][j] = diagonal;
+      for (int i = j + 1; i < M; ++i) {
+        double sum = a[i + j * M];
+        for (int p = 0; p < j; ++p) sum -= factor[i][p] * factor[j][p];
+        factor[i][j] = sum / diagonal;
+      }
+    }
+    for (int c = 0; c < M; ++c) {
+      inverse[c][c] = 1.0 / factor[c][c];
+      for (int i = c + 1; i < M; ++i) {
+        double sum = 0;
+        for (int p = c; p < i; ++p) sum -= factor[i][p] * inverse[p][c];
+        inverse[i][c] = sum / factor[i][i];
+      }
+    }
+    for (int c = 0; c < M; ++c)
+      for (int i = c; i < M; ++i) {
+        double sum = 0;
+        for (int p = i; p < M; ++p) sum += inverse[p][i] * inverse[p][c];
+        inverse[i][c] = sum;
+      }
+    for (int c = 1; c < M; ++c)
+      for (int i = 0; i < c; ++i) inverse[i][c] = inverse[c][i];
+    for (int c = 0; c < M; ++c)
+      for (int i = 0; i < M; ++i) inverse[i][c] = -inverse[i][c];  // d and K carry the minus
+    for (int i = 0; i < M; ++i) {
+      double sum = inverse[i][0] * q_u[0];
+      for (int p = 1; p < M; ++p) sum += inverse[i][p] * q_u[p];
+      d[i] = sum;
+    }
+    const Eigen::Index rows = q_wu_reg.rows(), q_stride = q_wu_reg.outerStride();
+    const Eigen::Index g_stride = gains_t.outerStride();
+    const double* __restrict q = q_wu_reg.data();
+    double* __restrict g = gains_t.data();
+    for (int c = 0; c < M; ++c)
+      for (Eigen::Index r = 0; r < rows; ++r) {
+        double sum = 0.0;
+        for (int p = 0; p < M; ++p) sum += q[r + p * q_stride] * inverse[p][c];
+        g[r + c * g_stride] = sum;
+      }
+    return {true, true};
+  }
+};
+
 class LltControlStep final : public ControlStep {
  public:
   LltControlStep(int m, int s) : llt_(m), gains_(m, s) {}
@@ -52,6 +117,8 @@ class LltControlStep final : public ControlStep {
 }  // namespace
 
 std::unique_ptr<ControlStep> MakeInverseControlStep(int m) {
+  if (m == 1) return std::make_unique<FixedInverseControlStep<1>>();
+  if (m == 2) return std::make_unique<FixedInverseControlStep<2>>();
   return std::make_unique<InverseControlStep>(m);
 }
 
