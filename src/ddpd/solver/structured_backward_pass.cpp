@@ -85,6 +85,19 @@ inline void SetProductWithVector(double* __restrict dst, const double* __restric
     dst[row] = sum;
   }
 }
+// The same for compile-time Rows (2, 4 or 8) and R: one vector of Rows lanes, R multiply-adds
+// (each lane in the same order as above).
+template <int Rows, int R>
+inline void SetProductWithVectorFixed(double* __restrict dst, const double* __restrict left,
+                                      Index left_stride, const double* __restrict v) {
+  using Lanes = detail::Lanes<Rows>;
+  typename Lanes::type sum = {}, column;
+  for (int p = 0; p < R; ++p) {
+    Lanes::Load(column, left + p * left_stride);
+    sum += column * v[p];
+  }
+  Lanes::Store(dst, sum);
+}
 inline void CopyRange(double* __restrict dst, const double* __restrict src, Index count) {
   for (Index e = 0; e < count; ++e) dst[e] = src[e];
 }
@@ -122,6 +135,27 @@ class StructuredBackwardPass final : public BackwardPass {
   }
   // Calls fn(first_slot, count) for the physical slots of logical blocks first..last: one
   // contiguous range, or two where the ring wraps.
+  // dst(rows) = left(rows x n) v for rows = n or m: a fixed-size vector where that size is 2,
+  // 4 or 8.
+  template <int Rows>
+  void SetChunk(double* dst, const double* left, Index left_stride, const double* v) const {
+    if constexpr (kFixed && (Rows == 2 || Rows == 4 || Rows == 8))
+      SetProductWithVectorFixed<Rows, N>(dst, left, left_stride, v);
+    else
+      SetProductWithVector(dst, left, left_stride, v, Rows > 0 ? Rows : 0, n());
+  }
+  void SetStateChunk(double* dst, const double* left, Index left_stride, const double* v) const {
+    if constexpr (kFixed)
+      SetChunk<N>(dst, left, left_stride, v);
+    else
+      SetProductWithVector(dst, left, left_stride, v, n(), n());
+  }
+  void SetControlChunk(double* dst, const double* left, Index left_stride, const double* v) const {
+    if constexpr (kFixed)
+      SetChunk<M>(dst, left, left_stride, v);
+    else
+      SetProductWithVector(dst, left, left_stride, v, m(), n());
+  }
   template <typename Fn>
   void ForSlots(int first, int last, Fn&& fn) const {
     const int begin = slot(first), count = last - first + 1;
@@ -256,8 +290,8 @@ void StructuredBackwardPass<N, M>::ComputeGram(const Matrix& jac, int row_slot) 
     double* __restrict column = gram_.data() + b * stacked_;
     const double* yb = y0 + b * size_;
     for (int a = b < u_col ? b / n() * n() : u_col; a < u_col; a += n())
-      SetProductWithVector(column + a, jac_t + a, stacked_, yb, n(), n());
-    SetProductWithVector(column + u_col, jac_t + u_col, stacked_, yb, m(), n());
+      SetStateChunk(column + a, jac_t + a, stacked_, yb);
+    SetControlChunk(column + u_col, jac_t + u_col, stacked_, yb);
   }
   double* g = gram_.data();
   for (int b = 1; b < stacked_; ++b)  // exactly symmetric
@@ -418,8 +452,8 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
         for (int c = 0; c < m; ++c) {
           const double* f_uc = f_u_data + c * jac.outerStride();
           for (int a = 0; a < u_col; a += n)
-            SetProductWithVector(ff + a + c * stacked_, jac_t_.data() + a, stacked_, f_uc, n, n);
-          SetProductWithVector(ff + u_col + c * stacked_, jac_t_.data() + u_col, stacked_, f_uc, m, n);
+            SetStateChunk(ff + a + c * stacked_, jac_t_.data() + a, stacked_, f_uc);
+          SetControlChunk(ff + u_col + c * stacked_, jac_t_.data() + u_col, stacked_, f_uc);
         }
       } else {
         jac_t_fu_.noalias() = jac.transpose() * f_u;
