@@ -123,7 +123,8 @@ TEST_CASE("AddFixedColumnsProduct reads a transposed right operand through its s
   std::vector<double> expected = dst;
   for (Index c = 0; c < 4; ++c)
     for (Index i = 0; i < rows; ++i)
-      for (Index p = 0; p < 4; ++p) expected[i + c * ld] += left[i + p * ld] * panel[2 + c + p * ld];
+      for (Index p = 0; p < 4; ++p)
+        expected[i + c * ld] += left[i + p * ld] * panel[2 + c + p * ld];
   AddFixedColumnsProduct<4, 4>(dst.data(), ld, left.data(), ld, panel.data() + 2, ld, 1, rows);
   for (Index e = 0; e < ld * 4; ++e)
     REQUIRE(std::abs(dst[e] - expected[e]) <= 10 * std::numeric_limits<double>::epsilon() * 4.5);

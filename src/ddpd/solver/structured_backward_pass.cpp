@@ -273,7 +273,8 @@ void StructuredBackwardPass<N, M>::ComputeY(const Matrix& jac, int column_slot) 
 template <int N, int M>
 void StructuredBackwardPass<N, M>::ComputeGram(const Matrix& jac, int row_slot) {
   if (!UseSmallProduct(n_)) {
-    gram_.template triangularView<Eigen::Lower>() = jac.transpose() * y_.middleRows(row_slot * n_, n_);
+    gram_.template triangularView<Eigen::Lower>() =
+        jac.transpose() * y_.middleRows(row_slot * n_, n_);
     for (int b = 1; b < stacked_; ++b)
       for (int a = 0; a < b; ++a) gram_(a, b) = gram_(b, a);
     return;
@@ -400,7 +401,8 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
 
     // Q_j = L_j + f_j^T V'_0 + [j<k] V'_{j+1}   (the last term is already in place)
     ForSlots(0, k_, [&](int first, int count) {
-      AddRange(grad + first * n, cost_.state_gradient.data() + logical(first) * n, Index{count} * n);
+      AddRange(grad + first * n, cost_.state_gradient.data() + logical(first) * n,
+               Index{count} * n);
     });
     for (int a = 0; a < num_active; ++a)
       grad_.segment(slot(active_[a]) * n_, n_).noalias() +=
@@ -437,7 +439,8 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
                    gram + a * n + b * n * stacked_, stacked_, n, n);
     for (int j = 0; j < blocks_; ++j)
       if (stage_hessian_block_[j])
-        AddBlock(hess + slot(j) * n * (ld + 1), ld, cost_.state_hessian.data() + j * n * n, n, n, n);
+        AddBlock(hess + slot(j) * n * (ld + 1), ld, cost_.state_hessian.data() + j * n * n, n, n,
+                 n);
 
     // Regularise and factor.
     CopyRange(q_uu_reg_.data(), q_uu_.data(), m * m);
@@ -510,6 +513,11 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
   return true;
 }
 
+template <typename T>
+struct PassType {
+  using type = T;
+};
+
 }  // namespace
 
 std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem,
@@ -517,12 +525,16 @@ std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem,
   if (!control_step) control_step = MakeInverseControlStep(problem.control_dim());
   const int n = problem.state_dim(), m = problem.control_dim();
   // The sizes of the shipped problems (CSTR 4/2, cart-pole 4/1, SIR 3/1, pendulum and linear
-  // 2/1, heated tanks 2/2); any other takes the run-time-size pass (the same bits).
-  if (n == 4 && m == 2) return std::make_unique<StructuredBackwardPass<4, 2>>(problem, std::move(control_step));
-  if (n == 4 && m == 1) return std::make_unique<StructuredBackwardPass<4, 1>>(problem, std::move(control_step));
-  if (n == 3 && m == 1) return std::make_unique<StructuredBackwardPass<3, 1>>(problem, std::move(control_step));
-  if (n == 2 && m == 1) return std::make_unique<StructuredBackwardPass<2, 1>>(problem, std::move(control_step));
-  if (n == 2 && m == 2) return std::make_unique<StructuredBackwardPass<2, 2>>(problem, std::move(control_step));
+  // 2/1, heated tanks 2/2); any other takes the run-time-size pass (the same operations).
+  auto make = [&](auto fixed) -> std::unique_ptr<BackwardPass> {
+    using Pass = typename decltype(fixed)::type;
+    return std::make_unique<Pass>(problem, std::move(control_step));
+  };
+  if (n == 4 && m == 2) return make(PassType<StructuredBackwardPass<4, 2>>());
+  if (n == 4 && m == 1) return make(PassType<StructuredBackwardPass<4, 1>>());
+  if (n == 3 && m == 1) return make(PassType<StructuredBackwardPass<3, 1>>());
+  if (n == 2 && m == 1) return make(PassType<StructuredBackwardPass<2, 1>>());
+  if (n == 2 && m == 2) return make(PassType<StructuredBackwardPass<2, 2>>());
   return std::make_unique<StructuredBackwardPass<0, 0>>(problem, std::move(control_step));
 }
 
