@@ -29,10 +29,12 @@
 // The pass is compiled for the few (n, m) of the shipped problems and picked once per problem
 // (MakeStructuredBackwardPass), with a fallback for any other size: with compile-time n and m
 // the block loops below (4 x 4 additions, n-row slabs, m-column panels) unroll instead of
-// paying a loop set-up and an alignment check per block, which was most of a step's
+// paying a loop set-up and an alignment check per block, which was much of a step's
 // instructions at n = 4, m = 2. Every variant does the same operations on every entry in the
-// same order, so all give the same bits. The loops work on raw column-major storage (all
-// (k+1)n-row buffers share the leading dimension size_).
+// same order, so all give the same bits where no multiply-add is fused (the portable build;
+// with -march=native GCC fuses a * b + c where it can, and may fuse differently in each). The
+// loops work on raw column-major storage (all (k+1)n-row buffers share the leading dimension
+// size_).
 
 #include <vector>
 
