@@ -6,9 +6,10 @@
 # Exit status 1 if any target found something; its input is kept in the artifacts directory.
 #
 # Environment:
-#   DDPD_FUZZ_SECONDS   seconds per target (default 15: five targets on two cores run in three
-#                       rounds, under a minute; the clean-clone CI run at 5e3234f took 19 min 46 s
-#                       with 30, too close to the 20-minute budget)
+#   DDPD_FUZZ_SECONDS   seconds per target (default 10: five targets on two cores run in three
+#                       rounds, about 35 s; the clean-clone CI run at 5e3234f took 19 min 46 s
+#                       with 30, and 18 min 25 s at 5fbe831 with 15, too close to the 20-minute
+#                       budget)
 #   DDPD_FUZZ_JOBS      targets run at the same time (default: nproc; each is single-threaded)
 #   DDPD_FUZZ_TARGETS   space-separated subset of the targets (default: all of tests/fuzz)
 #   DDPD_FUZZ_ARTIFACTS where crashing inputs and each target's log go
@@ -24,7 +25,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=${DDPD_ASAN_DIR:-build-asan}
-seconds=${DDPD_FUZZ_SECONDS:-15}
+seconds=${DDPD_FUZZ_SECONDS:-10}
 jobs=${DDPD_FUZZ_JOBS:-$(nproc)}
 artifacts=${DDPD_FUZZ_ARTIFACTS:-$dir/fuzz-artifacts}
 if [[ -n ${DDPD_FUZZ_TARGETS:-} ]]; then

@@ -3,7 +3,7 @@
 #   DDPD_SANITIZE=1  the whole suite again on the instrumented build (clang, ASan + UBSan, -O1;
 #                    DDPD_ASAN_DIR, default build-asan; see scripts/build_instrumented.sh)
 #   DDPD_FUZZ=1      bounded libFuzzer runs of tests/fuzz on the same build (scripts/fuzz.sh;
-#                    DDPD_FUZZ_SECONDS per target, default 15)
+#                    DDPD_FUZZ_SECONDS per target, default 10)
 # Both default to 1 when CI is set (as CI services do, e.g. CI=true) and to 0 otherwise, so a
 # developer's scripts/test.sh stays quick; set them explicitly to override either way.
 # Ends with the time each phase took. Arguments are passed to every ctest run.
@@ -44,8 +44,12 @@ if [[ $sanitize == 1 ]]; then
   DDPD_ASAN_DIR=$asan bash scripts/build_instrumented.sh
   mark "build (clang ASan+UBSan, fuzzers)"
   status=0
-  ctest --test-dir "$asan" --output-on-failure -j "$(nproc)" "$@" || status=$?
-  count=$(ctest --test-dir "$asan" -N | sed -n 's/^Total Tests: //p')
+  # The two plotting checks (matplotlib drawing dozens of figures from ddpd's files; 30 s and
+  # 22 s of the sanitized run) are left to the Release run: what they test is the scripts, and
+  # the ddpd runs they make are the CLI tests' runs again. The CI time budget needs the minute.
+  skip='^scripts_check_(plot|reproduce)$'
+  ctest --test-dir "$asan" --output-on-failure -j "$(nproc)" -E "$skip" "$@" || status=$?
+  count=$(ctest --test-dir "$asan" -N -E "$skip" | sed -n 's/^Total Tests: //p')
   mark "tests (ASan+UBSan)"
   if ((status == 0)); then
     echo "test.sh: ASan+UBSan: all $count tests passed in $asan"
@@ -57,5 +61,5 @@ fi
 
 if [[ $fuzz == 1 ]]; then
   DDPD_ASAN_DIR=$asan bash scripts/fuzz.sh
-  mark "fuzz (${DDPD_FUZZ_SECONDS:-15} s per target)"
+  mark "fuzz (${DDPD_FUZZ_SECONDS:-10} s per target)"
 fi
