@@ -6,6 +6,7 @@
 // untouched.
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 

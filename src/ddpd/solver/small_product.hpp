@@ -1,6 +1,6 @@
 #pragma once
-// Products with a short inner dimension (r = n, m or 2m, typically 1..8) and block loops for
-// the structured backward pass, on raw column-major storage.
+// Products with a short inner dimension (r = n, m or 2m, typically 1..8) for the structured
+// backward pass, on raw column-major storage (its block loops are in the pass itself).
 //
 // Eigen's GEMM packs its operands, which costs more than the arithmetic when r is a few
 // units, and its lazy product does not vectorise over rows for a runtime r. Long inner
@@ -67,62 +67,6 @@ void SetSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView
 // Where the small product is used instead of Eigen's GEMM. Measured with callgrind on the
 // paper CSTR (r = 2..4: the small product wins by far); beyond a few units GEMM's packing pays.
 inline bool UseSmallProduct(Eigen::Index r) { return r <= 8; }
-
-namespace detail {
-
-// Calls body(std::integral_constant<int, R>) with R = rows for the short row counts of the block
-// loops below (rows = n there: 4 on the CSTR), so that their columns are unrolled instead of
-// going through a vector loop's prologue and remainder every 4 entries; R = 0 otherwise.
-template <typename Body>
-inline void WithRowCount(Eigen::Index rows, Body&& body) {
-  switch (rows) {
-    case 1: return body(std::integral_constant<int, 1>());
-    case 2: return body(std::integral_constant<int, 2>());
-    case 3: return body(std::integral_constant<int, 3>());
-    case 4: return body(std::integral_constant<int, 4>());
-    case 6: return body(std::integral_constant<int, 6>());
-    case 8: return body(std::integral_constant<int, 8>());
-    default: return body(std::integral_constant<int, 0>());
-  }
-}
-
-}  // namespace detail
-
-// dst(rows x cols) += src(rows x cols), or += src^T with src cols x rows; and dst = 0. Eigen's
-// block assignment re-derives alignment for every column, which dominates at 4-row blocks.
-inline void AddBlock(ColumnMajorView dst, ConstColumnMajorView src, Eigen::Index rows,
-                     Eigen::Index cols) {
-  detail::WithRowCount(rows, [&](auto row_count) {
-    constexpr int R = decltype(row_count)::value;
-    const Eigen::Index r_count = R > 0 ? R : rows;
-    for (Eigen::Index c = 0; c < cols; ++c) {
-      double* __restrict d = dst.data + c * dst.stride;
-      const double* __restrict s = src.data + c * src.stride;
-      for (Eigen::Index r = 0; r < r_count; ++r) d[r] += s[r];
-    }
-  });
-}
-
-inline void AddTransposedBlock(ColumnMajorView dst, ConstColumnMajorView src, Eigen::Index rows,
-                               Eigen::Index cols) {
-  detail::WithRowCount(rows, [&](auto row_count) {
-    constexpr int R = decltype(row_count)::value;
-    const Eigen::Index r_count = R > 0 ? R : rows;
-    for (Eigen::Index c = 0; c < cols; ++c) {
-      double* __restrict d = dst.data + c * dst.stride;
-      for (Eigen::Index r = 0; r < r_count; ++r) d[r] += src.data[c + r * src.stride];
-    }
-  });
-}
-
-inline void ZeroBlock(ColumnMajorView dst, Eigen::Index rows, Eigen::Index cols) {
-  detail::WithRowCount(rows, [&](auto row_count) {
-    constexpr int R = decltype(row_count)::value;
-    const Eigen::Index r_count = R > 0 ? R : rows;
-    for (Eigen::Index c = 0; c < cols; ++c)
-      for (Eigen::Index r = 0; r < r_count; ++r) dst.data[r + c * dst.stride] = 0;
-  });
-}
 
 namespace detail {
 

@@ -22,9 +22,6 @@
 // relabelled slots), and the rank-2m value update V += K^T M + Q_wu K with M = Q_uu K + Q_uw
 // (rank m where K^T M = 0: exact gain rows and mu = 0, control_step.hpp) on the kept blocks.
 // Per step that is O(k n^2 S + k^2 n^2 m): inactive blocks cost nothing.
-
-#include "ddpd/solver/backward_pass.hpp"
-#include "ddpd/solver/control_step.hpp"
 //
 // The pass is compiled for the few (n, m) of the shipped problems and picked once per problem
 // (MakeStructuredBackwardPass), with a fallback for any other size: with compile-time n and m
@@ -135,8 +132,6 @@ class StructuredBackwardPass final : public BackwardPass {
     const int j = physical - offset_;
     return j < 0 ? j + blocks_ : j;
   }
-  // Calls fn(first_slot, count) for the physical slots of logical blocks first..last: one
-  // contiguous range, or two where the ring wraps.
   // dst(rows) = left(rows x n) v for rows = n or m: a fixed-size vector where that size is 2,
   // 4 or 8.
   template <int Rows>
@@ -144,7 +139,7 @@ class StructuredBackwardPass final : public BackwardPass {
     if constexpr (kFixed && (Rows == 2 || Rows == 4 || Rows == 8))
       SetProductWithVectorFixed<Rows, N>(dst, left, left_stride, v);
     else
-      SetProductWithVector(dst, left, left_stride, v, Rows > 0 ? Rows : 0, n());
+      SetProductWithVector(dst, left, left_stride, v, Rows, n());
   }
   void SetStateChunk(double* dst, const double* left, Index left_stride, const double* v) const {
     if constexpr (kFixed)
@@ -158,6 +153,8 @@ class StructuredBackwardPass final : public BackwardPass {
     else
       SetProductWithVector(dst, left, left_stride, v, m(), n());
   }
+  // Calls fn(first_slot, count) for the physical slots of logical blocks first..last: one
+  // contiguous range, or two where the ring wraps.
   template <typename Fn>
   void ForSlots(int first, int last, Fn&& fn) const {
     const int begin = slot(first), count = last - first + 1;
@@ -515,11 +512,6 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
   return true;
 }
 
-template <typename T>
-struct PassType {
-  using type = T;
-};
-
 }  // namespace
 
 std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem,
@@ -528,15 +520,11 @@ std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem,
   const int n = problem.state_dim(), m = problem.control_dim();
   // The sizes of the shipped problems (CSTR 4/2, cart-pole 4/1, SIR 3/1, pendulum and linear
   // 2/1, heated tanks 2/2); any other takes the run-time-size pass (the same operations).
-  auto make = [&](auto fixed) -> std::unique_ptr<BackwardPass> {
-    using Pass = typename decltype(fixed)::type;
-    return std::make_unique<Pass>(problem, std::move(control_step));
-  };
-  if (n == 4 && m == 2) return make(PassType<StructuredBackwardPass<4, 2>>());
-  if (n == 4 && m == 1) return make(PassType<StructuredBackwardPass<4, 1>>());
-  if (n == 3 && m == 1) return make(PassType<StructuredBackwardPass<3, 1>>());
-  if (n == 2 && m == 1) return make(PassType<StructuredBackwardPass<2, 1>>());
-  if (n == 2 && m == 2) return make(PassType<StructuredBackwardPass<2, 2>>());
+  if (n == 4 && m == 2) return std::make_unique<StructuredBackwardPass<4, 2>>(problem, std::move(control_step));
+  if (n == 4 && m == 1) return std::make_unique<StructuredBackwardPass<4, 1>>(problem, std::move(control_step));
+  if (n == 3 && m == 1) return std::make_unique<StructuredBackwardPass<3, 1>>(problem, std::move(control_step));
+  if (n == 2 && m == 1) return std::make_unique<StructuredBackwardPass<2, 1>>(problem, std::move(control_step));
+  if (n == 2 && m == 2) return std::make_unique<StructuredBackwardPass<2, 2>>(problem, std::move(control_step));
   return std::make_unique<StructuredBackwardPass<0, 0>>(problem, std::move(control_step));
 }
 
