@@ -233,6 +233,8 @@ std::vector<BadCase> Cases() {
        "solver.max_iterations: expected an integer in 0.."},
       {"line search alpha above 1", "solve", b + "  line_search: {type: fixed, alpha: 1.5}\n", "",
        "solver.line_search.alpha:"},
+      {"line search expansion below 1", "solve", b + "  line_search: {max_alpha: 0.5}\n", "",
+       "solver.line_search.max_alpha: expected a number in [1, 1024]"},
       // initial-control files
       {"initial controls file missing", "solve", b + csv_file, "",
        "config.yaml:13:26: initial_controls.file: @IN@/u.csv: cannot open"},

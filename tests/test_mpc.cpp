@@ -18,8 +18,8 @@ namespace {
 SolverOptions Tight() {
   SolverOptions o;
   o.max_iterations = 100;
-  // Converged to rounding: the open-loop optimum is then defined to ~1e-13, so the 1e-9
-  // comparison below measures the receding-horizon loop, not the first solve's tolerance.
+  // Converged to rounding, so that the comparisons below measure the receding-horizon loop, not
+  // the first solve's tolerance (what is left of that is bounded in the test).
   o.cost_tolerance = 1e-15;
   o.step_tolerance = 1e-13;
   return o;
@@ -43,6 +43,16 @@ TEST_CASE("mpc: zero noise, no mismatch, full shrinking horizon reproduces the o
   const Matrix u0 = Matrix::Zero(2, N);
   const SolveSummary open_loop = solver.Solve(u0);
   REQUIRE(open_loop.status == SolverStatus::kConverged);
+  // The open loop stops once its full step predicts a change below 1e-15 J. The step it then
+  // declines (its last feed-forward norm, relative to 1 + |u|: 4e-9 here, after 7e-5 and 1e-2,
+  // i.e. quadratic convergence) changes J by ~1e-17, below what comparing costs of ~2.4 can
+  // resolve, so no descent method takes it. The loop's first re-solve (horizon N-1, smaller J)
+  // does, so the loop may differ from the open loop by up to that step; a wrong window or history
+  // in the loop shows at the 1e-2 level. The 1e-9 adds rounding over 40 re-solves (~1e-13 each).
+  const double declined = open_loop.history.back().step_norm *
+                          (1 + solver.trajectory().controls.cwiseAbs().maxCoeff());
+  REQUIRE(declined < 1e-7);  // else the open loop was not converged and this test means nothing
+  const double tol = 1e-9 + 2 * declined;
   Problem plant = model;  // the same model: no mismatch
   for (int every : {1, 3}) {
     INFO("resolve_every " << every);
@@ -52,10 +62,10 @@ TEST_CASE("mpc: zero noise, no mismatch, full shrinking horizon reproduces the o
     const SampleOutcome& run = r.samples[0].run;
     REQUIRE_FALSE(run.diverged);
     // Bellman: the tail of the optimum is optimal for every re-solve, which starts on it and
-    // stops at once (step below tolerance); differences are rounding, ~1e-13 per re-solve.
+    // stops at once (after the first has taken the declined step above).
     const Trajectory& opt = solver.trajectory();
-    CHECK((run.controls - opt.controls).cwiseAbs().maxCoeff() < 1e-9);
-    CHECK((run.states - opt.states.rightCols(N + 1)).cwiseAbs().maxCoeff() < 1e-9);
+    CHECK((run.controls - opt.controls).cwiseAbs().maxCoeff() < tol);
+    CHECK((run.states - opt.states.rightCols(N + 1)).cwiseAbs().maxCoeff() < tol);
     CHECK(std::abs(run.cost - open_loop.final_cost) < 1e-9 * open_loop.final_cost);
     CHECK(r.samples[0].resolves.size() == static_cast<size_t>((N + every - 1) / every));
     CHECK(r.samples[0].resolves[1].horizon == N - every);  // shrinking: ends at `steps`

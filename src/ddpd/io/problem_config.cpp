@@ -90,6 +90,7 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
       if (alphas) ls.alphas.assign(alphas->data(), alphas->data() + alphas->size());
     }
     ls.min_reduction_ratio = line_search.Number("min_reduction_ratio", ls.min_reduction_ratio);
+    ls.max_alpha = line_search.Number("max_alpha", ls.max_alpha);
   }
   line_search.Finish();
 
@@ -439,6 +440,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
   } else {
     line_search["alphas"] = s.line_search.alphas;
     line_search["min_reduction_ratio"] = s.line_search.min_reduction_ratio;
+    line_search["max_alpha"] = s.line_search.max_alpha;
   }
   json initial_controls;
   switch (c.initial_controls.kind) {

@@ -31,6 +31,8 @@ std::vector<SolverOptions::Issue> SolverOptions::Issues() const {
   } else {
     rule(!ls.alphas.empty(), "line_search.alphas", 0, "a non-empty list");
     for (double a : ls.alphas) rule(a > 0 && a <= 1, "line_search.alphas", a, "every entry in (0, 1]");
+    rule(ls.max_alpha >= 1 && ls.max_alpha <= 1024, "line_search.max_alpha", ls.max_alpha,
+         "a number in [1, 1024]");
   }
   return issues;
 }

@@ -39,6 +39,7 @@ Solver::Solver(const Problem& problem, const SolverOptions& options)
   jacobians_.assign(problem.horizon, Matrix(problem.state_dim(), problem.dynamics->stacked_dim()));
   nominal_ = Trajectory(problem_);
   candidate_ = Trajectory(problem_);
+  expansion_ = Trajectory(problem_);
   policy_ = Policy(problem_);
   trial_policy_ = Policy(problem_);
   fixed_alpha_.assign(1, options_.line_search.alpha);
@@ -136,6 +137,23 @@ bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason
   }
 }
 
+// Not while a control sits at a bound: the box step is solved for alpha = 1 only, and longer
+// steps would be clamped (measured: with expansion there too, the paper CSTR with |u| <= 0.5 ends
+// at twice the cost for max_alpha = 8). Bounds that never bind change nothing, as for the
+// Gauss-Newton fallback. candidate_ always holds the best step so far.
+void Solver::ExpandStep(IterationRecord& record) {
+  if (BoundsBind()) return;
+  for (double alpha = 2 * record.alpha; alpha <= options_.line_search.max_alpha; alpha *= 2) {
+    ++record.line_search_trials;
+    if (!RolloutClosedLoop(problem_, nominal_, policy_, alpha, expansion_, rollout_ws_)) return;
+    if (!(expansion_.cost < candidate_.cost)) return;
+    std::swap(candidate_, expansion_);
+    record.alpha = alpha;
+    record.actual_reduction = nominal_.cost - candidate_.cost;
+    record.expected_reduction = expected_.At(alpha);
+  }
+}
+
 namespace {
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
@@ -171,6 +189,7 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
   // Both trajectories carry the history: they swap roles on every accepted step.
   nominal_.SetHistory(initial_history);
   candidate_.SetHistory(initial_history);
+  expansion_.SetHistory(initial_history);
   nominal_.controls = initial_controls;
   summary.clipped_initial_controls = problem_.control_bounds.Clip(nominal_.controls);
   backward_->Reset();
@@ -251,6 +270,7 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
           record.alpha = alpha;
           record.actual_reduction = actual;
           record.expected_reduction = predicted;
+          if (!fixed_step && alpha == alphas.front()) ExpandStep(record);
           break;
         }
       }

@@ -80,6 +80,7 @@ class Solver {
  private:
   void ComputeJacobians();
   bool BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure);
+  void ExpandStep(IterationRecord& record);
   void IncreaseMu();
   void DecreaseMu();
   double StepNorm() const;
@@ -92,7 +93,7 @@ class Solver {
   RolloutWorkspace rollout_ws_;
   std::unique_ptr<ModelScratch> model_scratch_;
   std::vector<Matrix> jacobians_;
-  Trajectory nominal_, candidate_;
+  Trajectory nominal_, candidate_, expansion_;
   Policy policy_;        // the last complete backward pass
   Policy trial_policy_;  // where a backward pass writes until it completes
   std::vector<double> fixed_alpha_;  // the one step of a fixed line search
