@@ -129,6 +129,16 @@ target_link_libraries(ddpd PRIVATE ddpd_commands CLI11::CLI11)
 if(DDPD_STATIC)
   target_link_options(ddpd PRIVATE -static)
 endif()
+# Rewrite the executable in one sequential copy after linking. The linker writes it in scattered
+# pieces, which leaves its page-cache pages small; a file written front to back is cached in
+# large folios (Linux 6.x, ext4 here), and every fresh process maps its code faster: `ddpd check
+# configs/cstr_paper.yaml` 6.38 -> 5.53 ms wall (41 interleaved runs, same bytes, 2026-12-15;
+# README, Whole process). Same file, same name; the copy is renamed over it. cp, not `cmake -E
+# copy`: that one writes 8191-byte pieces, whose copy is as slow as the linker's output.
+add_custom_command(TARGET ddpd POST_BUILD
+  COMMAND cp $<TARGET_FILE:ddpd> $<TARGET_FILE:ddpd>.rewrite
+  COMMAND ${CMAKE_COMMAND} -E rename $<TARGET_FILE:ddpd>.rewrite $<TARGET_FILE:ddpd>
+  VERBATIM)
 
 include(CTest)
 if(BUILD_TESTING)
