@@ -131,14 +131,17 @@ if(DDPD_STATIC)
 endif()
 # Rewrite the executable in one sequential copy after linking. The linker writes it in scattered
 # pieces, which leaves its page-cache pages small; a file written front to back is cached in
-# large folios (Linux 6.x, ext4 here), and every fresh process maps its code faster: `ddpd check
-# configs/cstr_paper.yaml` 6.38 -> 5.53 ms wall (41 interleaved runs, same bytes, 2026-12-15;
-# README, Whole process). Same file, same name; the copy is renamed over it. cp, not `cmake -E
-# copy`: that one writes 8191-byte pieces, whose copy is as slow as the linker's output.
-add_custom_command(TARGET ddpd POST_BUILD
-  COMMAND cp $<TARGET_FILE:ddpd> $<TARGET_FILE:ddpd>.rewrite
-  COMMAND ${CMAKE_COMMAND} -E rename $<TARGET_FILE:ddpd>.rewrite $<TARGET_FILE:ddpd>
-  VERBATIM)
+# large folios (Linux 6.x, ext4 here), and every fresh process of a binary just built maps its
+# code faster: `ddpd check configs/cstr_paper.yaml` relinked by hand against its own copy, three
+# runs of 41 interleaved rounds: 5.76 / 7.00 / 6.96 ms -> 5.05 / 5.97 / 5.83 ms (2026-12-15;
+# README, Whole process). Same bytes, same name: the copy is renamed over it, so a running ddpd
+# keeps its file. cp, not `cmake -E copy`: that one writes 8191-byte pieces and gains nothing.
+if(CMAKE_HOST_UNIX)
+  add_custom_command(TARGET ddpd POST_BUILD
+    COMMAND cp $<TARGET_FILE:ddpd> $<TARGET_FILE:ddpd>.rewrite
+    COMMAND ${CMAKE_COMMAND} -E rename $<TARGET_FILE:ddpd>.rewrite $<TARGET_FILE:ddpd>
+    VERBATIM)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

@@ -10,8 +10,8 @@ Usage: scripts/bench_strategy.py [--repeat R] [--cases NAME,...] [--set KEY=VALU
 `@...` adds settings for that binary only, e.g. `off=build/ddpd@solver.line_search.max_alpha=1`.
 `--repeat 0` skips the timing. `--wide` solves a wider grid instead (the paper CSTR at
 τ ∈ {0, 0.1, 0.25, 0.5, 0.75, 1, 1.5} × N ∈ {50, 100, 200, 400} × both cost windows, the pendulum
-and RNN swing-ups at N ∈ {60, 100, 150}: 62 cases), to see how a strategy does off the set it was
-chosen on. Prints a Markdown table (one row per case and binary; `*` marks
+and RNN swing-ups at N ∈ {60, 100, 150}; at τ = 0 both windows are the same cost, so once: 58
+cases), to see how a strategy does off the set it was chosen on. Prints a Markdown table (one row per case and binary; `*` marks
 issue 17's goal-2 set of twelve cases) and the totals of backward passes per binary over that
 set and over all cases.
 """
@@ -41,7 +41,7 @@ CASES += [(name, config, sets, name in GOAL) for name, config, sets in [
 WIDE = []
 for tau in (0, 0.1, 0.25, 0.5, 0.75, 1.0, 1.5):
     for n in (50, 100, 200, 400):
-        for window in ("window", "current"):
+        for window in ("window", "current") if tau > 0 else ("window",):  # k = 0: the same cost
             sets = [f"model.delay={tau}", f"horizon={n}"] + (["cost.window=current"] if window == "current" else [])
             WIDE.append((f"cstr tau={tau:g} N={n} {window}", CSTR, sets, False))
 for n in (60, 100, 150):
@@ -85,7 +85,7 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("--repeat", type=int, default=10)
     p.add_argument("--cases", default="")
-    p.add_argument("--wide", action="store_true", help="the 62-case grid instead of the set")
+    p.add_argument("--wide", action="store_true", help="the 58-case grid instead of the set")
     p.add_argument("--set", action="append", default=[], help="extra --set for every case")
     p.add_argument("binaries", nargs="+")
     a = p.parse_args()
@@ -99,6 +99,7 @@ def main():
     print("| case | binary | status | iterations | passes | J | J vs first | active_bounds | kkt_residual | solve ms |")
     print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|")
     goal = {label: 0 for label, _, _ in bins}
+    failed = {label: 0 for label, _, _ in bins}
     worse = {label: 0 for label, _, _ in bins}  # J above the first binary's by > 1e-12 relative
     lower = {label: 0 for label, _, _ in bins}
     total = {label: 0 for label, _, _ in bins}
@@ -106,6 +107,7 @@ def main():
         first = None
         for label, binary, extra in bins:
             r = run(binary, config, sets + a.set + extra, a.repeat)
+            failed[label] += r["status"].startswith("exit")  # counted apart: its 0 passes are no gain
             total[label] += r["passes"]
             if in_goal:
                 goal[label] += r["passes"]
@@ -121,6 +123,9 @@ def main():
     print("(* issue 17's goal-2 set)")
     print("backward passes, goal-2 set:", ", ".join(f"{label} {v}" for label, v in goal.items()))
     print("backward passes, all cases:", ", ".join(f"{label} {v}" for label, v in total.items()))
+    if any(failed.values()):
+        print("RUNS THAT FAILED (exit code, counted as 0 passes above):",
+              ", ".join(f"{label} {v}" for label, v in failed.items() if v))
     print("J against the first binary (relative, beyond 1e-12), worse / lower:",
           ", ".join(f"{label} {worse[label]} / {lower[label]}" for label, _, _ in bins[1:]))
 

@@ -53,10 +53,16 @@ TEST_CASE("a valid config resolves every default") {
   CHECK(c.solver.method == Method::kDdp);
   CHECK(c.solver.regularization.type == RegularizationType::kState);
   CHECK(c.solver.line_search.alphas.size() == 11);
+  CHECK(c.solver.line_search.max_alpha == 4.0);  // the step expansion is on by default
   CHECK(c.output.directory == "out/test");
   CHECK(c.output.format == "both");
   const auto json = ToJson(c);
   CHECK(json["solver"]["regularization"]["max"] == 1e10);
+  CHECK(json["solver"]["line_search"]["max_alpha"] == 4.0);
+  // Read, validated against [1, 1024] elsewhere, and echoed as given.
+  const ProblemConfig set = ParseProblemConfig(kValid, "test.yaml", {ParseOverride("solver.line_search.max_alpha=16")});
+  CHECK(set.solver.line_search.max_alpha == 16.0);
+  CHECK(ToJson(set)["solver"]["line_search"]["max_alpha"] == 16.0);
   CHECK(json["model"]["delay_steps"] == 2);
 }
 

@@ -44,14 +44,16 @@ TEST_CASE("mpc: zero noise, no mismatch, full shrinking horizon reproduces the o
   const SolveSummary open_loop = solver.Solve(u0);
   REQUIRE(open_loop.status == SolverStatus::kConverged);
   // The open loop stops once its full step predicts a change below 1e-15 J. The step it then
-  // declines (its last feed-forward norm, relative to 1 + |u|: 4e-9 here, after 7e-5 and 1e-2,
-  // i.e. quadratic convergence) changes J by ~1e-17, below what comparing costs of ~2.4 can
-  // resolve, so no descent method takes it. The loop's first re-solve (horizon N-1, smaller J)
-  // does, so the loop may differ from the open loop by up to that step; a wrong window or history
-  // in the loop shows at the 1e-2 level. The 1e-9 adds rounding over 40 re-solves (~1e-13 each).
+  // declines (its last feed-forward norm times 1 + |u|: 8.7e-9 here, after steps of 7e-5 and
+  // 1e-2, i.e. quadratic convergence) changes J by ~1e-17, below what comparing costs of ~2.4
+  // can resolve, so no descent method takes it. The loop's first re-solve (horizon N-1, smaller
+  // J) does, so the loop's controls may differ from the open loop's by up to that step (measured
+  // 4.5e-9) and its states by what that moves them (measured 4.7e-10: dt = 0.05 scales them);
+  // a wrong window or history in the loop shows at the 1e-2 level. The 1e-9 adds rounding over
+  // 40 re-solves (~1e-13 each).
   const double declined = open_loop.history.back().step_norm *
                           (1 + solver.trajectory().controls.cwiseAbs().maxCoeff());
-  REQUIRE(declined < 1e-7);  // else the open loop was not converged and this test means nothing
+  REQUIRE(declined < 3e-8);  // 3x the measured value: else the open loop stopped early
   const double tol = 1e-9 + 2 * declined;
   Problem plant = model;  // the same model: no mismatch
   for (int every : {1, 3}) {

@@ -67,7 +67,7 @@ Outcome SolveTraced(const Problem& problem, const SolverOptions& options, const 
 
 // Counts of what happened in iterations 1..last (the checked window).
 struct Coverage {
-  int iterations = 0, restarts = 0, rejected = 0, backtracked = 0;
+  int iterations = 0, restarts = 0, rejected = 0, backtracked = 0, expanded = 0;
 };
 
 Coverage CheckNoAllocation(const Outcome& out) {
@@ -86,7 +86,9 @@ Coverage CheckNoAllocation(const Outcome& out) {
     ++c.iterations;
     c.restarts += r.backward_passes - 1;
     c.rejected += r.accepted ? 0 : 1;
-    c.backtracked += r.accepted && r.line_search_trials > 1 ? 1 : 0;
+    // By the step taken: the trial count also grows with the expansion's doubled steps.
+    c.backtracked += r.accepted && r.alpha < 1 ? 1 : 0;
+    c.expanded += r.accepted && r.alpha > 1 ? 1 : 0;
   }
   // The policy recomputation after the loop (at the returned trajectory) is allocation-free too.
   CHECK(out.after_solve == t.allocations[t.size - 1]);
@@ -124,12 +126,14 @@ TEST_CASE("structured solver: no allocation inside iterations on the paper CSTR 
     total.restarts += c.restarts;
     total.rejected += c.rejected;
     total.backtracked += c.backtracked;
+    total.expanded += c.expanded;
   };
   SECTION("ddp and ilqr, defaults") {
     for (Method method : {Method::kDdp, Method::kIlqr}) {
       INFO("method " << ToString(method));
       add(CheckNoAllocation(SolveTraced(problem, Structured(method), u0)));
     }
+    CHECK(total.expanded > 0);  // the step expansion's rollouts ran inside the checked window
   }
   SECTION("ddp, control regularisation: restarts until mu exceeds its limit (stall)") {
     SolverOptions options = Structured(Method::kDdp);

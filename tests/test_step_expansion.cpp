@@ -72,6 +72,33 @@ TEST_CASE("expansion takes the doubled steps while each is cheaper, and stops at
   CHECK(r.actual_reduction == first.nominal.cost - expected_cost);
   // alpha = 1, then one rollout per doubling tried (the last one rejected).
   CHECK(r.line_search_trials == static_cast<int>(costs.size()) + 1);
+
+  // max_alpha itself is a step the walk may take: with the limit at the greedy choice, the walk
+  // ends there without trying (and rejecting) one more.
+  one.line_search.max_alpha = expected_alpha;
+  Solver limited(problem, one);
+  const IterationRecord& at_limit = limited.Solve(u0).history[1];
+  CHECK(at_limit.alpha == expected_alpha);
+  CHECK(at_limit.cost == expected_cost);
+  CHECK(at_limit.line_search_trials == static_cast<int>(costs.size()));
+}
+
+TEST_CASE("only the full step is expanded: a list that starts below 1 is left as it is",
+          "[line_search]") {
+  const Problem problem = MakeCstrProblem(10);
+  SolverOptions options;
+  options.line_search.alphas = {0.5, 0.25, 0.125};
+  options.line_search.max_alpha = 4;
+  options.max_iterations = 30;
+  Solver solver(problem, options);
+  const SolveSummary s = solver.Solve(Matrix::Zero(2, problem.horizon));
+  int accepted = 0;
+  for (const auto& r : s.history) {
+    CHECK(r.alpha <= 0.5);
+    CHECK(r.line_search_trials <= 3);
+    accepted += r.accepted && r.alpha > 0;
+  }
+  CHECK(accepted > 5);  // the checks above looked at real steps
 }
 
 TEST_CASE("max_alpha = 1 never tries a step longer than the list's", "[line_search]") {
@@ -109,6 +136,41 @@ TEST_CASE("with and without expansion the paper CSTR reaches the same optimum", 
   bool expanded = false;
   for (const auto& r : a.history) expanded = expanded || r.alpha > 1;
   CHECK(expanded);
+}
+
+TEST_CASE("with control bounds the expansion keeps the optimum, for every max_alpha",
+          "[line_search][box]") {
+  // A doubled step is clamped into the box; one that clamps more controls than the full step is
+  // not taken. Without that rule (only "not while the nominal is at a bound"), |u| <= 0.5 ended
+  // at J = 7.447 for max_alpha = 8 and the asymmetric box at 8.00 for max_alpha = 2, against
+  // 2.4765 and 2.7513 (measured). With it, the same J as without expansion to 1.8e-15 relative;
+  // 1e-12 is the cost tolerance.
+  struct Box {
+    Vector lower, upper;
+  };
+  const Box boxes[] = {{Vector::Constant(2, -0.5), Vector::Constant(2, 0.5)},
+                       {(Vector(2) << -0.2, -1.0).finished(), (Vector(2) << 1.0, 0.25).finished()}};
+  for (const Box& box : boxes) {
+    Problem problem = MakeCstrProblem(10);
+    problem.control_bounds.lower = box.lower;
+    problem.control_bounds.upper = box.upper;
+    const Matrix u0 = Matrix::Zero(2, problem.horizon);
+    SolverOptions off;
+    off.line_search.max_alpha = 1;
+    Solver reference_solver(problem, off);
+    const SolveSummary reference = reference_solver.Solve(u0);
+    REQUIRE(reference.status == SolverStatus::kConverged);
+    for (double max_alpha : {2.0, 4.0, 8.0}) {
+      INFO("box [" << box.lower.transpose() << "] .. [" << box.upper.transpose()
+                   << "], max_alpha " << max_alpha);
+      SolverOptions options;
+      options.line_search.max_alpha = max_alpha;
+      Solver solver(problem, options);
+      const SolveSummary s = solver.Solve(u0);
+      CHECK(s.status == SolverStatus::kConverged);
+      CHECK(std::abs(s.final_cost - reference.final_cost) <= 1e-12 * reference.final_cost);
+    }
+  }
 }
 
 TEST_CASE("no step is expanded while a control sits at a bound", "[line_search][box]") {

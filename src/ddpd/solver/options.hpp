@@ -36,10 +36,12 @@ struct LineSearchOptions {
   std::vector<double> alphas = DefaultAlphas();  // tried in order (backtracking)
   double min_reduction_ratio = 0.0;  // accept when actual / expected reduction > this
   double alpha = 0.4;                // step used by type fixed
-  // Expansion (backtracking only, problems without control bounds): when the first entry of
-  // alphas is accepted, its doubles up to max_alpha are tried in turn while each lowers the cost
-  // further, and the best is kept. 1 turns it off. Why: on the CSTR, mu must stay at 1e3-1e4 for
-  // full DDP's Q~_uu to be positive definite, which shortens the steps so much that alpha = 1 is
+  // Expansion (backtracking only): when the full step alpha = 1 is accepted, 2, 4, ... up to
+  // max_alpha are tried in turn while each lowers the cost further (min_reduction_ratio is not
+  // applied to them: the quadratic model often predicts less than they gain), and the best is
+  // kept; not while a control sits at a bound, and no doubled step that clamps more controls
+  // (solver.cpp, ExpandStep). 1 turns it off. Why: on the CSTR, mu must stay at 1e2-2e4 for full
+  // DDP's Q~_uu to be positive definite, which shortens the steps so much that alpha = 1 is
   // accepted with actual/expected ~ 1 in every iteration; doubling recovers the length mu took
   // away (README, Fewer backward passes: 453 -> 259 passes on issue 17's twelve cases, every J kept).
   double max_alpha = 4.0;

@@ -137,16 +137,21 @@ bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason
   }
 }
 
-// Not while a control sits at a bound: the box step is solved for alpha = 1 only, and longer
-// steps would be clamped (measured: with expansion there too, the paper CSTR with |u| <= 0.5 ends
-// at twice the cost for max_alpha = 8). Bounds that never bind change nothing, as for the
-// Gauss-Newton fallback. candidate_ always holds the best step so far.
+// Only inside the box: not while a control of the nominal sits at a bound, and no doubled step
+// that clamps more controls than the full step does. The box step is solved for alpha = 1 only,
+// and a longer step pushed onto a bound lands the next iterations in backtracking or another
+// optimum (measured on the paper CSTR: with only the first rule, |u| <= 0.5 ended at 3x the cost
+// for max_alpha = 8 and the asymmetric box at 2.9x for max_alpha = 2). So bounds that never bind
+// change nothing, as for the Gauss-Newton fallback. candidate_ always holds the best step so far.
 void Solver::ExpandStep(IterationRecord& record) {
   if (BoundsBind()) return;
+  const ControlBounds& bounds = problem_.control_bounds;
+  const int clamped = bounds.active() ? bounds.CountActive(candidate_.controls) : 0;
   for (double alpha = 2 * record.alpha; alpha <= options_.line_search.max_alpha; alpha *= 2) {
     ++record.line_search_trials;
     if (!RolloutClosedLoop(problem_, nominal_, policy_, alpha, expansion_, rollout_ws_)) return;
     if (!(expansion_.cost < candidate_.cost)) return;
+    if (bounds.active() && bounds.CountActive(expansion_.controls) > clamped) return;
     std::swap(candidate_, expansion_);
     record.alpha = alpha;
     record.actual_reduction = nominal_.cost - candidate_.cost;
@@ -270,7 +275,7 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
           record.alpha = alpha;
           record.actual_reduction = actual;
           record.expected_reduction = predicted;
-          if (!fixed_step && alpha == alphas.front()) ExpandStep(record);
+          if (!fixed_step && alpha == 1.0) ExpandStep(record);  // the full step only
           break;
         }
       }
