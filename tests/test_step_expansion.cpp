@@ -77,7 +77,9 @@ TEST_CASE("expansion takes the doubled steps while each is cheaper, and stops at
   // ends there without trying (and rejecting) one more.
   one.line_search.max_alpha = expected_alpha;
   Solver limited(problem, one);
-  const IterationRecord& at_limit = limited.Solve(u0).history[1];
+  const SolveSummary limited_summary = limited.Solve(u0);
+  REQUIRE(limited_summary.history.size() == 2);
+  const IterationRecord& at_limit = limited_summary.history[1];
   CHECK(at_limit.alpha == expected_alpha);
   CHECK(at_limit.cost == expected_cost);
   CHECK(at_limit.line_search_trials == static_cast<int>(costs.size()));
