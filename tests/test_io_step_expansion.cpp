@@ -3,20 +3,16 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.hpp"
 
 namespace {
 
-double FinalCost(const std::string& config, const std::string& extra, const cli::TempDir& dir,
-                 const std::string& name) {
-  const std::string out = (dir.path / name).string();
-  // From the source directory: the network configs name their weights file relative to it.
-  const std::string command = "cd '" + cli::kSource + "' && '" + DDPD_BINARY + "' solve configs/" +
-                              config + " -q --no-timings -o '" + out + "'" + extra + " >/dev/null 2>&1";
-  REQUIRE(std::system(command.c_str()) == 0);
+double FinalCost(const std::string& config, const std::string& max_alpha, const cli::TempDir& dir) {
+  const std::string out = (dir.path / (config + ".max_alpha_" + max_alpha)).string();
+  REQUIRE(cli::Run("solve " + cli::Config(config) + " -q --no-timings -o '" + out +
+                   "' --set solver.line_search.max_alpha=" + max_alpha) == 0);
   return nlohmann::json::parse(cli::Read(out + "/result.json"))["summary"]["final_cost"].get<double>();
 }
 
@@ -28,13 +24,12 @@ TEST_CASE("shipped limited swing-ups keep their optimum with the expansion", "[l
   // under the sanitizers); with it, the same J as without expansion to 1e-15 relative. 1e-12 is
   // the cost tolerance.
   const cli::TempDir dir;
-  for (const char* config : {"cartpole_swingup.yaml", "pendulum_swingup_limited.yaml"}) {
+  for (const std::string config : {"cartpole_swingup.yaml", "pendulum_swingup_limited.yaml"}) {
     INFO(config);
-    const double off = FinalCost(config, " --set solver.line_search.max_alpha=1", dir, "off");
+    const double off = FinalCost(config, "1", dir);
     for (const char* max_alpha : {"4", "8"}) {
       INFO("max_alpha " << max_alpha);
-      const double on = FinalCost(config, std::string(" --set solver.line_search.max_alpha=") + max_alpha,
-                                  dir, std::string("on") + max_alpha);
+      const double on = FinalCost(config, max_alpha, dir);
       // Not higher; lower would be another, better local minimum.
       CHECK(on <= off + 1e-12 * std::abs(off));
     }

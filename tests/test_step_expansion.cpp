@@ -1,6 +1,6 @@
 // The line search's step expansion (LineSearchOptions::max_alpha, Solver::ExpandStep): after
-// the first step length of the list is accepted, its doubles are tried while each lowers the
-// cost further. Checked against rollouts of our own, and for what it must leave alone.
+// the full step alpha = 1 is accepted, 2, 4, ... are tried while each lowers the cost further.
+// Checked against rollouts of our own, and for what it must leave alone.
 
 #include <vector>
 #include <catch2/catch.hpp>
@@ -177,8 +177,9 @@ TEST_CASE("with control bounds the expansion keeps the optimum, for every max_al
 
 TEST_CASE("no step is expanded while a control sits at a bound", "[line_search][box]") {
   // The paper CSTR with -0.2 <= u_1 <= 1, -1 <= u_2 <= 0.25: bounds bind in some iterations and
-  // not in others, and in some of the binding ones a doubled step would be cheaper (so this
-  // fails when the rule is dropped; |u| <= 0.5 would not show it).
+  // not in others, and in some of the binding ones a doubled step would be cheaper. This fails
+  // with both bound rules of ExpandStep dropped (checked); with only the nominal rule dropped the
+  // clamp rule still keeps these steps out here, and test_io_step_expansion's cart-pole catches it.
   Problem problem = MakeCstrProblem(10);
   problem.control_bounds.lower = (Vector(2) << -0.2, -1.0).finished();
   problem.control_bounds.upper = (Vector(2) << 1.0, 0.25).finished();

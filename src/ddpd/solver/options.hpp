@@ -36,14 +36,12 @@ struct LineSearchOptions {
   std::vector<double> alphas = DefaultAlphas();  // tried in order (backtracking)
   double min_reduction_ratio = 0.0;  // accept when actual / expected reduction > this
   double alpha = 0.4;                // step used by type fixed
-  // Expansion (backtracking only): when the full step alpha = 1 is accepted, 2, 4, ... up to
-  // max_alpha are tried in turn while each lowers the cost further (min_reduction_ratio is not
-  // applied to them: the quadratic model often predicts less than they gain), and the best is
-  // kept; not while a control sits at a bound, and no doubled step that clamps more controls
-  // (solver.cpp, ExpandStep). 1 turns it off. Why: on the CSTR, mu must stay at 1e2-2e4 for full
-  // DDP's Q~_uu to be positive definite, which shortens the steps so much that alpha = 1 is
-  // accepted with actual/expected ~ 1 in every iteration; doubling recovers the length mu took
-  // away (README, Fewer backward passes: 453 -> 259 passes on issue 17's twelve cases, every J kept).
+  // Expansion (backtracking only): after the full step alpha = 1 is accepted, 2, 4, ... up to
+  // max_alpha are tried while each lowers the cost further, judged by the cost alone (the
+  // quadratic model often predicts less than they gain). 1 turns it off. The rules with bounds
+  // are at Solver::ExpandStep. Why: on the CSTR, mu must stay at 1e2-2e4 for full DDP's Q~_uu to
+  // be positive definite, and the steps it leaves are shorter than the model allows (README,
+  // Fewer backward passes: 453 -> 259 passes on issue 17's twelve cases, every J kept).
   double max_alpha = 4.0;
 
   static std::vector<double> DefaultAlphas();  // 10^linspace(0, -3, 11)

@@ -191,7 +191,8 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
   summary = SolveSummary();
   summary.history = std::move(records);
   policy_matches_ = false;
-  // Both trajectories carry the history: they swap roles on every accepted step.
+  // All three trajectories carry the history: they swap roles on every accepted step (and
+  // candidate_ with expansion_ on every kept doubling).
   nominal_.SetHistory(initial_history);
   candidate_.SetHistory(initial_history);
   expansion_.SetHistory(initial_history);
