@@ -98,8 +98,9 @@ endif()
 file(GLOB ddpd_core_sources CONFIGURE_DEPENDS
   src/ddpd/core/*.cpp src/ddpd/model/*.cpp src/ddpd/models/*.cpp src/ddpd/solver/*.cpp
   src/ddpd/sim/*.cpp src/ddpd/train/*.cpp src/ddpd/plants/*.cpp src/ddpd/expr/*.cpp)
-file(GLOB ddpd_io_sources CONFIGURE_DEPENDS src/ddpd/io/*.cpp src/ddpd/io/model_types/*.cpp
-  src/ddpd/io/cost_types/*.cpp)
+file(GLOB ddpd_config_sources CONFIGURE_DEPENDS src/ddpd/config/*.cpp src/ddpd/config/registry/*.cpp
+  src/ddpd/config/registry/model_types/*.cpp src/ddpd/config/registry/cost_types/*.cpp
+  src/ddpd/formats/*.cpp src/ddpd/output/*.cpp)
 file(GLOB ddpd_commands_sources CONFIGURE_DEPENDS src/ddpd/commands/*.cpp)
 file(GLOB ddpd_app_sources CONFIGURE_DEPENDS apps/ddpd/*.cpp)
 
@@ -112,15 +113,16 @@ set_source_files_properties(src/ddpd/models/rnn_forward.cpp PROPERTIES COMPILE_O
 target_include_directories(ddpd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ddpd_core PUBLIC Eigen3::Eigen Threads::Threads)
 
-# Config, registry and result writers: YAML/JSON/CSV around the core.
-add_library(ddpd_io ${ddpd_io_sources})
-target_include_directories(ddpd_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(ddpd_io PUBLIC ddpd_core ${ddpd_yaml_cpp_target} nlohmann_json::nlohmann_json)
+# The I/O layer around the core: config reading and the registries (config/), file formats
+# (formats/) and staged output directories with the result writers (output/).
+add_library(ddpd_config ${ddpd_config_sources})
+target_include_directories(ddpd_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(ddpd_config PUBLIC ddpd_core ${ddpd_yaml_cpp_target} nlohmann_json::nlohmann_json)
 
 # The subcommands' bodies (read, call the library, write, report), usable without the CLI.
 add_library(ddpd_commands ${ddpd_commands_sources})
 target_include_directories(ddpd_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(ddpd_commands PUBLIC ddpd_io ${ddpd_spdlog_target})
+target_link_libraries(ddpd_commands PUBLIC ddpd_config ${ddpd_spdlog_target})
 target_compile_definitions(ddpd_commands PUBLIC DDPD_VERSION="${PROJECT_VERSION}")
 
 # The executable: flags (CLI11), a call into ddpd_commands, the exit code.

@@ -20,7 +20,7 @@ foreach(source ${test_sources})
   target_link_libraries(${name} PRIVATE ddpd_core Catch2::Catch2WithMain)
   target_compile_options(${name} PRIVATE ${DDPD_TEST_COMPILE_OPTIONS})
   if(name MATCHES "^test_io_")
-    target_link_libraries(${name} PRIVATE ddpd_io)
+    target_link_libraries(${name} PRIVATE ddpd_config)
   endif()
   target_compile_definitions(${name} PRIVATE
     DDPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DDPD_BINARY="$<TARGET_FILE:ddpd>")

@@ -3,8 +3,8 @@
 
 #include <catch2/catch.hpp>
 
-#include "ddpd/io/cost_types/quadratic.hpp"
-#include "ddpd/io/problem_config.hpp"
+#include "ddpd/config/registry/cost_types/quadratic.hpp"
+#include "ddpd/config/problem_config.hpp"
 
 using namespace ddpd;
 using namespace ddpd::io;

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "ddpd/io/problem_builder.hpp"
-#include "ddpd/io/problem_config.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/config/problem_config.hpp"
 #include "ddpd/solver/solver.hpp"
 
 using namespace ddpd;

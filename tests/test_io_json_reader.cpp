@@ -5,8 +5,8 @@
 
 #include <string>
 
-#include "ddpd/io/config_error.hpp"
-#include "ddpd/io/json_reader.hpp"
+#include "ddpd/config/config_error.hpp"
+#include "ddpd/formats/json_reader.hpp"
 
 using namespace ddpd::io;
 

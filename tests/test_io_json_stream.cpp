@@ -1,4 +1,4 @@
-// The streamed result.json writer (io/json_stream.hpp) against the document it replaces: the
+// The streamed result.json writer (formats/json_stream.hpp) against the document it replaces: the
 // same bytes as DumpIndented of the same nlohmann document, and numbers with nlohmann's text.
 
 #include <catch2/catch.hpp>
@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "cli_runner.hpp"
-#include "ddpd/io/json_layout.hpp"
-#include "ddpd/io/json_stream.hpp"
-#include "ddpd/io/text_sink.hpp"
+#include "ddpd/formats/json_layout.hpp"
+#include "ddpd/formats/json_stream.hpp"
+#include "ddpd/output/text_sink.hpp"
 
 namespace {
 

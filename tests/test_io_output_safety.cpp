@@ -33,11 +33,11 @@ constexpr bool kUnderAddressSanitizer = true;
 #else
 constexpr bool kUnderAddressSanitizer = false;
 #endif
-#include "ddpd/io/config_error.hpp"
-#include "ddpd/io/memory_estimate.hpp"
-#include "ddpd/io/output_directory.hpp"
-#include "ddpd/io/problem_builder.hpp"
-#include "ddpd/io/rnn_weights_file.hpp"
+#include "ddpd/config/config_error.hpp"
+#include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/output/output_directory.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/formats/rnn_weights_file.hpp"
 
 namespace fs = std::filesystem;
 

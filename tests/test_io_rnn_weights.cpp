@@ -1,4 +1,4 @@
-// The delayed-RNN weights file (io/rnn_weights_file.hpp) and the config keys of the pendulum
+// The delayed-RNN weights file (formats/rnn_weights_file.hpp) and the config keys of the pendulum
 // experiment: a save/load round trip is bit-exact and atomic; every malformed file is rejected
 // with a ConfigError naming the file and the JSON key at fault; model types rnn and pendulum
 // and cost type pendulum_angle parse, resolve their defaults and build the right Problem; the
@@ -17,11 +17,11 @@
 #include <random>
 #include <sstream>
 
-#include "ddpd/io/cost_types/pendulum_angle.hpp"
-#include "ddpd/io/model_types/pendulum.hpp"
-#include "ddpd/io/problem_builder.hpp"
-#include "ddpd/io/problem_config.hpp"
-#include "ddpd/io/rnn_weights_file.hpp"
+#include "ddpd/config/registry/cost_types/pendulum_angle.hpp"
+#include "ddpd/config/registry/model_types/pendulum.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/config/problem_config.hpp"
+#include "ddpd/formats/rnn_weights_file.hpp"
 #include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/models/pendulum_angle_cost.hpp"
 #include "ddpd/models/pendulum_dynamics.hpp"
@@ -264,7 +264,7 @@ TEST_CASE("weights file: every malformed file is rejected, naming the key and wh
     WriteText(path, c.text);
     const ConfigIssue issue = RejectionOf(path);
     INFO("issue: " << issue.ToString());
-    // The file, then where in it (io/json_reader.hpp): a key that is present, or a syntax
+    // The file, then where in it (formats/json_reader.hpp): a key that is present, or a syntax
     // error, at LINE:COLUMN; a missing top-level key at its enclosing object, the file.
     if (c.name == "missing key" || c.name == "empty" || c.name == "a list, not an object")
       CHECK(issue.location == path);

@@ -11,8 +11,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "ddpd/io/config_error.hpp"
-#include "ddpd/io/policy_file.hpp"
+#include "ddpd/config/config_error.hpp"
+#include "ddpd/formats/policy_file.hpp"
 
 namespace fs = std::filesystem;
 

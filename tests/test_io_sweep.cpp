@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "cli_runner.hpp"
-#include "ddpd/io/config_error.hpp"
-#include "ddpd/io/sweep_values.hpp"
+#include "ddpd/config/config_error.hpp"
+#include "ddpd/config/sweep_values.hpp"
 
 namespace {
 

@@ -12,9 +12,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "ddpd/io/rnn_weights_file.hpp"
-#include "ddpd/io/train_config.hpp"
-#include "ddpd/io/model_types/pendulum.hpp"
+#include "ddpd/formats/rnn_weights_file.hpp"
+#include "ddpd/config/train_config.hpp"
+#include "ddpd/config/registry/model_types/pendulum.hpp"
 
 namespace fs = std::filesystem;
 

@@ -15,10 +15,10 @@
 #include <string>
 
 #include "cli_runner.hpp"
-#include "ddpd/io/json_layout.hpp"
-#include "ddpd/io/number_format.hpp"
-#include "ddpd/io/problem_config.hpp"
-#include "ddpd/io/time_grid.hpp"
+#include "ddpd/formats/json_layout.hpp"
+#include "ddpd/formats/number_format.hpp"
+#include "ddpd/config/problem_config.hpp"
+#include "ddpd/formats/time_grid.hpp"
 
 namespace fs = std::filesystem;
 using cli::Config;

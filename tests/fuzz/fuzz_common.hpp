@@ -14,7 +14,7 @@
 #include <exception>
 #include <string>
 
-#include "ddpd/io/config_error.hpp"
+#include "ddpd/config/config_error.hpp"
 
 namespace ddpd::fuzz {
 

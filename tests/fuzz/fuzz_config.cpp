@@ -20,9 +20,9 @@
 #include <string>
 #include <vector>
 
-#include "ddpd/io/problem_builder.hpp"
-#include "ddpd/io/problem_config.hpp"
-#include "ddpd/io/train_config.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/config/problem_config.hpp"
+#include "ddpd/config/train_config.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 #include "fuzz_common.hpp"
 

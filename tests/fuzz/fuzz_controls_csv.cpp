@@ -1,5 +1,5 @@
 // libFuzzer target: an initial-controls CSV (`initial_controls: {file: ...}`,
-// io/controls_csv.hpp), from its text. The reader needs m and N from the config; a few fixed
+// formats/controls_csv.hpp), from its text. The reader needs m and N from the config; a few fixed
 // sizes are tried so that the seeds (trajectory.csv files, m = 1 and 2) meet both a fitting
 // and a non-fitting request.
 
@@ -8,7 +8,7 @@
 #include <sstream>
 #include <string>
 
-#include "ddpd/io/controls_csv.hpp"
+#include "ddpd/formats/controls_csv.hpp"
 #include "fuzz_common.hpp"
 
 using namespace ddpd;

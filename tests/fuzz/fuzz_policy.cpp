@@ -1,12 +1,12 @@
 // libFuzzer target: the policy of a `ddpd solve` result.json as `ddpd simulate --policy` reads
-// it (io/policy_file.hpp), from its text. A policy that loads must have the shapes its problem
+// it (formats/policy_file.hpp), from its text. A policy that loads must have the shapes its problem
 // block declares.
 
 #include <cstddef>
 #include <cstdint>
 #include <string>
 
-#include "ddpd/io/policy_file.hpp"
+#include "ddpd/formats/policy_file.hpp"
 #include "fuzz_common.hpp"
 
 using namespace ddpd;

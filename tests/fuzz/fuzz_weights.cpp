@@ -1,4 +1,4 @@
-// libFuzzer target: the weights file of an `rnn` model (io/rnn_weights_file.hpp) from its text.
+// libFuzzer target: the weights file of an `rnn` model (formats/rnn_weights_file.hpp) from its text.
 // A file that loads must be a network the model accepts, and must save and load back to the
 // same weights bit for bit (the documented round trip).
 
@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "ddpd/io/rnn_weights_file.hpp"
+#include "ddpd/formats/rnn_weights_file.hpp"
 #include "ddpd/models/delayed_rnn.hpp"
 #include "fuzz_common.hpp"
 

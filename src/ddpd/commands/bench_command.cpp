@@ -8,10 +8,10 @@
 #include <fstream>
 
 #include "ddpd/commands/config_loading.hpp"
-#include "ddpd/io/memory_estimate.hpp"
-#include "ddpd/io/number_format.hpp"
-#include "ddpd/io/output_file.hpp"
-#include "ddpd/io/problem_builder.hpp"
+#include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/formats/number_format.hpp"
+#include "ddpd/output/output_file.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/solver/solver.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 

@@ -7,7 +7,7 @@
 
 #include "ddpd/commands/config_loading.hpp"
 #include "ddpd/commands/exit_codes.hpp"
-#include "ddpd/io/problem_builder.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/model/derivative_check.hpp"
 #include "ddpd/solver/rollout.hpp"
 

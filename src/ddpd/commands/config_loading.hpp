@@ -8,10 +8,10 @@
 
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
-#include "ddpd/io/memory_estimate.hpp"
-#include "ddpd/io/output_directory.hpp"
-#include "ddpd/io/problem_builder.hpp"
-#include "ddpd/io/problem_config.hpp"
+#include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/output/output_directory.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/config/problem_config.hpp"
 
 namespace ddpd::commands {
 
@@ -46,7 +46,7 @@ inline LoadedProblemConfig LoadConfigAndControls(const std::string& path, const 
   return loaded;
 }
 
-// Checks estimate() (an io/memory_estimate.hpp estimate) against --max-memory, limits.memory or
+// Checks estimate() (an config/memory_estimate.hpp estimate) against --max-memory, limits.memory or
 // the default budget; 0 when within it, else kExitInvalidInput after reporting why.
 template <class Estimate>
 int CheckMemoryOrReport(Estimate&& estimate, const std::string& max_memory, double memory_limit,

@@ -6,10 +6,10 @@
 #include <cmath>
 
 #include "ddpd/commands/config_loading.hpp"
-#include "ddpd/io/memory_estimate.hpp"
-#include "ddpd/io/mpc_writer.hpp"
-#include "ddpd/io/output_directory.hpp"
-#include "ddpd/io/problem_builder.hpp"
+#include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/output/mpc_writer.hpp"
+#include "ddpd/output/output_directory.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
 
 namespace ddpd::commands {
 

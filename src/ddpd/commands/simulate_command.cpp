@@ -5,11 +5,11 @@
 #include <chrono>
 
 #include "ddpd/commands/config_loading.hpp"
-#include "ddpd/io/memory_estimate.hpp"
-#include "ddpd/io/output_directory.hpp"
-#include "ddpd/io/policy_file.hpp"
-#include "ddpd/io/problem_builder.hpp"
-#include "ddpd/io/simulation_writer.hpp"
+#include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/output/output_directory.hpp"
+#include "ddpd/formats/policy_file.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/output/simulation_writer.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
 

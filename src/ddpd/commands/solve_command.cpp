@@ -3,9 +3,9 @@
 #include <spdlog/spdlog.h>
 
 #include "ddpd/commands/config_loading.hpp"
-#include "ddpd/io/memory_estimate.hpp"
-#include "ddpd/io/problem_builder.hpp"
-#include "ddpd/io/result_writer.hpp"
+#include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/output/result_writer.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
 #include "ddpd/commands/progress_printer.hpp"

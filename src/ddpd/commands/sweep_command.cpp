@@ -14,10 +14,10 @@
 #include <thread>
 
 #include "ddpd/commands/config_loading.hpp"
-#include "ddpd/io/number_format.hpp"
-#include "ddpd/io/output_file.hpp"
-#include "ddpd/io/result_writer.hpp"
-#include "ddpd/io/sweep_values.hpp"
+#include "ddpd/formats/number_format.hpp"
+#include "ddpd/output/output_file.hpp"
+#include "ddpd/output/result_writer.hpp"
+#include "ddpd/config/sweep_values.hpp"
 
 namespace ddpd::commands {
 namespace {
@@ -39,7 +39,7 @@ struct ValueRun {
 };
 
 // What a worker hands to the main thread, which alone writes (and so alone takes interrupts
-// while writing: io/deferred_signals.hpp).
+// while writing: output/deferred_signals.hpp).
 struct Solution {
   size_t index = 0;
   SolveSummary summary;

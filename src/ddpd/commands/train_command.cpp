@@ -9,9 +9,9 @@
 #include <thread>
 
 #include "ddpd/commands/config_loading.hpp"
-#include "ddpd/io/memory_estimate.hpp"
-#include "ddpd/io/rnn_weights_file.hpp"
-#include "ddpd/io/train_config.hpp"
+#include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/formats/rnn_weights_file.hpp"
+#include "ddpd/config/train_config.hpp"
 #include "ddpd/plants/expression_observation.hpp"
 #include "ddpd/plants/pendulum_observation.hpp"
 #include "ddpd/train/sequence_data.hpp"

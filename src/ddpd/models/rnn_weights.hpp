@@ -2,7 +2,7 @@
 // Parameters of the delayed recurrent network of the paper (eq:nn):
 //   x_{i+1} = tanh(W_u u_i + b_u + sum_{j=0}^{k} tanh(W_j x_{i-j} + b_j))
 // over the augmented state x = [visible; hidden] (n = visible_dim + hidden units). Training
-// scores the visible part only. Stored on disk as JSON (see io/rnn_weights_file.hpp).
+// scores the visible part only. Stored on disk as JSON (see formats/rnn_weights_file.hpp).
 
 #include <string>
 #include <vector>

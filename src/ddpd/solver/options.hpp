@@ -74,7 +74,7 @@ struct SolverOptions {
   std::string Validate() const;
 };
 
-// The config words of each enum (parsed by io/problem_config.cpp, printed by ToString).
+// The config words of each enum (parsed by config/problem_config.cpp, printed by ToString).
 inline constexpr EnumName<Method> kMethodNames[] = {{Method::kDdp, "ddp"}, {Method::kIlqr, "ilqr"}};
 inline constexpr EnumName<Backend> kBackendNames[] = {{Backend::kStructured, "structured"},
                                                       {Backend::kDense, "dense"}};

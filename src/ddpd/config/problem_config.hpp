@@ -1,0 +1,121 @@
+#pragma once
+// The YAML problem spec as plain structs, with every default filled in, and its reader.
+// Key names are the users' contract (README "Config reference"); keep them.
+
+#include <nlohmann/json.hpp>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "ddpd/core/window.hpp"
+#include "ddpd/config/config_document.hpp"
+#include "ddpd/config/config_error.hpp"
+#include "ddpd/config/registry/cost_registry.hpp"
+#include "ddpd/config/registry/model_registry.hpp"
+#include "ddpd/model/control_bounds.hpp"
+#include "ddpd/sim/closed_loop_policy.hpp"
+#include "ddpd/solver/options.hpp"
+
+namespace ddpd::io {
+
+struct InitialControlsConfig {
+  enum class Kind { kZeros, kConstant, kFile } kind = Kind::kZeros;
+  Vector constant;
+  std::string file;
+};
+
+struct OutputConfig {
+  std::string directory;      // default: out/<config file stem>
+  std::string format = "both";  // json | csv | both
+  // false: every wall-clock field is written as null (JSON) or an empty cell (CSV), so that the
+  // same config gives byte-identical files (--no-timings).
+  bool timings = true;
+};
+
+// The simulation: section (ddpd simulate). The plant defaults to the problem's own model and
+// initial history; the sample cost is the problem's cost over the plant's window.
+struct SimulationConfig {
+  bool present = false;
+  int samples = 1;
+  uint64_t seed = 0;
+  double noise = 0.0;  // sigma: each step adds N(0, sigma^2 dt) to every state
+  FeedbackSelection feedback;
+  double divergence_bound = 1e6;
+  int threads = 0;  // 0: all cores
+  bool saturate = true;  // clamp the closed-loop control to constraints.control (when given)
+  // observer: network or kalman. A policy solved on a network, on a plant seen through its
+  // observation: the gains of every network state act on (observer - nominal)
+  // (sim/network_observer.hpp); observer_settings say how the observer corrects its estimate.
+  bool network_observer = false;
+  NetworkObserverSettings observer_settings;
+  bool has_plant = false;
+  ModelConfig plant_model;
+  Matrix plant_history;  // n x (k_plant + 1), newest first
+};
+
+// The mpc: section (ddpd mpc): receding-horizon control of a plant (default the problem's own
+// model) by re-solving the problem from the plant's measured window (sim/receding_horizon.hpp).
+struct MpcConfig {
+  bool present = false;
+  int steps = 0;        // closed-loop steps; default the config's horizon
+  int horizon = 0;      // prediction horizon of each re-solve; default the config's horizon
+  bool shrinking = false;
+  int resolve_every = 1;
+  int max_iterations = 3;
+  int samples = 20;
+  uint64_t seed = 0;
+  double noise = 0.0;
+  double divergence_bound = 1e6;
+  int threads = 0;
+  // A network model on an observed plant re-solves from the observer's window: observer
+  // network (kReplace, the default) or kalman (kKalman). observer_given: the key was written.
+  NetworkObserverSettings observer_settings;
+  bool observer_given = false;
+  bool has_plant = false;
+  ModelConfig plant_model;
+  Matrix plant_history;
+};
+
+struct ProblemConfig {
+  std::string source;  // the config file path
+  // "file:line:column" (or the --set option) of every key path the reader found, e.g.
+  // "simulation.feedback.blocks", for checks made after parsing (config/yaml_reader.hpp).
+  std::map<std::string, std::string> locations;
+  // The location of key, else of its nearest enclosing key that is in the file, else source.
+  std::string Where(const std::string& key) const;
+  ModelConfig model;
+  // n x (k+1), newest first. `initial_state: at_rest` (and, for a model whose spec says so,
+  // leaving both initial_state and initial_history out) is the model's rest window
+  // (ModelSpec::RestHistory).
+  Matrix initial_history;
+  bool constant_history = true;
+  int horizon = 0;
+  CostConfig cost;
+  SolverOptions solver;
+  InitialControlsConfig initial_controls;
+  ControlBounds control_bounds;  // constraints.control; empty: unconstrained
+  OutputConfig output;
+  SimulationConfig simulation;
+  MpcConfig mpc;
+  double memory_limit = 0;  // limits.memory in bytes; 0: the default budget (memory_estimate.hpp)
+};
+
+// Reads, applies overrides and validates. Throws ConfigError listing every issue found.
+ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Override>& overrides = {});
+// Same, from YAML text (source names it in messages).
+ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string& source,
+                                 const std::vector<Override>& overrides = {});
+
+// The files a run of this config reads, as (kind, path): the config itself, the initial
+// controls file and the weights files of the model and the plant. An output must spare them.
+std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig& config);
+
+// The fully resolved config (every default filled in), as written into result.json.
+nlohmann::json ToJson(const ProblemConfig& config);
+nlohmann::json ToJson(const FeedbackSelection& feedback);
+
+// The observer as the resolved config writes it: "network", or {type: kalman, its variances}.
+nlohmann::json ObserverJson(const NetworkObserverSettings& settings);
+
+}  // namespace ddpd::io

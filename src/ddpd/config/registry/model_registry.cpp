@@ -1,0 +1,117 @@
+#include "ddpd/config/registry/model_registry.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace ddpd::io {
+
+nlohmann::json MatrixJson(const Matrix& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+std::string ModelSpec::RestHistory(const ModelConfig& model, Matrix&) const {
+  std::vector<std::string> with_rest;
+  for (const ModelTypeEntry* entry : ModelTypes())
+    if (entry->has_rest_history) with_rest.push_back(entry->name);
+  std::string list;
+  for (size_t i = 0; i < with_rest.size(); ++i)
+    list += (i == 0 ? "" : i + 1 == with_rest.size() ? " and " : ", ") + with_rest[i];
+  (void)model;
+  return "at_rest is defined for model types " + list + " only; give n numbers";
+}
+
+std::string ModelSpec::AngleSourceIssue(const ModelConfig& model, AngleSource source) const {
+  if (source == AngleSource::kVisible && model.state_dim < 2)
+    return "the angle from visible coordinates needs n >= 2 states, the model has " +
+           std::to_string(model.state_dim);
+  return "";
+}
+
+const std::vector<const ModelTypeEntry*>& ModelTypes() {
+#define DDPD_LIST_MODEL_TYPE(Name) &Name##ModelType(),
+  static const std::vector<const ModelTypeEntry*> types = {DDPD_MODEL_TYPES(DDPD_LIST_MODEL_TYPE)};
+#undef DDPD_LIST_MODEL_TYPE
+  return types;
+}
+
+std::vector<std::string> ModelTypeNames() {
+  std::vector<std::string> names;
+  for (const ModelTypeEntry* entry : ModelTypes()) names.push_back(entry->name);
+  return names;
+}
+
+std::string ModelTypeList(const char* separator) {
+  std::string list;
+  for (const ModelTypeEntry* entry : ModelTypes()) list += (list.empty() ? "" : separator) + std::string(entry->name);
+  return list;
+}
+
+ModelSizesKnown ReadModelSection(MapReader& section, ModelConfig& model) {
+  const auto type = section.Choice("type", ModelTypeNames(), true);
+  const ModelTypeEntry* entry = nullptr;
+  for (const ModelTypeEntry* candidate : ModelTypes())
+    if (type && *type == candidate->name) entry = candidate;
+  if (!entry) {
+    for (const ModelTypeEntry* candidate : ModelTypes())
+      for (const std::string& key : candidate->keys) section.Get(key);
+    return {};
+  }
+  model.type = entry->name;
+  return entry->read(section, model);
+}
+
+nlohmann::json ToJson(const ModelConfig& m) {
+  nlohmann::json model = {{"type", m.type}, {"dt", m.dt}, {"delay", m.delay}, {"delay_steps", m.delay_steps}};
+  if (m.spec) m.spec->AddJson(m, model);
+  return model;
+}
+
+std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model) {
+  if (!model.spec) throw std::logic_error("BuildDynamics: model section '" + model.type + "' was not read");
+  return model.spec->BuildDynamics(model);
+}
+
+bool ReadTimeStep(MapReader& section, ModelConfig& model, bool required, double fallback) {
+  const auto dt = required ? section.Number("dt", true) : std::optional<double>(section.Number("dt", fallback));
+  if (!dt) return false;
+  if (!(*dt > 0)) {
+    section.log().Add(section.Get("dt"), section.PathOf("dt"), "expected a number > 0, found " + DescribeNumber(*dt));
+    return false;
+  }
+  model.dt = *dt;
+  return true;
+}
+
+bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int max_steps) {
+  if (delay < 0) {
+    section.log().Add(section.Get("delay"), section.PathOf("delay"),
+                      "expected a delay >= 0 (seconds), found " + DescribeNumber(delay));
+    return false;
+  }
+  const double steps = delay / model.dt;
+  if (steps > max_steps) {
+    section.log().Add(section.Get("delay"), section.PathOf("delay"),
+                      "expected k = delay / dt of at most " + std::to_string(max_steps) + ", found " +
+                          DescribeNumber(delay) + " / " + DescribeNumber(model.dt) + " = " + DescribeNumber(steps) +
+                          ", which exceeds the limit on k");
+    return false;
+  }
+  if (std::abs(steps - std::round(steps)) > 1e-9) {
+    section.log().Add(section.Get("delay"), section.PathOf("delay"),
+                      "expected a whole number of time steps: delay / dt = " + DescribeNumber(delay) + " / " +
+                          DescribeNumber(model.dt) + " = " + DescribeNumber(steps) + " is not an integer");
+    return false;
+  }
+  model.delay = delay;
+  model.delay_steps = static_cast<int>(std::round(steps));
+  return true;
+}
+
+}  // namespace ddpd::io

@@ -1,0 +1,118 @@
+#pragma once
+// The model registry: every model type of a config's `model:` section (and of
+// `simulation.plant.model`) is one entry, in its own file under io/model_types/, and is read,
+// built, written back and asked for its rest window and its observation only through here.
+// Adding a model type is one new file (its ModelSpec subclass and its entry) plus one line in
+// DDPD_MODEL_TYPES below.
+//
+// A ModelConfig is the part every model has (type, dt, delay, sizes) plus the type's own
+// resolved section (ModelSpec, immutable, shared by copies of the config).
+
+#include <nlohmann/json.hpp>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ddpd/core/window.hpp"
+#include "ddpd/config/yaml_reader.hpp"
+#include "ddpd/model/delayed_dynamics.hpp"
+#include "ddpd/models/pendulum_angle_cost.hpp"
+#include "ddpd/plants/observation.hpp"
+
+namespace ddpd::io {
+
+struct ModelConfig;
+
+// The type-specific part of a resolved model section.
+class ModelSpec {
+ public:
+  virtual ~ModelSpec() = default;
+  virtual std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model) const = 0;
+  // Adds the type's own keys to the resolved config (after type, dt, delay, delay_steps).
+  virtual void AddJson(const ModelConfig&, nlohmann::json&) const {}
+  // The window `initial_state: at_rest` stands for (n x (k+1)), or why this model has none.
+  virtual std::string RestHistory(const ModelConfig& model, Matrix& history) const;
+  // Whether leaving out both initial_state and initial_history means at_rest (the network).
+  virtual bool RestIsDefaultHistory() const { return false; }
+  // Files the section reads (e.g. a network's weights file): an output must never replace them.
+  virtual std::vector<std::string> InputFiles() const { return {}; }
+  // What a controller or a network trained on this plant sees of it; null: the whole state.
+  virtual std::shared_ptr<const Observation> PlantObservation() const { return nullptr; }
+  // A network's: the plant its training data came from (simulate's default plant) and what its
+  // visible states are of that plant; null for other models.
+  virtual std::shared_ptr<const ModelConfig> RecordedPlant() const { return nullptr; }
+  virtual std::shared_ptr<const Observation> VisibleObservation() const { return nullptr; }
+  // The names of the state components (what an observation's expressions may use); empty when
+  // the type has none of its own (then x1, ..., xn).
+  virtual std::vector<std::string> StateNames(const ModelConfig&) const { return {}; }
+  // For a plant with a pole to hold upright (pendulum, cart-pole): how far the state's pole is
+  // from upright, in degrees (0..180); nullopt for every other plant (summary.json of ddpd mpc).
+  virtual std::optional<double> UprightAngleErrorDeg(ConstVectorRef) const { return std::nullopt; }
+  // cost.type pendulum_angle: where the angle is read when angle_from is not given, and why
+  // a given source does not fit this model ("" if it does).
+  virtual AngleSource DefaultAngleSource() const { return AngleSource::kState; }
+  virtual std::string AngleSourceIssue(const ModelConfig& model, AngleSource source) const;
+};
+
+struct ModelConfig {
+  std::string type;
+  double dt = 0.05;     // s
+  double delay = 0.0;   // s, = delay_steps dt
+  int delay_steps = 0;  // k
+  int state_dim = 0, control_dim = 0;
+  std::shared_ptr<const ModelSpec> spec;  // null until a section was read without errors
+
+  // The spec as its concrete type, or null for another type.
+  template <class Spec>
+  const Spec* As() const { return dynamic_cast<const Spec*>(spec.get()); }
+};
+
+// What reading a section established: n and m (sizes of weights, states and controls can be
+// checked), and k (initial_history can be checked).
+struct ModelSizesKnown {
+  bool dims = false;
+  bool delay = false;
+};
+
+struct ModelTypeEntry {
+  const char* name;
+  std::vector<std::string> keys;  // the section's keys besides `type`
+  bool has_rest_history;          // initial_state: at_rest is defined
+  // Reads the section (its `type` already read) into model, spec included, logging issues on
+  // section.log(); returns what became known.
+  ModelSizesKnown (*read)(MapReader& section, ModelConfig& model);
+};
+
+// The registry: each X(Name) is the entry `const ModelTypeEntry& NameModelType()` defined in
+// io/model_types/, in the order the types are listed to users.
+#define DDPD_MODEL_TYPES(X) X(Cstr) X(Linear) X(Rnn) X(Pendulum) X(Cartpole) X(Ode) X(Discrete)
+#define DDPD_DECLARE_MODEL_TYPE(Name) const ModelTypeEntry& Name##ModelType();
+DDPD_MODEL_TYPES(DDPD_DECLARE_MODEL_TYPE)
+#undef DDPD_DECLARE_MODEL_TYPE
+
+const std::vector<const ModelTypeEntry*>& ModelTypes();
+std::vector<std::string> ModelTypeNames();
+// "cstr | linear | rnn | pendulum"
+std::string ModelTypeList(const char* separator = " | ");
+
+// Reads a model section (`type` and the type's keys). A missing or unknown type still marks
+// every type's keys as known, so that only real typos are reported.
+ModelSizesKnown ReadModelSection(MapReader& section, ModelConfig& model);
+
+// The resolved section as written into result.json.
+nlohmann::json ToJson(const ModelConfig& model);
+
+// Throws std::logic_error if the section was not read successfully.
+std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model);
+
+// Shared by the model and cost type readers.
+// A matrix as a list of rows, as configs give it.
+nlohmann::json MatrixJson(const Matrix& m);
+// Reads `dt` (required, or with fallback) and checks > 0; returns whether it is usable.
+bool ReadTimeStep(MapReader& section, ModelConfig& model, bool required, double fallback);
+// k = delay / dt when it is a whole number within 1e-9 (and at most max_steps); logs at `delay`.
+bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int max_steps);
+
+}  // namespace ddpd::io

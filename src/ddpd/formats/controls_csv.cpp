@@ -1,0 +1,111 @@
+#include "ddpd/formats/controls_csv.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+#include "ddpd/config/config_error.hpp"
+#include "ddpd/formats/input_file.hpp"
+
+namespace ddpd::io {
+namespace {
+
+// The fields of one line, trimmed; starts[f] is the 1-based column where field f begins
+// (after leading spaces), for messages.
+std::vector<std::string> SplitCsvLine(const std::string& line, std::vector<int>* starts = nullptr) {
+  std::vector<std::string> fields;
+  if (starts) starts->clear();
+  std::size_t begin = 0;
+  while (true) {
+    const std::size_t end = std::min(line.find(',', begin), line.size());
+    std::string field = line.substr(begin, end - begin);
+    std::size_t lead = 0;
+    while (lead < field.size() && field[lead] == ' ') ++lead;
+    field.erase(0, lead);
+    while (!field.empty() && (field.back() == '\r' || field.back() == ' ')) field.pop_back();
+    fields.push_back(field);  // "a,b," has an empty third field
+    if (starts) starts->push_back(static_cast<int>(begin + lead) + 1);
+    if (end == line.size()) break;
+    begin = end + 1;
+  }
+  return fields;
+}
+
+}  // namespace
+
+Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
+                       const std::string& config_location, const std::string& horizon_location) {
+  const std::string key = "initial_controls.file";
+  const std::string columns_wanted = "u1..u" + std::to_string(control_dim);
+  // A file that cannot be read has no line to point at: the config line that names it.
+  auto fail_file = [&](const std::string& message) {
+    return ConfigError({{config_location.empty() ? path : config_location, key, path + ": " + message}});
+  };
+  // A directory opens as a stream but reads as nothing ("the file is empty" would mislead);
+  // /dev/zero would be read until memory runs out.
+  const InputText input = ReadInputText(path, "a CSV file with columns " + columns_wanted, "initial controls file");
+  if (!input.error.empty()) throw fail_file(input.error);
+  std::istringstream in(input.text);
+  return ReadControlsCsv(in, path, control_dim, horizon, horizon_location);
+}
+
+Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_dim, int horizon,
+                       const std::string& horizon_location) {
+  const std::string key = "initial_controls.file";
+  const std::string columns_wanted = "u1..u" + std::to_string(control_dim);
+  auto fail = [&](int line, int column, const std::string& message) {
+    return ConfigError({{source + ":" + std::to_string(line) + (column > 0 ? ":" + std::to_string(column) : ""),
+                         key, message}});
+  };
+  std::string line;
+  if (!std::getline(in, line))
+    throw fail(1, 0, "the file is empty; expected a header row with " + columns_wanted);
+  const auto header = SplitCsvLine(line);
+  std::vector<int> columns;
+  for (int c = 1; c <= control_dim; ++c) {
+    const std::string name = "u" + std::to_string(c);
+    int found = -1;
+    for (size_t h = 0; h < header.size(); ++h)
+      if (header[h] == name) found = static_cast<int>(h);
+    if (found < 0)
+      throw fail(1, 0, "expected a header with columns " + columns_wanted + " (m = " + std::to_string(control_dim) +
+                           "), found no column '" + name + "' in '" + line + "'");
+    columns.push_back(found);
+  }
+  Matrix controls(control_dim, horizon);
+  int row = 0, line_number = 1;
+  std::vector<int> starts;
+  while (row < horizon && std::getline(in, line)) {
+    ++line_number;
+    if (line.empty() || line == "\r") continue;
+    const auto fields = SplitCsvLine(line, &starts);
+    bool empty_controls = true;
+    for (int c : columns) empty_controls = empty_controls && (c >= static_cast<int>(fields.size()) || fields[c].empty());
+    if (empty_controls) continue;  // the final state row of a trajectory.csv has no control
+    for (int c = 0; c < control_dim; ++c) {
+      const int col = columns[c];
+      double value = 0;
+      const bool present = col < static_cast<int>(fields.size());
+      const std::string text = present ? fields[col] : "";
+      const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+      if (text.empty() || error != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
+        throw fail(line_number, present ? starts[col] : static_cast<int>(line.size()) + 1,
+                   "column u" + std::to_string(c + 1) + ": expected a finite number, found " +
+                       (present ? "'" + text + "'" : "no field (the row has " + std::to_string(fields.size()) +
+                                                         " fields)"));
+      controls(c, row) = value;
+    }
+    ++row;
+  }
+  if (row < horizon)
+    throw fail(line_number, 0,
+               "expected " + std::to_string(horizon) + " control rows (horizon" +
+                   (horizon_location.empty() ? "" : " at " + horizon_location) + "), found " + std::to_string(row));
+  return controls;
+}
+
+}  // namespace ddpd::io

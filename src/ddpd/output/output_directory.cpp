@@ -1,0 +1,347 @@
+#include "ddpd/output/output_directory.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <exception>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "ddpd/output/deferred_signals.hpp"
+
+namespace ddpd::io {
+namespace fs = std::filesystem;
+namespace {
+
+// The first line of every manifest; a file without it is not a manifest.
+constexpr const char* kManifestHeader = "ddpd output manifest 1";
+constexpr std::uintmax_t kMaxManifestBytes = 1 << 20;
+
+// Every name ddpd itself writes into a result or staging directory.
+const std::set<std::string>& OwnFiles() {
+  static const std::set<std::string> files{
+      "result.json", "trajectory.csv", "iterations.csv", "feedforward.csv", "gains.csv",  // solve
+      "samples.csv", "stats.csv",      "summary.json",   kManifestName};  // simulate
+  return files;
+}
+
+bool PlainName(const std::string& name) {
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos &&
+         name.find('\0') == std::string::npos;
+}
+
+// lstat's view: links are not followed (a link to a file is not a regular file here).
+fs::file_status Status(const fs::path& path) {
+  std::error_code ignored;
+  return fs::symlink_status(path, ignored);
+}
+
+// The names on dir's manifest, or false if it has none (or not a readable one).
+bool ReadManifest(const fs::path& dir, std::set<std::string>& names) {
+  const fs::path manifest = dir / kManifestName;
+  std::error_code error;
+  if (!fs::is_regular_file(Status(manifest))) return false;
+  if (fs::file_size(manifest, error) > kMaxManifestBytes || error) return false;
+  std::ifstream in(manifest, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line) || line != kManifestHeader) return false;
+  while (std::getline(in, line))
+    if (PlainName(line)) names.insert(line);
+  names.insert(kManifestName);
+  return true;
+}
+
+std::string Refusal(const fs::path& dir, const std::string& what) {
+  return dir.string() + " " + what +
+         "; ddpd replaces a directory as a whole, and only an empty one or one holding nothing but "
+         "the files "
+         "on its " +
+         kManifestName + " (a ddpd result), so choose another one (-o DIR) or remove it";
+}
+
+// "" if dir may be replaced: it does not exist, is empty (unless require_result), or is a ddpd
+// result (every entry a regular file named on its manifest).
+std::string WhyNotReplaceable(const fs::path& dir, bool require_result) {
+  const fs::file_status status = Status(dir);
+  if (!fs::exists(status)) return "";
+  if (fs::is_symlink(status))
+    return dir.string() + " is a symbolic link that leads nowhere; refusing to write there";
+  if (!fs::is_directory(status)) return dir.string() + " exists and is not a directory";
+  std::error_code error;
+  std::set<std::string> listed;
+  const bool has_manifest = ReadManifest(dir, listed);
+  bool empty = true;
+  for (fs::directory_iterator entry(dir, error), end; !error && entry != end;
+       entry.increment(error)) {
+    empty = false;
+    const std::string name = entry->path().filename().string();
+    const fs::file_status s = Status(entry->path());
+    if (!has_manifest)
+      return Refusal(dir, "holds '" + name + "' and no " + std::string(kManifestName) +
+                              " (not a ddpd result)");
+    if (fs::is_directory(s)) return Refusal(dir, "holds the directory '" + name + "'");
+    if (!fs::is_regular_file(s))
+      return Refusal(dir, "holds '" + name + "', which is not a regular file");
+    if (!listed.count(name))
+      return Refusal(dir, "holds '" + name + "', which ddpd did not write (not on its manifest)");
+  }
+  if (error) return "cannot read " + dir.string() + ": " + error.message();
+  if (empty && require_result)
+    return Refusal(dir, "is the current directory and not a ddpd result");
+  return "";
+}
+
+bool IsCurrentDirectory(const fs::path& dir) {
+  std::error_code error;
+  const fs::path here = fs::canonical(fs::current_path(error), error);
+  return !error && here == dir;
+}
+
+std::string WhyNotTarget(const fs::path& target) {
+  if (target == target.root_path() || !target.has_filename())
+    return target.string() + " is the root directory";
+  return WhyNotReplaceable(target, IsCurrentDirectory(target));
+}
+
+void WriteFile(const fs::path& path, const FileProducer& produce) {
+  TextSink sink(path.string());
+  produce(sink);
+  sink.Close();
+}
+
+// Removes a result directory, its manifest last: if this stops half way, what is left is still
+// recognisable as ddpd's and the next run removes it.
+std::string RemoveResultDirectory(const fs::path& dir) {
+  std::error_code error;
+  std::vector<fs::path> entries;
+  for (fs::directory_iterator entry(dir, error), end; !error && entry != end;
+       entry.increment(error))
+    if (entry->path().filename() != kManifestName) entries.push_back(entry->path());
+  if (error) return error.message();
+  for (const auto& path : entries)
+    if (!fs::remove(path, error) && error) return path.string() + ": " + error.message();
+  if (!fs::remove(dir / kManifestName, error) && error) return error.message();
+  if (!fs::remove(dir, error) && error) return error.message();
+  return "";
+}
+
+bool ProcessExists(long pid) {
+  return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
+}
+
+}  // namespace
+
+fs::path ResolveOutputPath(const std::string& path) {
+  if (path.empty()) throw OutputRefused("the output path is empty");
+  std::error_code error;
+  const fs::path absolute = fs::absolute(path, error);
+  if (error) throw OutputRefused("cannot resolve the output path " + path + ": " + error.message());
+  fs::path cleaned;
+  for (const auto& part : absolute)
+    if (!part.empty() && part != ".") cleaned /= part;
+  // The longest existing prefix is resolved by the system's rules (links, then '..'), the
+  // rest lexically: exactly where the files will land.
+  fs::path resolved = fs::weakly_canonical(cleaned, error);
+  if (error) resolved = cleaned;
+  resolved = resolved.lexically_normal();
+  if (!resolved.has_filename() && resolved != resolved.root_path())
+    resolved = resolved.parent_path();
+  return resolved;
+}
+
+std::string CheckOutputDirectory(const std::string& directory,
+                                 const std::vector<InputFile>& inputs) {
+  try {
+    if (std::string why = CheckOutputSparesInputs(directory, inputs); !why.empty()) return why;
+    const fs::path target = ResolveOutputPath(directory);
+    // Under the writers' lock: a concurrent writer swaps the target in two renames, and between
+    // them the target is missing (a listing taken before and a manifest read after would
+    // disagree). Without a parent there is nothing to swap; one we cannot open fails the write.
+    std::error_code error;
+    if (fs::is_directory(target.parent_path(), error)) try {
+        const DirectoryLock lock(target.parent_path());
+        return WhyNotTarget(target);
+      } catch (const std::runtime_error&) {
+      }
+    return WhyNotTarget(target);
+  } catch (const OutputRefused& e) {
+    return e.what();
+  }
+}
+
+std::string CheckOutputSparesInputs(const std::string& output,
+                                    const std::vector<InputFile>& inputs) {
+  fs::path target;
+  try {
+    target = ResolveOutputPath(output);
+  } catch (const OutputRefused& e) {
+    return e.what();
+  }
+  for (const auto& [kind, path] : inputs) {
+    if (path.empty()) continue;
+    std::error_code error;
+    const fs::path input = fs::weakly_canonical(fs::absolute(path, error), error);
+    if (error) continue;
+    // The input is the output, or inside the directory the output replaces.
+    const auto [t, i] = std::mismatch(target.begin(), target.end(), input.begin(), input.end());
+    if (t == target.end())
+      return output + " would replace the " + kind + " " + path +
+             " (an input of this run); choose another output";
+  }
+  return "";
+}
+
+DirectoryLock::DirectoryLock(const fs::path& directory) {
+  fd_ = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd_ < 0)
+    throw std::runtime_error("cannot open " + directory.string() +
+                             " to lock it: " + std::strerror(errno));
+  while (::flock(fd_, LOCK_EX) != 0) {
+    if (errno == EINTR) continue;
+    const std::string why = std::strerror(errno);
+    ::close(fd_);
+    throw std::runtime_error("cannot lock " + directory.string() + ": " + why);
+  }
+}
+
+DirectoryLock::~DirectoryLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the lock
+}
+
+void RemoveStaleStaging(const fs::path& target, const std::vector<std::string>& suffixes) {
+  const fs::path parent = target.parent_path();
+  const std::string prefix = "." + target.filename().string();
+  std::error_code error;
+  std::vector<fs::path> stale;
+  for (fs::directory_iterator entry(parent, error), end; !error && entry != end;
+       entry.increment(error)) {
+    const std::string name = entry->path().filename().string();
+    for (const auto& suffix : suffixes) {
+      const std::string head = prefix + suffix;
+      if (name.size() <= head.size() || name.compare(0, head.size(), head) != 0) continue;
+      const std::string digits = name.substr(head.size());
+      if (digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
+        continue;
+      const long pid = std::stol(digits);
+      if (pid != ::getpid() && !ProcessExists(pid)) stale.push_back(entry->path());
+    }
+  }
+  for (const auto& path : stale) {
+    const fs::file_status status = Status(path);
+    if (fs::is_regular_file(status)) {
+      fs::remove(path, error);
+      continue;
+    }
+    if (!fs::is_directory(status)) continue;
+    // Only what ddpd put there: regular files with ddpd's names or on the manifest.
+    std::set<std::string> allowed = OwnFiles();
+    ReadManifest(path, allowed);
+    bool ours = true;
+    for (fs::directory_iterator entry(path, error), end; !error && entry != end;
+         entry.increment(error))
+      ours = ours && fs::is_regular_file(Status(entry->path())) &&
+             allowed.count(entry->path().filename().string());
+    if (ours && !error) RemoveResultDirectory(path);
+  }
+}
+
+WriteReport WriteFilesAtomically(const std::string& directory,
+                                 const std::vector<std::pair<std::string, std::string>>& files) {
+  std::vector<std::pair<std::string, FileProducer>> producers;
+  for (const auto& [file, text] : files)
+    producers.emplace_back(file, [&text = text](TextSink& sink) { sink.text() += text; });
+  return WriteFilesAtomically(directory, producers);
+}
+
+WriteReport WriteFilesAtomically(const std::string& directory,
+                                 const std::vector<std::pair<std::string, FileProducer>>& files) {
+  // From here until the function returns (or throws, after cleaning up), an interrupt waits.
+  const DeferredSignals deferred;
+  const fs::path target = ResolveOutputPath(directory);
+  const fs::path parent = target.parent_path();
+  const std::string name = target.filename().string();
+  const std::string tag = std::to_string(::getpid());
+  const fs::path stage = parent / ("." + name + ".partial-" + tag);
+  const fs::path old = parent / ("." + name + ".old-" + tag);
+  fs::create_directories(parent);
+  std::string manifest = std::string(kManifestHeader) + "\n";
+  for (const auto& [file, produce] : files) {
+    if (!PlainName(file) || file == kManifestName)
+      throw std::logic_error("not an output file name: " + file);
+    manifest += file + "\n";
+  }
+  std::error_code ignored;
+  fs::remove_all(stage, ignored);  // our own pid's: from a dead process that had this pid
+  try {
+    fs::create_directory(stage);
+    // first: whatever a kill leaves is recognisable
+    WriteFile(stage / kManifestName, [&](TextSink& sink) { sink.text() += manifest; });
+    // The files on two threads when there are two cores: result.json and gains.csv of a fine
+    // grid are tens of MB of text each. The helper is started while the signals are held
+    // (DeferredSignals above), so it inherits that mask and an interrupt still waits for the
+    // main thread. Which file a failure names, if two fail, is not determined.
+    std::atomic<size_t> next{0};
+    std::mutex mutex;
+    std::exception_ptr failure;
+    const auto work = [&] {
+      for (size_t i; (i = next++) < files.size();) try {
+          WriteFile(stage / files[i].first, files[i].second);
+        } catch (...) {
+          const std::lock_guard<std::mutex> lock(mutex);
+          if (!failure) failure = std::current_exception();
+        }
+    };
+    std::thread helper;
+    if (files.size() > 1 && std::thread::hardware_concurrency() > 1) helper = std::thread(work);
+    work();
+    if (helper.joinable()) helper.join();
+    if (failure) std::rethrow_exception(failure);
+  } catch (...) {
+    RemoveResultDirectory(stage);
+    throw;
+  }
+
+  WriteReport report;
+  const DirectoryLock lock(parent);  // one writer at a time replaces anything in parent
+  RemoveStaleStaging(target, {".partial-", ".old-"});
+  // The commands checked the target before their run, but it may have changed since (a file
+  // added, another run's result): decide now, under the lock, and keep the new result rather
+  // than delete anything.
+  if (const std::string why = WhyNotTarget(target); !why.empty()) {
+    const fs::path kept = parent / (name + ".new-" + tag);
+    std::error_code error;
+    const bool moved = !fs::exists(Status(kept)) && (fs::rename(stage, kept, error), !error);
+    throw OutputRefused(why + " (it changed during the run); the new result is kept in " +
+                        (moved ? kept : stage).string());
+  }
+  const bool replacing = fs::exists(Status(target));
+  try {
+    if (replacing) fs::rename(target, old);
+    fs::rename(stage, target);
+  } catch (...) {
+    if (replacing && !fs::exists(Status(target)) && fs::exists(Status(old)))
+      fs::rename(old, target, ignored);
+    RemoveResultDirectory(stage);
+    throw;
+  }
+  if (replacing)
+    if (const std::string why = RemoveResultDirectory(old); !why.empty())
+      report.warning = "the new result is in " + target.string() +
+                       ", but the previous one could not be removed "
+                       "completely (" +
+                       why + "); what is left of it is in " + old.string() +
+                       " (the next run writing here removes it)";
+  return report;
+}
+
+}  // namespace ddpd::io

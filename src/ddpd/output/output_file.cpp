@@ -1,0 +1,89 @@
+#include "ddpd/output/output_file.hpp"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "ddpd/output/deferred_signals.hpp"
+#include "ddpd/formats/input_file.hpp"
+
+namespace ddpd::io {
+namespace fs = std::filesystem;
+
+std::string CheckOutputFile(const std::string& path,
+                            const std::function<bool(const std::string&)>& is_ours,
+                            const std::string& kind, const std::vector<InputFile>& inputs) {
+  if (path.empty()) return "the output path is empty";
+  if (path.back() == '/' || path == "." || path == ".." ||
+      (path.size() >= 2 && path.substr(path.size() - 2) == "/.") ||
+      (path.size() >= 3 && path.substr(path.size() - 3) == "/.."))
+    return path + " names a directory; give a file name (e.g. " +
+           (path.back() == '/' ? path : path + "/") + "model.json)";
+  fs::path target;
+  try {
+    target = ResolveOutputPath(path);
+  } catch (const OutputRefused& e) {
+    return e.what();
+  }
+  if (const std::string why = CheckOutputSparesInputs(path, inputs); !why.empty()) return why;
+  std::error_code error;
+  const fs::file_status status = fs::status(target, error);  // a link is judged by what it leads to
+  if (fs::exists(status)) {
+    if (fs::is_directory(status))
+      return path + " is a directory; give a file name (e.g. " + path + "/model.json)";
+    if (!fs::is_regular_file(status))
+      return path +
+             " exists and is not a regular file (a FIFO, device or socket); refusing to write "
+             "there";
+    if (!is_ours(ReadPrefix(target.string(), kOutputPrefixBytes)))
+      return path + " exists and is not " + kind +
+             "; refusing to replace it (choose another output or remove it)";
+  }
+  for (fs::path parent = target.parent_path(); !parent.empty(); parent = parent.parent_path()) {
+    if (fs::exists(parent, error)) {
+      if (!fs::is_directory(parent, error)) return parent.string() + " is not a directory";
+      break;
+    }
+    if (parent == parent.parent_path()) break;
+  }
+  return "";
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& text,
+                         const std::function<std::string()>& check) {
+  const fs::path target = ResolveOutputPath(path);
+  const fs::path temporary = target.parent_path() / ("." + target.filename().string() + ".tmp-" +
+                                                     std::to_string(::getpid()));
+  // An interrupt waits until the file is renamed into place or the temporary removed.
+  const DeferredSignals deferred;
+  std::error_code ignored;
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot create " + temporary.string());
+    out << text;
+    out.flush();
+    if (!out) {
+      out.close();
+      fs::remove(temporary, ignored);
+      throw std::runtime_error("error while writing " + temporary.string() +
+                               " (the target is unchanged)");
+    }
+  }
+  try {
+    const DirectoryLock lock(target.parent_path());
+    RemoveStaleStaging(target, {".tmp-"});
+    // The target may have changed while the run worked (a user's file created at the path).
+    if (const std::string why = check ? check() : ""; !why.empty()) throw OutputRefused(why);
+    std::error_code error;
+    fs::rename(temporary, target, error);
+    if (error)
+      throw std::runtime_error("cannot rename " + temporary.string() + " to " + path + ": " +
+                               error.message());
+  } catch (...) {
+    fs::remove(temporary, ignored);
+    throw;
+  }
+}
+
+}  // namespace ddpd::io

@@ -1,0 +1,243 @@
+#include "ddpd/output/result_writer.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+#include "ddpd/formats/json_layout.hpp"
+#include "ddpd/formats/json_stream.hpp"
+#include "ddpd/formats/number_format.hpp"
+#include "ddpd/output/output_directory.hpp"
+#include "ddpd/formats/time_grid.hpp"
+
+namespace ddpd::io {
+namespace {
+
+// A wall-clock value, or null when timings are off (the file is then the same on every run).
+nlohmann::json Seconds(double seconds, bool timings) { return timings ? nlohmann::json(seconds) : nlohmann::json(); }
+
+nlohmann::json IterationJson(const IterationRecord& r, bool timings) {
+  return {{"iteration", r.iteration}, {"cost", r.cost}, {"expected_reduction", r.expected_reduction},
+          {"actual_reduction", r.actual_reduction}, {"alpha", r.alpha}, {"mu", r.mu},
+          {"step_norm", r.step_norm}, {"time_s", Seconds(r.time_s, timings)},
+          {"derivatives_s", Seconds(r.derivatives_s, timings)}, {"backward_s", Seconds(r.backward_s, timings)},
+          {"line_search_s", Seconds(r.line_search_s, timings)}, {"accepted", r.accepted},
+          {"backward_passes", r.backward_passes}, {"line_search_trials", r.line_search_trials}};
+}
+
+// One JSON row per column of a column-major block.
+template <class Block>
+void Rows(JsonStream& json, const Block& columns) {
+  json.BeginArray();
+  for (Eigen::Index c = 0; c < columns.cols(); ++c) json.Numbers(columns.col(c).data(), columns.rows());
+  json.End();
+}
+
+// The parts of result.json that are small: built as a document (its keys sorted, as nlohmann
+// keeps them). The large arrays (history, trajectory, policy) are streamed by ResultJson.
+nlohmann::json SmallParts(const SolveOutput& o) {
+  const Problem& p = o.problem;
+  nlohmann::json iterations = nlohmann::json::array();
+  for (const auto& r : o.summary.history) iterations.push_back(IterationJson(r, o.config.output.timings));
+  nlohmann::json small = {
+      {"ddpd_version", o.version},
+      {"summary",
+       {{"status", ToString(o.summary.status)},
+        {"termination_reason", ToString(o.summary.reason)},
+        {"message", o.summary.Message()},
+        {"initial_cost", o.summary.initial_cost},
+        {"final_cost", o.summary.final_cost},
+        {"iterations", o.summary.iterations},
+        {"solve_time_s", Seconds(o.summary.solve_time_s, o.config.output.timings)},
+        {"policy_at_final_trajectory", o.policy_matches_trajectory}}},
+      {"problem",
+       {{"state_dim", p.state_dim()}, {"control_dim", p.control_dim()}, {"delay_steps", p.num_delays()},
+        {"horizon", p.horizon}, {"dt", p.time_step}, {"active_blocks", p.dynamics->active_blocks()}}},
+      {"iterations", iterations},
+      {"config", ToJson(o.config)},
+  };
+  if (p.control_bounds.active()) {  // only then: unconstrained results keep their bytes
+    small["summary"]["active_bounds"] = o.summary.active_bounds;
+    small["summary"]["kkt_residual"] = o.summary.kkt_residual;
+  }
+  if (o.summary.gauss_newton_fallback)
+    small["summary"]["gauss_newton_passes"] = o.summary.gauss_newton_passes;
+  return small;
+}
+
+void StreamLargePart(JsonStream& json, const std::string& key, const SolveOutput& o) {
+  const Problem& p = o.problem;
+  const int n = p.state_dim(), k = p.num_delays(), N = p.horizon;
+  const Trajectory& x = o.trajectory;
+  json.Key(key).BeginObject();
+  if (key == "history") {
+    std::vector<double> history_t(k + 1);
+    for (int j = 0; j <= k; ++j) history_t[j] = TimeAt(j - k, p.time_step);
+    json.Key("t").Numbers(history_t.data(), k + 1);
+    Rows(json.Key("x"), x.states.leftCols(k + 1));
+  } else if (key == "policy") {
+    Rows(json.Key("feedforward"), o.policy.feedforward);
+    json.Key("gains").BeginArray();  // gains[i][j] = rows of K_j(i)
+    for (int i = 0; i < N; ++i) {
+      json.BeginArray();
+      const Matrix& K = o.policy.gains[i];
+      for (int j = 0; j <= k; ++j) {
+        json.BeginArray();
+        for (Eigen::Index r = 0; r < K.rows(); ++r) json.Numbers(K.data() + r + K.rows() * j * n, n, K.rows());
+        json.End();
+      }
+      json.End();
+    }
+    json.End();
+    json.Key("gains_layout").Value("gains[i][j] is K_j(i), m x n rows: u_i += K_j(i) (x_{i-j} - xbar_{i-j})");
+  } else {  // trajectory
+    std::vector<double> t(N + 1);
+    for (int i = 0; i <= N; ++i) t[i] = TimeAt(i, p.time_step);
+    json.Key("t").Numbers(t.data(), N + 1);
+    Rows(json.Key("u"), x.controls);
+    Rows(json.Key("x"), x.states.rightCols(N + 1));
+  }
+  json.End();
+}
+
+// result.json: the layout of DumpIndented (json_layout.hpp) over the whole document, the
+// members in nlohmann's (sorted) key order, written as it is produced.
+void ResultJson(const SolveOutput& o, TextSink& sink) {
+  const nlohmann::json small = SmallParts(o);
+  std::map<std::string, const nlohmann::json*> members;  // sorted as nlohmann sorts its keys
+  for (auto it = small.begin(); it != small.end(); ++it) members[it.key()] = &it.value();
+  for (const char* large : {"history", "trajectory", "policy"}) members[large] = nullptr;
+  JsonStream json(sink);
+  json.BeginObject();
+  for (const auto& [key, value] : members) {
+    if (value)
+      json.Key(key).Value(*value);
+    else
+      StreamLargePart(json, key, o);
+  }
+  json.End();
+  sink.text() += '\n';
+}
+
+// Integers of the CSV files without a temporary string each.
+void AppendInt(std::string& out, long value) {
+  char buffer[24];
+  out.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, value).ptr);
+}
+
+void TrajectoryCsv(const SolveOutput& o, TextSink& sink) {
+  const int n = o.problem.state_dim(), m = o.problem.control_dim(), N = o.problem.horizon;
+  std::string& out = sink.text();
+  out += "i,t";
+  for (int r = 1; r <= n; ++r) out += ",x" + std::to_string(r);
+  for (int r = 1; r <= m; ++r) out += ",u" + std::to_string(r);
+  out += "\n";
+  for (int i = 0; i <= N; ++i) {
+    AppendInt(out, i);
+    out += ',';
+    AppendNumber(out, TimeAt(i, o.problem.time_step));
+    for (int r = 0; r < n; ++r) out += ',', AppendNumber(out, o.trajectory.state(i)[r]);
+    for (int r = 0; r < m; ++r) {
+      out += ',';
+      if (i < N) AppendNumber(out, o.trajectory.controls(r, i));  // no control at i = N
+    }
+    out += '\n';
+    sink.Chunk();
+  }
+}
+
+void IterationsCsv(const SolveOutput& o, TextSink& sink) {
+  std::string& out = sink.text();
+  out +=
+      "iteration,cost,expected_reduction,actual_reduction,alpha,mu,step_norm,time_s,accepted,"
+      "backward_passes,line_search_trials\n";
+  for (const auto& r : o.summary.history) {
+    out += std::to_string(r.iteration);
+    for (double v : {r.cost, r.expected_reduction, r.actual_reduction, r.alpha, r.mu, r.step_norm})
+      out += ",", AppendNumber(out, v);
+    out += ",";  // time_s: an empty cell when timings are off
+    if (o.config.output.timings) AppendNumber(out, r.time_s);
+    out += "," + std::to_string(r.accepted ? 1 : 0) + "," + std::to_string(r.backward_passes) + "," +
+           std::to_string(r.line_search_trials) + "\n";
+    sink.Chunk();
+  }
+}
+
+void FeedforwardCsv(const SolveOutput& o, TextSink& sink) {
+  const int m = o.problem.control_dim();
+  std::string& out = sink.text();
+  out += "i";
+  for (int r = 1; r <= m; ++r) out += ",d" + std::to_string(r);
+  out += "\n";
+  for (int i = 0; i < o.problem.horizon; ++i) {
+    AppendInt(out, i);
+    for (int r = 0; r < m; ++r) out += ',', AppendNumber(out, o.policy.feedforward(r, i));
+    out += '\n';
+    sink.Chunk();
+  }
+}
+
+void GainsCsv(const SolveOutput& o, TextSink& sink) {
+  const int n = o.problem.state_dim(), m = o.problem.control_dim(), k = o.problem.num_delays();
+  std::string& out = sink.text();
+  out += "i,j,row,col,value\n";
+  // Each line is assembled in a small buffer and appended once (1.6 M lines on a fine grid):
+  // "i,j,row," once per gain row, then "col,value\n". 32 bytes hold any int or double's text.
+  const auto put = [](char* p, auto value) { return std::to_chars(p, p + 32, value).ptr; };
+  char line[4 * 32 + 8];
+  for (int i = 0; i < o.problem.horizon; ++i)
+    for (int j = 0; j <= k; ++j) {
+      for (int r = 0; r < m; ++r) {
+        char* prefix = put(line, i);
+        *prefix++ = ',';
+        prefix = put(prefix, j);
+        *prefix++ = ',';
+        prefix = put(prefix, r + 1);
+        *prefix++ = ',';
+        for (int c = 0; c < n; ++c) {
+          char* p = put(prefix, c + 1);
+          *p++ = ',';
+          p = put(p, o.policy.gains[i](r, j * n + c));  // the text of AppendNumber
+          *p++ = '\n';
+          out.append(line, static_cast<std::size_t>(p - line));
+        }
+      }
+      sink.Chunk();
+    }
+}
+
+bool AllFinite(const SolveOutput& o) {
+  if (!o.trajectory.states.allFinite() || !o.trajectory.controls.allFinite() ||
+      !o.policy.feedforward.allFinite())
+    return false;
+  for (const auto& g : o.policy.gains)
+    if (!g.allFinite()) return false;
+  for (const auto& r : o.summary.history)
+    if (!std::isfinite(r.cost) || !std::isfinite(r.expected_reduction) || !std::isfinite(r.mu))
+      return false;
+  return true;
+}
+
+}  // namespace
+
+WriteReport WriteSolveOutput(const SolveOutput& output, const std::string& directory,
+                      const std::string& format) {
+  if (!AllFinite(output)) throw std::runtime_error("refusing to write non-finite results");
+  // Each file is streamed into the staging directory as it is produced: the text of a fine
+  // grid's gains (tens of MB) is never held in memory.
+  std::vector<std::pair<std::string, FileProducer>> files;
+  const auto from = [&output](void (*write)(const SolveOutput&, TextSink&)) {
+    return [&output, write](TextSink& sink) { write(output, sink); };
+  };
+  if (format != "csv") files.emplace_back("result.json", from(ResultJson));
+  if (format != "json") {
+    files.emplace_back("trajectory.csv", from(TrajectoryCsv));
+    files.emplace_back("iterations.csv", from(IterationsCsv));
+    files.emplace_back("feedforward.csv", from(FeedforwardCsv));
+    files.emplace_back("gains.csv", from(GainsCsv));
+  }
+  return WriteFilesAtomically(directory, files);
+}
+
+}  // namespace ddpd::io
