@@ -6,7 +6,13 @@ for a README longer than 300 lines and for diary text (issue or session numbers,
 A runnable block is a fenced block opened with ```bash on the line right after a line
 <!-- runnable -->. Each runs with `bash -euo pipefail` in a fresh temporary directory holding
 copies of the source tree's configs/, data/ and scripts/, with build/ddpd a symbolic link to
-DDPD_BINARY, `ddpd` resolving to it on PATH and DDPD set to it, for at most 120 s.
+DDPD_BINARY, `ddpd` resolving to it on PATH and DDPD set to it, for at most 120 s. (`python3`
+is Debian's /usr/bin/python3 there when it exists, the interpreter scripts/ are written for.)
+
+A tutorial's later steps use the files of earlier ones: a block marked
+<!-- runnable: continued --> runs, in its own fresh directory, after the runnable blocks of the
+same page before it (back to the last one marked plain <!-- runnable -->), so each step is
+checked as a reader who followed the page meets it.
 
 Usage: check_docs.py DDPD_BINARY SOURCE_DIR"""
 
@@ -127,21 +133,27 @@ for page, text in texts.items():
 
 
 # --- runnable blocks -----------------------------------------------------------------------
+MARKERS = {"<!-- runnable -->": False, "<!-- runnable: continued -->": True}
+
+
 def runnable_blocks(text):
-    """(line of the opening fence, script) of every block marked runnable."""
+    """(line of the opening fence, script, continued) of every block marked runnable."""
     lines = text.splitlines()
     i = 0
     while i < len(lines):
-        if lines[i].strip() == "<!-- runnable -->":
+        marker = lines[i].strip()
+        if marker in MARKERS:
             if i + 1 < len(lines) and lines[i + 1].strip() == "```bash":
                 start = i + 2
                 end = start
                 while end < len(lines) and lines[end].strip() != "```":
                     end += 1
-                yield i + 2, "\n".join(lines[start:end]) + "\n"
+                yield i + 2, "\n".join(lines[start:end]) + "\n", MARKERS[marker]
                 i = end
             else:
-                yield i + 1, None  # a marker without a ```bash block right after it
+                yield i + 1, None, False  # a marker without a ```bash block right after it
+        elif marker.startswith("<!-- runnable"):
+            yield i + 1, None, False  # a misspelt marker
         i += 1
 
 
@@ -153,17 +165,25 @@ def prepare(directory):
     bindir = os.path.join(directory, ".bin")
     os.makedirs(bindir)
     os.symlink(ddpd, os.path.join(bindir, "ddpd"))
+    if os.path.exists("/usr/bin/python3"):
+        os.symlink("/usr/bin/python3", os.path.join(bindir, "python3"))
     return bindir
 
 
 total = 0
 for page, text in texts.items():
-    for line, script in runnable_blocks(text):
+    earlier = []  # the page's blocks a continued block runs after
+    for line, script, continued in runnable_blocks(text):
         where = f"{rel(page)}:{line}"
         if script is None:
-            check(False, f"{where}: '<!-- runnable -->' is not followed by a ```bash block")
+            check(False, f"{where}: a '<!-- runnable -->' marker not followed by a ```bash block")
             continue
         total += 1
+        if not continued:
+            earlier = []
+        setup = "".join(f"# --- the block at {rel(page)}:{at}\n{body}" for at, body in earlier)
+        earlier.append((line, script))
+        script = setup + f"# --- the block at {where}\n" + script
         with tempfile.TemporaryDirectory(prefix="check_docs_") as tmp:
             bindir = prepare(tmp)
             env = dict(os.environ, PATH=bindir + os.pathsep + os.environ.get("PATH", ""), DDPD=ddpd,
