@@ -1,9 +1,11 @@
 #!/usr/bin/python3
-"""README claims a new user relies on (issue 11, points 7, 8, 12, 13): the CSTR's equations as
-written in the README reproduce ddpd's rollout; every built-in model's equation is given; the
-tools its examples use are installed by scripts/setup.sh or marked optional with their package;
-the exit-code table has the interrupt codes. Usage: check_readme.py DDPD_BINARY SOURCE_DIR"""
+"""Claims of the user documentation (README.md and docs/*.md) a new user relies on: the CSTR's
+equations as written in docs/config.md reproduce ddpd's rollout; every built-in model's equation
+is given there; the tools the examples use are installed by scripts/setup.sh or marked optional
+with their package; the README's exit-code table has the interrupt codes, and -q with -v is
+documented as a usage error. Usage: check_readme.py DDPD_BINARY SOURCE_DIR"""
 
+import glob
 import json
 import math
 import os
@@ -13,7 +15,10 @@ import sys
 import tempfile
 
 ddpd, source = sys.argv[1], sys.argv[2]
-readme = open(os.path.join(source, "README.md")).read()
+readme = open(os.path.join(source, "README.md"), encoding="utf-8").read()
+config_page = open(os.path.join(source, "docs", "config.md"), encoding="utf-8").read()
+pages = {path: open(path, encoding="utf-8").read()
+         for path in [os.path.join(source, "README.md")] + sorted(glob.glob(os.path.join(source, "docs", "*.md")))}
 setup = open(os.path.join(source, "scripts", "setup.sh")).read()
 failures = []
 
@@ -24,9 +29,9 @@ def check(condition, what):
         failures.append(what)
 
 
-# 12. The CSTR block, evaluated as written, against ddpd's rollout of constant controls.
-block = re.search(r"Its right-hand side F.*?```\n(.*?)```", readme, re.S)
-check(block is not None, "the README gives the CSTR's right-hand side")
+# The CSTR block, evaluated as written, against ddpd's rollout of constant controls.
+block = re.search(r"Its right-hand side F.*?```\n(.*?)```", config_page, re.S)
+check(block is not None, "docs/config.md gives the CSTR's right-hand side")
 lines = [l for l in block.group(1).splitlines() if l.strip()] if block else []
 
 
@@ -36,7 +41,7 @@ def rhs(x, xd, u):
     for line in lines:
         name, expression = (p.strip() for p in line.split("=", 1))
         expression = expression.replace("x1(t - tau)", "x1d").replace("x2(t - tau)", "x2d")
-        env[name] = eval(expression, {"__builtins__": {}}, env)  # noqa: S307 -- the README's own text
+        env[name] = eval(expression, {"__builtins__": {}}, env)  # noqa: S307 -- the page's own text
     return [env["dx1"], env["dx2"], env["dx3"], env["dx4"]]
 
 
@@ -65,23 +70,31 @@ if result and lines:
     # per step, amplified by the reactor's growth; 1e-10 relative still catches any wrong term.
     worst = max(abs(a - b) / max(1.0, abs(b)) for xa, xb in zip(ours, theirs) for a, b in zip(xa, xb))
     check(len(ours) == len(theirs) and worst < 1e-10,
-          f"the README's CSTR equations reproduce ddpd's rollout (worst relative difference {worst:.2e})")
+          f"docs/config.md's CSTR equations reproduce ddpd's rollout (worst relative difference {worst:.2e})")
 
 for model, equation in (("linear", "x_{i+1} = Σ_j A_j x_{i-j} + B u_i + c"),
                         ("rnn", "x_{i+1} = tanh(W_u u_i + b_u + Σ_{j=0}^{k} tanh(W_j x_{i−j} + b_j))"),
                         ("pendulum", "θ̈ = −(g/l) sin θ − c/(m l²) θ̇ + u")):
-    check(equation in readme, f"the README gives the {model} model's equation")
+    check(equation in config_page, f"docs/config.md gives the {model} model's equation")
 
-# 13. Tools the examples use: installed by setup.sh, or marked optional with their package.
+# Tools the examples use: installed by setup.sh, or marked optional with their package, on
+# every page that mentions them.
 for tool, package in (("gnuplot", "gnuplot-nox"), ("pandas", "python3-pandas")):
     installed = re.search(r"\b" + re.escape(package) + r"\b", setup) is not None
-    mentions = [m.start() for m in re.finditer(r"\b" + tool + r"\b", readme)]
-    marked = all(re.search(r"optional.{0,120}apt-get install " + re.escape(package),
-                           readme[max(0, at - 200):at + 200], re.S) for at in mentions)
-    check(installed or marked, f"{tool}: installed by setup.sh or marked optional with {package}")
+    unmarked = []
+    for path, text in pages.items():
+        for m in re.finditer(r"\b" + tool + r"\b", text):
+            if not re.search(r"optional.{0,120}apt-get install " + re.escape(package),
+                             text[max(0, m.start() - 200):m.start() + 200], re.S):
+                unmarked.append(os.path.relpath(path, source))
+    check(installed or not unmarked,
+          f"{tool}: installed by setup.sh or marked optional with {package}" +
+          (f" (not marked in {', '.join(sorted(set(unmarked)))})" if unmarked else ""))
 
-# 7, 8. -q with -v, and the interrupt exit codes.
-check("`-q` and `-v` exclude each other" in readme, "-q with -v is documented (a usage error)")
-check(re.search(r"^\| 130 \| interrupted by SIGINT.*143", readme, re.M) is not None, "exit codes 130 and 143")
+# -q with -v, and the interrupt exit codes.
+for name in ("README.md", os.path.join("docs", "cli.md")):
+    text = pages[os.path.join(source, name)]
+    check("`-q` and `-v` exclude each other" in text, f"{name}: -q with -v is documented (a usage error)")
+    check(re.search(r"^\| 130 \| interrupted by SIGINT.*143", text, re.M) is not None, f"{name}: exit codes 130 and 143")
 print(f"check_readme.py: {len(failures)} failure(s)")
 sys.exit(1 if failures else 0)
