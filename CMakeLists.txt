@@ -1,5 +1,7 @@
 cmake_minimum_required(VERSION 3.18)
 project(ddpd VERSION 0.1.0 LANGUAGES CXX)
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -110,18 +112,39 @@ add_library(ddpd_core ${ddpd_core_sources})
 # a NaN; g++ if-converts it, and so vectorises the loop for SSE2 too, only when told that the
 # floating-point exception flags do not matter (ddpd never reads them). Values are unchanged.
 set_source_files_properties(src/ddpd/models/rnn_forward.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
-target_include_directories(ddpd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# Public headers in include/ (installed), private ones in src/ (for the project's own targets
+# only), the generated ddpd/version.hpp in the build tree.
+target_include_directories(ddpd_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ddpd_core PUBLIC Eigen3::Eigen Threads::Threads)
+# The ABI must not follow the ISA flags. Eigen sizes its heap alignment (and so how it frees a
+# matrix) and the alignment of fixed-size members from the vector ISA it is compiled for: 16
+# bytes for SSE2, 32 for AVX, 64 for AVX-512. A program built with plain -O2 freeing a matrix the
+# library allocated under -march=native (or the other way round) crashed. Both are pinned to the
+# largest value here, for the library and, through this PUBLIC definition (and ddpd.pc), for
+# every program that uses its headers; ddpd/core/window.hpp refuses to compile with any other.
+# 64 is what an AVX-512 build chooses by itself, so native builds on such machines compile
+# exactly the code they did before; SSE2 and AVX builds only over-align.
+target_compile_definitions(ddpd_core PUBLIC EIGEN_MAX_ALIGN_BYTES=64 EIGEN_MAX_STATIC_ALIGN_BYTES=64)
+set_target_properties(ddpd_core PROPERTIES EXPORT_NAME core)
+add_library(ddpd::core ALIAS ddpd_core)
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/ddpd/version.hpp @ONLY)
 
 # The I/O layer around the core: config reading and the registries (config/), file formats
 # (formats/) and staged output directories with the result writers (output/).
 add_library(ddpd_config ${ddpd_config_sources})
-target_include_directories(ddpd_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(ddpd_config PUBLIC ddpd_core ${ddpd_yaml_cpp_target} nlohmann_json::nlohmann_json)
+# DDPD_STATIC links the static yaml-cpp archive into this build's executable; an installed
+# ddpd::config uses the yaml-cpp package's target.
+target_link_libraries(ddpd_config PUBLIC ddpd_core $<BUILD_INTERFACE:${ddpd_yaml_cpp_target}>
+                      $<INSTALL_INTERFACE:yaml-cpp> nlohmann_json::nlohmann_json)
+set_target_properties(ddpd_config PROPERTIES EXPORT_NAME config)
+add_library(ddpd::config ALIAS ddpd_config)
 
 # The subcommands' bodies (read, call the library, write, report), usable without the CLI.
 add_library(ddpd_commands ${ddpd_commands_sources})
-target_include_directories(ddpd_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ddpd_commands PUBLIC ddpd_config ${ddpd_spdlog_target})
 target_compile_definitions(ddpd_commands PUBLIC DDPD_VERSION="${PROJECT_VERSION}")
 
@@ -144,6 +167,29 @@ if(CMAKE_HOST_UNIX)
     COMMAND ${CMAKE_COMMAND} -E rename $<TARGET_FILE:ddpd>.rewrite $<TARGET_FILE:ddpd>
     VERBATIM)
 endif()
+
+# cmake --install: the libraries, the public headers, the executable, a CMake package
+# (find_package(ddpd) -> ddpd::core, ddpd::config) and a pkg-config file (ddpd.pc).
+install(TARGETS ddpd_core ddpd_config EXPORT ddpdTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS ddpd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/ddpd/version.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ddpd)
+set(ddpd_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/ddpd)
+install(EXPORT ddpdTargets NAMESPACE ddpd:: DESTINATION ${ddpd_cmake_dir})
+configure_package_config_file(cmake/ddpdConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/ddpdConfig.cmake
+                              INSTALL_DESTINATION ${ddpd_cmake_dir})
+# 0.x: a minor version may change the API, so only the same minor version is compatible.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ddpdConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ddpdConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/ddpdConfigVersion.cmake
+        DESTINATION ${ddpd_cmake_dir})
+file(RELATIVE_PATH ddpd_pc_to_prefix ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/pkgconfig
+     ${CMAKE_INSTALL_PREFIX})
+string(REGEX REPLACE "/$" "" ddpd_pc_to_prefix "${ddpd_pc_to_prefix}")
+configure_file(cmake/ddpd.pc.in ${CMAKE_CURRENT_BINARY_DIR}/ddpd.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ddpd.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Installs ddpd's Debian packages (idempotent) and builds a Release build into build/.
+# Installs ddpd's Debian packages (idempotent), builds a Release build into build/ and solves
+# the paper's reactor (configs/cstr_paper.yaml) into out/cstr_paper/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # clang and libclang-rt-14-dev: the sanitizer and libFuzzer build of scripts/test.sh (in CI) and
 # scripts/fuzz.sh; the default build uses g++.
-packages=(build-essential cmake libeigen3-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+packages=(build-essential cmake pkg-config libeigen3-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
           libspdlog-dev catch2 python3-matplotlib clang libclang-rt-14-dev)
 missing=()
 for p in "${packages[@]}"; do
@@ -24,3 +25,9 @@ fi
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "-DDDPD_NATIVE=${DDPD_NATIVE:-ON}" "-DDDPD_STATIC=${DDPD_STATIC:-ON}"
 cmake --build build -j "$(nproc)"
 echo "setup: built build/ddpd ($(build/ddpd --version))"
+
+# The main job: the paper's reactor, solved into out/cstr_paper/ (a later run replaces its own
+# earlier result there and refuses to touch anything else).
+echo "setup: solving the paper's reactor (configs/cstr_paper.yaml)"
+build/ddpd solve configs/cstr_paper.yaml -o out/cstr_paper
+echo "setup: results in out/cstr_paper/ (result.json, trajectory.csv, gains.csv, feedforward.csv, iterations.csv)"

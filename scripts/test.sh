@@ -47,7 +47,7 @@ if [[ $sanitize == 1 ]]; then
   # The two plotting checks (matplotlib drawing dozens of figures from ddpd's files; 30 s and
   # 22 s of the sanitized run) are left to the Release run: what they test is the scripts, and
   # the ddpd runs they make are the CLI tests' runs again. The CI time budget needs the minute.
-  skip='^scripts_check_(plot|reproduce)$'
+  skip='^scripts_check_(plot|reproduce|docs)$'
   ctest --test-dir "$asan" --output-on-failure -j "$(nproc)" -E "$skip" "$@" || status=$?
   count=$(ctest --test-dir "$asan" -N -E "$skip" | sed -n 's/^Total Tests: //p')
   mark "tests (ASan+UBSan)"

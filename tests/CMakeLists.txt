@@ -31,7 +31,7 @@ foreach(source ${test_sources})
   catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endforeach()
 
-# The scripts and the README as a user meets them (issue 11): Python and shell checks on the
+# The scripts, the README and docs/ as a user meets them: Python and shell checks on the
 # built ddpd. Debian's python3 has python3-matplotlib (scripts/setup.sh installs it).
 find_program(DDPD_TEST_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT DDPD_TEST_PYTHON)
@@ -46,8 +46,18 @@ add_test(NAME scripts_check_reproduce
          COMMAND bash ${ddpd_script_checks}/check_reproduce.sh $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
 add_test(NAME scripts_check_readme
          COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_readme.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
-set_tests_properties(scripts_check_plot scripts_check_sweep scripts_check_reproduce scripts_check_readme
+# Every shell block of README.md and docs/ marked runnable, run; links, README length, no diary.
+add_test(NAME scripts_check_docs
+         COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_docs.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
+set_tests_properties(scripts_check_plot scripts_check_sweep scripts_check_reproduce scripts_check_readme scripts_check_docs
                      PROPERTIES ENVIRONMENT "PYTHON=${DDPD_TEST_PYTHON}")
+# The installed package built against from outside (examples/), with plain and native flags.
+# Not in the sanitized build: its libraries need the sanitizer runtimes that a plain consumer
+# does not link.
+if(NOT DDPD_SANITIZE)
+  add_test(NAME package_consumer
+           COMMAND bash ${ddpd_script_checks}/check_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+endif()
 # reproduce_cstr.sh runs the paper's experiments and draws 26 figures: 22 s measured alone on a
 # loaded 2-core machine, 40 s inside the suite (load average 5-6). `ctest -LE slow` skips it.
 set_tests_properties(scripts_check_reproduce PROPERTIES LABELS slow)

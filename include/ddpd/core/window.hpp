@@ -6,6 +6,14 @@
 
 #include <Eigen/Core>
 
+// The library and every program using its headers must agree on Eigen's alignment, whatever
+// vector ISA each is compiled for (a mismatch frees memory the wrong way and crashes). The
+// ddpd::core CMake target and ddpd.pc define both; docs/library.md says why.
+#if !defined(EIGEN_MAX_ALIGN_BYTES) || EIGEN_MAX_ALIGN_BYTES != 64 || \
+    !defined(EIGEN_MAX_STATIC_ALIGN_BYTES) || EIGEN_MAX_STATIC_ALIGN_BYTES != 64
+#error "ddpd: define EIGEN_MAX_ALIGN_BYTES=64 and EIGEN_MAX_STATIC_ALIGN_BYTES=64 before any Eigen header (link the ddpd::core target or use pkg-config's cflags)"
+#endif
+
 namespace ddpd {
 
 using Vector = Eigen::VectorXd;
