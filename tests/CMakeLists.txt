@@ -1,10 +1,17 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-# Every tests/test_*.cpp is one executable; its TEST_CASEs are registered with CTest one by one.
-# Files named test_io_*.cpp also link the I/O layer. Catch2's main() is Debian's prebuilt
-# libCatch2WithMain.a: compiling CATCH_CONFIG_MAIN ourselves took 65 s (gcc -O2) and 78 s (the
-# instrumented build) on a loaded 2-core machine, the longest single file of either build.
+# The tests, by folder; every test_*.cpp is one executable whose TEST_CASEs are registered with
+# CTest one by one, linked by its folder's rule:
+#   unit/       one piece of the library each (ddpd_core, and ddpd_config for the I/O layer)
+#   reference/  the solver and the models against independent references (dense augmented-state
+#               DDP, exact LQ solutions, central differences): ddpd_core only
+#   cli/        the ddpd executable run as a user runs it (and the Python/shell checks of the
+#               scripts, the docs and the installed package)
+#   support/    headers the tests share; fuzz/ the libFuzzer targets
+# Catch2's main() is Debian's prebuilt libCatch2WithMain.a: compiling CATCH_CONFIG_MAIN ourselves
+# took 65 s (gcc -O2) and 78 s (the instrumented build) on a loaded 2-core machine, the longest
+# single file of either build.
 #
 # Extra compile options for the tests' own sources only. The instrumented build
 # (scripts/build_instrumented.sh) passes -O0 and leaves UBSan and the fuzzer's coverage out of
@@ -13,23 +20,31 @@ include(Catch)
 # (load 3): 30 s with all of it, 16 s without UBSan and coverage; the CI time budget needs it.
 set(DDPD_TEST_COMPILE_OPTIONS "" CACHE STRING "Extra compile options for the test sources")
 
-file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-foreach(source ${test_sources})
-  get_filename_component(name ${source} NAME_WE)
-  add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ddpd_core Catch2::Catch2WithMain)
-  target_compile_options(${name} PRIVATE ${DDPD_TEST_COMPILE_OPTIONS})
-  if(name MATCHES "^test_io_")
-    target_link_libraries(${name} PRIVATE ddpd_config)
-  endif()
-  target_compile_definitions(${name} PRIVATE
-    DDPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DDPD_BINARY="$<TARGET_FILE:ddpd>")
-  add_dependencies(${name} ddpd)  # the CLI tests run it: never an out-of-date binary
-  if(name STREQUAL "test_heap_prefault")  # a piece of the executable, not of a library
-    target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/apps/ddpd/heap_prefault.cpp)
-  endif()
-  catch_discover_tests(${name} TEST_PREFIX "${name}: ")
-endforeach()
+# A case that cannot run here (an allocator, a tool or a limit this machine lacks) calls
+# DDPD_SKIP (support/skip.hpp), which prints this marker: CTest then counts it as skipped.
+set(ddpd_skip_marker "DDPD_SKIP: ")
+
+function(ddpd_add_test_folder folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
+  foreach(source ${sources})
+    get_filename_component(name ${source} NAME_WE)
+    add_executable(${name} ${source})
+    target_link_libraries(${name} PRIVATE ${ARGN} Catch2::Catch2WithMain)
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+    target_compile_options(${name} PRIVATE ${DDPD_TEST_COMPILE_OPTIONS})
+    target_compile_definitions(${name} PRIVATE
+      DDPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DDPD_BINARY="$<TARGET_FILE:ddpd>")
+    add_dependencies(${name} ddpd)  # the CLI tests run it: never an out-of-date binary
+    if(name STREQUAL "test_heap_prefault")  # a piece of the executable, not of a library
+      target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/apps/ddpd/heap_prefault.cpp)
+    endif()
+    catch_discover_tests(${name} TEST_PREFIX "${name}: "
+                         PROPERTIES SKIP_REGULAR_EXPRESSION "${ddpd_skip_marker}")
+  endforeach()
+endfunction()
+ddpd_add_test_folder(unit ddpd_config)
+ddpd_add_test_folder(reference ddpd_core)
+ddpd_add_test_folder(cli ddpd_config)
 
 # The scripts, the README and docs/ as a user meets them: Python and shell checks on the
 # built ddpd. Debian's python3 has python3-matplotlib (scripts/setup.sh installs it).
@@ -37,7 +52,7 @@ find_program(DDPD_TEST_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT DDPD_TEST_PYTHON)
   find_program(DDPD_TEST_PYTHON python3)
 endif()
-set(ddpd_script_checks ${CMAKE_CURRENT_SOURCE_DIR}/scripts)
+set(ddpd_script_checks ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 add_test(NAME scripts_check_plot
          COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_plot.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
 add_test(NAME scripts_check_sweep
@@ -51,6 +66,8 @@ add_test(NAME scripts_check_docs
          COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_docs.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
 set_tests_properties(scripts_check_plot scripts_check_sweep scripts_check_reproduce scripts_check_readme scripts_check_docs
                      PROPERTIES ENVIRONMENT "PYTHON=${DDPD_TEST_PYTHON}")
+# Every C++ file formatted as .clang-format says.
+add_test(NAME format_check COMMAND bash ${ddpd_script_checks}/check_format.sh ${PROJECT_SOURCE_DIR})
 # The installed package built against from outside (examples/), with plain and native flags.
 # Not in the sanitized build: its libraries need the sanitizer runtimes that a plain consumer
 # does not link.
@@ -66,6 +83,7 @@ set_tests_properties(scripts_check_reproduce PROPERTIES LABELS slow)
 # Not built by default in the sanitized build (timings there mean nothing; 20 s of its compile).
 add_executable(bench_expression bench_expression.cpp)
 target_link_libraries(bench_expression PRIVATE ddpd_core)
+target_include_directories(bench_expression PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 if(DDPD_SANITIZE)
   set_target_properties(bench_expression PROPERTIES EXCLUDE_FROM_ALL ON)
 endif()

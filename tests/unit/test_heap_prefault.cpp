@@ -12,7 +12,8 @@
 #include <cstring>
 #include <vector>
 
-#include "../apps/ddpd/heap_prefault.hpp"
+#include "../../apps/ddpd/heap_prefault.hpp"
+#include "skip.hpp"
 
 #if defined(__has_feature)
 #if __has_feature(address_sanitizer)
@@ -25,7 +26,7 @@
 
 TEST_CASE("PrefaultHeap: the heap it adds is resident, and allocations work as before") {
 #if defined(DDPD_TEST_ASAN) || !defined(__GLIBC__)
-  WARN("not run: glibc's own malloc only (ASan's allocator does not grow the heap with brk)");
+  DDPD_SKIP("glibc's own malloc only (ASan's allocator does not grow the heap with brk)");
 #else
   const std::size_t page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
   const std::size_t bytes = 1 << 20;

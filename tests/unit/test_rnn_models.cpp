@@ -9,7 +9,7 @@
 //  - the network inside the Solver (ddp and ilqr) and the true pendulum swing-up;
 //  - no heap allocation in any of these evaluations.
 //
-// This executable counts heap allocations like tests/test_no_allocation.cpp (the same glibc
+// This executable counts heap allocations like tests/unit/test_no_allocation.cpp (the same glibc
 // interposition, repeated here because that file has no header to share it from).
 
 #include <errno.h>

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "cli_runner.hpp"
+#include "skip.hpp"
 
 // The instrumented build (scripts/build_instrumented.sh) runs this suite on an ASan binary, about
 // 50-100x slower and unable to run under an address-space limit (its shadow memory alone
@@ -430,8 +431,7 @@ TEST_CASE(
   // An immutable file (chattr +i needs root and a file system that supports it): removing it
   // fails even for root, after the new result is in place.
   if (std::system(("chattr +i '" + (out / "gains.csv").string() + "' 2>/dev/null").c_str()) != 0) {
-    WARN("chattr +i is not available here; the case is not exercised");
-    return;
+    DDPD_SKIP("chattr +i is not available here; the case is not exercised");
   }
   const int code = Run("solve " + cfg.string() + " -q -o " + out.string(), err.string());
   std::string stuck;
@@ -562,8 +562,7 @@ TEST_CASE(
 // 10
 TEST_CASE("simulate: a failed allocation in the sample loop exits 1 with a message, never aborts") {
   if (kUnderAddressSanitizer) {
-    WARN("skipped under AddressSanitizer: ulimit -v cannot bound an ASan process (the Release run covers it)");
-    return;
+    DDPD_SKIP("under AddressSanitizer: ulimit -v cannot bound an ASan process (the Release run covers it)");
   }
   TempDir tmp;
   const fs::path err = tmp.path / "err.txt", policy = tmp.path / "p";
