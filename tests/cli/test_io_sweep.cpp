@@ -35,6 +35,27 @@ const std::vector<std::string> kDelays = {"0", "0.25", "0.5"};
 
 }  // namespace
 
+TEST_CASE("sweep values: ranges are exact in decimal, also through 0 and with exponents") {
+  using ddpd::io::ParseSweepValues;
+  // In binary, 0.5 + 10 * (-0.05) is -2.8e-17: the last delay was refused as negative and named
+  // its directory delay_-2.77555756156e-17.
+  const auto down = ParseSweepValues("0.5:-0.05:0");
+  REQUIRE(down.size() == 11);
+  CHECK(down[1] == "0.45");
+  CHECK(down.back() == "0");
+  const auto long_down = ParseSweepValues("1:-0.05:0");
+  REQUIRE(long_down.size() == 21);
+  CHECK(long_down.back() == "0");
+  CHECK(ParseSweepValues("-0.1:0.05:0.1") ==
+        std::vector<std::string>{"-0.1", "-0.05", "0", "0.05", "0.1"});
+  CHECK(ParseSweepValues("1e-3:1e-3:3e-3") == std::vector<std::string>{"0.001", "0.002", "0.003"});
+  CHECK(ParseSweepValues("2E2:50:300") == std::vector<std::string>{"200", "250", "300"});
+  CHECK(ParseSweepValues("0:0.07:0.2") == std::vector<std::string>{"0", "0.07", "0.14"});
+  // More than 18 digits: the binary fallback, still with the decimal texts.
+  CHECK(ParseSweepValues("0:0.1:0.3000000000000000000001") ==
+        std::vector<std::string>{"0", "0.1", "0.2", "0.3"});
+}
+
 TEST_CASE("sweep values: lists, ranges with decimal texts, and what is refused") {
   using ddpd::io::ParseSweepValues;
   CHECK(ParseSweepValues("0.1,ddp,2") == std::vector<std::string>{"0.1", "ddp", "2"});

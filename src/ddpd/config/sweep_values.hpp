@@ -1,8 +1,10 @@
 #pragma once
 // The values of `ddpd sweep --values`: a comma-separated list (0.1,0.2,0.5 or ddp,ilqr) or a
-// range START:STEP:STOP (0:0.05:1, STOP included when it lies on the grid, to 1e-9 steps).
-// Range values are written with 12 significant digits (0.15, never 0.15000000000000002), so
-// that each value's text, read by the config as YAML, is the decimal the user meant.
+// range START:STEP:STOP (0:0.05:1, STOP included when it lies on the grid). A range of plain
+// decimals is computed exactly in decimal (0.5:-0.05:0 gives 0.5, 0.45, ..., 0.05, 0, never
+// -2.8e-17), so that each value's text, read by the config as YAML, is the decimal the user
+// meant; numbers of more than 18 digits fall back to binary arithmetic (12 significant digits,
+// STOP on the grid to 1e-9 steps).
 
 #include <string>
 #include <vector>
