@@ -73,6 +73,7 @@ TEST_CASE("numbers in every C form, precedence and associativity", "[expr][langu
   CHECK(Evaluate("g*x1") == 1.0);
   CHECK(Evaluate("g*x1", {{"g", 3.0}}) == 1.5);           // parameters are overridable
   CHECK(Evaluate("lag(x1, g - 2) + lag(x1, 1)") == 1.0);  // a constant parameter expression
+  CHECK(Evaluate("x1 + 1e-999") == 0.5);  // below the smallest double: 0, as IEEE rounds it
 }
 
 TEST_CASE("unknown names: column, expected, found and did-you-mean", "[expr][errors]") {

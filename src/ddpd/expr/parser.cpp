@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "ddpd/core/read_number.hpp"
+
 namespace ddpd::expr {
 namespace {
 
@@ -148,8 +150,7 @@ class Parser {
       e = f;
     }
     double value = 0;
-    const auto result = std::from_chars(text_.data() + p, text_.data() + e, value);
-    if (result.ec != std::errc() || !std::isfinite(value))
+    if (!ReadFiniteNumber(text_.data() + p, text_.data() + e, value))
       throw Failure{p, "a finite number", "'" + text_.substr(p, e - p) + "'", ""};
     token_ = Token{Tok::kNumber, p, e, value};
   }

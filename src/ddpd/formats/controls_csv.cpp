@@ -8,6 +8,7 @@
 #include <sstream>
 #include <vector>
 
+#include "ddpd/core/read_number.hpp"
 #include "ddpd/config/config_error.hpp"
 #include "ddpd/formats/input_file.hpp"
 
@@ -91,8 +92,7 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
       double value = 0;
       const bool present = col < static_cast<int>(fields.size());
       const std::string text = present ? fields[col] : "";
-      const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-      if (text.empty() || error != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
+      if (!ReadFiniteNumber(text.data(), text.data() + text.size(), value))
         throw fail(line_number, present ? starts[col] : static_cast<int>(line.size()) + 1,
                    "column u" + std::to_string(c + 1) + ": expected a finite number, found " +
                        (present ? "'" + text + "'" : "no field (the row has " + std::to_string(fields.size()) +
