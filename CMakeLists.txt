@@ -11,8 +11,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 
-# Opt-in instrumented builds (scripts/test.sh and scripts/fuzz.sh use them; README "How it is
-# checked"). Both leave the default build untouched.
+# Opt-in instrumented builds (scripts/test.sh and scripts/fuzz.sh use them; docs/validation.md).
+# Both leave the default build untouched.
 # DDPD_SANITIZE: ASan + UBSan on every target; any undefined behaviour aborts
 # (-fno-sanitize-recover), so a test that hits it fails instead of printing and passing.
 # DDPD_FUZZ (clang only, implies DDPD_SANITIZE): coverage instrumentation for libFuzzer on
@@ -66,7 +66,7 @@ find_package(Threads REQUIRED)
 # Debian's .a files; spdlog and fmt, which Debian ships only as shared libraries, header-only).
 # A paper-size solve takes a few milliseconds, and a dynamically linked process spends about as
 # long again in the loader (relocations and symbol lookups of five shared libraries) and in the
-# page faults of mapping them (README "Performance", whole process). Off by default: a plain
+# page faults of mapping them (docs/performance.md, process start). Off by default: a plain
 # configure links against the shared libraries like any Debian program; scripts/setup.sh turns
 # it on. The tests stay dynamically linked (they use the same static yaml-cpp and header-only
 # spdlog, so they run the same code).
@@ -159,7 +159,7 @@ endif()
 # large folios (Linux 6.x, ext4 here), and every fresh process of a binary just built maps its
 # code faster: `ddpd check configs/cstr_paper.yaml` relinked by hand against its own copy, three
 # runs of 41 interleaved rounds: 5.76 / 7.00 / 6.96 ms -> 5.05 / 5.97 / 5.83 ms (2026-12-15;
-# README, Whole process). Same bytes, same name: the copy is renamed over it, so a running ddpd
+# docs/performance.md, process start). Same bytes, same name: the copy is renamed over it, so a running ddpd
 # keeps its file. cp, not `cmake -E copy`: that one writes 8191-byte pieces and gains nothing.
 if(CMAKE_HOST_UNIX)
   add_custom_command(TARGET ddpd POST_BUILD

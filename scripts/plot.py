@@ -149,7 +149,7 @@ MANIFEST_HEADER = "ddpd output manifest 1"
 
 def add_to_manifest(path):
     """A figure written into a ddpd result folder goes on its .ddpd-manifest, so that the next
-    ddpd run writing there may replace the folder with it (README "Outputs")."""
+    ddpd run writing there may replace the folder with it (docs/outputs.md, "Output safety")."""
     manifest = os.path.join(os.path.dirname(os.path.abspath(path)), ".ddpd-manifest")
     if not os.path.isfile(manifest) or os.path.islink(manifest):
         return

@@ -19,7 +19,7 @@ if ((${#missing[@]})); then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# DDPD_NATIVE: for this machine's vector ISA (CMakeLists.txt; README "Quick start"); pass
+# DDPD_NATIVE: for this machine's vector ISA (CMakeLists.txt; docs/validation.md, "Build options"); pass
 # DDPD_NATIVE=OFF in the environment for a binary that runs on any x86-64. DDPD_STATIC: a
 # statically linked build/ddpd (shorter process start); DDPD_STATIC=OFF links the shared libraries.
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "-DDDPD_NATIVE=${DDPD_NATIVE:-ON}" "-DDDPD_STATIC=${DDPD_STATIC:-ON}"

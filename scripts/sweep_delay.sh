@@ -7,9 +7,9 @@
 # Writes OUTPUT_DIR/tau_<delay>/ per job and OUTPUT_DIR/sweep.csv (default out/sweep_<config>).
 # CONFIG, OUTPUT_DIR and DDPD are relative to the current directory. Exits 1 (naming them) if
 # any delay failed; sweep.csv then holds the delays that were solved.
-# One ddpd process per delay: the path for several machines or a job scheduler (the README's
-# Slurm array). On one machine `ddpd sweep CONFIG --param model.delay --values LIST -o DIR`
-# solves every delay in one process (2.8x faster over 21 paper-CSTR delays, scripts/bench_sweep.sh);
+# One ddpd process per delay: the path for several machines or a job scheduler (docs/getting-started.md,
+# "Scripts", has a Slurm array). On one machine `ddpd sweep CONFIG --param model.delay --values LIST -o DIR`
+# solves every delay in one process (about 2x faster over 21 paper-CSTR delays, scripts/bench_sweep.sh);
 # this script keeps its own layout (tau_D/, sweep.csv with delay,k,...) for the scripts that read it.
 # Uses GNU parallel when installed, else xargs -P. --warm runs the delays one after another
 # in the given order, each warm-started from the previous solution (the problem is not convex:

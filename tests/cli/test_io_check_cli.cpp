@@ -14,7 +14,7 @@ TEST_CASE("ddpd check passes on every shipped problem config") {
     const std::string name = entry.path().filename().string();
     if (entry.path().extension() != ".yaml" || name.rfind("train_", 0) == 0) continue;
     INFO(name);
-    // From the source directory: configs name data/... relative to it, as the README runs them.
+    // From the source directory: configs name data/... relative to it, as the README's tour runs them.
     const std::string command = "cd '" + cli::kSource + "' && " + DDPD_BINARY + " check " + entry.path().string() +
                                 " --points 1 -q > /dev/null";
     CHECK(std::system(command.c_str()) == 0);

@@ -107,7 +107,7 @@ TEST_CASE("the example expression configs converge to their measured costs on bo
       // changed, not on another compiler's rounding.
       CHECK(structured.summary.final_cost == Approx(e.measured_cost).epsilon(1e-9));
       const Solved dense = SolveConfig(e.config, {"solver.backend=dense"});
-      // The dense backend computes the same iterates on the stacked state (README, backends);
+      // The dense backend computes the same iterates on the stacked state (docs/algorithm.md, "Backward pass");
       // only the summation order of the stacked products differs.
       CHECK(dense.summary.final_cost == Approx(structured.summary.final_cost).epsilon(1e-9));
       CHECK(dense.summary.iterations == structured.summary.iterations);
@@ -123,7 +123,7 @@ TEST_CASE("cstr_paper_expression.yaml: model.parameters.tau set with --set sweep
   const Solved builtin = SolveConfig("cstr_paper.yaml", {"model.delay=0.3"});
   CHECK(expression.summary.iterations == builtin.summary.iterations);
   CHECK(RelativeDifference(expression.summary.final_cost, builtin.summary.final_cost) <= 1e-12);
-  // and another problem than at tau = 0.5 (J = 2.44339009231126, README): the override is used.
+  // and another problem than at tau = 0.5 (J = 2.44339009231126, docs/getting-started.md): the override is used.
   CHECK(std::abs(expression.summary.final_cost - 2.44339009231126) > 0.1);
 }
 

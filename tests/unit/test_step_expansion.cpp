@@ -34,7 +34,7 @@ FirstIteration PolicyAtStart(const Problem& problem, const SolverOptions& option
 TEST_CASE("expansion takes the doubled steps while each is cheaper, and stops at the first that is not",
           "[line_search]") {
   // The paper CSTR from zero controls: mu must climb to ~2e4 before full DDP's Q~_uu factors,
-  // so the first step is much shorter than the cost allows (README, Fewer backward passes).
+  // so the first step is much shorter than the cost allows (docs/performance.md, "Fewer backward passes").
   const Problem problem = MakeCstrProblem(10);
   const Matrix u0 = Matrix::Zero(2, problem.horizon);
   SolverOptions options;

@@ -1,5 +1,5 @@
 #pragma once
-// Process exit codes (README "Exit codes"): scripts depend on these values.
+// Process exit codes (docs/cli.md, "Exit codes"): scripts depend on these values.
 
 namespace ddpd::commands {
 

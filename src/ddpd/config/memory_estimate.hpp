@@ -1,6 +1,6 @@
 #pragma once
 // Memory a run will need, estimated from the config's sizes before anything large is
-// allocated, and the budget it must fit (README "Resource limits"). The estimates are
+// allocated, and the budget it must fit (docs/outputs.md, "Resource limits"). The estimates are
 // deliberately conservative (every buffer the solver, the simulation or the trainer keeps,
 // the outputs' buffers (they are streamed), and allocation overhead, with margins); a run whose
 // estimate exceeds the budget is refused with exit code 2, naming the keys that drive it.

@@ -321,7 +321,7 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   IssueLog log(source);
   const YAML::Node document = ParseDocument(
       yaml_text, source, overrides, log,
-      "the file is empty; expected a mapping with model, horizon, cost, ... (see README 'Config reference')");
+      "the file is empty; expected a mapping with model, horizon, cost, ... (see docs/config.md)");
   ProblemConfig config;
   config.source = source;
   MapReader root(log, document, "");

@@ -1,6 +1,6 @@
 #pragma once
 // The YAML problem spec as plain structs, with every default filled in, and its reader.
-// Key names are the users' contract (README "Config reference"); keep them.
+// Key names are the users' contract (docs/config.md); keep them.
 
 #include <nlohmann/json.hpp>
 

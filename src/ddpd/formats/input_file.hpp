@@ -2,7 +2,7 @@
 // Reading a text input (a config, a --policy result.json, an initial controls CSV, a weights
 // file) with bounds: it must be a regular file (a directory, FIFO or device is rejected by its
 // type, so /dev/zero is never read until memory runs out and a FIFO never blocks), and at most
-// kMaxInputFileBytes long (README "Outputs": the caps).
+// kMaxInputFileBytes long (docs/outputs.md, "Resource limits").
 
 #include <cstdint>
 #include <string>

@@ -1,5 +1,5 @@
 #pragma once
-// Output safety for the result directories of solve and simulate (README "Outputs").
+// Output safety for the result directories of solve and simulate (docs/outputs.md, "Output safety").
 //
 // Files are written into a hidden staging directory beside the target (.NAME.partial-PID) and
 // renamed into place at the end, so a failed or interrupted run leaves the previous result
