@@ -35,7 +35,7 @@ echo "== the network's policy on the true cart-pole"
   --set simulation.feedback=all --set simulation.observer=network
 "$ddpd" mpc "$network" -q -o "$out/true_mpc" \
   --set "mpc={shrinking: true, max_iterations: 3, samples: 1, seed: 0, noise: 0}"
-# One iteration per re-solve stays nearer the first plan and its gains (measured: 3.6 deg
+# One iteration per re-solve stays nearer the first plan and its gains (measured: 3.5 deg
 # against 36.6 deg with 3 and 53.4 deg with 10 iterations; it is also the more fragile: with
 # noise 0.01, 10 samples, 19 deg mean and 69 deg max).
 "$ddpd" mpc "$network" -q -o "$out/true_mpc_1_iteration" \
