@@ -76,6 +76,16 @@ std::string AliasBomb() {
          "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n";
 }
 
+// open repeated depth times around inner, then close as many times.
+std::string Nested(const std::string& open, const std::string& close, int depth, const std::string& inner = "") {
+  std::string text;
+  text.reserve((open.size() + close.size()) * static_cast<std::size_t>(depth) + inner.size());
+  for (int i = 0; i < depth; ++i) text += open;
+  text += inner;
+  for (int i = 0; i < depth; ++i) text += close;
+  return text;
+}
+
 struct BadCase {
   std::string name;
   std::string command;   // solve | simulate | train
@@ -307,6 +317,22 @@ std::vector<BadCase> Cases() {
        {{"w.json", Sub(kRnnWeights, "\"state_dim\": 32,", "\"state_dim\": 32,,")}}},
       {"weights file number overflow", "solve", rnn, "", "@IN@/w.json:9:9: dt: not valid JSON: number overflow",
        {{"w.json", Sub(kRnnWeights, "\"dt\": 0.02", "\"dt\": 1e999")}}},
+      // Nesting beyond kMaxJsonDepth = 256 (a 10^6-deep list crashed the copy of the training
+      // record; a 30,000-deep object took 1 GB of key paths): refused while parsing.
+      {"weights file with a 10^6-deep list", "solve", rnn, "",
+       "[0][0]...: expected at most 256 levels of nested lists and objects, found a list opening level 257",
+       {{"w.json", Sub(kRnnWeights, "\"training\": {", "\"training\": {\"deep\": " + Nested("[", "]", 1000000) + ",")}},
+       "w\\.json:[0-9]+:[0-9]+: training\\.deep\\[0\\]\\[0\\]"},
+      {"weights file with a 30000-deep object", "solve", rnn, "",
+       ".a.a...: expected at most 256 levels of nested lists and objects, found an object opening level 257",
+       {{"w.json", Sub(kRnnWeights, "\"training\": {", "\"training\": {\"deep\": " + Nested("{\"a\": ", "}", 30000, "1") + ",")}},
+       "w\\.json:[0-9]+:[0-9]+: training\\.deep\\.a\\.a"},
+      {"weights file with a deep recorded plant", "solve", rnn, "",
+       ".x.x...: expected at most 256 levels of nested lists and objects",
+       {{"w.json", Sub(kRnnWeights, "\"kind\": \"pendulum\",",
+                       "\"kind\": \"pendulum\", \"plant\": {\"type\": \"linear\", \"A\": " +
+                           Nested("{\"x\": ", "}", 5000, "1") + "},")}},
+       "w\\.json:[0-9]+:[0-9]+: observation\\.plant\\.A\\.x\\.x"},
       {"weights file lag count at its line", "solve", rnn, "",
        "@IN@/w.json:10:18: lag_weights: expected k+1 = 3 entries (delay_steps = 2), found a list of 4 entries",
        {{"w.json", Sub(kRnnWeights, "\"delay_steps\": 3", "\"delay_steps\": 2")}}},
@@ -347,6 +373,14 @@ std::vector<BadCase> Cases() {
        b + "simulation:\n  plant:\n    model: {type: pendulum}\n    initial_state: at_rest\n", "--policy @POLICY@",
        "config.yaml:15:12: simulation.plant.model: expected a plant of the quadratic cost's sizes n = 4, m = 2 "
        "(cost.state_weight at @CFG@:8:17), found n = 2, m = 1"},
+      {"policy file nested 10^6 deep", "simulate", b, "--policy @IN@/p.json",
+       "@IN@/p.json:1:257: [0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0][0]...: "
+       "expected at most 256 levels of nested lists and objects, found a list opening level 257",
+       {{"p.json", Nested("[", "]", 1000000)}}},
+      {"policy file nested 30000 deep", "simulate", b, "--policy @IN@/p.json",
+       "@IN@/p.json:1:1543: problem.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a...: "
+       "expected at most 256 levels of nested lists and objects, found an object opening level 257",
+       {{"p.json", "{\"problem\": " + Nested("{\"a\": ", "}", 30000, "1") + "}"}}},
       {"policy file missing", "simulate", b, "--policy @IN@/none.json", "none.json"},
       {"policy file is a directory", "simulate", b, "--policy @IN@", "--policy: is a directory"},
       {"policy file truncated", "simulate", b, "--policy @IN@/p.json", "@IN@/p.json:1:14: summary: not valid JSON",

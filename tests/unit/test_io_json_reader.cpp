@@ -89,3 +89,24 @@ TEST_CASE("json reader: a syntax error is at line:column, with the key path bein
 
   CHECK(RejectionOf("").location == "f.json:1:1");
 }
+
+TEST_CASE("json reader: nesting is bounded at kMaxJsonDepth levels, refused where the limit is passed") {
+  const auto nested = [](std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); };
+  CHECK_NOTHROW(ParseJsonDocument(nested(kMaxJsonDepth), "f.json"));
+  const ConfigIssue list = RejectionOf(nested(kMaxJsonDepth + 1));
+  CHECK(list.location == "f.json:1:" + std::to_string(kMaxJsonDepth + 1));
+  CHECK(list.message == "expected at most 256 levels of nested lists and objects, found a list opening level 257");
+
+  // Deep enough to have crashed nlohmann's recursive copy, and to need gigabytes of key paths:
+  // the parse stops at level 257, long before either.
+  const ConfigIssue deep_list = RejectionOf(nested(1'000'000));
+  CHECK(deep_list.location == "f.json:1:257");
+  std::string object;
+  for (int i = 0; i < 30'000; ++i) object += "{\"k\": ";
+  object += "1" + std::string(30'000, '}');
+  const ConfigIssue deep_object = RejectionOf("\n" + object);
+  CHECK(deep_object.location == "f.json:2:" + std::to_string(256 * 6 + 1));
+  CHECK_THAT(deep_object.key, Catch::StartsWith("k.k.k.k") && Catch::EndsWith("..."));
+  CHECK(deep_object.message ==
+        "expected at most 256 levels of nested lists and objects, found an object opening level 257");
+}

@@ -164,6 +164,20 @@ class TrackingSax {
   }
   bool Open(bool is_array) {
     if (!Begin(*consumed_ - 1)) return false;  // the '{' or '[' just read
+    // Checked before the level exists, so no later step (the DOM, Path(), a copy) ever sees it.
+    if (frames_.size() >= kMaxJsonDepth) {
+      failed_ = true;
+      error_offset_ = *consumed_ - 1;
+      error_path_ = Path();
+      // A path through 256 levels is mostly "[0]" repeated: its start is what helps.
+      constexpr std::size_t kShownPath = 80;
+      if (error_path_.size() > kShownPath)
+        error_path_ = error_path_.substr(0, error_path_.find_last_of(".[", kShownPath)) + "...";
+      error_message_ = "expected at most " + std::to_string(kMaxJsonDepth) +
+                       " levels of nested lists and objects, found " + (is_array ? "a list" : "an object") +
+                       " opening level " + std::to_string(kMaxJsonDepth + 1);
+      return false;
+    }
     frames_.push_back({is_array, -1, "", {}});
     last_end_ = *consumed_;
     return true;

@@ -9,7 +9,11 @@
 //   - turning the offset of a syntax error into line:column and the key path being read,
 //   - recording where the value of every object member starts, so that errors found after
 //     parsing can name FILE:LINE:COLUMN (list elements are located on demand by parsing the
-//     text again, which only happens on the error path and costs nothing otherwise).
+//     text again, which only happens on the error path and costs nothing otherwise),
+//   - refusing nesting deeper than kMaxJsonDepth while parsing: nlohmann copies, compares,
+//     dumps and destroys values recursively (a 10^6-deep list crashed the copy of a weights
+//     file's training record), and the key path of each member grows with the depth (a
+//     30,000-deep object cost 1 GB of paths).
 // Lines and columns are 1-based; columns count bytes (as yaml-cpp's marks do for ASCII).
 
 #include <nlohmann/json.hpp>
@@ -19,6 +23,11 @@
 #include <string>
 
 namespace ddpd::io {
+
+// Levels of nested lists and objects a JSON input may have (the root object is level 1). ddpd's
+// own files nest fewer than 10 levels; yaml-cpp, through which a weights file's recorded plant
+// is read back, refuses documents deeper than 500.
+inline constexpr std::size_t kMaxJsonDepth = 256;
 
 struct JsonDocument {
   std::string file;  // the name used in messages
@@ -36,7 +45,8 @@ struct JsonDocument {
 
 // Throws ConfigError (config/config_error.hpp) with one issue, located FILE:LINE:COLUMN, for a
 // syntax error (key = the path being read), a number that overflows a double, or a duplicate
-// key (key = its path, message "duplicate key (first at line L)").
+// key (key = its path, message "duplicate key (first at line L)"), or nesting deeper than
+// kMaxJsonDepth (at the list or object that opens level kMaxJsonDepth + 1).
 JsonDocument ParseJsonDocument(std::string text, const std::string& file);
 
 // "LINE:COLUMN" (1-based) of byte offset in text; an offset past the end is the end.
