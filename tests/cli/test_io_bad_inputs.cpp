@@ -619,3 +619,59 @@ TEST_CASE("every bad input exits 2, names the key on stderr and writes nothing")
     }
   }
 }
+
+TEST_CASE("a weights file whose recorded plant leads back to it exits 2 naming the files, and the nesting is bounded") {
+  // The recorded plant (observation.plant) is read back through the model registry; an rnn
+  // plant naming the file itself (or A -> B -> A) recursed until the stack overflowed.
+  const std::string weights = cli::Read(cli::kSource + "/data/pendulum_rnn.json");
+  const std::string config = cli::Read(cli::Config("pendulum_rnn_swingup.yaml"));
+  cli::TempDir tmp;
+  const auto name = [&](const std::string& file) { return (tmp.path / file).string(); };
+  // The weights file name, recording an rnn plant whose weights are plant ("": none).
+  const auto write = [&](const std::string& file, const std::string& plant) {
+    cli::Write(name(file), plant.empty() ? weights
+                                         : Sub(weights, "\"kind\": \"pendulum\",",
+                                               "\"kind\": \"pendulum\", \"plant\": {\"type\": \"rnn\", \"weights\": \"" +
+                                                   name(plant) + "\"},"));
+  };
+  const auto run = [&](const std::string& file) {
+    cli::Write(name("c.yaml"), Sub(config, "weights: data/pendulum_rnn.json", "weights: " + name(file)));
+    const int code = cli::Run("solve " + name("c.yaml") + " -q -o " + name("out"), name("err.txt"));
+    CHECK_FALSE(fs::exists(name("out")));
+    return std::make_pair(code, cli::Read(name("err.txt")));
+  };
+  SECTION("a file that names itself") {
+    write("self.json", "self.json");
+    const auto [code, message] = run("self.json");
+    INFO(message);
+    CHECK(code == 2);
+    CHECK_THAT(message, Catch::Contains("observation.plant.weights: expected a plant that is not the network itself, "
+                                        "found a cycle of weights files, each recording the next as its plant "
+                                        "(observation.plant): " + name("self.json") + " -> " + name("self.json")));
+  }
+  SECTION("a two-file cycle") {
+    write("a.json", "b.json");
+    write("b.json", "a.json");
+    const auto [code, message] = run("a.json");
+    INFO(message);
+    CHECK(code == 2);
+    CHECK_THAT(message, Catch::Contains("cannot use the weights file " + name("b.json")));
+    CHECK_THAT(message, Catch::Contains(name("a.json") + " -> " + name("b.json") + " -> " + name("a.json")));
+  }
+  SECTION("a chain of 17 distinct files, one more than the bound") {
+    for (int i = 0; i < 17; ++i) write("w" + std::to_string(i) + ".json", "w" + std::to_string(i + 1) + ".json");
+    write("w17.json", "");
+    const auto [code, message] = run("w0.json");
+    INFO(message);
+    CHECK(code == 2);
+    CHECK_THAT(message, Catch::Contains("expected at most 16 weights files nested through their recorded plants "
+                                        "(observation.plant), found more: " + name("w0.json") + " -> "));
+    CHECK_THAT(message, Catch::Contains(name("w15.json") + " -> " + name("w16.json")));
+  }
+  SECTION("a chain within the bound is read") {
+    write("v0.json", "v1.json");
+    write("v1.json", "");
+    cli::Write(name("c.yaml"), Sub(config, "weights: data/pendulum_rnn.json", "weights: " + name("v0.json")));
+    CHECK(cli::Run("check " + name("c.yaml") + " -q") == 0);
+  }
+}

@@ -1,5 +1,6 @@
 #include "ddpd/formats/rnn_weights_file.hpp"
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -176,7 +177,50 @@ std::string Indented(const json& value, const std::string& indent) {
   return out;
 }
 
+// The weights files being read on this thread, outermost first (WeightsFileNesting).
+struct NestedWeightsFile {
+  std::string path;
+  bool known;  // stat succeeded: device and inode identify the file
+  dev_t device;
+  ino_t inode;
+};
+thread_local std::vector<NestedWeightsFile> nested_weights_files;
+
 }  // namespace
+
+WeightsFileNesting::WeightsFileNesting(const std::string& path) {
+  struct stat info {};
+  NestedWeightsFile entry{path, ::stat(path.c_str(), &info) == 0, info.st_dev, info.st_ino};
+  std::vector<NestedWeightsFile>& stack = nested_weights_files;
+  const auto same = [&](const NestedWeightsFile& other) {
+    return entry.known && other.known ? entry.device == other.device && entry.inode == other.inode
+                                      : entry.path == other.path;
+  };
+  std::size_t cycle_start = stack.size();
+  for (std::size_t i = 0; i < stack.size() && cycle_start == stack.size(); ++i)
+    if (same(stack[i])) cycle_start = i;
+  const auto chain = [&](std::size_t from) {
+    std::string text;
+    for (std::size_t i = from; i < stack.size(); ++i) text += stack[i].path + " -> ";
+    return text + path;
+  };
+  if (cycle_start < stack.size()) {
+    error_ = "expected a plant that is not the network itself, found a cycle of weights files, each recording the "
+             "next as its plant (observation.plant): " + chain(cycle_start);
+    return;
+  }
+  if (stack.size() >= static_cast<std::size_t>(kMaxWeightsFileNesting)) {
+    error_ = "expected at most " + std::to_string(kMaxWeightsFileNesting) +
+             " weights files nested through their recorded plants (observation.plant), found more: " + chain(0);
+    return;
+  }
+  stack.push_back(std::move(entry));
+  entered_ = true;
+}
+
+WeightsFileNesting::~WeightsFileNesting() {
+  if (entered_) nested_weights_files.pop_back();
+}
 
 RnnWeightsFile LoadRnnWeightsFile(const std::string& path) {
   return ParseRnnWeightsText(ReadText(WeightsReader(path), path), path);

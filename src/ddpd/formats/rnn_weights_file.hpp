@@ -67,6 +67,27 @@ RnnWeightsFile LoadRnnWeightsFile(const std::string& path);
 // The same checks on the file's text; source names it in the issues (as path does above).
 RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& source);
 
+// A weights file records its plant (observation.plant), which the model registry reads back;
+// that plant may itself be an rnn model naming a weights file, and so on. While a weights file
+// (and so its recorded plant) is being read, a WeightsFileNesting for it lives on the stack:
+// entering a file already being read on this thread (a file that names itself, A -> B -> A) or
+// nesting more than kMaxWeightsFileNesting files is refused instead of recursing until the
+// stack overflows. Files are the same when they are the same inode (./w.json and a link to it).
+inline constexpr int kMaxWeightsFileNesting = 16;
+class WeightsFileNesting {
+ public:
+  explicit WeightsFileNesting(const std::string& path);
+  ~WeightsFileNesting();
+  WeightsFileNesting(const WeightsFileNesting&) = delete;
+  WeightsFileNesting& operator=(const WeightsFileNesting&) = delete;
+  // "" when path was entered; else why not, naming the chain of files ("A -> B -> A").
+  const std::string& error() const { return error_; }
+
+ private:
+  bool entered_ = false;
+  std::string error_;
+};
+
 // The JSON document of `file` (checked first: throws std::invalid_argument when the weights
 // are not valid, the observation is inconsistent, or dt is negative or not finite).
 nlohmann::json RnnWeightsToJson(const RnnWeightsFile& file);

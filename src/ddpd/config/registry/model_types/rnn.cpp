@@ -1,6 +1,7 @@
 #include "ddpd/config/registry/model_types/rnn.hpp"
 
 #include <cmath>
+#include <optional>
 
 #include "ddpd/expr/expression_error.hpp"
 #include "ddpd/config/observation_config.hpp"
@@ -83,9 +84,13 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
   bool loaded = false;
   RnnWeightsFile file;
   auto spec = std::make_shared<RnnModelSpec>();
+  std::optional<WeightsFileNesting> nesting;  // held while the file's recorded plant is read
   if (const auto path = section.String("weights", true)) {
     spec->weights_path = *path;
-    try {
+    nesting.emplace(*path);
+    if (!nesting->error().empty())
+      section.log().Add(section.Get("weights"), section.PathOf("weights"), nesting->error());
+    else try {
       file = LoadRnnWeightsFile(*path);
       loaded = true;
     } catch (const ConfigError& e) {
