@@ -124,3 +124,53 @@ TEST_CASE("sweep refuses bad keys, values and outputs with exit 2 and writes not
         2);
   CHECK(Read(file) == "mine");
 }
+
+namespace {
+
+// The records of an RFC 4180 CSV: quoted fields may hold ',', '"' (doubled) and line breaks.
+std::vector<std::vector<std::string>> ParseCsv(const std::string& text) {
+  std::vector<std::vector<std::string>> records(1, std::vector<std::string>(1));
+  bool quoted = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    std::string& field = records.back().back();
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
+      else if (c == '"') quoted = false;
+      else field += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      records.back().emplace_back();
+    } else if (c == '\n') {
+      records.emplace_back(1);
+    } else {
+      field += c;
+    }
+  }
+  if (records.back() == std::vector<std::string>(1)) records.pop_back();  // the final line break
+  return records;
+}
+
+}  // namespace
+
+TEST_CASE("sweep.csv quotes a directory with a comma, a quote or a line break (RFC 4180)") {
+  // The directory column was written bare: a comma in the path added a column, a line break a
+  // row.
+  const std::string kName = GENERATE(std::string("with,comma"), std::string("with \"quote\", comma"),
+                                     std::string("with\nline break"));
+  TempDir tmp;
+  const fs::path out = tmp.path / kName;
+  REQUIRE(Run("sweep " + kPaper + " --param model.delay --values 0,0.25 --no-timings -q -o '" + out.string() + "'") ==
+          0);
+  const auto records = ParseCsv(Read(out / "sweep.csv"));
+  REQUIRE(records.size() == 3);
+  CHECK(records[0] == std::vector<std::string>{"value", "status", "J", "iterations", "time_s", "directory"});
+  for (std::size_t r = 1; r < records.size(); ++r) {
+    INFO(Read(out / "sweep.csv"));
+    REQUIRE(records[r].size() == 6);
+    CHECK(records[r][0] == kDelays[r - 1]);
+    CHECK(records[r][5] == (out / ("delay_" + kDelays[r - 1])).string());
+    CHECK(fs::exists(fs::path(records[r][5]) / "result.json"));
+  }
+}

@@ -9,6 +9,7 @@
 
 #include "ddpd/commands/config_loading.hpp"
 #include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/formats/csv_field.hpp"
 #include "ddpd/formats/number_format.hpp"
 #include "ddpd/output/output_file.hpp"
 #include "ddpd/config/registry/problem_builder.hpp"
@@ -104,9 +105,9 @@ int RunBench(const BenchCommandOptions& o) {
     std::string csv = "run,n,m,k,N,method,backend,iterations,backward_passes,setup_s,solve_s,derivatives_s,"
                       "backward_s,line_search_s,per_iteration_s,per_backward_pass_s\n";
     auto row = [&](const std::string& name, const Run& run) {
-      csv += name + "," + std::to_string(problem.state_dim()) + "," + std::to_string(problem.control_dim()) +
+      csv += io::CsvField(name) + "," + std::to_string(problem.state_dim()) + "," + std::to_string(problem.control_dim()) +
              "," + std::to_string(problem.num_delays()) + "," + std::to_string(problem.horizon) + "," +
-             ToString(config.solver.method) + "," + ToString(config.solver.backend) + "," +
+             io::CsvField(ToString(config.solver.method)) + "," + io::CsvField(ToString(config.solver.backend)) + "," +
              std::to_string(run.iterations) + "," + std::to_string(run.backward_passes);
       for (double v : {run.setup_s, run.solve_s, run.derivatives_s, run.backward_s, run.line_search_s,
                        run.per_iteration_s(), run.per_backward_pass_s()})

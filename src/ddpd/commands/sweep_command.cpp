@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/formats/csv_field.hpp"
 #include "ddpd/formats/number_format.hpp"
 #include "ddpd/output/output_file.hpp"
 #include "ddpd/output/result_writer.hpp"
@@ -99,11 +100,12 @@ void WriteValue(ValueRun& run, const Solution& s, const std::string& format, boo
 std::string SweepCsv(const std::vector<ValueRun>& runs, bool timings) {
   std::string out = kSweepHeader;
   for (const auto& run : runs) {
-    out += run.value + "," + ToString(run.summary.status) + ",";
+    // The directory is the user's path: it may hold a comma, a quote or a newline.
+    out += io::CsvField(run.value) + "," + io::CsvField(ToString(run.summary.status)) + ",";
     if (run.solved) io::AppendNumber(out, run.summary.final_cost);
     out += "," + std::to_string(run.summary.iterations) + ",";
     if (timings && run.solved) io::AppendNumber(out, run.summary.solve_time_s);
-    out += "," + (run.solved ? run.directory : std::string()) + "\n";
+    out += "," + (run.solved ? io::CsvField(run.directory) : std::string()) + "\n";
   }
   return out;
 }

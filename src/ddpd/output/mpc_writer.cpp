@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "ddpd/formats/csv_field.hpp"
 #include "ddpd/formats/number_format.hpp"
 #include "ddpd/output/simulation_writer.hpp"
 
@@ -19,7 +20,7 @@ std::string StepsCsv(const MpcOutput& o) {
       if (o.timings) AppendNumber(out, r.solve_time_s);
       out += ",";
       if (o.timings) AppendNumber(out, r.solve_cpu_s);
-      out += "," + std::to_string(r.iterations) + "," + ToString(r.status) + ",";
+      out += "," + std::to_string(r.iterations) + "," + CsvField(ToString(r.status)) + ",";
       if (r.status != SolverStatus::kNoFiniteSolution) AppendNumber(out, r.predicted_cost);
       out += "\n";
     }
