@@ -638,3 +638,33 @@ TEST_CASE("a config that is not YAML is quoted by at most its first line, cut to
   CHECK_THAT(message, !Catch::Contains("hunter2"));
   CHECK(message.size() < 600);
 }
+
+TEST_CASE("an output name too long for its staging name is refused before the run, exit 2") {
+  // A 250-byte name fits NAME_MAX (255), but .NAME.partial-PID does not: the system refused
+  // the staging directory only after the whole solve (exit 1). The check comes first now; the
+  // iteration table of -v shows that nothing was solved.
+  TempDir tmp;
+  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt";
+  Write(cfg, kTiny);
+  const fs::path long_name = tmp.path / std::string(250, 'n');
+  CHECK(Run("solve " + cfg.string() + " -v -o " + long_name.string(), err.string()) == 2);
+  INFO(Read(err));
+  CHECK_THAT(Read(err), Catch::Contains(long_name.string() + ": its last name is 250 bytes long; ddpd writes beside "
+                                                             "it as .NAME.partial-PID and renames that into place, "
+                                                             "which needs a NAME of at most 238 bytes"));
+  CHECK_THAT(Read(err), !Catch::Contains(" iter "));
+  CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv " + long_name.string(), err.string()) == 2);
+  CHECK_THAT(Read(err), Catch::Contains("as .NAME.tmp-PID and renames that into place, which needs a NAME of at most 242"));
+  CHECK_THAT(Read(err), !Catch::Contains("median"));
+  // A component beyond NAME_MAX itself, in the middle of the path.
+  const fs::path deep = tmp.path / std::string(300, 'p') / "x";
+  CHECK(Run("solve " + cfg.string() + " -v -o " + deep.string(), err.string()) == 2);
+  CHECK_THAT(Read(err), Catch::Contains("' is 300 bytes long; expected at most the file system's 255 bytes per name"));
+  CHECK_THAT(Read(err), !Catch::Contains(" iter "));
+  CHECK_FALSE(fs::exists(long_name));
+  CHECK(Leftovers(tmp.path).empty());
+  // The longest name the limit allows is written.
+  const fs::path longest = tmp.path / std::string(238, 'n');
+  CHECK(Run("solve " + cfg.string() + " -q -o " + longest.string()) == 0);
+  CHECK(CompleteSolveResult(longest));
+}

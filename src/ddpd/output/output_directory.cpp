@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <climits>
 #include <cstring>
 #include <exception>
 #include <fstream>
@@ -33,6 +34,14 @@ const std::set<std::string>& OwnFiles() {
       "result.json", "trajectory.csv", "iterations.csv", "feedforward.csv", "gains.csv",  // solve
       "samples.csv", "stats.csv",      "summary.json",   kManifestName};  // simulate
   return files;
+}
+
+// The longest of them: a staged directory must have room for it.
+std::string LongestOwnFile() {
+  std::string longest;
+  for (const std::string& name : OwnFiles())
+    if (name.size() > longest.size()) longest = name;
+  return longest;
 }
 
 bool PlainName(const std::string& name) {
@@ -139,7 +148,47 @@ bool ProcessExists(long pid) {
   return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
 }
 
+// Digits of the largest process id (Linux's PID_MAX_LIMIT is 2^22 = 4194304): the staging
+// names end in the writer's pid, so their length is judged for the longest one, not this run's.
+constexpr std::size_t kMaxPidDigits = 7;
+
+// The longest name a file on the file system holding path (or its nearest existing ancestor)
+// may have.
+std::size_t NameMax(fs::path path) {
+  std::error_code error;
+  while (!path.empty() && !fs::exists(path, error) && path != path.parent_path()) path = path.parent_path();
+  const long limit = path.empty() ? -1 : ::pathconf(path.c_str(), _PC_NAME_MAX);
+  return limit > 0 ? static_cast<std::size_t>(limit) : NAME_MAX;
+}
+
 }  // namespace
+
+std::string CheckOutputNameLengths(const fs::path& target, const std::string& staging_suffix,
+                                   const std::string& inner) {
+  const std::size_t name_max = NameMax(target);
+  for (const auto& part : target.relative_path()) {
+    if (part.string().size() > name_max)
+      return target.string() + ": the name '" + part.string() + "' is " + std::to_string(part.string().size()) +
+             " bytes long; expected at most the file system's " + std::to_string(name_max) +
+             " bytes per name; choose a shorter output path";
+  }
+  const std::string name = target.filename().string();
+  const std::size_t staged_name = 1 + name.size() + staging_suffix.size() + kMaxPidDigits;
+  if (staged_name > name_max)
+    return target.string() + ": its last name is " + std::to_string(name.size()) +
+           " bytes long; ddpd writes beside it as .NAME" + staging_suffix +
+           "PID and renames that into place, which needs a NAME of at most " +
+           std::to_string(name_max - (staged_name - name.size())) + " bytes (the file system's limit is " +
+           std::to_string(name_max) + " per name); choose a shorter output name";
+  const std::size_t staged_path =
+      target.parent_path().string().size() + 1 + staged_name + (inner.empty() ? 0 : 1 + inner.size());
+  if (staged_path > PATH_MAX - 1)
+    return target.string() + ": the path is " + std::to_string(target.string().size()) +
+           " bytes long; with ddpd's staging name beside it" + (inner.empty() ? "" : " and the files inside") +
+           " it would exceed the system's limit of " + std::to_string(PATH_MAX - 1) +
+           " bytes per path; choose a shorter output path";
+  return "";
+}
 
 fs::path ResolveOutputPath(const std::string& path) {
   if (path.empty()) throw OutputRefused("the output path is empty");
@@ -164,6 +213,7 @@ std::string CheckOutputDirectory(const std::string& directory,
   try {
     if (std::string why = CheckOutputSparesInputs(directory, inputs); !why.empty()) return why;
     const fs::path target = ResolveOutputPath(directory);
+    if (std::string why = CheckOutputNameLengths(target, ".partial-", LongestOwnFile()); !why.empty()) return why;
     // Under the writers' lock: a concurrent writer swaps the target in two renames, and between
     // them the target is missing (a listing taken before and a manifest read after would
     // disagree). Without a parent there is nothing to swap; one we cannot open fails the write.

@@ -45,6 +45,15 @@ using InputFile = std::pair<std::string, std::string>;
 std::string CheckOutputSparesInputs(const std::string& output,
                                     const std::vector<InputFile>& inputs);
 
+// "" if the names a writer makes for target fit the system's limits, else why not: every
+// component of target's path at most the file system's name limit (NAME_MAX, 255 bytes), the
+// staging name "." + NAME + staging_suffix + PID too (PID: up to 7 digits, Linux's limit), and
+// the staged path plus "/" + inner (the longest file written inside a staged directory; "" for
+// a single file) at most PATH_MAX - 1. Checked before the run: the system refuses such a name
+// only when it is created, which is after the solve.
+std::string CheckOutputNameLengths(const std::filesystem::path& target, const std::string& staging_suffix,
+                                   const std::string& inner = "");
+
 // "" if directory may receive results (and spares inputs), else why not.
 std::string CheckOutputDirectory(const std::string& directory,
                                  const std::vector<InputFile>& inputs = {});

@@ -27,6 +27,7 @@ std::string CheckOutputFile(const std::string& path,
     return e.what();
   }
   if (const std::string why = CheckOutputSparesInputs(path, inputs); !why.empty()) return why;
+  if (const std::string why = CheckOutputNameLengths(target, ".tmp-"); !why.empty()) return why;
   std::error_code error;
   const fs::file_status status = fs::status(target, error);  // a link is judged by what it leads to
   if (fs::exists(status)) {
