@@ -668,3 +668,67 @@ TEST_CASE("an output name too long for its staging name is refused before the ru
   CHECK(Run("solve " + cfg.string() + " -q -o " + longest.string()) == 0);
   CHECK(CompleteSolveResult(longest));
 }
+
+TEST_CASE("out of file descriptors while checking or writing an output is an I/O error (exit 1), never a refusal") {
+  // With the descriptor limit so low that opening the existing result's manifest, CSV or
+  // weights file fails (EMFILE), the target was judged "not a ddpd result" and refused, exit 2.
+  if (kUnderAddressSanitizer) {
+    DDPD_SKIP("under AddressSanitizer: the sanitizer's own descriptors make ulimit -n meaningless");
+  }
+  TempDir tmp;
+  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt", result = tmp.path / "result",
+                 csv = tmp.path / "bench.csv", weights = tmp.path / "w.json";
+  Write(cfg, kTiny);
+  const std::string train = "train " + Q(Config("train_pendulum_tiny.yaml")) + " -q -o " + Q(weights);
+  REQUIRE(Run("solve " + cfg.string() + " -q -o " + result.string()) == 0);
+  REQUIRE(Run("bench " + cfg.string() + " --repeat 1 --csv " + csv.string()) == 0);
+  REQUIRE(Shell("$D " + train) == 0);
+  for (const std::string& command : {"solve " + Q(cfg) + " -q -o " + Q(result),
+                                     "bench " + Q(cfg) + " --repeat 1 --csv " + Q(csv), train}) {
+    // The descriptors a run starts with depend on its parent (ctest passes some on), so the
+    // limits are scanned upwards from the one that leaves none for the config: reading an
+    // input is not what this checks.
+    bool failed = false;
+    for (int limit = 3; limit <= 10; ++limit) {
+      const int code = Shell("ulimit -n " + std::to_string(limit) + "; $D " + command, err.string());
+      INFO(command << " under ulimit -n " << limit << ": exit " << code << "\n" << Read(err));
+      if (Read(err).find("cannot open the config file") != std::string::npos) continue;
+      CHECK((code == 0 || code == 1));
+      if (code == 1) {
+        failed = true;
+        CHECK_THAT(Read(err), Catch::Contains("Too many open files"));
+      }
+      CHECK(CompleteSolveResult(result));
+      CHECK(Read(csv).rfind("run,n,m,k,N,method,backend,", 0) == 0);
+      CHECK(Read(weights).find("\"format\": \"ddpd-delayed-rnn\"") != std::string::npos);
+      CHECK(Leftovers(tmp.path).empty());
+    }
+    INFO(command);
+    CHECK(failed);  // the limit was low enough to hit
+  }
+}
+
+TEST_CASE("bench --csv: a dangling symbolic link is refused and kept, a missing directory refused before the run") {
+  TempDir tmp;
+  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt", link = tmp.path / "link.csv";
+  Write(cfg, kTiny);
+  fs::create_symlink(tmp.path / "missing" / "target.csv", link);
+  // rename() replaced the link itself with the CSV.
+  CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv " + link.string(), err.string()) == 2);
+  CHECK_THAT(Read(err), Catch::Contains(link.string() + " is a symbolic link that leads nowhere; refusing to replace it"));
+  CHECK(fs::is_symlink(fs::symlink_status(link)));
+  CHECK(fs::read_symlink(link) == tmp.path / "missing" / "target.csv");
+  // The same rule for train -o.
+  CHECK(Run("train " + Config("train_pendulum_tiny.yaml") + " -q -o " + link.string(), err.string()) == 2);
+  CHECK(fs::is_symlink(fs::symlink_status(link)));
+  // A missing directory failed the write only after the whole benchmark (exit 1): these 2000
+  // solves take about a minute, the refusal a fraction of a second.
+  const fs::path nowhere = tmp.path / "no" / "such" / "bench.csv";
+  const auto start = std::chrono::steady_clock::now();
+  CHECK(Run("bench " + cfg.string() + " --repeat 2000 --set horizon=2000 --csv " + nowhere.string(), err.string()) == 2);
+  CHECK(std::chrono::steady_clock::now() - start < std::chrono::seconds(10));
+  CHECK_THAT(Read(err), Catch::Contains(nowhere.string() + ": the directory " + (tmp.path / "no" / "such").string() +
+                                        " does not exist; expected an existing directory"));
+  CHECK_FALSE(fs::exists(tmp.path / "no"));
+  CHECK(Leftovers(tmp.path).empty());
+}

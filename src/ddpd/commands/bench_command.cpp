@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include "ddpd/commands/config_loading.hpp"
@@ -17,6 +18,7 @@
 #include "ddpd/commands/exit_codes.hpp"
 
 namespace ddpd::commands {
+namespace fs = std::filesystem;
 namespace {
 
 // One timed solve, reduced to the numbers the table shows.
@@ -46,11 +48,24 @@ int RunBench(const BenchCommandOptions& o) {
   const auto check_csv = [&] {
     return io::CheckOutputFile(o.csv_path, is_bench_csv, "a ddpd bench CSV", io::InputFiles(config));
   };
-  if (!o.csv_path.empty())
-    if (const std::string why = check_csv(); !why.empty()) {
+  if (!o.csv_path.empty()) {
+    std::string why;
+    try {
+      why = check_csv();
+    } catch (const io::OutputIoError& e) {
+      spdlog::error("--csv: {}", e.what());
+      return kExitInternalError;
+    }
+    // The CSV is written beside its path and renamed over it; a missing directory would fail
+    // that only after the whole benchmark.
+    if (const fs::path parent = io::ResolveOutputPath(o.csv_path).parent_path(); why.empty() && !fs::is_directory(parent))
+      why = o.csv_path + ": the directory " + parent.string() + " does not exist; expected an existing directory "
+            "(bench does not create one)";
+    if (!why.empty()) {
       spdlog::error("--csv: {}", why);
       return kExitInvalidInput;
     }
+  }
   const Problem problem = io::BuildProblem(config);
   if (const int code = CheckMemoryOrReport([&] { return io::EstimateSolveMemory(config, problem); }, o.max_memory, config.memory_limit,
                                            o.config_path);

@@ -80,15 +80,21 @@ InputText ReadInputText(const std::string& path, const std::string& expected,
   return result;
 }
 
-std::string ReadPrefix(const std::string& path, std::size_t limit) {
+std::string ReadPrefix(const std::string& path, std::size_t limit, int* error) {
+  if (error) *error = 0;
   const Fd file{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
   struct stat info {};
-  if (file.fd < 0 || ::fstat(file.fd, &info) != 0 || !S_ISREG(info.st_mode)) return "";
+  if (file.fd < 0 || ::fstat(file.fd, &info) != 0) {
+    if (error) *error = errno;
+    return "";
+  }
+  if (!S_ISREG(info.st_mode)) return "";
   std::string text(limit, '\0');
   std::size_t have = 0;
   while (have < limit) {
     const ssize_t got = ::read(file.fd, &text[have], limit - have);
     if (got < 0 && errno == EINTR) continue;
+    if (got < 0 && error) *error = errno;
     if (got <= 0) break;
     have += static_cast<std::size_t>(got);
   }

@@ -22,7 +22,9 @@ InputText ReadInputText(const std::string& path, const std::string& expected,
                         const std::string& what);
 
 // The first bytes (at most limit) of a regular file, "" if it is not one or cannot be read:
-// enough to recognise a file's kind without reading a large one whole.
-std::string ReadPrefix(const std::string& path, std::size_t limit);
+// enough to recognise a file's kind without reading a large one whole. error (if given) is set
+// to the errno of a failure to open or read it, else 0: "cannot be read" may be the system's
+// failure (EMFILE), which is no sign of what the file holds.
+std::string ReadPrefix(const std::string& path, std::size_t limit, int* error = nullptr);
 
 }  // namespace ddpd::io

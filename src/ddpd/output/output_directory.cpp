@@ -14,10 +14,12 @@
 #include <exception>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
 
+#include "ddpd/formats/input_file.hpp"
 #include "ddpd/output/deferred_signals.hpp"
 
 namespace ddpd::io {
@@ -55,13 +57,21 @@ fs::file_status Status(const fs::path& path) {
   return fs::symlink_status(path, ignored);
 }
 
-// The names on dir's manifest, or false if it has none (or not a readable one).
+[[noreturn]] void ThrowSystemFailure(const std::string& what, int error_number) {
+  throw OutputIoError(what + ": " + std::strerror(error_number));
+}
+
+// The names on dir's manifest, or false if it has none (or not a readable one). Throws
+// OutputIoError if the system fails to read it: a result whose manifest cannot be opened for
+// want of a descriptor is still a result.
 bool ReadManifest(const fs::path& dir, std::set<std::string>& names) {
   const fs::path manifest = dir / kManifestName;
   std::error_code error;
   if (!fs::is_regular_file(Status(manifest))) return false;
   if (fs::file_size(manifest, error) > kMaxManifestBytes || error) return false;
-  std::ifstream in(manifest, std::ios::binary);
+  int read_error = 0;
+  std::istringstream in(ReadPrefix(manifest.string(), kMaxManifestBytes, &read_error));
+  if (IsSystemFailure(read_error)) ThrowSystemFailure("cannot read " + manifest.string(), read_error);
   std::string line;
   if (!std::getline(in, line) || line != kManifestHeader) return false;
   while (std::getline(in, line))
@@ -104,6 +114,7 @@ std::string WhyNotReplaceable(const fs::path& dir, bool require_result) {
     if (!listed.count(name))
       return Refusal(dir, "holds '" + name + "', which ddpd did not write (not on its manifest)");
   }
+  if (error && IsSystemFailure(error.value())) ThrowSystemFailure("cannot read " + dir.string(), error.value());
   if (error) return "cannot read " + dir.string() + ": " + error.message();
   if (empty && require_result)
     return Refusal(dir, "is the current directory and not a ddpd result");
@@ -162,6 +173,16 @@ std::size_t NameMax(fs::path path) {
 }
 
 }  // namespace
+
+bool IsSystemFailure(int error_number) {
+  switch (error_number) {
+    case EMFILE: case ENFILE: case ENOSPC: case EDQUOT: case EIO: case ENOMEM: case ENOBUFS: case EFBIG:
+    case ENOLCK: case EAGAIN: case ESTALE:
+      return true;
+    default:
+      return false;
+  }
+}
 
 std::string CheckOutputNameLengths(const fs::path& target, const std::string& staging_suffix,
                                    const std::string& inner) {
@@ -362,12 +383,21 @@ WriteReport WriteFilesAtomically(const std::string& directory,
   }
 
   WriteReport report;
-  const DirectoryLock lock(parent);  // one writer at a time replaces anything in parent
+  std::optional<DirectoryLock> lock(std::in_place, parent);  // one writer at a time replaces anything in parent
   RemoveStaleStaging(target, {".partial-", ".old-"});
   // The commands checked the target before their run, but it may have changed since (a file
   // added, another run's result): decide now, under the lock, and keep the new result rather
   // than delete anything.
-  if (const std::string why = WhyNotTarget(target); !why.empty()) {
+  std::string why;
+  try {
+    why = WhyNotTarget(target);
+  } catch (const OutputIoError&) {
+    // The lock's descriptor may be the one the removal needs; the stage is ours alone.
+    lock.reset();
+    RemoveResultDirectory(stage);  // if that fails too, the next run writing here removes it
+    throw;
+  }
+  if (!why.empty()) {
     const fs::path kept = parent / (name + ".new-" + tag);
     std::error_code error;
     const bool moved = !fs::exists(Status(kept)) && (fs::rename(stage, kept, error), !error);

@@ -37,6 +37,18 @@ class OutputRefused : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The output could not be judged or written because the system failed, not because something
+// is in the way: out of file descriptors or memory, a full disk, a device error. The commands
+// map it, as any std::runtime_error, to exit code 1, where OutputRefused is 2.
+class OutputIoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Whether errno value error_number is such a failure of the system (EMFILE, ENFILE, ENOSPC,
+// EDQUOT, EIO, ENOMEM, ...) rather than a property of the path (ENOENT, EACCES, ENOTDIR, ...).
+bool IsSystemFailure(int error_number);
+
 // An input of the run (kind, path), e.g. ("policy", "out/a/result.json").
 using InputFile = std::pair<std::string, std::string>;
 
@@ -54,7 +66,8 @@ std::string CheckOutputSparesInputs(const std::string& output,
 std::string CheckOutputNameLengths(const std::filesystem::path& target, const std::string& staging_suffix,
                                    const std::string& inner = "");
 
-// "" if directory may receive results (and spares inputs), else why not.
+// "" if directory may receive results (and spares inputs), else why not. Throws OutputIoError
+// when the system fails while looking (IsSystemFailure): that is no reason to refuse.
 std::string CheckOutputDirectory(const std::string& directory,
                                  const std::vector<InputFile>& inputs = {});
 

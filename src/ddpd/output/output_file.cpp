@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <cstring>
+
 #include <filesystem>
 #include <fstream>
 
@@ -29,6 +31,11 @@ std::string CheckOutputFile(const std::string& path,
   if (const std::string why = CheckOutputSparesInputs(path, inputs); !why.empty()) return why;
   if (const std::string why = CheckOutputNameLengths(target, ".tmp-"); !why.empty()) return why;
   std::error_code error;
+  // A link that leads nowhere would be replaced by the file (rename replaces the link itself):
+  // the user's link is kept, as for result directories.
+  if (fs::is_symlink(fs::symlink_status(target, error)) && !fs::exists(fs::status(target, error)))
+    return path + " is a symbolic link that leads nowhere; refusing to replace it (choose another output or "
+                  "remove the link)";
   const fs::file_status status = fs::status(target, error);  // a link is judged by what it leads to
   if (fs::exists(status)) {
     if (fs::is_directory(status))
@@ -37,7 +44,11 @@ std::string CheckOutputFile(const std::string& path,
       return path +
              " exists and is not a regular file (a FIFO, device or socket); refusing to write "
              "there";
-    if (!is_ours(ReadPrefix(target.string(), kOutputPrefixBytes)))
+    int read_error = 0;
+    const std::string prefix = ReadPrefix(target.string(), kOutputPrefixBytes, &read_error);
+    if (IsSystemFailure(read_error))
+      throw OutputIoError("cannot read " + path + " to check that it is " + kind + ": " + std::strerror(read_error));
+    if (!is_ours(prefix))
       return path + " exists and is not " + kind +
              "; refusing to replace it (choose another output or remove it)";
   }

@@ -19,7 +19,9 @@ inline constexpr std::size_t kOutputPrefixBytes = 4096;
 
 // "" if path may receive the file, else why not. is_ours(prefix) says whether an existing
 // regular file with this prefix is of the output's kind (kind names it in the messages, e.g.
-// "a ddpd weights file"). inputs: files of the run that the output must not replace.
+// "a ddpd weights file"). inputs: files of the run that the output must not replace. A link
+// that leads nowhere is refused (never replaced by the file). Throws OutputIoError when the
+// system fails while looking (output_directory.hpp).
 std::string CheckOutputFile(const std::string& path,
                             const std::function<bool(const std::string&)>& is_ours,
                             const std::string& kind, const std::vector<InputFile>& inputs = {});
