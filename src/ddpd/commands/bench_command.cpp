@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include "ddpd/commands/config_loading.hpp"
 #include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/formats/csv_field.hpp"
 #include "ddpd/formats/number_format.hpp"
 #include "ddpd/output/output_file.hpp"
 #include "ddpd/config/registry/problem_builder.hpp"
@@ -16,6 +18,7 @@
 #include "ddpd/commands/exit_codes.hpp"
 
 namespace ddpd::commands {
+namespace fs = std::filesystem;
 namespace {
 
 // One timed solve, reduced to the numbers the table shows.
@@ -45,11 +48,24 @@ int RunBench(const BenchCommandOptions& o) {
   const auto check_csv = [&] {
     return io::CheckOutputFile(o.csv_path, is_bench_csv, "a ddpd bench CSV", io::InputFiles(config));
   };
-  if (!o.csv_path.empty())
-    if (const std::string why = check_csv(); !why.empty()) {
+  if (!o.csv_path.empty()) {
+    std::string why;
+    try {
+      why = check_csv();
+    } catch (const io::OutputIoError& e) {
+      spdlog::error("--csv: {}", e.what());
+      return kExitInternalError;
+    }
+    // The CSV is written beside its path and renamed over it; a missing directory would fail
+    // that only after the whole benchmark.
+    if (const fs::path parent = io::ResolveOutputPath(o.csv_path).parent_path(); why.empty() && !fs::is_directory(parent))
+      why = o.csv_path + ": the directory " + parent.string() + " does not exist; expected an existing directory "
+            "(bench does not create one)";
+    if (!why.empty()) {
       spdlog::error("--csv: {}", why);
       return kExitInvalidInput;
     }
+  }
   const Problem problem = io::BuildProblem(config);
   if (const int code = CheckMemoryOrReport([&] { return io::EstimateSolveMemory(config, problem); }, o.max_memory, config.memory_limit,
                                            o.config_path);
@@ -104,9 +120,9 @@ int RunBench(const BenchCommandOptions& o) {
     std::string csv = "run,n,m,k,N,method,backend,iterations,backward_passes,setup_s,solve_s,derivatives_s,"
                       "backward_s,line_search_s,per_iteration_s,per_backward_pass_s\n";
     auto row = [&](const std::string& name, const Run& run) {
-      csv += name + "," + std::to_string(problem.state_dim()) + "," + std::to_string(problem.control_dim()) +
+      csv += io::CsvField(name) + "," + std::to_string(problem.state_dim()) + "," + std::to_string(problem.control_dim()) +
              "," + std::to_string(problem.num_delays()) + "," + std::to_string(problem.horizon) + "," +
-             ToString(config.solver.method) + "," + ToString(config.solver.backend) + "," +
+             io::CsvField(ToString(config.solver.method)) + "," + io::CsvField(ToString(config.solver.backend)) + "," +
              std::to_string(run.iterations) + "," + std::to_string(run.backward_passes);
       for (double v : {run.setup_s, run.solve_s, run.derivatives_s, run.backward_s, run.line_search_s,
                        run.per_iteration_s(), run.per_backward_pass_s()})

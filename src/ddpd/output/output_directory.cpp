@@ -9,14 +9,17 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <climits>
 #include <cstring>
 #include <exception>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
 
+#include "ddpd/formats/input_file.hpp"
 #include "ddpd/output/deferred_signals.hpp"
 
 namespace ddpd::io {
@@ -35,6 +38,14 @@ const std::set<std::string>& OwnFiles() {
   return files;
 }
 
+// The longest of them: a staged directory must have room for it.
+std::string LongestOwnFile() {
+  std::string longest;
+  for (const std::string& name : OwnFiles())
+    if (name.size() > longest.size()) longest = name;
+  return longest;
+}
+
 bool PlainName(const std::string& name) {
   return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos &&
          name.find('\0') == std::string::npos;
@@ -46,13 +57,21 @@ fs::file_status Status(const fs::path& path) {
   return fs::symlink_status(path, ignored);
 }
 
-// The names on dir's manifest, or false if it has none (or not a readable one).
+[[noreturn]] void ThrowSystemFailure(const std::string& what, int error_number) {
+  throw OutputIoError(what + ": " + std::strerror(error_number));
+}
+
+// The names on dir's manifest, or false if it has none (or not a readable one). Throws
+// OutputIoError if the system fails to read it: a result whose manifest cannot be opened for
+// want of a descriptor is still a result.
 bool ReadManifest(const fs::path& dir, std::set<std::string>& names) {
   const fs::path manifest = dir / kManifestName;
   std::error_code error;
   if (!fs::is_regular_file(Status(manifest))) return false;
   if (fs::file_size(manifest, error) > kMaxManifestBytes || error) return false;
-  std::ifstream in(manifest, std::ios::binary);
+  int read_error = 0;
+  std::istringstream in(ReadPrefix(manifest.string(), kMaxManifestBytes, &read_error));
+  if (IsSystemFailure(read_error)) ThrowSystemFailure("cannot read " + manifest.string(), read_error);
   std::string line;
   if (!std::getline(in, line) || line != kManifestHeader) return false;
   while (std::getline(in, line))
@@ -95,6 +114,7 @@ std::string WhyNotReplaceable(const fs::path& dir, bool require_result) {
     if (!listed.count(name))
       return Refusal(dir, "holds '" + name + "', which ddpd did not write (not on its manifest)");
   }
+  if (error && IsSystemFailure(error.value())) ThrowSystemFailure("cannot read " + dir.string(), error.value());
   if (error) return "cannot read " + dir.string() + ": " + error.message();
   if (empty && require_result)
     return Refusal(dir, "is the current directory and not a ddpd result");
@@ -139,7 +159,57 @@ bool ProcessExists(long pid) {
   return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
 }
 
+// Digits of the largest process id (Linux's PID_MAX_LIMIT is 2^22 = 4194304): the staging
+// names end in the writer's pid, so their length is judged for the longest one, not this run's.
+constexpr std::size_t kMaxPidDigits = 7;
+
+// The longest name a file on the file system holding path (or its nearest existing ancestor)
+// may have.
+std::size_t NameMax(fs::path path) {
+  std::error_code error;
+  while (!path.empty() && !fs::exists(path, error) && path != path.parent_path()) path = path.parent_path();
+  const long limit = path.empty() ? -1 : ::pathconf(path.c_str(), _PC_NAME_MAX);
+  return limit > 0 ? static_cast<std::size_t>(limit) : NAME_MAX;
+}
+
 }  // namespace
+
+bool IsSystemFailure(int error_number) {
+  switch (error_number) {
+    case EMFILE: case ENFILE: case ENOSPC: case EDQUOT: case EIO: case ENOMEM: case ENOBUFS: case EFBIG:
+    case ENOLCK: case EAGAIN: case ESTALE:
+      return true;
+    default:
+      return false;
+  }
+}
+
+std::string CheckOutputNameLengths(const fs::path& target, const std::string& staging_suffix,
+                                   const std::string& inner) {
+  const std::size_t name_max = NameMax(target);
+  for (const auto& part : target.relative_path()) {
+    if (part.string().size() > name_max)
+      return target.string() + ": the name '" + part.string() + "' is " + std::to_string(part.string().size()) +
+             " bytes long; expected at most the file system's " + std::to_string(name_max) +
+             " bytes per name; choose a shorter output path";
+  }
+  const std::string name = target.filename().string();
+  const std::size_t staged_name = 1 + name.size() + staging_suffix.size() + kMaxPidDigits;
+  if (staged_name > name_max)
+    return target.string() + ": its last name is " + std::to_string(name.size()) +
+           " bytes long; ddpd writes beside it as .NAME" + staging_suffix +
+           "PID and renames that into place, which needs a NAME of at most " +
+           std::to_string(name_max - (staged_name - name.size())) + " bytes (the file system's limit is " +
+           std::to_string(name_max) + " per name); choose a shorter output name";
+  const std::size_t staged_path =
+      target.parent_path().string().size() + 1 + staged_name + (inner.empty() ? 0 : 1 + inner.size());
+  if (staged_path > PATH_MAX - 1)
+    return target.string() + ": the path is " + std::to_string(target.string().size()) +
+           " bytes long; with ddpd's staging name beside it" + (inner.empty() ? "" : " and the files inside") +
+           " it would exceed the system's limit of " + std::to_string(PATH_MAX - 1) +
+           " bytes per path; choose a shorter output path";
+  return "";
+}
 
 fs::path ResolveOutputPath(const std::string& path) {
   if (path.empty()) throw OutputRefused("the output path is empty");
@@ -164,6 +234,7 @@ std::string CheckOutputDirectory(const std::string& directory,
   try {
     if (std::string why = CheckOutputSparesInputs(directory, inputs); !why.empty()) return why;
     const fs::path target = ResolveOutputPath(directory);
+    if (std::string why = CheckOutputNameLengths(target, ".partial-", LongestOwnFile()); !why.empty()) return why;
     // Under the writers' lock: a concurrent writer swaps the target in two renames, and between
     // them the target is missing (a listing taken before and a manifest read after would
     // disagree). Without a parent there is nothing to swap; one we cannot open fails the write.
@@ -312,12 +383,21 @@ WriteReport WriteFilesAtomically(const std::string& directory,
   }
 
   WriteReport report;
-  const DirectoryLock lock(parent);  // one writer at a time replaces anything in parent
+  std::optional<DirectoryLock> lock(std::in_place, parent);  // one writer at a time replaces anything in parent
   RemoveStaleStaging(target, {".partial-", ".old-"});
   // The commands checked the target before their run, but it may have changed since (a file
   // added, another run's result): decide now, under the lock, and keep the new result rather
   // than delete anything.
-  if (const std::string why = WhyNotTarget(target); !why.empty()) {
+  std::string why;
+  try {
+    why = WhyNotTarget(target);
+  } catch (const OutputIoError&) {
+    // The lock's descriptor may be the one the removal needs; the stage is ours alone.
+    lock.reset();
+    RemoveResultDirectory(stage);  // if that fails too, the next run writing here removes it
+    throw;
+  }
+  if (!why.empty()) {
     const fs::path kept = parent / (name + ".new-" + tag);
     std::error_code error;
     const bool moved = !fs::exists(Status(kept)) && (fs::rename(stage, kept, error), !error);

@@ -37,6 +37,18 @@ class OutputRefused : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The output could not be judged or written because the system failed, not because something
+// is in the way: out of file descriptors or memory, a full disk, a device error. The commands
+// map it, as any std::runtime_error, to exit code 1, where OutputRefused is 2.
+class OutputIoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Whether errno value error_number is such a failure of the system (EMFILE, ENFILE, ENOSPC,
+// EDQUOT, EIO, ENOMEM, ...) rather than a property of the path (ENOENT, EACCES, ENOTDIR, ...).
+bool IsSystemFailure(int error_number);
+
 // An input of the run (kind, path), e.g. ("policy", "out/a/result.json").
 using InputFile = std::pair<std::string, std::string>;
 
@@ -45,7 +57,17 @@ using InputFile = std::pair<std::string, std::string>;
 std::string CheckOutputSparesInputs(const std::string& output,
                                     const std::vector<InputFile>& inputs);
 
-// "" if directory may receive results (and spares inputs), else why not.
+// "" if the names a writer makes for target fit the system's limits, else why not: every
+// component of target's path at most the file system's name limit (NAME_MAX, 255 bytes), the
+// staging name "." + NAME + staging_suffix + PID too (PID: up to 7 digits, Linux's limit), and
+// the staged path plus "/" + inner (the longest file written inside a staged directory; "" for
+// a single file) at most PATH_MAX - 1. Checked before the run: the system refuses such a name
+// only when it is created, which is after the solve.
+std::string CheckOutputNameLengths(const std::filesystem::path& target, const std::string& staging_suffix,
+                                   const std::string& inner = "");
+
+// "" if directory may receive results (and spares inputs), else why not. Throws OutputIoError
+// when the system fails while looking (IsSystemFailure): that is no reason to refuse.
 std::string CheckOutputDirectory(const std::string& directory,
                                  const std::vector<InputFile>& inputs = {});
 
