@@ -11,9 +11,9 @@
 #include <memory>
 #include <mutex>
 #include <optional>
-#include <thread>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/core/parallel_for.hpp"
 #include "ddpd/formats/number_format.hpp"
 #include "ddpd/output/output_file.hpp"
 #include "ddpd/output/result_writer.hpp"
@@ -108,44 +108,56 @@ std::string SweepCsv(const std::vector<ValueRun>& runs, bool timings) {
   return out;
 }
 
-// Solves every run on `jobs` threads; the main thread writes each result as it comes.
+// Solves every run on `jobs` threads; the calling thread writes each result as it comes.
 void SolveInParallel(std::vector<ValueRun>& runs, int jobs, const std::string& format, bool quiet) {
   std::atomic<size_t> next{0};
   std::mutex mutex;
   std::condition_variable ready;
   std::deque<Solution> done;
-  std::vector<std::thread> workers;
+  bool solver_failed = false;  // then the writer stops waiting for the rest
   const auto solve_some = [&] {
-    sigset_t held;  // interrupts go to the main thread, which holds them back while writing
+    sigset_t held, previous;  // interrupts go to the writer, which holds them back while writing
     sigemptyset(&held);
     sigaddset(&held, SIGINT);
     sigaddset(&held, SIGTERM);
-    pthread_sigmask(SIG_BLOCK, &held, nullptr);
-    for (size_t i; (i = next++) < runs.size();) {
-      Solution s = SolveValue(i, runs[i]);
+    pthread_sigmask(SIG_BLOCK, &held, &previous);
+    try {
+      for (size_t i; (i = next++) < runs.size();) {
+        Solution s = SolveValue(i, runs[i]);
+        const std::lock_guard<std::mutex> lock(mutex);
+        done.push_back(std::move(s));
+        ready.notify_one();
+      }
+    } catch (...) {
       const std::lock_guard<std::mutex> lock(mutex);
-      done.push_back(std::move(s));
+      solver_failed = true;
       ready.notify_one();
+      pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+      throw;
+    }
+    // On the writer's own thread when the system refused a solver thread.
+    pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+  };
+  const auto write_all = [&] {
+    for (size_t written = 0; written < runs.size(); ++written) {
+      Solution s;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        ready.wait(lock, [&] { return !done.empty() || solver_failed; });
+        if (done.empty()) return;
+        s = std::move(done.front());
+        done.pop_front();
+      }
+      WriteValue(runs[s.index], s, format, quiet);
     }
   };
-  try {
-    for (int w = 0; w < jobs; ++w) workers.emplace_back(solve_some);
-  } catch (const std::exception&) {
-    // The system refused a thread: the ones started share the values (none started: the error
-    // is reported, and no thread is left unjoined).
-    if (workers.empty()) throw;
-  }
-  for (size_t written = 0; written < runs.size(); ++written) {
-    Solution s;
-    {
-      std::unique_lock<std::mutex> lock(mutex);
-      ready.wait(lock, [&] { return !done.empty(); });
-      s = std::move(done.front());
-      done.pop_front();
-    }
-    WriteValue(runs[s.index], s, format, quiet);
-  }
-  for (auto& worker : workers) worker.join();
+  // Worker 0, the writer, is the calling thread.
+  RunWorkers(jobs + 1, [&](int w) {
+    if (w == 0)
+      write_all();
+    else
+      solve_some();
+  });
 }
 
 // --warm: one after another, each from the controls of the last solved value.
@@ -257,9 +269,7 @@ int RunSweep(const SweepCommandOptions& o) {
     }
   }
 
-  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int jobs =
-      o.warm ? 1 : std::min<int>(o.jobs > 0 ? o.jobs : hardware, static_cast<int>(runs.size()));
+  const int jobs = o.warm ? 1 : WorkerCount(o.jobs, static_cast<int>(runs.size()));
   io::MemoryEstimate largest;
   for (auto& run : runs) {
     run.problem.emplace(io::BuildProblem(run.config));

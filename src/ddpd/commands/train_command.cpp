@@ -6,10 +6,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <thread>
 
 #include "ddpd/commands/config_loading.hpp"
 #include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/core/parallel_for.hpp"
 #include "ddpd/formats/rnn_weights_file.hpp"
 #include "ddpd/config/train_config.hpp"
 #include "ddpd/plants/expression_observation.hpp"
@@ -61,7 +61,7 @@ int RunTrain(const TrainCommandOptions& o) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;
   }
-  if (config.threads_auto) config.training.threads = std::max(1u, std::thread::hardware_concurrency());
+  if (config.threads_auto) config.training.threads = HardwareThreads();
   if (const int code = CheckMemoryOrReport([&] { return io::EstimateTrainMemory(config); }, o.max_memory, config.memory_limit,
                                            o.config_path);
       code != kExitSuccess)

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <thread>
 
 #include "ddpd/config/config_error.hpp"
+#include "ddpd/core/parallel_for.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -78,8 +78,7 @@ MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& mod
   sized.horizon = c.horizon;
   const MemoryEstimate solve = EstimateSolveMemory(config, sized);
   const double per_worker = (solve.bytes - kBaseline) * steps_sized / c.horizon;
-  const unsigned hardware = std::max(1u, std::thread::hardware_concurrency());
-  const double workers = std::min<double>(c.samples, c.threads > 0 ? c.threads : hardware);
+  const double workers = WorkerCount(c.threads, c.samples);
   const double n = plant.state_dim(), m = plant.control_dim(), steps = c.steps;
   // Per sample: its plant states and controls, as doubles and as samples.csv text, and its
   // steps.csv rows.

@@ -1,16 +1,12 @@
 #include "ddpd/sim/monte_carlo.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <stdexcept>
-#include <exception>
-#include <mutex>
-#include <thread>
 
+#include "ddpd/core/parallel_for.hpp"
 #include "ddpd/sim/network_observer.hpp"
 #include "ddpd/sim/normal_stream.hpp"
-#include "ddpd/sim/worker_threads.hpp"
 #include "ddpd/solver/feedback_law.hpp"
 #include "ddpd/solver/rollout.hpp"
 
@@ -88,36 +84,15 @@ std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoop
   if (options.samples < 1) throw std::invalid_argument("samples must be >= 1");
 
   std::vector<SampleOutcome> outcomes(options.samples);
-  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int threads = std::clamp(options.threads > 0 ? options.threads : hardware, 1, options.samples);
-  std::atomic<int> next{0};
-  // An exception (e.g. std::bad_alloc for a worker's buffers) must neither escape a thread
-  // (std::terminate) nor skip a join (a joinable std::thread's destructor terminates too): the
-  // first one is kept, the other workers stop at their next sample, every thread is joined,
-  // and then it is rethrown to the caller.
-  std::mutex failure_mutex;
-  std::exception_ptr failure;
-  auto fail = [&](std::exception_ptr error) {
-    const std::lock_guard<std::mutex> lock(failure_mutex);
-    if (!failure) failure = error;
-    next = options.samples;
-  };
-  auto worker = [&]() noexcept {
-    try {
-      Trajectory traj(plant);
-      RolloutWorkspace ws(plant);
-      ControllerWorkspace cw(observation.observer() ? policy.state_dim()
-                             : observation.map  ? observation.dim()
-                                                : plant.state_dim(),
-                             observation, plant.horizon);
-      for (int s = next++; s < options.samples; s = next++)
-        RunSample(plant, policy, options, observation, s, traj, ws, cw, outcomes[s]);
-    } catch (...) {
-      fail(std::current_exception());
-    }
-  };
-  RunOnWorkerThreads(threads, worker);
-  if (failure) std::rethrow_exception(failure);
+  const int dim = observation.observer() ? policy.state_dim()
+                  : observation.map      ? observation.dim()
+                                         : plant.state_dim();
+  ParallelFor(options.samples, WorkerCount(options.threads, options.samples), [&](int) {
+    return [&, traj = Trajectory(plant), ws = RolloutWorkspace(plant),
+            cw = ControllerWorkspace(dim, observation, plant.horizon)](int s) mutable {
+      RunSample(plant, policy, options, observation, s, traj, ws, cw, outcomes[s]);
+    };
+  });
   return outcomes;
 }
 

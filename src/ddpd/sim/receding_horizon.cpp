@@ -3,18 +3,15 @@
 #include <time.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
+#include "ddpd/core/parallel_for.hpp"
 #include "ddpd/sim/network_observer.hpp"
 #include "ddpd/sim/normal_stream.hpp"
-#include "ddpd/sim/worker_threads.hpp"
 #include "ddpd/solver/feedback_law.hpp"
 #include "ddpd/solver/rollout.hpp"
 #include "ddpd/solver/solver.hpp"
@@ -263,31 +260,16 @@ RecedingHorizonResult RunRecedingHorizon(const Problem& model, const SolverOptio
     throw std::invalid_argument(why);
   RecedingHorizonResult result;
   result.samples.resize(options.samples);
-  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int threads =
-      std::clamp(options.threads > 0 ? options.threads : hardware, 1, options.samples);
-  std::atomic<int> next{0};
-  std::mutex mutex;  // guards failure, done and progress
-  std::exception_ptr failure;
+  std::mutex mutex;  // guards done and progress
   int done = 0;
-  // As in sim/monte_carlo.cpp: an exception neither escapes a thread nor skips a join.
-  auto worker = [&]() noexcept {
-    try {
-      MpcWorker w(model, solver_options, plant, options, observation);
-      for (int s = next++; s < options.samples; s = next++) {
-        w.Run(s, initial_controls, result.samples[s], s == 0 ? &result.first_plan_states : nullptr);
-        const std::lock_guard<std::mutex> lock(mutex);
-        ++done;
-        if (progress) progress(done);
-      }
-    } catch (...) {
+  ParallelFor(options.samples, WorkerCount(options.threads, options.samples), [&](int) {
+    return [&, w = MpcWorker(model, solver_options, plant, options, observation)](int s) mutable {
+      w.Run(s, initial_controls, result.samples[s], s == 0 ? &result.first_plan_states : nullptr);
       const std::lock_guard<std::mutex> lock(mutex);
-      if (!failure) failure = std::current_exception();
-      next = options.samples;
-    }
-  };
-  RunOnWorkerThreads(threads, worker);
-  if (failure) std::rethrow_exception(failure);
+      ++done;
+      if (progress) progress(done);
+    };
+  });
   return result;
 }
 

@@ -6,8 +6,8 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
+#include "ddpd/core/parallel_for.hpp"
 #include "ddpd/models/rnn_forward.hpp"
 #include "ddpd/sim/normal_stream.hpp"
 
@@ -178,7 +178,7 @@ class ShardedPass {
              Params* gradient) {
     const int count = static_cast<int>(indices.size());
     const int shards = (count + kShardColumns - 1) / kShardColumns;
-    const int threads = std::min(threads_, shards);
+    const int threads = WorkerCount(threads_, shards);
     if (static_cast<int>(work_.size()) < threads) work_.resize(threads);
     if (gradient && static_cast<int>(grads_.size()) < shards) grads_.resize(shards);
     sse_.assign(shards, 0.0);
@@ -193,18 +193,10 @@ class ShardedPass {
       }
       sse_[s] = work.SquaredError(p, data, indices.data() + begin, size, scale, g);
     };
-    if (threads <= 1) {
-      for (int s = 0; s < shards; ++s) run_shard(s, work_[0]);
-    } else {
-      // Workspaces per thread, gradients per shard: the sum below does not depend on threads.
-      std::vector<std::thread> pool;
-      for (int t = 1; t < threads; ++t)
-        pool.emplace_back([&, t] {
-          for (int s = t; s < shards; s += threads) run_shard(s, work_[t]);
-        });
-      for (int s = 0; s < shards; s += threads) run_shard(s, work_[0]);
-      for (auto& thread : pool) thread.join();
-    }
+    // Workspaces per worker, gradients per shard: the sum below does not depend on threads.
+    RunWorkers(threads, [&](int t) {
+      for (int s = t; s < shards; s += threads) run_shard(s, work_[t]);
+    });
     double sse = 0;
     for (int s = 0; s < shards; ++s) sse += sse_[s];
     if (gradient) {
