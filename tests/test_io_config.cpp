@@ -79,6 +79,15 @@ TEST_CASE("command-line overrides replace values and create missing optional key
   CHECK(c.solver.line_search.alpha == 0.4);
 }
 
+TEST_CASE("a delay is a whole number of steps up to 1e-9 steps (core/delay_steps.hpp)") {
+  // 0.3 / 0.1 = 2.9999999999999996
+  CHECK(ParseProblemConfig(kValid, "test.yaml", {ParseOverride("model.dt=0.1"), ParseOverride("model.delay=0.3")})
+            .model.delay_steps == 3);
+  const auto issues = IssuesOf(kValid, {"model.dt=0.1", "model.delay=0.3000000003"});
+  REQUIRE(issues.size() == 1);
+  CHECK_THAT(issues[0].message, Catch::Contains("= 3.000000003 is not an integer"));
+}
+
 TEST_CASE("an initial_history is read newest first") {
   const std::string yaml = Replace(kValid, "initial_state: [0.15, -0.03, 0.1, 0.0]",
                                    "initial_history: [[1, 1, 1, 1], [2, 2, 2, 2], [3, 3, 3, 3]]");

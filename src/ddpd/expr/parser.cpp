@@ -4,6 +4,9 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <optional>
+
+#include "ddpd/core/delay_steps.hpp"
 
 namespace ddpd::expr {
 namespace {
@@ -385,11 +388,12 @@ class Parser {
     if (seconds) {
       if (!(value >= 0)) throw Failure{amount_at, "a delay >= 0 (seconds)", Number(value), ""};
       steps = value / names_.dt;
-      if (!(std::abs(steps - std::round(steps)) <= 1e-9))
+      const std::optional<double> whole = WholeDelaySteps(steps);
+      if (!whole)
         throw Failure{amount_at,
                       "a whole multiple of dt = " + Number(names_.dt) + " (within 1e-9 steps)",
                       Number(value) + " s = " + Number(steps) + " steps", ""};
-      steps = std::round(steps);
+      steps = *whole;
     } else {
       if (!(value >= 0) || value != std::floor(value))
         throw Failure{amount_at, "a non-negative whole number of steps", Number(value), ""};

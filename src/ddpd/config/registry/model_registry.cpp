@@ -1,8 +1,11 @@
 #include "ddpd/config/registry/model_registry.hpp"
 
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
+
+#include "ddpd/core/delay_steps.hpp"
 
 namespace ddpd::io {
 
@@ -103,14 +106,15 @@ bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int ma
                           ", which exceeds the limit on k");
     return false;
   }
-  if (std::abs(steps - std::round(steps)) > 1e-9) {
+  const std::optional<double> whole = WholeDelaySteps(steps);
+  if (!whole) {
     section.log().Add(section.Get("delay"), section.PathOf("delay"),
                       "expected a whole number of time steps: delay / dt = " + DescribeNumber(delay) + " / " +
                           DescribeNumber(model.dt) + " = " + DescribeNumber(steps) + " is not an integer");
     return false;
   }
   model.delay = delay;
-  model.delay_steps = static_cast<int>(std::round(steps));
+  model.delay_steps = static_cast<int>(*whole);
   return true;
 }
 

@@ -112,7 +112,8 @@ std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model);
 nlohmann::json MatrixJson(const Matrix& m);
 // Reads `dt` (required, or with fallback) and checks > 0; returns whether it is usable.
 bool ReadTimeStep(MapReader& section, ModelConfig& model, bool required, double fallback);
-// k = delay / dt when it is a whole number within 1e-9 (and at most max_steps); logs at `delay`.
+// k = delay / dt when it is a whole number of steps (core/delay_steps.hpp) and at most max_steps;
+// logs at `delay`.
 bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int max_steps);
 
 }  // namespace ddpd::io

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "ddpd/core/delay_steps.hpp"
 #include "ddpd/expr/expression_error.hpp"
 #include "ddpd/config/observation_config.hpp"
 #include "ddpd/formats/rnn_weights_file.hpp"
@@ -111,7 +112,7 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
   m.delay_steps = file.weights.delay_steps;
   m.delay = m.delay_steps * m.dt;
   m.spec = spec;
-  if (delay && dt_usable && std::abs(*delay / m.dt - m.delay_steps) > 1e-9)
+  if (delay && dt_usable && WholeDelaySteps(*delay / m.dt) != m.delay_steps)
     section.log().Add(section.Get("delay"), section.PathOf("delay"),
                       "the network in " + spec->weights_path + " has k = " + std::to_string(m.delay_steps) +
                           " delay steps, so delay must be k dt = " + DescribeNumber(m.delay) +
