@@ -22,6 +22,8 @@
 #include <array>
 #include <cmath>
 
+#include "ddpd/models/rk4_step.hpp"
+
 namespace ddpd {
 
 struct CartPoleParameters {
@@ -57,21 +59,10 @@ CartPoleState<S> CartPoleRhs(const CartPoleParameters& p, const CartPoleState<S>
 
 // One step of dt (RK4 with p.substeps substeps).
 template <class S>
-CartPoleState<S> CartPoleStep(const CartPoleParameters& p, CartPoleState<S> x, const S& u) {
-  const double h = p.dt / p.substeps;
-  auto axpy = [](const CartPoleState<S>& a, double c, const CartPoleState<S>& k) {
-    CartPoleState<S> out;
-    for (int i = 0; i < 4; ++i) out[i] = a[i] + c * k[i];
-    return out;
-  };
-  for (int s = 0; s < p.substeps; ++s) {
-    const CartPoleState<S> k1 = CartPoleRhs(p, x, u);
-    const CartPoleState<S> k2 = CartPoleRhs(p, axpy(x, 0.5 * h, k1), u);
-    const CartPoleState<S> k3 = CartPoleRhs(p, axpy(x, 0.5 * h, k2), u);
-    const CartPoleState<S> k4 = CartPoleRhs(p, axpy(x, h, k3), u);
-    for (int i = 0; i < 4; ++i) x[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-  }
-  return x;
+CartPoleState<S> CartPoleStep(const CartPoleParameters& p, const CartPoleState<S>& x, const S& u) {
+  return Rk4Step(
+      x, p.dt, p.substeps, [&](const CartPoleState<S>& at) { return CartPoleRhs(p, at, u); },
+      ElementwiseRk4Arithmetic());
 }
 
 }  // namespace ddpd

@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "ddpd/core/window.hpp"
+#include "ddpd/models/rk4_step.hpp"
 
 namespace ddpd {
 
@@ -29,16 +30,10 @@ inline Eigen::Vector2d PendulumRhs(const PendulumParameters& p, const Eigen::Vec
 }
 
 // One step of dt (RK4 with p.substeps substeps), control held constant.
-inline Eigen::Vector2d PendulumStep(const PendulumParameters& p, Eigen::Vector2d x, double u) {
-  const double h = p.dt / p.substeps;
-  for (int s = 0; s < p.substeps; ++s) {
-    const Eigen::Vector2d k1 = PendulumRhs(p, x, u);
-    const Eigen::Vector2d k2 = PendulumRhs(p, x + 0.5 * h * k1, u);
-    const Eigen::Vector2d k3 = PendulumRhs(p, x + 0.5 * h * k2, u);
-    const Eigen::Vector2d k4 = PendulumRhs(p, x + h * k3, u);
-    x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  }
-  return x;
+inline Eigen::Vector2d PendulumStep(const PendulumParameters& p, const Eigen::Vector2d& x, double u) {
+  return Rk4Step(
+      x, p.dt, p.substeps, [&](const Eigen::Vector2d& at) { return PendulumRhs(p, at, u); },
+      VectorRk4Arithmetic());
 }
 
 // What the network is trained on and what its visible states mean.

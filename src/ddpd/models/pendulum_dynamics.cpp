@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "ddpd/models/rk4_step.hpp"
+
 namespace ddpd {
 namespace {
 
@@ -35,13 +37,27 @@ void Rhs(double a, double b, const Tracked& X, double u, bool second, Tracked& K
   }
 }
 
-// out = base + c K, with derivatives (a linear combination).
-void Axpy(const Tracked& base, double c, const Tracked& K, bool second, Tracked& out) {
-  out.value = base.value + c * K.value;
-  out.first = base.first + c * K.first;
-  if (second)
-    for (int r = 0; r < 2; ++r) out.second[r] = base.second[r] + c * K.second[r];
-}
+// The RK4 arithmetic on Tracked (models/rk4_step.hpp): linear combinations, so derivatives
+// combine as the values do.
+struct TrackedRk4Arithmetic {
+  bool second;
+  Tracked Stage(const Tracked& base, double c, const Tracked& K) const {
+    Tracked out;
+    out.value = base.value + c * K.value;
+    out.first = base.first + c * K.first;
+    if (second)
+      for (int r = 0; r < 2; ++r) out.second[r] = base.second[r] + c * K.second[r];
+    return out;
+  }
+  void Advance(Tracked& x, double w, const Tracked& k1, const Tracked& k2, const Tracked& k3,
+               const Tracked& k4) const {
+    x.value += w * (k1.value + 2.0 * k2.value + 2.0 * k3.value + k4.value);
+    x.first += w * (k1.first + 2.0 * k2.first + 2.0 * k3.first + k4.first);
+    if (second)
+      for (int r = 0; r < 2; ++r)
+        x.second[r] += w * (k1.second[r] + 2.0 * k2.second[r] + 2.0 * k3.second[r] + k4.second[r]);
+  }
+};
 
 }  // namespace
 
@@ -66,28 +82,19 @@ Eigen::Vector2d PendulumStepDerivatives(const PendulumParameters& p, const Eigen
   const bool second = hessians != nullptr;
   // Same coefficients and operation order as PendulumRhs / PendulumStep.
   const double a = p.gravity / p.length, b = p.damping / (p.mass * p.length * p.length);
-  const double h = p.dt / p.substeps;
-  Tracked state;
-  state.value = x;
-  state.first << 1, 0, 0, 0, 1, 0;  // d x / dz = [I 0]
-  state.second[0].setZero();
-  state.second[1].setZero();
-  Tracked stage, k1, k2, k3, k4;
-  for (int s = 0; s < p.substeps; ++s) {
-    Rhs(a, b, state, u, second, k1);
-    Axpy(state, 0.5 * h, k1, second, stage);
-    Rhs(a, b, stage, u, second, k2);
-    Axpy(state, 0.5 * h, k2, second, stage);
-    Rhs(a, b, stage, u, second, k3);
-    Axpy(state, h, k3, second, stage);
-    Rhs(a, b, stage, u, second, k4);
-    const double w = h / 6.0;
-    state.value += w * (k1.value + 2.0 * k2.value + 2.0 * k3.value + k4.value);
-    state.first += w * (k1.first + 2.0 * k2.first + 2.0 * k3.first + k4.first);
-    if (second)
-      for (int r = 0; r < 2; ++r)
-        state.second[r] += w * (k1.second[r] + 2.0 * k2.second[r] + 2.0 * k3.second[r] + k4.second[r]);
-  }
+  Tracked start;
+  start.value = x;
+  start.first << 1, 0, 0, 0, 1, 0;  // d x / dz = [I 0]
+  start.second[0].setZero();
+  start.second[1].setZero();
+  const Tracked state = Rk4Step(
+      start, p.dt, p.substeps,
+      [&](const Tracked& X) {
+        Tracked K;
+        Rhs(a, b, X, u, second, K);
+        return K;
+      },
+      TrackedRk4Arithmetic{second});
   jacobian = state.first;
   if (second) *hessians = state.second;
   return state.value;
