@@ -1,7 +1,7 @@
 // Evaluating compiled expression models and costs allocates nothing: Next, Jacobian and
-// HessianContraction with the model's scratch (and, after a thread's first call, without one),
-// and the cost's Value and Derivatives after a thread's first call of each (their registers are
-// per thread, tests/malloc_counter.hpp counts every heap allocation of this executable).
+// HessianContraction with the model's scratch, and the cost's Value and Derivatives with the
+// cost's, however many compiled programs a thread uses (tests/malloc_counter.hpp counts every
+// heap allocation of this executable).
 
 #include <array>
 #include <catch2/catch.hpp>
@@ -42,23 +42,28 @@ TEST_CASE("expression models: no allocation per Next, Jacobian, HessianContracti
     Vector next(n);
     Matrix jac(n, size), hess(size, size);
     auto scratch = f->CreateScratch();
-    // A thread's first call without scratch makes its per-thread one: warm it up.
-    f->Next(w.view(), u, next, nullptr);
     const long before = g_allocations.load();
     for (int rep = 0; rep < 100; ++rep) {
       f->Next(w.view(), u, next, scratch.get());
       f->Jacobian(w.view(), u, jac, scratch.get());
       f->HessianContraction(w.view(), u, lambda, hess, scratch.get());
-      f->Next(w.view(), u, next, nullptr);
-      f->Jacobian(w.view(), u, jac, nullptr);
-      f->HessianContraction(w.view(), u, lambda, hess, nullptr);
     }
     CHECK(g_allocations.load() == before);
     CHECK(next.allFinite());
+    // Without scratch: the same numbers, on a temporary one.
+    Vector next_temporary(n);
+    Matrix jac_temporary(n, size), hess_temporary(size, size);
+    f->Next(w.view(), u, next_temporary, nullptr);
+    f->Jacobian(w.view(), u, jac_temporary, nullptr);
+    f->HessianContraction(w.view(), u, lambda, hess_temporary, nullptr);
+    CHECK(g_allocations.load() > before);
+    CHECK(next_temporary == next);
+    CHECK(jac_temporary == jac);
+    CHECK(hess_temporary == hess);
   }
 }
 
-TEST_CASE("expression costs: no allocation per Value and Derivatives after the first",
+TEST_CASE("expression costs: no allocation per Value and Derivatives with their scratch",
           "[allocation][expr]") {
   expr::CostSpec spec;
   spec.states = {"x1", "x2"};
@@ -75,20 +80,68 @@ TEST_CASE("expression costs: no allocation per Value and Derivatives after the f
   CostDerivatives ds, dt;
   ds.Resize(2, 1, 4);
   dt.Resize(2, 0, 4);
+  const auto stage_scratch = stage->CreateScratch(), terminal_scratch = terminal->CreateScratch();
   double sum = 0;
-  // First calls on this thread: the per-thread registers are made here.
-  sum += stage->Value(w.view(), u) + terminal->Value(w.view(), none);
-  stage->Derivatives(w.view(), u, ds);
-  terminal->Derivatives(w.view(), none, dt);
   const long before = g_allocations.load();
   for (int rep = 0; rep < 100; ++rep) {  // alternating, as a rollout does
-    sum += stage->Value(w.view(), u);
-    sum += terminal->Value(w.view(), none);
-    stage->Derivatives(w.view(), u, ds);
-    terminal->Derivatives(w.view(), none, dt);
+    sum += stage->Value(w.view(), u, stage_scratch.get());
+    sum += terminal->Value(w.view(), none, terminal_scratch.get());
+    stage->Derivatives(w.view(), u, ds, stage_scratch.get());
+    terminal->Derivatives(w.view(), none, dt, terminal_scratch.get());
   }
   CHECK(g_allocations.load() == before);
+  // Without scratch: the same numbers, on temporary registers.
+  CostDerivatives temporary;
+  temporary.Resize(2, 1, 4);
+  stage->Derivatives(w.view(), u, temporary, nullptr);
+  CHECK(g_allocations.load() > before);
+  CHECK(stage->Value(w.view(), u, nullptr) == stage->Value(w.view(), u, stage_scratch.get()));
+  CHECK(temporary.control_hessian == ds.control_hessian);
+  CHECK(temporary.state_gradient == ds.state_gradient);
   CHECK(std::isfinite(sum));
+}
+
+TEST_CASE("solvers with expression costs taking turns on one thread allocate nothing",
+          "[allocation][expr][solve]") {
+  // Five problems with their own stage and terminal costs: 20 compiled programs on one thread,
+  // more than a per-thread cache of 16 register arrays would hold, so each solve would find
+  // its registers evicted by the others and make them again.
+  const int k = 10;
+  std::vector<Problem> problems;
+  for (int p = 0; p < 5; ++p) {
+    Problem problem = MakeCstrProblem(k, 40, 0.05, CostWindow::kCurrent);
+    expr::CostSpec cost;
+    cost.states = {"x1", "x2", "x3", "x4"};
+    cost.controls = {"u1", "u2"};
+    cost.num_delays = k;
+    cost.parameters = {{"c", 1.0 + 0.1 * p}};
+    cost.expression = "0.5*c*(x1^2 + x2^2 + x3^2 + x4^2) + 0.05*(u1^2 + u2^2)";
+    problem.stage_cost = expr::CompileCost(cost);
+    cost.terminal = true;
+    cost.expression = "0.5*c*(x1^2 + x2^2 + x3^2 + x4^2)";
+    problem.terminal_cost = expr::CompileCost(cost);
+    problems.push_back(std::move(problem));
+  }
+  const SolverOptions options;
+  std::vector<std::unique_ptr<Solver>> solvers;
+  std::vector<SolveSummary> summaries(problems.size());
+  for (size_t p = 0; p < problems.size(); ++p) {
+    solvers.push_back(std::make_unique<Solver>(problems[p], options));
+    summaries[p].history.reserve(options.max_iterations + 1);
+  }
+  const Matrix u0 = Matrix::Zero(2, problems[0].horizon);
+  for (size_t p = 0; p < problems.size(); ++p)
+    solvers[p]->Solve(problems[p].initial_history, u0, summaries[p]);
+  for (int round = 0; round < 2; ++round)
+    for (size_t p = 0; p < problems.size(); ++p) {
+      const long before = g_allocations.load();
+      solvers[p]->Solve(problems[p].initial_history, u0, summaries[p]);
+      const long after = g_allocations.load();
+      INFO("problem " << p << ", round " << round << ": " << summaries[p].Message());
+      CHECK(summaries[p].status != SolverStatus::kNoFiniteSolution);
+      CHECK(summaries[p].iterations > 1);
+      CHECK(after - before == 0);
+    }
 }
 
 TEST_CASE(

@@ -248,7 +248,7 @@ void CostDerivativesAt(const expr::ExpressionCost& cost, const WindowBuffer& w, 
                        int n, int m, int k, Vector& gradient, Matrix& hessian) {
   CostDerivatives d;
   d.Resize(n, m, k + 1);
-  cost.Derivatives(w.view(), u, d);
+  cost.Derivatives(w.view(), u, d, nullptr);
   gradient.resize(n + m);
   gradient << d.state_gradient.col(0), d.control_gradient;
   hessian.resize(n + m, n + m);
@@ -292,7 +292,7 @@ TEST_CASE("expression costs: gradient and Hessian match central differences", "[
         WindowBuffer ww = w;
         Vector uu;
         at(z, ww, uu);
-        return cost->Value(ww.view(), uu);
+        return cost->Value(ww.view(), uu, nullptr);
       };
       const VectorFunction grad = [&](const Vector& z) {
         WindowBuffer ww = w;
@@ -336,10 +336,10 @@ TEST_CASE("a quadratic expression cost equals QuadraticWindowCost (current windo
   CostDerivatives a, b;
   a.Resize(4, 2, 11);
   b.Resize(4, 2, 11);
-  mine->Derivatives(w.view(), u, a);
-  builtin.Derivatives(w.view(), u, b);
+  mine->Derivatives(w.view(), u, a, nullptr);
+  builtin.Derivatives(w.view(), u, b, nullptr);
   // Sums of a few squares of unit-scale numbers, associated differently: a few ulps.
-  CHECK(RelativeDifference(mine->Value(w.view(), u), builtin.Value(w.view(), u)) < 1e-14);
+  CHECK(RelativeDifference(mine->Value(w.view(), u, nullptr), builtin.Value(w.view(), u, nullptr)) < 1e-14);
   CHECK(RelativeDifference(a.state_gradient, b.state_gradient) < 1e-14);
   CHECK(RelativeDifference(a.control_gradient, b.control_gradient) < 1e-14);
   CHECK(RelativeDifference(a.state_hessian, b.state_hessian) < 1e-14);

@@ -317,7 +317,7 @@ TEST_CASE("QuadraticWindowCost: Derivatives match central differences of Value",
   };
   auto value = [&](const Vector& z) {
     const WindowBuffer w = load(z);
-    return cost.Value(w.view(), z.tail(m));
+    return cost.Value(w.view(), z.tail(m), nullptr);
   };
   CostDerivatives out;
   auto derivatives = [&](const Vector& z) {
@@ -329,7 +329,7 @@ TEST_CASE("QuadraticWindowCost: Derivatives match central differences of Value",
                       &out.control_hessian})
       a->setConstant(NAN);
     out.control_gradient.setConstant(NAN);
-    cost.Derivatives(w.view(), z.tail(m), out);
+    cost.Derivatives(w.view(), z.tail(m), out, nullptr);
     Vector grad(size);
     for (int j = 0; j < blocks; ++j) grad.segment(j * n, n) = out.state_gradient.col(j);
     grad.tail(m) = out.control_gradient.head(m);

@@ -352,7 +352,7 @@ struct StackedCost {
     for (int j = 0; j <= k; ++j) w.block(j) = z.segment(j * n, n);
     return w;
   }
-  double Value(const Vector& z) const { return cost.Value(Load(z).view(), z.tail(m)); }
+  double Value(const Vector& z) const { return cost.Value(Load(z).view(), z.tail(m), nullptr); }
   // The gradient; hessian (if given) receives the assembled Hessian.
   Vector Gradient(const Vector& z, Matrix* hessian = nullptr) const {
     CostDerivatives out;
@@ -360,7 +360,7 @@ struct StackedCost {
     for (Matrix* a : {&out.state_gradient, &out.state_hessian, &out.cross_hessian, &out.control_hessian})
       a->setConstant(NAN);  // what is written must be everything the solver reads
     out.control_gradient.setConstant(NAN);
-    cost.Derivatives(Load(z).view(), z.tail(m), out);
+    cost.Derivatives(Load(z).view(), z.tail(m), out, nullptr);
     const int size = (k + 1) * n + m;
     Vector grad(size);
     for (int j = 0; j <= k; ++j) grad.segment(j * n, n) = out.state_gradient.col(j);
@@ -735,9 +735,9 @@ TEST_CASE("the pendulum models evaluate without heap allocation", "[allocation]"
     cartpole.Next(cartpole_window.view(), u, cartpole_next, nullptr);
     cartpole.Jacobian(cartpole_window.view(), u, cartpole_jacobian, nullptr);
     cartpole.HessianContraction(cartpole_window.view(), u, cartpole_lambda, cartpole_hessian, nullptr);
-    sink += visible_cost.Value(rnn_window.view(), u) + state_cost.Value(pendulum_window.view(), u);
-    visible_cost.Derivatives(rnn_window.view(), u, rnn_cost);
-    state_cost.Derivatives(pendulum_window.view(), u, pendulum_cost);
+    sink += visible_cost.Value(rnn_window.view(), u, nullptr) + state_cost.Value(pendulum_window.view(), u, nullptr);
+    visible_cost.Derivatives(rnn_window.view(), u, rnn_cost, nullptr);
+    state_cost.Derivatives(pendulum_window.view(), u, pendulum_cost, nullptr);
   };
   evaluate();  // warm-up: lazily initialised library state is not an evaluation's allocation
   const long before = g_allocations.load();

@@ -114,8 +114,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           const Vector u = terminal ? Vector() : Vector::Constant(1, -0.3);
           CostDerivatives d;
           d.Resize(2, terminal ? 0 : 1, 3);
-          (void)c->ValueAt(w, u, 0.1);
-          c->DerivativesAt(w, u, 0.1, d);
+          (void)c->ValueAt(w, u, 0.1, nullptr);
+          c->DerivativesAt(w, u, 0.1, d, nullptr);
           fuzz::Check(Symmetric(d.state_hessian.leftCols(2)), "the cost Hessian is not symmetric");
         },
         {lines[2]});

@@ -1,6 +1,5 @@
 #include "ddpd/expr/expression_cost.hpp"
 
-#include <atomic>
 #include <stdexcept>
 
 namespace ddpd::expr {
@@ -32,8 +31,6 @@ std::shared_ptr<const ExpressionCost> ExpressionCost::Compile(const CostSpec& sp
   auto cost = std::shared_ptr<ExpressionCost>(new ExpressionCost());
   const int n = static_cast<int>(spec.states.size());
   const int m = spec.terminal ? 0 : static_cast<int>(spec.controls.size());
-  static std::atomic<std::uint64_t> next_id{1};
-  cost->id_ = next_id.fetch_add(1);
   cost->n_ = n;
   cost->m_ = m;
   cost->k_ = spec.num_delays;
@@ -86,8 +83,14 @@ std::shared_ptr<const ExpressionCost> ExpressionCost::Compile(const CostSpec& sp
   return cost;
 }
 
-double* ExpressionCost::Registers(const Program& program, int which) const {
-  return ThreadRegisters(2 * id_ + static_cast<std::uint64_t>(which), program);
+struct ExpressionCost::Scratch final : CostScratch {
+  explicit Scratch(const ExpressionCost& cost)
+      : value(cost.value_.NewRegisters()), derivatives(cost.derivatives_.NewRegisters()) {}
+  std::vector<double> value, derivatives;
+};
+
+std::unique_ptr<CostScratch> ExpressionCost::CreateScratch() const {
+  return std::make_unique<Scratch>(*this);
 }
 
 void ExpressionCost::LoadInputs(const std::vector<Load>& loads, const WindowView& w,
@@ -96,25 +99,28 @@ void ExpressionCost::LoadInputs(const std::vector<Load>& loads, const WindowView
   for (const Load& l : loads) regs[l.reg] = l.time ? t : l.control ? u[l.index] : x[l.index];
 }
 
-double ExpressionCost::Value(const WindowView& w, ConstVectorRef u) const {
-  return ValueAt(w, u, w.time());
+double ExpressionCost::Value(const WindowView& w, ConstVectorRef u, CostScratch* scratch) const {
+  return ValueAt(w, u, w.time(), scratch);
 }
 
-void ExpressionCost::Derivatives(const WindowView& w, ConstVectorRef u,
-                                 CostDerivatives& out) const {
-  DerivativesAt(w, u, w.time(), out);
+void ExpressionCost::Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out,
+                                 CostScratch* scratch) const {
+  DerivativesAt(w, u, w.time(), out, scratch);
 }
 
-double ExpressionCost::ValueAt(const WindowView& w, ConstVectorRef u, double t) const {
-  double* regs = Registers(value_, 0);
+double ExpressionCost::ValueAt(const WindowView& w, ConstVectorRef u, double t,
+                               CostScratch* scratch) const {
+  std::unique_ptr<CostScratch> temporary = scratch ? nullptr : CreateScratch();
+  double* regs = static_cast<Scratch*>(scratch ? scratch : temporary.get())->value.data();
   LoadInputs(value_loads_, w, u, t, regs);
   value_.Run(regs);
   return regs[value_.output_register(0)];
 }
 
 void ExpressionCost::DerivativesAt(const WindowView& w, ConstVectorRef u, double t,
-                                   CostDerivatives& out) const {
-  double* regs = Registers(derivatives_, 1);
+                                   CostDerivatives& out, CostScratch* scratch) const {
+  std::unique_ptr<CostScratch> temporary = scratch ? nullptr : CreateScratch();
+  double* regs = static_cast<Scratch*>(scratch ? scratch : temporary.get())->derivatives.data();
   LoadInputs(derivative_loads_, w, u, t, regs);
   derivatives_.Run(regs);
   out.state_gradient.setZero();

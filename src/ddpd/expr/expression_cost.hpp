@@ -6,12 +6,11 @@
 //   terminal: L_N(x_N, parameters, t)      no controls
 // lag() and delay() are not allowed: a WindowCost here acts on the current state only.
 //
-// WindowCost has no scratch argument, so registers are per thread (thread_local, sized on a
-// thread's first call for a given cost and reused afterwards: no allocation per call after it).
+// Registers are the caller's (CreateScratch): with a scratch no call allocates; without one a
+// call makes temporary registers.
 // Time: as for ExpressionDynamics, a cost that uses t must be evaluated through ValueAt /
 // DerivativesAt; the plain overrides throw std::logic_error for it.
 
-#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -40,12 +39,16 @@ std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec);
 
 class ExpressionCost final : public WindowCost {
  public:
-  double Value(const WindowView& w, ConstVectorRef u) const override;
-  void Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out) const override;
+  std::unique_ptr<CostScratch> CreateScratch() const override;
+  double Value(const WindowView& w, ConstVectorRef u, CostScratch* scratch) const override;
+  void Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out,
+                   CostScratch* scratch) const override;
   bool HasStateHessianBlock(int j) const override { return j == 0 && has_state_hessian_; }
 
-  double ValueAt(const WindowView& w, ConstVectorRef u, double t) const;
-  void DerivativesAt(const WindowView& w, ConstVectorRef u, double t, CostDerivatives& out) const;
+  // The same at time t. scratch may be null (temporary registers are made).
+  double ValueAt(const WindowView& w, ConstVectorRef u, double t, CostScratch* scratch) const;
+  void DerivativesAt(const WindowView& w, ConstVectorRef u, double t, CostDerivatives& out,
+                     CostScratch* scratch) const;
 
   bool uses_time() const { return uses_time_; }
 
@@ -60,11 +63,10 @@ class ExpressionCost final : public WindowCost {
   struct Store {
     int reg, row, col;  // row, col in z = (x^0, u); col = -1: gradient entry row
   };
-  double* Registers(const Program& program, int which) const;
+  struct Scratch;
   void LoadInputs(const std::vector<Load>& loads, const WindowView& w, ConstVectorRef u, double t,
                   double* regs) const;
 
-  std::uint64_t id_ = 0;  // unique per compiled cost (keys the per-thread registers)
   int n_ = 0, m_ = 0, k_ = 0;
   bool terminal_ = false, uses_time_ = false, has_state_hessian_ = false;
   Program value_, derivatives_;

@@ -1,7 +1,6 @@
 #include "ddpd/expr/expression_dynamics.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <stdexcept>
 
@@ -13,7 +12,6 @@ struct ExpressionDynamics::Scratch final : ModelScratch {
         jacobian(model.jacobian_.program.NewRegisters()),
         hessian(model.hessian_.program.NewRegisters()) {}
   std::vector<double> next, jacobian, hessian;
-  std::uint64_t owner = 0;  // the model's id, not its address (a new model may reuse it)
 };
 
 namespace {
@@ -130,8 +128,6 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
   std::vector<int> f = DiscreteMap(spec, g, symbols, rhs);
 
   auto model = std::shared_ptr<ExpressionDynamics>(new ExpressionDynamics());
-  static std::atomic<std::uint64_t> next_id{1};
-  model->id_ = next_id.fetch_add(1);
   model->n_ = n;
   model->m_ = m;
   // Active blocks: the lags of the state symbols f depends on.
@@ -272,20 +268,13 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
 }
 
 std::unique_ptr<ModelScratch> ExpressionDynamics::CreateScratch() const {
-  auto s = std::make_unique<Scratch>(*this);
-  s->owner = id_;
-  return s;
+  return std::make_unique<Scratch>(*this);
 }
 
-ExpressionDynamics::Scratch& ExpressionDynamics::ScratchOf(ModelScratch* scratch) const {
-  if (scratch) return *static_cast<Scratch*>(scratch);
-  // No scratch from the caller: one per thread and model, made on first use.
-  thread_local std::unique_ptr<Scratch> local;
-  if (!local || local->owner != id_) {
-    local = std::make_unique<Scratch>(*this);
-    local->owner = id_;
-  }
-  return *local;
+ExpressionDynamics::Scratch& ExpressionDynamics::ScratchOf(
+    ModelScratch* scratch, std::unique_ptr<ModelScratch>& temporary) const {
+  if (!scratch) scratch = (temporary = CreateScratch()).get();
+  return *static_cast<Scratch*>(scratch);
 }
 
 void ExpressionDynamics::LoadInputs(const Compiled& c, const WindowView& w, ConstVectorRef u,
@@ -327,7 +316,8 @@ void ExpressionDynamics::HessianContraction(const WindowView& w, ConstVectorRef 
 
 void ExpressionDynamics::NextAt(const WindowView& w, ConstVectorRef u, double t, VectorRef next,
                                 ModelScratch* scratch) const {
-  double* regs = ScratchOf(scratch).next.data();
+  std::unique_ptr<ModelScratch> temporary;
+  double* regs = ScratchOf(scratch, temporary).next.data();
   LoadInputs(next_, w, u, t, nullptr, regs);
   next_.program.Run(regs);
   for (const Store& s : next_.stores) next[s.row] = regs[s.reg];
@@ -335,7 +325,8 @@ void ExpressionDynamics::NextAt(const WindowView& w, ConstVectorRef u, double t,
 
 void ExpressionDynamics::JacobianAt(const WindowView& w, ConstVectorRef u, double t,
                                     MatrixRef jacobian, ModelScratch* scratch) const {
-  double* regs = ScratchOf(scratch).jacobian.data();
+  std::unique_ptr<ModelScratch> temporary;
+  double* regs = ScratchOf(scratch, temporary).jacobian.data();
   LoadInputs(jacobian_, w, u, t, nullptr, regs);
   jacobian_.program.Run(regs);
   jacobian.setZero();
@@ -345,7 +336,8 @@ void ExpressionDynamics::JacobianAt(const WindowView& w, ConstVectorRef u, doubl
 void ExpressionDynamics::HessianContractionAt(const WindowView& w, ConstVectorRef u, double t,
                                               ConstVectorRef lambda, MatrixRef hessian,
                                               ModelScratch* scratch) const {
-  double* regs = ScratchOf(scratch).hessian.data();
+  std::unique_ptr<ModelScratch> temporary;
+  double* regs = ScratchOf(scratch, temporary).hessian.data();
   LoadInputs(hessian_, w, u, t, lambda.data(), regs);
   hessian_.program.Run(regs);
   hessian.setZero();

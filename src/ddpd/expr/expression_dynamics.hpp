@@ -27,7 +27,6 @@
 // Time: t in an equation is t_i, the time of the window's newest state (WindowView::time(),
 // i dt in the solver's trajectories); the *At methods take it explicitly.
 
-#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -78,7 +77,7 @@ class ExpressionDynamics final : public DelayedDynamics {
   void HessianContraction(const WindowView& w, ConstVectorRef u, ConstVectorRef lambda,
                           MatrixRef hessian, ModelScratch* scratch) const override;
 
-  // The same at time t (t_i of the step). scratch may be null (a per-thread one is used).
+  // The same at time t (t_i of the step). scratch may be null (a temporary one is made).
   void NextAt(const WindowView& w, ConstVectorRef u, double t, VectorRef next,
               ModelScratch* scratch) const;
   void JacobianAt(const WindowView& w, ConstVectorRef u, double t, MatrixRef jacobian,
@@ -112,11 +111,11 @@ class ExpressionDynamics final : public DelayedDynamics {
     std::vector<Store> stores;
   };
   struct Scratch;
-  Scratch& ScratchOf(ModelScratch* scratch) const;
+  // scratch, or when it is null a new one kept in `temporary`.
+  Scratch& ScratchOf(ModelScratch* scratch, std::unique_ptr<ModelScratch>& temporary) const;
   void LoadInputs(const Compiled& c, const WindowView& w, ConstVectorRef u, double t,
                   const double* lambda, double* regs) const;
 
-  std::uint64_t id_ = 0;  // unique per compiled model (keys the per-thread scratch)
   int n_ = 0, m_ = 0, k_ = 0;
   std::vector<int> active_;
   bool uses_time_ = false;

@@ -90,7 +90,8 @@ void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int
   const int m = static_cast<int>(p.u.size());
   CostDerivatives analytic, plus, minus;
   for (CostDerivatives* d : {&analytic, &plus, &minus}) d->Resize(n, m, blocks);
-  cost.Derivatives(p.View(), p.u, analytic);
+  const auto scratch = cost.CreateScratch();
+  cost.Derivatives(p.View(), p.u, analytic, scratch.get());
   const int states = n * blocks;
   Matrix numeric_gradient(n, blocks);
   Vector numeric_control_gradient(m);
@@ -101,11 +102,11 @@ void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int
     double& z = c < states ? p.State(j, r) : p.u[c - states];
     const double saved = z, h = step * (1.0 + std::abs(saved));
     z = saved + h;
-    const double value_up = cost.Value(p.View(), p.u);
-    cost.Derivatives(p.View(), p.u, plus);
+    const double value_up = cost.Value(p.View(), p.u, scratch.get());
+    cost.Derivatives(p.View(), p.u, plus, scratch.get());
     z = saved - h;
-    const double value_down = cost.Value(p.View(), p.u);
-    cost.Derivatives(p.View(), p.u, minus);
+    const double value_down = cost.Value(p.View(), p.u, scratch.get());
+    cost.Derivatives(p.View(), p.u, minus, scratch.get());
     z = saved;
     const double slope = (value_up - value_down) / (2 * h);
     if (c < states) {

@@ -29,4 +29,12 @@ struct Problem {
   std::string Validate() const;
 };
 
+// The stage and the terminal cost's scratch (WindowCost::CreateScratch), for one caller thread.
+struct CostScratches {
+  explicit CostScratches(const Problem& problem)
+      : stage(problem.stage_cost->CreateScratch()),
+        terminal(problem.terminal_cost->CreateScratch()) {}
+  std::unique_ptr<CostScratch> stage, terminal;
+};
+
 }  // namespace ddpd

@@ -6,6 +6,8 @@
 // That covers every cost in the paper (window sums, current-state costs, the pendulum angle)
 // and lets the backward pass add cost curvature block by block.
 
+#include <memory>
+
 #include "ddpd/core/window.hpp"
 
 namespace ddpd {
@@ -20,12 +22,27 @@ struct CostDerivatives {
   void Resize(int n, int m, int num_blocks);
 };
 
+// Per-caller scratch a cost may need to evaluate without allocating (one per thread), as
+// ModelScratch is for the dynamics.
+class CostScratch {
+ public:
+  virtual ~CostScratch() = default;
+};
+
 class WindowCost {
  public:
   virtual ~WindowCost() = default;
+
+  virtual std::unique_ptr<CostScratch> CreateScratch() const { return nullptr; }
+
+  // scratch: null, or what this cost's CreateScratch() returned (not another cost's). Every cost
+  // accepts null: one that needs scratch then makes a temporary one, which allocates, so the
+  // solver's and the simulator's loops always pass their own.
+
   // A terminal cost is evaluated with an empty u (m = 0 in its derivatives).
-  virtual double Value(const WindowView& w, ConstVectorRef u) const = 0;
-  virtual void Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out) const = 0;
+  virtual double Value(const WindowView& w, ConstVectorRef u, CostScratch* scratch) const = 0;
+  virtual void Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out,
+                           CostScratch* scratch) const = 0;
   // Whether d2L/dx^j dx^j can be nonzero; lets the solver skip empty blocks.
   virtual bool HasStateHessianBlock(int j) const = 0;
 };

@@ -26,7 +26,7 @@ PendulumAngleCost::PendulumAngleCost(AngleSource source, double angle_weight,
         "PendulumAngleCost: the angle from the visible states needs n >= 2, from the state n >= 1");
 }
 
-double PendulumAngleCost::Value(const WindowView& w, ConstVectorRef u) const {
+double PendulumAngleCost::Value(const WindowView& w, ConstVectorRef u, CostScratch*) const {
   const auto x = w.block(0);
   double angle_error;  // 1 - cos(theta - target)
   if (source_ == AngleSource::kVisible) {
@@ -43,8 +43,8 @@ double PendulumAngleCost::Value(const WindowView& w, ConstVectorRef u) const {
   return value;
 }
 
-void PendulumAngleCost::Derivatives(const WindowView& w, ConstVectorRef u,
-                                    CostDerivatives& out) const {
+void PendulumAngleCost::Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out,
+                                    CostScratch*) const {
   const int n = w.state_dim();
   const auto x = w.block(0);
   out.state_gradient.setZero();

@@ -37,11 +37,12 @@ class PendulumAngleCost final : public WindowCost {
                     double target_angle, int state_dim);
 
   // w: k+1 blocks of n (only block 0 is read); u: m entries, or empty for a terminal cost.
-  double Value(const WindowView& w, ConstVectorRef u) const override;
+  double Value(const WindowView& w, ConstVectorRef u, CostScratch* scratch) const override;
   // out sized by CostDerivatives::Resize(n, m, k+1): writes the whole state gradient (zero
   // beyond block 0 and beyond the angle coordinates), block 0 of the state Hessian, a zero
   // cross Hessian, and the control terms when u is not empty.
-  void Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out) const override;
+  void Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out,
+                   CostScratch* scratch) const override;
   bool HasStateHessianBlock(int j) const override { return j == 0; }
 
   // eps of the |v| regularisation (kVisible).

@@ -53,15 +53,15 @@ double QuadraticWindowCost::HalfStateForm(const V& x) const {
   return 0.5 * sum;
 }
 
-double QuadraticWindowCost::Value(const WindowView& w, ConstVectorRef u) const {
+double QuadraticWindowCost::Value(const WindowView& w, ConstVectorRef u, CostScratch*) const {
   double value = 0.0;
   for (int j = 0; j <= last_block(); ++j) value += HalfStateForm(w.block(j));
   if (control_weight_.size() > 0) value += HalfQuadraticForm(control_weight_, u, Vector());
   return value;
 }
 
-void QuadraticWindowCost::Derivatives(const WindowView& w, ConstVectorRef u,
-                                      CostDerivatives& out) const {
+void QuadraticWindowCost::Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out,
+                                      CostScratch*) const {
   // Plain loops over raw storage: the backward pass calls this at every step, and Eigen's
   // per-block assignments cost more than the few n-vectors and n x n copies they move.
   const int n = static_cast<int>(target_.size());

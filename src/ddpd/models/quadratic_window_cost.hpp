@@ -19,8 +19,9 @@ class QuadraticWindowCost final : public WindowCost {
   QuadraticWindowCost(Matrix state_weight, Matrix control_weight, Vector target, CostWindow window,
                       int num_delays);
 
-  double Value(const WindowView& w, ConstVectorRef u) const override;
-  void Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out) const override;
+  double Value(const WindowView& w, ConstVectorRef u, CostScratch* scratch) const override;
+  void Derivatives(const WindowView& w, ConstVectorRef u, CostDerivatives& out,
+                   CostScratch* scratch) const override;
   bool HasStateHessianBlock(int j) const override;
 
  private:

@@ -69,7 +69,7 @@ void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const Simul
   }
   for (int i = 0; i <= out.steps_completed; ++i) out.states.col(i) = traj.state(i);
   out.controls.leftCols(out.steps_completed) = traj.controls.leftCols(out.steps_completed);
-  out.cost = out.diverged ? 0.0 : TrajectoryCost(plant, traj);
+  out.cost = out.diverged ? 0.0 : TrajectoryCost(plant, traj, ws);
   if (!std::isfinite(out.cost)) out.diverged = true, out.cost = 0.0;
 }
 

@@ -202,7 +202,7 @@ class MpcWorker {
     }
     for (int i = 0; i <= run.steps_completed; ++i) run.states.col(i) = plant_traj_.state(i);
     run.controls.leftCols(run.steps_completed) = plant_traj_.controls.leftCols(run.steps_completed);
-    run.cost = run.diverged ? 0.0 : TrajectoryCost(plant_, plant_traj_);
+    run.cost = run.diverged ? 0.0 : TrajectoryCost(plant_, plant_traj_, plant_ws_);
     if (!std::isfinite(run.cost)) run.diverged = true, run.cost = 0.0;
   }
 

@@ -19,12 +19,14 @@ class DenseBackwardPass final : public BackwardPass {
   void Reset() override { control_step_->Reset(); }
 
  private:
-  void AugmentedCost(const WindowCost& cost, const WindowView& w, ConstVectorRef u);
+  void AugmentedCost(const WindowCost& cost, const WindowView& w, ConstVectorRef u,
+                     CostScratch* scratch);
   void AugmentedDynamics(const Matrix& jac);
 
   const Problem& problem_;
   int n_, m_, k_, size_;
   std::unique_ptr<ModelScratch> scratch_;
+  CostScratches cost_scratch_;
   std::unique_ptr<ControlStep> control_step_;
   CostDerivatives cost_;
   Vector l_w_, l_u_;
@@ -48,6 +50,7 @@ DenseBackwardPass::DenseBackwardPass(const Problem& problem,
       k_(problem.num_delays()),
       size_((k_ + 1) * n_),
       scratch_(problem.dynamics->CreateScratch()),
+      cost_scratch_(problem),
       control_step_(std::move(control_step)),
       l_w_(size_), l_u_(m_), l_ww_(size_, size_), l_wu_(size_, m_), l_uu_(m_, m_),
       f_w_(size_, size_), f_u_(size_, m_),
@@ -61,8 +64,8 @@ DenseBackwardPass::DenseBackwardPass(const Problem& problem,
 }
 
 void DenseBackwardPass::AugmentedCost(const WindowCost& cost, const WindowView& w,
-                                      ConstVectorRef u) {
-  cost.Derivatives(w, u, cost_);
+                                      ConstVectorRef u, CostScratch* scratch) {
+  cost.Derivatives(w, u, cost_, scratch);
   l_ww_.setZero();
   for (int j = 0; j <= k_; ++j) {
     l_w_.segment(j * n_, n_) = cost_.state_gradient.col(j);
@@ -91,14 +94,15 @@ bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vect
   const auto& active = problem_.dynamics->active_blocks();
   const int num_active = static_cast<int>(active.size());
   expected = ExpectedReduction();
-  AugmentedCost(*problem_.terminal_cost, nominal.window(problem_.horizon), Vector());
+  AugmentedCost(*problem_.terminal_cost, nominal.window(problem_.horizon), Vector(),
+                cost_scratch_.terminal.get());
   v_w_ = l_w_;
   v_ww_ = l_ww_;
 
   for (int i = problem_.horizon - 1; i >= 0; --i) {
     const WindowView w = nominal.window(i);
     const auto u = nominal.controls.col(i);
-    AugmentedCost(*problem_.stage_cost, w, u);
+    AugmentedCost(*problem_.stage_cost, w, u, cost_scratch_.stage.get());
     AugmentedDynamics(jacobians[i]);
 
     q_w_ = l_w_;

@@ -9,14 +9,16 @@ namespace ddpd {
 
 RolloutWorkspace::RolloutWorkspace(const Problem& problem)
     : scratch(problem.dynamics->CreateScratch()),
+      costs(problem),
       deviation(problem.state_dim()),
       control(problem.control_dim()) {}
 
-double TrajectoryCost(const Problem& problem, const Trajectory& traj) {
+double TrajectoryCost(const Problem& problem, const Trajectory& traj, RolloutWorkspace& ws) {
   double cost = 0.0;
   for (int i = 0; i < problem.horizon; ++i)
-    cost += problem.stage_cost->Value(traj.window(i), traj.controls.col(i));
-  return cost + problem.terminal_cost->Value(traj.window(problem.horizon), Vector());
+    cost += problem.stage_cost->Value(traj.window(i), traj.controls.col(i), ws.costs.stage.get());
+  return cost + problem.terminal_cost->Value(traj.window(problem.horizon), Vector(),
+                                             ws.costs.terminal.get());
 }
 
 bool RolloutOpenLoop(const Problem& problem, Trajectory& traj, RolloutWorkspace& ws) {
@@ -24,10 +26,11 @@ bool RolloutOpenLoop(const Problem& problem, Trajectory& traj, RolloutWorkspace&
   for (int i = 0; i < problem.horizon; ++i) {
     const WindowView w = traj.window(i);
     problem.dynamics->Next(w, traj.controls.col(i), traj.state(i + 1), ws.scratch.get());
-    cost += problem.stage_cost->Value(w, traj.controls.col(i));
+    cost += problem.stage_cost->Value(w, traj.controls.col(i), ws.costs.stage.get());
     if (!traj.state(i + 1).allFinite() || !std::isfinite(cost)) return false;
   }
-  cost += problem.terminal_cost->Value(traj.window(problem.horizon), Vector());
+  cost += problem.terminal_cost->Value(traj.window(problem.horizon), Vector(),
+                                      ws.costs.terminal.get());
   traj.cost = cost;
   return std::isfinite(cost);
 }
@@ -50,11 +53,12 @@ bool RolloutClosedLoop(const Problem& problem, const Trajectory& nominal, const 
     candidate.controls.col(i) = ws.control;
     const WindowView w = candidate.window(i);
     problem.dynamics->Next(w, ws.control, candidate.state(i + 1), ws.scratch.get());
-    cost += problem.stage_cost->Value(w, ws.control);
+    cost += problem.stage_cost->Value(w, ws.control, ws.costs.stage.get());
     if (!ws.control.allFinite() || !candidate.state(i + 1).allFinite() || !std::isfinite(cost))
       return false;
   }
-  cost += problem.terminal_cost->Value(candidate.window(problem.horizon), Vector());
+  cost += problem.terminal_cost->Value(candidate.window(problem.horizon), Vector(),
+                                      ws.costs.terminal.get());
   candidate.cost = cost;
   return std::isfinite(cost);
 }

@@ -13,6 +13,7 @@ namespace ddpd {
 struct RolloutWorkspace {
   explicit RolloutWorkspace(const Problem& problem);
   std::unique_ptr<ModelScratch> scratch;
+  CostScratches costs;
   Vector deviation;  // n
   Vector control;    // m
 };
@@ -25,6 +26,6 @@ bool RolloutClosedLoop(const Problem& problem, const Trajectory& nominal, const 
                        double alpha, Trajectory& candidate, RolloutWorkspace& ws);
 
 // J of a trajectory whose states are already consistent with its controls.
-double TrajectoryCost(const Problem& problem, const Trajectory& traj);
+double TrajectoryCost(const Problem& problem, const Trajectory& traj, RolloutWorkspace& ws);
 
 }  // namespace ddpd

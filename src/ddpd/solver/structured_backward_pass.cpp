@@ -178,6 +178,7 @@ class StructuredBackwardPass final : public BackwardPass {
   int n_, m_, k_, blocks_, size_, stacked_;
   int offset_ = 0;
   std::unique_ptr<ModelScratch> scratch_;
+  CostScratches cost_scratch_;
   std::unique_ptr<ControlStep> control_step_;
   CostDerivatives cost_;
   std::vector<char> stage_hessian_block_;  // the stage cost's HasStateHessianBlock(j)
@@ -213,6 +214,7 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
       size_(blocks_ * n_),
       stacked_(problem.dynamics->stacked_dim()),
       scratch_(problem.dynamics->CreateScratch()),
+      cost_scratch_(problem),
       control_step_(std::move(control_step)),
       stage_hessian_block_(blocks_),
       hess_(size_, size_),
@@ -240,7 +242,8 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
 template <int N, int M>
 void StructuredBackwardPass<N, M>::InitializeTerminal(const Trajectory& nominal) {
   offset_ = 0;
-  problem_.terminal_cost->Derivatives(nominal.window(problem_.horizon), Vector(), cost_);
+  problem_.terminal_cost->Derivatives(nominal.window(problem_.horizon), Vector(), cost_,
+                                      cost_scratch_.terminal.get());
   hess_.setZero();
   for (int j = 0; j < blocks_; ++j) {
     grad_.segment(slot(j) * n_, n_) = cost_.state_gradient.col(j);
@@ -396,7 +399,7 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
     ZeroBlock(y + old_zero * n, ld, n, stacked_);
     ZeroBlock(grad + old_zero * n, ld, n, 1);
 
-    problem_.stage_cost->Derivatives(w, u, cost_);
+    problem_.stage_cost->Derivatives(w, u, cost_, cost_scratch_.stage.get());
 
     // Q_j = L_j + f_j^T V'_0 + [j<k] V'_{j+1}   (the last term is already in place)
     ForSlots(0, k_, [&](int first, int count) {
