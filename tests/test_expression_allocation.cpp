@@ -1,11 +1,12 @@
-// Evaluating compiled expression models and costs allocates nothing: Next, Jacobian and
-// HessianContraction with the model's scratch, and the cost's Value and Derivatives with the
-// cost's, however many compiled programs a thread uses (tests/malloc_counter.hpp counts every
-// heap allocation of this executable).
+// Evaluating compiled expression models, costs and observations allocates nothing: Next,
+// Jacobian and HessianContraction with the model's scratch, the cost's Value and Derivatives
+// and the observation's Map and Jacobian with theirs, however many compiled programs a thread
+// uses (tests/malloc_counter.hpp counts every heap allocation of this executable).
 
 #include <array>
 #include <catch2/catch.hpp>
 
+#include "ddpd/plants/expression_observation.hpp"
 #include "ddpd/solver/solver.hpp"
 #include "expression_models.hpp"
 #include "malloc_counter.hpp"
@@ -99,6 +100,42 @@ TEST_CASE("expression costs: no allocation per Value and Derivatives with their 
   CHECK(temporary.control_hessian == ds.control_hessian);
   CHECK(temporary.state_gradient == ds.state_gradient);
   CHECK(std::isfinite(sum));
+}
+
+TEST_CASE("expression observations: no allocation per Map and Jacobian with their scratch",
+          "[allocation][expr]") {
+  // Nine observations of two programs each taking turns, as nine plants' samples on one thread.
+  std::vector<std::unique_ptr<ExpressionObservation>> observations;
+  std::vector<std::unique_ptr<ObservationScratch>> scratches;
+  for (int o = 0; o < 9; ++o) {
+    observations.push_back(std::make_unique<ExpressionObservation>(
+        std::vector<std::string>{"x", "theta"},
+        std::vector<std::string>{std::to_string(0.5 + 0.1 * o) + "*x", "0.9*sin(theta)", "-0.9*cos(theta)"},
+        Vector::Zero(2)));
+    scratches.push_back(observations.back()->CreateScratch());
+  }
+  const Vector x = (Vector(2) << 0.4, 2.0).finished();
+  Vector y(3);
+  Matrix H(3, 2);
+  double sum = 0;
+  const long before = g_allocations.load();
+  for (int rep = 0; rep < 10; ++rep)
+    for (size_t o = 0; o < observations.size(); ++o) {
+      observations[o]->Map(x, y, scratches[o].get());
+      observations[o]->Jacobian(x, H, scratches[o].get());
+      sum += y.sum() + H.sum();
+    }
+  CHECK(g_allocations.load() == before);
+  CHECK(std::isfinite(sum));
+  // Without scratch: the same numbers, on temporary registers.
+  Vector y_temporary(3);
+  Matrix H_temporary(3, 2);
+  observations[8]->Map(x, y_temporary, nullptr);
+  observations[8]->Jacobian(x, H_temporary, nullptr);
+  CHECK(g_allocations.load() > before);
+  CHECK(y_temporary == y);
+  CHECK(H_temporary == H);
+  CHECK(y[0] == Approx(1.3 * 0.4).epsilon(1e-15));
 }
 
 TEST_CASE("solvers with expression costs taking turns on one thread allocate nothing",

@@ -279,8 +279,8 @@ class HeadObservation final : public Observation {
   std::string name() const override { return "head"; }
   int plant_state_dim() const override { return n_; }
   int dim() const override { return dim_; }
-  void Map(ConstVectorRef x, VectorRef y) const override { y = x.head(dim_); }
-  void Jacobian(ConstVectorRef, MatrixRef j) const override { j.setIdentity(); }
+  void Map(ConstVectorRef x, VectorRef y, ObservationScratch*) const override { y = x.head(dim_); }
+  void Jacobian(ConstVectorRef, MatrixRef j, ObservationScratch*) const override { j.setIdentity(); }
   Vector RestValue() const override { return Vector::Zero(dim_); }
 
  private:

@@ -669,17 +669,17 @@ TEST_CASE("CartPoleDynamics: invalid parameters are rejected; the position obser
   const CartPolePositionObservation h(0.5, 0.9);
   const Vector x = (Vector(4) << 0.4, 2.0, -1.0, 3.0).finished();
   Vector y(3);
-  h.Map(x, y);
+  h.Map(x, y, nullptr);
   CHECK(y[0] == 0.5 * 0.4);
   CHECK(y[1] == 0.9 * std::sin(2.0));
   CHECK(y[2] == -0.9 * std::cos(2.0));
   Matrix H(3, 4);
-  h.Jacobian(x, H);
+  h.Jacobian(x, H, nullptr);
   // Central differences of smooth sin/cos at h = 1e-6: error ~ eps / h ~ 1e-10.
   const DerivativeError e = CheckJacobian(
       [&](const Vector& z) {
         Vector out(3);
-        h.Map(z, out);
+        h.Map(z, out, nullptr);
         return out;
       },
       x, H, 1e-6);

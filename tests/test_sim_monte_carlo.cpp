@@ -25,12 +25,12 @@ class ScaledObservation final : public Observation {
   std::string name() const override { return "scaled"; }
   int plant_state_dim() const override { return plant_n_; }
   int dim() const override { return dim_; }
-  void Map(ConstVectorRef x, VectorRef y) const override {
+  void Map(ConstVectorRef x, VectorRef y, ObservationScratch*) const override {
     y.setZero();
     const int common = std::min(dim_, plant_n_);
     y.head(common) = scale_ * x.head(common);
   }
-  void Jacobian(ConstVectorRef, MatrixRef jacobian) const override {
+  void Jacobian(ConstVectorRef, MatrixRef jacobian, ObservationScratch*) const override {
     jacobian.setZero();
     for (int r = 0; r < std::min(dim_, plant_n_); ++r) jacobian(r, r) = scale_;
   }

@@ -25,22 +25,6 @@ Program::Program(const Graph& graph, const std::vector<int>& outputs, int num_sy
   for (int o : outputs) outputs_.push_back(reg[o]);
 }
 
-double* ThreadRegisters(std::uint64_t key, const Program& program) {
-  struct Slot {
-    std::uint64_t key = 0;
-    std::vector<double> regs;
-  };
-  thread_local Slot slots[kThreadRegisterSlots];
-  thread_local int next_victim = 0;
-  for (Slot& s : slots)
-    if (s.key == key) return s.regs.data();
-  Slot& s = slots[next_victim];
-  next_victim = (next_victim + 1) % kThreadRegisterSlots;
-  s.key = key;
-  s.regs = program.NewRegisters();
-  return s.regs.data();
-}
-
 void Program::Run(double* r) const {
   for (const Instruction& in : code_) {
     const double a = r[in.a];

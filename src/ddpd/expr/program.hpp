@@ -43,12 +43,4 @@ class Program {
   std::vector<int> outputs_;
 };
 
-// Registers of program on this thread for a caller without scratch (an Observation has no
-// scratch argument; models and costs take their caller's): key names the program (unique per
-// compiled object and program). Each thread keeps the last kThreadRegisterSlots programs'
-// arrays, so alternating between a few allocates only on a thread's first call of each. The
-// constants are written when an array is (re)made; instructions never write them.
-constexpr int kThreadRegisterSlots = 16;
-double* ThreadRegisters(std::uint64_t key, const Program& program);
-
 }  // namespace ddpd::expr

@@ -77,7 +77,7 @@ nlohmann::json MpcSummary(const MpcOutput& o) {
     const auto final_state = sample.run.states.col(steps);
     if (has_reference) {
       if (o.observation.dim() > 0) {
-        o.observation.map->Map(final_state, observed);
+        o.observation.map->Map(final_state, observed, nullptr);
         errors.push_back((observed - plan.col(steps).head(o.observation.dim())).norm());
       } else {
         errors.push_back((final_state - plan.col(steps)).norm());

@@ -89,7 +89,7 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
     per_sample.push_back(s.cost);
     if (o.observation.dim() > 0) {  // distance in the observed coordinates
       Vector observed(o.observation.dim());
-      o.observation.map->Map(s.states.col(N), observed);
+      o.observation.map->Map(s.states.col(N), observed, nullptr);
       errors.push_back((observed - o.policy.nominal_states.col(N).head(o.observation.dim())).norm());
     } else {
       errors.push_back((s.states.col(N) - o.policy.nominal_states.col(N)).norm());

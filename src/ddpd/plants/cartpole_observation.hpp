@@ -19,12 +19,12 @@ class CartPolePositionObservation final : public Observation {
   std::string name() const override { return "cartpole_positions"; }
   int plant_state_dim() const override { return 4; }
   int dim() const override { return 3; }
-  void Map(ConstVectorRef x, VectorRef y) const override {
+  void Map(ConstVectorRef x, VectorRef y, ObservationScratch*) const override {
     y[0] = position_scale_ * x[0];
     y[1] = scale_ * std::sin(x[1]);
     y[2] = -scale_ * std::cos(x[1]);
   }
-  void Jacobian(ConstVectorRef x, MatrixRef jacobian) const override {
+  void Jacobian(ConstVectorRef x, MatrixRef jacobian, ObservationScratch*) const override {
     jacobian.setZero();
     jacobian(0, 0) = position_scale_;
     jacobian(1, 1) = scale_ * std::cos(x[1]);

@@ -1,6 +1,5 @@
 #include "ddpd/plants/expression_observation.hpp"
 
-#include <atomic>
 #include <stdexcept>
 
 #include "ddpd/expr/expression_error.hpp"
@@ -50,32 +49,41 @@ ExpressionObservation::ExpressionObservation(std::vector<std::string> state_name
     if (const int reg = value_.input_register(sym); reg >= 0) value_loads_.push_back({reg, symbols[sym].index});
     if (const int reg = jacobian_.input_register(sym); reg >= 0) jacobian_loads_.push_back({reg, symbols[sym].index});
   }
-  static std::atomic<std::uint64_t> next_id{1};
-  id_ = next_id.fetch_add(1) << 1;  // two programs per observation: keys id_ and id_ + 1
-  id_ |= 1ull << 62;                // apart from the costs' and models' keys
   if (rest_state.size() != n) throw std::invalid_argument("ExpressionObservation: the rest state has the wrong size");
   rest_ = Vector(dim());
-  Map(rest_state, rest_);
+  Map(rest_state, rest_, nullptr);
   if (!rest_.allFinite())
     throw std::invalid_argument("the observation of the plant's rest state is not finite");
 }
 
-void ExpressionObservation::Run(const expr::Program& program, const std::vector<Load>& loads, std::uint64_t key,
-                                ConstVectorRef x, double*& regs) const {
-  regs = expr::ThreadRegisters(key, program);
+struct ExpressionObservation::Scratch final : ObservationScratch {
+  explicit Scratch(const ExpressionObservation& h)
+      : value(h.value_.NewRegisters()), jacobian(h.jacobian_.NewRegisters()) {}
+  std::vector<double> value, jacobian;
+};
+
+std::unique_ptr<ObservationScratch> ExpressionObservation::CreateScratch() const {
+  return std::make_unique<Scratch>(*this);
+}
+
+void ExpressionObservation::Run(const expr::Program& program, const std::vector<Load>& loads,
+                                ConstVectorRef x, double* regs) const {
   for (const Load& l : loads) regs[l.reg] = x[l.state];
   program.Run(regs);
 }
 
-void ExpressionObservation::Map(ConstVectorRef x, VectorRef y) const {
-  double* regs = nullptr;
-  Run(value_, value_loads_, id_, x, regs);
+void ExpressionObservation::Map(ConstVectorRef x, VectorRef y, ObservationScratch* scratch) const {
+  std::unique_ptr<ObservationScratch> temporary = scratch ? nullptr : CreateScratch();
+  double* regs = static_cast<Scratch*>(scratch ? scratch : temporary.get())->value.data();
+  Run(value_, value_loads_, x, regs);
   for (int r = 0; r < dim(); ++r) y[r] = regs[value_.output_register(r)];
 }
 
-void ExpressionObservation::Jacobian(ConstVectorRef x, MatrixRef jacobian) const {
-  double* regs = nullptr;
-  Run(jacobian_, jacobian_loads_, id_ + 1, x, regs);
+void ExpressionObservation::Jacobian(ConstVectorRef x, MatrixRef jacobian,
+                                     ObservationScratch* scratch) const {
+  std::unique_ptr<ObservationScratch> temporary = scratch ? nullptr : CreateScratch();
+  double* regs = static_cast<Scratch*>(scratch ? scratch : temporary.get())->jacobian.data();
+  Run(jacobian_, jacobian_loads_, x, regs);
   jacobian.setZero();
   for (const Store& s : jacobian_stores_) jacobian(s.row, s.col) = regs[s.reg];
 }

@@ -3,10 +3,10 @@
 // of expr/parser.hpp, no controls, no lags, no t):
 //   y_i = expressions[i](x),   H = dy/dx (exact symbolic derivatives, compiled once)
 // e.g. for the cart-pole [0.5*x, 0.9*sin(theta), -0.9*cos(theta)]. The rest value is y at the
-// plant's rest state. Evaluation runs compiled programs on per-thread registers: no allocation
-// after a thread's first call.
+// plant's rest state. Evaluation runs compiled programs on the caller's registers
+// (CreateScratch): no allocation with a scratch.
 
-#include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -25,8 +25,9 @@ class ExpressionObservation final : public Observation {
   std::string name() const override { return "expressions"; }
   int plant_state_dim() const override { return static_cast<int>(state_names_.size()); }
   int dim() const override { return static_cast<int>(expressions_.size()); }
-  void Map(ConstVectorRef x, VectorRef y) const override;
-  void Jacobian(ConstVectorRef x, MatrixRef jacobian) const override;
+  std::unique_ptr<ObservationScratch> CreateScratch() const override;
+  void Map(ConstVectorRef x, VectorRef y, ObservationScratch* scratch) const override;
+  void Jacobian(ConstVectorRef x, MatrixRef jacobian, ObservationScratch* scratch) const override;
   Vector RestValue() const override { return rest_; }
   const std::vector<std::string>& expressions() const { return expressions_; }
   const std::vector<std::string>& state_names() const { return state_names_; }
@@ -38,14 +39,14 @@ class ExpressionObservation final : public Observation {
   struct Store {
     int reg, row, col;
   };
-  void Run(const expr::Program& program, const std::vector<Load>& loads, std::uint64_t key, ConstVectorRef x,
-           double*& regs) const;
+  struct Scratch;
+  // Runs program on x in regs (of that program).
+  void Run(const expr::Program& program, const std::vector<Load>& loads, ConstVectorRef x, double* regs) const;
 
   std::vector<std::string> state_names_, expressions_;
   expr::Program value_, jacobian_;
   std::vector<Load> value_loads_, jacobian_loads_;
   std::vector<Store> jacobian_stores_;
-  std::uint64_t id_ = 0;
   Vector rest_;
 };
 

@@ -15,11 +15,11 @@ class PendulumPositionObservation final : public Observation {
   int plant_state_dim() const override { return 2; }
   int dim() const override { return 2; }
   double scale() const { return scale_; }
-  void Map(ConstVectorRef x, VectorRef y) const override {
+  void Map(ConstVectorRef x, VectorRef y, ObservationScratch*) const override {
     y[0] = scale_ * std::sin(x[0]);
     y[1] = -scale_ * std::cos(x[0]);
   }
-  void Jacobian(ConstVectorRef x, MatrixRef jacobian) const override {
+  void Jacobian(ConstVectorRef x, MatrixRef jacobian, ObservationScratch*) const override {
     jacobian.setZero();
     jacobian(0, 0) = scale_ * std::cos(x[0]);
     jacobian(1, 0) = scale_ * std::sin(x[0]);

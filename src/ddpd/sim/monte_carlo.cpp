@@ -15,7 +15,10 @@ namespace {
 
 // Per-thread buffers for the controller's view of the plant.
 struct ControllerWorkspace {
-  ControllerWorkspace(int dim, const PlantObservation& observation, int steps) : observed(dim), deviation(dim) {
+  ControllerWorkspace(int dim, const PlantObservation& observation, int steps)
+      : observed(dim),
+        deviation(dim),
+        map_scratch(observation.map ? observation.map->CreateScratch() : nullptr) {
     if (observation.observer())
       observer = std::make_unique<NetworkObserver>(observation.network, observation.map,
                                                    observation.network_history, steps,
@@ -23,6 +26,7 @@ struct ControllerWorkspace {
   }
   Vector observed, deviation;
   std::unique_ptr<NetworkObserver> observer;  // simulation.observer: network or kalman
+  std::unique_ptr<ObservationScratch> map_scratch;
 };
 
 void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const SimulationOptions& options,
@@ -36,7 +40,7 @@ void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const Simul
     if (observer) {
       cw.deviation = observer->state(t) - policy.nominal_states.col(t);
     } else if (observation.map) {
-      observation.map->Map(traj.state(t), cw.observed);
+      observation.map->Map(traj.state(t), cw.observed, cw.map_scratch.get());
       cw.deviation = cw.observed - policy.nominal_states.col(t).head(seen);
     } else {
       cw.deviation = traj.state(t) - policy.nominal_states.col(t);

@@ -22,6 +22,7 @@ NetworkObserver::NetworkObserver(std::shared_ptr<const DelayedDynamics> network,
     throw std::invalid_argument("observer: the network's initial window must be n x (k+1)");
   if (steps < 0) throw std::invalid_argument("observer: steps must be >= 0");
   scratch_ = network_->CreateScratch();
+  observation_scratch_ = observation_->CreateScratch();
   history_ = network_history.rowwise().reverse();
   states_ = Matrix::Zero(n, steps + 1 + k_);
   observed_ = Vector::Zero(observation_->dim());
@@ -32,7 +33,7 @@ NetworkObserver::NetworkObserver(std::shared_ptr<const DelayedDynamics> network,
 void NetworkObserver::Reset(ConstVectorRef plant_state) {
   states_.leftCols(k_ + 1) = history_;
   time_ = 0;
-  observation_->Map(plant_state, observed_);
+  observation_->Map(plant_state, observed_, observation_scratch_.get());
   states_.col(k_).head(observed_.size()) = observed_;
   if (filter_) filter_->Reset();
 }
@@ -43,7 +44,7 @@ void NetworkObserver::Advance(ConstVectorRef control, ConstVectorRef plant_state
   const int c = time_ + k_;  // column of z_i
   const WindowView window(states_.data() + c * states_.rows(), state_dim(), k_);
   network_->Next(window, control, states_.col(c + 1), scratch_.get());
-  observation_->Map(plant_state_next, observed_);
+  observation_->Map(plant_state_next, observed_, observation_scratch_.get());
   // The filter refuses only a singular innovation covariance (measurement variance 0): then
   // the measurement is taken as exact, as kReplace does.
   if (!filter_ || !filter_->Step(window, control, states_.middleCols(c + 1 - k_, k_ + 1),

@@ -58,6 +58,7 @@ class NetworkObserver {
   std::shared_ptr<const DelayedDynamics> network_;
   std::shared_ptr<const Observation> observation_;
   std::unique_ptr<ModelScratch> scratch_;
+  std::unique_ptr<ObservationScratch> observation_scratch_;
   Matrix history_;  // the initial window, oldest first
   Matrix states_;   // n x (steps + 1 + k), column c = z_{c-k}
   Vector observed_;

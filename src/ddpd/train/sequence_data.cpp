@@ -56,11 +56,12 @@ Matrix ObservedRollout(const PlantUnderObservation& plant, const Matrix& control
   Matrix states(n, k + 1 + T);
   for (int j = 0; j <= k; ++j) states.col(k - j) = plant.rest_history.col(j);
   const auto scratch = f.CreateScratch();
+  const auto observation_scratch = plant.observation->CreateScratch();
   Matrix observed(plant.observation->dim(), T);
   for (int i = 0; i < T; ++i) {
     const WindowView window(states.col(k + i).data(), n, k, i * plant.dt);
     f.Next(window, controls.col(i), states.col(k + i + 1), scratch.get());
-    plant.observation->Map(states.col(k + i + 1), observed.col(i));
+    plant.observation->Map(states.col(k + i + 1), observed.col(i), observation_scratch.get());
   }
   return observed;
 }
