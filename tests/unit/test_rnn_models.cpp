@@ -352,7 +352,7 @@ struct StackedCost {
     for (int j = 0; j <= k; ++j) w.block(j) = z.segment(j * n, n);
     return w;
   }
-  double Value(const Vector& z) const { return cost.Value(Load(z).view(), z.tail(m)); }
+  double Value(const Vector& z) const { return cost.Value(Load(z).view(), z.tail(m), nullptr); }
   // The gradient; hessian (if given) receives the assembled Hessian.
   Vector Gradient(const Vector& z, Matrix* hessian = nullptr) const {
     CostDerivatives out;
@@ -360,7 +360,7 @@ struct StackedCost {
     for (Matrix* a : {&out.state_gradient, &out.state_hessian, &out.cross_hessian, &out.control_hessian})
       a->setConstant(NAN);  // what is written must be everything the solver reads
     out.control_gradient.setConstant(NAN);
-    cost.Derivatives(Load(z).view(), z.tail(m), out);
+    cost.Derivatives(Load(z).view(), z.tail(m), out, nullptr);
     const int size = (k + 1) * n + m;
     Vector grad(size);
     for (int j = 0; j <= k; ++j) grad.segment(j * n, n) = out.state_gradient.col(j);
@@ -669,17 +669,17 @@ TEST_CASE("CartPoleDynamics: invalid parameters are rejected; the position obser
   const CartPolePositionObservation h(0.5, 0.9);
   const Vector x = (Vector(4) << 0.4, 2.0, -1.0, 3.0).finished();
   Vector y(3);
-  h.Map(x, y);
+  h.Map(x, y, nullptr);
   CHECK(y[0] == 0.5 * 0.4);
   CHECK(y[1] == 0.9 * std::sin(2.0));
   CHECK(y[2] == -0.9 * std::cos(2.0));
   Matrix H(3, 4);
-  h.Jacobian(x, H);
+  h.Jacobian(x, H, nullptr);
   // Central differences of smooth sin/cos at h = 1e-6: error ~ eps / h ~ 1e-10.
   const DerivativeError e = CheckJacobian(
       [&](const Vector& z) {
         Vector out(3);
-        h.Map(z, out);
+        h.Map(z, out, nullptr);
         return out;
       },
       x, H, 1e-6);
@@ -735,9 +735,9 @@ TEST_CASE("the pendulum models evaluate without heap allocation", "[allocation]"
     cartpole.Next(cartpole_window.view(), u, cartpole_next, nullptr);
     cartpole.Jacobian(cartpole_window.view(), u, cartpole_jacobian, nullptr);
     cartpole.HessianContraction(cartpole_window.view(), u, cartpole_lambda, cartpole_hessian, nullptr);
-    sink += visible_cost.Value(rnn_window.view(), u) + state_cost.Value(pendulum_window.view(), u);
-    visible_cost.Derivatives(rnn_window.view(), u, rnn_cost);
-    state_cost.Derivatives(pendulum_window.view(), u, pendulum_cost);
+    sink += visible_cost.Value(rnn_window.view(), u, nullptr) + state_cost.Value(pendulum_window.view(), u, nullptr);
+    visible_cost.Derivatives(rnn_window.view(), u, rnn_cost, nullptr);
+    state_cost.Derivatives(pendulum_window.view(), u, pendulum_cost, nullptr);
   };
   evaluate();  // warm-up: lazily initialised library state is not an evaluation's allocation
   const long before = g_allocations.load();
