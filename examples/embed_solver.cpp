@@ -72,11 +72,13 @@ class QuadraticCost final : public ddpd::WindowCost {
  public:
   QuadraticCost(double q, double r) : q_(q), r_(r) {}
 
-  double Value(const ddpd::WindowView& w, ddpd::ConstVectorRef u) const override {
+  // No work memory needed, so no CreateScratch(): the scratch pointer is always null here.
+  double Value(const ddpd::WindowView& w, ddpd::ConstVectorRef u,
+               ddpd::CostScratch*) const override {
     return q_ * w.block(0).squaredNorm() + r_ * u.squaredNorm();
   }
-  void Derivatives(const ddpd::WindowView& w, ddpd::ConstVectorRef u,
-                   ddpd::CostDerivatives& out) const override {
+  void Derivatives(const ddpd::WindowView& w, ddpd::ConstVectorRef u, ddpd::CostDerivatives& out,
+                   ddpd::CostScratch*) const override {
     const int n = w.state_dim();
     out.state_gradient.setZero();
     out.state_gradient.col(0) = 2.0 * q_ * w.block(0);
