@@ -684,7 +684,8 @@ TEST_CASE("CartPoleDynamics: invalid parameters are rejected; the position obser
       },
       x, H, 1e-6);
   CHECK(e.max_abs < 1e-8);
-  CHECK(h.RestValue() == Vector(Eigen::Vector3d(0.0, 0.0, -0.9)));
+  const Vector rest = (Vector(3) << 0.0, 0.0, -0.9).finished();
+  CHECK(h.RestValue() == rest);
 }
 
 // ---------------------------------------------------------------------------------------------

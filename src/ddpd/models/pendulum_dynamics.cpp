@@ -100,14 +100,16 @@ PendulumDynamics::PendulumDynamics(const PendulumParameters& parameters) : param
 
 void PendulumDynamics::Next(const WindowView& w, ConstVectorRef u, VectorRef next,
                             ModelScratch*) const {
-  next = PendulumStep(parameters_, w.block(0), u[0]);
+  // A fixed-size target: g++ 12 otherwise emits the 8-wide AVX-512 copy path that a 2-vector
+  // never takes, and -Warray-bounds reports it.
+  next.head<2>() = PendulumStep(parameters_, w.block(0), u[0]);
 }
 
 void PendulumDynamics::Jacobian(const WindowView& w, ConstVectorRef u, MatrixRef jacobian,
                                 ModelScratch*) const {
   Jacobian23 first;
   PendulumStepDerivatives(parameters_, w.block(0), u[0], first, nullptr);
-  jacobian = first;
+  jacobian.topLeftCorner<2, 3>() = first;  // fixed-size, as in Next
 }
 
 void PendulumDynamics::HessianContraction(const WindowView& w, ConstVectorRef u,
