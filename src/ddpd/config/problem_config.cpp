@@ -306,7 +306,7 @@ void ReadMpc(MapReader& section, ProblemConfig& config, bool dims_known, bool de
   c.samples = static_cast<int>(IntegerIn(section, "samples", 20, 1, 10'000'000));
   c.seed = static_cast<uint64_t>(IntegerIn(section, "seed", 0, 0, std::numeric_limits<long long>::max()));
   c.noise = NumberIn(section, "noise", 0.0, 0.0, false);
-  c.divergence_bound = NumberIn(section, "divergence_bound", 1e6, 0.0, true);
+  c.divergence_bound = NumberIn(section, "divergence_bound", kDefaultDivergenceBound, 0.0, true);
   c.threads = static_cast<int>(IntegerIn(section, "threads", 0, 0, 1024, " (0: all cores)"));
   c.observer_given = section.Has("observer") || section.Has("kalman");
   ReadObserver(section, {"network", "kalman"}, "network", c.observer_settings);

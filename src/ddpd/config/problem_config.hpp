@@ -15,6 +15,7 @@
 #include "ddpd/config/registry/model_registry.hpp"
 #include "ddpd/model/control_bounds.hpp"
 #include "ddpd/sim/closed_loop_policy.hpp"
+#include "ddpd/sim/divergence_bound.hpp"
 #include "ddpd/solver/options.hpp"
 
 namespace ddpd::io {
@@ -41,7 +42,7 @@ struct SimulationConfig {
   uint64_t seed = 0;
   double noise = 0.0;  // sigma: each step adds N(0, sigma^2 dt) to every state
   FeedbackSelection feedback;
-  double divergence_bound = 1e6;
+  double divergence_bound = kDefaultDivergenceBound;
   int threads = 0;  // 0: all cores
   bool saturate = true;  // clamp the closed-loop control to constraints.control (when given)
   // observer: network or kalman. A policy solved on a network, on a plant seen through its
@@ -66,7 +67,7 @@ struct MpcConfig {
   int samples = 20;
   uint64_t seed = 0;
   double noise = 0.0;
-  double divergence_bound = 1e6;
+  double divergence_bound = kDefaultDivergenceBound;
   int threads = 0;
   // A network model on an observed plant re-solves from the observer's window: observer
   // network (kReplace, the default) or kalman (kKalman). observer_given: the key was written.

@@ -10,6 +10,7 @@
 
 #include "ddpd/model/problem.hpp"
 #include "ddpd/sim/closed_loop_policy.hpp"
+#include "ddpd/sim/divergence_bound.hpp"
 
 #include "ddpd/model/control_bounds.hpp"
 
@@ -19,7 +20,7 @@ struct SimulationOptions {
   int samples = 1;
   uint64_t seed = 0;
   double noise_sigma = 0;         // sigma; per step std is sigma * sqrt(dt)
-  double divergence_bound = 1e6;  // max |x|_inf before a sample counts as diverged
+  double divergence_bound = kDefaultDivergenceBound;  // max |x|_inf before a sample counts as diverged
   int threads = 0;                // 0: all hardware threads
   // Non-empty: the closed-loop control ubar + sum K dx is clamped into this box (the actuator
   // saturates at the limits the policy was solved with).

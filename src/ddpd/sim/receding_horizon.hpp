@@ -24,6 +24,7 @@
 
 #include "ddpd/model/problem.hpp"
 #include "ddpd/sim/closed_loop_policy.hpp"
+#include "ddpd/sim/divergence_bound.hpp"
 #include "ddpd/sim/monte_carlo.hpp"
 #include "ddpd/solver/options.hpp"
 #include "ddpd/solver/summary.hpp"
@@ -40,7 +41,7 @@ struct RecedingHorizonOptions {
   int samples = 1;
   uint64_t seed = 0;
   double noise_sigma = 0;
-  double divergence_bound = 1e6;
+  double divergence_bound = kDefaultDivergenceBound;
   int threads = 0;  // 0: all hardware threads
 };
 
