@@ -20,7 +20,7 @@ int RunMpc(const MpcCommandOptions& o) {
   if (o.no_timings) config.output.timings = false;
   io::MpcConfig& mpc = config.mpc;
   if (!mpc.present) {  // every key has a default: no section is the defaults
-    mpc.steps = mpc.horizon = config.horizon;
+    mpc.receding_horizon.steps = mpc.receding_horizon.horizon = config.horizon;
   }
   const std::string directory =
       o.output_directory.empty() ? config.output.directory + "_mpc" : o.output_directory;
@@ -99,17 +99,7 @@ int RunMpc(const MpcCommandOptions& o) {
       code != kExitSuccess)
     return code;
 
-  RecedingHorizonOptions options;
-  options.steps = mpc.steps;
-  options.horizon = mpc.horizon;
-  options.shrinking = mpc.shrinking;
-  options.resolve_every = mpc.resolve_every;
-  options.max_iterations = mpc.max_iterations;
-  options.samples = mpc.samples;
-  options.seed = mpc.seed;
-  options.noise_sigma = mpc.noise;
-  options.divergence_bound = mpc.divergence_bound;
-  options.threads = mpc.threads;
+  const RecedingHorizonOptions& options = mpc.receding_horizon;
   if (!o.quiet)
     spdlog::info(
         "mpc: {} samples x {} steps, horizon {}{}, re-solve every {} step{} with at most {} "

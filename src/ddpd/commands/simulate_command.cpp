@@ -132,12 +132,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
                                            o.config_path);
       code != kExitSuccess)
     return code;
-  SimulationOptions options;
-  options.samples = sim.samples;
-  options.seed = sim.seed;
-  options.noise_sigma = sim.noise;
-  options.divergence_bound = sim.divergence_bound;
-  options.threads = sim.threads;
+  SimulationOptions options = sim.monte_carlo;
   if (sim.saturate && config.control_bounds.active()) {
     if (config.control_bounds.lower.size() != plant.control_dim()) {
       ReportConfigError(io::ConfigError({{config.Where("constraints.control"), "constraints.control",
@@ -156,11 +151,11 @@ int RunSimulate(const SimulateCommandOptions& o) {
                                        {"solved_cost", policy_file.final_cost}, {"status", policy_file.status}}},
                           {"plant", {{"delay_steps", plant.num_delays()}, {"dt", plant.time_step}}},
                           {"horizon", plant.horizon},
-                          {"seed", sim.seed},
+                          {"seed", options.seed},
                           {"output", {{"directory", directory}}},  // -o or <output.directory>_simulate
                           {"config", io::ToJson(config)}};
   if (config.control_bounds.active()) extra["saturate"] = options.saturation.active();
-  io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), sim.noise, extra, observation};
+  io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), options.noise_sigma, extra, observation};
   const nlohmann::json summary = io::SimulationSummary(output);
   if (const int written = WriteAndReport(directory, [&] { return io::WriteSimulationOutput(output, directory); });
       written != kExitSuccess)

@@ -65,7 +65,7 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
 }
 
 MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& model, const Problem& plant) {
-  const MpcConfig& c = config.mpc;
+  const RecedingHorizonOptions& c = config.mpc.receding_horizon;
   // One worker's solvers: one of horizon H, or (shrinking) one per distinct horizon length,
   // each costing its share of a solve of H steps.
   std::vector<char> needed(static_cast<size_t>(c.horizon) + 1, 0);
@@ -102,9 +102,9 @@ MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& mod
 MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem& plant,
                                       int policy_blocks) {
   const double n = plant.state_dim(), m = plant.control_dim(), k = plant.num_delays();
-  const double N = plant.horizon, samples = config.simulation.samples;
-  const double threads =
-      std::max(1, config.simulation.threads > 0 ? config.simulation.threads : 64);
+  const SimulationOptions& run = config.simulation.monte_carlo;
+  const double N = plant.horizon, samples = run.samples;
+  const double threads = std::max(1, run.threads > 0 ? run.threads : 64);
   double bytes = 0;
   // Every sample's states and controls are kept, then written as samples.csv rows
   // (sample,i,t,x..,u..: up to 25 characters a number, and the string growing) and their

@@ -229,32 +229,34 @@ std::string ReadObserver(MapReader& section, const std::vector<std::string>& cho
 
 void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool delay_known) {
   SimulationConfig& s = config.simulation;
+  SimulationOptions& run = s.monte_carlo;
   s.present = true;
   if (auto samples = sim.Integer("samples", false)) {
     if (*samples < 1 || *samples > 10'000'000)
       sim.log().Add(sim.Get("samples"), sim.PathOf("samples"),
                     "expected an integer in 1..10000000, found " + std::to_string(*samples));
     else
-      s.samples = static_cast<int>(*samples);
+      run.samples = static_cast<int>(*samples);
   }
   if (auto seed = sim.Integer("seed", false)) {
     if (*seed < 0)
       sim.log().Add(sim.Get("seed"), sim.PathOf("seed"), "expected an integer >= 0, found " + std::to_string(*seed));
     else
-      s.seed = static_cast<uint64_t>(*seed);
+      run.seed = static_cast<uint64_t>(*seed);
   }
-  s.noise = sim.Number("noise", 0.0);
-  if (s.noise < 0)
-    sim.log().Add(sim.Get("noise"), sim.PathOf("noise"), "expected a noise level sigma >= 0, found " + DescribeNumber(s.noise));
-  s.divergence_bound = sim.Number("divergence_bound", s.divergence_bound);
-  if (!(s.divergence_bound > 0))
+  run.noise_sigma = sim.Number("noise", 0.0);
+  if (run.noise_sigma < 0)
+    sim.log().Add(sim.Get("noise"), sim.PathOf("noise"),
+                  "expected a noise level sigma >= 0, found " + DescribeNumber(run.noise_sigma));
+  run.divergence_bound = sim.Number("divergence_bound", run.divergence_bound);
+  if (!(run.divergence_bound > 0))
     sim.log().Add(sim.Get("divergence_bound"), sim.PathOf("divergence_bound"),
-                  "expected a number > 0, found " + DescribeNumber(s.divergence_bound));
+                  "expected a number > 0, found " + DescribeNumber(run.divergence_bound));
   if (auto threads = sim.Integer("threads", false)) {
     if (*threads < 0 || *threads > 1024)
       sim.log().Add(sim.Get("threads"), sim.PathOf("threads"), "expected an integer in 0..1024 (0: all cores)");
     else
-      s.threads = static_cast<int>(*threads);
+      run.threads = static_cast<int>(*threads);
   }
 
   if (auto saturate = sim.Choice("saturate", {"true", "false"}, false)) s.saturate = *saturate == "true";
@@ -293,21 +295,22 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool
 
 void ReadMpc(MapReader& section, ProblemConfig& config, bool dims_known, bool delay_known) {
   MpcConfig& c = config.mpc;
+  RecedingHorizonOptions& r = c.receding_horizon;
   c.present = true;
   const int horizon = config.horizon > 0 ? config.horizon : 1;
-  c.steps = static_cast<int>(IntegerIn(section, "steps", horizon, 1, kMaxHorizon));
-  c.horizon = static_cast<int>(IntegerIn(section, "horizon", horizon, 1, kMaxHorizon));
-  if (auto shrinking = section.Choice("shrinking", {"true", "false"}, false)) c.shrinking = *shrinking == "true";
+  r.steps = static_cast<int>(IntegerIn(section, "steps", horizon, 1, kMaxHorizon));
+  r.horizon = static_cast<int>(IntegerIn(section, "horizon", horizon, 1, kMaxHorizon));
+  if (auto shrinking = section.Choice("shrinking", {"true", "false"}, false)) r.shrinking = *shrinking == "true";
   // Between re-solves the last plan runs with its gains: it must reach the next re-solve.
-  c.resolve_every = static_cast<int>(
-      IntegerIn(section, "resolve_every", 1, 1, c.shrinking ? kMaxHorizon : c.horizon,
-                c.shrinking ? "" : " (at most mpc.horizon)"));
-  c.max_iterations = static_cast<int>(IntegerIn(section, "max_iterations", 3, 0, 1'000'000));
-  c.samples = static_cast<int>(IntegerIn(section, "samples", 20, 1, 10'000'000));
-  c.seed = static_cast<uint64_t>(IntegerIn(section, "seed", 0, 0, std::numeric_limits<long long>::max()));
-  c.noise = NumberIn(section, "noise", 0.0, 0.0, false);
-  c.divergence_bound = NumberIn(section, "divergence_bound", kDefaultDivergenceBound, 0.0, true);
-  c.threads = static_cast<int>(IntegerIn(section, "threads", 0, 0, 1024, " (0: all cores)"));
+  r.resolve_every = static_cast<int>(
+      IntegerIn(section, "resolve_every", r.resolve_every, 1, r.shrinking ? kMaxHorizon : r.horizon,
+                r.shrinking ? "" : " (at most mpc.horizon)"));
+  r.max_iterations = static_cast<int>(IntegerIn(section, "max_iterations", r.max_iterations, 0, 1'000'000));
+  r.samples = static_cast<int>(IntegerIn(section, "samples", r.samples, 1, 10'000'000));
+  r.seed = static_cast<uint64_t>(IntegerIn(section, "seed", 0, 0, std::numeric_limits<long long>::max()));
+  r.noise_sigma = NumberIn(section, "noise", 0.0, 0.0, false);
+  r.divergence_bound = NumberIn(section, "divergence_bound", r.divergence_bound, 0.0, true);
+  r.threads = static_cast<int>(IntegerIn(section, "threads", r.threads, 0, 1024, " (0: all cores)"));
   c.observer_given = section.Has("observer") || section.Has("kalman");
   ReadObserver(section, {"network", "kalman"}, "network", c.observer_settings);
   ReadPlant(section, config, dims_known, delay_known, c.has_plant, c.plant_model, c.plant_history);
@@ -478,9 +481,10 @@ nlohmann::json ToJson(const ProblemConfig& c) {
   if (c.control_bounds.active()) result["constraints"] = ToJson(c.control_bounds);
   if (c.simulation.present) {
     const auto& s = c.simulation;
-    json simulation = {{"samples", s.samples}, {"seed", s.seed}, {"noise", s.noise},
-                       {"feedback", ToJson(s.feedback)}, {"divergence_bound", s.divergence_bound},
-                       {"threads", s.threads}};
+    const SimulationOptions& run = s.monte_carlo;
+    json simulation = {{"samples", run.samples}, {"seed", run.seed}, {"noise", run.noise_sigma},
+                       {"feedback", ToJson(s.feedback)}, {"divergence_bound", run.divergence_bound},
+                       {"threads", run.threads}};
     if (c.control_bounds.active()) simulation["saturate"] = s.saturate;
     if (s.network_observer) simulation["observer"] = ObserverJson(s.observer_settings);
     if (s.has_plant)
@@ -489,10 +493,11 @@ nlohmann::json ToJson(const ProblemConfig& c) {
   }
   if (c.mpc.present) {
     const auto& p = c.mpc;
-    json mpc = {{"steps", p.steps}, {"horizon", p.horizon}, {"shrinking", p.shrinking},
-                {"resolve_every", p.resolve_every}, {"max_iterations", p.max_iterations},
-                {"samples", p.samples}, {"seed", p.seed}, {"noise", p.noise},
-                {"divergence_bound", p.divergence_bound}, {"threads", p.threads}};
+    const RecedingHorizonOptions& r = p.receding_horizon;
+    json mpc = {{"steps", r.steps}, {"horizon", r.horizon}, {"shrinking", r.shrinking},
+                {"resolve_every", r.resolve_every}, {"max_iterations", r.max_iterations},
+                {"samples", r.samples}, {"seed", r.seed}, {"noise", r.noise_sigma},
+                {"divergence_bound", r.divergence_bound}, {"threads", r.threads}};
     if (p.observer_given) mpc["observer"] = ObserverJson(p.observer_settings);
     if (p.has_plant)
       mpc["plant"] = {{"model", ToJson(p.plant_model)}, {"initial_history", HistoryJson(p.plant_history)}};

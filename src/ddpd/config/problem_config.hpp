@@ -15,7 +15,8 @@
 #include "ddpd/config/registry/model_registry.hpp"
 #include "ddpd/model/control_bounds.hpp"
 #include "ddpd/sim/closed_loop_policy.hpp"
-#include "ddpd/sim/divergence_bound.hpp"
+#include "ddpd/sim/monte_carlo.hpp"
+#include "ddpd/sim/receding_horizon.hpp"
 #include "ddpd/solver/options.hpp"
 
 namespace ddpd::io {
@@ -38,12 +39,11 @@ struct OutputConfig {
 // initial history; the sample cost is the problem's cost over the plant's window.
 struct SimulationConfig {
   bool present = false;
-  int samples = 1;
-  uint64_t seed = 0;
-  double noise = 0.0;  // sigma: each step adds N(0, sigma^2 dt) to every state
+  // samples, seed, noise (sigma: each step adds N(0, sigma^2 dt) to every state),
+  // divergence_bound and threads (0: all cores) as SimulatePolicy takes them. Its saturation
+  // stays empty here: ddpd simulate sets it from constraints.control when saturate is true.
+  SimulationOptions monte_carlo;
   FeedbackSelection feedback;
-  double divergence_bound = kDefaultDivergenceBound;
-  int threads = 0;  // 0: all cores
   bool saturate = true;  // clamp the closed-loop control to constraints.control (when given)
   // observer: network or kalman. A policy solved on a network, on a plant seen through its
   // observation: the gains of every network state act on (observer - nominal)
@@ -55,20 +55,22 @@ struct SimulationConfig {
   Matrix plant_history;  // n x (k_plant + 1), newest first
 };
 
+// A closed-loop spread of 20 samples unless the mpc: section says otherwise (the library's
+// default is a single run).
+inline constexpr int kDefaultMpcSamples = 20;
+inline RecedingHorizonOptions DefaultMpcOptions() {
+  RecedingHorizonOptions options;
+  options.samples = kDefaultMpcSamples;
+  return options;
+}
+
 // The mpc: section (ddpd mpc): receding-horizon control of a plant (default the problem's own
 // model) by re-solving the problem from the plant's measured window (sim/receding_horizon.hpp).
 struct MpcConfig {
   bool present = false;
-  int steps = 0;        // closed-loop steps; default the config's horizon
-  int horizon = 0;      // prediction horizon of each re-solve; default the config's horizon
-  bool shrinking = false;
-  int resolve_every = 1;
-  int max_iterations = 3;
-  int samples = 20;
-  uint64_t seed = 0;
-  double noise = 0.0;
-  double divergence_bound = kDefaultDivergenceBound;
-  int threads = 0;
+  // As RunRecedingHorizon takes them. steps and horizon default to the config's horizon (set
+  // by the reader, or by ddpd mpc when there is no mpc: section); samples to kDefaultMpcSamples.
+  RecedingHorizonOptions receding_horizon = DefaultMpcOptions();
   // A network model on an observed plant re-solves from the observer's window: observer
   // network (kReplace, the default) or kalman (kKalman). observer_given: the key was written.
   NetworkObserverSettings observer_settings;

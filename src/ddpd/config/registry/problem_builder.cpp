@@ -45,7 +45,7 @@ Problem BuildMpcPlant(const ProblemConfig& config) {
       throw ConfigError({{config.Where("mpc.plant.model"), "mpc.plant.model", why}});
     plant = BuildFor(config, c.plant_model, c.plant_history);
   }
-  plant.horizon = c.steps;
+  plant.horizon = c.receding_horizon.steps;
   return plant;
 }
 
