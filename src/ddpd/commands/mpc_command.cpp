@@ -10,6 +10,7 @@
 #include "ddpd/output/mpc_writer.hpp"
 #include "ddpd/output/output_directory.hpp"
 #include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/sim/plant_fit.hpp"
 
 namespace ddpd::commands {
 
@@ -41,20 +42,16 @@ int RunMpc(const MpcCommandOptions& o) {
   const std::string plant_key = mpc.has_plant ? "mpc.plant.model" : "model";
   // A network model on a plant it sees through an observation: the observer's window.
   PlantObservation observation;
+  const auto report = [&](const std::string& key, const std::string& why) {
+    ReportConfigError(io::ConfigError({{config.Where(key), key, why}}), o.config_path);
+    return kExitInvalidInput;
+  };
   if (model.state_dim() != plant.state_dim()) {
     const auto map = plant_model.spec->PlantObservation();
-    if (!map || map->dim() > model.state_dim()) {
-      ReportConfigError(
-          io::ConfigError(
-              {{config.Where(plant_key), plant_key,
-                "expected a plant with the model's n = " + std::to_string(model.state_dim()) +
-                    " states (model at " + config.Where("model") +
-                    ") or one seen through an observation of at most that many coordinates, found "
-                    "a " +
-                    plant_model.type + " plant of n = " + std::to_string(plant.state_dim())}}),
-          o.config_path);
-      return kExitInvalidInput;
-    }
+    if (const std::string why = MpcObservationIssue(model, plant, map.get(), plant_model.type,
+                                                    "model at " + config.Where("model"));
+        !why.empty())
+      return report(plant_key, why);
     observation.map = map;
     observation.network = model.dynamics;
     observation.network_history = model.initial_history;
@@ -70,25 +67,10 @@ int RunMpc(const MpcCommandOptions& o) {
                                model.state_dim(), map->name(), map->dim())
                  : fmt::format("observer network: the {} observation replaces the {} visible "
                                "states", map->name(), map->dim()));
-  } else if (mpc.observer_given) {
-    ReportConfigError(
-        io::ConfigError({{config.Where("mpc.observer"), "mpc.observer",
-                          "expected no observer: the model has the plant's n = " +
-                              std::to_string(plant.state_dim()) +
-                              " states and re-solves from the measured window (the observer is "
-                              "for a network model on a plant seen through an observation)"}}),
-        o.config_path);
-    return kExitInvalidInput;
+  } else if (const std::string why = MpcObserverIssue(model, plant, mpc.observer_given); !why.empty()) {
+    return report("mpc.observer", why);
   }
-  if (model.control_dim() != plant.control_dim()) {
-    ReportConfigError(
-        io::ConfigError(
-            {{config.Where(plant_key), plant_key,
-              "expected a plant with the model's m = " + std::to_string(model.control_dim()) +
-                  " controls, found m = " + std::to_string(plant.control_dim())}}),
-        o.config_path);
-    return kExitInvalidInput;
-  }
+  if (const std::string why = MpcControlIssue(model, plant); !why.empty()) return report(plant_key, why);
   if (std::abs(model.time_step - plant.time_step) > 1e-12 * plant.time_step)
     spdlog::warn("the model steps with dt = {}, the plant with dt = {}", model.time_step,
                  plant.time_step);

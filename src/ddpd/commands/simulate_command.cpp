@@ -12,6 +12,7 @@
 #include "ddpd/output/simulation_writer.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
+#include "ddpd/sim/plant_fit.hpp"
 
 namespace ddpd::commands {
 
@@ -42,43 +43,27 @@ int RunSimulate(const SimulateCommandOptions& o) {
   // of theta).
   PlantObservation observation;
   const io::ModelConfig& plant_model = config.simulation.has_plant ? config.simulation.plant_model : config.model;
-  // A network's own map (the one its training data went through) before the plant's default.
-  const auto network_observation = config.model.spec->VisibleObservation();
-  const auto plant_observation = network_observation && network_observation->plant_state_dim() == plant.state_dim()
-                                      ? network_observation
-                                      : plant_model.spec->PlantObservation();
-  if (policy.state_dim() != plant.state_dim() && plant_observation && policy.state_dim() >= plant_observation->dim()) {
-    observation.map = plant_observation;
-    if (!o.quiet)
-      spdlog::info("policy has n = {}, the {} plant n = {}: feedback on its {} observation against the policy's "
-                   "first {} (visible) states{}",
-                   policy.state_dim(), plant_model.type, plant.state_dim(), plant_observation->name(),
-                   observation.dim(),
-                   config.simulation.network_observer ? "" : "; hidden-state gains dropped");
-  }
+  observation.map = PolicyObservationMap(policy.state_dim(), plant.state_dim(), config.model.spec->VisibleObservation(),
+                                         plant_model.spec->PlantObservation());
+  if (observation.map && !o.quiet)
+    spdlog::info("policy has n = {}, the {} plant n = {}: feedback on its {} observation against the policy's "
+                 "first {} (visible) states{}",
+                 policy.state_dim(), plant_model.type, plant.state_dim(), observation.map->name(), observation.dim(),
+                 config.simulation.network_observer ? "" : "; hidden-state gains dropped");
+  const auto report = [&](const std::string& key, const std::string& why) {
+    ReportConfigError(io::ConfigError({{config.Where(key), key, why}}), o.config_path);
+    return kExitInvalidInput;
+  };
   if (config.simulation.network_observer) {
     // The observer runs the problem's model (the network the policy was solved on) from the
     // problem's initial window, and every gain acts on observer - nominal.
-    if (!observation.map) {
-      ReportConfigError(io::ConfigError({{config.Where("simulation.observer"), "simulation.observer",
-                                          "expected none: an observer needs a policy solved on a network "
-                                          "(n = " + std::to_string(policy.state_dim()) +
-                                              ") driving a plant seen through an observation (the " +
-                                              plant_model.type + " plant has n = " +
-                                              std::to_string(plant.state_dim()) + ")"}}),
-                        o.config_path);
-      return kExitInvalidInput;
-    }
+    if (const std::string why = ObserverWithoutObservationIssue(policy.state_dim(), observation, plant, plant_model.type);
+        !why.empty())
+      return report("simulation.observer", why);
     const Problem network = io::BuildProblem(config);
-    if (network.state_dim() != policy.state_dim()) {
-      ReportConfigError(io::ConfigError({{config.Where("simulation.observer"), "simulation.observer",
-                                          "expected the config's model to be the policy's network (n = " +
-                                              std::to_string(policy.state_dim()) + "), found n = " +
-                                              std::to_string(network.state_dim()) + " (model at " +
-                                              config.Where("model") + ")"}}),
-                        o.config_path);
-      return kExitInvalidInput;
-    }
+    if (const std::string why = ObserverNetworkIssue(policy.state_dim(), network, "model at " + config.Where("model"));
+        !why.empty())
+      return report("simulation.observer", why);
     observation.network = network.dynamics;
     observation.network_history = network.initial_history;
     observation.observer_settings = config.simulation.observer_settings;
@@ -134,13 +119,8 @@ int RunSimulate(const SimulateCommandOptions& o) {
     return code;
   SimulationOptions options = sim.monte_carlo;
   if (sim.saturate && config.control_bounds.active()) {
-    if (config.control_bounds.lower.size() != plant.control_dim()) {
-      ReportConfigError(io::ConfigError({{config.Where("constraints.control"), "constraints.control",
-                                          "expected bounds for the plant's m = " +
-                                              std::to_string(plant.control_dim()) + " controls"}}),
-                        o.config_path);
-      return kExitInvalidInput;
-    }
+    if (const std::string why = SaturationIssue(config.control_bounds, plant); !why.empty())
+      return report("constraints.control", why);
     options.saturation = config.control_bounds;
   }
   const auto start = std::chrono::steady_clock::now();
