@@ -47,7 +47,7 @@ int RunMpc(const MpcCommandOptions& o) {
     return kExitInvalidInput;
   };
   if (model.state_dim() != plant.state_dim()) {
-    const auto map = plant_model.spec->PlantObservation();
+    const auto map = io::BuiltinObservation(plant_model);
     if (const std::string why = MpcObservationIssue(model, plant, map.get(), plant_model.type,
                                                     "model at " + config.Where("model"));
         !why.empty())
@@ -121,8 +121,12 @@ int RunMpc(const MpcCommandOptions& o) {
                           {"output", {{"directory", directory}}},
                           {"config", io::ToJson(config)}};
   io::MpcOutput output{plant, result, observation, {}, config.output.timings, extra};
-  const auto spec = plant_model.spec;
-  output.upright_error_deg = [spec](ConstVectorRef x) { return spec->UprightAngleErrorDeg(x); };
+  if (const auto* pole = plant_model.As<io::UprightPlant>()) {
+    const std::shared_ptr<const io::UprightPlant> upright(plant_model.spec, pole);  // shares the spec's lifetime
+    output.upright_error_deg = [upright](ConstVectorRef x) -> std::optional<double> {
+      return upright->UprightAngleErrorDeg(x);
+    };
+  }
   const nlohmann::json summary = io::MpcSummary(output);
   if (const int written =
           WriteAndReport(directory, [&] { return io::WriteMpcOutput(output, directory); });

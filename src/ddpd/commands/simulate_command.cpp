@@ -43,8 +43,8 @@ int RunSimulate(const SimulateCommandOptions& o) {
   // of theta).
   PlantObservation observation;
   const io::ModelConfig& plant_model = config.simulation.has_plant ? config.simulation.plant_model : config.model;
-  observation.map = PolicyObservationMap(policy.state_dim(), plant.state_dim(), config.model.spec->VisibleObservation(),
-                                         plant_model.spec->PlantObservation());
+  observation.map = PolicyObservationMap(policy.state_dim(), plant.state_dim(), io::VisibleObservation(config.model),
+                                         io::BuiltinObservation(plant_model));
   if (observation.map && !o.quiet)
     spdlog::info("policy has n = {}, the {} plant n = {}: feedback on its {} observation against the policy's "
                  "first {} (visible) states{}",

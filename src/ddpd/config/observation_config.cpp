@@ -19,11 +19,11 @@ std::vector<std::string> PlantStateNames(const ModelConfig& plant) {
 
 std::string PlantRestHistory(const ModelConfig& plant, Matrix& history) {
   if (!plant.spec) return "the plant was not read";
-  return plant.spec->RestHistory(plant, history);
+  return RestHistory(plant, history);
 }
 
 std::string DefaultObservationKind(const ModelConfig& plant) {
-  const auto builtin = plant.spec ? plant.spec->PlantObservation() : nullptr;
+  const auto builtin = BuiltinObservation(plant);
   return builtin ? builtin->name() : "state";
 }
 
@@ -34,7 +34,7 @@ std::shared_ptr<const Observation> BuildObservation(const ModelConfig& plant, co
   if (choice.kind == "state") return std::make_shared<IdentityObservation>(plant.state_dim, rest.col(0));
   if (choice.kind == "expressions")
     return std::make_shared<ExpressionObservation>(PlantStateNames(plant), choice.expressions, rest.col(0));
-  const auto builtin = plant.spec->PlantObservation();
+  const auto builtin = BuiltinObservation(plant);
   if (!builtin || builtin->name() != choice.kind)
     throw std::invalid_argument("the observation '" + choice.kind + "' is not one of the " + plant.type +
                                 " plant's (" + (builtin ? builtin->name() + ", " : std::string()) +

@@ -6,7 +6,7 @@
 //   kind "cartpole_positions" the cart-pole's cart and pole-tip positions
 //   kind "state"              the plant's whole state (plants without a built-in map)
 //   kind "expressions"        expressions of the plant's state (plants/expression_observation.hpp)
-// A built-in kind is the plant type's own ModelSpec::PlantObservation(); its parameters (scales)
+// A built-in kind is the plant type's own ObservedPlant::PlantObservation(); its parameters (scales)
 // are the plant's.
 
 #include <memory>

@@ -26,11 +26,11 @@ void ReadInitialHistory(MapReader& map, const ModelConfig& model_config, bool di
   }
   const bool at_rest_given = has_state && map.Get("initial_state").IsScalar() &&
                              map.Get("initial_state").Scalar() == "at_rest";
-  const bool rest_is_default = model_config.spec && model_config.spec->RestIsDefaultHistory();
+  const bool rest_is_default = RestIsDefaultHistory(model_config);
   if (at_rest_given || (!has_state && !has_history && rest_is_default)) {
     constant = true;
     if (!dims_known || !model_config.spec) return;
-    const std::string why = model_config.spec->RestHistory(model_config, history);
+    const std::string why = RestHistory(model_config, history);
     // Left out on a plant (required = false), the plant may still inherit the problem's history.
     if (!why.empty() && (at_rest_given || required))
       map.log().Add(at_rest_given ? map.Get("initial_state") : map.node(), map.PathOf("initial_state"),
@@ -186,18 +186,18 @@ void ReadPlant(MapReader& parent, ProblemConfig& config, bool dims_known, bool d
       else if (config.initial_history.cols() == plant_model.delay_steps + 1 &&
                config.model.state_dim == plant_model.state_dim)
         plant_history = config.initial_history;
-      else if (plant_model.spec && plant_model.spec->RestIsDefaultHistory() && plant_history.size() > 0) {
+      else if (RestIsDefaultHistory(plant_model) && plant_history.size() > 0) {
         // a plant whose default is its rest window (a network) keeps it (set by ReadInitialHistory)
       } else
         plant.log().Add(plant.node(), plant.PathOf("initial_state"),
                         "missing required key: the problem's initial_history does not fit this plant's "
                         "delay; give initial_state or initial_history for the plant");
     }
-  } else if (const auto recorded = config.model.spec ? config.model.spec->RecordedPlant() : nullptr) {
+  } else if (const auto recorded = RecordedPlant(config.model)) {
     // A network made by `ddpd train` records the plant its data came from: simulate and mpc
     // drive that plant from its rest state, with no plant keys.
     Matrix rest;
-    if (recorded->spec && recorded->spec->RestHistory(*recorded, rest).empty()) {
+    if (recorded->spec && RestHistory(*recorded, rest).empty()) {
       has_plant = true;
       plant_model = *recorded;
       plant_history = rest;

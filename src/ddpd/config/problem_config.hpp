@@ -90,7 +90,7 @@ struct ProblemConfig {
   ModelConfig model;
   // n x (k+1), newest first. `initial_state: at_rest` (and, for a model whose spec says so,
   // leaving both initial_state and initial_history out) is the model's rest window
-  // (ModelSpec::RestHistory).
+  // (HasRestWindow::RestHistory).
   Matrix initial_history;
   bool constant_history = true;
   int horizon = 0;

@@ -19,7 +19,7 @@ struct MpcOutput {
   const Problem& plant;
   const RecedingHorizonResult& result;
   PlantObservation observation;  // dim > 0: the plan's states are observed coordinates (a network)
-  // The plant's distance from upright in degrees (ModelSpec::UprightAngleErrorDeg); empty: none.
+  // The plant's distance from upright in degrees (UprightPlant::UprightAngleErrorDeg); empty: none.
   std::function<std::optional<double>(ConstVectorRef)> upright_error_deg;
   bool timings = true;   // false: solve times are empty cells / null
   nlohmann::json extra;  // merged into summary.json (config, seed, output directory, ...)

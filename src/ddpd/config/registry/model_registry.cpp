@@ -16,24 +16,6 @@ nlohmann::json MatrixJson(const Matrix& m) {
   return rows;
 }
 
-std::string ModelSpec::RestHistory(const ModelConfig& model, Matrix&) const {
-  std::vector<std::string> with_rest;
-  for (const ModelTypeEntry* entry : ModelTypes())
-    if (entry->has_rest_history) with_rest.push_back(entry->name);
-  std::string list;
-  for (size_t i = 0; i < with_rest.size(); ++i)
-    list += (i == 0 ? "" : i + 1 == with_rest.size() ? " and " : ", ") + with_rest[i];
-  (void)model;
-  return "at_rest is defined for model types " + list + " only; give n numbers";
-}
-
-std::string ModelSpec::AngleSourceIssue(const ModelConfig& model, AngleSource source) const {
-  if (source == AngleSource::kVisible && model.state_dim < 2)
-    return "the angle from visible coordinates needs n >= 2 states, the model has " +
-           std::to_string(model.state_dim);
-  return "";
-}
-
 const std::vector<const ModelTypeEntry*>& ModelTypes() {
 #define DDPD_LIST_MODEL_TYPE(Name) &Name##ModelType(),
   static const std::vector<const ModelTypeEntry*> types = {DDPD_MODEL_TYPES(DDPD_LIST_MODEL_TYPE)};

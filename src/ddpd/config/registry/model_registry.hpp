@@ -1,9 +1,9 @@
 #pragma once
 // The model registry: every model type of a config's `model:` section (and of
-// `simulation.plant.model`) is one entry, in its own file under io/model_types/, and is read,
-// built, written back and asked for its rest window and its observation only through here.
-// Adding a model type is one new file (its ModelSpec subclass and its entry) plus one line in
-// DDPD_MODEL_TYPES below.
+// `simulation.plant.model`) is one entry, in its own file under model_types/, and is read,
+// built and written back only through here; what only some types have (a rest window, an
+// observation, ...) is asked through model_capabilities.hpp. Adding a model type is one new
+// file (its ModelSpec subclass and its entry) plus one line in DDPD_MODEL_TYPES below.
 //
 // A ModelConfig is the part every model has (type, dt, delay, sizes) plus the type's own
 // resolved section (ModelSpec, immutable, shared by copies of the config).
@@ -11,49 +11,31 @@
 #include <nlohmann/json.hpp>
 
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
 #include "ddpd/core/window.hpp"
+#include "ddpd/config/registry/model_capabilities.hpp"
 #include "ddpd/config/yaml_reader.hpp"
 #include "ddpd/model/delayed_dynamics.hpp"
-#include "ddpd/models/pendulum_angle_cost.hpp"
-#include "ddpd/plants/observation.hpp"
 
 namespace ddpd::io {
 
 struct ModelConfig;
 
-// The type-specific part of a resolved model section.
+// The type-specific part of a resolved model section: what every model has. A type's spec
+// also derives from the interfaces of model_capabilities.hpp that the type has.
 class ModelSpec {
  public:
   virtual ~ModelSpec() = default;
   virtual std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model) const = 0;
   // Adds the type's own keys to the resolved config (after type, dt, delay, delay_steps).
   virtual void AddJson(const ModelConfig&, nlohmann::json&) const {}
-  // The window `initial_state: at_rest` stands for (n x (k+1)), or why this model has none.
-  virtual std::string RestHistory(const ModelConfig& model, Matrix& history) const;
-  // Whether leaving out both initial_state and initial_history means at_rest (the network).
-  virtual bool RestIsDefaultHistory() const { return false; }
   // Files the section reads (e.g. a network's weights file): an output must never replace them.
   virtual std::vector<std::string> InputFiles() const { return {}; }
-  // What a controller or a network trained on this plant sees of it; null: the whole state.
-  virtual std::shared_ptr<const Observation> PlantObservation() const { return nullptr; }
-  // A network's: the plant its training data came from (simulate's default plant) and what its
-  // visible states are of that plant; null for other models.
-  virtual std::shared_ptr<const ModelConfig> RecordedPlant() const { return nullptr; }
-  virtual std::shared_ptr<const Observation> VisibleObservation() const { return nullptr; }
   // The names of the state components (what an observation's expressions may use); empty when
   // the type has none of its own (then x1, ..., xn).
   virtual std::vector<std::string> StateNames(const ModelConfig&) const { return {}; }
-  // For a plant with a pole to hold upright (pendulum, cart-pole): how far the state's pole is
-  // from upright, in degrees (0..180); nullopt for every other plant (summary.json of ddpd mpc).
-  virtual std::optional<double> UprightAngleErrorDeg(ConstVectorRef) const { return std::nullopt; }
-  // cost.type pendulum_angle: where the angle is read when angle_from is not given, and why
-  // a given source does not fit this model ("" if it does).
-  virtual AngleSource DefaultAngleSource() const { return AngleSource::kState; }
-  virtual std::string AngleSourceIssue(const ModelConfig& model, AngleSource source) const;
 };
 
 struct ModelConfig {
@@ -64,7 +46,7 @@ struct ModelConfig {
   int state_dim = 0, control_dim = 0;
   std::shared_ptr<const ModelSpec> spec;  // null until a section was read without errors
 
-  // The spec as its concrete type, or null for another type.
+  // The spec as its concrete type or as one of its interfaces (model_capabilities.hpp), or null.
   template <class Spec>
   const Spec* As() const { return dynamic_cast<const Spec*>(spec.get()); }
 };

@@ -4,7 +4,7 @@ namespace ddpd::io {
 
 AngleSource PendulumAngleCostSpec::SourceFor(const ModelConfig& problem_model, const ModelConfig& model) const {
   if (angle_from && model.type == problem_model.type) return *angle_from;
-  return model.spec ? model.spec->DefaultAngleSource() : AngleSource::kState;
+  return DefaultAngleSource(model);
 }
 
 std::shared_ptr<const WindowCost> PendulumAngleCostSpec::BuildStage(const ModelConfig& problem_model,
@@ -40,7 +40,7 @@ std::shared_ptr<const CostSpec> Read(MapReader& cost, const ModelConfig& model, 
   spec->angle_from = cost.Choice("angle_from", kAngleSourceNames, false);
   if (sized && model.spec) {
     const AngleSource source = spec->SourceFor(model, model);
-    if (const std::string why = model.spec->AngleSourceIssue(model, source); !why.empty())
+    if (const std::string why = AngleSourceIssue(model, source); !why.empty())
       cost.log().Add(cost.Has("angle_from") ? cost.Get("angle_from") : cost.node(), cost.PathOf("angle_from"), why);
   }
   return spec;

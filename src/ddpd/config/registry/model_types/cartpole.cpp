@@ -79,7 +79,7 @@ const ModelTypeEntry& CartpoleModelType() {
   return entry;
 }
 
-std::optional<double> CartPoleModelSpec::UprightAngleErrorDeg(ConstVectorRef state) const {
+double CartPoleModelSpec::UprightAngleErrorDeg(ConstVectorRef state) const {
   return UprightAngleErrorDegrees(state[1]);
 }
 

@@ -1,6 +1,4 @@
 #pragma once
-
-#include <optional>
 // model.type cartpole: the true cart-pole (models/cartpole_dynamics.hpp), k = 0, n = 4, m = 1.
 
 #include "ddpd/config/registry/model_registry.hpp"
@@ -8,7 +6,7 @@
 
 namespace ddpd::io {
 
-class CartPoleModelSpec final : public ModelSpec {
+class CartPoleModelSpec final : public ModelSpec, public HasRestWindow, public ObservedPlant, public UprightPlant {
  public:
   CartPoleParameters parameters;
 
@@ -20,7 +18,7 @@ class CartPoleModelSpec final : public ModelSpec {
   std::shared_ptr<const Observation> PlantObservation() const override;
   std::vector<std::string> StateNames(const ModelConfig& model) const override;
   // |theta - pi| wrapped into [0, 180] degrees (theta = 0 hangs; the state is x, theta, ...).
-  std::optional<double> UprightAngleErrorDeg(ConstVectorRef state) const override;
+  double UprightAngleErrorDeg(ConstVectorRef state) const override;
 };
 
 }  // namespace ddpd::io

@@ -25,7 +25,7 @@ std::shared_ptr<const Observation> PendulumModelSpec::PlantObservation() const {
   return std::make_shared<PendulumPositionObservation>(parameters.observation_scale);
 }
 
-std::optional<double> PendulumModelSpec::UprightAngleErrorDeg(ConstVectorRef state) const {
+double PendulumModelSpec::UprightAngleErrorDeg(ConstVectorRef state) const {
   return UprightAngleErrorDegrees(state[0]);
 }
 

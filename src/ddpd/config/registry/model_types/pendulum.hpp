@@ -8,7 +8,11 @@
 
 namespace ddpd::io {
 
-class PendulumModelSpec final : public ModelSpec {
+class PendulumModelSpec final : public ModelSpec,
+                                public HasRestWindow,
+                                public ObservedPlant,
+                                public UprightPlant,
+                                public AngleSourceRules {
  public:
   PendulumParameters parameters;
 
@@ -21,7 +25,7 @@ class PendulumModelSpec final : public ModelSpec {
   std::string AngleSourceIssue(const ModelConfig& model, AngleSource source) const override;
   std::vector<std::string> StateNames(const ModelConfig&) const override { return {"theta", "theta_dot"}; }
   // |theta - pi| wrapped into [0, 180] degrees (theta = 0 hangs, pi is upright).
-  std::optional<double> UprightAngleErrorDeg(ConstVectorRef state) const override;
+  double UprightAngleErrorDeg(ConstVectorRef state) const override;
 };
 
 // mass, length, damping, gravity, dt, substeps, observation_scale: every key optional, each

@@ -36,7 +36,7 @@ std::string RnnModelSpec::AngleSourceIssue(const ModelConfig& model, AngleSource
   if (source == AngleSource::kVisible && weights.visible_dim < 2)
     return "the angle from the visible coordinates needs visible_dim >= 2, the network in " + weights_path +
            " has " + std::to_string(weights.visible_dim);
-  if (const std::string why = ModelSpec::AngleSourceIssue(model, source); !why.empty()) return why;
+  if (const std::string why = StateCountAngleSourceIssue(model, source); !why.empty()) return why;
   if (source == AngleSource::kState && observation_kind == "pendulum")
     return "the network's states are the pendulum observation scale (sin theta, -cos theta), not theta: use "
            "angle_from: visible";

@@ -7,7 +7,10 @@
 
 namespace ddpd::io {
 
-class RnnModelSpec final : public ModelSpec {
+class RnnModelSpec final : public ModelSpec,
+                           public HasRestWindow,
+                           public RecordedNetworkPlant,
+                           public AngleSourceRules {
  public:
   std::string weights_path;
   RnnWeights weights;
