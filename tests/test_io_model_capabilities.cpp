@@ -12,14 +12,17 @@ using namespace ddpd::io;
 
 namespace {
 
-ModelConfig ModelOf(const std::string& model_section, const std::string& initial = "initial_state: at_rest") {
-  return ParseProblemConfig("model: " + model_section + "\n" + initial +
-                                "\nhorizon: 5\ncost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n",
-                            "test.yaml")
+ModelConfig ModelOf(const std::string& model_section,
+                    const std::string& initial = "initial_state: at_rest") {
+  return ParseProblemConfig(
+             "model: " + model_section + "\n" + initial +
+                 "\nhorizon: 5\ncost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n",
+             "test.yaml")
       .model;
 }
 
-const char* const kLinear = "{type: linear, dt: 0.1, A: [[[1.0, 0.0], [0.0, 1.0]]], B: [[0.0], [1.0]]}";
+const char* const kLinear =
+    "{type: linear, dt: 0.1, A: [[[1.0, 0.0], [0.0, 1.0]]], B: [[0.0], [1.0]]}";
 
 }  // namespace
 
@@ -41,7 +44,8 @@ TEST_CASE("model capabilities: the pendulum has them all but a recorded plant") 
   CHECK(VisibleObservation(pendulum) == nullptr);
   CHECK(DefaultAngleSource(pendulum) == AngleSource::kState);
   CHECK(AngleSourceIssue(pendulum, AngleSource::kState).empty());
-  CHECK(AngleSourceIssue(pendulum, AngleSource::kVisible).find("use angle_from: state") != std::string::npos);
+  CHECK(AngleSourceIssue(pendulum, AngleSource::kVisible).find("use angle_from: state") !=
+        std::string::npos);
 }
 
 TEST_CASE("model capabilities: the cart-pole has a rest window, an observation and a pole") {

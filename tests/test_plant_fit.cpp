@@ -15,8 +15,8 @@ namespace {
 // Only the sizes matter to the rules: x_{i+1} = 0 x_i + 0 u_i.
 Problem SizedProblem(int n, int m) {
   Problem p;
-  p.dynamics = std::make_shared<LinearDelayedDynamics>(std::vector<Matrix>{Matrix::Zero(n, n)}, Matrix::Zero(n, m),
-                                                       Vector::Zero(n));
+  p.dynamics = std::make_shared<LinearDelayedDynamics>(std::vector<Matrix>{Matrix::Zero(n, n)},
+                                                       Matrix::Zero(n, m), Vector::Zero(n));
   return p;
 }
 
@@ -58,7 +58,8 @@ TEST_CASE("simulate: an observer needs a map") {
   const Problem plant = SizedProblem(2, 1);
   PlantObservation observation;
   CHECK(ObserverWithoutObservationIssue(2, observation, plant, "pendulum") ==
-        "expected none: an observer needs a policy solved on a network (n = 2) driving a plant seen through "
+        "expected none: an observer needs a policy solved on a network (n = 2) driving a plant "
+        "seen through "
         "an observation (the pendulum plant has n = 2)");
   observation.map = std::make_shared<PendulumPositionObservation>(0.9);
   CHECK(ObserverWithoutObservationIssue(8, observation, plant, "pendulum").empty());
@@ -68,7 +69,8 @@ TEST_CASE("simulate: the observer's network is the policy's") {
   const Problem network = SizedProblem(6, 1);
   CHECK(ObserverNetworkIssue(6, network, "model at c.yaml:2:3").empty());
   CHECK(ObserverNetworkIssue(8, network, "model at c.yaml:2:3") ==
-        "expected the config's model to be the policy's network (n = 8), found n = 6 (model at c.yaml:2:3)");
+        "expected the config's model to be the policy's network (n = 8), found n = 6 (model at "
+        "c.yaml:2:3)");
 }
 
 TEST_CASE("simulate: saturation bounds are of the plant's controls") {
@@ -87,10 +89,12 @@ TEST_CASE("mpc: a plant of another n is seen through a map of at most the model'
   const PendulumPositionObservation pendulum(0.9);
   CHECK(MpcObservationIssue(model, same, nullptr, "linear", "model at c.yaml:1:1").empty());
   CHECK(MpcObservationIssue(model, plant, &pendulum, "pendulum", "model at c.yaml:1:1").empty());
-  const std::string none = MpcObservationIssue(model, plant, nullptr, "linear", "model at c.yaml:1:1");
-  CHECK(none ==
-        "expected a plant with the model's n = 3 states (model at c.yaml:1:1) or one seen through an "
-        "observation of at most that many coordinates, found a linear plant of n = 2");
+  const std::string none =
+      MpcObservationIssue(model, plant, nullptr, "linear", "model at c.yaml:1:1");
+  CHECK(
+      none ==
+      "expected a plant with the model's n = 3 states (model at c.yaml:1:1) or one seen through an "
+      "observation of at most that many coordinates, found a linear plant of n = 2");
   const SizedObservation wide(2, 4);
   CHECK(MpcObservationIssue(model, plant, &wide, "linear", "model at c.yaml:1:1") == none);
   const SizedObservation exact(2, 3);
@@ -98,11 +102,13 @@ TEST_CASE("mpc: a plant of another n is seen through a map of at most the model'
 }
 
 TEST_CASE("mpc: an observer only for a model that sees the plant through an observation") {
-  const Problem model = SizedProblem(2, 1), plant = SizedProblem(2, 1), network = SizedProblem(8, 1);
+  const Problem model = SizedProblem(2, 1), plant = SizedProblem(2, 1),
+                network = SizedProblem(8, 1);
   CHECK(MpcObserverIssue(model, plant, false).empty());
   CHECK(MpcObserverIssue(network, plant, true).empty());
   CHECK(MpcObserverIssue(model, plant, true) ==
-        "expected no observer: the model has the plant's n = 2 states and re-solves from the measured window "
+        "expected no observer: the model has the plant's n = 2 states and re-solves from the "
+        "measured window "
         "(the observer is for a network model on a plant seen through an observation)");
 }
 

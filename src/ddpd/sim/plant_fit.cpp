@@ -2,10 +2,11 @@
 
 namespace ddpd {
 
-std::shared_ptr<const Observation> PolicyObservationMap(int policy_n, int plant_n,
-                                                        const std::shared_ptr<const Observation>& network_map,
-                                                        const std::shared_ptr<const Observation>& plant_map) {
-  const auto map = network_map && network_map->plant_state_dim() == plant_n ? network_map : plant_map;
+std::shared_ptr<const Observation> PolicyObservationMap(
+    int policy_n, int plant_n, const std::shared_ptr<const Observation>& network_map,
+    const std::shared_ptr<const Observation>& plant_map) {
+  const auto map =
+      network_map && network_map->plant_state_dim() == plant_n ? network_map : plant_map;
   if (policy_n != plant_n && map && policy_n >= map->dim()) return map;
   return nullptr;
 }
@@ -13,12 +14,13 @@ std::shared_ptr<const Observation> PolicyObservationMap(int policy_n, int plant_
 std::string ObserverWithoutObservationIssue(int policy_n, const PlantObservation& observation,
                                             const Problem& plant, const std::string& plant_type) {
   if (observation.map) return "";
-  return "expected none: an observer needs a policy solved on a network (n = " + std::to_string(policy_n) +
-         ") driving a plant seen through an observation (the " + plant_type + " plant has n = " +
-         std::to_string(plant.state_dim()) + ")";
+  return "expected none: an observer needs a policy solved on a network (n = " +
+         std::to_string(policy_n) + ") driving a plant seen through an observation (the " +
+         plant_type + " plant has n = " + std::to_string(plant.state_dim()) + ")";
 }
 
-std::string ObserverNetworkIssue(int policy_n, const Problem& network, const std::string& model_at) {
+std::string ObserverNetworkIssue(int policy_n, const Problem& network,
+                                 const std::string& model_at) {
   if (network.state_dim() == policy_n) return "";
   return "expected the config's model to be the policy's network (n = " + std::to_string(policy_n) +
          "), found n = " + std::to_string(network.state_dim()) + " (" + model_at + ")";
@@ -32,15 +34,18 @@ std::string SaturationIssue(const ControlBounds& bounds, const Problem& plant) {
 std::string MpcObservationIssue(const Problem& model, const Problem& plant, const Observation* map,
                                 const std::string& plant_type, const std::string& model_at) {
   if (model.state_dim() == plant.state_dim() || (map && map->dim() <= model.state_dim())) return "";
-  return "expected a plant with the model's n = " + std::to_string(model.state_dim()) + " states (" + model_at +
-         ") or one seen through an observation of at most that many coordinates, found a " + plant_type +
-         " plant of n = " + std::to_string(plant.state_dim());
+  return "expected a plant with the model's n = " + std::to_string(model.state_dim()) +
+         " states (" + model_at +
+         ") or one seen through an observation of at most that many coordinates, found a " +
+         plant_type + " plant of n = " + std::to_string(plant.state_dim());
 }
 
 std::string MpcObserverIssue(const Problem& model, const Problem& plant, bool observer_given) {
   if (!observer_given || model.state_dim() != plant.state_dim()) return "";
-  return "expected no observer: the model has the plant's n = " + std::to_string(plant.state_dim()) +
-         " states and re-solves from the measured window (the observer is for a network model on a plant "
+  return "expected no observer: the model has the plant's n = " +
+         std::to_string(plant.state_dim()) +
+         " states and re-solves from the measured window (the observer is for a network model on a "
+         "plant "
          "seen through an observation)";
 }
 

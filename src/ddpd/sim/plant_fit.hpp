@@ -21,9 +21,9 @@ namespace ddpd {
 // null (the whole state). The network's own map (the one its training data went through) is
 // preferred when it is of this plant; a map is used only when the sizes differ and the policy
 // has at least its coordinates.
-std::shared_ptr<const Observation> PolicyObservationMap(int policy_n, int plant_n,
-                                                        const std::shared_ptr<const Observation>& network_map,
-                                                        const std::shared_ptr<const Observation>& plant_map);
+std::shared_ptr<const Observation> PolicyObservationMap(
+    int policy_n, int plant_n, const std::shared_ptr<const Observation>& network_map,
+    const std::shared_ptr<const Observation>& plant_map);
 
 // simulate with an observer: it needs a map (a policy on a network driving an observed plant).
 std::string ObserverWithoutObservationIssue(int policy_n, const PlantObservation& observation,

@@ -43,7 +43,8 @@ AngleSource DefaultAngleSource(const ModelConfig& model) {
 }
 
 std::string AngleSourceIssue(const ModelConfig& model, AngleSource source) {
-  if (const auto* rules = model.As<AngleSourceRules>()) return rules->AngleSourceIssue(model, source);
+  if (const auto* rules = model.As<AngleSourceRules>())
+    return rules->AngleSourceIssue(model, source);
   return StateCountAngleSourceIssue(model, source);
 }
 
