@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace ddpd::io {
 
@@ -94,6 +95,22 @@ bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int ma
   model.delay = delay;
   model.delay_steps = static_cast<int>(std::round(steps));
   return true;
+}
+
+ModelSizesKnown ReadUndelayedModel(MapReader& section, ModelConfig& model, const std::string& name,
+                                   double dt, int state_dim, int control_dim,
+                                   std::shared_ptr<const ModelSpec> spec) {
+  if (const auto delay = section.Number("delay", false); delay && *delay != 0)
+    section.log().Add(section.Get("delay"), section.PathOf("delay"),
+                      name + " has no delay (k = 0): leave delay out or set it to 0, found " +
+                          DescribeNumber(*delay));
+  model.dt = dt;
+  model.delay = 0;
+  model.delay_steps = 0;
+  model.state_dim = state_dim;
+  model.control_dim = control_dim;
+  model.spec = std::move(spec);
+  return {true, true};
 }
 
 }  // namespace ddpd::io

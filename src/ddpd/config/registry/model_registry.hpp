@@ -96,5 +96,10 @@ nlohmann::json MatrixJson(const Matrix& m);
 bool ReadTimeStep(MapReader& section, ModelConfig& model, bool required, double fallback);
 // k = delay / dt when it is a whole number within 1e-9 (and at most max_steps); logs at `delay`.
 bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int max_steps);
+// A model without delay (k = 0) of fixed sizes, e.g. the pendulum: a `delay` other than 0 is an
+// issue naming the model ("the pendulum"); sets dt, k = 0, n, m and the spec. Everything known.
+ModelSizesKnown ReadUndelayedModel(MapReader& section, ModelConfig& model, const std::string& name,
+                                   double dt, int state_dim, int control_dim,
+                                   std::shared_ptr<const ModelSpec> spec);
 
 }  // namespace ddpd::io

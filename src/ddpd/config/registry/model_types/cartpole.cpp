@@ -54,17 +54,7 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
   p.substeps = static_cast<int>(IntegerIn(section, "substeps", p.substeps, 1, 100000));
   p.observation_scale = NumberIn(section, "observation_scale", p.observation_scale, 0, true, 1, true);
   p.position_scale = NumberIn(section, "position_scale", p.position_scale, 0, true);
-  if (const auto delay = section.Number("delay", false); delay && *delay != 0)
-    section.log().Add(section.Get("delay"), section.PathOf("delay"),
-                      "the cart-pole has no delay (k = 0): leave delay out or set it to 0, found " +
-                          DescribeNumber(*delay));
-  m.dt = p.dt;
-  m.delay = 0;
-  m.delay_steps = 0;
-  m.state_dim = 4;
-  m.control_dim = 1;
-  m.spec = spec;
-  return {true, true};
+  return ReadUndelayedModel(section, m, "the cart-pole", p.dt, 4, 1, spec);
 }
 
 }  // namespace

@@ -59,17 +59,7 @@ namespace {
 ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
   auto spec = std::make_shared<PendulumModelSpec>();
   ReadPendulumParameters(section, spec->parameters);
-  if (const auto delay = section.Number("delay", false); delay && *delay != 0)
-    section.log().Add(section.Get("delay"), section.PathOf("delay"),
-                      "the pendulum has no delay (k = 0): leave delay out or set it to 0, found " +
-                          DescribeNumber(*delay));
-  m.dt = spec->parameters.dt;
-  m.delay = 0;
-  m.delay_steps = 0;
-  m.state_dim = 2;
-  m.control_dim = 1;
-  m.spec = spec;
-  return {true, true};
+  return ReadUndelayedModel(section, m, "the pendulum", spec->parameters.dt, 2, 1, spec);
 }
 
 }  // namespace
