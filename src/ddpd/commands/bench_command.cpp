@@ -51,9 +51,7 @@ int RunBench(const BenchCommandOptions& o) {
       return kExitInvalidInput;
     }
   const Problem problem = io::BuildProblem(config);
-  if (const int code = CheckMemoryOrReport([&] { return io::EstimateSolveMemory(config, problem); }, o.max_memory, config.memory_limit,
-                                           o.config_path);
-      code != kExitSuccess)
+  if (const int code = CheckSolveMemoryOrReport(config, problem, o.max_memory, o.config_path); code != kExitSuccess)
     return code;
   std::vector<Run> runs;
   for (int r = 0; r < o.repeat; ++r) {

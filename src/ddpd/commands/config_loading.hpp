@@ -60,6 +60,24 @@ int CheckMemoryOrReport(Estimate&& estimate, const std::string& max_memory, doub
   return kExitSuccess;
 }
 
+// The same for a solve of problem (ddpd solve, ddpd bench).
+inline int CheckSolveMemoryOrReport(const io::ProblemConfig& config, const Problem& problem,
+                                    const std::string& max_memory, const std::string& config_path) {
+  return CheckMemoryOrReport([&] { return io::EstimateSolveMemory(config, problem); }, max_memory,
+                             config.memory_limit, config_path);
+}
+
+// 0 when directory may receive the results (and spares inputs), else kExitInvalidInput after
+// reporting why not.
+inline int CheckOutputDirectoryOrReport(const std::string& directory,
+                                        const std::vector<io::InputFile>& inputs) {
+  if (const std::string why = io::CheckOutputDirectory(directory, inputs); !why.empty()) {
+    spdlog::error("output: {}", why);
+    return kExitInvalidInput;
+  }
+  return kExitSuccess;
+}
+
 // Runs write() (a staged writer of io/output_directory) with the interrupt notice for `what`,
 // reporting a warning, a refusal (exit 2) or a failure (exit 1); 0 when written.
 template <class Write>

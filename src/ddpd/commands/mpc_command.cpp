@@ -25,11 +25,8 @@ int RunMpc(const MpcCommandOptions& o) {
   }
   const std::string directory =
       o.output_directory.empty() ? config.output.directory + "_mpc" : o.output_directory;
-  if (const std::string why = io::CheckOutputDirectory(directory, io::InputFiles(config));
-      !why.empty()) {
-    spdlog::error("output: {}", why);
-    return kExitInvalidInput;
-  }
+  if (const int code = CheckOutputDirectoryOrReport(directory, io::InputFiles(config)); code != kExitSuccess)
+    return code;
   Problem model, plant;
   try {
     model = io::BuildProblem(config);

@@ -33,10 +33,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
       o.output_directory.empty() ? config.output.directory + "_simulate" : o.output_directory;
   auto inputs = io::InputFiles(config);
   inputs.emplace_back("policy", o.policy_path);
-  if (const std::string why = io::CheckOutputDirectory(directory, inputs); !why.empty()) {
-    spdlog::error("output: {}", why);
-    return kExitInvalidInput;
-  }
+  if (const int code = CheckOutputDirectoryOrReport(directory, inputs); code != kExitSuccess) return code;
   ClosedLoopPolicy& policy = policy_file.policy;
   // A policy solved on a network drives its plant through the plant's observation: the
   // network's visible states are what the plant shows of itself (the pendulum: scale (sin, -cos)

@@ -25,10 +25,8 @@ int RunSolve(const SolveCommandOptions& o) {
   const std::string format = o.format.empty() ? config.output.format : o.format;
   config.output.directory = directory;  // the recorded config says where and what was written
   config.output.format = format;
-  if (const std::string why = io::CheckOutputDirectory(directory, io::InputFiles(config)); !why.empty()) {
-    spdlog::error("output: {}", why);
-    return kExitInvalidInput;
-  }
+  if (const int code = CheckOutputDirectoryOrReport(directory, io::InputFiles(config)); code != kExitSuccess)
+    return code;
   Matrix initial_controls;
   try {
     initial_controls = io::BuildInitialControls(config);
@@ -37,9 +35,7 @@ int RunSolve(const SolveCommandOptions& o) {
     return kExitInvalidInput;
   }
   const Problem problem = io::BuildProblem(config);
-  if (const int code = CheckMemoryOrReport([&] { return io::EstimateSolveMemory(config, problem); }, o.max_memory, config.memory_limit,
-                                           o.config_path);
-      code != kExitSuccess)
+  if (const int code = CheckSolveMemoryOrReport(config, problem, o.max_memory, o.config_path); code != kExitSuccess)
     return code;
   if (o.verbose) {
     spdlog::info("problem: n = {}, m = {}, k = {} (active blocks: {}), N = {}, dt = {}",
