@@ -151,11 +151,11 @@ TEST_CASE("the train config reader fills in every default and knows the shipped 
   CHECK(defaults.plant.As<ddpd::io::PendulumModelSpec>()->parameters.mass == 0.1);
   CHECK(defaults.plant.dt == 0.02);
   CHECK(defaults.observation.kind == "pendulum");
-  CHECK(defaults.network.visible == 2);
+  CHECK(defaults.network.visible_dim == 2);
   CHECK(defaults.data.steps == 50);
   CHECK(defaults.excitation.input_bound == std::vector<double>{100});
   CHECK(defaults.network.delay_steps == 3);
-  CHECK(defaults.network.units == 32);
+  CHECK(defaults.network.state_dim == 32);
   CHECK(defaults.training.batch_size == 128);
   CHECK(defaults.training.keep_best);
   CHECK(defaults.weights_path == "out/empty.json");
@@ -167,7 +167,7 @@ TEST_CASE("the train config reader fills in every default and knows the shipped 
   const auto paper = ddpd::io::LoadTrainConfig(kSource + "/configs/train_pendulum_paper.yaml");
   CHECK(paper.data.trajectories == 12500);
   CHECK(paper.network.delay_steps == 3);
-  CHECK(paper.network.units == 32);
+  CHECK(paper.network.state_dim == 32);
   CHECK(paper.training.batch_size == 128);
   CHECK(paper.training.epochs == 1000);
   // A YAML syntax error is one issue with its position.

@@ -111,7 +111,7 @@ void TrainConfigPath(const std::string& text, const std::vector<io::Override>& o
   (void)io::ToJson(config).dump();
   // The initial network has (k+1) n^2 + ... weights; k <= 1000 and n <= 4096 are valid, so this
   // can be gigabytes by config. Build it only when small (the sizes the shipped configs use).
-  const double weights = (config.network.delay_steps + 1.0) * config.network.units * config.network.units;
+  const double weights = (config.network.delay_steps + 1.0) * config.network.state_dim * config.network.state_dim;
   if (weights <= 1e6) {
     // `ddpd train` reports std::invalid_argument from here as a bad config (exit 2): clean too.
     try {

@@ -91,7 +91,7 @@ int RunTrain(const TrainCommandOptions& o) {
     spdlog::info("data: {} training + {} validation trajectories of {} steps ({:.2f} s); network: k = {}, "
                  "n = {} ({} visible), {} threads",
                  data.train.size(), data.validation.size(), config.data.steps, data_seconds,
-                 config.network.delay_steps, config.network.units, config.network.visible, config.training.threads);
+                 config.network.delay_steps, config.network.state_dim, config.network.visible_dim, config.training.threads);
   }
 
   result = train::TrainRnn(initial, data.train, data.validation, config.training, [&](const train::EpochRecord& r) {

@@ -132,8 +132,8 @@ MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem
 }
 
 MemoryEstimate EstimateTrainMemory(const TrainConfig& config) {
-  const double n = config.network.units, k = config.network.delay_steps, m = std::max(1, config.plant.control_dim),
-               v = config.network.visible;
+  const double n = config.network.state_dim, k = config.network.delay_steps, m = std::max(1, config.plant.control_dim),
+               v = config.network.visible_dim;
   const double trajectories = config.data.trajectories, steps = config.data.steps;
   const double threads = std::max(1, config.training.threads);
   const double shard = std::min<double>(64, std::max(1, config.training.batch_size));

@@ -144,14 +144,14 @@ int ReadObservation(MapReader& root, TrainConfig& config) {
   return 0;
 }
 
-void ReadNetwork(MapReader& map, NetworkConfig& n, int observed) {
+void ReadNetwork(MapReader& map, train::InitOptions& n, int observed) {
   n.delay_steps = static_cast<int>(IntegerIn(map, "delay_steps", n.delay_steps, 0, 1000));
   if (observed > 0)
-    n.visible = static_cast<int>(IntegerIn(map, "visible", observed, observed, observed, " (the observation's dimension)"));
+    n.visible_dim = static_cast<int>(IntegerIn(map, "visible", observed, observed, observed, " (the observation's dimension)"));
   else
     map.Get("visible");  // the observation is wrong: that is the issue to report
-  n.units = static_cast<int>(IntegerIn(map, "units", n.units, n.visible, 4096, " (visible + hidden units)"));
-  n.init_gain = NumberIn(map, "init_gain", n.init_gain, 0, false);
+  n.state_dim = static_cast<int>(IntegerIn(map, "units", n.state_dim, n.visible_dim, 4096, " (visible + hidden units)"));
+  n.gain = NumberIn(map, "init_gain", n.gain, 0, false);
   map.Finish();
 }
 
@@ -232,7 +232,7 @@ nlohmann::json ToJson(const TrainConfig& c) {
        {{"trajectories", d.trajectories}, {"steps", d.steps}, {"validation_fraction", d.validation_fraction},
         {"seed", d.seed}}},
       {"network",
-       {{"delay_steps", n.delay_steps}, {"units", n.units}, {"visible", n.visible}, {"init_gain", n.init_gain}}},
+       {{"delay_steps", n.delay_steps}, {"units", n.state_dim}, {"visible", n.visible_dim}, {"init_gain", n.gain}}},
       {"training",
        {{"epochs", t.epochs}, {"batch_size", t.batch_size}, {"learning_rate", t.learning_rate},
         {"final_learning_rate", t.final_learning_rate}, {"beta1", t.beta1}, {"beta2", t.beta2},
@@ -269,12 +269,8 @@ void CheckGeneratedData(const TrainConfig& config, const train::SplitDataset& da
 }
 
 train::InitOptions InitialNetworkOptions(const TrainConfig& config, const TrainingPlant& plant) {
-  train::InitOptions init;
-  init.delay_steps = config.network.delay_steps;
-  init.state_dim = config.network.units;
-  init.visible_dim = config.network.visible;
+  train::InitOptions init = config.network;
   init.control_dim = plant.dynamics->control_dim();
-  init.gain = config.network.init_gain;
   const double bound = *std::max_element(config.excitation.input_bound.begin(), config.excitation.input_bound.end());
   init.input_scale = bound > 0 ? bound : 1.0;
   init.seed = config.training.seed;

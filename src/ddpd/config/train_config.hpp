@@ -31,13 +31,6 @@
 
 namespace ddpd::io {
 
-struct NetworkConfig {
-  int delay_steps = 3;   // k: the network sees k+1 states
-  int units = 32;        // n: visible + hidden
-  int visible = 2;       // the observation's dimension (the pendulum's (sin, -cos) coordinates)
-  double init_gain = 1.0;
-};
-
 struct TrainConfig {
   std::string source;                  // the config file path
   ModelConfig plant;                   // the plant (plant: section, or the pendulum: section)
@@ -45,7 +38,10 @@ struct TrainConfig {
   ObservationChoice observation;       // what the network sees (default: the plant's own map)
   train::DataOptions data;             // data: trajectories, steps, validation_fraction, seed
   train::ExcitationOptions excitation; // data: input_bound, sinusoid_fraction, min/max_frequency
-  NetworkConfig network;
+  // network: delay_steps (k), units (state_dim: visible + hidden), visible (visible_dim, the
+  // observation's dimension), init_gain (gain). Its control_dim, input_scale and seed come from
+  // the plant, the excitation and training.seed (InitialNetworkOptions).
+  train::InitOptions network;
   train::TrainingOptions training;     // threads 0 in the file means "all cores": see threads_auto
   bool threads_auto = false;
   std::string weights_path;            // output.weights; default out/<config stem>.json
