@@ -4,6 +4,7 @@
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "ddpd/core/delay_steps.hpp"
 
@@ -17,24 +18,6 @@ nlohmann::json MatrixJson(const Matrix& m) {
     rows.push_back(row);
   }
   return rows;
-}
-
-std::string ModelSpec::RestHistory(const ModelConfig& model, Matrix&) const {
-  std::vector<std::string> with_rest;
-  for (const ModelTypeEntry* entry : ModelTypes())
-    if (entry->has_rest_history) with_rest.push_back(entry->name);
-  std::string list;
-  for (size_t i = 0; i < with_rest.size(); ++i)
-    list += (i == 0 ? "" : i + 1 == with_rest.size() ? " and " : ", ") + with_rest[i];
-  (void)model;
-  return "at_rest is defined for model types " + list + " only; give n numbers";
-}
-
-std::string ModelSpec::AngleSourceIssue(const ModelConfig& model, AngleSource source) const {
-  if (source == AngleSource::kVisible && model.state_dim < 2)
-    return "the angle from visible coordinates needs n >= 2 states, the model has " +
-           std::to_string(model.state_dim);
-  return "";
 }
 
 const std::vector<const ModelTypeEntry*>& ModelTypes() {
@@ -116,6 +99,22 @@ bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int ma
   model.delay = delay;
   model.delay_steps = static_cast<int>(*whole);
   return true;
+}
+
+ModelSizesKnown ReadUndelayedModel(MapReader& section, ModelConfig& model, const std::string& name,
+                                   double dt, int state_dim, int control_dim,
+                                   std::shared_ptr<const ModelSpec> spec) {
+  if (const auto delay = section.Number("delay", false); delay && *delay != 0)
+    section.log().Add(section.Get("delay"), section.PathOf("delay"),
+                      name + " has no delay (k = 0): leave delay out or set it to 0, found " +
+                          DescribeNumber(*delay));
+  model.dt = dt;
+  model.delay = 0;
+  model.delay_steps = 0;
+  model.state_dim = state_dim;
+  model.control_dim = control_dim;
+  model.spec = std::move(spec);
+  return {true, true};
 }
 
 }  // namespace ddpd::io
