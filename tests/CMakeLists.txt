@@ -3,7 +3,8 @@ include(Catch)
 
 # The tests, by folder; every test_*.cpp is one executable whose TEST_CASEs are registered with
 # CTest one by one, linked by its folder's rule:
-#   unit/       one piece of the library each (ddpd_core, and ddpd_config for the I/O layer)
+#   unit/       one piece of the library each (ddpd_core); unit/config/ the I/O layer's
+#               pieces (ddpd_config)
 #   reference/  the solver and the models against independent references (dense augmented-state
 #               DDP, exact LQ solutions, central differences): ddpd_core only
 #   cli/        the ddpd executable run as a user runs it (and the Python/shell checks of the
@@ -42,7 +43,8 @@ function(ddpd_add_test_folder folder)
                          PROPERTIES SKIP_REGULAR_EXPRESSION "${ddpd_skip_marker}")
   endforeach()
 endfunction()
-ddpd_add_test_folder(unit ddpd_config)
+ddpd_add_test_folder(unit ddpd_core)
+ddpd_add_test_folder(unit/config ddpd_config)
 ddpd_add_test_folder(reference ddpd_core)
 ddpd_add_test_folder(cli ddpd_config)
 
