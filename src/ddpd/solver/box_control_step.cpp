@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ddpd/solver/small_cholesky.hpp"
+
 namespace ddpd {
 namespace {
 
@@ -26,20 +28,10 @@ bool FactorFreeBlock(const Matrix& h, BoxQpWorkspace& ws) {
   ws.num_free = 0;
   for (Eigen::Index c = 0; c < ws.free.size(); ++c)
     if (ws.free[c]) ws.free_index[ws.num_free++] = static_cast<int>(c);
-  const int f = ws.num_free;
-  for (int j = 0; j < f; ++j) {
-    double pivot = Sym(h, ws.free_index[j], ws.free_index[j]);
-    for (int p = 0; p < j; ++p) pivot -= ws.factor(j, p) * ws.factor(j, p);
-    if (!(pivot > 0) || !std::isfinite(pivot)) return false;
-    const double diagonal = std::sqrt(pivot);
-    ws.factor(j, j) = diagonal;
-    for (int i = j + 1; i < f; ++i) {
-      double sum = Sym(h, ws.free_index[i], ws.free_index[j]);
-      for (int p = 0; p < j; ++p) sum -= ws.factor(i, p) * ws.factor(j, p);
-      ws.factor(i, j) = sum / diagonal;
-    }
-  }
-  return true;
+  const auto free_block = [&](Eigen::Index i, Eigen::Index j) {
+    return Sym(h, ws.free_index[i], ws.free_index[j]);
+  };
+  return FactorSmallCholesky(ws.num_free, free_block, ws.factor);
 }
 
 }  // namespace
@@ -54,19 +46,7 @@ BoxQpWorkspace::BoxQpWorkspace(int m)
       free_index(m),
       factor(m, m) {}
 
-void SolveFreeBlock(BoxQpWorkspace& ws) {
-  const int f = ws.num_free;
-  for (int i = 0; i < f; ++i) {  // L y = rhs
-    double sum = ws.rhs[i];
-    for (int p = 0; p < i; ++p) sum -= ws.factor(i, p) * ws.rhs[p];
-    ws.rhs[i] = sum / ws.factor(i, i);
-  }
-  for (int i = f - 1; i >= 0; --i) {  // L^T z = y
-    double sum = ws.rhs[i];
-    for (int p = i + 1; p < f; ++p) sum -= ws.factor(p, i) * ws.rhs[p];
-    ws.rhs[i] = sum / ws.factor(i, i);
-  }
-}
+void SolveFreeBlock(BoxQpWorkspace& ws) { SolveSmallCholesky(ws.num_free, ws.factor, ws.rhs); }
 
 bool SolveBoxQp(const Matrix& h, const Vector& q, const Vector& lo, const Vector& hi, Vector& x,
                 BoxQpWorkspace& ws, int max_iterations) {

@@ -5,7 +5,7 @@
 #include <Eigen/Cholesky>
 
 #include "ddpd/solver/small_product.hpp"
-#include "ddpd/solver/small_spd_inverse.hpp"
+#include "ddpd/solver/small_cholesky.hpp"
 
 namespace ddpd {
 namespace {
@@ -16,7 +16,7 @@ class InverseControlStep final : public ControlStep {
 
   ControlStepResult Compute(const Matrix& q_uu_reg, const Vector& q_u, const Matrix& q_wu_reg,
                             Vector& d, MatrixRef gains_t) override {
-    if (!q_uu_reg.allFinite() || !InvertSymmetricPositiveDefinite(q_uu_reg, factor_, inverse_))
+    if (!q_uu_reg.allFinite() || !InvertSmallSpd(q_uu_reg.rows(), q_uu_reg, factor_, inverse_))
       return {};
     inverse_ = -inverse_;  // d and K both carry the minus sign
     d.noalias() = inverse_.lazyProduct(q_u);
@@ -32,7 +32,7 @@ class InverseControlStep final : public ControlStep {
 // The same step for a compile-time m (1 or 2, the shipped problems'), on raw storage: for
 // m x m blocks Eigen's run-time-size expressions and the kernel call cost more than the
 // arithmetic. The same operations in the same order as InverseControlStep: the factor and
-// inverse of small_spd_inverse.hpp, d_i = sum_p inv(i, p) q_u(p) from its first term, and every
+// inverse of small_cholesky.hpp, d_i = sum_p inv(i, p) q_u(p) from its first term, and every
 // gain entry summed from 0 over p = 0..m-1 (as SetSmallProduct).
 template <int M>
 class FixedInverseControlStep final : public ControlStep {
@@ -42,40 +42,14 @@ class FixedInverseControlStep final : public ControlStep {
     const double* a = q_uu_reg.data();
     for (int e = 0; e < M * M; ++e)
       if (!std::isfinite(a[e])) return {};
-    double factor[M][M], inverse[M][M];  // [row][column]
-    for (int j = 0; j < M; ++j) {
-      double pivot = a[j + j * M];
-      for (int p = 0; p < j; ++p) pivot -= factor[j][p] * factor[j][p];
-      if (!(pivot > 0) || !std::isfinite(pivot)) return {};
-      const double diagonal = std::sqrt(pivot);
-      factor[j][j] = diagonal;
-      for (int i = j + 1; i < M; ++i) {
-        double sum = a[i + j * M];
-        for (int p = 0; p < j; ++p) sum -= factor[i][p] * factor[j][p];
-        factor[i][j] = sum / diagonal;
-      }
-    }
-    for (int c = 0; c < M; ++c) {
-      inverse[c][c] = 1.0 / factor[c][c];
-      for (int i = c + 1; i < M; ++i) {
-        double sum = 0;
-        for (int p = c; p < i; ++p) sum -= factor[i][p] * inverse[p][c];
-        inverse[i][c] = sum / factor[i][i];
-      }
-    }
+    Eigen::Matrix<double, M, M> factor, inverse;
+    if (!InvertSmallSpd(M, Eigen::Map<const Eigen::Matrix<double, M, M>>(a), factor, inverse))
+      return {};
     for (int c = 0; c < M; ++c)
-      for (int i = c; i < M; ++i) {
-        double sum = 0;
-        for (int p = i; p < M; ++p) sum += inverse[p][i] * inverse[p][c];
-        inverse[i][c] = sum;
-      }
-    for (int c = 1; c < M; ++c)
-      for (int i = 0; i < c; ++i) inverse[i][c] = inverse[c][i];
-    for (int c = 0; c < M; ++c)
-      for (int i = 0; i < M; ++i) inverse[i][c] = -inverse[i][c];  // d and K carry the minus
+      for (int i = 0; i < M; ++i) inverse(i, c) = -inverse(i, c);  // d and K carry the minus
     for (int i = 0; i < M; ++i) {
-      double sum = inverse[i][0] * q_u[0];
-      for (int p = 1; p < M; ++p) sum += inverse[i][p] * q_u[p];
+      double sum = inverse(i, 0) * q_u[0];
+      for (int p = 1; p < M; ++p) sum += inverse(i, p) * q_u[p];
       d[i] = sum;
     }
     const Eigen::Index rows = q_wu_reg.rows(), q_stride = q_wu_reg.outerStride();
@@ -85,7 +59,7 @@ class FixedInverseControlStep final : public ControlStep {
     for (int c = 0; c < M; ++c)
       for (Eigen::Index r = 0; r < rows; ++r) {
         double sum = 0.0;
-        for (int p = 0; p < M; ++p) sum += q[r + p * q_stride] * inverse[p][c];
+        for (int p = 0; p < M; ++p) sum += q[r + p * q_stride] * inverse(p, c);
         g[r + c * g_stride] = sum;
       }
     return {true, true};

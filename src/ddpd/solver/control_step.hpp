@@ -44,7 +44,7 @@ class ControlStep {
   virtual void Reset() {}
 };
 
-// The unconstrained step through an explicit inverse of Q~_uu (small_spd_inverse.hpp) and one
+// The unconstrained step through an explicit inverse of Q~_uu (small_cholesky.hpp) and one
 // small product K^T = Q~_wu (-Q~_uu^{-1}): the structured pass's (cheapest for m of a few units).
 std::unique_ptr<ControlStep> MakeInverseControlStep(int m);
 
