@@ -1,4 +1,4 @@
-// The line search's step expansion (LineSearchOptions::max_alpha, Solver::ExpandStep): after
+// The line search's step expansion (LineSearchOptions::max_alpha, LineSearch::ExpandStep): after
 // the full step alpha = 1 is accepted, 2, 4, ... are tried while each lowers the cost further.
 // Checked against rollouts of our own, and for what it must leave alone.
 

@@ -39,9 +39,9 @@ struct LineSearchOptions {
   // Expansion (backtracking only): after the full step alpha = 1 is accepted, 2, 4, ... up to
   // max_alpha are tried while each lowers the cost further, judged by the cost alone (the
   // quadratic model often predicts less than they gain). 1 turns it off. The rules with bounds
-  // are at Solver::ExpandStep. Why: on the CSTR, mu must stay at 1e2-2e4 for full DDP's Q~_uu to
-  // be positive definite, and the steps it leaves are shorter than the model allows (README,
-  // Fewer backward passes: 453 -> 259 passes on issue 17's twelve cases, every J kept).
+  // are at LineSearch::ExpandStep. Why: on the CSTR, mu must stay at 1e2-2e4 for full DDP's
+  // Q~_uu to be positive definite, and the steps it leaves are shorter than the model allows
+  // (README, Fewer backward passes: 453 -> 259 passes on issue 17's twelve cases, every J kept).
   double max_alpha = 4.0;
 
   static std::vector<double> DefaultAlphas();  // 10^linspace(0, -3, 11)

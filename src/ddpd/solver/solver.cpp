@@ -23,7 +23,10 @@ const Problem& Checked(const Problem& problem, const SolverOptions& options) {
 }  // namespace
 
 Solver::Solver(const Problem& problem, const SolverOptions& options)
-    : problem_(Checked(problem, options)), options_(options), rollout_ws_(problem_) {
+    : problem_(Checked(problem, options)),
+      options_(options),
+      rollout_ws_(problem_),
+      line_search_(problem_, options_.line_search) {
   const bool dense = options.backend == Backend::kDense;
   if (problem_.control_bounds.active()) {
     // The box step around each backend's own unconstrained step (box_control_step.hpp).
@@ -38,11 +41,8 @@ Solver::Solver(const Problem& problem, const SolverOptions& options)
   model_scratch_ = problem.dynamics->CreateScratch();
   jacobians_.assign(problem.horizon, Matrix(problem.state_dim(), problem.dynamics->stacked_dim()));
   nominal_ = Trajectory(problem_);
-  candidate_ = Trajectory(problem_);
-  expansion_ = Trajectory(problem_);
   policy_ = Policy(problem_);
   trial_policy_ = Policy(problem_);
-  fixed_alpha_.assign(1, options_.line_search.alpha);
 }
 
 bool Solver::GaussNewtonFallbackInEffect() const {
@@ -62,6 +62,12 @@ void Solver::ComputeJacobians() {
   for (int i = 0; i < problem_.horizon; ++i)
     problem_.dynamics->Jacobian(nominal_.window(i), nominal_.controls.col(i), jacobians_[i],
                                 model_scratch_.get());
+}
+
+void Solver::ResetRegularization() {
+  mu_ = Regularized() ? options_.regularization.initial : 0.0;
+  mu_delta_ = 1.0;
+  gauss_newton_passes_ = 0;
 }
 
 // Tassa's quadratic schedule: the factor itself grows on repeated failures and shrinks on
@@ -102,7 +108,7 @@ double Solver::StepNorm() const {
 }
 
 bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure) {
-  const bool can_regularize = options_.regularization.type != RegularizationType::kNone;
+  const bool can_regularize = Regularized();
   for (;;) {
     const BackwardPassSettings settings{options_.method, options_.regularization.type, mu_};
     ++record.backward_passes;
@@ -137,28 +143,6 @@ bool Solver::BackwardPassWithRestarts(IterationRecord& record, TerminationReason
   }
 }
 
-// Only inside the box: not while a control of the nominal sits at a bound, and no doubled step
-// that clamps more controls than the full step does. The box step is solved for alpha = 1 only,
-// and a longer step pushed onto a bound lands the next iterations in backtracking or another
-// optimum (measured on the paper CSTR: with only the first rule, |u| <= 0.5 ended at 3x the cost
-// for max_alpha = 8 and the asymmetric box at 2.9x for max_alpha = 2). So bounds that never bind
-// change nothing, as for the Gauss-Newton fallback. candidate_ always holds the best step so far.
-void Solver::ExpandStep(IterationRecord& record) {
-  if (BoundsBind()) return;
-  const ControlBounds& bounds = problem_.control_bounds;
-  const int clamped = bounds.active() ? bounds.CountActive(candidate_.controls) : 0;
-  for (double alpha = 2 * record.alpha; alpha <= options_.line_search.max_alpha; alpha *= 2) {
-    ++record.line_search_trials;
-    if (!RolloutClosedLoop(problem_, nominal_, policy_, alpha, expansion_, rollout_ws_)) return;
-    if (!(expansion_.cost < candidate_.cost)) return;
-    if (bounds.active() && bounds.CountActive(expansion_.controls) > clamped) return;
-    std::swap(candidate_, expansion_);
-    record.alpha = alpha;
-    record.actual_reduction = nominal_.cost - candidate_.cost;
-    record.expected_reduction = expected_.At(alpha);
-  }
-}
-
 namespace {
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
@@ -175,160 +159,159 @@ SolveSummary Solver::Solve(const Matrix& initial_history, const Matrix& initial_
   return summary;
 }
 
+bool Solver::Regularized() const {
+  return options_.regularization.type != RegularizationType::kNone;
+}
+
 void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls,
                    SolveSummary& summary, const IterationCallback& callback) {
   const auto start = Clock::now();
-  auto elapsed = [&] { return Seconds(start); };
+  CheckArguments(initial_history, initial_controls);
+  if (!Start(initial_history, initial_controls, summary)) {
+    summary.solve_time_s = Seconds(start);
+    return;
+  }
+  IterationRecord initial;
+  initial.cost = nominal_.cost;
+  initial.accepted = true;
+  initial.time_s = Seconds(start);
+  summary.history.reserve(options_.max_iterations + 1);
+  summary.history.push_back(initial);
+  const bool stop_at_start = callback(initial) == IterationDecision::kStop;
+
+  ResetRegularization();
+  ComputeJacobians();
+  bool policy_current = false;  // policy_ computed at nominal_
+  summary.status = stop_at_start ? SolverStatus::kStopped : SolverStatus::kIterationLimit;
+  summary.reason =
+      stop_at_start ? TerminationReason::kCallbackStop : TerminationReason::kMaxIterations;
+
+  for (int iteration = 1; !stop_at_start && iteration <= options_.max_iterations; ++iteration) {
+    IterationRecord record;
+    record.iteration = iteration;
+    record.cost = nominal_.cost;
+    std::optional<Termination> end = Iterate(record, policy_current);
+    record.time_s = Seconds(start);
+    summary.history.push_back(record);
+    summary.iterations = iteration;
+    if (callback(record) == IterationDecision::kStop && !end)
+      end = Termination{SolverStatus::kStopped, TerminationReason::kCallbackStop};
+    if (end) {
+      summary.status = end->status;
+      summary.reason = end->reason;
+      break;
+    }
+  }
+  Finish(policy_current, summary);
+  summary.solve_time_s = Seconds(start);
+}
+
+void Solver::CheckArguments(const Matrix& initial_history, const Matrix& initial_controls) const {
   if (initial_controls.rows() != problem_.control_dim() ||
       initial_controls.cols() != problem_.horizon)
     throw std::invalid_argument("initial controls must be m x N");
   if (initial_history.rows() != problem_.state_dim() ||
       initial_history.cols() != problem_.num_delays() + 1)
     throw std::invalid_argument("initial history must be n x (k+1)");
+}
 
+// Forgets every earlier solve and rolls the initial controls out; false (summary says why) if
+// that rollout is not finite.
+bool Solver::Start(const Matrix& initial_history, const Matrix& initial_controls,
+                   SolveSummary& summary) {
   std::vector<IterationRecord> records = std::move(summary.history);
   records.clear();  // keeps its capacity
   summary = SolveSummary();
   summary.history = std::move(records);
   policy_matches_ = false;
-  // All three trajectories carry the history: they swap roles on every accepted step (and
-  // candidate_ with expansion_ on every kept doubling).
+  // All three trajectories carry the history: they swap roles on every accepted step (and the
+  // line search's two with each other on every kept doubling).
   nominal_.SetHistory(initial_history);
-  candidate_.SetHistory(initial_history);
-  expansion_.SetHistory(initial_history);
+  line_search_.SetHistory(initial_history);
   nominal_.controls = initial_controls;
   summary.clipped_initial_controls = problem_.control_bounds.Clip(nominal_.controls);
   backward_->Reset();
   if (!RolloutOpenLoop(problem_, nominal_, rollout_ws_)) {
     summary.status = SolverStatus::kNoFiniteSolution;
     summary.reason = TerminationReason::kNonFiniteInitialRollout;
-    summary.solve_time_s = elapsed();
-    return;
+    return false;
   }
   summary.initial_cost = summary.final_cost = nominal_.cost;
-  IterationRecord initial;
-  initial.cost = nominal_.cost;
-  initial.accepted = true;
-  initial.time_s = elapsed();
-  summary.history.reserve(options_.max_iterations + 1);
-  summary.history.push_back(initial);
-  const bool stop_at_start = callback(initial) == IterationDecision::kStop;
+  return true;
+}
 
-  const bool regularized = options_.regularization.type != RegularizationType::kNone;
-  const bool fixed_step = options_.line_search.type == LineSearchType::kFixed;
-  mu_ = regularized ? options_.regularization.initial : 0.0;
-  mu_delta_ = 1.0;
-  gauss_newton_passes_ = 0;
-  summary.status = SolverStatus::kIterationLimit;
-  summary.reason = TerminationReason::kMaxIterations;
+// Backward pass, stopping tests, step: the termination if the iteration ends the solve.
+std::optional<Solver::Termination> Solver::Iterate(IterationRecord& record,
+                                                   bool& policy_current) {
+  TerminationReason failure{};
+  auto phase = Clock::now();
+  const bool backward_ok = BackwardPassWithRestarts(record, failure);
+  record.backward_s = Seconds(phase);
+  if (!backward_ok) return Termination{SolverStatus::kStalled, failure};
+  policy_current = true;
+  if (const auto converged = StopBeforeStep(record)) return converged;
+
+  phase = Clock::now();
+  const bool accepted = line_search_.Run(nominal_, policy_, expected_, rollout_ws_, record);
+  record.line_search_s = Seconds(phase);
+  if (!accepted) return RejectStep(record);
+  policy_current = false;
+  return AcceptStep(record);
+}
+
+// The tests on the new policy's step, before any rollout: records its norm and the full step's
+// predicted reduction.
+std::optional<Solver::Termination> Solver::StopBeforeStep(IterationRecord& record) const {
+  record.step_norm = StepNorm();
+  record.expected_reduction = expected_.At(1.0);
+  if (record.step_norm <= options_.step_tolerance)
+    return Termination{SolverStatus::kConverged, TerminationReason::kStepSize};
+  if (std::abs(record.expected_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost) &&
+      KktSettled(record.expected_reduction)) {
+    // Even the full step predicts a change below rounding: a line search would only compare
+    // noise (seen on the CSTR: predicted 1e-19, measured 4e-16).
+    return Termination{SolverStatus::kConverged, TerminationReason::kCostChange};
+  }
+  return std::nullopt;
+}
+
+// The accepted step becomes the nominal: its Jacobians, a smaller mu, and the test on the
+// measured reduction.
+std::optional<Solver::Termination> Solver::AcceptStep(IterationRecord& record) {
+  std::swap(nominal_, line_search_.accepted());  // swaps buffers, no copy
+  record.cost = nominal_.cost;
+  const auto phase = Clock::now();
   ComputeJacobians();
-  bool policy_current = false;  // policy_ computed at nominal_
-  if (stop_at_start) {
-    summary.status = SolverStatus::kStopped;
-    summary.reason = TerminationReason::kCallbackStop;
+  record.derivatives_s = Seconds(phase);
+  DecreaseMu();
+  // With bounds binding the next pass decides (KktSettled needs the gradient there).
+  if (std::abs(record.actual_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost) &&
+      !BoundsBind())
+    return Termination{SolverStatus::kConverged, TerminationReason::kCostChange};
+  return std::nullopt;
+}
+
+// No step length was accepted: a larger mu, unless it cannot grow.
+std::optional<Solver::Termination> Solver::RejectStep(IterationRecord& record) {
+  if (!Regularized())
+    return Termination{SolverStatus::kStalled, TerminationReason::kLineSearchFailed};
+  IncreaseMu();
+  if (mu_ > options_.regularization.max) {
+    record.mu = mu_;
+    return Termination{SolverStatus::kStalled, TerminationReason::kRegularizationLimit};
   }
+  return std::nullopt;
+}
 
-  for (int iteration = 1; !stop_at_start && iteration <= options_.max_iterations; ++iteration) {
-    IterationRecord record;
-    record.iteration = iteration;
-    record.cost = nominal_.cost;
-    TerminationReason failure{};
-    bool stop = false;
-    auto phase = Clock::now();
-    const bool backward_ok = BackwardPassWithRestarts(record, failure);
-    record.backward_s = Seconds(phase);
-    if (!backward_ok) {
-      summary.status = SolverStatus::kStalled;
-      summary.reason = failure;
-      stop = true;
-    } else {
-      policy_current = true;
-      record.step_norm = StepNorm();
-      record.expected_reduction = expected_.At(1.0);
-      if (record.step_norm <= options_.step_tolerance) {
-        summary.status = SolverStatus::kConverged;
-        summary.reason = TerminationReason::kStepSize;
-        stop = true;
-      } else if (std::abs(record.expected_reduction) <=
-                     options_.cost_tolerance * std::abs(nominal_.cost) &&
-                 KktSettled(record.expected_reduction)) {
-        // Even the full step predicts a change below rounding: a line search would only
-        // compare noise (seen on the CSTR: predicted 1e-19, measured 4e-16).
-        summary.status = SolverStatus::kConverged;
-        summary.reason = TerminationReason::kCostChange;
-        stop = true;
-      }
-    }
-
-    if (!stop) {
-      phase = Clock::now();
-      const auto& alphas = fixed_step ? fixed_alpha_ : options_.line_search.alphas;
-      for (double alpha : alphas) {
-        ++record.line_search_trials;
-        if (!RolloutClosedLoop(problem_, nominal_, policy_, alpha, candidate_, rollout_ws_))
-          continue;  // a non-finite rollout is rejected, never propagated
-        const double actual = nominal_.cost - candidate_.cost;
-        const double predicted = expected_.At(alpha);
-        // A non-positive prediction happens only at rounding level: then require a decrease.
-        const double ratio = predicted > 0 ? actual / predicted : (actual > 0 ? 1.0 : -1.0);
-        if (fixed_step || ratio > options_.line_search.min_reduction_ratio) {
-          record.accepted = true;
-          record.alpha = alpha;
-          record.actual_reduction = actual;
-          record.expected_reduction = predicted;
-          if (!fixed_step && alpha == 1.0) ExpandStep(record);  // the full step only
-          break;
-        }
-      }
-      record.line_search_s = Seconds(phase);
-      if (record.accepted) {
-        std::swap(nominal_, candidate_);  // swaps buffers, no copy
-        policy_current = false;
-        record.cost = nominal_.cost;
-        phase = Clock::now();
-        ComputeJacobians();
-        record.derivatives_s = Seconds(phase);
-        DecreaseMu();
-        // With bounds binding the next pass decides (KktSettled needs the gradient there).
-        if (std::abs(record.actual_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost) &&
-            !BoundsBind()) {
-          summary.status = SolverStatus::kConverged;
-          summary.reason = TerminationReason::kCostChange;
-          stop = true;
-        }
-      } else if (!regularized) {
-        summary.status = SolverStatus::kStalled;
-        summary.reason = TerminationReason::kLineSearchFailed;
-        stop = true;
-      } else {
-        IncreaseMu();
-        if (mu_ > options_.regularization.max) {
-          record.mu = mu_;
-          summary.status = SolverStatus::kStalled;
-          summary.reason = TerminationReason::kRegularizationLimit;
-          stop = true;
-        }
-      }
-    }
-    record.time_s = elapsed();
-    summary.history.push_back(record);
-    summary.iterations = iteration;
-    if (callback(record) == IterationDecision::kStop && !stop) {
-      summary.status = SolverStatus::kStopped;
-      summary.reason = TerminationReason::kCallbackStop;
-      stop = true;
-    }
-    if (stop) break;
-  }
-
-  // The returned policy must belong to the returned trajectory.
+// The returned policy must belong to the returned trajectory; then the summary's totals.
+void Solver::Finish(bool policy_current, SolveSummary& summary) {
   if (policy_current) {
     policy_matches_ = true;
   } else {
     IterationRecord scratch_record;
     TerminationReason failure{};
     // Start within the limits, so that "matches" means a pass at an admissible mu.
-    mu_ = regularized ? std::min(mu_, options_.regularization.max) : 0.0;
+    mu_ = Regularized() ? std::min(mu_, options_.regularization.max) : 0.0;
     policy_matches_ = BackwardPassWithRestarts(scratch_record, failure);
   }
   summary.final_cost = nominal_.cost;
@@ -337,7 +320,6 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
   summary.gauss_newton_passes = gauss_newton_passes_;
   summary.kkt_residual =
       problem_.control_bounds.KktResidual(nominal_.controls, policy_.control_gradient);
-  summary.solve_time_s = elapsed();
 }
 
 const char* ToString(SolverStatus s) {

@@ -1,16 +1,19 @@
 #pragma once
 // Delayed DDP / iLQR solver. Construct once per problem (sizes every buffer), then Solve.
-// One iteration: model Jacobians along the nominal, a backward pass (restarted with a larger
-// mu when Q~_uu is not positive definite), a line search over closed-loop rollouts.
+// One iteration: a backward pass along the nominal (restarted with a larger mu when Q~_uu is
+// not positive definite), the stopping tests on its step, a line search over closed-loop
+// rollouts (line_search.hpp), and the model Jacobians along the accepted step.
 // After the last iteration the policy is recomputed at the returned trajectory, so d, K
 // always belong to the x, u that are returned.
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <type_traits>
 #include <utility>
 
 #include "ddpd/solver/backward_pass.hpp"
+#include "ddpd/solver/line_search.hpp"
 #include "ddpd/solver/options.hpp"
 #include "ddpd/solver/rollout.hpp"
 #include "ddpd/solver/summary.hpp"
@@ -78,14 +81,31 @@ class Solver {
   bool policy_matches_trajectory() const { return policy_matches_; }
 
  private:
-  void ComputeJacobians();
+  // How a solve ends.
+  struct Termination {
+    SolverStatus status;
+    TerminationReason reason;
+  };
+
+  // The phases of Solve, in order.
+  void CheckArguments(const Matrix& initial_history, const Matrix& initial_controls) const;
+  bool Start(const Matrix& initial_history, const Matrix& initial_controls, SolveSummary& summary);
+  std::optional<Termination> Iterate(IterationRecord& record, bool& policy_current);
+  void Finish(bool policy_current, SolveSummary& summary);
+  // The phases of an iteration.
+  void ComputeJacobians();  // the derivatives along the nominal
   bool BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure);
-  void ExpandStep(IterationRecord& record);
+  std::optional<Termination> StopBeforeStep(IterationRecord& record) const;
+  std::optional<Termination> AcceptStep(IterationRecord& record);
+  std::optional<Termination> RejectStep(IterationRecord& record);
+
+  void ResetRegularization();  // mu and the fallback's count, as at the start of a solve
   void IncreaseMu();
   void DecreaseMu();
   double StepNorm() const;
   bool KktSettled(double expected_reduction) const;
   bool BoundsBind() const;  // some control of nominal_ at a bound
+  bool Regularized() const;
 
   Problem problem_;
   SolverOptions options_;
@@ -93,10 +113,10 @@ class Solver {
   RolloutWorkspace rollout_ws_;
   std::unique_ptr<ModelScratch> model_scratch_;
   std::vector<Matrix> jacobians_;
-  Trajectory nominal_, candidate_, expansion_;
+  Trajectory nominal_;
+  LineSearch line_search_;
   Policy policy_;        // the last complete backward pass
   Policy trial_policy_;  // where a backward pass writes until it completes
-  std::vector<double> fixed_alpha_;  // the one step of a fixed line search
   ExpectedReduction expected_;
   double mu_ = 0, mu_delta_ = 1;
   bool GaussNewtonFallbackInEffect() const;  // the option, auto resolved for this problem
