@@ -23,15 +23,15 @@
 // (rank m where K^T M = 0: exact gain rows and mu = 0, control_step.hpp) on the kept blocks.
 // Per step that is O(k n^2 S + k^2 n^2 m): inactive blocks cost nothing.
 //
-// The pass is compiled for the few (n, m) of the shipped problems and picked once per problem
-// (MakeStructuredBackwardPass), with a fallback for any other size: with compile-time n and m
-// the block loops below (4 x 4 additions, n-row slabs, m-column panels) unroll instead of
-// paying a loop set-up and an alignment check per block, which was much of a step's
-// instructions at n = 4, m = 2. Every variant does the same operations on every entry in the
-// same order, so all give the same bits where no multiply-add is fused (the portable build;
-// with -march=native GCC fuses a * b + c where it can, and may fuse differently in each). The
-// loops work on raw column-major storage (all (k+1)n-row buffers share the leading dimension
-// size_).
+// The pass is compiled for every n <= kMaxFixedStates with m <= kMaxFixedControls (4 and 2:
+// the shipped problems' sizes among them) and picked once per problem (MakeForSize), with a
+// run-time-size fallback for any other: with compile-time n and m the block loops below (4 x 4
+// additions, n-row slabs, m-column panels) unroll instead of paying a loop set-up and an
+// alignment check per block, which was much of a step's instructions at n = 4, m = 2. Every
+// variant does the same operations on every entry in the same order, so all give the same bits
+// where no multiply-add is fused (the portable build; with -march=native GCC fuses a * b + c
+// where it can, and may fuse differently in each). The loops work on raw column-major storage
+// (all (k+1)n-row buffers share the leading dimension size_).
 
 #include <vector>
 
@@ -512,20 +512,34 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
   return true;
 }
 
+// The largest n and m compiled as fixed sizes: the fixed-size loops pay off for blocks of a few
+// units (a 4 x 4 block is a few vector additions), each size is another copy of the pass, and
+// the small products have fixed kernels up to n = 4 (small_product.hpp).
+constexpr int kMaxFixedStates = 4, kMaxFixedControls = 2;
+
+// The pass for the problem's (n, m), looked for among the fixed sizes from (N, M) on, in the
+// order (1, 1), (1, 2), ..., (kMaxFixedStates, kMaxFixedControls); the run-time-size pass past
+// the last.
+template <int N, int M>
+std::unique_ptr<BackwardPass> MakeForSize(const Problem& problem,
+                                          std::unique_ptr<ControlStep> control_step) {
+  if constexpr (N > kMaxFixedStates) {
+    return std::make_unique<StructuredBackwardPass<0, 0>>(problem, std::move(control_step));
+  } else if constexpr (M > kMaxFixedControls) {
+    return MakeForSize<N + 1, 1>(problem, std::move(control_step));
+  } else {
+    if (problem.state_dim() == N && problem.control_dim() == M)
+      return std::make_unique<StructuredBackwardPass<N, M>>(problem, std::move(control_step));
+    return MakeForSize<N, M + 1>(problem, std::move(control_step));
+  }
+}
+
 }  // namespace
 
 std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem,
                                                          std::unique_ptr<ControlStep> control_step) {
   if (!control_step) control_step = MakeInverseControlStep(problem.control_dim());
-  const int n = problem.state_dim(), m = problem.control_dim();
-  // The sizes of the shipped problems (CSTR 4/2, cart-pole 4/1, SIR 3/1, pendulum and linear
-  // 2/1, heated tanks 2/2); any other takes the run-time-size pass (the same operations).
-  if (n == 4 && m == 2) return std::make_unique<StructuredBackwardPass<4, 2>>(problem, std::move(control_step));
-  if (n == 4 && m == 1) return std::make_unique<StructuredBackwardPass<4, 1>>(problem, std::move(control_step));
-  if (n == 3 && m == 1) return std::make_unique<StructuredBackwardPass<3, 1>>(problem, std::move(control_step));
-  if (n == 2 && m == 1) return std::make_unique<StructuredBackwardPass<2, 1>>(problem, std::move(control_step));
-  if (n == 2 && m == 2) return std::make_unique<StructuredBackwardPass<2, 2>>(problem, std::move(control_step));
-  return std::make_unique<StructuredBackwardPass<0, 0>>(problem, std::move(control_step));
+  return MakeForSize<1, 1>(problem, std::move(control_step));
 }
 
 }  // namespace ddpd
