@@ -1,6 +1,6 @@
 #pragma once
-// Counts heap allocations in a test executable. Include this header in exactly one translation
-// unit of an executable; read g_allocations.
+// Counts heap allocations in a test executable, and the bytes they ask for. Include this header
+// in exactly one translation unit of an executable; read g_allocations and g_allocated_bytes.
 //
 // Normal builds: the C allocation functions (operator new, Eigen's aligned_malloc and
 // std::vector all end in malloc / posix_memalign on glibc) are replaced by versions that count
@@ -27,8 +27,12 @@
 
 namespace {
 std::atomic<long> g_allocations{0};
+std::atomic<long long> g_allocated_bytes{0};  // requested sizes, frees not subtracted
 void* volatile g_sink = nullptr;  // pointers stored here escape: their allocations stay
-void Count() { g_allocations.fetch_add(1, std::memory_order_relaxed); }
+void Count(size_t bytes) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  g_allocated_bytes.fetch_add(static_cast<long long>(bytes), std::memory_order_relaxed);
+}
 }  // namespace
 
 #ifdef DDPD_MALLOC_COUNTER_ASAN
@@ -36,7 +40,7 @@ void Count() { g_allocations.fetch_add(1, std::memory_order_relaxed); }
 #include <sanitizer/allocator_interface.h>
 
 namespace {
-void CountHook(const volatile void*, size_t) { Count(); }
+void CountHook(const volatile void*, size_t size) { Count(size); }
 void IgnoreFree(const volatile void*) {}
 // Installed before main, like the replaced functions of the normal build.
 const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(CountHook, IgnoreFree);
@@ -53,34 +57,34 @@ void* __libc_memalign(size_t alignment, size_t size);
 
 extern "C" {
 void* malloc(size_t size) noexcept {
-  Count();
+  Count(size);
   return __libc_malloc(size);
 }
 void* calloc(size_t count, size_t size) noexcept {
-  Count();
+  Count(count * size);
   return __libc_calloc(count, size);
 }
 void* realloc(void* ptr, size_t size) noexcept {
-  Count();
+  Count(size);
   return __libc_realloc(ptr, size);
 }
 void* memalign(size_t alignment, size_t size) noexcept {
-  Count();
+  Count(size);
   return __libc_memalign(alignment, size);
 }
 void* aligned_alloc(size_t alignment, size_t size) noexcept {
-  Count();
+  Count(size);
   return __libc_memalign(alignment, size);
 }
 int posix_memalign(void** out, size_t alignment, size_t size) noexcept {
-  Count();
+  Count(size);
   void* p = __libc_memalign(alignment, size);
   if (!p) return ENOMEM;
   *out = p;
   return 0;
 }
 void* valloc(size_t size) noexcept {
-  Count();
+  Count(size);
   return __libc_memalign(4096, size);
 }
 }

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "ddpd/config/config_error.hpp"
+#include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -40,16 +41,9 @@ std::vector<std::string> ModelSizeKeys(const ModelConfig& model, const std::stri
 MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& problem) {
   const double n = problem.state_dim(), m = problem.control_dim(), k = problem.num_delays();
   const double N = problem.horizon;
-  const double w = (k + 1) * n, s = w + m;  // window and stacked dimensions
-  const double active = problem.dynamics->num_active();
-  double bytes = 0;
-  bytes += N * (n * s * kDouble + kMatrixOverhead);                            // Jacobians per step
-  bytes += 2 * N * (m * w * kDouble + kMatrixOverhead) + 2 * N * m * kDouble;  // two policies
-  bytes += 2 * ((N + 1 + k) * n + N * m) * kDouble;                            // two trajectories
-  if (config.solver.backend == Backend::kDense)
-    bytes += 12 * s * s * kDouble;  // the stacked value Hessian and its products
-  else
-    bytes += (w * w + 3 * std::pow(active * n + m, 2) + 4 * s * n) * kDouble;
+  // Every buffer the solver's constructor allocates, as the solver itself counts them.
+  double bytes =
+      SolverWorkspace(SolverDimensions::Of(problem), config.solver).Bytes(kMatrixOverhead);
   bytes += kOutputBuffers;
   MemoryEstimate e;
   e.bytes = kBaseline + kMargin * bytes;

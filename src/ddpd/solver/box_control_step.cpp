@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "ddpd/solver/small_cholesky.hpp"
+#include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd {
 namespace {
@@ -168,6 +169,12 @@ class BoxControlStep final : public ControlStep {
 };
 
 }  // namespace
+
+// BoxControlStep's bounds, lo_, hi_ and warm starts, and its BoxQpWorkspace (four vectors, two
+// flag arrays, the index list and the factor).
+WorkspaceSize BoxControlStepWorkspace(const SolverDimensions& d) {
+  return {2 * d.m + 2 * d.m + d.m * d.horizon + 4 * d.m + d.m * d.m, 2 * d.m + 4 * d.m, 13};
+}
 
 std::unique_ptr<ControlStep> MakeBoxControlStep(std::unique_ptr<ControlStep> inner,
                                                 const ControlBounds& bounds, int horizon) {

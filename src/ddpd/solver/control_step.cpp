@@ -6,6 +6,7 @@
 
 #include "ddpd/solver/small_product.hpp"
 #include "ddpd/solver/small_cholesky.hpp"
+#include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd {
 namespace {
@@ -89,6 +90,17 @@ class LltControlStep final : public ControlStep {
 };
 
 }  // namespace
+
+// The fixed-m steps keep their factor and inverse on the stack.
+WorkspaceSize InverseControlStepWorkspace(const SolverDimensions& d) {
+  if (d.m <= 2) return {};
+  return {2 * d.m * d.m, 0, 2};
+}
+
+// The LLT's factor and K.
+WorkspaceSize LltControlStepWorkspace(const SolverDimensions& d) {
+  return {d.m * d.m + d.m * d.window(), 0, 2};
+}
 
 std::unique_ptr<ControlStep> MakeInverseControlStep(int m) {
   if (m == 1) return std::make_unique<FixedInverseControlStep<1>>();

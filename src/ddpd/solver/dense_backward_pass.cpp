@@ -6,6 +6,7 @@
 
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/control_step.hpp"
+#include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd {
 namespace {
@@ -59,6 +60,18 @@ DenseBackwardPass::DenseBackwardPass(const Problem& problem,
       d_(m_), gains_(m_, size_), gains_t_(size_, m_) {
   cost_.Resize(n_, m_, k_ + 1);
 }
+
+}  // namespace
+
+// The constructor's buffers above: five s x s, eight s x m (or m x s), three m x m, three of s
+// and three of m, the contraction S x S; and the cost derivatives.
+WorkspaceSize DenseBackwardPassWorkspace(const SolverDimensions& d) {
+  const double s = d.window(), m = d.m, S = d.stacked();
+  return WorkspaceSize{5 * s * s + 8 * s * m + 3 * m * m + 3 * s + 3 * m + S * S, 0, 23} +
+         CostDerivativesWorkspace(d);
+}
+
+namespace {
 
 void DenseBackwardPass::AugmentedCost(const WindowCost& cost, const WindowView& w,
                                       ConstVectorRef u) {

@@ -1,6 +1,7 @@
 #include "ddpd/solver/rollout.hpp"
 
 #include "ddpd/solver/feedback_law.hpp"
+#include "ddpd/solver/workspace_size.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,6 +12,8 @@ RolloutWorkspace::RolloutWorkspace(const Problem& problem)
     : scratch(problem.dynamics->CreateScratch()),
       deviation(problem.state_dim()),
       control(problem.control_dim()) {}
+
+WorkspaceSize RolloutWorkspaceSize(const SolverDimensions& d) { return {d.n + d.m, 0, 2}; }
 
 double TrajectoryCost(const Problem& problem, const Trajectory& traj) {
   double cost = 0.0;

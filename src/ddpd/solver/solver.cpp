@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "ddpd/solver/box_control_step.hpp"
+#include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd {
 
@@ -43,6 +44,34 @@ Solver::Solver(const Problem& problem, const SolverOptions& options)
   nominal_ = Trajectory(problem_);
   policy_ = Policy(problem_);
   trial_policy_ = Policy(problem_);
+}
+
+SolverDimensions SolverDimensions::Of(const Problem& problem) {
+  SolverDimensions d;
+  d.n = problem.state_dim();
+  d.m = problem.control_dim();
+  d.k = problem.num_delays();
+  d.horizon = problem.horizon;
+  d.active_blocks = problem.dynamics->num_active();
+  d.bounded = problem.control_bounds.active();
+  return d;
+}
+
+// The constructor's buffers above, part by part: the copies of the problem (its initial history
+// and bounds) and of the options (the step lengths, held by the solver and the line search, and
+// the fixed one), the backward pass with its control step, the Jacobians, three trajectories
+// (the nominal and the line search's two), two policies and the rollout workspace.
+WorkspaceSize SolverWorkspace(const SolverDimensions& d, const SolverOptions& options) {
+  const double alphas = static_cast<double>(options.line_search.alphas.size());
+  WorkspaceSize size{d.n * (d.k + 1) + (d.bounded ? 2 * d.m : 0) + 2 * alphas + 1, 0,
+                     d.bounded ? 6.0 : 4.0};
+  const bool dense = options.backend == Backend::kDense;
+  size += dense ? DenseBackwardPassWorkspace(d) + LltControlStepWorkspace(d)
+                : StructuredBackwardPassWorkspace(d) + InverseControlStepWorkspace(d);
+  if (d.bounded) size += BoxControlStepWorkspace(d);
+  size += WorkspaceSize{d.horizon * d.n * d.stacked(), d.horizon * sizeof(Matrix), d.horizon + 1};
+  size += 3 * TrajectoryWorkspace(d) + 2 * PolicyWorkspace(d) + RolloutWorkspaceSize(d);
+  return size;
 }
 
 bool Solver::GaussNewtonFallbackInEffect() const {

@@ -38,6 +38,7 @@
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/control_step.hpp"
 #include "ddpd/solver/small_product.hpp"
+#include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd {
 namespace {
@@ -236,6 +237,22 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
     gains_update_ = SelectFixedColumnsProduct(N, M);
   }
 }
+
+}  // namespace
+
+// The constructor's buffers above: hess_ s x s, grad_ s, lambda_ n, y_ s x S, gram_ and
+// contraction_ S x S, jac_t_ S x n, jac_t_fu_ S x m, q_u_, d_, quu_d_plus_qu_ m, q_uu_ and
+// q_uu_reg_ m x m, q_wu_reg_ s x m, update_ s x 3m; the flags of stage_hessian_block_; and the
+// cost derivatives.
+WorkspaceSize StructuredBackwardPassWorkspace(const SolverDimensions& d) {
+  const double n = d.n, m = d.m, s = d.window(), S = d.stacked();
+  return WorkspaceSize{s * s + s + n + s * S + 2 * S * S + S * n + S * m + 3 * m + 2 * m * m +
+                           s * m + 3 * s * m,
+                       d.k + 1, 16} +
+         CostDerivativesWorkspace(d);
+}
+
+namespace {
 
 template <int N, int M>
 void StructuredBackwardPass<N, M>::InitializeTerminal(const Trajectory& nominal) {
