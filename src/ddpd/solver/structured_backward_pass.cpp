@@ -1,17 +1,9 @@
 // Structured delayed backward pass (eq:coeffdelay, eq:valueupdatedelay).
 //
-// The value expansion V' at time i+1 has blocks V'_j, V'_{jl}, j,l = 0..k. It is kept in one
-// (k+1)n square buffer whose logical block j lives in physical slot (j + offset) mod (k+1).
-// Going from i+1 to i, logical block j of Q (j < k) starts from V'_{j+1}: incrementing the
-// offset relabels every block at once, no copy. The slot that held V'_0 becomes the new
-// oldest block k, which has no V' term.
-//
-// Only the logical lower triangle is kept: block (j, l), j >= l, at physical (slot j, slot l),
-// diagonal blocks in full. Relabelling keeps the order of j and l, so the kept set is the same
-// before and after a shift: logical column l is physical column slot(l) from row slot(l) on,
-// wrapping once at the end of the buffer. Logical column 0 is a whole physical column (so
-// V'_{:,0} is read in one piece), and the new block k is a whole physical row (so clearing it
-// is one row slab; the stale rest of its column is never read again). Nothing is mirrored.
+// The value expansion V' at time i+1 (blocks V'_j, V'_{jl}, j,l = 0..k) is a ValueWindow
+// (value_window.hpp): a ring of slots in which going from i+1 to i relabels V'_{j+1} as the
+// start of Q_j without a copy, keeping the lower triangle in lags. Every buffer with (k+1)n rows
+// below (y_, the panels of update_, q_wu_reg_) is laid out in the same slots.
 //
 // With A the active blocks of f and jac = [f_A f_u] (n x S, S = |A|n + m):
 //   Y    = V'_{:,0} jac               ((k+1)n x S: every V'_{j0} f_l and V'_{j0} f_u)
@@ -25,25 +17,43 @@
 //
 // The pass is compiled for every n <= kMaxFixedStates with m <= kMaxFixedControls (4 and 2:
 // the shipped problems' sizes among them) and picked once per problem (MakeForSize), with a
-// run-time-size fallback for any other: with compile-time n and m the block loops below (4 x 4
-// additions, n-row slabs, m-column panels) unroll instead of paying a loop set-up and an
-// alignment check per block, which was much of a step's instructions at n = 4, m = 2. Every
-// variant does the same operations on every entry in the same order, so all give the same bits
-// where no multiply-add is fused (the portable build; with -march=native GCC fuses a * b + c
-// where it can, and may fuse differently in each). The loops work on raw column-major storage
-// (all (k+1)n-row buffers share the leading dimension size_).
+// run-time-size fallback for any other: with compile-time n and m the blocks below (the
+// window's and StateBlock's fixed-size maps: 4 x 4 additions, n x m panels) and the kernels'
+// loops unroll instead of paying a loop set-up and an alignment check per block, which was much
+// of a step's instructions at n = 4, m = 2. Every variant does the same operations on every
+// entry in the same order, so all give the same bits where no multiply-add is fused (the
+// portable build; with -march=native GCC fuses a * b + c where it can, and may fuse differently
+// in each, and in one variant differently after an unrelated edit of the function: check
+// edits here with scripts/compare_outputs.sh). The product kernels work on raw column-major
+// storage (all (k+1)n-row buffers share the leading dimension size_).
 
 #include <vector>
 
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/control_step.hpp"
 #include "ddpd/solver/small_product.hpp"
+#include "ddpd/solver/value_window.hpp"
 #include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd {
 namespace {
 
 using Index = Eigen::Index;
+
+// A rows x cols block of a column-major matrix at (row, col), as a map of compile-time size
+// Rows x Cols (Eigen::Dynamic for a run-time one).
+template <int Rows, int Cols>
+Eigen::Map<Eigen::Matrix<double, Rows, Cols>, 0, Eigen::OuterStride<>> BlockOf(
+    Matrix& a, Index row, Index col, Index rows, Index cols) {
+  return {a.data() + row + col * a.outerStride(), rows, cols,
+          Eigen::OuterStride<>(a.outerStride())};
+}
+template <int Rows, int Cols>
+Eigen::Map<const Eigen::Matrix<double, Rows, Cols>, 0, Eigen::OuterStride<>> BlockOf(
+    const Matrix& a, Index row, Index col, Index rows, Index cols) {
+  return {a.data() + row + col * a.outerStride(), rows, cols,
+          Eigen::OuterStride<>(a.outerStride())};
+}
 
 // Block loops on column-major storage with distinct (restrict) operands, so that they vectorise
 // without run-time overlap checks; inlined where rows or cols is a compile-time n or m.
@@ -101,14 +111,6 @@ inline void SetProductWithVectorFixed(double* __restrict dst, const double* __re
 inline void CopyRange(double* __restrict dst, const double* __restrict src, Index count) {
   for (Index e = 0; e < count; ++e) dst[e] = src[e];
 }
-inline void AddRange(double* __restrict dst, const double* __restrict src, Index count) {
-  for (Index e = 0; e < count; ++e) dst[e] += src[e];
-}
-inline void ZeroBlock(double* __restrict dst, Index dst_stride, Index rows, Index cols) {
-  for (Index c = 0; c < cols; ++c)
-    for (Index r = 0; r < rows; ++r) dst[r + c * dst_stride] = 0;
-}
-
 // N, M > 0: compiled for n = N, m = M; N = M = 0: any n, m.
 template <int N, int M>
 class StructuredBackwardPass final : public BackwardPass {
@@ -124,15 +126,23 @@ class StructuredBackwardPass final : public BackwardPass {
   static_assert((N > 0) == (M > 0), "both sizes fixed or both run-time");
   int n() const { return kFixed ? N : n_; }
   int m() const { return kFixed ? M : m_; }
-  // (j + offset_) mod (k+1) and its inverse, for 0 <= j, physical <= k (no integer division).
-  int slot(int j) const {
-    const int s = j + offset_;
-    return s >= blocks_ ? s - blocks_ : s;
+  static constexpr int kN = kFixed ? N : Eigen::Dynamic, kM = kFixed ? M : Eigen::Dynamic;
+  // The n x n, n x m and m x m blocks of a matrix at (row, col), of compile-time size where n
+  // and m are.
+  template <typename Mat>
+  auto StateBlock(Mat& a, Index row, Index col) const {
+    return BlockOf<kN, kN>(a, row, col, n(), n());
   }
-  int logical(int physical) const {
-    const int j = physical - offset_;
-    return j < 0 ? j + blocks_ : j;
+  template <typename Mat>
+  auto StateControlBlock(Mat& a, Index row, Index col) const {
+    return BlockOf<kN, kM>(a, row, col, n(), m());
   }
+  template <typename Mat>
+  auto ControlBlock(Mat& a, Index row, Index col) const {
+    return BlockOf<kM, kM>(a, row, col, m(), m());
+  }
+  int slot(int j) const { return value_.slot(j); }
+  int logical(int physical) const { return value_.logical(physical); }
   // dst(rows) = left(rows x n) v for rows = n or m: a fixed-size vector where that size is 2,
   // 4 or 8.
   template <int Rows>
@@ -154,15 +164,9 @@ class StructuredBackwardPass final : public BackwardPass {
     else
       SetProductWithVector(dst, left, left_stride, v, m(), n());
   }
-  // Calls fn(first_slot, count) for the physical slots of logical blocks first..last: one
-  // contiguous range, or two where the ring wraps.
   template <typename Fn>
   void ForSlots(int first, int last, Fn&& fn) const {
-    const int begin = slot(first), count = last - first + 1;
-    if (count <= 0) return;
-    const int head = std::min(count, blocks_ - begin);
-    fn(begin, head);
-    if (count > head) fn(0, count - head);
+    value_.ForSlots(first, last, std::forward<Fn>(fn));
   }
   void InitializeTerminal(const Trajectory& nominal);
   void ComputeY(const Matrix& jac, int column_slot);
@@ -177,13 +181,11 @@ class StructuredBackwardPass final : public BackwardPass {
   const Problem& problem_;
   const std::vector<int>& active_;
   int n_, m_, k_, blocks_, size_, stacked_;
-  int offset_ = 0;
   std::unique_ptr<ModelScratch> scratch_;
   std::unique_ptr<ControlStep> control_step_;
   CostDerivatives cost_;
   std::vector<char> stage_hessian_block_;  // the stage cost's HasStateHessianBlock(j)
-  Matrix hess_;      // V_{jl}, physical slots, logical lower triangle
-  Vector grad_;      // V_j, physical slots
+  ValueWindow<N> value_;  // V' before a step, V after it
   Vector lambda_;    // V'_0
   Matrix y_;         // V'_{:,0} jac, physical rows
   Matrix gram_;      // jac^T V'_00 jac + contraction
@@ -216,8 +218,7 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
       scratch_(problem.dynamics->CreateScratch()),
       control_step_(std::move(control_step)),
       stage_hessian_block_(blocks_),
-      hess_(size_, size_),
-      grad_(size_),
+      value_(n_, blocks_),
       lambda_(n_),
       y_(size_, stacked_),
       gram_(stacked_, stacked_),
@@ -240,7 +241,7 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
 
 }  // namespace
 
-// The constructor's buffers above: hess_ s x s, grad_ s, lambda_ n, y_ s x S, gram_ and
+// The constructor's buffers above: the ValueWindow s x s and s, lambda_ n, y_ s x S, gram_ and
 // contraction_ S x S, jac_t_ S x n, jac_t_fu_ S x m, q_u_, d_, quu_d_plus_qu_ m, q_uu_ and
 // q_uu_reg_ m x m, q_wu_reg_ s x m, update_ s x 3m; the flags of stage_hessian_block_; and the
 // cost derivatives.
@@ -256,13 +257,12 @@ namespace {
 
 template <int N, int M>
 void StructuredBackwardPass<N, M>::InitializeTerminal(const Trajectory& nominal) {
-  offset_ = 0;
   problem_.terminal_cost->Derivatives(nominal.window(problem_.horizon), Vector(), cost_);
-  hess_.setZero();
+  value_.Reset();
   for (int j = 0; j < blocks_; ++j) {
-    grad_.segment(slot(j) * n_, n_) = cost_.state_gradient.col(j);
+    value_.gradient(j) = cost_.state_gradient.col(j);
     if (problem_.terminal_cost->HasStateHessianBlock(j))
-      hess_.block(slot(j) * n_, slot(j) * n_, n_, n_) = cost_.state_hessian.middleCols(j * n_, n_);
+      value_.hessian(j, j) = cost_.state_hessian.middleCols(j * n_, n_);
   }
 }
 
@@ -271,10 +271,10 @@ void StructuredBackwardPass<N, M>::InitializeTerminal(const Trajectory& nominal)
 // different rounding orders.
 template <int N, int M>
 void StructuredBackwardPass<N, M>::ComputeY(const Matrix& jac, int column_slot) {
-  double* diagonal = hess_.data() + column_slot * n() * (size_ + 1);
+  double* diagonal = value_.hessian_slots().data() + column_slot * n() * (size_ + 1);
   for (int c = 1; c < n(); ++c)
     for (int r = 0; r < c; ++r) diagonal[r + c * size_] = diagonal[c + r * size_];
-  const auto column = hess_.middleCols(column_slot * n_, n_);
+  const auto column = value_.hessian_slots().middleCols(column_slot * n_, n_);
   if (UseSmallProduct(n_)) {
     SetSmallProduct(ViewOf(y_), ViewOf(column), ViewOf(jac), size_, stacked_, n_);
   } else {
@@ -340,7 +340,7 @@ void StructuredBackwardPass<N, M>::UpdateValueHessian(bool full) {
     }
   }
   const Index inner = full ? 2 * m() : m();
-  const auto h = ViewOf(hess_);
+  const auto h = ViewOf(value_.hessian_slots());
   const ConstColumnMajorView u = ViewOf(update_);
   for (int column = 0; column < blocks_; ++column) {
     const Index c0 = slot(column) * n();
@@ -357,7 +357,7 @@ void StructuredBackwardPass<N, M>::UpdateValueHessian(bool full) {
 template <int N, int M>
 void StructuredBackwardPass<N, M>::UpdateValueHessianFixed(FixedColumnsProductFunction product) {
   const Index ld = size_;
-  double* const h = hess_.data();
+  double* const h = value_.hessian_slots().data();
   const double* const u = update_.data();
   for (int column = 0; column < blocks_; ++column) {
     const Index c0 = slot(column) * N;
@@ -377,16 +377,13 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
   const int n = this->n(), m = this->m();
   const int num_active = static_cast<int>(active_.size());
   const int u_col = num_active * n;  // where f_u starts in jac
-  const Index ld = size_;            // of hess_, y_, update_, q_wu_reg_
+  const Index ld = size_;            // of the window's buffers, y_, update_, q_wu_reg_
   expected = ExpectedReduction();
   for (int j = 0; j < blocks_; ++j)
     stage_hessian_block_[j] = problem_.stage_cost->HasStateHessianBlock(j);
   InitializeTerminal(nominal);
 
-  double* const hess = hess_.data();
-  double* const grad = grad_.data();
-  double* const y = y_.data();
-  double* const gram = gram_.data();
+  double* const grad = value_.gradient_slots().data();
   double* const q_wu = this->q_wu();
   double* const gains_t = this->gains_t();
   double* const q_wu_reg = q_wu_reg_.data();
@@ -398,44 +395,45 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
 
     // Everything that reads V'_{:,0} first.
     const int old_zero = slot(0);
-    CopyRange(lambda_.data(), grad + old_zero * n, n);
+    lambda_ = value_.gradient(0);
     ComputeY(jac, old_zero);
     ComputeGram(jac, old_zero);
     if (settings.method == Method::kDdp) {
       problem_.dynamics->HessianContraction(w, u, lambda_, contraction_, scratch_.get());
-      AddRange(gram, contraction_.data(), Index{stacked_} * stacked_);
+      gram_ += contraction_;
     }
 
-    // Relabel: new logical j < k is old j + 1; new block k takes the slot of V'_0, and its
-    // kept blocks (k, l) are the physical row of that slot.
-    offset_ = (offset_ + 1) % blocks_;
-    ZeroBlock(hess + old_zero * n, ld, n, size_);
-    ZeroBlock(y + old_zero * n, ld, n, stacked_);
-    ZeroBlock(grad + old_zero * n, ld, n, 1);
+    // Relabel: new lag j < k is old lag j + 1; the new lag k, cleared, takes the slot of V'_0
+    // (in y_ too).
+    value_.Shift();
+    typename ValueWindow<N>::Rows(y_.data() + value_.row(k_), n, stacked_,
+                                  Eigen::OuterStride<>(ld))
+        .setZero();
 
     problem_.stage_cost->Derivatives(w, u, cost_);
 
     // Q_j = L_j + f_j^T V'_0 + [j<k] V'_{j+1}   (the last term is already in place)
-    ForSlots(0, k_, [&](int first, int count) {
-      AddRange(grad + first * n, cost_.state_gradient.data() + logical(first) * n,
-               Index{count} * n);
-    });
+    for (int j = 0; j <= k_; ++j) value_.gradient(j) += cost_.state_gradient.col(j);
     for (int a = 0; a < num_active; ++a)
-      grad_.segment(slot(active_[a]) * n_, n_).noalias() +=
+      value_.gradient(active_[a]).noalias() +=
           jac.middleCols(a * n_, n_).transpose().lazyProduct(lambda_);
     q_u_ = cost_.control_gradient;
     q_u_.noalias() += f_u.transpose().lazyProduct(lambda_);
-    CopyRange(q_uu_.data(), cost_.control_hessian.data(), m * m);
-    AddBlock(q_uu_.data(), m, gram + u_col + u_col * stacked_, stacked_, m, m);
+    ControlBlock(q_uu_, 0, 0) = ControlBlock(cost_.control_hessian, 0, 0);
+    ControlBlock(q_uu_, 0, 0) += ControlBlock(gram_, u_col, u_col);
 
     // Q_ju = L_ju + [j in A] (f_j^T V'_00 f_u + V'_0 . f_ju) + [j<k] V'_{j+1,0} f_u
-    CopyRange(q_wu, y + u_col * ld, ld * m);
+    update_.leftCols(m_) = y_.middleCols(u_col, m_);
     for (int a = 0; a < num_active; ++a)
-      AddBlock(q_wu + slot(active_[a]) * n, ld, gram + a * n + u_col * stacked_, stacked_, n, m);
-    AddBlock(q_wu + slot(0) * n, ld, cost_.cross_hessian.data(), n, n, m);
+      StateControlBlock(update_, value_.row(active_[a]), 0) +=
+          StateControlBlock(gram_, a * n, u_col);
+    StateControlBlock(update_, value_.row(0), 0) += StateControlBlock(cost_.cross_hessian, 0, 0);
 
     // Q_jl on the kept blocks: the shifted V' is in place; add the slabs (column l from row l
-    // on, row j up to column j), the active Gram blocks and L_jj. Row k of y_ is zero.
+    // on, row j up to column j, in at most two contiguous pieces of slots each), the active Gram
+    // blocks and L_jj. Row k of y_ is zero.
+    double* const hess = value_.hessian_slots().data();
+    const double* const y = y_.data();
     for (int a = 0; a < num_active; ++a) {
       const int j = active_[a];
       const int s = slot(j);
@@ -451,12 +449,10 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
     for (int a = 0; a < num_active; ++a)
       for (int b = 0; b < num_active; ++b)
         if (active_[a] >= active_[b])
-          AddBlock(hess + slot(active_[a]) * n + slot(active_[b]) * n * ld, ld,
-                   gram + a * n + b * n * stacked_, stacked_, n, n);
+          value_.hessian(active_[a], active_[b]) += StateBlock(gram_, a * n, b * n);
     for (int j = 0; j < blocks_; ++j)
       if (stage_hessian_block_[j])
-        AddBlock(hess + slot(j) * n * (ld + 1), ld, cost_.state_hessian.data() + j * n * n, n, n,
-                 n);
+        value_.hessian(j, j) += StateBlock(cost_.state_hessian, 0, j * n);
 
     // Regularise and factor.
     CopyRange(q_uu_reg_.data(), q_uu_.data(), m * m);
