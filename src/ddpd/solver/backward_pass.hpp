@@ -3,7 +3,7 @@
 // augmented-state reference. Both produce d_i, K_j(i) and the expected reduction
 //   Delta J(alpha) = alpha * sum_i d_i^T Q_u + alpha^2 * sum_i 1/2 d_i^T Q_uu d_i
 // with the regularised Q~ used for the gains and the unregularised Q_uu in the value update
-// (Tassa, Erez & Todorov 2012, eq. 11; see docs: algorithm.md).
+// (Tassa, Erez & Todorov 2012, eq. 11; see docs/algorithm.md).
 
 #include <memory>
 #include <vector>

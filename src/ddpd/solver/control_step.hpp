@@ -1,8 +1,8 @@
 #pragma once
-// The control step of a backward pass (algorithm.md, "Policy"): from the regularised Q~_uu, the
-// gradient Q_u and the regularised cross term Q~_wu = Q~_uw^T (one row per window state, s =
-// (k+1)n rows, in the caller's row order), the open-loop step d and the gains K, written as K^T
-// (s x m, the same rows). Both backward passes call it at every step; the unconstrained step is
+// The control step of a backward pass (docs/algorithm.md, "Policy"): from the regularised
+// Q~_uu, the gradient Q_u and the regularised cross term Q~_wu = Q~_uw^T (one row per window
+// state, s = (k+1)n rows, in the caller's row order), the open-loop step d and the gains K,
+// written as K^T (s x m, the same rows). Both passes call it at every step; unconstrained it is
 //   d = -Q~_uu^{-1} Q_u,   K^T = -Q~_wu Q~_uu^{-1}
 // and a box-constrained QP (Tassa, Mansard & Todorov 2014: projected Newton, clamped controls
 // get zero gain rows, the gains use the factor of the free subspace) can take its place.

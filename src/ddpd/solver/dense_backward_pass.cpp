@@ -1,8 +1,8 @@
 // Dense augmented-state DDP: classic DDP on w = (x_i, ..., x_{i-k}) with the shift dynamics
 //   F(w, u) = (f(w, u), x_i, ..., x_{i-k+1}),   F_w = [f_0 ... f_k; I 0 ...; ...; 0 .. I 0].
 // Every matrix is formed in full, O((k n)^3) per step. It shares nothing with the structured
-// recursion except the model, the cost and the value-update formulas of algorithm.md, which
-// makes it the reference the structured pass is tested against and the speed baseline.
+// recursion except the model, the cost and the value-update formulas of docs/algorithm.md,
+// which makes it the reference the structured pass is tested against and the speed baseline.
 
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/control_step.hpp"

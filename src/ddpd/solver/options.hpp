@@ -14,7 +14,7 @@ enum class Backend { kStructured, kDense };              // dense: augmented-sta
 enum class RegularizationType { kState, kControl, kNone };
 enum class LineSearchType { kBacktracking, kFixed };
 // What full DDP does when its regularised Q~_uu is not positive definite at the current mu:
-// never: raise mu and redo the pass (algorithm.md); always: first redo the pass once at the
+// never: raise mu and redo the pass (docs/algorithm.md); always: first redo the pass once at the
 // same mu without the V'_0 . f_zz terms (a Gauss-Newton, i.e. iLQR, step) and raise mu only if
 // that fails too; auto: as always while some control of the nominal trajectory is at a bound,
 // as never otherwise (so bounds that never bind change nothing). Measured on the paper CSTR
