@@ -5,11 +5,7 @@
 namespace ddpd {
 
 LineSearch::LineSearch(const Problem& problem, const LineSearchOptions& options)
-    : problem_(problem),
-      options_(options),
-      fixed_alpha_(1, options.alpha),
-      candidate_(problem),
-      expansion_(problem) {}
+    : problem_(&problem), options_(&options), candidate_(problem), expansion_(problem) {}
 
 void LineSearch::SetHistory(const Matrix& initial_history) {
   candidate_.SetHistory(initial_history);
@@ -19,16 +15,19 @@ void LineSearch::SetHistory(const Matrix& initial_history) {
 bool LineSearch::Run(const Trajectory& nominal, const Policy& policy,
                      const ExpectedReduction& expected, RolloutWorkspace& workspace,
                      IterationRecord& record) {
-  const bool fixed_step = options_.type == LineSearchType::kFixed;
-  const auto& alphas = fixed_step ? fixed_alpha_ : options_.alphas;
-  for (double alpha : alphas) {
+  const bool fixed_step = options_->type == LineSearchType::kFixed;
+  // The one fixed step, or the list in order.
+  const double* first = fixed_step ? &options_->alpha : options_->alphas.data();
+  const double* last = fixed_step ? first + 1 : first + options_->alphas.size();
+  for (const double* step = first; step != last; ++step) {
+    const double alpha = *step;
     ++record.line_search_trials;
-    if (!RolloutClosedLoop(problem_, nominal, policy, alpha, candidate_, workspace)) continue;
+    if (!RolloutClosedLoop(*problem_, nominal, policy, alpha, candidate_, workspace)) continue;
     const double actual = nominal.cost - candidate_.cost;
     const double predicted = expected.At(alpha);
     // A non-positive prediction happens only at rounding level: then require a decrease.
     const double ratio = predicted > 0 ? actual / predicted : (actual > 0 ? 1.0 : -1.0);
-    if (fixed_step || ratio > options_.min_reduction_ratio) {
+    if (fixed_step || ratio > options_->min_reduction_ratio) {
       record.accepted = true;
       record.alpha = alpha;
       record.actual_reduction = actual;
@@ -50,12 +49,12 @@ bool LineSearch::Run(const Trajectory& nominal, const Policy& policy,
 void LineSearch::ExpandStep(const Trajectory& nominal, const Policy& policy,
                             const ExpectedReduction& expected, RolloutWorkspace& workspace,
                             IterationRecord& record) {
-  const ControlBounds& bounds = problem_.control_bounds;
+  const ControlBounds& bounds = problem_->control_bounds;
   if (bounds.active() && bounds.CountActive(nominal.controls) > 0) return;
   const int clamped = bounds.active() ? bounds.CountActive(candidate_.controls) : 0;
-  for (double alpha = 2 * record.alpha; alpha <= options_.max_alpha; alpha *= 2) {
+  for (double alpha = 2 * record.alpha; alpha <= options_->max_alpha; alpha *= 2) {
     ++record.line_search_trials;
-    if (!RolloutClosedLoop(problem_, nominal, policy, alpha, expansion_, workspace)) return;
+    if (!RolloutClosedLoop(*problem_, nominal, policy, alpha, expansion_, workspace)) return;
     if (!(expansion_.cost < candidate_.cost)) return;
     if (bounds.active() && bounds.CountActive(expansion_.controls) > clamped) return;
     std::swap(candidate_, expansion_);

@@ -5,8 +5,6 @@
 // an accepted full step is then expanded (ExpandStep) while doubling it keeps lowering the cost.
 // A non-finite rollout is rejected, never propagated.
 
-#include <vector>
-
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/options.hpp"
 #include "ddpd/solver/rollout.hpp"
@@ -16,7 +14,8 @@ namespace ddpd {
 
 class LineSearch {
  public:
-  // Sizes both trial trajectories for problem, which must outlive this object.
+  LineSearch() = default;  // to be assigned a sized one
+  // Sizes both trial trajectories for problem; problem and options must outlive this object.
   LineSearch(const Problem& problem, const LineSearchOptions& options);
 
   // Both trial trajectories carry the history (x_0 and before): they swap roles with the
@@ -38,11 +37,10 @@ class LineSearch {
                   const ExpectedReduction& expected, RolloutWorkspace& workspace,
                   IterationRecord& record);
 
-  const Problem& problem_;
-  LineSearchOptions options_;
-  std::vector<double> fixed_alpha_;  // the one step of a fixed line search
-  Trajectory candidate_;             // the best step so far
-  Trajectory expansion_;             // the doubled step being tried
+  const Problem* problem_ = nullptr;
+  const LineSearchOptions* options_ = nullptr;
+  Trajectory candidate_;  // the best step so far
+  Trajectory expansion_;  // the doubled step being tried
 };
 
 }  // namespace ddpd

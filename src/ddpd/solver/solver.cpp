@@ -26,8 +26,7 @@ const Problem& Checked(const Problem& problem, const SolverOptions& options) {
 Solver::Solver(const Problem& problem, const SolverOptions& options)
     : problem_(Checked(problem, options)),
       options_(options),
-      rollout_ws_(problem_),
-      line_search_(problem_, options_.line_search) {
+      rollout_ws_(problem_) {
   const bool dense = options.backend == Backend::kDense;
   if (problem_.control_bounds.active()) {
     // The box step around each backend's own unconstrained step (box_control_step.hpp).
@@ -42,6 +41,9 @@ Solver::Solver(const Problem& problem, const SolverOptions& options)
   model_scratch_ = problem.dynamics->CreateScratch();
   jacobians_.assign(problem.horizon, Matrix(problem.state_dim(), problem.dynamics->stacked_dim()));
   nominal_ = Trajectory(problem_);
+  // Right after the nominal, which the rollouts read while they write these (the order of the
+  // allocations, hence the buffers' relative addresses, is that of the measured builds).
+  line_search_ = LineSearch(problem_, options_.line_search);
   policy_ = Policy(problem_);
   trial_policy_ = Policy(problem_);
 }
@@ -58,13 +60,12 @@ SolverDimensions SolverDimensions::Of(const Problem& problem) {
 }
 
 // The constructor's buffers above, part by part: the copies of the problem (its initial history
-// and bounds) and of the options (the step lengths, held by the solver and the line search, and
-// the fixed one), the backward pass with its control step, the Jacobians, three trajectories
+// and bounds) and of the options (the step lengths), the backward pass with its control step, the Jacobians, three trajectories
 // (the nominal and the line search's two), two policies and the rollout workspace.
 WorkspaceSize SolverWorkspace(const SolverDimensions& d, const SolverOptions& options) {
   const double alphas = static_cast<double>(options.line_search.alphas.size());
-  WorkspaceSize size{d.n * (d.k + 1) + (d.bounded ? 2 * d.m : 0) + 2 * alphas + 1, 0,
-                     d.bounded ? 6.0 : 4.0};
+  WorkspaceSize size{d.n * (d.k + 1) + (d.bounded ? 2 * d.m : 0) + alphas, 0,
+                     d.bounded ? 4.0 : 2.0};
   const bool dense = options.backend == Backend::kDense;
   size += dense ? DenseBackwardPassWorkspace(d) + LltControlStepWorkspace(d)
                 : StructuredBackwardPassWorkspace(d) + InverseControlStepWorkspace(d);
