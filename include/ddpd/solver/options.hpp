@@ -14,7 +14,7 @@ enum class Backend { kStructured, kDense };              // dense: augmented-sta
 enum class RegularizationType { kState, kControl, kNone };
 enum class LineSearchType { kBacktracking, kFixed };
 // What full DDP does when its regularised Q~_uu is not positive definite at the current mu:
-// never: raise mu and redo the pass (algorithm.md); always: first redo the pass once at the
+// never: raise mu and redo the pass (docs/algorithm.md); always: first redo the pass once at the
 // same mu without the V'_0 . f_zz terms (a Gauss-Newton, i.e. iLQR, step) and raise mu only if
 // that fails too; auto: as always while some control of the nominal trajectory is at a bound,
 // as never otherwise (so bounds that never bind change nothing). Measured on the paper CSTR
@@ -39,9 +39,9 @@ struct LineSearchOptions {
   // Expansion (backtracking only): after the full step alpha = 1 is accepted, 2, 4, ... up to
   // max_alpha are tried while each lowers the cost further, judged by the cost alone (the
   // quadratic model often predicts less than they gain). 1 turns it off. The rules with bounds
-  // are at Solver::ExpandStep. Why: on the CSTR, mu must stay at 1e2-2e4 for full DDP's Q~_uu to
-  // be positive definite, and the steps it leaves are shorter than the model allows (README,
-  // Fewer backward passes: 453 -> 259 passes on issue 17's twelve cases, every J kept).
+  // are at LineSearch::ExpandStep. Why: on the CSTR, mu must stay at 1e2-2e4 for full DDP's
+  // Q~_uu to be positive definite, and the steps it leaves are shorter than the model allows
+  // (README, Fewer backward passes: 453 -> 259 passes on issue 17's twelve cases, every J kept).
   double max_alpha = 4.0;
 
   static std::vector<double> DefaultAlphas();  // 10^linspace(0, -3, 11)

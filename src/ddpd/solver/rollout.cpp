@@ -1,6 +1,7 @@
 #include "ddpd/solver/rollout.hpp"
 
 #include "ddpd/solver/feedback_law.hpp"
+#include "ddpd/solver/workspace_size.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,6 +13,8 @@ RolloutWorkspace::RolloutWorkspace(const Problem& problem)
       costs(problem),
       deviation(problem.state_dim()),
       control(problem.control_dim()) {}
+
+WorkspaceSize RolloutWorkspaceSize(const SolverDimensions& d) { return {d.n + d.m, 0, 2}; }
 
 double TrajectoryCost(const Problem& problem, const Trajectory& traj, RolloutWorkspace& ws) {
   double cost = 0.0;
