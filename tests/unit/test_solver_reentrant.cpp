@@ -186,6 +186,19 @@ TEST_CASE("the iteration callback can stop the solve", "[solver][callback]") {
     CHECK(s.status == full.status);
     CHECK(s.reason == full.reason);
   }
+  SECTION("a callable with a bool conversion of its own is still called") {
+    // Only a function pointer or a std::function can be empty; another callable's operator
+    // bool says something else and must not make it "no callback" (it was dropped unseen).
+    struct CountingCallback {
+      int* seen;
+      void operator()(const IterationRecord&) const { ++*seen; }
+      explicit operator bool() const { return *seen > 0; }
+    };
+    Solver solver(problem, options);
+    int seen = 0;
+    solver.Solve(u0, CountingCallback{&seen});
+    CHECK(seen == static_cast<int>(full.history.size()));
+  }
   SECTION("a void callback and an empty std::function still compile and never stop") {
     Solver solver(problem, options);
     int seen = 0;

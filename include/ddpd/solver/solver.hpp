@@ -2,54 +2,21 @@
 // Delayed DDP / iLQR solver. Construct once per problem (sizes every buffer), then Solve.
 // One iteration: a backward pass along the nominal (restarted with a larger mu when Q~_uu is
 // not positive definite), the stopping tests on its step, a line search over closed-loop
-// rollouts (line_search.hpp), and the model Jacobians along the accepted step.
-// After the last iteration the policy is recomputed at the returned trajectory, so d, K
-// always belong to the x, u that are returned.
+// rollouts, and the model Jacobians along the accepted step. After the last iteration the
+// policy is recomputed at the returned trajectory, so d, K always belong to the x, u that are
+// returned. The method: docs/algorithm.md.
 
-#include <functional>
 #include <memory>
-#include <optional>
-#include <type_traits>
-#include <utility>
 
-#include "ddpd/solver/backward_pass.hpp"
-#include "ddpd/solver/line_search.hpp"
+#include "ddpd/model/problem.hpp"
+#include "ddpd/solver/iteration_callback.hpp"
 #include "ddpd/solver/options.hpp"
-#include "ddpd/solver/rollout.hpp"
 #include "ddpd/solver/summary.hpp"
+#include "ddpd/solver/trajectory.hpp"
 
 namespace ddpd {
 
-// Called with every iteration record (the initial rollout's too). A callable returning
-// IterationDecision can stop the solve (status kStopped, reason kCallbackStop, unless the
-// iteration already ended the solve for another reason); one returning void never stops it.
-class IterationCallback {
- public:
-  IterationCallback() = default;
-  template <typename F, typename = std::enable_if_t<!std::is_same_v<std::decay_t<F>, IterationCallback>>>
-  IterationCallback(F f) {  // NOLINT: implicit, so that lambdas convert as before
-    using Result = std::invoke_result_t<F&, const IterationRecord&>;
-    if constexpr (std::is_constructible_v<bool, const F&>)
-      if (!static_cast<bool>(f)) return;  // an empty std::function is no callback
-    if constexpr (std::is_void_v<Result>) {
-      fn_ = [f = std::move(f)](const IterationRecord& r) mutable {
-        f(r);
-        return IterationDecision::kContinue;
-      };
-    } else {
-      static_assert(std::is_convertible_v<Result, IterationDecision>,
-                    "an iteration callback returns void or IterationDecision");
-      fn_ = std::move(f);
-    }
-  }
-  explicit operator bool() const { return static_cast<bool>(fn_); }
-  IterationDecision operator()(const IterationRecord& record) const {
-    return fn_ ? fn_(record) : IterationDecision::kContinue;
-  }
-
- private:
-  std::function<IterationDecision(const IterationRecord&)> fn_;
-};
+class SolverCore;  // the workspaces and the phases (private to the library)
 
 class Solver {
  public:
@@ -57,7 +24,10 @@ class Solver {
 
   // Throws std::invalid_argument if the problem or the options are invalid.
   Solver(const Problem& problem, const SolverOptions& options);
-  Solver(const Solver&) = delete;  // the passes hold references into this object
+  ~Solver();
+  Solver(Solver&&) noexcept;  // a moved-from Solver may only be destroyed or assigned to
+  Solver& operator=(Solver&&) noexcept;
+  Solver(const Solver&) = delete;  // one set of workspaces per solver
   Solver& operator=(const Solver&) = delete;
 
   // initial_history: n x (k+1), newest first (as Problem::initial_history); initial_controls:
@@ -73,56 +43,15 @@ class Solver {
   void Solve(const Matrix& initial_history, const Matrix& initial_controls,
              SolveSummary& summary, const IterationCallback& callback = {});
 
-  const Trajectory& trajectory() const { return nominal_; }
-  const Policy& policy() const { return policy_; }
+  const Trajectory& trajectory() const;
+  const Policy& policy() const;
   // Whether policy() was computed at trajectory() (false only if the final backward pass
   // failed at every mu up to regularization.max; the policy then is the last complete pass,
   // computed at the previous iterate).
-  bool policy_matches_trajectory() const { return policy_matches_; }
+  bool policy_matches_trajectory() const;
 
  private:
-  // How a solve ends.
-  struct Termination {
-    SolverStatus status;
-    TerminationReason reason;
-  };
-
-  // The phases of Solve, in order.
-  void CheckArguments(const Matrix& initial_history, const Matrix& initial_controls) const;
-  bool Start(const Matrix& initial_history, const Matrix& initial_controls, SolveSummary& summary);
-  std::optional<Termination> Iterate(IterationRecord& record, bool& policy_current);
-  void Finish(bool policy_current, SolveSummary& summary);
-  // The phases of an iteration.
-  void ComputeJacobians();  // the derivatives along the nominal
-  bool BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure);
-  std::optional<Termination> StopBeforeStep(IterationRecord& record) const;
-  std::optional<Termination> AcceptStep(IterationRecord& record);
-  std::optional<Termination> RejectStep(IterationRecord& record);
-
-  void ResetRegularization();  // mu and the fallback's count, as at the start of a solve
-  void IncreaseMu();
-  void DecreaseMu();
-  double StepNorm() const;
-  bool KktSettled(double expected_reduction) const;
-  bool BoundsBind() const;  // some control of nominal_ at a bound
-  bool Regularized() const;
-
-  Problem problem_;
-  SolverOptions options_;
-  std::unique_ptr<BackwardPass> backward_;
-  RolloutWorkspace rollout_ws_;
-  std::unique_ptr<ModelScratch> model_scratch_;
-  std::vector<Matrix> jacobians_;
-  Trajectory nominal_;
-  LineSearch line_search_;
-  Policy policy_;        // the last complete backward pass
-  Policy trial_policy_;  // where a backward pass writes until it completes
-  ExpectedReduction expected_;
-  double mu_ = 0, mu_delta_ = 1;
-  bool GaussNewtonFallbackInEffect() const;  // the option, auto resolved for this problem
-  bool FallBackToGaussNewton() const;        // ... and for the current nominal
-  int gauss_newton_passes_ = 0;
-  bool policy_matches_ = false;
+  std::unique_ptr<SolverCore> core_;
 };
 
 }  // namespace ddpd
