@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 15 benchmark (not a test): the time of one MPC re-solve on the paper CSTR (shrinking
+# Benchmark (not a test): the time of one MPC re-solve on the paper CSTR (shrinking
 # horizon from 100, 2 iterations per re-solve, sigma = 0.05) and on the pendulum network
 # (shrinking from 50, 3 iterations, sigma = 0.2, damping-0.05 plant, observer network, and again
 # with observer kalman: its filter step is in the process CPU column), one thread, run

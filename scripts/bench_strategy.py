@@ -12,13 +12,13 @@ Usage: scripts/bench_strategy.py [--repeat R] [--cases NAME,...] [--set KEY=VALU
 τ ∈ {0, 0.1, 0.25, 0.5, 0.75, 1, 1.5} × N ∈ {50, 100, 200, 400} × both cost windows, the pendulum
 and RNN swing-ups at N ∈ {60, 100, 150}; at τ = 0 both windows are the same cost, so once: 58
 cases), to see how a strategy does off the set it was chosen on. Prints a Markdown table (one row per case and binary; `*` marks
-issue 17's goal-2 set of twelve cases) and the totals of backward passes per binary over that
+the twelve-case pass-count set) and the totals of backward passes per binary over that
 set and over all cases.
 """
 import argparse, csv, json, os, subprocess, tempfile
 
 CSTR = "configs/cstr_paper.yaml"
-CASES = []  # (name, config, settings, in issue 17's goal-2 set)
+CASES = []  # (name, config, settings, in the twelve-case pass-count set)
 for tau in (0.0, 0.25, 0.5, 1.0):
     for n in (100, 400):
         CASES.append((f"cstr tau={tau:g} N={n}", CSTR, [f"model.delay={tau}", f"horizon={n}"], True))
@@ -120,7 +120,7 @@ def main():
             print(f"| {name}{star} | {label} | {r['status']} | {r['it']} | {r['passes']} | {r['J']:.15g} | "
                   f"{change:+.1e} | {fmt(r.get('active'))} | {fmt(r.get('kkt'), '.1e')} | {1e3 * r['t']:.2f} |",
                   flush=True)
-    print("(* issue 17's goal-2 set)")
+    print("(* the twelve-case pass-count set)")
     print("backward passes, goal-2 set:", ", ".join(f"{label} {v}" for label, v in goal.items()))
     print("backward passes, all cases:", ", ".join(f"{label} {v}" for label, v in total.items()))
     if any(failed.values()):

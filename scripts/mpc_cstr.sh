@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 15 acceptance, CSTR: the paper config (configs/cstr_paper.yaml) at sigma = 0.05, 100
+# MPC on the CSTR: the paper config (configs/cstr_paper.yaml) at sigma = 0.05, 100
 # samples, seed 1 (the same noise realisations in every run): open loop, `simulate` with all
 # gains, and `ddpd mpc` with a shrinking horizon (= the remaining steps), 2 iterations per
 # re-solve. Prints mean cost, final-state error and diverged samples.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 15 acceptance, pendulum: the network swing-up (configs/pendulum_rnn_swingup.yaml,
+# MPC on the pendulum: the network swing-up (configs/pendulum_rnn_swingup.yaml,
 # policy solved on data/pendulum_rnn.json) run on mismatched true pendulums (damping 0.05;
 # length 1.1; mass 0.05; each with the others at their defaults), without noise and with
 # sigma = 0.2 (20 samples, seed 0): open loop, the paper's position gains (current-time gains of

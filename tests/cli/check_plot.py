@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""scripts/plot.py on real ddpd outputs (issue 11, points 1 and 14-19): what is drawn, not only
+"""scripts/plot.py on real ddpd outputs : what is drawn, not only
 that a PNG exists. Usage: check_plot.py DDPD_BINARY SOURCE_DIR"""
 
 import csv

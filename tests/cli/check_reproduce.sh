@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# scripts/reproduce_cstr.sh writes every folder's figures (issue 11, point 5): each solve folder
+# scripts/reproduce_cstr.sh writes every folder's figures: each solve folder
 # has states.png, controls.png, cost.png; each simulate folder samples.png, stats.png,
 # controls.png. Usage: check_reproduce.sh DDPD SOURCE_DIR
 set -uo pipefail

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# scripts/sweep_delay.sh as a user runs it from their own directory (issue 11, point 4): relative
+# scripts/sweep_delay.sh as a user runs it from their own directory: relative
 # config and output paths resolve against the caller's directory, a failed delay makes the exit
 # status 1 and is named, and no other script's usage text appears. Usage: check_sweep.sh DDPD SOURCE_DIR
 set -uo pipefail

@@ -32,7 +32,7 @@ solver:
   max_iterations: 3
 )";
 
-// A small valid ode model (issue 13); every expression case breaks one thing in it.
+// A small valid ode model; every expression case breaks one thing in it.
 const std::string kOde = R"(model:
   type: ode
   dt: 0.1
@@ -267,7 +267,7 @@ std::vector<BadCase> Cases() {
        "u.csv:5:8: initial_controls.file: column u2: expected a finite number, found no field (the row has 3 fields)",
        {{"u.csv", csv_ok_header + Sub(csv_rows, "3,0,0.1,0.2", "3,0,0.1")}}},
       {"initial controls list size", "solve", b + "initial_controls: [1, 2, 3]\n", "", "initial_controls: expected a list of 2"},
-      // constraints.control (issue 14); the bounds start at line 15 of b + box(...)
+      // constraints.control; the bounds start at line 15 of b + box(...)
       {"control bounds of the wrong length", "solve", b + box("[-0.5, -0.5, -0.5]", "0.5"), "",
        "config.yaml:15:12: constraints.control.lower: expected a number or a list of m = 2 numbers (one per "
        "control), found 3"},
@@ -388,7 +388,7 @@ std::vector<BadCase> Cases() {
       {"simulation samples zero", "simulate", b + "simulation: {samples: 0}\n", "--policy @POLICY@", "simulation.samples:"},
       {"simulation noise negative", "simulate", b + "simulation: {noise: -1}\n", "--policy @POLICY@", "simulation.noise:"},
       {"simulation feedback word", "simulate", b + "simulation: {feedback: some}\n", "--policy @POLICY@", "simulation.feedback:"},
-      // mpc: (issue 15): every key typed and bounded, at its line
+      // mpc: every key typed and bounded, at its line
       {"mpc unknown key", "mpc", b + "mpc:\n  step: 10\n", "", "mpc.step: unknown key; did you mean 'steps'",
        {}, "config\\.yaml:14:3: mpc\\.step"},
       {"mpc steps a word", "mpc", b + "mpc:\n  steps: ten\n", "", "mpc.steps: expected an integer", {},
@@ -438,7 +438,7 @@ std::vector<BadCase> Cases() {
       {"train syntax error", "train", "data: [1, 2\n", "", "YAML syntax error"},
       {"train top level list", "train", "- 1\n", "", "expected a mapping at the top level"},
       {"train NaN", "train", kTrainBase, "--set pendulum.mass=.nan", "pendulum.mass:"},
-      // Issue 16: any plant through an observation.
+      // Any plant through an observation.
       {"train plant given twice", "train", "pendulum: {mass: 0.1}\nplant: {type: cartpole}\n", "",
        "config.yaml:1:11: pendulum: the plant is given twice"},
       {"train plant of an unknown type", "train", "plant: {type: cartpol}\n", "",
@@ -463,7 +463,7 @@ std::vector<BadCase> Cases() {
        "excitation.input_bound[0]: expected a finite number >= 0"},
       {"train output.timings not a boolean", "train", kTrainBase, "--set output.timings=maybe",
        "output.timings: expected one of true, false; found 'maybe'"},
-      // Issue 10: limits and messages.
+      // Resource limits and messages.
       {"delay / dt beyond the limit on k", "solve", Sub(b, "dt: 0.05", "dt: 1e-8"), "",
        "model.delay: expected k = delay / dt of at most 1000000, found 0.1 / 1e-08 = 10000000, which exceeds the limit on k"},
       {"empty output directory", "solve", b, "--set 'output.directory=\"\"'",
@@ -478,7 +478,7 @@ std::vector<BadCase> Cases() {
        "the generated training data is not finite"},
       {"memory above --max-memory", "solve", b, "--set horizon=10000000 --max-memory 8G",
        "this solve would need about"},
-      // Expression models and costs (issue 13): the YAML value's file:line:column, then the
+      // Expression models and costs: the YAML value's file:line:column, then the
       // column inside the expression.
       {"expression: unknown name with did-you-mean", "solve", Sub(kOde, "delay(x, tau)", "delay(x, taw)"), "",
        "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a state, control, parameter, t or pi, "

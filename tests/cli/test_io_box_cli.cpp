@@ -1,4 +1,4 @@
-// Control limits end to end (issue 14): what solve writes with constraints.control, the one
+// Control limits end to end: what solve writes with constraints.control, the one
 // warning about clipped initial controls, and simulate saturating the closed-loop control.
 
 #include <sys/wait.h>

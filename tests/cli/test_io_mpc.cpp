@@ -141,7 +141,7 @@ TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
 
 TEST_CASE("mpc: with the kalman observer the network swing-up ends upright on a more damped pendulum",
           "[mpc]") {
-  // Issue 15's pendulum target on one of its plants (damping 0.05 instead of 0.01), noiseless:
+  // The pendulum MPC target on one of its mismatched plants (damping 0.05 instead of 0.01), noiseless:
   // the whole 50-step shrinking-horizon swing-up, 3 iterations per re-solve. Measured: 0.80
   // degrees from upright with the Kalman filter, 27.7 with the visible states replaced (the
   // hidden velocity then follows the network's lightly damped dynamics). 5 degrees is the

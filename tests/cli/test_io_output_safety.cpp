@@ -1,4 +1,4 @@
-// Output safety and resource limits, tried adversarially through the ddpd binary (issue 10):
+// Output safety and resource limits, tried adversarially through the ddpd binary:
 // links and odd paths, directories that are not ddpd results, outputs over inputs, files
 // added during a run, concurrent writers, SIGKILL at random points, unbounded inputs, memory
 // budgets. A user's file is never deleted; a run's outcome is reported as it happened.

@@ -1,4 +1,4 @@
-// What a new user trips over (issue 11): documented behaviour that must hold. The t column as the
+// What a new user trips over: documented behaviour that must hold. The t column as the
 // decimal a user expects, result.json indented, every command-line override recorded, -q with -v
 // rejected, a line on an interrupt, tabs in YAML indentation named, simulation.plant without a
 // model, and line_search.alpha's default for type fixed.

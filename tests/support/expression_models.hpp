@@ -1,6 +1,6 @@
 #pragma once
 // Expression models shared by the expression tests and the benchmark: the paper's CSTR written
-// as an ode (the equations of models/cstr.hpp, same parameters), the linear example of issue 13,
+// as an ode (the equations of models/cstr.hpp, same parameters), the linear example of docs/expressions.md,
 // and a nonlinear model with two distinct delays on different states using every function.
 
 #include <string>
@@ -31,7 +31,7 @@ inline expr::ModelSpec CstrOdeSpec(double dt, double tau, expr::ModelSpec::Metho
   return spec;
 }
 
-// The linear example of issue 13: p_{i+1} = p + 0.1 v, v_{i+1} = v + 0.1 (u - 0.5 p_{i-3}).
+// The linear example: p_{i+1} = p + 0.1 v, v_{i+1} = v + 0.1 (u - 0.5 p_{i-3}).
 inline expr::ModelSpec LinearDiscreteSpec() {
   expr::ModelSpec spec;
   spec.kind = expr::ModelSpec::Kind::kDiscrete;

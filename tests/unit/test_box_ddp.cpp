@@ -1,4 +1,4 @@
-// Box-constrained Delayed DDP (issue 14): the box QP of the control step against an exhaustive
+// Box-constrained Delayed DDP: the box QP of the control step against an exhaustive
 // active-set solve, a box-constrained linear-quadratic delayed problem against an independent
 // condensed QP, KKT at the solution from the backward pass's Q_u, the structured and dense
 // backends agreeing with bounds active, and bounds that never bind reproducing the

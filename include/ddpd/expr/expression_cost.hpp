@@ -1,5 +1,5 @@
 #pragma once
-// A stage or terminal cost written as an expression (issue 13), as a WindowCost acting on
+// A stage or terminal cost written as an expression, as a WindowCost acting on
 // block 0 of the window (the current state) and the control, with the exact gradient and
 // Hessian (symbolic, compiled into flat Programs like ExpressionDynamics).
 //   stage:    L(x_i, u_i, parameters, t)   names: states, controls, parameters, t, pi

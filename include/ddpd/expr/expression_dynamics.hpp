@@ -1,5 +1,5 @@
 #pragma once
-// Delayed dynamics written as expressions (issue 13): a DelayedDynamics compiled from a
+// Delayed dynamics written as expressions: a DelayedDynamics compiled from a
 // ModelSpec, with exact first and second derivatives (symbolic differentiation of the parsed
 // DAG, then one flat Program each for f, f_z and lambda . f_zz).
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Box limits on the controls, lower <= u_i <= upper at every step (issue 14). Empty vectors mean
+// Box limits on the controls, lower <= u_i <= upper at every step. Empty vectors mean
 // unconstrained; otherwise both hold m entries, lower <= upper, none NaN (+-inf allowed).
 
 #include <string>

@@ -19,7 +19,7 @@ enum class LineSearchType { kBacktracking, kFixed };
 // that fails too; auto: as always while some control of the nominal trajectory is at a bound,
 // as never otherwise (so bounds that never bind change nothing). Measured on the paper CSTR
 // with |u| <= 0.5: clamped controls leave the free block indefinite unless mu ~ 1e5, where the
-// steps are too short to converge in 100 iterations (README, Control limits).
+// steps are too short to converge in 100 iterations (docs/performance.md, "Control limits").
 enum class GaussNewtonFallback { kAuto, kAlways, kNever };
 
 struct RegularizationOptions {
@@ -41,7 +41,7 @@ struct LineSearchOptions {
   // quadratic model often predicts less than they gain). 1 turns it off. The rules with bounds
   // are at LineSearch::ExpandStep. Why: on the CSTR, mu must stay at 1e2-2e4 for full DDP's
   // Q~_uu to be positive definite, and the steps it leaves are shorter than the model allows
-  // (README, Fewer backward passes: 453 -> 259 passes on issue 17's twelve cases, every J kept).
+  // (docs/performance.md, "Fewer backward passes": 453 -> 259 passes on twelve cases, every J kept).
   double max_alpha = 4.0;
 
   static std::vector<double> DefaultAlphas();  // 10^linspace(0, -3, 11)

@@ -1,5 +1,5 @@
 #pragma once
-// The constraints: section (issue 14): box limits on the controls,
+// The constraints: section: box limits on the controls,
 //   constraints: {control: {lower: L, upper: U}}
 // each a scalar (every control) or m numbers; -.inf / .inf allowed, NaN not; lower <= upper
 // elementwise. Absent: unconstrained (empty bounds).

@@ -5,7 +5,7 @@
 namespace ddpd {
 
 // Variances per step, in the model's own units. q_h = q_v = 1e-2, r = 1e-6, p0 = 1e-4: see
-// the README's "The network observer" for how these were chosen.
+// docs/simulation-and-mpc.md, "The network observer", for how these were chosen.
 struct KalmanNoise {
   double hidden_process = 1e-2;   // q_h
   double visible_process = 1e-2;  // q_v
