@@ -120,8 +120,8 @@ int main() {
   const ddpd::Matrix initial_controls = ddpd::Matrix::Zero(kControls, problem.horizon);
   const ddpd::SolveSummary summary = solver.Solve(initial_controls);
 
-  std::printf("ddpd %s: %s after %d iterations\n", ddpd::kVersionString,
-              summary.Message().c_str(), summary.iterations);
+  std::printf("ddpd %s: %s after %d iterations\n", ddpd::kVersionString, summary.Message().c_str(),
+              summary.iterations);
   std::printf("J = %.10g (initial %.10g)\n", summary.final_cost, summary.initial_cost);
   // The feedback law u_i = u_bar_i + d_i + sum_j K_i^j (x_{i-j} - x_bar_{i-j}): gains[i] is
   // m x n(k+1), its column block j multiplying x_{i-j}; here only j = 0 and j = k are nonzero.

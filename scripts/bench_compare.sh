@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Before/after timing of two ddpd binaries on the same machine in one run: for each config,
 # ROUNDS rounds alternate `A bench` and `B bench` (REPEAT solves each), so that load changes
 # hit both alike. Prints per config the median over rounds of each binary's median solve time,

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Benchmark (not a test): the time of one MPC re-solve on the paper CSTR (shrinking
 # horizon from 100, 2 iterations per re-solve, sigma = 0.05) and on the pendulum network
 # (shrinking from 50, 3 iterations, sigma = 0.2, damping-0.05 plant, observer network, and again

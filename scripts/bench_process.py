@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """Whole-process timing of several ddpd binaries, interleaved: each round runs every binary once
 (in a rotating order), so that load changes hit all alike. Prints per binary the median wall
 time, CPU time (user + system, from the kernel's accounting of the child) and minor page faults

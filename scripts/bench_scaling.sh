@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Per-iteration cost of the structured and the dense backend as the delay k and the horizon N
 # grow, measured in one run on this machine (CSTR: n = 4, m = 2, two active blocks).
 #   k in {0, 5, 10, 20, 40, 80, 160} at N = 100 (dense only while a point takes < DENSE_LIMIT s)

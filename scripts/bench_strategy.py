@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """The solver-strategy table: every case of the robustness set, solved by one or more ddpd
 binaries, with iterations, backward passes (all attempts, failed ones included), final J, its
 change against the first binary, status and the solve time (the median of `ddpd bench --repeat

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # In-process sweep against the shell loop it replaces: the paper CSTR over 21 delays
 # (0:0.05:1, so k = 0..20), --no-timings, in ROUNDS interleaved rounds of
 #   loop      for d in ...; do ddpd solve CONFIG -q --set model.delay=$d -o OUT/loop/delay_$d; done

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Configures and builds the instrumented build shared by the sanitized test run (scripts/test.sh
 # with DDPD_SANITIZE=1) and the fuzzers (scripts/fuzz.sh): clang, ASan + UBSan, libFuzzer
 # coverage and the tests/fuzz targets (-DDDPD_FUZZ=ON), into DDPD_ASAN_DIR (default build-asan).

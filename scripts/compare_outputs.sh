@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Behaviour check for refactors: runs every shipped problem config through `solve` and then
 # `simulate` (on that solve's own result.json), and `train` on the tiny training config, with
 # two ddpd binaries and --no-timings, and compares the result files byte for byte:

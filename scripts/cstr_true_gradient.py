@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: BSD-3-Clause
 """The exact gradient of the paper CSTR's J (configs/cstr_paper.yaml: dt 0.05, delay 0.5, N 100,
 the history window cost) at the controls of a ddpd result, independent of ddpd's solver: the
 rollout and the cost are written again here in numpy and differentiated by complex steps

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Builds the libFuzzer targets of tests/fuzz (in the instrumented build of
 # scripts/build_instrumented.sh: clang, ASan + UBSan) and runs each for a bounded time on a seed
 # corpus made from configs/*.yaml, data/*.json and the outputs of two small solves, then prints

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # MPC on the CSTR: the paper config (configs/cstr_paper.yaml) at sigma = 0.05, 100
 # samples, seed 1 (the same noise realisations in every run): open loop, `simulate` with all
 # gains, and `ddpd mpc` with a shrinking horizon (= the remaining steps), 2 iterations per

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # MPC on the pendulum: the network swing-up (configs/pendulum_rnn_swingup.yaml,
 # policy solved on data/pendulum_rnn.json) run on mismatched true pendulums (damping 0.05;
 # length 1.1; mass 0.05; each with the others at their defaults), without noise and with

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """Prints the comparison tables of scripts/mpc_cstr.sh and scripts/mpc_pendulum.sh from the
 summary.json / samples.csv files of ddpd simulate and ddpd mpc runs.
 

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: BSD-3-Clause
 """Figures from ddpd output folders (matplotlib; Debian's python3-matplotlib).
 
   plot.py DIR [DIR ...] [--hidden]

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # The paper's cart-pole network experiment (Fan & Theodorou, conclusion: "a neural network
 # trained to model an inverted cart-pole system"), into one folder: Delayed DDP swings up the
 # delayed recurrent network data/cartpole_rnn.json (k = 3, trained on the cart's and the pole

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Regenerates the paper's CSTR experiments (Fan & Theodorou, Section IV) into one folder:
 #   1. uncontrolled vs Delayed-DDP-controlled states, controls, cost per iteration
 #      (figures twotank1, twotank2), for full DDP and for the paper's iLQR alpha = 0.4 run;

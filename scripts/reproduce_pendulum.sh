@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # The paper's pendulum experiment (Fan & Theodorou, Section V, figure pend), into one folder:
 # Delayed DDP swings up the delayed recurrent network data/pendulum_rnn.json (trained on
 # positions only); its control is then run on the true pendulum without feedback and with the

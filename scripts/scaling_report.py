@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: BSD-3-Clause
 """Table, fitted exponents and a log-log plot from bench_scaling.sh's points.csv."""
 
 import csv

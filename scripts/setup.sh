@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Installs ddpd's Debian packages (idempotent), builds a Release build into build/ and solves
 # the paper's reactor (configs/cstr_paper.yaml) into out/cstr_paper/.
 set -euo pipefail

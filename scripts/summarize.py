@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: BSD-3-Clause
 """One line per ddpd output folder, read from its result.json (solve) or summary.json (simulate).
 
   summarize.py DIR [DIR ...]            a readable table

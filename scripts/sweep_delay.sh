@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Solves one config over a list of delays (via --set model.delay=...), in parallel, and
 # collects one summary CSV: delay,k,final_cost,iterations,status,solve_time_s.
 #

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Builds if needed and runs every test with CTest (build/, Release), then optionally:
 #   DDPD_SANITIZE=1  the whole suite again on the instrumented build (clang, ASan + UBSan, -O1;
 #                    DDPD_ASAN_DIR, default build-asan; see scripts/build_instrumented.sh)

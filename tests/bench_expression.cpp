@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Benchmark (prints a table; not a pass/fail test): the paper CSTR (configs/cstr_paper.yaml:
 // k = 10, N = 100, full DDP) solved with the built-in EulerDiscretization(TwoStageCstr) and with
 // the same equations as an expression ode (euler; rk4 for reference, a different map), and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The subcommands' flags (CLI11), one Add function per command of src/ddpd/commands/; the
 // command that runs stores its exit code in exit_code.

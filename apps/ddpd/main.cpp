@@ -1,6 +1,11 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // ddpd: trajectory optimisation for time-delayed systems (Delayed DDP).
 // A table of subcommands; each parses its options, reads, calls the library and writes.
 
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdlib>
 #include <functional>
@@ -8,14 +13,10 @@
 #include <string>
 #include <utility>
 
-#include <CLI/CLI.hpp>
-#include <spdlog/sinks/stdout_color_sinks.h>
-#include <spdlog/spdlog.h>
-
 #include "command_line.hpp"
-#include "heap_prefault.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
+#include "heap_prefault.hpp"
 
 int main(int argc, char** argv) {
   // Before anything allocates: parsing, the solver's workspaces and the writers then find the

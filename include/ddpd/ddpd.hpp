@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Everything a program that embeds ddpd's solver needs (target ddpd::core): the model and cost
 // interfaces over the delay window, the problem, the solver with its options, summary and
@@ -5,8 +6,9 @@
 // delayed model, the quadratic window cost) and the expression model. Loading a YAML problem is
 // in ddpd/config/load_problem.hpp (target ddpd::config). docs/library.md is the guide.
 
-#include "ddpd/version.hpp"
 #include "ddpd/core/window.hpp"
+#include "ddpd/expr/expression_cost.hpp"
+#include "ddpd/expr/expression_dynamics.hpp"
 #include "ddpd/model/continuous_delayed_model.hpp"
 #include "ddpd/model/control_bounds.hpp"
 #include "ddpd/model/delayed_dynamics.hpp"
@@ -19,5 +21,4 @@
 #include "ddpd/solver/solver.hpp"
 #include "ddpd/solver/summary.hpp"
 #include "ddpd/solver/trajectory.hpp"
-#include "ddpd/expr/expression_dynamics.hpp"
-#include "ddpd/expr/expression_cost.hpp"
+#include "ddpd/version.hpp"

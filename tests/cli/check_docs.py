@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: BSD-3-Clause
 """The user documentation cannot rot: every shell block of README.md and docs/*.md marked
 runnable is run against the built ddpd, and the pages are checked for broken relative links,
 for a README longer than 300 lines and for diary text (issue or session numbers, dates).

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Every C++ source of the project is formatted as .clang-format says (clang-format 14, Debian
 # 12's; scripts/setup.sh installs it). Prints the files that are not and the command that
 # fixes them. Usage: check_format.sh SOURCE_DIR

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: BSD-3-Clause
 """scripts/plot.py on real ddpd outputs : what is drawn, not only
 that a PNG exists. Usage: check_plot.py DDPD_BINARY SOURCE_DIR"""
 

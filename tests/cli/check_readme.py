@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: BSD-3-Clause
 """Claims of the user documentation (README.md and docs/*.md) a new user relies on: the CSTR's
 equations as written in docs/config.md reproduce ddpd's rollout; every built-in model's equation
 is given there; the tools the examples use are installed by scripts/setup.sh or marked optional

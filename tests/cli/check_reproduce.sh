@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # scripts/reproduce_cstr.sh writes every folder's figures: each solve folder
 # has states.png, controls.png, cost.png; each simulate folder samples.png, stats.png,
 # controls.png. Usage: check_reproduce.sh DDPD SOURCE_DIR

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # scripts/sweep_delay.sh as a user runs it from their own directory: relative
 # config and output paths resolve against the caller's directory, a failed delay makes the exit
 # status 1 and is named, and no other script's usage text appears. Usage: check_sweep.sh DDPD SOURCE_DIR

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Control limits end to end: what solve writes with constraints.control, the one
 // warning about clipped initial controls, and simulate saturating the closed-loop control.
 
@@ -52,7 +53,8 @@ TEST_CASE_METHOD(
   const auto& summary = result["summary"];
   CHECK(summary["status"] == "converged");
   CHECK(summary["active_bounds"].get<int>() > 0);
-  CHECK(summary["kkt_residual"].get<double>() < 1e-6);  // converged; docs/performance.md has the figures
+  CHECK(summary["kkt_residual"].get<double>() <
+        1e-6);  // converged; docs/performance.md has the figures
   int at_bound = 0;
   for (const auto& u : result["trajectory"]["u"])
     for (int c = 0; c < 2; ++c) {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // End-to-end runs of the ddpd executable: exit codes, files written (or not), the paper's
 // CSTR result, warm start from a previous trajectory.csv, exact number round trip.
 
@@ -6,10 +7,9 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cli_runner.hpp"
@@ -31,7 +31,8 @@ TEST_CASE("cstr_paper.yaml converges and drives all four states to 0") {
   TempDir tmp;
   const fs::path out = tmp.path / "paper";
   REQUIRE(Run("solve " + Config("cstr_paper.yaml") + " -q -o " + out.string()) == 0);
-  for (const char* file : {"result.json", "trajectory.csv", "iterations.csv", "feedforward.csv", "gains.csv"})
+  for (const char* file :
+       {"result.json", "trajectory.csv", "iterations.csv", "feedforward.csv", "gains.csv"})
     CHECK(fs::exists(out / file));
   const auto result = ReadJson(out / "result.json");
   CHECK(result["summary"]["status"] == "converged");
@@ -46,7 +47,8 @@ TEST_CASE("cstr_paper.yaml converges and drives all four states to 0") {
     for (double xi : x[i]) CHECK(std::abs(xi) < 1e-2);
   // J is a sum of nonnegative terms that grows with |x|: the converged cost is far below the
   // uncontrolled one (measured 2.443 vs 119.5).
-  CHECK(result["summary"]["final_cost"].get<double>() < 0.05 * result["summary"]["initial_cost"].get<double>());
+  CHECK(result["summary"]["final_cost"].get<double>() <
+        0.05 * result["summary"]["initial_cost"].get<double>());
   CHECK(result["config"]["model"]["delay_steps"] == 10);
   CHECK(result["policy"]["gains"].size() == 100);
   CHECK(result["policy"]["gains"][0].size() == 11);  // K_0..K_10
@@ -65,7 +67,8 @@ TEST_CASE("CSV numbers round-trip exactly to the JSON ones") {
     std::string field;
     std::vector<std::string> cols;
     while (std::getline(fields, field, ',')) cols.push_back(field);
-    for (int r = 0; r < 4; ++r) CHECK(std::stod(cols[2 + r]) == result["trajectory"]["x"][i][r].get<double>());
+    for (int r = 0; r < 4; ++r)
+      CHECK(std::stod(cols[2 + r]) == result["trajectory"]["x"][i][r].get<double>());
     if (i < 100) CHECK(std::stod(cols[6]) == result["trajectory"]["u"][i][0].get<double>());
   }
 }
@@ -96,11 +99,14 @@ TEST_CASE("invalid input exits 2 and writes nothing") {
   TempDir tmp;
   const fs::path out = tmp.path / "never";
   const fs::path bad = tmp.path / "bad.yaml";
-  std::ofstream(bad) << "model: {type: cstr, dt: 0.05, delay: 0.5}\nhorizon: 10\n";  // no cost, no state
+  std::ofstream(bad)
+      << "model: {type: cstr, dt: 0.05, delay: 0.5}\nhorizon: 10\n";  // no cost, no state
   CHECK(Run("solve " + bad.string() + " -o " + out.string()) == 2);
   CHECK(Run("solve " + (tmp.path / "missing.yaml").string() + " -o " + out.string()) == 2);
-  CHECK(Run("solve " + Config("cstr_paper.yaml") + " --set model.delay=0.33 -o " + out.string()) == 2);
-  CHECK(Run("solve " + Config("cstr_paper.yaml") + " --set initial_controls.file=/nonexistent.csv -o " + out.string()) == 2);
+  CHECK(Run("solve " + Config("cstr_paper.yaml") + " --set model.delay=0.33 -o " + out.string()) ==
+        2);
+  CHECK(Run("solve " + Config("cstr_paper.yaml") +
+            " --set initial_controls.file=/nonexistent.csv -o " + out.string()) == 2);
   CHECK(Run("solve " + Config("cstr_paper.yaml") + " --bogus-flag") == 2);
   CHECK(Run("") == 2);  // no subcommand
   CHECK(!fs::exists(out));
@@ -111,10 +117,12 @@ TEST_CASE("invalid input exits 2 and writes nothing") {
 TEST_CASE("an output directory is replaced as a whole, and never if it holds foreign files") {
   TempDir tmp;
   const fs::path out = tmp.path / "o";
-  REQUIRE(Run("solve " + Config("linear_delayed.yaml") + " -q --format json -o " + out.string()) == 0);
+  REQUIRE(Run("solve " + Config("linear_delayed.yaml") + " -q --format json -o " + out.string()) ==
+          0);
   CHECK(fs::exists(out / "result.json"));
   CHECK(!fs::exists(out / "trajectory.csv"));
-  REQUIRE(Run("solve " + Config("linear_delayed.yaml") + " -q --format csv -o " + out.string()) == 0);
+  REQUIRE(Run("solve " + Config("linear_delayed.yaml") + " -q --format csv -o " + out.string()) ==
+          0);
   CHECK(!fs::exists(out / "result.json"));  // not mixed with the earlier run's files
   CHECK(fs::exists(out / "trajectory.csv"));
   std::ofstream(out / "notes.txt") << "mine";
@@ -152,7 +160,8 @@ TEST_CASE("an interrupted solve leaves neither the output directory nor a stagin
     // process ended first): then the result is complete.
     REQUIRE(WIFEXITED(status));
     CHECK(WEXITSTATUS(status) == 0);
-    for (const char* file : {"result.json", "trajectory.csv", "iterations.csv", "feedforward.csv", "gains.csv"})
+    for (const char* file :
+         {"result.json", "trajectory.csv", "iterations.csv", "feedforward.csv", "gains.csv"})
       CHECK(fs::exists(out / file));
   }
   for (const auto& entry : fs::directory_iterator(tmp.path)) {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Determinism through the binary: with --no-timings (or output.timings: false) the same config
 // gives byte-identical files, every file of the output compared, across runs of solve, across
 // simulate's thread counts (simulation.threads 1, 2, 0 = all cores) and across train's
@@ -8,11 +9,10 @@
 // not a result. Those occurrences are counted and replaced before comparing, so any other
 // difference, however small, fails.
 
-#include <catch2/catch.hpp>
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "cli_runner.hpp"
@@ -37,16 +37,21 @@ std::string FirstDifference(const std::string& a, const std::string& b) {
   std::size_t line = 1, start = 0;
   for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
     if (a[i] != b[i]) {
-      const auto end_of = [&](const std::string& s) { return s.find('\n', i) == std::string::npos ? s.size() : s.find('\n', i); };
+      const auto end_of = [&](const std::string& s) {
+        return s.find('\n', i) == std::string::npos ? s.size() : s.find('\n', i);
+      };
       return "line " + std::to_string(line) + ": " + a.substr(start, end_of(a) - start) + " | " +
              b.substr(start, end_of(b) - start);
     }
     if (a[i] == '\n') ++line, start = i + 1;
   }
-  return a.size() == b.size() ? "" : "one is a prefix of the other, sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
+  return a.size() == b.size() ? ""
+                              : "one is a prefix of the other, sizes " + std::to_string(a.size()) +
+                                    " and " + std::to_string(b.size());
 }
 
-void CheckSameFiles(const std::map<std::string, std::string>& a, const std::map<std::string, std::string>& b) {
+void CheckSameFiles(const std::map<std::string, std::string>& a,
+                    const std::map<std::string, std::string>& b) {
   REQUIRE(a.size() == b.size());
   for (const auto& [name, text] : a) {
     INFO("file " << name);
@@ -58,7 +63,8 @@ void CheckSameFiles(const std::map<std::string, std::string>& a, const std::map<
 
 // text with its `occurrences` "threads": N fields (pretty-printed JSON) set to "threads": -1.
 std::string WithoutThreadCount(std::string text, int threads, int occurrences) {
-  const std::string from = "\"threads\": " + std::to_string(threads), to = "\"threads\": -1";  // still JSON
+  const std::string from = "\"threads\": " + std::to_string(threads),
+                    to = "\"threads\": -1";  // still JSON
   int found = 0;
   for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
     // Not a prefix of a longer number ("threads": 1 in "threads": 16).
@@ -73,7 +79,8 @@ std::string WithoutThreadCount(std::string text, int threads, int occurrences) {
 
 // text with its one recorded output directory ("directory": "DIR", an input: -o) set to "OUT".
 std::string WithoutDirectory(std::string text, const fs::path& directory) {
-  const std::string from = "\"directory\": \"" + directory.string() + "\"", to = "\"directory\": \"OUT\"";
+  const std::string from = "\"directory\": \"" + directory.string() + "\"",
+                    to = "\"directory\": \"OUT\"";
   const auto at = text.find(from);
   CHECK(at != std::string::npos);
   CHECK(text.find(from, at + 1) == std::string::npos);
@@ -87,7 +94,8 @@ int RunLogged(const std::string& args) {
   const cli::TempDir log_dir;
   const fs::path log = log_dir.path / "stderr.txt";
   const int code = cli::Run(args, log.string());
-  if (code != 0) FAIL_CHECK("ddpd " << args << " exited with " << code << ", stderr:\n" << cli::Read(log));
+  if (code != 0)
+    FAIL_CHECK("ddpd " << args << " exited with " << code << ", stderr:\n" << cli::Read(log));
   return code;
 }
 
@@ -96,7 +104,8 @@ int RunLogged(const std::string& args) {
 TEST_CASE("solve --no-timings: two runs give byte-identical files, and timings are on by default") {
   cli::TempDir tmp;
   const std::string config = cli::Config("cstr_paper.yaml");
-  const fs::path a = tmp.path / "a", b = tmp.path / "b", c = tmp.path / "c", timed = tmp.path / "timed";
+  const fs::path a = tmp.path / "a", b = tmp.path / "b", c = tmp.path / "c",
+                 timed = tmp.path / "timed";
   REQUIRE(RunLogged("solve " + config + " -q --no-timings -o " + a.string()) == 0);
   REQUIRE(RunLogged("solve " + config + " -q --no-timings -o " + b.string()) == 0);
   // The config key does the same as the flag (and is recorded the same way).
@@ -117,9 +126,10 @@ TEST_CASE("solve --no-timings: two runs give byte-identical files, and timings a
   for (const auto& record : result["iterations"]) CHECK(record["time_s"].is_null());
   CHECK(result["config"]["output"]["timings"] == false);
   const std::string& csv = files.at("iterations.csv");
-  CHECK(csv.rfind("iteration,cost,expected_reduction,actual_reduction,alpha,mu,step_norm,time_s,accepted,"
-                  "backward_passes,line_search_trials\n",
-                  0) == 0);
+  CHECK(csv.rfind(
+            "iteration,cost,expected_reduction,actual_reduction,alpha,mu,step_norm,time_s,accepted,"
+            "backward_passes,line_search_trials\n",
+            0) == 0);
   CHECK(csv.find(",,1,") != std::string::npos);  // time_s empty, then accepted = 1
 
   // On (the default): numbers, and the rest of the run is the same.
@@ -142,9 +152,10 @@ TEST_CASE("simulate: byte-identical files with 1, 2 and all threads") {
   std::map<int, std::map<std::string, std::string>> runs;
   for (int threads : {1, 2, 0}) {
     const fs::path out = tmp.path / ("sim" + std::to_string(threads));
-    REQUIRE(RunLogged("simulate " + config + " -q --no-timings --policy " + (policy / "result.json").string() +
-                     " --set simulation.samples=40 --set simulation.threads=" + std::to_string(threads) +
-                     " -o " + out.string()) == 0);
+    REQUIRE(RunLogged("simulate " + config + " -q --no-timings --policy " +
+                      (policy / "result.json").string() +
+                      " --set simulation.samples=40 --set simulation.threads=" +
+                      std::to_string(threads) + " -o " + out.string()) == 0);
     runs[threads] = Files(out);
     REQUIRE(runs[threads].size() == 4);  // samples.csv, stats.csv, summary.json, .ddpd-manifest
     // The thread count is recorded once, in the resolved config.
@@ -162,14 +173,16 @@ TEST_CASE("train --no-timings: byte-identical weights files with 1, 2 and all th
   cli::TempDir tmp;
   // The tiny config, grown so that a batch has 4 shards of 64 sequences (the unit the gradient
   // is reduced over) and validation 2: 300 trajectories, 225 for training, batches of 200.
-  const std::string args = "train " + cli::Config("train_pendulum_tiny.yaml") +
-                           " -q --no-timings --set data.trajectories=300 --set training.batch_size=200"
-                           " --set training.epochs=4";
+  const std::string args =
+      "train " + cli::Config("train_pendulum_tiny.yaml") +
+      " -q --no-timings --set data.trajectories=300 --set training.batch_size=200"
+      " --set training.epochs=4";
   // Always the same output path: output.weights is recorded in the file.
   const fs::path weights = tmp.path / "w.json";
   std::map<int, std::string> runs;
   for (int threads : {1, 2, 0}) {
-    REQUIRE(RunLogged(args + " --set training.threads=" + std::to_string(threads) + " -o " + weights.string()) == 0);
+    REQUIRE(RunLogged(args + " --set training.threads=" + std::to_string(threads) + " -o " +
+                      weights.string()) == 0);
     const std::string text = cli::Read(weights);
     // Recorded twice: the resolved config (0 = all cores) and the count used.
     if (threads == 0) {

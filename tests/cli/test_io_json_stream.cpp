@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The streamed result.json writer (formats/json_stream.hpp) against the document it replaces: the
 // same bytes as DumpIndented of the same nlohmann document, and numbers with nlohmann's text.
 

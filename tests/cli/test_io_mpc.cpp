@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // ddpd mpc end to end: the files and their columns, byte-identical output across thread counts
 // with --no-timings, the network observer on the pendulum (replacing and Kalman), and
 // simulation.observer: network / kalman.
@@ -139,11 +140,12 @@ TEST_CASE("mpc: a network on the pendulum through the observer", "[mpc]") {
   CHECK(max >= expected - 1e-12);  // sample 1 is the last row; max covers it
 }
 
-TEST_CASE("mpc: with the kalman observer the network swing-up ends upright on a more damped pendulum",
-          "[mpc]") {
-  // The pendulum MPC target on one of its mismatched plants (damping 0.05 instead of 0.01), noiseless:
-  // the whole 50-step shrinking-horizon swing-up, 3 iterations per re-solve. Measured: 0.80
-  // degrees from upright with the Kalman filter, 27.7 with the visible states replaced (the
+TEST_CASE(
+    "mpc: with the kalman observer the network swing-up ends upright on a more damped pendulum",
+    "[mpc]") {
+  // The pendulum MPC target on one of its mismatched plants (damping 0.05 instead of 0.01),
+  // noiseless: the whole 50-step shrinking-horizon swing-up, 3 iterations per re-solve. Measured:
+  // 0.80 degrees from upright with the Kalman filter, 27.7 with the visible states replaced (the
   // hidden velocity then follows the network's lightly damped dynamics). 5 degrees is the
   // issue's bound; the replacing observer's run shows that the bound can fail.
   if (ddpd::test::kUnderSanitizers) return;  // a full swing-up: minutes there; Release runs it
@@ -206,7 +208,8 @@ TEST_CASE("simulate: observer network acts with every gain and changes the outco
     const std::string samples = cli::Read(out / "samples.csv");
     finals.push_back(samples.substr(samples.rfind('\n', samples.size() - 2)));
     const auto s = nlohmann::json::parse(cli::Read(out / "summary.json"));
-    const nlohmann::json observer = s["config"]["simulation"].value("observer", nlohmann::json("none"));
+    const nlohmann::json observer =
+        s["config"]["simulation"].value("observer", nlohmann::json("none"));
     if (finals.size() == 3)
       CHECK(observer["type"] == "kalman");
     else

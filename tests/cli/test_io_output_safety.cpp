@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Output safety and resource limits, tried adversarially through the ddpd binary:
 // links and odd paths, directories that are not ddpd results, outputs over inputs, files
 // added during a run, concurrent writers, SIGKILL at random points, unbounded inputs, memory
@@ -36,9 +37,9 @@ constexpr bool kUnderAddressSanitizer = false;
 #endif
 #include "ddpd/config/config_error.hpp"
 #include "ddpd/config/memory_estimate.hpp"
-#include "ddpd/output/output_directory.hpp"
 #include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/formats/rnn_weights_file.hpp"
+#include "ddpd/output/output_directory.hpp"
 
 namespace fs = std::filesystem;
 
@@ -243,7 +244,8 @@ TEST_CASE(
   REQUIRE(Run("solve " + Config("cstr_paper.yaml") + " -q -o " + out.string()) == 0);
   // About 1 s of solving (k = 100, N = 2000), the file added after 150 ms. Under ASan the full
   // horizon took 95 s; N = 50 takes about 2 s there, still far longer than the 150 ms.
-  std::vector<std::string> args = {"solve", Config("cstr_luus_fine.yaml"), "-q", "-o", out.string()};
+  std::vector<std::string> args = {"solve", Config("cstr_luus_fine.yaml"), "-q", "-o",
+                                   out.string()};
   if (kUnderAddressSanitizer) args.insert(args.end(), {"--set", "horizon=50"});
   const pid_t pid = Spawn(args);
   std::this_thread::sleep_for(std::chrono::milliseconds(150));
@@ -358,13 +360,15 @@ TEST_CASE("bench --csv on a full disk leaves the existing CSV whole") {
   // SIGXFSZ ignored so the write fails with EFBIG instead of killing the process): the CSV of a
   // 20-solve run is larger than the limit lets a new one grow, and the old one must survive.
   TempDir tmp;
-  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt", csv = tmp.path / "bench.csv";
+  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt",
+                 csv = tmp.path / "bench.csv";
   Write(cfg, kTiny);
   REQUIRE(Run("bench " + cfg.string() + " --repeat 20 --csv " + csv.string()) == 0);
   const std::string before = Read(csv);
   REQUIRE(before.size() > 1024);  // over one block: a rewrite cannot fit
-  const std::string command = "trap '' XFSZ; ulimit -f 1; " + std::string(DDPD_BINARY) + " bench " + cfg.string() +
-                              " --repeat 20 --csv " + csv.string() + " >/dev/null 2>" + err.string();
+  const std::string command = "trap '' XFSZ; ulimit -f 1; " + std::string(DDPD_BINARY) + " bench " +
+                              cfg.string() + " --repeat 20 --csv " + csv.string() +
+                              " >/dev/null 2>" + err.string();
   const int status = std::system(("bash -c \"" + command + "\"").c_str());
   CHECK(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 1);  // an I/O error, reported
@@ -562,7 +566,9 @@ TEST_CASE(
 // 10
 TEST_CASE("simulate: a failed allocation in the sample loop exits 1 with a message, never aborts") {
   if (kUnderAddressSanitizer) {
-    DDPD_SKIP("under AddressSanitizer: ulimit -v cannot bound an ASan process (the Release run covers it)");
+    DDPD_SKIP(
+        "under AddressSanitizer: ulimit -v cannot bound an ASan process (the Release run covers "
+        "it)");
   }
   TempDir tmp;
   const fs::path err = tmp.path / "err.txt", policy = tmp.path / "p";
@@ -649,17 +655,24 @@ TEST_CASE("an output name too long for its staging name is refused before the ru
   const fs::path long_name = tmp.path / std::string(250, 'n');
   CHECK(Run("solve " + cfg.string() + " -v -o " + long_name.string(), err.string()) == 2);
   INFO(Read(err));
-  CHECK_THAT(Read(err), Catch::Contains(long_name.string() + ": its last name is 250 bytes long; ddpd writes beside "
-                                                             "it as .NAME.partial-PID and renames that into place, "
-                                                             "which needs a NAME of at most 238 bytes"));
+  CHECK_THAT(Read(err), Catch::Contains(long_name.string() +
+                                        ": its last name is 250 bytes long; ddpd writes beside "
+                                        "it as .NAME.partial-PID and renames that into place, "
+                                        "which needs a NAME of at most 238 bytes"));
   CHECK_THAT(Read(err), !Catch::Contains(" iter "));
-  CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv " + long_name.string(), err.string()) == 2);
-  CHECK_THAT(Read(err), Catch::Contains("as .NAME.tmp-PID and renames that into place, which needs a NAME of at most 242"));
+  CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv " + long_name.string(), err.string()) ==
+        2);
+  CHECK_THAT(
+      Read(err),
+      Catch::Contains(
+          "as .NAME.tmp-PID and renames that into place, which needs a NAME of at most 242"));
   CHECK_THAT(Read(err), !Catch::Contains("median"));
   // A component beyond NAME_MAX itself, in the middle of the path.
   const fs::path deep = tmp.path / std::string(300, 'p') / "x";
   CHECK(Run("solve " + cfg.string() + " -v -o " + deep.string(), err.string()) == 2);
-  CHECK_THAT(Read(err), Catch::Contains("' is 300 bytes long; expected at most the file system's 255 bytes per name"));
+  CHECK_THAT(Read(err),
+             Catch::Contains(
+                 "' is 300 bytes long; expected at most the file system's 255 bytes per name"));
   CHECK_THAT(Read(err), !Catch::Contains(" iter "));
   CHECK_FALSE(fs::exists(long_name));
   CHECK(Leftovers(tmp.path).empty());
@@ -669,17 +682,21 @@ TEST_CASE("an output name too long for its staging name is refused before the ru
   CHECK(CompleteSolveResult(longest));
 }
 
-TEST_CASE("out of file descriptors while checking or writing an output is an I/O error (exit 1), never a refusal") {
+TEST_CASE(
+    "out of file descriptors while checking or writing an output is an I/O error (exit 1), never a "
+    "refusal") {
   // With the descriptor limit so low that opening the existing result's manifest, CSV or
   // weights file fails (EMFILE), the target was judged "not a ddpd result" and refused, exit 2.
   if (kUnderAddressSanitizer) {
     DDPD_SKIP("under AddressSanitizer: the sanitizer's own descriptors make ulimit -n meaningless");
   }
   TempDir tmp;
-  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt", result = tmp.path / "result",
-                 csv = tmp.path / "bench.csv", weights = tmp.path / "w.json";
+  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt",
+                 result = tmp.path / "result", csv = tmp.path / "bench.csv",
+                 weights = tmp.path / "w.json";
   Write(cfg, kTiny);
-  const std::string train = "train " + Q(Config("train_pendulum_tiny.yaml")) + " -q -o " + Q(weights);
+  const std::string train =
+      "train " + Q(Config("train_pendulum_tiny.yaml")) + " -q -o " + Q(weights);
   REQUIRE(Run("solve " + cfg.string() + " -q -o " + result.string()) == 0);
   REQUIRE(Run("bench " + cfg.string() + " --repeat 1 --csv " + csv.string()) == 0);
   REQUIRE(Shell("$D " + train) == 0);
@@ -690,7 +707,8 @@ TEST_CASE("out of file descriptors while checking or writing an output is an I/O
     // input is not what this checks.
     bool failed = false;
     for (int limit = 3; limit <= 10; ++limit) {
-      const int code = Shell("ulimit -n " + std::to_string(limit) + "; $D " + command, err.string());
+      const int code =
+          Shell("ulimit -n " + std::to_string(limit) + "; $D " + command, err.string());
       INFO(command << " under ulimit -n " << limit << ": exit " << code << "\n" << Read(err));
       if (Read(err).find("cannot open the config file") != std::string::npos) continue;
       CHECK((code == 0 || code == 1));
@@ -708,26 +726,34 @@ TEST_CASE("out of file descriptors while checking or writing an output is an I/O
   }
 }
 
-TEST_CASE("bench --csv: a dangling symbolic link is refused and kept, a missing directory refused before the run") {
+TEST_CASE(
+    "bench --csv: a dangling symbolic link is refused and kept, a missing directory refused before "
+    "the run") {
   TempDir tmp;
-  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt", link = tmp.path / "link.csv";
+  const fs::path cfg = tmp.path / "c.yaml", err = tmp.path / "err.txt",
+                 link = tmp.path / "link.csv";
   Write(cfg, kTiny);
   fs::create_symlink(tmp.path / "missing" / "target.csv", link);
   // rename() replaced the link itself with the CSV.
   CHECK(Run("bench " + cfg.string() + " --repeat 1 --csv " + link.string(), err.string()) == 2);
-  CHECK_THAT(Read(err), Catch::Contains(link.string() + " is a symbolic link that leads nowhere; refusing to replace it"));
+  CHECK_THAT(Read(err),
+             Catch::Contains(link.string() +
+                             " is a symbolic link that leads nowhere; refusing to replace it"));
   CHECK(fs::is_symlink(fs::symlink_status(link)));
   CHECK(fs::read_symlink(link) == tmp.path / "missing" / "target.csv");
   // The same rule for train -o.
-  CHECK(Run("train " + Config("train_pendulum_tiny.yaml") + " -q -o " + link.string(), err.string()) == 2);
+  CHECK(Run("train " + Config("train_pendulum_tiny.yaml") + " -q -o " + link.string(),
+            err.string()) == 2);
   CHECK(fs::is_symlink(fs::symlink_status(link)));
   // A missing directory failed the write only after the whole benchmark (exit 1): these 2000
   // solves take about a minute, the refusal a fraction of a second.
   const fs::path nowhere = tmp.path / "no" / "such" / "bench.csv";
   const auto start = std::chrono::steady_clock::now();
-  CHECK(Run("bench " + cfg.string() + " --repeat 2000 --set horizon=2000 --csv " + nowhere.string(), err.string()) == 2);
+  CHECK(Run("bench " + cfg.string() + " --repeat 2000 --set horizon=2000 --csv " + nowhere.string(),
+            err.string()) == 2);
   CHECK(std::chrono::steady_clock::now() - start < std::chrono::seconds(10));
-  CHECK_THAT(Read(err), Catch::Contains(nowhere.string() + ": the directory " + (tmp.path / "no" / "such").string() +
+  CHECK_THAT(Read(err), Catch::Contains(nowhere.string() + ": the directory " +
+                                        (tmp.path / "no" / "such").string() +
                                         " does not exist; expected an existing directory"));
   CHECK_FALSE(fs::exists(tmp.path / "no"));
   CHECK(Leftovers(tmp.path).empty());

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The line search's step expansion on shipped configs with control limits, end to end: with it
 // (max_alpha 4, the default, and 8) no solve ends above the J it reaches without expansion.
 
@@ -13,7 +14,8 @@ double FinalCost(const std::string& config, const std::string& max_alpha, const 
   const std::string out = (dir.path / (config + ".max_alpha_" + max_alpha)).string();
   REQUIRE(cli::Run("solve " + cli::Config(config) + " -q --no-timings -o '" + out +
                    "' --set solver.line_search.max_alpha=" + max_alpha) == 0);
-  return nlohmann::json::parse(cli::Read(out + "/result.json"))["summary"]["final_cost"].get<double>();
+  return nlohmann::json::parse(cli::Read(out + "/result.json"))["summary"]["final_cost"]
+      .get<double>();
 }
 
 TEST_CASE("shipped limited swing-ups keep their optimum with the expansion", "[line_search][box]") {

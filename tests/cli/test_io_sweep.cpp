@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // `ddpd sweep`: the values parser, the equivalence with separate solves (cold and --warm), the
 // independence of -j, and bad inputs (exit 2, nothing written, a user's file untouched).
 
@@ -156,9 +157,12 @@ std::vector<std::vector<std::string>> ParseCsv(const std::string& text) {
     const char c = text[i];
     std::string& field = records.back().back();
     if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
-      else if (c == '"') quoted = false;
-      else field += c;
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"')
+        field += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        field += c;
     } else if (c == '"') {
       quoted = true;
     } else if (c == ',') {
@@ -178,15 +182,17 @@ std::vector<std::vector<std::string>> ParseCsv(const std::string& text) {
 TEST_CASE("sweep.csv quotes a directory with a comma, a quote or a line break (RFC 4180)") {
   // The directory column was written bare: a comma in the path added a column, a line break a
   // row.
-  const std::string kName = GENERATE(std::string("with,comma"), std::string("with \"quote\", comma"),
-                                     std::string("with\nline break"));
+  const std::string kName =
+      GENERATE(std::string("with,comma"), std::string("with \"quote\", comma"),
+               std::string("with\nline break"));
   TempDir tmp;
   const fs::path out = tmp.path / kName;
-  REQUIRE(Run("sweep " + kPaper + " --param model.delay --values 0,0.25 --no-timings -q -o '" + out.string() + "'") ==
-          0);
+  REQUIRE(Run("sweep " + kPaper + " --param model.delay --values 0,0.25 --no-timings -q -o '" +
+              out.string() + "'") == 0);
   const auto records = ParseCsv(Read(out / "sweep.csv"));
   REQUIRE(records.size() == 3);
-  CHECK(records[0] == std::vector<std::string>{"value", "status", "J", "iterations", "time_s", "directory"});
+  CHECK(records[0] ==
+        std::vector<std::string>{"value", "status", "J", "iterations", "time_s", "directory"});
   for (std::size_t r = 1; r < records.size(); ++r) {
     INFO(Read(out / "sweep.csv"));
     REQUIRE(records[r].size() == 6);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // ddpd train end to end and its config reader: the tiny config trains and writes a loadable
 // weights file with its training record; runs are reproducible; a bad config is rejected with
 // exit code 2, every problem reported with its position, and nothing written.
@@ -6,15 +7,14 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "ddpd/formats/rnn_weights_file.hpp"
-#include "ddpd/config/train_config.hpp"
 #include "ddpd/config/registry/model_types/pendulum.hpp"
+#include "ddpd/config/train_config.hpp"
+#include "ddpd/formats/rnn_weights_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -26,7 +26,8 @@ const std::string kTiny = kSource + "/configs/train_pendulum_tiny.yaml";
 struct TempDir {
   fs::path path;
   TempDir() {
-    path = fs::temp_directory_path() / ("ddpd_train_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    path = fs::temp_directory_path() /
+           ("ddpd_train_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     fs::remove_all(path);
     fs::create_directories(path);
   }
@@ -36,7 +37,8 @@ struct TempDir {
 
 // Exit code of `ddpd ARGS`; stderr goes to err when given.
 int Run(const std::string& args, const fs::path& err = "/dev/null") {
-  const std::string command = std::string(DDPD_BINARY) + " " + args + " >/dev/null 2>" + err.string();
+  const std::string command =
+      std::string(DDPD_BINARY) + " " + args + " >/dev/null 2>" + err.string();
   const int status = std::system(command.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -48,7 +50,9 @@ std::string Read(const fs::path& path) {
   return text.str();
 }
 
-void Write(const fs::path& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+void Write(const fs::path& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+}
 
 int Count(const std::string& text, const std::string& what) {
   int count = 0;
@@ -75,8 +79,8 @@ TEST_CASE("ddpd train on the tiny config writes a loadable weights file with its
   CHECK(t["epochs"] == 10);
   CHECK(t["config"]["network"]["units"] == 8);
   CHECK(t["config"]["output"]["weights"] == out.string());  // -o is what the record says
-  CHECK(t["config"]["plant"]["type"] == "pendulum");       // the earlier pendulum: section
-  CHECK(t["config"]["plant"]["mass"] == 0.1);              // defaults are filled in
+  CHECK(t["config"]["plant"]["type"] == "pendulum");        // the earlier pendulum: section
+  CHECK(t["config"]["plant"]["mass"] == 0.1);               // defaults are filled in
   CHECK(t["config"]["observation"]["type"] == "pendulum");
   CHECK(t["config"]["excitation"]["input_bound"] == nlohmann::json::array({100.0}));
   CHECK(t["train_sequences"] == 48);
@@ -88,7 +92,8 @@ TEST_CASE("ddpd train on the tiny config writes a loadable weights file with its
   CHECK(t["seed"]["data"] == 1);
   // No temporary file is left beside the result.
   int files = 0;
-  for (const auto& entry : fs::directory_iterator(out.parent_path())) files += entry.is_regular_file();
+  for (const auto& entry : fs::directory_iterator(out.parent_path()))
+    files += entry.is_regular_file();
   CHECK(files == 1);
 
   SECTION("the same config and seed give the same weights; --set changes them") {
@@ -97,7 +102,8 @@ TEST_CASE("ddpd train on the tiny config writes a loadable weights file with its
     const auto b = ddpd::io::LoadRnnWeightsFile(again.string());
     for (int j = 0; j <= 2; ++j) CHECK(b.weights.lag_weights[j] == file.weights.lag_weights[j]);
     CHECK(b.weights.input_weight == file.weights.input_weight);
-    REQUIRE(Run("train " + kTiny + " -q --set training.seed=2 --set training.epochs=3 -o " + other.string()) == 0);
+    REQUIRE(Run("train " + kTiny + " -q --set training.seed=2 --set training.epochs=3 -o " +
+                other.string()) == 0);
     const auto c = ddpd::io::LoadRnnWeightsFile(other.string());
     CHECK(c.training["epochs"] == 3);
     CHECK(c.weights.input_weight != file.weights.input_weight);
@@ -113,18 +119,20 @@ TEST_CASE("ddpd train on the tiny config writes a loadable weights file with its
   }
 }
 
-TEST_CASE("a bad train config exits 2, reports every problem with its position and writes nothing") {
+TEST_CASE(
+    "a bad train config exits 2, reports every problem with its position and writes nothing") {
   TempDir tmp;
-  const fs::path config = tmp.path / "bad.yaml", out = tmp.path / "model.json", err = tmp.path / "err.txt";
+  const fs::path config = tmp.path / "bad.yaml", out = tmp.path / "model.json",
+                 err = tmp.path / "err.txt";
   Write(config,
         "data:\n"
-        "  trajectories: many\n"          // 2: wrong type
-        "  validation_fraction: 1.5\n"    // 3: out of range
+        "  trajectories: many\n"        // 2: wrong type
+        "  validation_fraction: 1.5\n"  // 3: out of range
         "network:\n"
-        "  unitz: 8\n"                    // 5: unknown key (did you mean units?)
+        "  unitz: 8\n"  // 5: unknown key (did you mean units?)
         "training:\n"
-        "  keep: worst\n"                 // 7: not a choice
-        "  learning_rate: 0\n");          // 8: must be > 0
+        "  keep: worst\n"         // 7: not a choice
+        "  learning_rate: 0\n");  // 8: must be > 0
   CHECK(Run("train " + config.string() + " -o " + out.string(), err) == 2);
   CHECK(!fs::exists(out));
   const std::string text = Read(err);
@@ -159,8 +167,9 @@ TEST_CASE("the train config reader fills in every default and knows the shipped 
   CHECK(defaults.training.batch_size == 128);
   CHECK(defaults.training.keep_best);
   CHECK(defaults.weights_path == "out/empty.json");
-  for (const char* name : {"train_pendulum.yaml", "train_pendulum_paper.yaml", "train_pendulum_tiny.yaml",
-                           "train_cartpole.yaml", "train_cartpole_paper.yaml"}) {
+  for (const char* name :
+       {"train_pendulum.yaml", "train_pendulum_paper.yaml", "train_pendulum_tiny.yaml",
+        "train_cartpole.yaml", "train_cartpole_paper.yaml"}) {
     INFO(name);
     CHECK_NOTHROW(ddpd::io::LoadTrainConfig(kSource + "/configs/" + name));
   }
@@ -205,15 +214,18 @@ std::string TinyCartPole(const std::string& observation, const std::string& plan
 
 }  // namespace
 
-TEST_CASE("ddpd train on the cart-pole: positions, the same map as expressions, the recorded plant") {
+TEST_CASE(
+    "ddpd train on the cart-pole: positions, the same map as expressions, the recorded plant") {
   TempDir tmp;
   const fs::path builtin = tmp.path / "builtin.yaml", expressions = tmp.path / "expressions.yaml";
   Write(builtin, TinyCartPole("observation: {type: cartpole_positions}\n"));
-  Write(expressions, TinyCartPole("observation:\n  expressions: [0.25*x, 0.9*sin(theta), -0.9*cos(theta)]\n"));
+  Write(expressions,
+        TinyCartPole("observation:\n  expressions: [0.25*x, 0.9*sin(theta), -0.9*cos(theta)]\n"));
   const fs::path a = tmp.path / "a.json", b = tmp.path / "b.json";
   REQUIRE(Run("train " + builtin.string() + " -q -o " + a.string()) == 0);
   REQUIRE(Run("train " + expressions.string() + " -q -o " + b.string()) == 0);
-  const auto wa = ddpd::io::LoadRnnWeightsFile(a.string()), wb = ddpd::io::LoadRnnWeightsFile(b.string());
+  const auto wa = ddpd::io::LoadRnnWeightsFile(a.string()),
+             wb = ddpd::io::LoadRnnWeightsFile(b.string());
   CHECK(wa.weights.visible_dim == 3);
   CHECK(wa.observation_kind == "cartpole_positions");
   CHECK(wb.observation_kind == "expressions");
@@ -230,21 +242,23 @@ TEST_CASE("ddpd train on the cart-pole: positions, the same map as expressions, 
   // cart-pole (n = 4) through the network's map with no simulation.plant keys.
   for (const fs::path& weights : {a, b}) {
     INFO(weights);
-    const fs::path problem = tmp.path / "problem.yaml", solved = tmp.path / "solved", simulated = tmp.path / "simulated";
+    const fs::path problem = tmp.path / "problem.yaml", solved = tmp.path / "solved",
+                   simulated = tmp.path / "simulated";
     fs::remove_all(solved);
     fs::remove_all(simulated);
     Write(problem, "model: {type: rnn, weights: " + weights.string() +
                        "}\ninitial_state: at_rest\nhorizon: 10\ncost:\n  type: expression\n"
                        "  stage: \"x1^2 + 0.01*u1^2\"\n  terminal: \"(x3 - 0.9)^2\"\n"
-                       "initial_controls: [1.0]\nsimulation: {samples: 1, feedback: {blocks: [0], states: [1, 2, 3]}}\n");
+                       "initial_controls: [1.0]\nsimulation: {samples: 1, feedback: {blocks: [0], "
+                       "states: [1, 2, 3]}}\n");
     REQUIRE(Run("solve " + problem.string() + " -q -o " + solved.string()) == 0);
     const auto result = nlohmann::json::parse(Read(solved / "result.json"));
     const auto& x0 = result["trajectory"]["x"][0];
     CHECK(x0[0] == 0.0);
     CHECK(x0[2] == -0.9);  // -0.9 cos 0: the observed hanging pole
     CHECK(x0[3] == 0.0);   // hidden units 0
-    REQUIRE(Run("simulate " + problem.string() + " -q --policy " + (solved / "result.json").string() + " -o " +
-                simulated.string()) == 0);
+    REQUIRE(Run("simulate " + problem.string() + " -q --policy " +
+                (solved / "result.json").string() + " -o " + simulated.string()) == 0);
     const std::string samples = Read(simulated / "samples.csv");
     CHECK(samples.rfind("sample,i,t,x1,x2,x3,x4,u1\n", 0) == 0);  // the cart-pole's four states
     CHECK(Count(samples, "\n") == 12);                            // header + steps 0..10
@@ -254,16 +268,21 @@ TEST_CASE("ddpd train on the cart-pole: positions, the same map as expressions, 
 TEST_CASE("the earlier pendulum: and data: keys give the same weights as plant: and excitation:") {
   TempDir tmp;
   const fs::path old_form = tmp.path / "old.yaml", new_form = tmp.path / "new.yaml";
-  const std::string rest = "data: {trajectories: 24, steps: 10, validation_fraction: 0.25, seed: 1}\n"
-                           "network: {delay_steps: 2, units: 5}\ntraining: {epochs: 2, batch_size: 8, seed: 1}\n";
+  const std::string rest =
+      "data: {trajectories: 24, steps: 10, validation_fraction: 0.25, seed: 1}\n"
+      "network: {delay_steps: 2, units: 5}\ntraining: {epochs: 2, batch_size: 8, seed: 1}\n";
   Write(old_form, "pendulum: {mass: 0.2, dt: 0.02}\n" + rest.substr(0, rest.find('}')) +
-                      ", input_bound: 50, min_frequency: 0.3}\n" + rest.substr(rest.find('\n') + 1));
-  Write(new_form, "plant: {type: pendulum, mass: 0.2, dt: 0.02}\nobservation: {type: pendulum_positions}\n"
-                  "excitation: {input_bound: [50], min_frequency: 0.3}\n" + rest);
+                      ", input_bound: 50, min_frequency: 0.3}\n" +
+                      rest.substr(rest.find('\n') + 1));
+  Write(new_form,
+        "plant: {type: pendulum, mass: 0.2, dt: 0.02}\nobservation: {type: pendulum_positions}\n"
+        "excitation: {input_bound: [50], min_frequency: 0.3}\n" +
+            rest);
   const fs::path a = tmp.path / "a.json", b = tmp.path / "b.json";
   REQUIRE(Run("train " + old_form.string() + " -q -o " + a.string()) == 0);
   REQUIRE(Run("train " + new_form.string() + " -q -o " + b.string()) == 0);
-  const auto wa = ddpd::io::LoadRnnWeightsFile(a.string()), wb = ddpd::io::LoadRnnWeightsFile(b.string());
+  const auto wa = ddpd::io::LoadRnnWeightsFile(a.string()),
+             wb = ddpd::io::LoadRnnWeightsFile(b.string());
   for (int j = 0; j <= 2; ++j) CHECK(wa.weights.lag_weights[j] == wb.weights.lag_weights[j]);
   CHECK(wa.weights.input_bias == wb.weights.input_bias);
   CHECK(wa.training["config"]["plant"] == wb.training["config"]["plant"]);

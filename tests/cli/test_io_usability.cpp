@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // What a new user trips over: documented behaviour that must hold. The t column as the
 // decimal a user expects, result.json indented, every command-line override recorded, -q with -v
 // rejected, a line on an interrupt, tabs in YAML indentation named, simulation.plant without a
@@ -15,9 +16,9 @@
 #include <string>
 
 #include "cli_runner.hpp"
+#include "ddpd/config/problem_config.hpp"
 #include "ddpd/formats/json_layout.hpp"
 #include "ddpd/formats/number_format.hpp"
-#include "ddpd/config/problem_config.hpp"
 #include "ddpd/formats/time_grid.hpp"
 
 namespace fs = std::filesystem;

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # libFuzzer targets, one per tests/fuzz/fuzz_*.cpp (configured only with -DDDPD_FUZZ=ON, which
 # also instruments the libraries). scripts/fuzz.sh builds and runs them.
 file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)

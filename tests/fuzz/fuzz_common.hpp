@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Shared by the libFuzzer targets (tests/fuzz/fuzz_*.cpp, built with -DDDPD_FUZZ=ON).
 //

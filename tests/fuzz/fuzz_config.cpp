@@ -1,12 +1,13 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // libFuzzer target for both YAML config readers (they share config_document and yaml_reader,
 // so one target and one corpus serve both; every input goes through each):
 // - a problem config from YAML text to a validated Problem, as `ddpd solve` and `ddpd simulate`
 //   get there (src/ddpd/commands/config_loading.hpp, solve_command.cpp, simulate_command.cpp):
-//   --set overrides -> ParseProblemConfig -> BuildProblem / BuildPlant / BuildMpcPlant -> BuildInitialControls,
-//   plus the resolved-config JSON of `-v`;
+//   --set overrides -> ParseProblemConfig -> BuildProblem / BuildPlant / BuildMpcPlant ->
+//   BuildInitialControls, plus the resolved-config JSON of `-v`;
 // - a training config to the checked options `ddpd train` gives the trainer
-//   (src/ddpd/commands/train_command.cpp). Generating the data set and training are not run: they are
-//   the work the config asks for, not input handling.
+//   (src/ddpd/commands/train_command.cpp). Generating the data set and training are not run: they
+//   are the work the config asks for, not input handling.
 //
 // Input: YAML text. Leading lines "#set KEY.PATH=VALUE" are also passed as --set overrides
 // (they are YAML comments, so the document itself is unchanged and configs/*.yaml are valid
@@ -20,8 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/config/problem_config.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/config/train_config.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 #include "fuzz_common.hpp"
@@ -36,7 +37,8 @@ bool LeadingOverrides(const std::string& text, std::vector<io::Override>& out) {
   size_t at = 0;
   while (text.compare(at, 5, "#set ") == 0) {
     const size_t end = text.find('\n', at);
-    const std::string option = text.substr(at + 5, end == std::string::npos ? std::string::npos : end - at - 5);
+    const std::string option =
+        text.substr(at + 5, end == std::string::npos ? std::string::npos : end - at - 5);
     if (!fuzz::CleanErrorOr([&] { out.push_back(io::ParseOverride(option)); })) return false;
     if (end == std::string::npos) break;
     at = end + 1;
@@ -49,14 +51,16 @@ bool LeadingOverrides(const std::string& text, std::vector<io::Override>& out) {
 void CheckProblem(const Problem& problem, const io::ModelConfig& model, const char* what) {
   const std::string why = problem.Validate();
   fuzz::Check(why.empty(), std::string(what) + " of a validated config is invalid: " + why);
-  fuzz::Check(problem.state_dim() == model.state_dim && problem.control_dim() == model.control_dim &&
+  fuzz::Check(problem.state_dim() == model.state_dim &&
+                  problem.control_dim() == model.control_dim &&
                   problem.num_delays() == model.delay_steps,
               std::string(what) + " sizes differ from the config's model");
 }
 
 void ProblemConfigPath(const std::string& text, const std::vector<io::Override>& overrides) {
   io::ProblemConfig config;
-  if (!fuzz::CleanErrorOr([&] { config = io::ParseProblemConfig(text, "fuzz.yaml", overrides); })) return;
+  if (!fuzz::CleanErrorOr([&] { config = io::ParseProblemConfig(text, "fuzz.yaml", overrides); }))
+    return;
 
   fuzz::Check(config.solver.Validate().empty(),
               "solver options of a validated config are invalid: " + config.solver.Validate());
@@ -67,13 +71,15 @@ void ProblemConfigPath(const std::string& text, const std::vector<io::Override>&
   // `ddpd simulate`: the plant may be rejected (a quadratic cost of other sizes), cleanly.
   fuzz::CleanErrorOr([&] {
     const Problem plant = io::BuildPlant(config);
-    CheckProblem(plant, config.simulation.has_plant ? config.simulation.plant_model : config.model, "the plant");
+    CheckProblem(plant, config.simulation.has_plant ? config.simulation.plant_model : config.model,
+                 "the plant");
   });
   // `ddpd mpc`: its plant the same way.
   if (config.mpc.present)
     fuzz::CleanErrorOr([&] {
       const Problem plant = io::BuildMpcPlant(config);
-      CheckProblem(plant, config.mpc.has_plant ? config.mpc.plant_model : config.model, "the mpc plant");
+      CheckProblem(plant, config.mpc.has_plant ? config.mpc.plant_model : config.model,
+                   "the mpc plant");
     });
 
   // The initial controls are m x N doubles. horizon may legitimately be up to 10^7 and m is
@@ -98,7 +104,8 @@ void ProblemConfigPath(const std::string& text, const std::vector<io::Override>&
 
 void TrainConfigPath(const std::string& text, const std::vector<io::Override>& overrides) {
   io::TrainConfig config;
-  if (!fuzz::CleanErrorOr([&] { config = io::ParseTrainConfig(text, "fuzz.yaml", overrides); })) return;
+  if (!fuzz::CleanErrorOr([&] { config = io::ParseTrainConfig(text, "fuzz.yaml", overrides); }))
+    return;
   // A validated config must pass the trainer's and the data generator's own checks, which
   // throw std::invalid_argument (exit 2 only for the data set; TrainRnn's would be exit 1).
   fuzz::Check(config.training.Validate().empty(),
@@ -106,19 +113,22 @@ void TrainConfigPath(const std::string& text, const std::vector<io::Override>& o
   fuzz::Check(config.data.Validate().empty(),
               "data options of a validated config are invalid: " + config.data.Validate());
   fuzz::Check(config.excitation.Validate(config.plant.control_dim).empty(),
-              "excitation options of a validated config are invalid: " + config.excitation.Validate(config.plant.control_dim));
+              "excitation options of a validated config are invalid: " +
+                  config.excitation.Validate(config.plant.control_dim));
   fuzz::Check(!config.weights_path.empty(), "no weights path resolved");
   (void)io::ToJson(config).dump();
   // The initial network has (k+1) n^2 + ... weights; k <= 1000 and n <= 4096 are valid, so this
   // can be gigabytes by config. Build it only when small (the sizes the shipped configs use).
-  const double weights = (config.network.delay_steps + 1.0) * config.network.state_dim * config.network.state_dim;
+  const double weights =
+      (config.network.delay_steps + 1.0) * config.network.state_dim * config.network.state_dim;
   if (weights <= 1e6) {
     // `ddpd train` reports std::invalid_argument from here as a bad config (exit 2): clean too.
     try {
       const io::TrainingPlant plant = io::BuildTrainingPlant(config);
       const train::InitOptions init = io::InitialNetworkOptions(config, plant);
       const RnnWeights w = train::InitialWeights(init, plant.observation->RestValue());
-      fuzz::Check(w.Validate().empty(), "initial weights of a validated config are invalid: " + w.Validate());
+      fuzz::Check(w.Validate().empty(),
+                  "initial weights of a validated config are invalid: " + w.Validate());
     } catch (const std::invalid_argument&) {
     }
   }

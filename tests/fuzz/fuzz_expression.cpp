@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // libFuzzer target: the expression language (src/ddpd/expr), parser and compiler. The input's
 // first byte picks the model kind (discrete, ode euler, ode rk4); the rest is split at newlines
 // into the equations of the states x and y and a cost expression (compiled as a stage and as a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The structured delayed backward pass against the dense augmented-state reference: classic DDP
 // on w = (x_i, ..., x_{i-k}) with the shift dynamics is the same recursion (algorithm.md), so
 // both backends must produce the same policies, predictions and iterates up to rounding.
@@ -13,11 +14,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <catch2/catch.hpp>
 #include <csignal>
 
-#include <catch2/catch.hpp>
-
 #include "ddpd/models/delayed_rnn.hpp"
+#include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/solver.hpp"
 #include "test_helpers.hpp"
 
@@ -82,10 +83,10 @@ PolicyPair RunBothPasses(const Problem& problem, const Trajectory& nominal,
   const std::vector<Matrix> jacobians = JacobiansAlong(problem, nominal);
   PolicyPair p;
   p.structured = p.dense = Policy(problem);
-  p.structured_ok = MakeStructuredBackwardPass(problem)->ComputePolicy(nominal, jacobians, settings,
-                                                            p.structured, p.structured_expected);
-  p.dense_ok =
-      MakeDenseBackwardPass(problem)->ComputePolicy(nominal, jacobians, settings, p.dense, p.dense_expected);
+  p.structured_ok = MakeStructuredBackwardPass(problem)->ComputePolicy(
+      nominal, jacobians, settings, p.structured, p.structured_expected);
+  p.dense_ok = MakeDenseBackwardPass(problem)->ComputePolicy(nominal, jacobians, settings, p.dense,
+                                                             p.dense_expected);
   return p;
 }
 
@@ -139,7 +140,8 @@ TEST_CASE("CSTR: backends agree at small windows (k = 2, k = 0)", "[backends][cs
 TEST_CASE("CSTR: the first backward pass is the same in both backends", "[backends][cstr]") {
   const int k = GENERATE(10, 2, 0);
   const Method method = GENERATE(Method::kDdp, Method::kIlqr);
-  const RegularizationType type = GENERATE(RegularizationType::kState, RegularizationType::kControl);
+  const RegularizationType type =
+      GENERATE(RegularizationType::kState, RegularizationType::kControl);
   INFO("k = " << k << ", method " << ToString(method) << ", regularisation " << ToString(type));
   const Problem problem = MakeCstrProblem(k);
   const double mu0 = SolverOptions().regularization.initial;
@@ -180,7 +182,8 @@ TEST_CASE("long inner dimensions: backends agree on a linear model (n = 12, m = 
   std::mt19937 rng(91);
   const std::vector<int> zero_lags = GENERATE(std::vector<int>{}, std::vector<int>{1});
   INFO("zero lags " << zero_lags.size());
-  const LinearQuadraticData d = MakeLinearQuadratic(rng, 12, 5, 2, 20, CostWindow::kHistory, zero_lags);
+  const LinearQuadraticData d =
+      MakeLinearQuadratic(rng, 12, 5, 2, 20, CostWindow::kHistory, zero_lags);
   SolverOptions options;  // state regularisation from mu_0 = 1: the rank-2m update runs
   CheckSameIterates(d.problem, options, 5);
 }
@@ -191,10 +194,10 @@ TEST_CASE("long inner dimensions: backends agree on a linear model (n = 12, m = 
 // run), full DDP with state regularisation (the rank-2m update).
 TEST_CASE("fixed-size and run-time-size structured passes agree with the dense reference",
           "[backends][linear]") {
-  const auto sizes = GENERATE(std::pair<int, int>{2, 1}, std::pair<int, int>{2, 2},
-                              std::pair<int, int>{3, 1}, std::pair<int, int>{4, 1},
-                              std::pair<int, int>{4, 2}, std::pair<int, int>{5, 3},
-                              std::pair<int, int>{3, 2});
+  const auto sizes =
+      GENERATE(std::pair<int, int>{2, 1}, std::pair<int, int>{2, 2}, std::pair<int, int>{3, 1},
+               std::pair<int, int>{4, 1}, std::pair<int, int>{4, 2}, std::pair<int, int>{5, 3},
+               std::pair<int, int>{3, 2});
   INFO("n = " << sizes.first << ", m = " << sizes.second);
   std::mt19937 rng(17 + 10 * sizes.first + sizes.second);
   const LinearQuadraticData d =
@@ -205,7 +208,8 @@ TEST_CASE("fixed-size and run-time-size structured passes agree with the dense r
 
 // A delayed tanh network, all k + 1 = 4 blocks active, n = 10 (> 8; the paper's pendulum
 // network has n = 32): full DDP with the network's Hessian contraction on the long-n path. Small
-// enough that the dense reference stays quick under the sanitizers (n = 16, N = 30 took 137 s there).
+// enough that the dense reference stays quick under the sanitizers (n = 16, N = 30 took 137 s
+// there).
 TEST_CASE("long inner dimensions: backends agree on a delayed RNN (n = 10, k = 3)",
           "[backends][rnn]") {
   std::mt19937 rng(5);
@@ -214,10 +218,10 @@ TEST_CASE("long inner dimensions: backends agree on a delayed RNN (n = 10, k = 3
   problem.dynamics = std::make_shared<DelayedRnnDynamics>(w);
   Vector target = Vector::Zero(10);
   target.head(2) << 0.5, -0.5;
-  problem.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(10, 10), 0.1 * Matrix::Identity(1, 1),
-                                                             target, CostWindow::kCurrent, 3);
-  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(10 * Matrix::Identity(10, 10), Matrix(0, 0),
-                                                                target, CostWindow::kCurrent, 3);
+  problem.stage_cost = std::make_shared<QuadraticWindowCost>(
+      Matrix::Identity(10, 10), 0.1 * Matrix::Identity(1, 1), target, CostWindow::kCurrent, 3);
+  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(
+      10 * Matrix::Identity(10, 10), Matrix(0, 0), target, CostWindow::kCurrent, 3);
   problem.horizon = 12;
   problem.initial_history = Matrix::Zero(10, 4);
   const Method method = GENERATE(Method::kDdp, Method::kIlqr);
@@ -263,7 +267,8 @@ TEST_CASE("Solver::policy() after the last iteration belongs to the returned tra
     Policy recomputed(problem);
     ExpectedReduction expected;
     REQUIRE(pass->ComputePolicy(returned, JacobiansAlong(problem, returned),
-                      {method, RegularizationType::kState, mu_after}, recomputed, expected));
+                                {method, RegularizationType::kState, mu_after}, recomputed,
+                                expected));
     // The same pass on the same inputs; only mu may differ in its last bit (the solver
     // multiplies by 1/factor, we divide), which moves the policy by ~1e-16 relative.
     CHECK(RelativeDifference(recomputed.feedforward, solver.policy().feedforward) < 1e-12);
@@ -278,8 +283,8 @@ TEST_CASE("Solver::policy() after the last iteration belongs to the returned tra
     const Trajectory initial = RolloutControls(problem, Matrix::Zero(2, problem.horizon));
     Policy first(problem);
     REQUIRE(pass->ComputePolicy(initial, JacobiansAlong(problem, initial),
-                      {method, RegularizationType::kState, summary.history[1].mu}, first,
-                      expected));
+                                {method, RegularizationType::kState, summary.history[1].mu}, first,
+                                expected));
     CHECK(RelativeDifference(first.feedforward, solver.policy().feedforward) > 1e-3);
   }
   CheckSamePolicy(problem, from_backend[0], from_backend[1]);
@@ -357,8 +362,9 @@ TEST_CASE("Solver rejects a problem without dynamics with std::invalid_argument"
   const pid_t child = fork();
   REQUIRE(child >= 0);
   if (child == 0) {
-    for (int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);  // not Catch's
-    int code = 3;  // constructed: no exception at all
+    for (int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL})
+      std::signal(sig, SIG_DFL);  // not Catch's
+    int code = 3;                 // constructed: no exception at all
     try {
       Solver solver(problem, SolverOptions());
     } catch (const std::invalid_argument&) {
@@ -373,8 +379,10 @@ TEST_CASE("Solver rejects a problem without dynamics with std::invalid_argument"
   const bool exited = WIFEXITED(status);
   const int code = exited ? WEXITSTATUS(status) : -1;
   const int signal_number = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
-  INFO("child exit code " << code << " (0 threw invalid_argument, 3 constructed, 4 threw "
-                             "something else), signal " << signal_number);
+  INFO("child exit code " << code
+                          << " (0 threw invalid_argument, 3 constructed, 4 threw "
+                             "something else), signal "
+                          << signal_number);
   // Guards a fixed bug (it used to die with SIGSEGV): Solver's constructor initialised
   // rollout_ws_(problem), which calls problem.dynamics->CreateScratch(), before Validate().
   CHECK(signal_number == 0);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The derivative checker (model/derivative_check.hpp): it passes correct models and costs, and it
 // finds a planted error in each block it reports, naming the block.
 
@@ -46,10 +47,11 @@ class ScalarDelayedModel final : public DelayedDynamics {
 DerivativeCheckReport Check(ScalarDelayedModel::Bug bug) {
   Problem problem;
   problem.dynamics = std::make_shared<ScalarDelayedModel>(bug);
-  problem.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(1, 1), 0.1 * Matrix::Identity(1, 1),
-                                                             Vector::Zero(1), CostWindow::kHistory, 1);
-  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(1, 1), Matrix(0, 0),
-                                                                Vector::Zero(1), CostWindow::kHistory, 1);
+  problem.stage_cost =
+      std::make_shared<QuadraticWindowCost>(Matrix::Identity(1, 1), 0.1 * Matrix::Identity(1, 1),
+                                            Vector::Zero(1), CostWindow::kHistory, 1);
+  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(
+      Matrix::Identity(1, 1), Matrix(0, 0), Vector::Zero(1), CostWindow::kHistory, 1);
   problem.horizon = 20;
   problem.time_step = 0.1;
   problem.initial_history = Matrix::Constant(1, 2, 0.7);
@@ -72,8 +74,8 @@ double ErrorOf(const DerivativeCheckReport& report, const std::string& block) {
 TEST_CASE("the derivative checker passes a correct model and cost and reports every block") {
   const DerivativeCheckReport report = Check(ScalarDelayedModel::Bug::kNone);
   CHECK(report.passed());
-  for (const char* block : {"f_x[j=0]", "f_x[j=1]", "f_u", "lambda.f_zz", "L_x", "L_xx", "L_u", "L_ux", "L_uu",
-                            "L_N,x", "L_N,xx"})
+  for (const char* block : {"f_x[j=0]", "f_x[j=1]", "f_u", "lambda.f_zz", "L_x", "L_xx", "L_u",
+                            "L_ux", "L_uu", "L_N,x", "L_N,xx"})
     CHECK(ErrorOf(report, block) < 1e-8);  // central differences of O(1) smooth terms: ~1e-10
 }
 

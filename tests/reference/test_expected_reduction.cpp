@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The backward pass's prediction of the forward pass, checked against the forward pass itself.
 // Along the closed-loop rollout J(alpha) = J(RolloutClosedLoop(nominal, policy, alpha)):
 //   dJ/dalpha (0) = expected.linear = sum_i d_i^T Q_u,i               (mu = 0, any model)
@@ -28,7 +29,8 @@ Pass RunBackward(const Problem& problem, const Trajectory& nominal, Backend back
   Pass out;
   out.policy = Policy(problem);
   const BackwardPassSettings settings{method, RegularizationType::kNone, 0.0};
-  out.ok = pass->ComputePolicy(nominal, JacobiansAlong(problem, nominal), settings, out.policy, out.expected);
+  out.ok = pass->ComputePolicy(nominal, JacobiansAlong(problem, nominal), settings, out.policy,
+                               out.expected);
   return out;
 }
 
@@ -65,14 +67,14 @@ TEST_CASE("first-order prediction equals dJ/dalpha of the closed-loop rollout on
                               CstrCase{0, CostWindow::kHistory, Method::kIlqr, 100, 0.3});
   const Backend backend = GENERATE(Backend::kStructured, Backend::kDense);
   INFO("k = " << c.k << ", " << (c.window == CostWindow::kHistory ? "history" : "current")
-              << " window, method " << ToString(c.method) << ", N = " << c.horizon
-              << ", backend " << ToString(backend));
+              << " window, method " << ToString(c.method) << ", N = " << c.horizon << ", backend "
+              << ToString(backend));
   const Problem problem = MakeCstrProblem(c.k, c.horizon, 0.05, c.window);
   std::mt19937 rng(31 + c.k);
   const Trajectory nominal =
       RolloutControls(problem, c.control_scale * RandomMatrix(rng, 2, c.horizon));
   const Pass pass = RunBackward(problem, nominal, backend, c.method);
-  REQUIRE(pass.ok);  // Q_uu positive definite at mu = 0 along this nominal
+  REQUIRE(pass.ok);                   // Q_uu positive definite at mu = 0 along this nominal
   REQUIRE(pass.expected.linear < 0);  // a descent direction
 
   // At alpha = 0 the rollout reproduces the nominal, bit for bit.
@@ -149,8 +151,7 @@ TEST_CASE("first- and second-order prediction are exact on a linear-quadratic pr
   // prediction must hold at any alpha, including negative and beyond the full step.
   for (double alpha : {-0.5, 0.1, 0.3, 1.0, 1.7}) {
     const double actual = nominal.cost - ClosedLoopCost(d.problem, nominal, pass.policy, alpha);
-    INFO("alpha = " << alpha << ": actual " << actual << ", predicted "
-                    << pass.expected.At(alpha));
+    INFO("alpha = " << alpha << ": actual " << actual << ", predicted " << pass.expected.At(alpha));
     // Both sides carry only rounding, ~eps |J| (measured <= 3e-15 relative): 1e-12 relative,
     // with an absolute floor of 1e-12 |J| in case a reduction is tiny.
     CHECK(actual == Approx(pass.expected.At(alpha)).epsilon(1e-12).margin(1e-12 * nominal.cost));

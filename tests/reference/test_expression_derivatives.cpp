@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // ExpressionDynamics and ExpressionCost: every derivative against central differences of the
 // function it differentiates (f_z against Next, lambda . f_zz against z -> f_z(z)^T lambda,
 // cost gradient against Value, cost Hessian against the gradient), for discrete, ode euler and
@@ -339,7 +340,8 @@ TEST_CASE("a quadratic expression cost equals QuadraticWindowCost (current windo
   mine->Derivatives(w.view(), u, a, nullptr);
   builtin.Derivatives(w.view(), u, b, nullptr);
   // Sums of a few squares of unit-scale numbers, associated differently: a few ulps.
-  CHECK(RelativeDifference(mine->Value(w.view(), u, nullptr), builtin.Value(w.view(), u, nullptr)) < 1e-14);
+  CHECK(RelativeDifference(mine->Value(w.view(), u, nullptr), builtin.Value(w.view(), u, nullptr)) <
+        1e-14);
   CHECK(RelativeDifference(a.state_gradient, b.state_gradient) < 1e-14);
   CHECK(RelativeDifference(a.control_gradient, b.control_gradient) < 1e-14);
   CHECK(RelativeDifference(a.state_hessian, b.state_hessian) < 1e-14);

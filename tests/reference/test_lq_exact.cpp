@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Linear-quadratic delayed problems are solved exactly by one iteration of DDP with mu = 0 and
 // alpha = 1 tried first (algorithm.md, "Regularisation"). The optimum is computed here
 // independently of the library by a condensed batch solve:
@@ -47,8 +48,8 @@ double DirectCost(const LinearQuadraticData& d, const Matrix& controls) {
 }
 
 struct BatchSolution {
-  Matrix controls;  // U*, m x N
-  double cost = 0;  // J(U*) from the quadratic form
+  Matrix controls;       // U*, m x N
+  double cost = 0;       // J(U*) from the quadratic form
   double condition = 0;  // of H (estimate)
 };
 
@@ -116,22 +117,22 @@ struct LqCase {
 };
 
 TEST_CASE("one DDP iteration solves a linear-quadratic delayed problem exactly", "[lq]") {
-  const LqCase c = GENERATE(LqCase{0, CostWindow::kHistory, {}}, LqCase{0, CostWindow::kCurrent, {}},
-                            LqCase{1, CostWindow::kHistory, {}}, LqCase{1, CostWindow::kCurrent, {}},
-                            LqCase{3, CostWindow::kHistory, {}}, LqCase{3, CostWindow::kCurrent, {}},
-                            // an inactive lag in the middle; a pure delay (block 0 inactive)
-                            LqCase{3, CostWindow::kHistory, {1}}, LqCase{3, CostWindow::kCurrent, {0}},
-                            // no active state block at all: x_{i+1} = B u_i + c
-                            LqCase{0, CostWindow::kHistory, {0}},
-                            // horizon shorter than the window: the terminal window reaches into
-                            // the history
-                            LqCase{3, CostWindow::kHistory, {}, 2});
+  const LqCase c =
+      GENERATE(LqCase{0, CostWindow::kHistory, {}}, LqCase{0, CostWindow::kCurrent, {}},
+               LqCase{1, CostWindow::kHistory, {}}, LqCase{1, CostWindow::kCurrent, {}},
+               LqCase{3, CostWindow::kHistory, {}}, LqCase{3, CostWindow::kCurrent, {}},
+               // an inactive lag in the middle; a pure delay (block 0 inactive)
+               LqCase{3, CostWindow::kHistory, {1}}, LqCase{3, CostWindow::kCurrent, {0}},
+               // no active state block at all: x_{i+1} = B u_i + c
+               LqCase{0, CostWindow::kHistory, {0}},
+               // horizon shorter than the window: the terminal window reaches into
+               // the history
+               LqCase{3, CostWindow::kHistory, {}, 2});
   const Backend backend = GENERATE(Backend::kStructured, Backend::kDense);
   const Method method = GENERATE(Method::kDdp, Method::kIlqr);  // identical on LQ: f_zz = 0
   INFO("k = " << c.k << ", " << (c.window == CostWindow::kHistory ? "history" : "current")
               << " window, " << c.zero_lags.size() << " zero lags, N = " << c.horizon
-              << ", backend " << ToString(backend)
-              << ", method " << ToString(method));
+              << ", backend " << ToString(backend) << ", method " << ToString(method));
 
   std::mt19937 rng(2000 + 10 * c.k + static_cast<int>(c.window) + 100 * c.zero_lags.size());
   const LinearQuadraticData d =
@@ -183,7 +184,7 @@ TEST_CASE("one DDP iteration solves a linear-quadratic delayed problem exactly",
   CHECK(summary.status == SolverStatus::kConverged);
   CHECK(summary.iterations >= 2);  // iteration 1 changes J by far more than the tolerance
   CHECK(summary.iterations <= 3);
-  CHECK(RelativeDifference(summary.final_cost, best.cost) < 1e-9);  // as for costs[1]
+  CHECK(RelativeDifference(summary.final_cost, best.cost) < 1e-9);                // as for costs[1]
   CHECK(RelativeDifference(solver.trajectory().controls, best.controls) < 1e-9);  // as in (b)
 }
 

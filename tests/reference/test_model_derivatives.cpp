@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Every analytic model derivative against central differences of the function it differentiates:
 // TwoStageCstr (F_y and lambda . F_yy over y = (x, x_delayed, u)), EulerDiscretization (f_z and
 // lambda . f_zz over z = (x^{a_0}, ..., x^{a_{A-1}}, u) for k = 0, 1, 5), LinearDelayedDynamics
@@ -58,7 +59,8 @@ TEST_CASE("derivative checker reports errors it should and only those", "[checke
   Matrix wrong = jac;
   wrong(1, 0) *= 1.0 + 1e-4;  // a 1e-4 relative slip in one entry
   const DerivativeError bad = CheckJacobian(f, z, wrong, kStep);
-  INFO("perturbed Jacobian: max_abs " << bad.max_abs << " at (" << bad.row << "," << bad.col << ")");
+  INFO("perturbed Jacobian: max_abs " << bad.max_abs << " at (" << bad.row << "," << bad.col
+                                      << ")");
   CHECK(bad.row == 1);
   CHECK(bad.col == 0);
   // The slip is 1e-4 * 3 z0^2 = 1.47e-4; the finite-difference error is ~1e-10 of that.
@@ -95,8 +97,8 @@ TEST_CASE("TwoStageCstr: RhsJacobian and RhsHessianContraction match central dif
     INFO("sample " << sample << ", y = " << y.transpose() << ", lambda = " << lambda.transpose());
 
     const DerivativeError ej = CheckJacobian(rhs, y, jacobian(y), kStep);
-    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col
-                              << "), max_rel " << ej.max_rel);
+    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col << "), max_rel "
+                              << ej.max_rel);
     CHECK(ej.max_rel < kNonlinearTolerance);
 
     auto [x, xd, u] = split(y);
@@ -174,8 +176,8 @@ TEST_CASE("EulerDiscretization of the CSTR: Jacobian and HessianContraction over
     }
 
     const DerivativeError ej = CheckJacobian(next, z, jacobian(z), kStep);
-    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col
-                              << "), max_rel " << ej.max_rel);
+    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col << "), max_rel "
+                              << ej.max_rel);
     CHECK(ej.max_rel < kNonlinearTolerance);
 
     Matrix H(A * n + m, A * n + m);
@@ -289,17 +291,16 @@ TEST_CASE("LinearDelayedDynamics: zero lags are inactive, Jacobian exact, Hessia
   CHECK(H.cwiseAbs().maxCoeff() == 0.0);  // exactly zero, every entry written
 }
 
-TEST_CASE("QuadraticWindowCost: Derivatives match central differences of Value",
-          "[cost]") {
+TEST_CASE("QuadraticWindowCost: Derivatives match central differences of Value", "[cost]") {
   const CostWindow window = GENERATE(CostWindow::kHistory, CostWindow::kCurrent);
   const bool terminal = GENERATE(false, true);
   // A diagonal P takes the cost's O(n) path, a full one the general path.
   const bool diagonal = GENERATE(false, true);
   const int n = 3, k = 3, m = terminal ? 0 : 2, blocks = k + 1;
   const int last = window == CostWindow::kHistory ? k : 0;  // last block the cost sums over
-  INFO((window == CostWindow::kHistory ? "history" : "current") << " window, "
-                                                                 << (terminal ? "terminal" : "stage")
-                                                                 << (diagonal ? ", diagonal P" : ", full P"));
+  INFO((window == CostWindow::kHistory ? "history" : "current")
+       << " window, " << (terminal ? "terminal" : "stage")
+       << (diagonal ? ", diagonal P" : ", full P"));
   std::mt19937 rng(5 + 2 * static_cast<int>(window) + (terminal ? 1 : 0));
   const Matrix full = RandomSpd(rng, n, 0.3);  // non-diagonal, symmetric
   const Matrix P = diagonal ? Matrix(full.diagonal().asDiagonal()) : full;
@@ -325,8 +326,8 @@ TEST_CASE("QuadraticWindowCost: Derivatives match central differences of Value",
     // A workspace full of NaN: whatever Derivatives leaves unwritten must be what the solver
     // never reads (the u part of a terminal cost, blocks without HasStateHessianBlock).
     out.Resize(n, 2, blocks);
-    for (Matrix* a : {&out.state_gradient, &out.state_hessian, &out.cross_hessian,
-                      &out.control_hessian})
+    for (Matrix* a :
+         {&out.state_gradient, &out.state_hessian, &out.cross_hessian, &out.control_hessian})
       a->setConstant(NAN);
     out.control_gradient.setConstant(NAN);
     cost.Derivatives(w.view(), z.tail(m), out, nullptr);

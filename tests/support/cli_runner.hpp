@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Shared helpers of the CLI tests: a scratch directory per test, running the ddpd binary
 // (DDPD_BINARY, defined by tests/CMakeLists.txt) through the shell, and reading files back.
@@ -23,8 +24,8 @@ inline std::string Config(const std::string& name) { return kSource + "/configs/
 struct TempDir {
   fs::path path;
   TempDir() {
-    path = fs::temp_directory_path() / ("ddpd_test_" + std::to_string(::getpid()) + "_" +
-                                        std::to_string(counter++));
+    path = fs::temp_directory_path() /
+           ("ddpd_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     fs::remove_all(path);
     fs::create_directories(path);
   }

@@ -1,7 +1,9 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Expression models shared by the expression tests and the benchmark: the paper's CSTR written
-// as an ode (the equations of models/cstr.hpp, same parameters), the linear example of docs/expressions.md,
-// and a nonlinear model with two distinct delays on different states using every function.
+// as an ode (the equations of models/cstr.hpp, same parameters), the linear example of
+// docs/expressions.md, and a nonlinear model with two distinct delays on different states using
+// every function.
 
 #include <string>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Counts heap allocations in a test executable, and the bytes they ask for. Include this header
 // in exactly one translation unit of an executable; read g_allocations and g_allocated_bytes.
@@ -28,7 +29,7 @@
 namespace {
 std::atomic<long> g_allocations{0};
 std::atomic<long long> g_allocated_bytes{0};  // requested sizes, frees not subtracted
-void* volatile g_sink = nullptr;  // pointers stored here escape: their allocations stay
+void* volatile g_sink = nullptr;              // pointers stored here escape: their allocations stay
 void Count(size_t bytes) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   g_allocated_bytes.fetch_add(static_cast<long long>(bytes), std::memory_order_relaxed);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A case that cannot run on this machine (an allocator, a tool or a limit it lacks) says so and
 // returns. The marker makes CTest count the case as skipped (tests/CMakeLists.txt sets it as the
@@ -5,8 +6,8 @@
 
 #include <catch2/catch.hpp>
 
-#define DDPD_SKIP(reason)             \
-  do {                                \
-    WARN("DDPD_SKIP: " << reason);    \
-    return;                           \
+#define DDPD_SKIP(reason)          \
+  do {                             \
+    WARN("DDPD_SKIP: " << reason); \
+    return;                        \
   } while (false)

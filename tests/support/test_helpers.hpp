@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Shared test builders: deterministic random matrices, a central-difference derivative checker,
 // window buffers for model tests, the paper's CSTR problem and random linear-quadratic delayed
@@ -56,7 +57,8 @@ inline Vector RandomVector(std::mt19937& rng, Eigen::Index size, double lo = -1.
 
 // Random delayed-RNN weights: lag weights uniform in +-lag_scale, biases in +-0.3, input
 // weights in +-1 (drawn in that order, lag by lag).
-inline RnnWeights RandomRnn(std::mt19937& rng, int n, int visible, int k, int m, double lag_scale = 0.6) {
+inline RnnWeights RandomRnn(std::mt19937& rng, int n, int visible, int k, int m,
+                            double lag_scale = 0.6) {
   RnnWeights w;
   w.delay_steps = k;
   w.state_dim = n;
@@ -135,8 +137,8 @@ inline DerivativeError CheckJacobian(const VectorFunction& f, const Vector& z,
 }
 
 // Gradient of a scalar function as a 1 x p Jacobian.
-inline DerivativeError CheckGradient(const std::function<double(const Vector&)>& f,
-                                     const Vector& z, const Vector& analytic, double h) {
+inline DerivativeError CheckGradient(const std::function<double(const Vector&)>& f, const Vector& z,
+                                     const Vector& analytic, double h) {
   return CheckJacobian([&](const Vector& y) { return Vector::Constant(1, f(y)); }, z,
                        analytic.transpose(), h);
 }
@@ -152,7 +154,8 @@ struct WindowBuffer {
   auto block(int j) { return storage.col(k_ - j); }
   auto block(int j) const { return storage.col(k_ - j); }
   WindowView view(double time = 0.0) const {
-    return WindowView(storage.data() + k_ * storage.rows(), static_cast<int>(storage.rows()), k_, time);
+    return WindowView(storage.data() + k_ * storage.rows(), static_cast<int>(storage.rows()), k_,
+                      time);
   }
 };
 
@@ -166,11 +169,10 @@ inline Problem MakeCstrProblem(int delay_steps, int horizon = 100, double dt = 0
   Problem p;
   p.dynamics =
       std::make_shared<EulerDiscretization>(std::make_shared<TwoStageCstr>(), dt, delay_steps);
-  p.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(4, 4),
-                                                       0.1 * Matrix::Identity(2, 2),
-                                                       Vector::Zero(4), window, delay_steps);
-  p.terminal_cost = std::make_shared<QuadraticWindowCost>(
-      Matrix::Identity(4, 4), Matrix(0, 0), Vector::Zero(4), window, delay_steps);
+  p.stage_cost = std::make_shared<QuadraticWindowCost>(
+      Matrix::Identity(4, 4), 0.1 * Matrix::Identity(2, 2), Vector::Zero(4), window, delay_steps);
+  p.terminal_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(4, 4), Matrix(0, 0),
+                                                          Vector::Zero(4), window, delay_steps);
   p.horizon = horizon;
   p.time_step = dt;
   Vector x0(4);
@@ -184,20 +186,20 @@ inline Problem MakeCstrProblem(int delay_steps, int horizon = 100, double dt = 0
 struct LinearQuadraticData {
   int n = 0, m = 0, k = 0, horizon = 0;
   CostWindow window = CostWindow::kHistory;
-  std::vector<Matrix> lags;  // A_0..A_k
-  Matrix input;              // B
-  Vector offset;             // c
+  std::vector<Matrix> lags;                              // A_0..A_k
+  Matrix input;                                          // B
+  Vector offset;                                         // c
   Matrix state_weight, control_weight, terminal_weight;  // P, R, P_N
-  Vector target;             // x*
-  Matrix history;            // n x (k+1), column j = x_{-j}
+  Vector target;                                         // x*
+  Matrix history;                                        // n x (k+1), column j = x_{-j}
   Problem problem;
 };
 
 // x_{i+1} = sum_j A_j x_{i-j} + B u_i + c. zero_lags lists lags j whose A_j is exactly zero.
 // The A_j are scaled so that sum_j ||A_j||_inf <= 0.95: the plant is stable, and H of the
 // condensed problem stays well conditioned over short horizons.
-inline LinearQuadraticData MakeLinearQuadratic(std::mt19937& rng, int n, int m, int k,
-                                               int horizon, CostWindow window,
+inline LinearQuadraticData MakeLinearQuadratic(std::mt19937& rng, int n, int m, int k, int horizon,
+                                               CostWindow window,
                                                const std::vector<int>& zero_lags = {}) {
   LinearQuadraticData d;
   d.n = n;
@@ -223,10 +225,10 @@ inline LinearQuadraticData MakeLinearQuadratic(std::mt19937& rng, int n, int m, 
   d.history = RandomMatrix(rng, n, k + 1);  // non-constant history
 
   d.problem.dynamics = std::make_shared<LinearDelayedDynamics>(d.lags, d.input, d.offset);
-  d.problem.stage_cost = std::make_shared<QuadraticWindowCost>(d.state_weight, d.control_weight,
-                                                               d.target, window, k);
-  d.problem.terminal_cost = std::make_shared<QuadraticWindowCost>(
-      d.terminal_weight, Matrix(0, 0), d.target, window, k);
+  d.problem.stage_cost =
+      std::make_shared<QuadraticWindowCost>(d.state_weight, d.control_weight, d.target, window, k);
+  d.problem.terminal_cost =
+      std::make_shared<QuadraticWindowCost>(d.terminal_weight, Matrix(0, 0), d.target, window, k);
   d.problem.horizon = horizon;
   d.problem.time_step = 0.1;
   d.problem.initial_history = d.history;
@@ -280,7 +282,9 @@ class HeadObservation final : public Observation {
   int plant_state_dim() const override { return n_; }
   int dim() const override { return dim_; }
   void Map(ConstVectorRef x, VectorRef y, ObservationScratch*) const override { y = x.head(dim_); }
-  void Jacobian(ConstVectorRef, MatrixRef j, ObservationScratch*) const override { j.setIdentity(); }
+  void Jacobian(ConstVectorRef, MatrixRef j, ObservationScratch*) const override {
+    j.setIdentity();
+  }
   Vector RestValue() const override { return Vector::Zero(dim_); }
 
  private:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Box-constrained Delayed DDP: the box QP of the control step against an exhaustive
 // active-set solve, a box-constrained linear-quadratic delayed problem against an independent
 // condensed QP, KKT at the solution from the backward pass's Q_u, the structured and dense
@@ -5,8 +6,8 @@
 // unconstrained iterates bit for bit.
 
 #include <Eigen/Cholesky>
-#include <utility>
 #include <catch2/catch.hpp>
+#include <utility>
 
 #include "ddpd/solver/box_control_step.hpp"
 #include "ddpd/solver/solver.hpp"
@@ -388,8 +389,9 @@ TEST_CASE("paper CSTR with bounds active: structured and dense give the same ite
       const bool s_at = s.controls(c, i) == lower[c] || s.controls(c, i) == upper[c];
       const bool d_at = d.controls(c, i) == lower[c] || d.controls(c, i) == upper[c];
       if (s_at == d_at) continue;
-      const double gap = std::min(std::abs(s.controls(c, i) - lower[c]) + std::abs(d.controls(c, i) - lower[c]),
-                                  std::abs(s.controls(c, i) - upper[c]) + std::abs(d.controls(c, i) - upper[c]));
+      const double gap =
+          std::min(std::abs(s.controls(c, i) - lower[c]) + std::abs(d.controls(c, i) - lower[c]),
+                   std::abs(s.controls(c, i) - upper[c]) + std::abs(d.controls(c, i) - upper[c]));
       INFO("step " << i << ", control " << c);
       CHECK(gap < 1e-9);
     }
@@ -409,7 +411,7 @@ TEST_CASE("paper CSTR with bounds converges from zeros to a KKT point (default s
   CHECK(run.summary.status == SolverStatus::kConverged);
   // The issue's acceptance bound; measured 8e-11 and 4e-11 (kkt_tolerance 1e-9 is the rule).
   CHECK(run.summary.kkt_residual <= 1e-8);
-  CHECK(run.summary.active_bounds >= 3);  // measured 3 and 37
+  CHECK(run.summary.active_bounds >= 3);       // measured 3 and 37
   CHECK(run.summary.gauss_newton_passes > 0);  // the fallback is what gets it there
   // With the fallback off the same solve creeps (mu ~ 1e5, J still ~ 100 after 100 iterations).
   SolverOptions never;

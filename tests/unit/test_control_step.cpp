@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The control step seam (solver/control_step.hpp): both backward passes take their d, K from a
 // ControlStep, and the structured pass drops the K^T M term of the value update only when the
 // step says its gain rows are exact (zero, or solving their row of Q~_uu K = -Q~_uw) and mu = 0.
@@ -31,7 +32,8 @@ class ClampFirstControl final : public ControlStep {
     d(0) = 0;
     d.tail(m - 1) = -llt.solve(q_u.tail(m - 1));
     gains_t.col(0).setZero();
-    gains_t.rightCols(m - 1) = -damping_ * llt.solve(q_wu_reg.rightCols(m - 1).transpose()).transpose();
+    gains_t.rightCols(m - 1) =
+        -damping_ * llt.solve(q_wu_reg.rightCols(m - 1).transpose()).transpose();
     return {true, claim_};
   }
 
@@ -43,7 +45,8 @@ class ClampFirstControl final : public ControlStep {
 // Passes a fixed answer on to the default step, to check the flag alone.
 class ReportingStep final : public ControlStep {
  public:
-  ReportingStep(std::unique_ptr<ControlStep> inner, bool full) : inner_(std::move(inner)), full_(full) {}
+  ReportingStep(std::unique_ptr<ControlStep> inner, bool full)
+      : inner_(std::move(inner)), full_(full) {}
   ControlStepResult Compute(const Matrix& q_uu_reg, const Vector& q_u, const Matrix& q_wu_reg,
                             Vector& d, MatrixRef gains_t) override {
     ControlStepResult r = inner_->Compute(q_uu_reg, q_u, q_wu_reg, d, gains_t);
@@ -66,7 +69,8 @@ Pass Compute(const Problem& problem, const Trajectory& nominal, std::unique_ptr<
              const BackwardPassSettings& settings) {
   Pass p;
   p.policy = Policy(problem);
-  p.ok = pass->ComputePolicy(nominal, JacobiansAlong(problem, nominal), settings, p.policy, p.expected);
+  p.ok = pass->ComputePolicy(nominal, JacobiansAlong(problem, nominal), settings, p.policy,
+                             p.expected);
   return p;
 }
 
@@ -158,7 +162,8 @@ TEST_CASE("the structured pass honours the control step's exact-rows report",
       // it at mu > 0; either way it matches the dense pass (1e-9: test_backends_agree.cpp).
       const Pass clamped = run(true, 1.0, true);
       REQUIRE(clamped.ok);
-      CHECK(RelativeDifference(clamped.policy.feedforward, dense_clamped.policy.feedforward) < 1e-9);
+      CHECK(RelativeDifference(clamped.policy.feedforward, dense_clamped.policy.feedforward) <
+            1e-9);
       CHECK(WorstGainDifference(clamped.policy, dense_clamped.policy) < 1e-9);
       CHECK(RelativeDifference(clamped.expected.linear, dense_clamped.expected.linear) < 1e-9);
       // Damped gains reported as inexact: the full update, matching the dense pass.
@@ -183,44 +188,50 @@ TEST_CASE("the structured pass honours the control step's exact-rows report",
 TEST_CASE("at mu = 0 the shortcut is exact up to rounding; the flag alone switches it",
           "[control_step]") {
   for (const Case& c : Cases()) {
-  INFO(c.name);
-  const Problem& problem = c.problem;
-  const Trajectory nominal = Nominal(problem);
-  const BackwardPassSettings settings{c.method, RegularizationType::kState, 0.0};
-  const Pass shortcut = Compute(problem, nominal, MakeStructuredBackwardPass(problem), settings);
-  const Pass full = Compute(
-      problem, nominal,
-      MakeStructuredBackwardPass(problem, std::make_unique<ReportingStep>(MakeInverseControlStep(2), false)),
-      settings);
-  const Pass dense = Compute(problem, nominal, MakeDenseBackwardPass(problem), settings);
-  REQUIRE((shortcut.ok && full.ok && dense.ok));
-  // M = Q_uu K + Q_uw is zero up to rounding for unconstrained gains, so the two forms agree to
-  // rounding (1e-9 as between backends), and both with the dense reference.
-  CHECK(RelativeDifference(shortcut.policy.feedforward, full.policy.feedforward) < 1e-9);
-  CHECK(WorstGainDifference(shortcut.policy, full.policy) < 1e-9);
-  CHECK(WorstGainDifference(full.policy, dense.policy) < 1e-9);
-  // The default step with the default flag is the solver's path: bit for bit the same as
-  // passing the default step explicitly.
-  const Pass explicit_default =
-      Compute(problem, nominal, MakeStructuredBackwardPass(problem, MakeInverseControlStep(2)), settings);
-  CHECK(explicit_default.policy.feedforward == shortcut.policy.feedforward);
-  for (size_t i = 0; i < shortcut.policy.gains.size(); ++i)
-    CHECK(explicit_default.policy.gains[i] == shortcut.policy.gains[i]);
+    INFO(c.name);
+    const Problem& problem = c.problem;
+    const Trajectory nominal = Nominal(problem);
+    const BackwardPassSettings settings{c.method, RegularizationType::kState, 0.0};
+    const Pass shortcut = Compute(problem, nominal, MakeStructuredBackwardPass(problem), settings);
+    const Pass full =
+        Compute(problem, nominal,
+                MakeStructuredBackwardPass(
+                    problem, std::make_unique<ReportingStep>(MakeInverseControlStep(2), false)),
+                settings);
+    const Pass dense = Compute(problem, nominal, MakeDenseBackwardPass(problem), settings);
+    REQUIRE((shortcut.ok && full.ok && dense.ok));
+    // M = Q_uu K + Q_uw is zero up to rounding for unconstrained gains, so the two forms agree to
+    // rounding (1e-9 as between backends), and both with the dense reference.
+    CHECK(RelativeDifference(shortcut.policy.feedforward, full.policy.feedforward) < 1e-9);
+    CHECK(WorstGainDifference(shortcut.policy, full.policy) < 1e-9);
+    CHECK(WorstGainDifference(full.policy, dense.policy) < 1e-9);
+    // The default step with the default flag is the solver's path: bit for bit the same as
+    // passing the default step explicitly.
+    const Pass explicit_default = Compute(
+        problem, nominal, MakeStructuredBackwardPass(problem, MakeInverseControlStep(2)), settings);
+    CHECK(explicit_default.policy.feedforward == shortcut.policy.feedforward);
+    for (size_t i = 0; i < shortcut.policy.gains.size(); ++i)
+      CHECK(explicit_default.policy.gains[i] == shortcut.policy.gains[i]);
   }
 }
 
 TEST_CASE("an undefined control step fails the pass", "[control_step]") {
   class Undefined final : public ControlStep {
    public:
-    ControlStepResult Compute(const Matrix&, const Vector&, const Matrix&, Vector&, MatrixRef) override {
+    ControlStepResult Compute(const Matrix&, const Vector&, const Matrix&, Vector&,
+                              MatrixRef) override {
       return {};
     }
   };
   const Problem problem = MakeCstrProblem(2, 10);
   const Trajectory nominal = Nominal(problem);
   const BackwardPassSettings settings;
-  CHECK(!Compute(problem, nominal, MakeStructuredBackwardPass(problem, std::make_unique<Undefined>()), settings).ok);
-  CHECK(!Compute(problem, nominal, MakeDenseBackwardPass(problem, std::make_unique<Undefined>()), settings).ok);
+  CHECK(!Compute(problem, nominal,
+                 MakeStructuredBackwardPass(problem, std::make_unique<Undefined>()), settings)
+             .ok);
+  CHECK(!Compute(problem, nominal, MakeDenseBackwardPass(problem, std::make_unique<Undefined>()),
+                 settings)
+             .ok);
 }
 
 }  // namespace

@@ -1,8 +1,8 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The rule that turns a delay in seconds into k steps (core/delay_steps.hpp), shared by the
 // config reader, the RNN model type and the expressions' delay().
 
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <limits>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Evaluating compiled expression models, costs and observations allocates nothing: Next,
 // Jacobian and HessianContraction with the model's scratch, the cost's Value and Derivatives
 // and the observation's Map and Jacobian with theirs, however many compiled programs a thread
@@ -110,7 +111,8 @@ TEST_CASE("expression observations: no allocation per Map and Jacobian with thei
   for (int o = 0; o < 9; ++o) {
     observations.push_back(std::make_unique<ExpressionObservation>(
         std::vector<std::string>{"x", "theta"},
-        std::vector<std::string>{std::to_string(0.5 + 0.1 * o) + "*x", "0.9*sin(theta)", "-0.9*cos(theta)"},
+        std::vector<std::string>{std::to_string(0.5 + 0.1 * o) + "*x", "0.9*sin(theta)",
+                                 "-0.9*cos(theta)"},
         Vector::Zero(2)));
     scratches.push_back(observations.back()->CreateScratch());
   }
@@ -212,9 +214,10 @@ TEST_CASE(
   CHECK(after == seen[calls - 1]);
 }
 
-TEST_CASE("a discrete expression model with N = 1000 and lag(x, 50) solves without allocating "
-          "inside iterations",
-          "[allocation][expr][solve]") {
+TEST_CASE(
+    "a discrete expression model with N = 1000 and lag(x, 50) solves without allocating "
+    "inside iterations",
+    "[allocation][expr][solve]") {
   // The issue's size: k = 50 (only blocks 0 and 50 active), N = 1000, with a nonlinear delayed
   // term, so that several iterations run (each with rollouts, backward passes, line searches).
   ModelSpec spec;
@@ -229,8 +232,9 @@ TEST_CASE("a discrete expression model with N = 1000 and lag(x, 50) solves witho
   const int k = 50;
   Problem problem;
   problem.dynamics = model;
-  problem.stage_cost = std::make_shared<QuadraticWindowCost>(
-      Matrix::Identity(2, 2), 0.1 * Matrix::Identity(1, 1), Vector::Zero(2), CostWindow::kCurrent, k);
+  problem.stage_cost =
+      std::make_shared<QuadraticWindowCost>(Matrix::Identity(2, 2), 0.1 * Matrix::Identity(1, 1),
+                                            Vector::Zero(2), CostWindow::kCurrent, k);
   problem.terminal_cost = std::make_shared<QuadraticWindowCost>(
       10 * Matrix::Identity(2, 2), Matrix(0, 0), Vector::Zero(2), CostWindow::kCurrent, k);
   problem.horizon = 1000;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The expression language: what it accepts (numbers in every C form, precedence, pi,
 // parameters) and every error class with its part, column and message text.
 

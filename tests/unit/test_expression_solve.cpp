@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The paper's CSTR written as an expression ode (euler) solved by the Solver: the same
 // iterations and J as the built-in EulerDiscretization(TwoStageCstr) with the cost of
 // configs/cstr_paper.yaml (P = I, R = 0.1 I, terminal P, history window, x0 = [0.15, -0.03,

@@ -1,12 +1,12 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // ddpd's main() maps in the first half megabyte of heap in one call (apps/ddpd/heap_prefault):
 // the pages must then be resident (mincore), and the heap must behave as before.
-
-#include <catch2/catch.hpp>
 
 #include <malloc.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <catch2/catch.hpp>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>

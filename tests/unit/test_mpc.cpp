@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Receding-horizon control (sim/receding_horizon.hpp) and the network observer
 // (sim/network_observer.hpp) on problems built in code.
 
@@ -51,8 +52,8 @@ TEST_CASE("mpc: zero noise, no mismatch, full shrinking horizon reproduces the o
   // 4.5e-9) and its states by what that moves them (measured 4.7e-10: dt = 0.05 scales them);
   // a wrong window or history in the loop shows at the 1e-2 level. The 1e-9 adds rounding over
   // 40 re-solves (~1e-13 each).
-  const double declined = open_loop.history.back().step_norm *
-                          (1 + solver.trajectory().controls.cwiseAbs().maxCoeff());
+  const double declined =
+      open_loop.history.back().step_norm * (1 + solver.trajectory().controls.cwiseAbs().maxCoeff());
   REQUIRE(declined < 3e-8);  // 3x the measured value: else the open loop stopped early
   const double tol = 1e-9 + 2 * declined;
   Problem plant = model;  // the same model: no mismatch
@@ -210,8 +211,7 @@ NetworkObserverSettings Kalman(double process, double measurement, double initia
   return s;
 }
 
-TEST_CASE("kalman observer: without process noise and initial variance it only predicts",
-          "[mpc]") {
+TEST_CASE("kalman observer: without process noise and initial variance it only predicts", "[mpc]") {
   std::mt19937 rng(5);
   const int n = 8, visible = 2, k = 2, m = 1, steps = 20;
   const auto network = std::make_shared<DelayedRnnDynamics>(RandomRnn(rng, n, visible, k, m));

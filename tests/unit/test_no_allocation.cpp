@@ -1,12 +1,13 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The structured solver allocates nothing on the heap inside an iteration.
 //
 // This executable counts heap allocations (tests/malloc_counter.hpp: the C allocation functions
-// are interposed, or under AddressSanitizer its allocation hook counts). The iteration callback records the counter into
-// preallocated storage (it allocates nothing itself); between the callback of the initial
-// rollout and the last one the counter must not move, nor between the last callback and the
-// return (the final policy recomputation). (Iteration 1 used to be excluded: Solve built the
-// fixed line search's one-entry std::vector there; it is now a Solver member.) Everything inside
-// the loop, including iterations whose backward pass restarts with a larger mu, whose line
+// are interposed, or under AddressSanitizer its allocation hook counts). The iteration callback
+// records the counter into preallocated storage (it allocates nothing itself); between the callback
+// of the initial rollout and the last one the counter must not move, nor between the last callback
+// and the return (the final policy recomputation). (Iteration 1 used to be excluded: Solve built
+// the fixed line search's one-entry std::vector there; it is now a Solver member.) Everything
+// inside the loop, including iterations whose backward pass restarts with a larger mu, whose line
 // search fails, or where the solve stalls, is covered; the last test covers a whole repeated
 // Solve.
 // The dense backend is a reference and may allocate; it is not tested here.
@@ -15,10 +16,9 @@
 
 #include <array>
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cstddef>
 #include <cstdlib>
-
-#include <catch2/catch.hpp>
 
 #include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/sim/network_observer.hpp"
@@ -26,7 +26,6 @@
 #include "ddpd/solver/solver.hpp"
 #include "malloc_counter.hpp"
 #include "test_helpers.hpp"
-
 
 namespace ddpd {
 namespace test {
@@ -72,7 +71,8 @@ struct Coverage {
 
 Coverage CheckNoAllocation(const Outcome& out) {
   const Trace& t = out.trace;
-  INFO(out.summary.Message() << ", " << t.size - 1 << " iterations, J = " << out.summary.final_cost);
+  INFO(out.summary.Message() << ", " << t.size - 1
+                             << " iterations, J = " << out.summary.final_cost);
   REQUIRE(t.size == static_cast<int>(out.summary.history.size()));  // one callback per record
   REQUIRE(t.size >= 3);  // at least one iteration inside the checked window
   Coverage c;
@@ -80,8 +80,8 @@ Coverage CheckNoAllocation(const Outcome& out) {
     const IterationRecord& r = t.records[it];
     INFO("iteration " << it << ": allocations since the initial rollout: "
                       << t.allocations[it] - t.allocations[0] << " (backward passes "
-                      << r.backward_passes << ", trials " << r.line_search_trials
-                      << ", accepted " << r.accepted << ")");
+                      << r.backward_passes << ", trials " << r.line_search_trials << ", accepted "
+                      << r.accepted << ")");
     CHECK(t.allocations[it] == t.allocations[0]);  // exactly zero allocations
     ++c.iterations;
     c.restarts += r.backward_passes - 1;
@@ -159,8 +159,10 @@ TEST_CASE("structured solver: no allocation inside iterations on the paper CSTR 
       for (Method method : {Method::kDdp, Method::kIlqr}) {
         INFO("method " << ToString(method) << ", box " << box);
         Problem bounded = problem;
-        bounded.control_bounds.lower = box == 0 ? Vector::Constant(2, -0.5) : Vector(Eigen::Vector2d(-0.2, -1.0));
-        bounded.control_bounds.upper = box == 0 ? Vector::Constant(2, 0.5) : Vector(Eigen::Vector2d(1.0, 0.25));
+        bounded.control_bounds.lower =
+            box == 0 ? Vector::Constant(2, -0.5) : Vector(Eigen::Vector2d(-0.2, -1.0));
+        bounded.control_bounds.upper =
+            box == 0 ? Vector::Constant(2, 0.5) : Vector(Eigen::Vector2d(1.0, 0.25));
         const Outcome out = SolveTraced(bounded, Structured(method), u0);
         CHECK(out.summary.active_bounds > 0);  // the bounds bind at the solution
         add(CheckNoAllocation(out));
@@ -219,7 +221,6 @@ TEST_CASE("structured solver: no allocation inside iterations with long inner di
   }
 }
 
-
 }  // namespace
 }  // namespace test
 }  // namespace ddpd
@@ -260,7 +261,6 @@ TEST_CASE("structured solver: a repeated Solve on one Solver allocates nothing",
     CHECK(summary.iterations == first_iterations);
   }
 }
-
 
 TEST_CASE("mpc: a re-solve allocates nothing", "[allocation][mpc]") {
   // Everything a run allocates is sized once per worker (solvers, trajectories) or once per

@@ -1,11 +1,11 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The fan-out onto threads (core/parallel_for.hpp) that Monte Carlo, MPC, the trainer and the
 // sweep share: every index and every worker exactly once, and a worker's exception on the
 // caller's thread after all threads are joined (a thread's uncaught exception would be
 // std::terminate and end this test executable).
 
-#include <catch2/catch.hpp>
-
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <stdexcept>
 #include <thread>

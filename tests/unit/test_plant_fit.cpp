@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The rules by which ddpd simulate and ddpd mpc accept a plant (sim/plant_fit.hpp): each holds
 // for a fitting plant and names both sizes when it fails. The end-to-end messages, with their
 // config locations, are checked by test_io_simulate and test_io_mpc.
@@ -27,8 +28,10 @@ class SizedObservation final : public Observation {
   std::string name() const override { return "sized"; }
   int plant_state_dim() const override { return plant_n_; }
   int dim() const override { return dim_; }
-  void Map(ConstVectorRef, VectorRef y) const override { y.setZero(); }
-  void Jacobian(ConstVectorRef, MatrixRef jacobian) const override { jacobian.setZero(); }
+  void Map(ConstVectorRef, VectorRef y, ObservationScratch*) const override { y.setZero(); }
+  void Jacobian(ConstVectorRef, MatrixRef jacobian, ObservationScratch*) const override {
+    jacobian.setZero();
+  }
   Vector RestValue() const override { return Vector::Zero(dim_); }
 
  private:

@@ -1,8 +1,8 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // ReadFiniteNumber, the rule for numbers in CSV cells and expression literals: a whole text, one
 // finite number; a number below the smallest double rounds (1e-999 is 0: it was refused as "not
 // finite"), one above the largest is refused.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <limits>
 #include <string>
@@ -25,7 +25,7 @@ TEST_CASE("ReadFiniteNumber: whole finite numbers, underflow rounds, overflow is
   CHECK(v == 0.0);
   CHECK(Read("-1e-999", v));
   CHECK(v == 0.0);
-  CHECK(std::signbit(v));  // -0, the nearest double to a tiny negative number
+  CHECK(std::signbit(v));    // -0, the nearest double to a tiny negative number
   CHECK(Read("5e-324", v));  // the smallest subnormal
   CHECK(v == std::numeric_limits<double>::denorm_min());
   CHECK(Read("1.7976931348623157e308", v));

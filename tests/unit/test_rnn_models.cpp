@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The models of the pendulum experiment (paper Section V) against central differences and the
 // solver:
 //  - DelayedRnnDynamics: Next against the formula written out here, the Jacobian per lag block
@@ -15,21 +16,19 @@
 #include <errno.h>
 
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cstddef>
 #include <cstdlib>
 
-#include <catch2/catch.hpp>
-
+#include "ddpd/models/cartpole_dynamics.hpp"
 #include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/models/pendulum_angle_cost.hpp"
-#include "ddpd/models/cartpole_dynamics.hpp"
 #include "ddpd/models/pendulum_dynamics.hpp"
 #include "ddpd/plants/cartpole_observation.hpp"
 #include "ddpd/solver/solver.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 #include "malloc_counter.hpp"
 #include "test_helpers.hpp"
-
 
 namespace ddpd {
 namespace test {
@@ -54,7 +53,8 @@ struct StackedModel {
   int m() const { return f.control_dim(); }
   WindowBuffer Load(const Vector& z) const {
     WindowBuffer w = window;
-    for (int a = 0; a < f.num_active(); ++a) w.block(f.active_blocks()[a]) = z.segment(a * n(), n());
+    for (int a = 0; a < f.num_active(); ++a)
+      w.block(f.active_blocks()[a]) = z.segment(a * n(), n());
     return w;
   }
   Vector Next(const Vector& z) const {
@@ -82,8 +82,9 @@ struct StackedModel {
 // ---------------------------------------------------------------------------------------------
 // DelayedRnnDynamics
 
-TEST_CASE("DelayedRnnDynamics: Next, Jacobian per block and Hessian contraction vs central differences",
-          "[model][rnn]") {
+TEST_CASE(
+    "DelayedRnnDynamics: Next, Jacobian per block and Hessian contraction vs central differences",
+    "[model][rnn]") {
   const int n = 6, visible = 2, k = 3, m = 1, blocks = k + 1, size = blocks * n + m;
   std::mt19937 rng(31415);
   const RnnWeights weights = RandomRnn(rng, n, visible, k, m);
@@ -124,7 +125,8 @@ TEST_CASE("DelayedRnnDynamics: Next, Jacobian per block and Hessian contraction 
     const Matrix J = model.Jacobian(point);
     const DerivativeError ej =
         CheckJacobian([&](const Vector& y) { return model.Next(y); }, point, J, h);
-    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col << "), max_rel " << ej.max_rel);
+    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col << "), max_rel "
+                              << ej.max_rel);
     CHECK(ej.max_rel < tolerance);
     // Per block, not only overall: each lag block and u on its own scale.
     for (int j = 0; j <= blocks; ++j) {
@@ -138,8 +140,10 @@ TEST_CASE("DelayedRnnDynamics: Next, Jacobian per block and Hessian contraction 
 
     const Matrix H = model.Contraction(point, lambda);
     const DerivativeError eh = CheckJacobian(
-        [&](const Vector& y) { return Vector(model.Jacobian(y).transpose() * lambda); }, point, H, h);
-    INFO("Hessian: max_abs " << eh.max_abs << " at (" << eh.row << "," << eh.col << "), max_rel " << eh.max_rel);
+        [&](const Vector& y) { return Vector(model.Jacobian(y).transpose() * lambda); }, point, H,
+        h);
+    INFO("Hessian: max_abs " << eh.max_abs << " at (" << eh.row << "," << eh.col << "), max_rel "
+                             << eh.max_rel);
     CHECK(eh.max_rel < tolerance);
     CHECK((H - H.transpose()).cwiseAbs().maxCoeff() == 0.0);  // symmetrised exactly
     // Different lag blocks couple only through the output tanh (the G^T C G term): those blocks
@@ -205,8 +209,9 @@ TEST_CASE("RnnFastTanh is within kFastTanhMaxError of tanh, relative, on a dense
   auto check = [&](double x) {
     const long double reference = tanhl(static_cast<long double>(x));
     const double fast = RnnFastTanh(x);
-    const double error = reference == 0 ? std::fabs(fast)
-                                        : static_cast<double>(std::fabs((fast - reference) / reference));
+    const double error = reference == 0
+                             ? std::fabs(fast)
+                             : static_cast<double>(std::fabs((fast - reference) / reference));
     if (error > worst) worst = error, worst_x = x;
     const double mirrored = RnnFastTanh(-x);
     if (mirrored != -fast) worst = 1, worst_x = -x;  // odd, exactly
@@ -270,8 +275,8 @@ TEST_CASE("PendulumDynamics: exact derivatives of the RK4 map vs central differe
   for (int sample = 0; sample < 8; ++sample) {
     Vector z(3);
     z << angle(rng), rate(rng), input(rng);
-    if (sample == 0) z << 0.0, 0.0, 0.0;          // hanging at rest
-    if (sample == 1) z << kPi, 0.0, 0.0;          // upright at rest
+    if (sample == 0) z << 0.0, 0.0, 0.0;  // hanging at rest
+    if (sample == 1) z << kPi, 0.0, 0.0;  // upright at rest
     const Vector lambda = RandomVector(rng, 2, -3.0, 3.0);
     INFO("sample " << sample << ", z = " << z.transpose());
     StackedModel model{f, WindowBuffer(2, 0)};
@@ -291,8 +296,10 @@ TEST_CASE("PendulumDynamics: exact derivatives of the RK4 map vs central differe
     // (measured <= 9.6e-11).
     const double h = 1e-5;
     const Matrix J = model.Jacobian(z);
-    const DerivativeError ej = CheckJacobian([&](const Vector& y) { return model.Next(y); }, z, J, h);
-    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col << "), max_rel " << ej.max_rel);
+    const DerivativeError ej =
+        CheckJacobian([&](const Vector& y) { return model.Next(y); }, z, J, h);
+    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col << "), max_rel "
+                              << ej.max_rel);
     CHECK(ej.max_rel < 1e-8);
     CHECK(J == Matrix(first));
 
@@ -304,10 +311,12 @@ TEST_CASE("PendulumDynamics: exact derivatives of the RK4 map vs central differe
     const Matrix H = model.Contraction(z, lambda);
     const DerivativeError eh = CheckJacobian(
         [&](const Vector& y) { return Vector(model.Jacobian(y).transpose() * lambda); }, z, H, h);
-    INFO("Hessian: max_abs " << eh.max_abs << " at (" << eh.row << "," << eh.col << "), scale " << eh.scale);
+    INFO("Hessian: max_abs " << eh.max_abs << " at (" << eh.row << "," << eh.col << "), scale "
+                             << eh.scale);
     CHECK(eh.max_abs < 1e-8 * std::max(eh.scale, 1e-2));
     CHECK((H - H.transpose()).cwiseAbs().maxCoeff() == 0.0);  // exactly symmetric
-    if (sample >= 2) CHECK(eh.scale > 1e-4);  // away from rest the contraction is not trivially zero
+    if (sample >= 2)
+      CHECK(eh.scale > 1e-4);  // away from rest the contraction is not trivially zero
 
     // Each component's Hessian on its own (lambda = e_r).
     for (int r = 0; r < 2; ++r) {
@@ -357,7 +366,8 @@ struct StackedCost {
   Vector Gradient(const Vector& z, Matrix* hessian = nullptr) const {
     CostDerivatives out;
     out.Resize(n, std::max(m, 1), k + 1);
-    for (Matrix* a : {&out.state_gradient, &out.state_hessian, &out.cross_hessian, &out.control_hessian})
+    for (Matrix* a :
+         {&out.state_gradient, &out.state_hessian, &out.cross_hessian, &out.control_hessian})
       a->setConstant(NAN);  // what is written must be everything the solver reads
     out.control_gradient.setConstant(NAN);
     cost.Derivatives(Load(z).view(), z.tail(m), out, nullptr);
@@ -368,7 +378,8 @@ struct StackedCost {
     if (hessian) {
       *hessian = Matrix::Zero(size, size);
       for (int j = 0; j <= k; ++j)
-        if (cost.HasStateHessianBlock(j)) hessian->block(j * n, j * n, n, n) = out.state_hessian.middleCols(j * n, n);
+        if (cost.HasStateHessianBlock(j))
+          hessian->block(j * n, j * n, n, n) = out.state_hessian.middleCols(j * n, n);
       hessian->block(0, (k + 1) * n, n, m) = out.cross_hessian.leftCols(m);
       hessian->block((k + 1) * n, 0, m, n) = out.cross_hessian.leftCols(m).transpose();
       hessian->bottomRightCorner(m, m) = out.control_hessian.topLeftCorner(m, m);
@@ -395,7 +406,7 @@ TEST_CASE("PendulumAngleCost: value, gradient and Hessian of both forms around h
   // Angles: exactly hanging and upright, just beside them on both sides, and generic ones.
   for (double theta : {0.0, 1e-3, -1e-3, kPi, kPi - 1e-3, kPi + 1e-3, 2.0, -2.5, 5.0}) {
     const double scale = visible ? (theta > 0 ? 0.9 : 0.3) : 1.0;  // "any scale"
-    Vector z = RandomVector(rng, (k + 1) * n + m, -0.9, 0.9);  // hidden, older blocks, u
+    Vector z = RandomVector(rng, (k + 1) * n + m, -0.9, 0.9);      // hidden, older blocks, u
     if (visible) {
       z[0] = scale * std::sin(theta);
       z[1] = -scale * std::cos(theta);
@@ -408,28 +419,34 @@ TEST_CASE("PendulumAngleCost: value, gradient and Hessian of both forms around h
     // The value is the angle error whichever form reads it. Visible: |v| is regularised by
     // eps = 1e-6, a relative change of eps^2 / (2 scale^2) <= 6e-12 of the angle term.
     const double u2 = m ? z.tail(1).squaredNorm() : 0.0;
-    const double expected = weight * (1.0 - std::cos(theta - target)) + (m ? 0.5 * control_weight * u2 : 0.0);
+    const double expected =
+        weight * (1.0 - std::cos(theta - target)) + (m ? 0.5 * control_weight * u2 : 0.0);
     CHECK(stacked.Value(z) == Approx(expected).margin(1e-11));
 
     // The angle term is smooth with |d^3 L| <~ W / |v|^3 <~ 60 (scale 0.3): at h = 1e-6 the
     // central difference errs by <~ 1e-11 + eps |L| / h ~ 1e-10. Bound 1e-8 absolute.
     Matrix hessian;
     const Vector grad = stacked.Gradient(z, &hessian);
-    const DerivativeError eg = CheckGradient([&](const Vector& y) { return stacked.Value(y); }, z, grad, 1e-6);
+    const DerivativeError eg =
+        CheckGradient([&](const Vector& y) { return stacked.Value(y); }, z, grad, 1e-6);
     INFO("gradient: max_abs " << eg.max_abs << " at " << eg.col);
     CHECK(eg.max_abs < 1e-8);
     // The gradient's derivative: eps |grad| / h ~ 1e-9 (|grad| <~ W / |v| ~ 6). Bound 1e-8
     // absolute (measured <= 4.5e-10; the gradient itself measured <= 1.8e-10).
-    const DerivativeError eh = CheckJacobian([&](const Vector& y) { return stacked.Gradient(y); }, z, hessian, 1e-6);
+    const DerivativeError eh =
+        CheckJacobian([&](const Vector& y) { return stacked.Gradient(y); }, z, hessian, 1e-6);
     INFO("Hessian: max_abs " << eh.max_abs << " at (" << eh.row << "," << eh.col << ")");
     CHECK(eh.max_abs < 1e-8);
 
     // Only the angle coordinates carry angle derivatives: hidden units, theta_dot and the
     // older blocks are exactly zero.
     const int angle_coordinates = visible ? 2 : 1;
-    CHECK(grad.segment(angle_coordinates, (k + 1) * n - angle_coordinates).cwiseAbs().maxCoeff() == 0.0);
-    CHECK(hessian.topLeftCorner(n, n).bottomRows(n - angle_coordinates).cwiseAbs().maxCoeff() == 0.0);
-    CHECK(hessian.topLeftCorner(n, n).rightCols(n - angle_coordinates).cwiseAbs().maxCoeff() == 0.0);
+    CHECK(grad.segment(angle_coordinates, (k + 1) * n - angle_coordinates).cwiseAbs().maxCoeff() ==
+          0.0);
+    CHECK(hessian.topLeftCorner(n, n).bottomRows(n - angle_coordinates).cwiseAbs().maxCoeff() ==
+          0.0);
+    CHECK(hessian.topLeftCorner(n, n).rightCols(n - angle_coordinates).cwiseAbs().maxCoeff() ==
+          0.0);
     if (!visible) {
       // theta directly: gradient W sin(theta - target), curvature W cos(theta - target).
       // The same closed forms evaluated here: equal up to one rounding of an O(1) number.
@@ -469,7 +486,8 @@ TEST_CASE("PendulumAngleCost: the visible form is finite at |v| = 0 and invarian
     b << 0.95 * std::sin(theta), -0.95 * std::cos(theta), 0.0;
     CHECK(stacked.Value(a) == Approx(stacked.Value(b)).margin(1e-10));
   }
-  CHECK_THROWS_AS(PendulumAngleCost(AngleSource::kVisible, 1.0, 0.0, kPi, 1), std::invalid_argument);
+  CHECK_THROWS_AS(PendulumAngleCost(AngleSource::kVisible, 1.0, 0.0, kPi, 1),
+                  std::invalid_argument);
   CHECK_THROWS_AS(PendulumAngleCost(AngleSource::kState, -1.0, 0.0, kPi, 2), std::invalid_argument);
   CHECK_THROWS_AS(PendulumAngleCost(AngleSource::kState, 1.0, NAN, kPi, 2), std::invalid_argument);
 }
@@ -495,8 +513,8 @@ Problem RnnTrackingProblem(const RnnWeights& weights, int horizon) {
   const Trajectory reference = RolloutControls(p, Matrix::Constant(1, horizon, 1.0));
   Vector target = Vector::Zero(n);
   target.head(2) = reference.states.col(reference.states.cols() - 1).head(2);
-  p.stage_cost = std::make_shared<QuadraticWindowCost>(visible, 0.01 * Matrix::Identity(1, 1), target,
-                                                       CostWindow::kCurrent, k);
+  p.stage_cost = std::make_shared<QuadraticWindowCost>(visible, 0.01 * Matrix::Identity(1, 1),
+                                                       target, CostWindow::kCurrent, k);
   p.terminal_cost = std::make_shared<QuadraticWindowCost>(10.0 * visible, Matrix(0, 0), target,
                                                           CostWindow::kCurrent, k);
   return p;
@@ -533,8 +551,10 @@ TEST_CASE("PendulumDynamics inside the Solver: classic DDP swings the true pendu
   const PendulumParameters parameters;
   Problem problem;
   problem.dynamics = std::make_shared<PendulumDynamics>(parameters);
-  problem.stage_cost = std::make_shared<PendulumAngleCost>(AngleSource::kState, 1.0, 0.0008, kPi, 2);
-  problem.terminal_cost = std::make_shared<PendulumAngleCost>(AngleSource::kState, 10.0, 0.0, kPi, 2);
+  problem.stage_cost =
+      std::make_shared<PendulumAngleCost>(AngleSource::kState, 1.0, 0.0008, kPi, 2);
+  problem.terminal_cost =
+      std::make_shared<PendulumAngleCost>(AngleSource::kState, 10.0, 0.0, kPi, 2);
   problem.horizon = 50;
   problem.time_step = parameters.dt;
   problem.initial_history = Matrix::Zero(2, 1);
@@ -576,27 +596,33 @@ TEST_CASE("CartPoleRhs: the accelerations solve the Lagrange equations", "[model
     const CartPoleState<double> x{rate(rng), angle(rng), rate(rng), rate(rng)};
     const double u = input(rng);
     const CartPoleState<double> d = CartPoleRhs(p, x, u);
-    const double M = p.cart_mass, m = p.pole_mass, l = p.pole_length, s = std::sin(x[1]), c = std::cos(x[1]);
+    const double M = p.cart_mass, m = p.pole_mass, l = p.pole_length, s = std::sin(x[1]),
+                 c = std::cos(x[1]);
     CHECK(d[0] == x[2]);
     CHECK(d[1] == x[3]);
     // Residuals of the two equations of models/cartpole.hpp; terms are ~|u| + m l theta_dot^2 ~ 40,
     // so a few ulps of that (1e-12) is rounding, anything larger a wrong solve.
-    const double cart = (M + m) * d[2] + m * l * c * d[3] - m * l * s * x[3] * x[3] - (u - p.cart_friction * x[2]);
-    const double pole = m * l * c * d[2] + m * l * l * d[3] + m * p.gravity * l * s + p.pole_friction * x[3];
+    const double cart =
+        (M + m) * d[2] + m * l * c * d[3] - m * l * s * x[3] * x[3] - (u - p.cart_friction * x[2]);
+    const double pole =
+        m * l * c * d[2] + m * l * l * d[3] + m * p.gravity * l * s + p.pole_friction * x[3];
     CHECK(std::abs(cart) < 1e-12);
     CHECK(std::abs(pole) < 1e-12);
   }
   // Hanging and upright at rest are equilibria; near hanging the pole's stiffness is
   // g (M + m) / (M l) (the cart moves with it).
   CHECK(CartPoleRhs(p, CartPoleState<double>{0, 0, 0, 0}, 0.0)[3] == 0.0);
-  CHECK(std::abs(CartPoleRhs(p, CartPoleState<double>{0, kPi, 0, 0}, 0.0)[3]) < 1e-14);  // sin(pi) ~ 1e-16
+  CHECK(std::abs(CartPoleRhs(p, CartPoleState<double>{0, kPi, 0, 0}, 0.0)[3]) <
+        1e-14);  // sin(pi) ~ 1e-16
   const double small = 1e-6;
   const double stiffness = -CartPoleRhs(p, CartPoleState<double>{0, small, 0, 0}, 0.0)[3] / small;
   // Linearization error is O(small^2) relative.
-  CHECK(stiffness == Approx(p.gravity * (p.cart_mass + p.pole_mass) / (p.cart_mass * p.pole_length)).epsilon(1e-9));
+  CHECK(stiffness == Approx(p.gravity * (p.cart_mass + p.pole_mass) / (p.cart_mass * p.pole_length))
+                         .epsilon(1e-9));
 }
 
-TEST_CASE("CartPoleDynamics: exact derivatives of the RK4 map vs central differences", "[model][cartpole]") {
+TEST_CASE("CartPoleDynamics: exact derivatives of the RK4 map vs central differences",
+          "[model][cartpole]") {
   const int substeps = GENERATE(1, 3);
   CartPoleParameters p;
   p.substeps = substeps;
@@ -604,7 +630,8 @@ TEST_CASE("CartPoleDynamics: exact derivatives of the RK4 map vs central differe
   INFO("substeps " << substeps);
   REQUIRE(f.stacked_dim() == 5);
   std::mt19937 rng(1618 + substeps);
-  std::uniform_real_distribution<double> position(-2.0, 2.0), angle(-4.0, 4.0), rate(-8.0, 8.0), input(-20.0, 20.0);
+  std::uniform_real_distribution<double> position(-2.0, 2.0), angle(-4.0, 4.0), rate(-8.0, 8.0),
+      input(-20.0, 20.0);
   for (int sample = 0; sample < 8; ++sample) {
     Vector z(5);
     z << position(rng), angle(rng), rate(rng), rate(rng), input(rng);
@@ -626,8 +653,10 @@ TEST_CASE("CartPoleDynamics: exact derivatives of the RK4 map vs central differe
     // relative to the largest Jacobian entry (~1): bound 1e-8.
     const double h = 1e-5;
     const Matrix J = model.Jacobian(z);
-    const DerivativeError ej = CheckJacobian([&](const Vector& y) { return model.Next(y); }, z, J, h);
-    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col << "), max_rel " << ej.max_rel);
+    const DerivativeError ej =
+        CheckJacobian([&](const Vector& y) { return model.Next(y); }, z, J, h);
+    INFO("Jacobian: max_abs " << ej.max_abs << " at (" << ej.row << "," << ej.col << "), max_rel "
+                              << ej.max_rel);
     CHECK(ej.max_rel < 1e-8);
     CHECK(J == Matrix(first));
 
@@ -635,26 +664,32 @@ TEST_CASE("CartPoleDynamics: exact derivatives of the RK4 map vs central differe
     // eps 3 / h ~ 1e-10 absolute; bound 1e-8 of the largest entry, floored at 1e-2 for the rest
     // states where the contraction is small.
     const Matrix H = model.Contraction(z, lambda);
-    const DerivativeError eh =
-        CheckJacobian([&](const Vector& y) { return Vector(model.Jacobian(y).transpose() * lambda); }, z, H, h);
-    INFO("Hessian: max_abs " << eh.max_abs << " at (" << eh.row << "," << eh.col << "), scale " << eh.scale);
+    const DerivativeError eh = CheckJacobian(
+        [&](const Vector& y) { return Vector(model.Jacobian(y).transpose() * lambda); }, z, H, h);
+    INFO("Hessian: max_abs " << eh.max_abs << " at (" << eh.row << "," << eh.col << "), scale "
+                             << eh.scale);
     CHECK(eh.max_abs < 1e-8 * std::max(eh.scale, 1e-2));
     CHECK((H - H.transpose()).cwiseAbs().maxCoeff() == 0.0);  // exactly symmetric
-    if (sample >= 2) CHECK(eh.scale > 1e-4);  // away from rest the contraction is not trivially zero
+    if (sample >= 2)
+      CHECK(eh.scale > 1e-4);  // away from rest the contraction is not trivially zero
     for (int r = 0; r < 4; ++r) {
       const DerivativeError er = CheckJacobian(
-          [&](const Vector& y) { return Vector(model.Jacobian(y).row(r).transpose()); }, z, second[r], h);
+          [&](const Vector& y) { return Vector(model.Jacobian(y).row(r).transpose()); }, z,
+          second[r], h);
       INFO("component " << r << ": max_abs " << er.max_abs << ", scale " << er.scale);
       CHECK(er.max_abs < 1e-8 * std::max(er.scale, 1e-2));
     }
   }
 }
 
-TEST_CASE("CartPoleDynamics: invalid parameters are rejected; the position observation", "[model][cartpole]") {
+TEST_CASE("CartPoleDynamics: invalid parameters are rejected; the position observation",
+          "[model][cartpole]") {
   for (auto change : std::vector<std::function<void(CartPoleParameters&)>>{
-           [](CartPoleParameters& p) { p.cart_mass = 0; }, [](CartPoleParameters& p) { p.pole_mass = -1; },
-           [](CartPoleParameters& p) { p.pole_length = NAN; }, [](CartPoleParameters& p) { p.dt = 0; },
-           [](CartPoleParameters& p) { p.substeps = 0; }, [](CartPoleParameters& p) { p.gravity = -1; },
+           [](CartPoleParameters& p) { p.cart_mass = 0; },
+           [](CartPoleParameters& p) { p.pole_mass = -1; },
+           [](CartPoleParameters& p) { p.pole_length = NAN; },
+           [](CartPoleParameters& p) { p.dt = 0; }, [](CartPoleParameters& p) { p.substeps = 0; },
+           [](CartPoleParameters& p) { p.gravity = -1; },
            [](CartPoleParameters& p) { p.cart_friction = -0.1; },
            [](CartPoleParameters& p) { p.pole_friction = INFINITY; },
            [](CartPoleParameters& p) { p.observation_scale = 1; },
@@ -716,7 +751,8 @@ TEST_CASE("the pendulum models evaluate without heap allocation", "[allocation]"
   WindowBuffer rnn_window(32, 3), pendulum_window(2, 0);
   rnn_window.storage = RandomMatrix(rng, 32, 4, -0.9, 0.9);
   pendulum_window.storage << 0.3, -1.0;
-  const Vector u = Vector::Constant(1, 0.7), rnn_lambda = RandomVector(rng, 32), pendulum_lambda = RandomVector(rng, 2);
+  const Vector u = Vector::Constant(1, 0.7), rnn_lambda = RandomVector(rng, 32),
+               pendulum_lambda = RandomVector(rng, 2);
   Vector rnn_next(32), pendulum_next(2);
   Matrix rnn_jacobian(32, rnn.stacked_dim()), rnn_hessian(rnn.stacked_dim(), rnn.stacked_dim());
   Matrix pendulum_jacobian(2, 3), pendulum_hessian(3, 3);
@@ -732,11 +768,14 @@ TEST_CASE("the pendulum models evaluate without heap allocation", "[allocation]"
     rnn.HessianContraction(rnn_window.view(), u, rnn_lambda, rnn_hessian, scratch.get());
     pendulum.Next(pendulum_window.view(), u, pendulum_next, nullptr);
     pendulum.Jacobian(pendulum_window.view(), u, pendulum_jacobian, nullptr);
-    pendulum.HessianContraction(pendulum_window.view(), u, pendulum_lambda, pendulum_hessian, nullptr);
+    pendulum.HessianContraction(pendulum_window.view(), u, pendulum_lambda, pendulum_hessian,
+                                nullptr);
     cartpole.Next(cartpole_window.view(), u, cartpole_next, nullptr);
     cartpole.Jacobian(cartpole_window.view(), u, cartpole_jacobian, nullptr);
-    cartpole.HessianContraction(cartpole_window.view(), u, cartpole_lambda, cartpole_hessian, nullptr);
-    sink += visible_cost.Value(rnn_window.view(), u, nullptr) + state_cost.Value(pendulum_window.view(), u, nullptr);
+    cartpole.HessianContraction(cartpole_window.view(), u, cartpole_lambda, cartpole_hessian,
+                                nullptr);
+    sink += visible_cost.Value(rnn_window.view(), u, nullptr) +
+            state_cost.Value(pendulum_window.view(), u, nullptr);
     visible_cost.Derivatives(rnn_window.view(), u, rnn_cost, nullptr);
     state_cost.Derivatives(pendulum_window.view(), u, pendulum_cost, nullptr);
   };

@@ -1,12 +1,12 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Training of the delayed recurrent network (train/rnn_trainer.hpp) and the pendulum data set
 // (train/sequence_data.hpp): the BPTT gradient of the sequence loss against central
 // differences for every kind of parameter, the loss decreasing on a small problem, the data
 // generator deterministic and inside the observation range, training reproducible bit for bit
 // (also with 1 vs 2 threads), and the initial weights at rest.
 
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <map>
 #include <random>
@@ -15,7 +15,6 @@
 #include "ddpd/plants/pendulum_observation.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
 #include "ddpd/train/sequence_data.hpp"
-#include "ddpd/train/rnn_trainer.hpp"
 
 using namespace ddpd;
 using namespace ddpd::train;
@@ -64,8 +63,10 @@ std::vector<std::pair<std::string, double*>> Entries(RnnWeights& w) {
     for (Eigen::Index e = 0; e < w.lag_biases[j].size(); ++e)
       out.emplace_back("b_" + std::to_string(j), w.lag_biases[j].data() + e);
   }
-  for (Eigen::Index e = 0; e < w.input_weight.size(); ++e) out.emplace_back("W_u", w.input_weight.data() + e);
-  for (Eigen::Index e = 0; e < w.input_bias.size(); ++e) out.emplace_back("b_u", w.input_bias.data() + e);
+  for (Eigen::Index e = 0; e < w.input_weight.size(); ++e)
+    out.emplace_back("W_u", w.input_weight.data() + e);
+  for (Eigen::Index e = 0; e < w.input_bias.size(); ++e)
+    out.emplace_back("b_u", w.input_bias.data() + e);
   return out;
 }
 
@@ -87,8 +88,11 @@ DataOptions SmallData() {
 
 // The pendulum seen by its positions, as `ddpd train` builds it (io::BuildTrainingPlant).
 struct PendulumPlant {
-  explicit PendulumPlant(const PendulumParameters& p) : dynamics(p), observation(p.observation_scale) {}
-  PlantUnderObservation View() const { return {&dynamics, Matrix::Zero(2, 1), dynamics.parameters().dt, &observation}; }
+  explicit PendulumPlant(const PendulumParameters& p)
+      : dynamics(p), observation(p.observation_scale) {}
+  PlantUnderObservation View() const {
+    return {&dynamics, Matrix::Zero(2, 1), dynamics.parameters().dt, &observation};
+  }
   PendulumDynamics dynamics;
   PendulumPositionObservation observation;
 };
@@ -98,7 +102,9 @@ SplitDataset GeneratePendulumDataset(const PendulumParameters& p, const DataOpti
   return GenerateSequenceData(PendulumPlant(p).View(), e, d);
 }
 
-Vector PendulumRestVisible(const PendulumParameters& p) { return PendulumPositionObservation(p.observation_scale).RestValue(); }
+Vector PendulumRestVisible(const PendulumParameters& p) {
+  return PendulumPositionObservation(p.observation_scale).RestValue();
+}
 
 }  // namespace
 
@@ -138,7 +144,8 @@ TEST_CASE("BPTT gradient of the sequence loss matches central differences for W_
     CHECK(error < 1e-8);
     ++checked[params[e].first];
   }
-  for (const char* kind : {"W_0", "W_1", "W_2", "b_0", "b_1", "b_2", "W_u", "b_u"}) CHECK(checked[kind] > 0);
+  for (const char* kind : {"W_0", "W_1", "W_2", "b_0", "b_1", "b_2", "W_u", "b_u"})
+    CHECK(checked[kind] > 0);
   INFO("largest difference " << worst);
   // The gradient is not trivially zero: every kind of parameter moves the loss.
   for (int j = 0; j <= k; ++j) {
@@ -165,7 +172,8 @@ TEST_CASE("gradient and loss do not depend on the number of threads (several sha
     Matrix u(1, data.steps());
     for (int i = 0; i < data.steps(); ++i) u(0, i) = data.inputs[i](0, s);
     const Matrix x = RolloutNetwork(w, data.initial_visible, u);
-    for (int i = 0; i < data.steps(); ++i) sse += (x.col(i).head(2) - data.targets[i].col(s)).squaredNorm();
+    for (int i = 0; i < data.steps(); ++i)
+      sse += (x.col(i).head(2) - data.targets[i].col(s)).squaredNorm();
   }
   // Same numbers summed in another order: 1e-14 relative is ~100 roundings of 1e-16.
   CHECK(loss1 == Approx(sse / (data.size() * data.steps() * 2)).epsilon(1e-14));
@@ -213,7 +221,8 @@ TEST_CASE("the pendulum data set is deterministic for a seed and inside the obse
   // The visible pair lies on the circle of radius scale (positions, not velocities).
   for (int s = 0; s < a.train.size(); ++s)
     CHECK(a.train.targets[5].col(s).norm() == Approx(p.observation_scale).epsilon(1e-12));
-  CHECK(a.train.initial_visible == PendulumObservation(p, 0.0));  // the generic data starts from the observed rest
+  CHECK(a.train.initial_visible ==
+        PendulumObservation(p, 0.0));  // the generic data starts from the observed rest
   // Validation and training trajectories are disjoint and together all of them.
   std::vector<int> all = a.train_ids;
   all.insert(all.end(), a.validation_ids.begin(), a.validation_ids.end());
@@ -224,13 +233,15 @@ TEST_CASE("the pendulum data set is deterministic for a seed and inside the obse
   auto is_sinusoid = [](const Matrix& u) {
     const double c = (u(0, 2) + u(0, 0)) / (2 * u(0, 1));
     double worst = 0;
-    for (int i = 2; i + 1 < u.cols(); ++i) worst = std::max(worst, std::abs(u(0, i + 1) + u(0, i - 1) - 2 * c * u(0, i)));
+    for (int i = 2; i + 1 < u.cols(); ++i)
+      worst = std::max(worst, std::abs(u(0, i + 1) + u(0, i - 1) - 2 * c * u(0, i)));
     // Rounding of sin() and of the products is ~1e-14 of the amplitude (<= 100); uniform
     // samples miss the recurrence by O(amplitude).
     return worst < 1e-9 * u.cwiseAbs().maxCoeff();
   };
   int sinusoids = 0;
-  for (int t = 0; t < o.trajectories; ++t) sinusoids += is_sinusoid(ExcitationInputs(e, o, p.dt, t));
+  for (int t = 0; t < o.trajectories; ++t)
+    sinusoids += is_sinusoid(ExcitationInputs(e, o, p.dt, t));
   // Binomial(160, 0.5): mean 80, standard deviation 6.3; 50..110 is beyond 4.7 sigma.
   CHECK(sinusoids > 50);
   CHECK(sinusoids < 110);
@@ -261,18 +272,19 @@ TEST_CASE("training decreases the loss on a small pendulum problem with a fixed 
   o.learning_rate = 5e-3;
   o.seed = 1;
   int calls = 0;
-  const TrainingResult r = TrainRnn(initial, data.train, data.validation, o, [&](const EpochRecord& e) {
-    ++calls;
-    CHECK(e.epoch == calls);
-    CHECK(std::isfinite(e.train_loss));
-    CHECK(e.eta_seconds >= 0);
-  });
+  const TrainingResult r =
+      TrainRnn(initial, data.train, data.validation, o, [&](const EpochRecord& e) {
+        ++calls;
+        CHECK(e.epoch == calls);
+        CHECK(std::isfinite(e.train_loss));
+        CHECK(e.eta_seconds >= 0);
+      });
   CHECK(calls == 30);
   REQUIRE(r.history.size() == 30);
   const double before_train = MultiStepRmse(initial, data.train);
   const double before_validation = MultiStepRmse(initial, data.validation);
-  INFO("train RMSE " << before_train << " -> " << r.train_rmse << ", validation " << before_validation << " -> "
-                     << r.validation_rmse);
+  INFO("train RMSE " << before_train << " -> " << r.train_rmse << ", validation "
+                     << before_validation << " -> " << r.validation_rmse);
   // Measured: train RMSE 0.46 -> 0.15 and validation 0.41 -> 0.17 here; halving leaves room for
   // other compilers' rounding while failing if training does not learn.
   CHECK(r.train_rmse < 0.5 * before_train);
@@ -307,7 +319,8 @@ TEST_CASE("a training run is reproducible bit for bit, also with 1 vs 2 threads"
   CHECK(SameWeights(a.weights, b.weights));
   CHECK(SameWeights(a.weights, c.weights));
   CHECK(a.validation_rmse == c.validation_rmse);
-  for (size_t e = 0; e < a.history.size(); ++e) CHECK(a.history[e].train_loss == c.history[e].train_loss);
+  for (size_t e = 0; e < a.history.size(); ++e)
+    CHECK(a.history[e].train_loss == c.history[e].train_loss);
   // The shuffling seed matters (so the test above is not vacuous).
   o.seed = 12;
   CHECK(!SameWeights(a.weights, TrainRnn(initial, data.train, data.validation, o).weights));

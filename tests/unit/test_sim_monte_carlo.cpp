@@ -1,9 +1,9 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // ddpd simulate's core: a noiseless run of a policy on its own model reproduces the solve,
 // seeded runs are reproducible whatever the thread count, and the noise has the paper's
 // Wiener-process statistics.
 
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "ddpd/models/cstr.hpp"
@@ -12,6 +12,7 @@
 #include "ddpd/models/quadratic_window_cost.hpp"
 #include "ddpd/sim/monte_carlo.hpp"
 #include "ddpd/sim/normal_stream.hpp"
+#include "ddpd/solver/rollout.hpp"
 #include "ddpd/solver/solver.hpp"
 
 using namespace ddpd;
@@ -21,7 +22,8 @@ namespace {
 // y = scale * x[0:dim] of a plant with plant_n states (dim <= plant_n), or padded with zeros.
 class ScaledObservation final : public Observation {
  public:
-  ScaledObservation(int plant_n, int dim, double scale) : plant_n_(plant_n), dim_(dim), scale_(scale) {}
+  ScaledObservation(int plant_n, int dim, double scale)
+      : plant_n_(plant_n), dim_(dim), scale_(scale) {}
   std::string name() const override { return "scaled"; }
   int plant_state_dim() const override { return plant_n_; }
   int dim() const override { return dim_; }
@@ -44,8 +46,9 @@ class ScaledObservation final : public Observation {
 Problem Cstr(int k) {
   Problem p;
   p.dynamics = std::make_shared<EulerDiscretization>(std::make_shared<TwoStageCstr>(), 0.05, k);
-  p.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(4, 4), 0.1 * Matrix::Identity(2, 2),
-                                                       Vector::Zero(4), CostWindow::kHistory, k);
+  p.stage_cost =
+      std::make_shared<QuadraticWindowCost>(Matrix::Identity(4, 4), 0.1 * Matrix::Identity(2, 2),
+                                            Vector::Zero(4), CostWindow::kHistory, k);
   p.terminal_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(4, 4), Matrix(0, 0),
                                                           Vector::Zero(4), CostWindow::kHistory, k);
   p.horizon = 100;
@@ -59,7 +62,8 @@ Problem Cstr(int k) {
 ClosedLoopPolicy PolicyOf(const Solver& solver) {
   ClosedLoopPolicy policy;
   const int k = solver.trajectory().num_delays();
-  policy.nominal_states = solver.trajectory().states.rightCols(solver.trajectory().states.cols() - k);
+  policy.nominal_states =
+      solver.trajectory().states.rightCols(solver.trajectory().states.cols() - k);
   policy.nominal_controls = solver.trajectory().controls;
   policy.gains = solver.policy().gains;
   return policy;
@@ -112,8 +116,8 @@ TEST_CASE("noise on a pure integrator has standard deviation sigma sqrt(i dt)") 
   Problem p;
   p.dynamics = std::make_shared<LinearDelayedDynamics>(std::vector<Matrix>{Matrix::Identity(2, 2)},
                                                        Matrix::Zero(2, 1), Vector());
-  p.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(2, 2), Matrix::Identity(1, 1),
-                                                       Vector::Zero(2), CostWindow::kCurrent, 0);
+  p.stage_cost = std::make_shared<QuadraticWindowCost>(
+      Matrix::Identity(2, 2), Matrix::Identity(1, 1), Vector::Zero(2), CostWindow::kCurrent, 0);
   p.terminal_cost = std::make_shared<QuadraticWindowCost>(Matrix::Zero(2, 2), Matrix(0, 0),
                                                           Vector::Zero(2), CostWindow::kCurrent, 0);
   p.horizon = 50;
@@ -198,7 +202,8 @@ TEST_CASE("feedback selection keeps only the chosen blocks and states") {
   CHECK(selected.gains[1](0, 2) == 0.0);  // state 3 dropped
   CHECK(selected.gains[1](0, 3) == 0.0);  // block 1 dropped
   ClosedLoopPolicy none = policy;
-  ApplyFeedbackSelection(FeedbackSelection{FeedbackSelection::Mode::kNone, true, true, {}, {}}, none);
+  ApplyFeedbackSelection(FeedbackSelection{FeedbackSelection::Mode::kNone, true, true, {}, {}},
+                         none);
   CHECK(none.gains[0].isZero());
 }
 
@@ -207,11 +212,12 @@ TEST_CASE("through an observation map only the observed gain columns act") {
   Problem plant;
   Matrix B(2, 1);
   B << 1.0, 0.5;
-  plant.dynamics = std::make_shared<LinearDelayedDynamics>(std::vector<Matrix>{Matrix::Identity(2, 2)}, B, Vector());
-  plant.stage_cost = std::make_shared<QuadraticWindowCost>(Matrix::Identity(2, 2), Matrix::Identity(1, 1),
-                                                           Vector::Zero(2), CostWindow::kCurrent, 0);
-  plant.terminal_cost = std::make_shared<QuadraticWindowCost>(Matrix::Zero(2, 2), Matrix(0, 0),
-                                                              Vector::Zero(2), CostWindow::kCurrent, 0);
+  plant.dynamics = std::make_shared<LinearDelayedDynamics>(
+      std::vector<Matrix>{Matrix::Identity(2, 2)}, B, Vector());
+  plant.stage_cost = std::make_shared<QuadraticWindowCost>(
+      Matrix::Identity(2, 2), Matrix::Identity(1, 1), Vector::Zero(2), CostWindow::kCurrent, 0);
+  plant.terminal_cost = std::make_shared<QuadraticWindowCost>(
+      Matrix::Zero(2, 2), Matrix(0, 0), Vector::Zero(2), CostWindow::kCurrent, 0);
   plant.horizon = 3;
   plant.initial_history = Vector::Ones(2);  // x_0 = (1, 1)
   ClosedLoopPolicy policy;
@@ -245,9 +251,11 @@ TEST_CASE("CheckPolicyFitsPlant names each mismatch and passes a policy that fit
   policy.gains.assign(plant.horizon, Matrix::Zero(2, 4 * 3));
   CHECK(CheckPolicyFitsPlant(plant, policy).empty());
   CHECK(PolicyFitIssues(plant, policy).empty());
-  auto fields = [&](const ClosedLoopPolicy& p, const PlantObservation& o, const FeedbackSelection& f) {
+  auto fields = [&](const ClosedLoopPolicy& p, const PlantObservation& o,
+                    const FeedbackSelection& f) {
     std::vector<std::string> names;
-    for (const PolicyFitIssue& issue : PolicyFitIssues(plant, p, o, f)) names.push_back(issue.field);
+    for (const PolicyFitIssue& issue : PolicyFitIssues(plant, p, o, f))
+      names.push_back(issue.field);
     return names;
   };
   using Fields = std::vector<std::string>;
@@ -271,7 +279,8 @@ TEST_CASE("CheckPolicyFitsPlant names each mismatch and passes a policy that fit
   three_controls.nominal_controls = Matrix::Zero(3, plant.horizon);
   CHECK(fields(three_controls, {}, {}) == Fields{"problem.control_dim"});
   FeedbackSelection blocks{FeedbackSelection::Mode::kSelected, false, true, {0, 3}, {}};
-  CHECK(fields(policy, {}, blocks) == Fields{"simulation.feedback.blocks"});  // the policy has j = 0..2
+  CHECK(fields(policy, {}, blocks) ==
+        Fields{"simulation.feedback.blocks"});  // the policy has j = 0..2
   blocks.blocks = {0, 2};
   CHECK(fields(policy, {}, blocks).empty());
   const std::string message = CheckPolicyFitsPlant(plant, three_controls);
@@ -294,12 +303,15 @@ TEST_CASE("the solver's forward pass and the simulator apply one feedback law (s
   REQUIRE(RolloutClosedLoop(problem, nominal, solver.policy(), alpha, candidate, ws));
   ClosedLoopPolicy policy = PolicyOf(solver);
   for (int i = 0; i < problem.horizon; ++i)
-    policy.nominal_controls.col(i) = nominal.controls.col(i) + alpha * solver.policy().feedforward.col(i);
+    policy.nominal_controls.col(i) =
+        nominal.controls.col(i) + alpha * solver.policy().feedforward.col(i);
   const auto samples = SimulatePolicy(problem, policy, SimulationOptions());
   const int k = problem.num_delays();
   const Matrix candidate_states = candidate.states.rightCols(candidate.states.cols() - k);
   REQUIRE(!samples[0].diverged);
-  CHECK((candidate_states - nominal.states.rightCols(candidate_states.cols())).cwiseAbs().maxCoeff() > 1e-6);
+  CHECK(
+      (candidate_states - nominal.states.rightCols(candidate_states.cols())).cwiseAbs().maxCoeff() >
+      1e-6);
   CHECK(samples[0].states == candidate_states);  // exact
   CHECK(samples[0].controls == candidate.controls);
   CHECK(samples[0].cost == candidate.cost);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The short-inner-size product kernels of the structured backward pass (solver/small_product.hpp)
 // against a plain triple loop: AddSmallProduct / SetSmallProduct for every inner size they
 // special-case and a run-time one, and AddFixedColumnsProduct (the value update's fixed-size
@@ -5,12 +6,11 @@
 // counts that exercise its 8-, 4- and 1-row paths; entries outside the written block must stay
 // untouched.
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <vector>
-
-#include <catch2/catch.hpp>
 
 #include "ddpd/solver/small_product.hpp"
 

@@ -1,9 +1,9 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Solver::Solve is re-entrant: a second Solve on the same Solver (also from another initial
 // history) gives exactly the bits of a fresh Solver, and the iteration callback can stop it.
 
-#include <cstring>
-
 #include <catch2/catch.hpp>
+#include <cstring>
 
 #include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/solver/solver.hpp"
@@ -58,7 +58,8 @@ void CheckSameBits(const Result& a, const Result& b) {
   CHECK(SameBits(a.trajectory.cost, b.trajectory.cost));
   CHECK(SameBits(a.policy.feedforward, b.policy.feedforward));
   REQUIRE(a.policy.gains.size() == b.policy.gains.size());
-  for (size_t i = 0; i < a.policy.gains.size(); ++i) CHECK(SameBits(a.policy.gains[i], b.policy.gains[i]));
+  for (size_t i = 0; i < a.policy.gains.size(); ++i)
+    CHECK(SameBits(a.policy.gains[i], b.policy.gains[i]));
   CHECK(a.policy_matches == b.policy_matches);
 }
 
@@ -77,7 +78,8 @@ Matrix OtherHistory(const Problem& problem) {
   return h;
 }
 
-TEST_CASE("solving twice on one Solver gives the bits of two fresh solvers", "[solver][reentrant]") {
+TEST_CASE("solving twice on one Solver gives the bits of two fresh solvers",
+          "[solver][reentrant]") {
   const Problem problem = MakeCstrProblem(10);
   const Matrix u0 = Matrix::Zero(2, problem.horizon);
   const Matrix u1 = Matrix::Constant(2, problem.horizon, 0.05);
@@ -113,8 +115,9 @@ TEST_CASE("re-entrant Solve on a delayed RNN (long-n path) gives fresh-solver bi
   const int n = 10, k = 2, m = 1, horizon = 12;
   Problem problem;
   problem.dynamics = std::make_shared<DelayedRnnDynamics>(RandomRnn(rng, n, 2, k, m));
-  problem.stage_cost = std::make_shared<QuadraticWindowCost>(
-      Matrix::Identity(n, n), 0.1 * Matrix::Identity(m, m), Vector::Zero(n), CostWindow::kCurrent, k);
+  problem.stage_cost =
+      std::make_shared<QuadraticWindowCost>(Matrix::Identity(n, n), 0.1 * Matrix::Identity(m, m),
+                                            Vector::Zero(n), CostWindow::kCurrent, k);
   problem.terminal_cost = std::make_shared<QuadraticWindowCost>(
       Matrix::Identity(n, n), Matrix(0, 0), Vector::Zero(n), CostWindow::kCurrent, k);
   problem.horizon = horizon;
@@ -178,11 +181,10 @@ TEST_CASE("the iteration callback can stop the solve", "[solver][callback]") {
   }
   SECTION("a stop request in the last iteration does not hide convergence") {
     Solver solver(problem, options);
-    const SolveSummary s =
-        solver.Solve(u0, [&](const IterationRecord& r) {
-          return r.iteration == full.iterations ? IterationDecision::kStop
-                                                : IterationDecision::kContinue;
-        });
+    const SolveSummary s = solver.Solve(u0, [&](const IterationRecord& r) {
+      return r.iteration == full.iterations ? IterationDecision::kStop
+                                            : IterationDecision::kContinue;
+    });
     CHECK(s.status == full.status);
     CHECK(s.reason == full.reason);
   }

@@ -1,9 +1,10 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The line search's step expansion (LineSearchOptions::max_alpha, LineSearch::ExpandStep): after
 // the full step alpha = 1 is accepted, 2, 4, ... are tried while each lowers the cost further.
 // Checked against rollouts of our own, and for what it must leave alone.
 
-#include <vector>
 #include <catch2/catch.hpp>
+#include <vector>
 
 #include "ddpd/solver/rollout.hpp"
 #include "ddpd/solver/solver.hpp"
@@ -31,10 +32,12 @@ FirstIteration PolicyAtStart(const Problem& problem, const SolverOptions& option
   return {solver.trajectory(), solver.policy()};
 }
 
-TEST_CASE("expansion takes the doubled steps while each is cheaper, and stops at the first that is not",
-          "[line_search]") {
+TEST_CASE(
+    "expansion takes the doubled steps while each is cheaper, and stops at the first that is not",
+    "[line_search]") {
   // The paper CSTR from zero controls: mu must climb to ~2e4 before full DDP's Q~_uu factors,
-  // so the first step is much shorter than the cost allows (docs/performance.md, "Fewer backward passes").
+  // so the first step is much shorter than the cost allows (docs/performance.md, "Fewer backward
+  // passes").
   const Problem problem = MakeCstrProblem(10);
   const Matrix u0 = Matrix::Zero(2, problem.horizon);
   SolverOptions options;
@@ -163,8 +166,8 @@ TEST_CASE("with control bounds the expansion keeps the optimum, for every max_al
     const SolveSummary reference = reference_solver.Solve(u0);
     REQUIRE(reference.status == SolverStatus::kConverged);
     for (double max_alpha : {2.0, 4.0, 8.0}) {
-      INFO("box [" << box.lower.transpose() << "] .. [" << box.upper.transpose()
-                   << "], max_alpha " << max_alpha);
+      INFO("box [" << box.lower.transpose() << "] .. [" << box.upper.transpose() << "], max_alpha "
+                   << max_alpha);
       SolverOptions options;
       options.line_search.max_alpha = max_alpha;
       Solver solver(problem, options);
@@ -188,11 +191,12 @@ TEST_CASE("no step is expanded while a control sits at a bound", "[line_search][
   // sees the trajectory the next iteration starts from.
   std::vector<bool> binds_after;
   std::vector<double> alphas;
-  const SolveSummary s = solver.Solve(Matrix::Zero(2, problem.horizon), [&](const IterationRecord& r) {
-    REQUIRE(r.iteration == static_cast<int>(alphas.size()));
-    alphas.push_back(r.alpha);
-    binds_after.push_back(problem.control_bounds.CountActive(solver.trajectory().controls) > 0);
-  });
+  const SolveSummary s =
+      solver.Solve(Matrix::Zero(2, problem.horizon), [&](const IterationRecord& r) {
+        REQUIRE(r.iteration == static_cast<int>(alphas.size()));
+        alphas.push_back(r.alpha);
+        binds_after.push_back(problem.control_bounds.CountActive(solver.trajectory().controls) > 0);
+      });
   REQUIRE(s.status == SolverStatus::kConverged);
   int binding = 0, expanded = 0;
   for (size_t i = 1; i < alphas.size(); ++i) {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Input errors: every problem found in a config, each naming where it is (file:line:column,
 // or the --set option it came from), the key path, what was expected and what was found.
@@ -9,9 +10,9 @@
 namespace ddpd::io {
 
 struct ConfigIssue {
-  std::string location;  // "configs/a.yaml:12:5", or "--set solver.method=x"
-  std::string key;       // "solver.method"
-  std::string message;   // "expected one of ddp, ilqr; found 'dpp'"
+  std::string location;      // "configs/a.yaml:12:5", or "--set solver.method=x"
+  std::string key;           // "solver.method"
+  std::string message;       // "expected one of ddp, ilqr; found 'dpp'"
   int line = 0, column = 0;  // 1-based position in the file (0: none), for ordering
   std::string ToString() const;
 };

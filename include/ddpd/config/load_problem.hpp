@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Loading a ddpd YAML problem (the file `ddpd solve` reads) into a solvable Problem, for programs
 // that embed the library (target ddpd::config). The YAML and JSON libraries stay behind this

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // One name table per enum, used both to print a value and to parse a config's word, so the two
 // can never drift apart:

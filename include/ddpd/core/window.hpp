@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Notation (paper, eq:fdelay): the window w_i = (x_i, x_{i-1}, ..., x_{i-k}); block j is
 // x^j := x_{i-j}. Trajectories are stored as one n x (N+1+k) column-major matrix whose
@@ -11,7 +12,8 @@
 // ddpd::core CMake target and ddpd.pc define both; docs/library.md says why.
 #if !defined(EIGEN_MAX_ALIGN_BYTES) || EIGEN_MAX_ALIGN_BYTES != 64 || \
     !defined(EIGEN_MAX_STATIC_ALIGN_BYTES) || EIGEN_MAX_STATIC_ALIGN_BYTES != 64
-#error "ddpd: define EIGEN_MAX_ALIGN_BYTES=64 and EIGEN_MAX_STATIC_ALIGN_BYTES=64 before any Eigen header (link the ddpd::core target or use pkg-config's cflags)"
+#error \
+    "ddpd: define EIGEN_MAX_ALIGN_BYTES=64 and EIGEN_MAX_STATIC_ALIGN_BYTES=64 before any Eigen header (link the ddpd::core target or use pkg-config's cflags)"
 #endif
 
 namespace ddpd {

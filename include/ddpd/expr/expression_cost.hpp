@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A stage or terminal cost written as an expression, as a WindowCost acting on
 // block 0 of the window (the current state) and the control, with the exact gradient and

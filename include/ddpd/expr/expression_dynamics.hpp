@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Delayed dynamics written as expressions: a DelayedDynamics compiled from a
 // ModelSpec, with exact first and second derivatives (symbolic differentiation of the parsed

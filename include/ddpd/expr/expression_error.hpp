@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Errors of the expression language (parse and compile), each naming which piece of the
 // specification it is in, the 1-based column inside that expression string (0 when the issue

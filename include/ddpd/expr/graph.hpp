@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A hash-consed expression DAG: every distinct (operation, operands) exists once, so a
 // subexpression written twice (the CSTR's reaction rate in two equations), and every

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A flat, compiled evaluation program for some nodes of a Graph: one register per node that the
 // outputs need (constants preloaded once, variables loaded by the caller), and one instruction

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Continuous-time model with one state delay: dx/dt = F(x(t), x(t - tau), u(t)).
 // Derivatives over the stacked variable y = (x, x_delayed, u), of size 2n + m:

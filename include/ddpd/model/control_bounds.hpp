@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Box limits on the controls, lower <= u_i <= upper at every step. Empty vectors mean
 // unconstrained; otherwise both hold m entries, lower <= upper, none NaN (+-inf allowed).

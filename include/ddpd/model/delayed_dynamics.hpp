@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Delayed discrete dynamics x_{i+1} = f(x_i, ..., x_{i-k}, u_i)   (paper, eq:fdelay).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A delayed optimal control problem: minimise J = sum_{i<N} L(w_i,u_i) + L_N(w_N) subject to
 // x_{i+1} = f(w_i, u_i) from the given history x_0, x_{-1}, ..., x_{-k}.
@@ -16,9 +17,9 @@ struct Problem {
   std::shared_ptr<const DelayedDynamics> dynamics;
   std::shared_ptr<const WindowCost> stage_cost;
   std::shared_ptr<const WindowCost> terminal_cost;
-  int horizon = 0;         // N
-  double time_step = 1.0;  // dt, for the t column of outputs
-  Matrix initial_history;  // n x (k+1), column j = x_{-j} (newest first)
+  int horizon = 0;               // N
+  double time_step = 1.0;        // dt, for the t column of outputs
+  Matrix initial_history;        // n x (k+1), column j = x_{-j} (newest first)
   ControlBounds control_bounds;  // empty: unconstrained
 
   int state_dim() const { return dynamics->state_dim(); }

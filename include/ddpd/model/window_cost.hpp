@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Stage and terminal costs over the delay window: L(w_i, u_i) and L_N(w_N).
 //
@@ -13,11 +14,11 @@
 namespace ddpd {
 
 struct CostDerivatives {
-  Matrix state_gradient;   // n x (k+1): column j = dL/dx^j
-  Vector control_gradient; // m
-  Matrix state_hessian;    // n x n(k+1): block j = d2L/dx^j dx^j
-  Matrix cross_hessian;    // n x m: d2L/dx^0 du
-  Matrix control_hessian;  // m x m
+  Matrix state_gradient;    // n x (k+1): column j = dL/dx^j
+  Vector control_gradient;  // m
+  Matrix state_hessian;     // n x n(k+1): block j = d2L/dx^j dx^j
+  Matrix cross_hessian;     // n x m: d2L/dx^0 du
+  Matrix control_hessian;   // m x m
 
   void Resize(int n, int m, int num_blocks);
 };

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Explicit Euler discretisation of a ContinuousDelayedModel (as in the paper's CSTR):
 //   x_{i+1} = x_i + dt * F(x_i, x_{i-k}, u_i),   k = delay steps = tau / dt.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Quadratic cost over the delay window (paper Section IV, with an optional target x*):
 //   history window: L = 1/2 sum_{j=0}^{k} (x^j - x*)^T P (x^j - x*) + 1/2 u^T R u
@@ -11,7 +12,7 @@ namespace ddpd {
 
 enum class CostWindow { kHistory, kCurrent };
 inline constexpr EnumName<CostWindow> kCostWindowNames[] = {{CostWindow::kHistory, "history"},
-                                                           {CostWindow::kCurrent, "current"}};
+                                                            {CostWindow::kCurrent, "current"}};
 
 class QuadraticWindowCost final : public WindowCost {
  public:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The one feedback law of a delayed policy, used by the solver's forward pass (rollout.cpp,
 // eq:forwardpassdelay) and by running a solved policy on a plant (sim/monte_carlo.cpp):

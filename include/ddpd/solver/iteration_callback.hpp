@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // What the solver calls after every iteration, and how the call may stop the solve.
 
@@ -24,7 +25,8 @@ inline constexpr bool kCanBeEmpty<std::function<Signature>> = true;
 class IterationCallback {
  public:
   IterationCallback() = default;
-  template <typename F, typename = std::enable_if_t<!std::is_same_v<std::decay_t<F>, IterationCallback>>>
+  template <typename F,
+            typename = std::enable_if_t<!std::is_same_v<std::decay_t<F>, IterationCallback>>>
   IterationCallback(F f) {  // NOLINT: implicit, so that lambdas convert as before
     using Result = std::invoke_result_t<F&, const IterationRecord&>;
     if constexpr (detail::kCanBeEmpty<F>)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Solver options: a plain struct with in-class defaults; IsValid names the field, its value
 // and the rule it breaks. Each stopping rule is documented where it is tested (solver.cpp).
@@ -9,8 +10,8 @@
 
 namespace ddpd {
 
-enum class Method { kDdp, kIlqr };                       // ddp: with V'_0 . f_zz terms
-enum class Backend { kStructured, kDense };              // dense: augmented-state reference
+enum class Method { kDdp, kIlqr };           // ddp: with V'_0 . f_zz terms
+enum class Backend { kStructured, kDense };  // dense: augmented-state reference
 enum class RegularizationType { kState, kControl, kNone };
 enum class LineSearchType { kBacktracking, kFixed };
 // What full DDP does when its regularised Q~_uu is not positive definite at the current mu:
@@ -24,24 +25,25 @@ enum class GaussNewtonFallback { kAuto, kAlways, kNever };
 
 struct RegularizationOptions {
   RegularizationType type = RegularizationType::kState;
-  double initial = 1.0;   // mu_0
-  double factor = 1.6;    // Delta_0 of Tassa's quadratic schedule
-  double min = 1e-6;      // below this mu is set to 0
-  double max = 1e10;      // above this the solve stops (status stalled)
+  double initial = 1.0;  // mu_0
+  double factor = 1.6;   // Delta_0 of Tassa's quadratic schedule
+  double min = 1e-6;     // below this mu is set to 0
+  double max = 1e10;     // above this the solve stops (status stalled)
   GaussNewtonFallback gauss_newton_fallback = GaussNewtonFallback::kAuto;
 };
 
 struct LineSearchOptions {
   LineSearchType type = LineSearchType::kBacktracking;
   std::vector<double> alphas = DefaultAlphas();  // tried in order (backtracking)
-  double min_reduction_ratio = 0.0;  // accept when actual / expected reduction > this
-  double alpha = 0.4;                // step used by type fixed
+  double min_reduction_ratio = 0.0;              // accept when actual / expected reduction > this
+  double alpha = 0.4;                            // step used by type fixed
   // Expansion (backtracking only): after the full step alpha = 1 is accepted, 2, 4, ... up to
   // max_alpha are tried while each lowers the cost further, judged by the cost alone (the
   // quadratic model often predicts less than they gain). 1 turns it off. The rules with bounds
   // are at LineSearch::ExpandStep. Why: on the CSTR, mu must stay at 1e2-2e4 for full DDP's
   // Q~_uu to be positive definite, and the steps it leaves are shorter than the model allows
-  // (docs/performance.md, "Fewer backward passes": 453 -> 259 passes on twelve cases, every J kept).
+  // (docs/performance.md, "Fewer backward passes": 453 -> 259 passes on twelve cases, every J
+  // kept).
   double max_alpha = 4.0;
 
   static std::vector<double> DefaultAlphas();  // 10^linspace(0, -3, 11)
@@ -79,13 +81,15 @@ inline constexpr EnumName<Method> kMethodNames[] = {{Method::kDdp, "ddp"}, {Meth
 inline constexpr EnumName<Backend> kBackendNames[] = {{Backend::kStructured, "structured"},
                                                       {Backend::kDense, "dense"}};
 inline constexpr EnumName<RegularizationType> kRegularizationTypeNames[] = {
-    {RegularizationType::kState, "state"}, {RegularizationType::kControl, "control"},
+    {RegularizationType::kState, "state"},
+    {RegularizationType::kControl, "control"},
     {RegularizationType::kNone, "none"}};
 inline constexpr EnumName<LineSearchType> kLineSearchTypeNames[] = {
     {LineSearchType::kBacktracking, "backtracking"}, {LineSearchType::kFixed, "fixed"}};
 
 inline constexpr EnumName<GaussNewtonFallback> kGaussNewtonFallbackNames[] = {
-    {GaussNewtonFallback::kAuto, "auto"}, {GaussNewtonFallback::kAlways, "always"},
+    {GaussNewtonFallback::kAuto, "auto"},
+    {GaussNewtonFallback::kAlways, "always"},
     {GaussNewtonFallback::kNever, "never"}};
 
 inline const char* ToString(Method m) { return NameOf(kMethodNames, m); }

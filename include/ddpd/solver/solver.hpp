@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Delayed DDP / iLQR solver. Construct once per problem (sizes every buffer), then Solve.
 // One iteration: a backward pass along the nominal (restarted with a larger mu when Q~_uu is
@@ -40,8 +41,8 @@ class Solver {
   SolveSummary Solve(const Matrix& initial_controls, const IterationCallback& callback = {});
   // The same into an existing summary, whose history's capacity is reused: once it holds
   // max_iterations + 1 records, such a Solve allocates nothing at all (for repeated solves).
-  void Solve(const Matrix& initial_history, const Matrix& initial_controls,
-             SolveSummary& summary, const IterationCallback& callback = {});
+  void Solve(const Matrix& initial_history, const Matrix& initial_controls, SolveSummary& summary,
+             const IterationCallback& callback = {});
 
   const Trajectory& trajectory() const;
   const Policy& policy() const;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // What a solve reports: an outcome, the rule that ended it, and one record per iteration.
 
@@ -15,30 +16,30 @@ enum class SolverStatus {
 };
 
 enum class TerminationReason {
-  kCostChange,            // relative cost change <= cost_tolerance
-  kStepSize,              // feed-forward step <= step_tolerance
+  kCostChange,  // relative cost change <= cost_tolerance
+  kStepSize,    // feed-forward step <= step_tolerance
   kMaxIterations,
-  kRegularizationLimit,   // mu > regularization.max
-  kLineSearchFailed,      // every step length failed and mu cannot grow (type none)
-  kNotPositiveDefinite,   // Q_uu not positive definite and mu cannot grow (type none)
+  kRegularizationLimit,  // mu > regularization.max
+  kLineSearchFailed,     // every step length failed and mu cannot grow (type none)
+  kNotPositiveDefinite,  // Q_uu not positive definite and mu cannot grow (type none)
   kNonFiniteInitialRollout,
-  kCallbackStop           // the iteration callback returned IterationDecision::kStop
+  kCallbackStop  // the iteration callback returned IterationDecision::kStop
 };
 
 // What an iteration callback tells the solver after seeing a record.
 enum class IterationDecision { kContinue, kStop };
 
 struct IterationRecord {
-  int iteration = 0;            // 0 is the initial rollout
-  double cost = 0;              // J after the iteration
+  int iteration = 0;  // 0 is the initial rollout
+  double cost = 0;    // J after the iteration
   double expected_reduction = 0;
   double actual_reduction = 0;
-  double alpha = 0;             // accepted step length, 0 if none
-  double mu = 0;                // regularisation used in the accepted backward pass
-  double step_norm = 0;         // max_i |d_i|_inf / (1 + |u_i|_inf)
-  double time_s = 0;            // seconds since the solve started
+  double alpha = 0;      // accepted step length, 0 if none
+  double mu = 0;         // regularisation used in the accepted backward pass
+  double step_norm = 0;  // max_i |d_i|_inf / (1 + |u_i|_inf)
+  double time_s = 0;     // seconds since the solve started
   bool accepted = false;
-  int backward_passes = 0;      // including restarts after a failed Cholesky
+  int backward_passes = 0;  // including restarts after a failed Cholesky
   int line_search_trials = 0;
   // Wall time of this iteration's phases (seconds): model Jacobians along the new nominal,
   // backward passes (all restarts), line search (closed-loop rollouts).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Trajectory and policy storage, sized once per problem.
 //   states:   n x (N + 1 + k); column c is x at time c - k (history first, oldest first)
@@ -25,7 +26,9 @@ struct Trajectory {
 
   int num_delays() const { return static_cast<int>(states.cols() - controls.cols() - 1); }
   // x_i for i in -k..N.
-  Eigen::Block<Matrix, Eigen::Dynamic, 1, true> state(int i) { return states.col(i + num_delays()); }
+  Eigen::Block<Matrix, Eigen::Dynamic, 1, true> state(int i) {
+    return states.col(i + num_delays());
+  }
   Eigen::Block<const Matrix, Eigen::Dynamic, 1, true> state(int i) const {
     return states.col(i + num_delays());
   }

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/commands/bench_command.hpp"
 
 #include <spdlog/spdlog.h>
@@ -9,13 +10,13 @@
 #include <fstream>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/formats/csv_field.hpp"
 #include "ddpd/formats/number_format.hpp"
 #include "ddpd/output/output_file.hpp"
-#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/solver/solver.hpp"
-#include "ddpd/commands/exit_codes.hpp"
 
 namespace ddpd::commands {
 namespace fs = std::filesystem;
@@ -44,9 +45,12 @@ int RunBench(const BenchCommandOptions& o) {
   const io::ProblemConfig& config = loaded.config;
   const Matrix& initial_controls = loaded.initial_controls;
   // The CSV replaces only an earlier bench CSV, never an input (the config) or a user's file.
-  const auto is_bench_csv = [](const std::string& prefix) { return prefix.rfind("run,n,m,k,N,method,backend,", 0) == 0; };
+  const auto is_bench_csv = [](const std::string& prefix) {
+    return prefix.rfind("run,n,m,k,N,method,backend,", 0) == 0;
+  };
   const auto check_csv = [&] {
-    return io::CheckOutputFile(o.csv_path, is_bench_csv, "a ddpd bench CSV", io::InputFiles(config));
+    return io::CheckOutputFile(o.csv_path, is_bench_csv, "a ddpd bench CSV",
+                               io::InputFiles(config));
   };
   if (!o.csv_path.empty()) {
     std::string why;
@@ -58,8 +62,10 @@ int RunBench(const BenchCommandOptions& o) {
     }
     // The CSV is written beside its path and renamed over it; a missing directory would fail
     // that only after the whole benchmark.
-    if (const fs::path parent = io::ResolveOutputPath(o.csv_path).parent_path(); why.empty() && !fs::is_directory(parent))
-      why = o.csv_path + ": the directory " + parent.string() + " does not exist; expected an existing directory "
+    if (const fs::path parent = io::ResolveOutputPath(o.csv_path).parent_path();
+        why.empty() && !fs::is_directory(parent))
+      why = o.csv_path + ": the directory " + parent.string() +
+            " does not exist; expected an existing directory "
             "(bench does not create one)";
     if (!why.empty()) {
       spdlog::error("--csv: {}", why);
@@ -67,7 +73,8 @@ int RunBench(const BenchCommandOptions& o) {
     }
   }
   const Problem problem = io::BuildProblem(config);
-  if (const int code = CheckSolveMemoryOrReport(config, problem, o.max_memory, o.config_path); code != kExitSuccess)
+  if (const int code = CheckSolveMemoryOrReport(config, problem, o.max_memory, o.config_path);
+      code != kExitSuccess)
     return code;
   std::vector<Run> runs;
   for (int r = 0; r < o.repeat; ++r) {
@@ -98,8 +105,9 @@ int RunBench(const BenchCommandOptions& o) {
   };
   const Run& first = runs.front();
   std::printf("bench %s: n = %d, m = %d, k = %d, N = %d, method %s, backend %s; %d solves\n",
-              o.config_path.c_str(), problem.state_dim(), problem.control_dim(), problem.num_delays(),
-              problem.horizon, ToString(config.solver.method), ToString(config.solver.backend), o.repeat);
+              o.config_path.c_str(), problem.state_dim(), problem.control_dim(),
+              problem.num_delays(), problem.horizon, ToString(config.solver.method),
+              ToString(config.solver.backend), o.repeat);
   std::printf("  iterations %d, backward passes %d, final cost %.15g\n", first.iterations,
               first.backward_passes, first.final_cost);
   std::printf("  %-28s %12s\n", "median of", "ms");
@@ -115,15 +123,18 @@ int RunBench(const BenchCommandOptions& o) {
   for (const auto& [name, seconds] : rows) std::printf("  %-28s %12.4f\n", name, 1e3 * seconds);
 
   if (!o.csv_path.empty()) {
-    std::string csv = "run,n,m,k,N,method,backend,iterations,backward_passes,setup_s,solve_s,derivatives_s,"
-                      "backward_s,line_search_s,per_iteration_s,per_backward_pass_s\n";
+    std::string csv =
+        "run,n,m,k,N,method,backend,iterations,backward_passes,setup_s,solve_s,derivatives_s,"
+        "backward_s,line_search_s,per_iteration_s,per_backward_pass_s\n";
     auto row = [&](const std::string& name, const Run& run) {
-      csv += io::CsvField(name) + "," + std::to_string(problem.state_dim()) + "," + std::to_string(problem.control_dim()) +
-             "," + std::to_string(problem.num_delays()) + "," + std::to_string(problem.horizon) + "," +
-             io::CsvField(ToString(config.solver.method)) + "," + io::CsvField(ToString(config.solver.backend)) + "," +
-             std::to_string(run.iterations) + "," + std::to_string(run.backward_passes);
-      for (double v : {run.setup_s, run.solve_s, run.derivatives_s, run.backward_s, run.line_search_s,
-                       run.per_iteration_s(), run.per_backward_pass_s()})
+      csv += io::CsvField(name) + "," + std::to_string(problem.state_dim()) + "," +
+             std::to_string(problem.control_dim()) + "," + std::to_string(problem.num_delays()) +
+             "," + std::to_string(problem.horizon) + "," +
+             io::CsvField(ToString(config.solver.method)) + "," +
+             io::CsvField(ToString(config.solver.backend)) + "," + std::to_string(run.iterations) +
+             "," + std::to_string(run.backward_passes);
+      for (double v : {run.setup_s, run.solve_s, run.derivatives_s, run.backward_s,
+                       run.line_search_s, run.per_iteration_s(), run.per_backward_pass_s()})
         csv += ",", io::AppendNumber(csv, v);
       csv += "\n";
     };

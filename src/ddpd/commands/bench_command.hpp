@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // `ddpd bench CONFIG [--repeat R] [--set key.path=value]... [--csv FILE]`: times solves of one
 // problem and reports medians of the solve and of each phase per iteration.

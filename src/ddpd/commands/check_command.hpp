@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // `ddpd check CONFIG [--points P] [--seed S] [--set key.path=value]... [-q]`: the config's model
 // and cost derivatives against central differences (model/derivative_check.hpp) at the rollout

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Shared by the subcommands: read a config with its --set overrides, and report its errors.
 
@@ -9,9 +10,9 @@
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
 #include "ddpd/config/memory_estimate.hpp"
-#include "ddpd/output/output_directory.hpp"
-#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/config/problem_config.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/output/output_directory.hpp"
 
 namespace ddpd::commands {
 
@@ -34,7 +35,8 @@ struct LoadedProblemConfig {
   Matrix initial_controls;
   int exit_code = 0;  // kExitSuccess, or kExitInvalidInput when reported
 };
-inline LoadedProblemConfig LoadConfigAndControls(const std::string& path, const std::vector<std::string>& overrides) {
+inline LoadedProblemConfig LoadConfigAndControls(const std::string& path,
+                                                 const std::vector<std::string>& overrides) {
   LoadedProblemConfig loaded;
   try {
     loaded.config = LoadConfigOrThrow(path, overrides);

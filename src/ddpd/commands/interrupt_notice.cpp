@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/commands/interrupt_notice.hpp"
 
 #include <signal.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // One line on stderr when SIGINT or SIGTERM ends a run, saying what was (not) written:
 //   ddpd: interrupted by SIGINT; nothing was written

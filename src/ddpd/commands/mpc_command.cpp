@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/commands/mpc_command.hpp"
 
 #include <spdlog/spdlog.h>
@@ -7,9 +8,9 @@
 
 #include "ddpd/commands/config_loading.hpp"
 #include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/output/mpc_writer.hpp"
 #include "ddpd/output/output_directory.hpp"
-#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/sim/plant_fit.hpp"
 
 namespace ddpd::commands {
@@ -25,7 +26,8 @@ int RunMpc(const MpcCommandOptions& o) {
   }
   const std::string directory =
       o.output_directory.empty() ? config.output.directory + "_mpc" : o.output_directory;
-  if (const int code = CheckOutputDirectoryOrReport(directory, io::InputFiles(config)); code != kExitSuccess)
+  if (const int code = CheckOutputDirectoryOrReport(directory, io::InputFiles(config));
+      code != kExitSuccess)
     return code;
   Problem model, plant;
   try {
@@ -63,11 +65,14 @@ int RunMpc(const MpcCommandOptions& o) {
                                "states from the {} observation's {} coordinates",
                                model.state_dim(), map->name(), map->dim())
                  : fmt::format("observer network: the {} observation replaces the {} visible "
-                               "states", map->name(), map->dim()));
-  } else if (const std::string why = MpcObserverIssue(model, plant, mpc.observer_given); !why.empty()) {
+                               "states",
+                               map->name(), map->dim()));
+  } else if (const std::string why = MpcObserverIssue(model, plant, mpc.observer_given);
+             !why.empty()) {
     return report("mpc.observer", why);
   }
-  if (const std::string why = MpcControlIssue(model, plant); !why.empty()) return report(plant_key, why);
+  if (const std::string why = MpcControlIssue(model, plant); !why.empty())
+    return report(plant_key, why);
   if (std::abs(model.time_step - plant.time_step) > 1e-12 * plant.time_step)
     spdlog::warn("the model steps with dt = {}, the plant with dt = {}", model.time_step,
                  plant.time_step);
@@ -104,22 +109,23 @@ int RunMpc(const MpcCommandOptions& o) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  nlohmann::json extra = {{"steps", options.steps},
-                          {"horizon", options.horizon},
-                          {"shrinking", options.shrinking},
-                          {"resolve_every", options.resolve_every},
-                          {"max_iterations", options.max_iterations},
-                          {"noise", options.noise_sigma},
-                          {"seed", options.seed},
-                          {"observer", observation.observer()
-                                           ? io::ObserverJson(observation.observer_settings)
-                                           : nlohmann::json("none")},
-                          {"plant", {{"delay_steps", plant.num_delays()}, {"dt", plant.time_step}}},
-                          {"output", {{"directory", directory}}},
-                          {"config", io::ToJson(config)}};
+  nlohmann::json extra = {
+      {"steps", options.steps},
+      {"horizon", options.horizon},
+      {"shrinking", options.shrinking},
+      {"resolve_every", options.resolve_every},
+      {"max_iterations", options.max_iterations},
+      {"noise", options.noise_sigma},
+      {"seed", options.seed},
+      {"observer", observation.observer() ? io::ObserverJson(observation.observer_settings)
+                                          : nlohmann::json("none")},
+      {"plant", {{"delay_steps", plant.num_delays()}, {"dt", plant.time_step}}},
+      {"output", {{"directory", directory}}},
+      {"config", io::ToJson(config)}};
   io::MpcOutput output{plant, result, observation, {}, config.output.timings, extra};
   if (const auto* pole = plant_model.As<io::UprightPlant>()) {
-    const std::shared_ptr<const io::UprightPlant> upright(plant_model.spec, pole);  // shares the spec's lifetime
+    const std::shared_ptr<const io::UprightPlant> upright(plant_model.spec,
+                                                          pole);  // shares the spec's lifetime
     output.upright_error_deg = [upright](ConstVectorRef x) -> std::optional<double> {
       return upright->UprightAngleErrorDeg(x);
     };

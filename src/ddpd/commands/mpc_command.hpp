@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // `ddpd mpc CONFIG [-o DIR] [--set key.path=value]... [--no-timings] [-q|-v]`: receding-horizon
 // control of the config's plant (mpc.plant, default the problem's own model) by re-solving the

@@ -1,10 +1,11 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/commands/progress_printer.hpp"
 
 namespace ddpd::commands {
 
 void ProgressPrinter::Header() const {
-  std::fprintf(out_, "%5s %22s %11s %11s %8s %9s %10s %9s\n", "iter", "cost", "expected",
-               "actual", "alpha", "mu", "step", "time[s]");
+  std::fprintf(out_, "%5s %22s %11s %11s %8s %9s %10s %9s\n", "iter", "cost", "expected", "actual",
+               "alpha", "mu", "step", "time[s]");
 }
 
 void ProgressPrinter::Row(const IterationRecord& r) const {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/commands/simulate_command.hpp"
 
 #include <spdlog/spdlog.h>
@@ -5,13 +6,13 @@
 #include <chrono>
 
 #include "ddpd/commands/config_loading.hpp"
-#include "ddpd/config/memory_estimate.hpp"
-#include "ddpd/output/output_directory.hpp"
-#include "ddpd/formats/policy_file.hpp"
-#include "ddpd/config/registry/problem_builder.hpp"
-#include "ddpd/output/simulation_writer.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
+#include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/formats/policy_file.hpp"
+#include "ddpd/output/output_directory.hpp"
+#include "ddpd/output/simulation_writer.hpp"
 #include "ddpd/sim/plant_fit.hpp"
 
 namespace ddpd::commands {
@@ -33,20 +34,26 @@ int RunSimulate(const SimulateCommandOptions& o) {
       o.output_directory.empty() ? config.output.directory + "_simulate" : o.output_directory;
   auto inputs = io::InputFiles(config);
   inputs.emplace_back("policy", o.policy_path);
-  if (const int code = CheckOutputDirectoryOrReport(directory, inputs); code != kExitSuccess) return code;
+  if (const int code = CheckOutputDirectoryOrReport(directory, inputs); code != kExitSuccess)
+    return code;
   ClosedLoopPolicy& policy = policy_file.policy;
   // A policy solved on a network drives its plant through the plant's observation: the
   // network's visible states are what the plant shows of itself (the pendulum: scale (sin, -cos)
   // of theta).
   PlantObservation observation;
-  const io::ModelConfig& plant_model = config.simulation.has_plant ? config.simulation.plant_model : config.model;
-  observation.map = PolicyObservationMap(policy.state_dim(), plant.state_dim(), io::VisibleObservation(config.model),
+  const io::ModelConfig& plant_model =
+      config.simulation.has_plant ? config.simulation.plant_model : config.model;
+  observation.map = PolicyObservationMap(policy.state_dim(), plant.state_dim(),
+                                         io::VisibleObservation(config.model),
                                          io::BuiltinObservation(plant_model));
   if (observation.map && !o.quiet)
-    spdlog::info("policy has n = {}, the {} plant n = {}: feedback on its {} observation against the policy's "
-                 "first {} (visible) states{}",
-                 policy.state_dim(), plant_model.type, plant.state_dim(), observation.map->name(), observation.dim(),
-                 config.simulation.network_observer ? "" : "; hidden-state gains dropped");
+    spdlog::info(
+        "policy has n = {}, the {} plant n = {}: feedback on its {} observation against the "
+        "policy's "
+        "first {} (visible) states{}",
+        policy.state_dim(), plant_model.type, plant.state_dim(), observation.map->name(),
+        observation.dim(),
+        config.simulation.network_observer ? "" : "; hidden-state gains dropped");
   const auto report = [&](const std::string& key, const std::string& why) {
     ReportConfigError(io::ConfigError({{config.Where(key), key, why}}), o.config_path);
     return kExitInvalidInput;
@@ -54,11 +61,13 @@ int RunSimulate(const SimulateCommandOptions& o) {
   if (config.simulation.network_observer) {
     // The observer runs the problem's model (the network the policy was solved on) from the
     // problem's initial window, and every gain acts on observer - nominal.
-    if (const std::string why = ObserverWithoutObservationIssue(policy.state_dim(), observation, plant, plant_model.type);
+    if (const std::string why = ObserverWithoutObservationIssue(policy.state_dim(), observation,
+                                                                plant, plant_model.type);
         !why.empty())
       return report("simulation.observer", why);
     const Problem network = io::BuildProblem(config);
-    if (const std::string why = ObserverNetworkIssue(policy.state_dim(), network, "model at " + config.Where("model"));
+    if (const std::string why =
+            ObserverNetworkIssue(policy.state_dim(), network, "model at " + config.Where("model"));
         !why.empty())
       return report("simulation.observer", why);
     observation.network = network.dynamics;
@@ -66,11 +75,13 @@ int RunSimulate(const SimulateCommandOptions& o) {
     observation.observer_settings = config.simulation.observer_settings;
     const bool kalman = observation.observer_settings.correction == ObserverCorrection::kKalman;
     if (!o.quiet)
-      spdlog::info("observer: {} (the config's model, {}); the gains of all {} states act on observer - nominal",
-                   kalman ? "kalman" : "network",
-                   kalman ? "corrected by a Kalman filter on its window"
-                          : "its visible states replaced by the measurement",
-                   policy.state_dim());
+      spdlog::info(
+          "observer: {} (the config's model, {}); the gains of all {} states act on observer - "
+          "nominal",
+          kalman ? "kalman" : "network",
+          kalman ? "corrected by a Kalman filter on its window"
+                 : "its visible states replaced by the measurement",
+          policy.state_dim());
   }
   // The policy against the plant: each mismatch names the policy's key at its line and the
   // config key it must fit at its line.
@@ -106,12 +117,14 @@ int RunSimulate(const SimulateCommandOptions& o) {
     return kExitInvalidInput;
   }
   if (std::abs(policy_file.dt - plant.time_step) > 1e-12 * plant.time_step)
-    spdlog::warn("policy was solved with dt = {}, the plant steps with dt = {}", policy_file.dt, plant.time_step);
+    spdlog::warn("policy was solved with dt = {}, the plant steps with dt = {}", policy_file.dt,
+                 plant.time_step);
   ApplyFeedbackSelection(sim.feedback, policy);
   if (o.verbose) spdlog::info("resolved config: {}", io::ToJson(config).dump());
 
-  if (const int code = CheckMemoryOrReport([&] { return io::EstimateSimulateMemory(config, plant, policy.num_blocks()); }, o.max_memory, config.memory_limit,
-                                           o.config_path);
+  if (const int code = CheckMemoryOrReport(
+          [&] { return io::EstimateSimulateMemory(config, plant, policy.num_blocks()); },
+          o.max_memory, config.memory_limit, o.config_path);
       code != kExitSuccess)
     return code;
   SimulationOptions options = sim.monte_carlo;
@@ -122,26 +135,34 @@ int RunSimulate(const SimulateCommandOptions& o) {
   }
   const auto start = std::chrono::steady_clock::now();
   const auto samples = SimulatePolicy(plant, policy, options, observation);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  nlohmann::json extra = {{"policy", {{"file", o.policy_path}, {"delay_steps", policy_file.delay_steps},
-                                       {"solved_cost", policy_file.final_cost}, {"status", policy_file.status}}},
-                          {"plant", {{"delay_steps", plant.num_delays()}, {"dt", plant.time_step}}},
-                          {"horizon", plant.horizon},
-                          {"seed", options.seed},
-                          {"output", {{"directory", directory}}},  // -o or <output.directory>_simulate
-                          {"config", io::ToJson(config)}};
+  nlohmann::json extra = {
+      {"policy",
+       {{"file", o.policy_path},
+        {"delay_steps", policy_file.delay_steps},
+        {"solved_cost", policy_file.final_cost},
+        {"status", policy_file.status}}},
+      {"plant", {{"delay_steps", plant.num_delays()}, {"dt", plant.time_step}}},
+      {"horizon", plant.horizon},
+      {"seed", options.seed},
+      {"output", {{"directory", directory}}},  // -o or <output.directory>_simulate
+      {"config", io::ToJson(config)}};
   if (config.control_bounds.active()) extra["saturate"] = options.saturation.active();
-  io::SimulationOutput output{plant, policy, samples, io::ToJson(sim.feedback), options.noise_sigma, extra, observation};
+  io::SimulationOutput output{
+      plant, policy, samples, io::ToJson(sim.feedback), options.noise_sigma, extra, observation};
   const nlohmann::json summary = io::SimulationSummary(output);
-  if (const int written = WriteAndReport(directory, [&] { return io::WriteSimulationOutput(output, directory); });
+  if (const int written =
+          WriteAndReport(directory, [&] { return io::WriteSimulationOutput(output, directory); });
       written != kExitSuccess)
     return written;
   if (!o.quiet) {
     const auto& cost = summary["cost"];
-    spdlog::info("{} samples ({} diverged) in {:.3f} s; cost mean {} (median {}), final-state error mean {}",
-                 samples.size(), summary["diverged"].get<int>(), seconds, cost["mean"].dump(),
-                 cost["median"].dump(), summary["final_state_error"]["mean"].dump());
+    spdlog::info(
+        "{} samples ({} diverged) in {:.3f} s; cost mean {} (median {}), final-state error mean {}",
+        samples.size(), summary["diverged"].get<int>(), seconds, cost["mean"].dump(),
+        cost["median"].dump(), summary["final_state_error"]["mean"].dump());
     spdlog::info("wrote {}/ (samples.csv, stats.csv, summary.json)", directory);
   }
   return kExitSuccess;

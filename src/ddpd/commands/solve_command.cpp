@@ -1,14 +1,15 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/commands/solve_command.hpp"
 
 #include <spdlog/spdlog.h>
 
 #include "ddpd/commands/config_loading.hpp"
-#include "ddpd/config/memory_estimate.hpp"
-#include "ddpd/config/registry/problem_builder.hpp"
-#include "ddpd/output/result_writer.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
 #include "ddpd/commands/progress_printer.hpp"
+#include "ddpd/config/memory_estimate.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/output/result_writer.hpp"
 
 namespace ddpd::commands {
 
@@ -21,11 +22,13 @@ int RunSolve(const SolveCommandOptions& o) {
     return kExitInvalidInput;
   }
   if (o.no_timings) config.output.timings = false;
-  const std::string directory = o.output_directory.empty() ? config.output.directory : o.output_directory;
+  const std::string directory =
+      o.output_directory.empty() ? config.output.directory : o.output_directory;
   const std::string format = o.format.empty() ? config.output.format : o.format;
   config.output.directory = directory;  // the recorded config says where and what was written
   config.output.format = format;
-  if (const int code = CheckOutputDirectoryOrReport(directory, io::InputFiles(config)); code != kExitSuccess)
+  if (const int code = CheckOutputDirectoryOrReport(directory, io::InputFiles(config));
+      code != kExitSuccess)
     return code;
   Matrix initial_controls;
   try {
@@ -35,7 +38,8 @@ int RunSolve(const SolveCommandOptions& o) {
     return kExitInvalidInput;
   }
   const Problem problem = io::BuildProblem(config);
-  if (const int code = CheckSolveMemoryOrReport(config, problem, o.max_memory, o.config_path); code != kExitSuccess)
+  if (const int code = CheckSolveMemoryOrReport(config, problem, o.max_memory, o.config_path);
+      code != kExitSuccess)
     return code;
   if (o.verbose) {
     spdlog::info("problem: n = {}, m = {}, k = {} (active blocks: {}), N = {}, dt = {}",
@@ -47,8 +51,10 @@ int RunSolve(const SolveCommandOptions& o) {
   if (problem.control_bounds.active()) {
     Matrix clipped = initial_controls;
     if (const int moved = problem.control_bounds.Clip(clipped); moved > 0)
-      spdlog::warn("initial_controls: {} of {} initial control values lie outside constraints.control "
-                   "and were clipped into the box", moved, clipped.size());
+      spdlog::warn(
+          "initial_controls: {} of {} initial control values lie outside constraints.control "
+          "and were clipped into the box",
+          moved, clipped.size());
   }
   Solver solver(problem, config.solver);
   const ProgressPrinter printer(stderr);
@@ -60,11 +66,14 @@ int RunSolve(const SolveCommandOptions& o) {
     spdlog::error("{}; nothing was written", summary.Message());
     return kExitNoSolution;
   }
-  if (const int written = WriteAndReport(directory, [&] {
-        return io::WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(),
-                                     solver.policy_matches_trajectory(), DDPD_VERSION},
-                                    directory, format);
-      });
+  if (const int written =
+          WriteAndReport(directory,
+                         [&] {
+                           return io::WriteSolveOutput(
+                               {config, problem, summary, solver.trajectory(), solver.policy(),
+                                solver.policy_matches_trajectory(), DDPD_VERSION},
+                               directory, format);
+                         });
       written != kExitSuccess)
     return written;
   if (!o.quiet) {

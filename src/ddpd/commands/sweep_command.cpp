@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/commands/sweep_command.hpp"
 
 #include <signal.h>
@@ -13,12 +14,12 @@
 #include <optional>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/config/sweep_values.hpp"
 #include "ddpd/core/parallel_for.hpp"
 #include "ddpd/formats/csv_field.hpp"
 #include "ddpd/formats/number_format.hpp"
 #include "ddpd/output/output_file.hpp"
 #include "ddpd/output/result_writer.hpp"
-#include "ddpd/config/sweep_values.hpp"
 
 namespace ddpd::commands {
 namespace {

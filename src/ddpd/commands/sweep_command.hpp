@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // `ddpd sweep CONFIG --param KEY --values LIST|START:STEP:STOP -o DIR [--warm] [-j N]
 //  [--set key.path=value]... [--format json|csv|both] [--no-timings] [-q] [--max-memory SIZE]`

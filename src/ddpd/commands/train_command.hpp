@@ -1,7 +1,8 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
-// `ddpd train CONFIG [-o WEIGHTS.json] [--set key.path=value]... [--no-timings] [-q|-v]`: generates the pendulum
-// data set, trains the delayed recurrent network and writes its weights file (atomically), with
-// a "training" record of how it was made.
+// `ddpd train CONFIG [-o WEIGHTS.json] [--set key.path=value]... [--no-timings] [-q|-v]`: generates
+// the pendulum data set, trains the delayed recurrent network and writes its weights file
+// (atomically), with a "training" record of how it was made.
 
 #include <string>
 #include <vector>
@@ -11,7 +12,7 @@ namespace ddpd::commands {
 struct TrainCommandOptions {
   std::string config_path;
   std::string weights_path;  // overrides output.weights
-  std::string max_memory;  // --max-memory: "" = limits.memory or the default budget
+  std::string max_memory;    // --max-memory: "" = limits.memory or the default budget
   std::vector<std::string> overrides;
   bool quiet = false;
   bool verbose = false;

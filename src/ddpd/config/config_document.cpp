@@ -1,11 +1,12 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/config_document.hpp"
-
-#include "ddpd/formats/input_file.hpp"
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#include "ddpd/formats/input_file.hpp"
 
 namespace ddpd::io {
 
@@ -89,7 +90,8 @@ namespace {
 // line of the error, is the likely cause: its 1-based line and column, or {0, 0}.
 std::pair<int, int> IndentationTab(const std::string& text, int error_line) {
   int line = 1;
-  for (size_t start = 0; start <= text.size() && (error_line <= 0 || line <= error_line + 1); ++line) {
+  for (size_t start = 0; start <= text.size() && (error_line <= 0 || line <= error_line + 1);
+       ++line) {
     const size_t end = std::min(text.find('\n', start), text.size());
     for (size_t c = start; c < end && (text[c] == ' ' || text[c] == '\t'); ++c)
       if (text[c] == '\t') return {line, static_cast<int>(c - start) + 1};
@@ -110,11 +112,14 @@ YAML::Node ParseDocument(const std::string& text, const std::string& source,
     const std::string where = e.mark.is_null() ? source
                                                : source + ":" + std::to_string(e.mark.line + 1) +
                                                      ":" + std::to_string(e.mark.column + 1);
-    const auto [tab_line, tab_column] = IndentationTab(text, e.mark.is_null() ? 0 : e.mark.line + 1);
+    const auto [tab_line, tab_column] =
+        IndentationTab(text, e.mark.is_null() ? 0 : e.mark.line + 1);
     if (tab_line > 0)
-      throw ConfigError({{source + ":" + std::to_string(tab_line) + ":" + std::to_string(tab_column), "",
-                          "YAML syntax error: a tab in the indentation; YAML forbids tabs for indentation, "
-                          "indent with spaces (the parser reported: " + e.msg + ")"}});
+      throw ConfigError(
+          {{source + ":" + std::to_string(tab_line) + ":" + std::to_string(tab_column), "",
+            "YAML syntax error: a tab in the indentation; YAML forbids tabs for indentation, "
+            "indent with spaces (the parser reported: " +
+                e.msg + ")"}});
     throw ConfigError({{where, "", "YAML syntax error: " + e.msg}});
   }
   if (!document.IsDefined() || document.IsNull()) {
@@ -122,7 +127,8 @@ YAML::Node ParseDocument(const std::string& text, const std::string& source,
     document = YAML::Node(YAML::NodeType::Map);
   }
   if (!document.IsMap())
-    throw ConfigError({{source, "", "expected a mapping at the top level, found " + Describe(document)}});
+    throw ConfigError(
+        {{source, "", "expected a mapping at the top level, found " + Describe(document)}});
   for (const auto& o : overrides) {
     log.AddOverride(o.path, "--set " + o.text);
     ApplyOverride(document, o, log);
@@ -130,10 +136,11 @@ YAML::Node ParseDocument(const std::string& text, const std::string& source,
   // Aliases let a small file describe a huge tree (a 250 KB file, a 10000 x 10000 matrix) or
   // an endless one (&a [*a]); the readers would then expand it. Count first, with a bound.
   if (CountNodes(document, kMaxYamlNodes) > kMaxYamlNodes)
-    throw ConfigError({{source, "",
-                        "the document expands to more than " + std::to_string(kMaxYamlNodes) +
-                            " YAML nodes (values, lists and mappings, with every alias counted where it is "
-                            "used); that is the limit on a config"}});
+    throw ConfigError(
+        {{source, "",
+          "the document expands to more than " + std::to_string(kMaxYamlNodes) +
+              " YAML nodes (values, lists and mappings, with every alias counted where it is "
+              "used); that is the limit on a config"}});
   return document;
 }
 

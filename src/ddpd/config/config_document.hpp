@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A config document as every subcommand reads it: the file's text, parsed into a top-level
 // mapping, with command-line overrides `--set a.b.c=value` applied. An override's value is read

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/constraints_config.hpp"
 
 #include <cmath>

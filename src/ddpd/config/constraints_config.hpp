@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The constraints: section: box limits on the controls,
 //   constraints: {control: {lower: L, upper: U}}

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/load_problem.hpp"
 
 #include "ddpd/config/problem_config.hpp"

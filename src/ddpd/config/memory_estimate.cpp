@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/memory_estimate.hpp"
 
 #include <unistd.h>
@@ -58,14 +59,16 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
   return e;
 }
 
-MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& model, const Problem& plant) {
+MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& model,
+                                 const Problem& plant) {
   const RecedingHorizonOptions& c = config.mpc.receding_horizon;
   // One worker's solvers: one of horizon H, or (shrinking) one per distinct horizon length,
   // each costing its share of a solve of H steps.
   std::vector<char> needed(static_cast<size_t>(c.horizon) + 1, 0);
   double steps_sized = 0;
   for (long long i = 0; i < c.steps; i += c.resolve_every) {
-    const int h = c.shrinking ? static_cast<int>(std::min<long long>(c.horizon, c.steps - i)) : c.horizon;
+    const int h =
+        c.shrinking ? static_cast<int>(std::min<long long>(c.horizon, c.steps - i)) : c.horizon;
     if (!needed[h]) needed[h] = 1, steps_sized += h;
   }
   Problem sized = model;
@@ -86,7 +89,8 @@ MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& mod
   e.what = "mpc run";
   e.keys = {"mpc.horizon", "mpc.steps", "mpc.shrinking", "mpc.samples", "mpc.threads"};
   char sizes[200];
-  std::snprintf(sizes, sizeof sizes, "n = %d, k = %d, H = %d, %g solver steps per worker, %g workers, %d samples",
+  std::snprintf(sizes, sizeof sizes,
+                "n = %d, k = %d, H = %d, %g solver steps per worker, %g workers, %d samples",
                 model.state_dim(), model.num_delays(), c.horizon, steps_sized, workers, c.samples);
   e.sizes = sizes;
   return e;
@@ -125,8 +129,8 @@ MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem
 }
 
 MemoryEstimate EstimateTrainMemory(const TrainConfig& config) {
-  const double n = config.network.state_dim, k = config.network.delay_steps, m = std::max(1, config.plant.control_dim),
-               v = config.network.visible_dim;
+  const double n = config.network.state_dim, k = config.network.delay_steps,
+               m = std::max(1, config.plant.control_dim), v = config.network.visible_dim;
   const double trajectories = config.data.trajectories, steps = config.data.steps;
   const double threads = std::max(1, config.training.threads);
   const double shard = std::min<double>(64, std::max(1, config.training.batch_size));

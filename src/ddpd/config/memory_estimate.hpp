@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Memory a run will need, estimated from the config's sizes before anything large is
 // allocated, and the budget it must fit (docs/outputs.md, "Resource limits"). The estimates are
@@ -26,7 +27,8 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
 MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem& plant,
                                       int policy_blocks);
 // ddpd mpc: every worker's solvers (one per horizon length when shrinking) and the outputs.
-MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& model, const Problem& plant);
+MemoryEstimate EstimateMpcMemory(const ProblemConfig& config, const Problem& model,
+                                 const Problem& plant);
 MemoryEstimate EstimateTrainMemory(const TrainConfig& config);
 
 // The default budget: half of the machine's physical memory (or of the cgroup's limit when

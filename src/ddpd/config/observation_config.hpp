@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // What a network trained on a plant sees of it, as a training config's `observation:` section
 // gives it and a weights file records it:
@@ -6,8 +7,8 @@
 //   kind "cartpole_positions" the cart-pole's cart and pole-tip positions
 //   kind "state"              the plant's whole state (plants without a built-in map)
 //   kind "expressions"        expressions of the plant's state (plants/expression_observation.hpp)
-// A built-in kind is the plant type's own ObservedPlant::PlantObservation(); its parameters (scales)
-// are the plant's.
+// A built-in kind is the plant type's own ObservedPlant::PlantObservation(); its parameters
+// (scales) are the plant's.
 
 #include <memory>
 #include <string>
@@ -32,7 +33,8 @@ std::string PlantRestHistory(const ModelConfig& plant, Matrix& history);
 
 // The observation of plant chosen by choice. Throws std::invalid_argument (the kind does not fit
 // the plant, or the plant has no rest state) or expr::ExpressionError (an expression is wrong).
-std::shared_ptr<const Observation> BuildObservation(const ModelConfig& plant, const ObservationChoice& choice);
+std::shared_ptr<const Observation> BuildObservation(const ModelConfig& plant,
+                                                    const ObservationChoice& choice);
 
 // The plant's own kind: its built-in map if it has one ("pendulum", "cartpole_positions"), else
 // "state".

@@ -1,8 +1,9 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/problem_config.hpp"
 
 #include <cmath>
-#include <limits>
 #include <filesystem>
+#include <limits>
 
 #include "ddpd/config/config_document.hpp"
 #include "ddpd/config/constraints_config.hpp"
@@ -33,7 +34,8 @@ void ReadInitialHistory(MapReader& map, const ModelConfig& model_config, bool di
     const std::string why = RestHistory(model_config, history);
     // Left out on a plant (required = false), the plant may still inherit the problem's history.
     if (!why.empty() && (at_rest_given || required))
-      map.log().Add(at_rest_given ? map.Get("initial_state") : map.node(), map.PathOf("initial_state"),
+      map.log().Add(at_rest_given ? map.Get("initial_state") : map.node(),
+                    map.PathOf("initial_state"),
                     at_rest_given ? why : "missing required key: " + why);
     return;
   }
@@ -101,7 +103,8 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
   reg.factor = regularization.Number("factor", reg.factor);
   reg.min = regularization.Number("min", reg.min);
   reg.max = regularization.Number("max", reg.max);
-  if (auto fallback = regularization.Choice("gauss_newton_fallback", kGaussNewtonFallbackNames, false))
+  if (auto fallback =
+          regularization.Choice("gauss_newton_fallback", kGaussNewtonFallbackNames, false))
     reg.gauss_newton_fallback = *fallback;
   regularization.Finish();
   solver.Finish();
@@ -114,7 +117,8 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
                                                             : solver;
     const std::string key = f.substr(f.find('.') == std::string::npos ? 0 : f.find('.') + 1);
     const YAML::Node at = owner.Has(key) ? owner.Get(key) : owner.node();
-    solver.log().Add(at, "solver." + f, "expected " + issue.expected + ", found " + DescribeNumber(issue.found));
+    solver.log().Add(at, "solver." + f,
+                     "expected " + issue.expected + ", found " + DescribeNumber(issue.found));
   }
 }
 
@@ -124,8 +128,9 @@ void ReadInitialControls(MapReader& root, ProblemConfig& config, bool sized) {
   const YAML::Node node = root.Get("initial_controls");
   if (node.IsScalar()) {
     if (node.Scalar() == "zeros") return;
-    root.log().Add(node, "initial_controls",
-                   "expected 'zeros', a list of m numbers or {file: path.csv}, found " + Describe(node));
+    root.log().Add(
+        node, "initial_controls",
+        "expected 'zeros', a list of m numbers or {file: path.csv}, found " + Describe(node));
   } else if (node.IsSequence()) {
     ic.kind = InitialControlsConfig::Kind::kConstant;
     if (!sized) return;
@@ -161,8 +166,8 @@ std::optional<std::vector<int>> ReadIndexList(MapReader& map, const std::string&
 
 // The plant: subsection of simulation: or mpc: (model mismatch): its model (default the
 // problem's) and its initial window (default the problem's, where it fits).
-void ReadPlant(MapReader& parent, ProblemConfig& config, bool dims_known, bool delay_known, bool& has_plant,
-               ModelConfig& plant_model, Matrix& plant_history) {
+void ReadPlant(MapReader& parent, ProblemConfig& config, bool dims_known, bool delay_known,
+               bool& has_plant, ModelConfig& plant_model, Matrix& plant_history) {
   MapReader plant = parent.Map("plant");
   if (parent.Has("plant")) {
     has_plant = true;
@@ -177,7 +182,8 @@ void ReadPlant(MapReader& parent, ProblemConfig& config, bool dims_known, bool d
     }
     const bool plant_delay = plant_known.delay;
     bool constant = true;
-    ReadInitialHistory(plant, plant_model, plant_known.dims, plant_delay, plant_history, constant, false);
+    ReadInitialHistory(plant, plant_model, plant_known.dims, plant_delay, plant_history, constant,
+                       false);
     const bool given = plant.Has("initial_state") || plant.Has("initial_history");
     if (!given && plant_delay && config.initial_history.size() > 0) {
       // Inherit the problem's history: a constant one fits any delay, a full one only the same k.
@@ -189,9 +195,10 @@ void ReadPlant(MapReader& parent, ProblemConfig& config, bool dims_known, bool d
       else if (RestIsDefaultHistory(plant_model) && plant_history.size() > 0) {
         // a plant whose default is its rest window (a network) keeps it (set by ReadInitialHistory)
       } else
-        plant.log().Add(plant.node(), plant.PathOf("initial_state"),
-                        "missing required key: the problem's initial_history does not fit this plant's "
-                        "delay; give initial_state or initial_history for the plant");
+        plant.log().Add(
+            plant.node(), plant.PathOf("initial_state"),
+            "missing required key: the problem's initial_history does not fit this plant's "
+            "delay; give initial_state or initial_history for the plant");
     }
   } else if (const auto recorded = RecordedPlant(config.model)) {
     // A network made by `ddpd train` records the plant its data came from: simulate and mpc
@@ -212,12 +219,14 @@ std::string ReadObserver(MapReader& section, const std::vector<std::string>& cho
                          const std::string& fallback, NetworkObserverSettings& settings) {
   std::string name = fallback;
   if (auto observer = section.Choice("observer", choices, false)) name = *observer;
-  settings.correction = name == "kalman" ? ObserverCorrection::kKalman : ObserverCorrection::kReplace;
+  settings.correction =
+      name == "kalman" ? ObserverCorrection::kKalman : ObserverCorrection::kReplace;
   if (!section.Has("kalman")) return name;
   MapReader kalman = section.Map("kalman");
   if (name != "kalman")
-    section.log().Add(section.Get("kalman"), section.PathOf("kalman"),
-                      "expected no kalman section: it tunes observer: kalman, and the observer is " + name);
+    section.log().Add(
+        section.Get("kalman"), section.PathOf("kalman"),
+        "expected no kalman section: it tunes observer: kalman, and the observer is " + name);
   KalmanNoise& q = settings.noise;
   q.hidden_process = NumberIn(kalman, "hidden_process_noise", q.hidden_process, 0.0, false);
   q.visible_process = NumberIn(kalman, "visible_process_noise", q.visible_process, 0.0, false);
@@ -240,7 +249,8 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool
   }
   if (auto seed = sim.Integer("seed", false)) {
     if (*seed < 0)
-      sim.log().Add(sim.Get("seed"), sim.PathOf("seed"), "expected an integer >= 0, found " + std::to_string(*seed));
+      sim.log().Add(sim.Get("seed"), sim.PathOf("seed"),
+                    "expected an integer >= 0, found " + std::to_string(*seed));
     else
       run.seed = static_cast<uint64_t>(*seed);
   }
@@ -254,12 +264,14 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool
                   "expected a number > 0, found " + DescribeNumber(run.divergence_bound));
   if (auto threads = sim.Integer("threads", false)) {
     if (*threads < 0 || *threads > 1024)
-      sim.log().Add(sim.Get("threads"), sim.PathOf("threads"), "expected an integer in 0..1024 (0: all cores)");
+      sim.log().Add(sim.Get("threads"), sim.PathOf("threads"),
+                    "expected an integer in 0..1024 (0: all cores)");
     else
       run.threads = static_cast<int>(*threads);
   }
 
-  if (auto saturate = sim.Choice("saturate", {"true", "false"}, false)) s.saturate = *saturate == "true";
+  if (auto saturate = sim.Choice("saturate", {"true", "false"}, false))
+    s.saturate = *saturate == "true";
   if (ReadObserver(sim, {"none", "network", "kalman"}, "none", s.observer_settings) != "none")
     s.network_observer = true;
   using Mode = FeedbackSelection::Mode;
@@ -270,8 +282,9 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool
     if (feedback.Scalar() == "none" || feedback.Scalar() == "all")
       s.feedback.mode = feedback.Scalar() == "none" ? Mode::kNone : Mode::kAll;
     else
-      sim.log().Add(feedback, sim.PathOf("feedback"),
-                    "expected none, all or {blocks: [...], states: [...]}, found " + Describe(feedback));
+      sim.log().Add(
+          feedback, sim.PathOf("feedback"),
+          "expected none, all or {blocks: [...], states: [...]}, found " + Describe(feedback));
   } else {
     MapReader selection(sim.log(), feedback, sim.PathOf("feedback"));
     s.feedback.mode = Mode::kSelected;
@@ -292,7 +305,6 @@ void ReadSimulation(MapReader& sim, ProblemConfig& config, bool dims_known, bool
   sim.Finish();
 }
 
-
 void ReadMpc(MapReader& section, ProblemConfig& config, bool dims_known, bool delay_known) {
   MpcConfig& c = config.mpc;
   RecedingHorizonOptions& r = c.receding_horizon;
@@ -300,17 +312,21 @@ void ReadMpc(MapReader& section, ProblemConfig& config, bool dims_known, bool de
   const int horizon = config.horizon > 0 ? config.horizon : 1;
   r.steps = static_cast<int>(IntegerIn(section, "steps", horizon, 1, kMaxHorizon));
   r.horizon = static_cast<int>(IntegerIn(section, "horizon", horizon, 1, kMaxHorizon));
-  if (auto shrinking = section.Choice("shrinking", {"true", "false"}, false)) r.shrinking = *shrinking == "true";
+  if (auto shrinking = section.Choice("shrinking", {"true", "false"}, false))
+    r.shrinking = *shrinking == "true";
   // Between re-solves the last plan runs with its gains: it must reach the next re-solve.
-  r.resolve_every = static_cast<int>(
-      IntegerIn(section, "resolve_every", r.resolve_every, 1, r.shrinking ? kMaxHorizon : r.horizon,
-                r.shrinking ? "" : " (at most mpc.horizon)"));
-  r.max_iterations = static_cast<int>(IntegerIn(section, "max_iterations", r.max_iterations, 0, 1'000'000));
+  r.resolve_every = static_cast<int>(IntegerIn(section, "resolve_every", r.resolve_every, 1,
+                                               r.shrinking ? kMaxHorizon : r.horizon,
+                                               r.shrinking ? "" : " (at most mpc.horizon)"));
+  r.max_iterations =
+      static_cast<int>(IntegerIn(section, "max_iterations", r.max_iterations, 0, 1'000'000));
   r.samples = static_cast<int>(IntegerIn(section, "samples", r.samples, 1, 10'000'000));
-  r.seed = static_cast<uint64_t>(IntegerIn(section, "seed", 0, 0, std::numeric_limits<long long>::max()));
+  r.seed = static_cast<uint64_t>(
+      IntegerIn(section, "seed", 0, 0, std::numeric_limits<long long>::max()));
   r.noise_sigma = NumberIn(section, "noise", 0.0, 0.0, false);
   r.divergence_bound = NumberIn(section, "divergence_bound", r.divergence_bound, 0.0, true);
-  r.threads = static_cast<int>(IntegerIn(section, "threads", r.threads, 0, 1024, " (0: all cores)"));
+  r.threads =
+      static_cast<int>(IntegerIn(section, "threads", r.threads, 0, 1024, " (0: all cores)"));
   c.observer_given = section.Has("observer") || section.Has("kalman");
   ReadObserver(section, {"network", "kalman"}, "network", c.observer_settings);
   ReadPlant(section, config, dims_known, delay_known, c.has_plant, c.plant_model, c.plant_history);
@@ -330,7 +346,8 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   MapReader root(log, document, "");
   MapReader model = root.Map("model");
   if (!root.Has("model"))
-    log.Add(document, "model", "missing required key (expected a mapping with type: " + ModelTypeList() + ")");
+    log.Add(document, "model",
+            "missing required key (expected a mapping with type: " + ModelTypeList() + ")");
   const ModelSizesKnown known = ReadModelSection(model, config.model);
   model.Finish();
   const bool sized = known.dims, delay_known = known.delay;
@@ -347,7 +364,8 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
                      config.constant_history);
   MapReader cost = root.Map("cost");
   if (!root.Has("cost"))
-    log.Add(document, "cost", "missing required key (expected state_weight, control_weight, terminal_weight)");
+    log.Add(document, "cost",
+            "missing required key (expected state_weight, control_weight, terminal_weight)");
   else
     ReadCostSection(cost, config.model, sized, config.cost);
   cost.Finish();
@@ -372,10 +390,12 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   config.output.directory = output.String("directory", false)
                                 .value_or("out/" + std::filesystem::path(source).stem().string());
   if (config.output.directory.empty())
-    log.Add(output.Get("directory"), "output.directory", "expected a directory path, found an empty string");
+    log.Add(output.Get("directory"), "output.directory",
+            "expected a directory path, found an empty string");
   if (auto format = output.Choice("format", {"json", "csv", "both"}, false))
     config.output.format = *format;
-  if (auto timings = output.Choice("timings", {"true", "false"}, false)) config.output.timings = *timings == "true";
+  if (auto timings = output.Choice("timings", {"true", "false"}, false))
+    config.output.timings = *timings == "true";
   output.Finish();
   root.Finish();
   if (!log.empty()) throw ConfigError(log.issues());
@@ -397,7 +417,8 @@ std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig&
   if (config.initial_controls.kind == InitialControlsConfig::Kind::kFile)
     files.emplace_back("initial controls file", config.initial_controls.file);
   if (config.model.spec)
-    for (const std::string& file : config.model.spec->InputFiles()) files.emplace_back("weights file", file);
+    for (const std::string& file : config.model.spec->InputFiles())
+      files.emplace_back("weights file", file);
   if (config.mpc.has_plant && config.mpc.plant_model.spec)
     for (const std::string& file : config.mpc.plant_model.spec->InputFiles())
       files.emplace_back("plant weights file", file);
@@ -415,7 +436,8 @@ namespace {
 nlohmann::json HistoryJson(const Matrix& history) {  // newest first, as in the config
   nlohmann::json rows = nlohmann::json::array();
   for (Eigen::Index j = 0; j < history.cols(); ++j)
-    rows.push_back(std::vector<double>(history.col(j).data(), history.col(j).data() + history.rows()));
+    rows.push_back(
+        std::vector<double>(history.col(j).data(), history.col(j).data() + history.rows()));
   return rows;
 }
 
@@ -447,13 +469,17 @@ nlohmann::json ToJson(const ProblemConfig& c) {
   }
   json initial_controls;
   switch (c.initial_controls.kind) {
-    case InitialControlsConfig::Kind::kZeros: initial_controls = "zeros"; break;
+    case InitialControlsConfig::Kind::kZeros:
+      initial_controls = "zeros";
+      break;
     case InitialControlsConfig::Kind::kConstant: {
       const Vector& u = c.initial_controls.constant;
       initial_controls = std::vector<double>(u.data(), u.data() + u.size());
       break;
     }
-    case InitialControlsConfig::Kind::kFile: initial_controls = {{"file", c.initial_controls.file}}; break;
+    case InitialControlsConfig::Kind::kFile:
+      initial_controls = {{"file", c.initial_controls.file}};
+      break;
   }
   json result = {
       {"model", model},
@@ -476,31 +502,45 @@ nlohmann::json ToJson(const ProblemConfig& c) {
           {"max", s.regularization.max},
           {"gauss_newton_fallback", ToString(s.regularization.gauss_newton_fallback)}}}}},
       {"initial_controls", initial_controls},
-      {"output", {{"directory", c.output.directory}, {"format", c.output.format}, {"timings", c.output.timings}}},
+      {"output",
+       {{"directory", c.output.directory},
+        {"format", c.output.format},
+        {"timings", c.output.timings}}},
   };
   if (c.control_bounds.active()) result["constraints"] = ToJson(c.control_bounds);
   if (c.simulation.present) {
     const auto& s = c.simulation;
     const SimulationOptions& run = s.monte_carlo;
-    json simulation = {{"samples", run.samples}, {"seed", run.seed}, {"noise", run.noise_sigma},
-                       {"feedback", ToJson(s.feedback)}, {"divergence_bound", run.divergence_bound},
+    json simulation = {{"samples", run.samples},
+                       {"seed", run.seed},
+                       {"noise", run.noise_sigma},
+                       {"feedback", ToJson(s.feedback)},
+                       {"divergence_bound", run.divergence_bound},
                        {"threads", run.threads}};
     if (c.control_bounds.active()) simulation["saturate"] = s.saturate;
     if (s.network_observer) simulation["observer"] = ObserverJson(s.observer_settings);
     if (s.has_plant)
-      simulation["plant"] = {{"model", ToJson(s.plant_model)}, {"initial_history", HistoryJson(s.plant_history)}};
+      simulation["plant"] = {{"model", ToJson(s.plant_model)},
+                             {"initial_history", HistoryJson(s.plant_history)}};
     result["simulation"] = simulation;
   }
   if (c.mpc.present) {
     const auto& p = c.mpc;
     const RecedingHorizonOptions& r = p.receding_horizon;
-    json mpc = {{"steps", r.steps}, {"horizon", r.horizon}, {"shrinking", r.shrinking},
-                {"resolve_every", r.resolve_every}, {"max_iterations", r.max_iterations},
-                {"samples", r.samples}, {"seed", r.seed}, {"noise", r.noise_sigma},
-                {"divergence_bound", r.divergence_bound}, {"threads", r.threads}};
+    json mpc = {{"steps", r.steps},
+                {"horizon", r.horizon},
+                {"shrinking", r.shrinking},
+                {"resolve_every", r.resolve_every},
+                {"max_iterations", r.max_iterations},
+                {"samples", r.samples},
+                {"seed", r.seed},
+                {"noise", r.noise_sigma},
+                {"divergence_bound", r.divergence_bound},
+                {"threads", r.threads}};
     if (p.observer_given) mpc["observer"] = ObserverJson(p.observer_settings);
     if (p.has_plant)
-      mpc["plant"] = {{"model", ToJson(p.plant_model)}, {"initial_history", HistoryJson(p.plant_history)}};
+      mpc["plant"] = {{"model", ToJson(p.plant_model)},
+                      {"initial_history", HistoryJson(p.plant_history)}};
     result["mpc"] = mpc;
   }
   return result;

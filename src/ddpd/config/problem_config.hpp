@@ -1,18 +1,18 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The YAML problem spec as plain structs, with every default filled in, and its reader.
 // Key names are the users' contract (docs/config.md); keep them.
 
-#include <nlohmann/json.hpp>
-
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include "ddpd/core/window.hpp"
 #include "ddpd/config/config_document.hpp"
 #include "ddpd/config/config_error.hpp"
 #include "ddpd/config/registry/cost_registry.hpp"
 #include "ddpd/config/registry/model_registry.hpp"
+#include "ddpd/core/window.hpp"
 #include "ddpd/model/control_bounds.hpp"
 #include "ddpd/sim/closed_loop_policy.hpp"
 #include "ddpd/sim/monte_carlo.hpp"
@@ -28,7 +28,7 @@ struct InitialControlsConfig {
 };
 
 struct OutputConfig {
-  std::string directory;      // default: out/<config file stem>
+  std::string directory;        // default: out/<config file stem>
   std::string format = "both";  // json | csv | both
   // false: every wall-clock field is written as null (JSON) or an empty cell (CSV), so that the
   // same config gives byte-identical files (--no-timings).
@@ -105,7 +105,8 @@ struct ProblemConfig {
 };
 
 // Reads, applies overrides and validates. Throws ConfigError listing every issue found.
-ProblemConfig LoadProblemConfig(const std::string& path, const std::vector<Override>& overrides = {});
+ProblemConfig LoadProblemConfig(const std::string& path,
+                                const std::vector<Override>& overrides = {});
 // Same, from YAML text (source names it in messages).
 ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string& source,
                                  const std::vector<Override>& overrides = {});

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/sweep_values.hpp"
 
 #include <algorithm>
@@ -106,7 +107,8 @@ std::string WriteExactDecimal(std::int64_t value, int exponent) {
 
 // The range computed in decimal, exactly (0.5:-0.05:0 ends at 0, not at -2.8e-17), when START,
 // STEP and STOP are plain decimals of at most 18 digits on a common scale; nullopt otherwise.
-std::optional<std::vector<std::string>> ExactRange(const std::string& text, const std::string& start_text,
+std::optional<std::vector<std::string>> ExactRange(const std::string& text,
+                                                   const std::string& start_text,
                                                    const std::string& step_text,
                                                    const std::string& stop_text) {
   const auto start = ReadExactDecimal(start_text), step = ReadExactDecimal(step_text),
@@ -120,7 +122,8 @@ std::optional<std::vector<std::string>> ExactRange(const std::string& text, cons
   if ((span > 0 && *s < 0) || (span < 0 && *s > 0))
     Fail(text, "the step goes away from STOP: no value lies in the range");
   const std::int64_t count = span / *s + 1;
-  if (count > kMaxSweepValues) Fail(text, "more than " + std::to_string(kMaxSweepValues) + " values");
+  if (count > kMaxSweepValues)
+    Fail(text, "more than " + std::to_string(kMaxSweepValues) + " values");
   std::vector<std::string> values;
   for (std::int64_t i = 0; i < count; ++i) values.push_back(WriteExactDecimal(*a + i * *s, scale));
   return values;
@@ -135,7 +138,8 @@ std::vector<std::string> Range(const std::string& text) {
       !ReadNumber(text.substr(b + 1), stop))
     Fail(text, "expected START:STEP:STOP with three finite numbers, e.g. 0:0.05:1");
   if (step == 0) Fail(text, "the step is 0");
-  if (auto exact = ExactRange(text, text.substr(0, a), text.substr(a + 1, b - a - 1), text.substr(b + 1)))
+  if (auto exact =
+          ExactRange(text, text.substr(0, a), text.substr(a + 1, b - a - 1), text.substr(b + 1)))
     return *exact;
   // Numbers beyond 18 digits: in binary floating point, to 1e-9 steps.
   const double steps = (stop - start) / step;

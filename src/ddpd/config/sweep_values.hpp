@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The values of `ddpd sweep --values`: a comma-separated list (0.1,0.2,0.5 or ddp,ilqr) or a
 // range START:STEP:STOP (0:0.05:1, STOP included when it lies on the grid). A range of plain

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The YAML training config of `ddpd train` as plain structs, with every default filled in, and
 // its strict reader (unknown keys, wrong types and out-of-range values are all reported at once,
@@ -17,36 +18,35 @@
 //   output:   {weights}
 
 #include <nlohmann/json.hpp>
-
 #include <string>
 #include <vector>
 
 #include "ddpd/config/config_error.hpp"
-#include "ddpd/config/problem_config.hpp"  // Override, ParseOverride
-#include "ddpd/models/pendulum.hpp"
-#include "ddpd/config/registry/model_registry.hpp"
 #include "ddpd/config/observation_config.hpp"
-#include "ddpd/train/sequence_data.hpp"
+#include "ddpd/config/problem_config.hpp"  // Override, ParseOverride
+#include "ddpd/config/registry/model_registry.hpp"
+#include "ddpd/models/pendulum.hpp"
 #include "ddpd/train/rnn_trainer.hpp"
+#include "ddpd/train/sequence_data.hpp"
 
 namespace ddpd::io {
 
 struct TrainConfig {
-  std::string source;                  // the config file path
-  ModelConfig plant;                   // the plant (plant: section, or the pendulum: section)
-  std::string plant_key = "plant";     // "pendulum" when the earlier pendulum: section gave it
-  ObservationChoice observation;       // what the network sees (default: the plant's own map)
-  train::DataOptions data;             // data: trajectories, steps, validation_fraction, seed
-  train::ExcitationOptions excitation; // data: input_bound, sinusoid_fraction, min/max_frequency
+  std::string source;                   // the config file path
+  ModelConfig plant;                    // the plant (plant: section, or the pendulum: section)
+  std::string plant_key = "plant";      // "pendulum" when the earlier pendulum: section gave it
+  ObservationChoice observation;        // what the network sees (default: the plant's own map)
+  train::DataOptions data;              // data: trajectories, steps, validation_fraction, seed
+  train::ExcitationOptions excitation;  // data: input_bound, sinusoid_fraction, min/max_frequency
   // network: delay_steps (k), units (state_dim: visible + hidden), visible (visible_dim, the
   // observation's dimension), init_gain (gain). Its control_dim, input_scale and seed come from
   // the plant, the excitation and training.seed (InitialNetworkOptions).
   train::InitOptions network;
-  train::TrainingOptions training;     // threads 0 in the file means "all cores": see threads_auto
+  train::TrainingOptions training;  // threads 0 in the file means "all cores": see threads_auto
   bool threads_auto = false;
-  std::string weights_path;            // output.weights; default out/<config stem>.json
-  bool timings = true;                 // output.timings: false writes wall_time_s as null
-  double memory_limit = 0;             // limits.memory in bytes; 0: the default budget
+  std::string weights_path;  // output.weights; default out/<config stem>.json
+  bool timings = true;       // output.timings: false writes wall_time_s as null
+  double memory_limit = 0;   // limits.memory in bytes; 0: the default budget
 };
 
 // Reads, applies overrides (--set key.path=value) and validates. Throws ConfigError listing
@@ -65,7 +65,9 @@ struct TrainingPlant {
   std::shared_ptr<const DelayedDynamics> dynamics;
   std::shared_ptr<const Observation> observation;
   Matrix rest_history;  // the plant's at-rest window
-  train::PlantUnderObservation View() const { return {dynamics.get(), rest_history, model.dt, observation.get()}; }
+  train::PlantUnderObservation View() const {
+    return {dynamics.get(), rest_history, model.dt, observation.get()};
+  }
 };
 TrainingPlant BuildTrainingPlant(const TrainConfig& config);
 

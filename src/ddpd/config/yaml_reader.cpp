@@ -1,11 +1,12 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/yaml_reader.hpp"
-
-#include "ddpd/config/memory_estimate.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <tuple>
 #include <sstream>
+#include <tuple>
+
+#include "ddpd/config/memory_estimate.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -14,7 +15,9 @@ constexpr std::size_t kMaxQuoted = 100;  // characters of a value quoted in a me
 
 // Well-formed UTF-8 (RFC 3629: no overlong forms, surrogates or code points past U+10FFFF)?
 bool IsUtf8(const std::string& text) {
-  const auto byte = [&](size_t i) { return i < text.size() ? static_cast<unsigned char>(text[i]) : 0u; };
+  const auto byte = [&](size_t i) {
+    return i < text.size() ? static_cast<unsigned char>(text[i]) : 0u;
+  };
   for (size_t i = 0; i < text.size();) {
     const unsigned lead = byte(i);
     size_t length = 1;
@@ -66,15 +69,18 @@ std::string IssueLog::Location(const YAML::Node& node, const std::string& key,
 void IssueLog::Add(const YAML::Node& node, const std::string& key, const std::string& message,
                    bool file_position) {
   const YAML::Mark mark = node.IsDefined() ? node.Mark() : YAML::Mark::null_mark();
-  ConfigIssue issue{Location(node, key, file_position), key, message, mark.line + 1, mark.column + 1};
+  ConfigIssue issue{Location(node, key, file_position), key, message, mark.line + 1,
+                    mark.column + 1};
   // The same mapping may be wrapped by more than one reader; report each problem once.
   for (const auto& existing : issues_)
-    if (existing.location == issue.location && existing.key == issue.key && existing.message == issue.message)
+    if (existing.location == issue.location && existing.key == issue.key &&
+        existing.message == issue.message)
       return;
   // Keep the list in file order (command-line overrides, which have no position, first).
-  const auto after = std::upper_bound(issues_.begin(), issues_.end(), issue, [](const auto& a, const auto& b) {
-    return std::tie(a.line, a.column) < std::tie(b.line, b.column);
-  });
+  const auto after =
+      std::upper_bound(issues_.begin(), issues_.end(), issue, [](const auto& a, const auto& b) {
+        return std::tie(a.line, a.column) < std::tie(b.line, b.column);
+      });
   issues_.insert(after, issue);
 }
 
@@ -85,7 +91,10 @@ std::string Describe(const YAML::Node& node) {
     // so that a large (or private) file is never echoed whole.
     const std::string& text = node.Scalar();
     const std::size_t end = std::min(text.find_first_of("\r\n"), kMaxQuoted);
-    return "'" + text.substr(0, end) + "'" + (end < text.size() ? " (cut; the value is " + std::to_string(text.size()) + " characters)" : "");
+    return "'" + text.substr(0, end) + "'" +
+           (end < text.size()
+                ? " (cut; the value is " + std::to_string(text.size()) + " characters)"
+                : "");
   }
   if (node.IsSequence())
     return "a list of " + std::to_string(node.size()) + (node.size() == 1 ? " entry" : " entries");
@@ -105,9 +114,11 @@ MapReader::MapReader(IssueLog& log, const YAML::Node& node, std::string path)
     if (!entry.first.IsScalar()) continue;
     const auto [at, inserted] = first.emplace(entry.first.Scalar(), entry.first.Mark());
     if (inserted) continue;
-    const std::string where = at->second.is_null() ? std::string("elsewhere")
-                                                   : "at line " + std::to_string(at->second.line + 1);
-    log_.Add(entry.first, PathOf(entry.first.Scalar()), "duplicate key (first " + where + ")", true);
+    const std::string where = at->second.is_null()
+                                  ? std::string("elsewhere")
+                                  : "at line " + std::to_string(at->second.line + 1);
+    log_.Add(entry.first, PathOf(entry.first.Scalar()), "duplicate key (first " + where + ")",
+             true);
   }
 }
 
@@ -202,13 +213,12 @@ double MapReader::ByteSize(const std::string& key) {
   const YAML::Node value = Get(key);
   const double bytes = value.IsScalar() ? ParseByteSize(value.Scalar()) : -1;
   if (bytes > 0) return bytes;
-  log_.Add(value, PathOf(key), "expected a memory size such as 8G, 512M or 1000000 (bytes), found " + Describe(value));
+  log_.Add(value, PathOf(key),
+           "expected a memory size such as 8G, 512M or 1000000 (bytes), found " + Describe(value));
   return 0;
 }
 
-MapReader MapReader::Map(const std::string& key) {
-  return MapReader(log_, Get(key), PathOf(key));
-}
+MapReader MapReader::Map(const std::string& key) { return MapReader(log_, Get(key), PathOf(key)); }
 
 void MapReader::Finish() {
   if (!valid_) return;
@@ -246,8 +256,9 @@ std::optional<Vector> ReadVector(IssueLog& log, const YAML::Node& node, const st
     return std::nullopt;
   }
   if (expected_size >= 0 && static_cast<int>(node.size()) != expected_size) {
-    log.Add(node, key, "expected a list of " + std::to_string(expected_size) + " numbers, found " +
-                           std::to_string(node.size()));
+    log.Add(node, key,
+            "expected a list of " + std::to_string(expected_size) + " numbers, found " +
+                std::to_string(node.size()));
     return std::nullopt;
   }
   Vector result(static_cast<Eigen::Index>(node.size()));
@@ -263,14 +274,16 @@ std::optional<Vector> ReadVector(IssueLog& log, const YAML::Node& node, const st
 
 std::optional<Matrix> ReadMatrix(IssueLog& log, const YAML::Node& node, const std::string& key,
                                  int rows, int cols) {
-  const std::string shape = (rows >= 0 ? std::to_string(rows) : "r") + " x " +
-                            (cols >= 0 ? std::to_string(cols) : "c");
+  const std::string shape =
+      (rows >= 0 ? std::to_string(rows) : "r") + " x " + (cols >= 0 ? std::to_string(cols) : "c");
   if (!node.IsSequence() || node.size() == 0 || !node[0].IsSequence()) {
-    log.Add(node, key, "expected a " + shape + " matrix as a list of rows, found " + Describe(node));
+    log.Add(node, key,
+            "expected a " + shape + " matrix as a list of rows, found " + Describe(node));
     return std::nullopt;
   }
   if (rows >= 0 && static_cast<int>(node.size()) != rows) {
-    log.Add(node, key, "expected a " + shape + " matrix, found " + std::to_string(node.size()) + " rows");
+    log.Add(node, key,
+            "expected a " + shape + " matrix, found " + std::to_string(node.size()) + " rows");
     return std::nullopt;
   }
   const int width = cols >= 0 ? cols : static_cast<int>(node[0].size());
@@ -303,13 +316,15 @@ double NumberIn(MapReader& map, const std::string& key, double fallback, double 
   if (std::isinf(hi))
     range = std::string(lo_open ? "> " : ">= ") + DescribeNumber(lo);
   else
-    range = std::string("in ") + (lo_open ? "(" : "[") + DescribeNumber(lo) + ", " + DescribeNumber(hi) + (hi_open ? ")" : "]");
-  map.log().Add(map.Get(key), map.PathOf(key), "expected a number " + range + ", found " + DescribeNumber(*value));
+    range = std::string("in ") + (lo_open ? "(" : "[") + DescribeNumber(lo) + ", " +
+            DescribeNumber(hi) + (hi_open ? ")" : "]");
+  map.log().Add(map.Get(key), map.PathOf(key),
+                "expected a number " + range + ", found " + DescribeNumber(*value));
   return fallback;
 }
 
-long long IntegerIn(MapReader& map, const std::string& key, long long fallback, long long lo, long long hi,
-                    const std::string& note) {
+long long IntegerIn(MapReader& map, const std::string& key, long long fallback, long long lo,
+                    long long hi, const std::string& note) {
   const auto value = map.Integer(key, false);
   if (!value) return fallback;
   if (*value >= lo && *value <= hi) return *value;
@@ -318,6 +333,5 @@ long long IntegerIn(MapReader& map, const std::string& key, long long fallback, 
                     ", found " + std::to_string(*value));
   return fallback;
 }
-
 
 }  // namespace ddpd::io

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Strict, error-collecting access to a YAML document.
 //
@@ -16,9 +17,9 @@
 #include <string>
 #include <vector>
 
+#include "ddpd/config/config_error.hpp"
 #include "ddpd/core/enum_names.hpp"
 #include "ddpd/core/window.hpp"
-#include "ddpd/config/config_error.hpp"
 
 namespace ddpd::io {
 
@@ -26,7 +27,9 @@ class IssueLog {
  public:
   explicit IssueLog(std::string file) : file_(std::move(file)) {}
   // Key paths set from the command line, with the option text that set them.
-  void AddOverride(const std::string& path, const std::string& option) { overrides_[path] = option; }
+  void AddOverride(const std::string& path, const std::string& option) {
+    overrides_[path] = option;
+  }
 
   // file_position: name the node's place in the file even if key was set from the command line.
   void Add(const YAML::Node& node, const std::string& key, const std::string& message,
@@ -66,13 +69,17 @@ class MapReader {
 
   bool Has(const std::string& key);
   YAML::Node Get(const std::string& key);  // marks known; null node if absent
-  std::string PathOf(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  std::string PathOf(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
   const YAML::Node& node() const { return node_; }
   IssueLog& log() { return log_; }
 
   // Typed getters. 'required' logs a missing key; otherwise fallback is returned.
   std::optional<double> Number(const std::string& key, bool required);
-  double Number(const std::string& key, double fallback) { return Number(key, false).value_or(fallback); }
+  double Number(const std::string& key, double fallback) {
+    return Number(key, false).value_or(fallback);
+  }
   std::optional<long long> Integer(const std::string& key, bool required);
   std::optional<std::string> Choice(const std::string& key, const std::vector<std::string>& choices,
                                     bool required);
@@ -80,7 +87,8 @@ class MapReader {
   MapReader Map(const std::string& key);  // absent: an empty reader
   // A word of an enum's name table (core/enum_names.hpp).
   template <class Enum, std::size_t N>
-  std::optional<Enum> Choice(const std::string& key, const EnumName<Enum> (&names)[N], bool required) {
+  std::optional<Enum> Choice(const std::string& key, const EnumName<Enum> (&names)[N],
+                             bool required) {
     const auto word = Choice(key, NamesOf(names), required);
     return word ? ValueOf(names, *word) : std::nullopt;
   }
@@ -110,7 +118,7 @@ std::optional<Matrix> ReadMatrix(IssueLog& log, const YAML::Node& node, const st
 double NumberIn(MapReader& map, const std::string& key, double fallback, double lo, bool lo_open,
                 double hi = std::numeric_limits<double>::infinity(), bool hi_open = false);
 // An optional integer in lo..hi; note is added to the expected range in the message.
-long long IntegerIn(MapReader& map, const std::string& key, long long fallback, long long lo, long long hi,
-                    const std::string& note = "");
+long long IntegerIn(MapReader& map, const std::string& key, long long fallback, long long lo,
+                    long long hi, const std::string& note = "");
 
 }  // namespace ddpd::io

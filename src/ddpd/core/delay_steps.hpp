@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A delay in seconds is usable only as a whole number of time steps k = delay / dt. Configs give
 // both as decimals (0.3 / 0.1 = 2.9999999999999996), so "whole" allows a rounding-sized slack;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The one fan-out onto threads (Monte Carlo and MPC samples, the trainer's shards, the sweep's
 // values). Two promises every caller needs: every worker runs exactly once, even when the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Portable seeded random bits: xoshiro256** seeded through splitmix64 from (seed, stream,
 // salt). The same seed gives the same numbers on every platform and standard library; distinct

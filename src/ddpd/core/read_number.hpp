@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Reading a whole text as a double, the one rule of every number ddpd reads outside YAML (CSV
 // cells, expression literals): the text must be a number and nothing else, finite. A number too

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/expr/parser.hpp"
 
 #include <cctype>
@@ -7,7 +8,6 @@
 #include <optional>
 
 #include "ddpd/core/delay_steps.hpp"
-
 #include "ddpd/core/read_number.hpp"
 
 namespace ddpd::expr {

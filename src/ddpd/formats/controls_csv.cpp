@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/formats/controls_csv.hpp"
 
 #include <algorithm>
@@ -8,8 +9,8 @@
 #include <sstream>
 #include <vector>
 
-#include "ddpd/core/read_number.hpp"
 #include "ddpd/config/config_error.hpp"
+#include "ddpd/core/read_number.hpp"
 #include "ddpd/formats/input_file.hpp"
 
 namespace ddpd::io {
@@ -44,11 +45,13 @@ Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
   const std::string columns_wanted = "u1..u" + std::to_string(control_dim);
   // A file that cannot be read has no line to point at: the config line that names it.
   auto fail_file = [&](const std::string& message) {
-    return ConfigError({{config_location.empty() ? path : config_location, key, path + ": " + message}});
+    return ConfigError(
+        {{config_location.empty() ? path : config_location, key, path + ": " + message}});
   };
   // A directory opens as a stream but reads as nothing ("the file is empty" would mislead);
   // /dev/zero would be read until memory runs out.
-  const InputText input = ReadInputText(path, "a CSV file with columns " + columns_wanted, "initial controls file");
+  const InputText input =
+      ReadInputText(path, "a CSV file with columns " + columns_wanted, "initial controls file");
   if (!input.error.empty()) throw fail_file(input.error);
   std::istringstream in(input.text);
   return ReadControlsCsv(in, path, control_dim, horizon, horizon_location);
@@ -59,8 +62,9 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
   const std::string key = "initial_controls.file";
   const std::string columns_wanted = "u1..u" + std::to_string(control_dim);
   auto fail = [&](int line, int column, const std::string& message) {
-    return ConfigError({{source + ":" + std::to_string(line) + (column > 0 ? ":" + std::to_string(column) : ""),
-                         key, message}});
+    return ConfigError(
+        {{source + ":" + std::to_string(line) + (column > 0 ? ":" + std::to_string(column) : ""),
+          key, message}});
   };
   std::string line;
   if (!std::getline(in, line))
@@ -73,8 +77,10 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
     for (size_t h = 0; h < header.size(); ++h)
       if (header[h] == name) found = static_cast<int>(h);
     if (found < 0)
-      throw fail(1, 0, "expected a header with columns " + columns_wanted + " (m = " + std::to_string(control_dim) +
-                           "), found no column '" + name + "' in '" + line + "'");
+      throw fail(1, 0,
+                 "expected a header with columns " + columns_wanted +
+                     " (m = " + std::to_string(control_dim) + "), found no column '" + name +
+                     "' in '" + line + "'");
     columns.push_back(found);
   }
   Matrix controls(control_dim, horizon);
@@ -85,7 +91,9 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
     if (line.empty() || line == "\r") continue;
     const auto fields = SplitCsvLine(line, &starts);
     bool empty_controls = true;
-    for (int c : columns) empty_controls = empty_controls && (c >= static_cast<int>(fields.size()) || fields[c].empty());
+    for (int c : columns)
+      empty_controls =
+          empty_controls && (c >= static_cast<int>(fields.size()) || fields[c].empty());
     if (empty_controls) continue;  // the final state row of a trajectory.csv has no control
     for (int c = 0; c < control_dim; ++c) {
       const int col = columns[c];
@@ -93,10 +101,11 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
       const bool present = col < static_cast<int>(fields.size());
       const std::string text = present ? fields[col] : "";
       if (!ReadFiniteNumber(text.data(), text.data() + text.size(), value))
-        throw fail(line_number, present ? starts[col] : static_cast<int>(line.size()) + 1,
-                   "column u" + std::to_string(c + 1) + ": expected a finite number, found " +
-                       (present ? "'" + text + "'" : "no field (the row has " + std::to_string(fields.size()) +
-                                                         " fields)"));
+        throw fail(
+            line_number, present ? starts[col] : static_cast<int>(line.size()) + 1,
+            "column u" + std::to_string(c + 1) + ": expected a finite number, found " +
+                (present ? "'" + text + "'"
+                         : "no field (the row has " + std::to_string(fields.size()) + " fields)"));
       controls(c, row) = value;
     }
     ++row;
@@ -104,7 +113,8 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
   if (row < horizon)
     throw fail(line_number, 0,
                "expected " + std::to_string(horizon) + " control rows (horizon" +
-                   (horizon_location.empty() ? "" : " at " + horizon_location) + "), found " + std::to_string(row));
+                   (horizon_location.empty() ? "" : " at " + horizon_location) + "), found " +
+                   std::to_string(row));
   return controls;
 }
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Reads a control sequence from a CSV with a header row naming columns u1..um (any other
 // columns are ignored, so a trajectory.csv of a previous solve warm-starts a new one).
@@ -14,7 +15,8 @@ namespace ddpd::io {
 // config_location / horizon_location ("file:line:column" of initial_controls.file and of
 // horizon in the config) locate a file that cannot be read and the expected row count.
 Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
-                       const std::string& config_location = "", const std::string& horizon_location = "");
+                       const std::string& config_location = "",
+                       const std::string& horizon_location = "");
 // The same from a stream; source names it in the issues (as path does above).
 Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_dim, int horizon,
                        const std::string& horizon_location = "");

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/formats/csv_field.hpp"
 
 namespace ddpd::io {

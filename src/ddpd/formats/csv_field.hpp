@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A text field of a CSV that ddpd writes (sweep.csv's directory, a status name), as RFC 4180
 // has it: a field holding ',', '"', CR or LF is put in double quotes, each '"' in it doubled,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Reading a text input (a config, a --policy result.json, an initial controls CSV, a weights
 // file) with bounds: it must be a regular file (a directory, FIFO or device is rejected by its

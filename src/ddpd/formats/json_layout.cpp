@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/formats/json_layout.hpp"
 
 #include <charconv>
@@ -19,17 +20,25 @@ void AppendScalar(std::string& out, const nlohmann::json& value) {
   char buffer[kJsonNumberBytes];
   switch (value.type()) {
     case nlohmann::json::value_t::number_float:
-      out.append(buffer, static_cast<std::size_t>(WriteJsonNumber(buffer, value.get<double>()) - buffer));
+      out.append(buffer,
+                 static_cast<std::size_t>(WriteJsonNumber(buffer, value.get<double>()) - buffer));
       return;
     case nlohmann::json::value_t::number_integer:
-      out.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, value.get<std::int64_t>()).ptr);
+      out.append(buffer,
+                 std::to_chars(buffer, buffer + sizeof buffer, value.get<std::int64_t>()).ptr);
       return;
     case nlohmann::json::value_t::number_unsigned:
-      out.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, value.get<std::uint64_t>()).ptr);
+      out.append(buffer,
+                 std::to_chars(buffer, buffer + sizeof buffer, value.get<std::uint64_t>()).ptr);
       return;
-    case nlohmann::json::value_t::boolean: out += value.get<bool>() ? "true" : "false"; return;
-    case nlohmann::json::value_t::null: out += "null"; return;
-    default: out += value.dump();  // strings (escaping), empty containers, binary
+    case nlohmann::json::value_t::boolean:
+      out += value.get<bool>() ? "true" : "false";
+      return;
+    case nlohmann::json::value_t::null:
+      out += "null";
+      return;
+    default:
+      out += value.dump();  // strings (escaping), empty containers, binary
   }
 }
 
@@ -37,7 +46,8 @@ void AppendScalar(std::string& out, const nlohmann::json& value) {
 
 // in_array: value is an element of an array (a matrix row), which stays on one line however
 // long; a long list under a key (the times t, the line-search alphas) goes one entry per line.
-void AppendIndented(std::string& out, const nlohmann::json& value, int indent, int depth, bool in_array) {
+void AppendIndented(std::string& out, const nlohmann::json& value, int indent, int depth,
+                    bool in_array) {
   const bool object = value.is_object();
   if (!value.is_structured() || value.empty()) {
     AppendScalar(out, value);

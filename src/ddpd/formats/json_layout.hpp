@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // JSON text for people: objects and arrays of objects or arrays are indented one member per
 // line (as summary.json, nlohmann's dump(2)), but an array of plain values (numbers, strings,

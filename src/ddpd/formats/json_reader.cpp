@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/formats/json_reader.hpp"
 
 #include <iterator>
@@ -56,7 +57,8 @@ std::size_t Segments(const std::string& path) {
 class TrackingSax {
  public:
   TrackingSax(const std::string& text, const std::size_t* consumed, json* dom,
-              std::map<std::string, std::size_t>* member_offsets, const std::string* target = nullptr)
+              std::map<std::string, std::size_t>* member_offsets,
+              const std::string* target = nullptr)
       : text_(text), consumed_(consumed), member_offsets_(member_offsets), target_(target) {
     if (dom) dom_ = std::make_unique<nlohmann::detail::json_sax_dom_parser<json>>(*dom, false);
     if (target) target_depth_ = Segments(*target);
@@ -64,8 +66,12 @@ class TrackingSax {
 
   bool null() { return Scalar() && (!dom_ || dom_->null()); }
   bool boolean(bool v) { return Scalar() && (!dom_ || dom_->boolean(v)); }
-  bool number_integer(json::number_integer_t v) { return Scalar() && (!dom_ || dom_->number_integer(v)); }
-  bool number_unsigned(json::number_unsigned_t v) { return Scalar() && (!dom_ || dom_->number_unsigned(v)); }
+  bool number_integer(json::number_integer_t v) {
+    return Scalar() && (!dom_ || dom_->number_integer(v));
+  }
+  bool number_unsigned(json::number_unsigned_t v) {
+    return Scalar() && (!dom_ || dom_->number_unsigned(v));
+  }
   bool number_float(json::number_float_t v, const json::string_t& s) {
     return Scalar() && (!dom_ || dom_->number_float(v, s));
   }
@@ -89,7 +95,8 @@ class TrackingSax {
         error_offset_ = at;
         error_path_ = Path();
         const std::string first_at = JsonLineColumn(text_, first->second);
-        error_message_ = "duplicate key (first at line " + first_at.substr(0, first_at.find(':')) + ")";
+        error_message_ =
+            "duplicate key (first at line " + first_at.substr(0, first_at.find(':')) + ")";
         return false;
       }
     }
@@ -127,8 +134,8 @@ class TrackingSax {
  private:
   struct Frame {
     bool is_array;
-    long index;       // element being read (arrays)
-    std::string key;  // key being read (objects)
+    long index;                               // element being read (arrays)
+    std::string key;                          // key being read (objects)
     std::map<std::string, std::size_t> seen;  // keys so far and their offsets (objects)
   };
 
@@ -136,9 +143,8 @@ class TrackingSax {
   // whitespace, ',' and ':' (every other token has a callback that moved last_end_).
   std::size_t TokenStart() const {
     std::size_t i = last_end_;
-    while (i < text_.size() &&
-           (text_[i] == ' ' || text_[i] == '\t' || text_[i] == '\r' || text_[i] == '\n' || text_[i] == ',' ||
-            text_[i] == ':'))
+    while (i < text_.size() && (text_[i] == ' ' || text_[i] == '\t' || text_[i] == '\r' ||
+                                text_[i] == '\n' || text_[i] == ',' || text_[i] == ':'))
       ++i;
     return i;
   }
@@ -154,7 +160,8 @@ class TrackingSax {
       }
       return true;
     }
-    if (member_offsets_ && !frames_.empty() && !frames_.back().is_array) (*member_offsets_)[Path()] = at;
+    if (member_offsets_ && !frames_.empty() && !frames_.back().is_array)
+      (*member_offsets_)[Path()] = at;
     return true;
   }
   bool Scalar() {
@@ -174,8 +181,9 @@ class TrackingSax {
       if (error_path_.size() > kShownPath)
         error_path_ = error_path_.substr(0, error_path_.find_last_of(".[", kShownPath)) + "...";
       error_message_ = "expected at most " + std::to_string(kMaxJsonDepth) +
-                       " levels of nested lists and objects, found " + (is_array ? "a list" : "an object") +
-                       " opening level " + std::to_string(kMaxJsonDepth + 1);
+                       " levels of nested lists and objects, found " +
+                       (is_array ? "a list" : "an object") + " opening level " +
+                       std::to_string(kMaxJsonDepth + 1);
       return false;
     }
     frames_.push_back({is_array, -1, "", {}});
@@ -247,7 +255,8 @@ std::string JsonDocument::Locate(const std::string& path) const {
     if (const auto member = member_offsets.find(at); member != member_offsets.end())
       return file + ":" + JsonLineColumn(text, member->second);
     // Only list elements are not recorded: find them in the text (error path only).
-    if (at.back() == ']' && FindOffset(text, at, offset)) return file + ":" + JsonLineColumn(text, offset);
+    if (at.back() == ']' && FindOffset(text, at, offset))
+      return file + ":" + JsonLineColumn(text, offset);
     // Not in the document (a missing key, an index past the end): its enclosing value.
     const std::size_t cut = at.back() == ']' ? at.rfind('[') : at.find_last_of(".[");
     at = cut == std::string::npos ? "" : at.substr(0, cut);
@@ -263,8 +272,8 @@ JsonDocument ParseJsonDocument(std::string text, const std::string& file) {
   TrackingSax sax(document.text, &consumed, &document.root, &document.member_offsets);
   Run(document.text, consumed, sax);
   if (sax.failed())
-    throw ConfigError({{file + ":" + JsonLineColumn(document.text, sax.error_offset()), sax.error_path(),
-                        sax.error_message()}});
+    throw ConfigError({{file + ":" + JsonLineColumn(document.text, sax.error_offset()),
+                        sax.error_path(), sax.error_message()}});
   return document;
 }
 

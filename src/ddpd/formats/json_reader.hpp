@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Strict parsing of ddpd's JSON inputs (the weights file of an rnn, the result.json read by
 // `ddpd simulate --policy`), with positions.
@@ -16,10 +17,9 @@
 //     30,000-deep object cost 1 GB of paths).
 // Lines and columns are 1-based; columns count bytes (as yaml-cpp's marks do for ASCII).
 
-#include <nlohmann/json.hpp>
-
 #include <cstddef>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace ddpd::io {

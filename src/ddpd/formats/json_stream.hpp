@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Writes a JSON document piece by piece into a TextSink with exactly the layout of
 // json_layout.hpp (DumpIndented): small values go through a nlohmann document, large numeric

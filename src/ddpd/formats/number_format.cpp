@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/formats/number_format.hpp"
 
 #include <charconv>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Shortest text that reads back to the same double (std::to_chars): CSV and JSON numbers
 // round-trip exactly.

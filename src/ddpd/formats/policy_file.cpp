@@ -1,10 +1,10 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/formats/policy_file.hpp"
-
-#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <vector>
 
@@ -19,7 +19,8 @@ using nlohmann::json;
 
 // Short description of a JSON value for "found ..." in messages.
 std::string Describe(const json& v) {
-  if (v.is_array()) return "a list of " + std::to_string(v.size()) + (v.size() == 1 ? " entry" : " entries");
+  if (v.is_array())
+    return "a list of " + std::to_string(v.size()) + (v.size() == 1 ? " entry" : " entries");
   if (v.is_object()) return "an object";
   return v.dump();
 }
@@ -34,7 +35,8 @@ class PolicyReader {
     throw ConfigError({{document_ ? document_->Locate(key) : path_, key, message}});
   }
   const json& At(const json& node, const std::string& key, const std::string& path) const {
-    if (!node.is_object() || !node.contains(key)) Fail(path, "missing (is this a ddpd solve result.json?)");
+    if (!node.is_object() || !node.contains(key))
+      Fail(path, "missing (is this a ddpd solve result.json?)");
     return node.at(key);
   }
   double Number(const json& node, const std::string& path) const {
@@ -67,7 +69,6 @@ class PolicyReader {
   const JsonDocument* document_;
 };
 
-
 }  // namespace
 
 PolicyFile LoadPolicyFile(const std::string& path) {
@@ -89,12 +90,14 @@ PolicyFile ParsePolicyText(const std::string& text, const std::string& path) {
     // Bounded so that no size product below overflows an int (every size is also checked
     // against the lists the file holds before anything is allocated for it).
     if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() > 100'000'000)
-      reader.Fail(std::string("problem.") + key, "expected an integer in 0..100000000, found " + Describe(v));
+      reader.Fail(std::string("problem.") + key,
+                  "expected an integer in 0..100000000, found " + Describe(v));
     return static_cast<int>(v.get<long long>());
   };
   const int n = integer("state_dim"), m = integer("control_dim"), k = integer("delay_steps"),
             N = integer("horizon");
-  for (const auto& [key, value] : {std::pair<const char*, int>{"state_dim", n}, {"control_dim", m}, {"horizon", N}})
+  for (const auto& [key, value] :
+       {std::pair<const char*, int>{"state_dim", n}, {"control_dim", m}, {"horizon", N}})
     if (value < 1) reader.Fail(std::string("problem.") + key, "expected an integer >= 1, found 0");
   PolicyFile file;
   file.path = path;
@@ -103,22 +106,27 @@ PolicyFile ParsePolicyText(const std::string& text, const std::string& path) {
   file.delay_steps = k;
   file.dt = reader.Number(reader.At(problem, "dt", "problem.dt"), "problem.dt");
   const json& summary = reader.At(root, "summary", "summary");
-  file.final_cost = reader.Number(reader.At(summary, "final_cost", "summary.final_cost"), "summary.final_cost");
+  file.final_cost =
+      reader.Number(reader.At(summary, "final_cost", "summary.final_cost"), "summary.final_cost");
   file.status = reader.At(summary, "status", "summary.status").is_string()
                     ? reader.At(summary, "status", "summary.status").get<std::string>()
                     : "";
   const json& trajectory = reader.At(root, "trajectory", "trajectory");
-  file.policy.nominal_states = reader.Rows(reader.At(trajectory, "x", "trajectory.x"), "trajectory.x", N + 1, n).transpose();
-  file.policy.nominal_controls = reader.Rows(reader.At(trajectory, "u", "trajectory.u"), "trajectory.u", N, m).transpose();
+  file.policy.nominal_states =
+      reader.Rows(reader.At(trajectory, "x", "trajectory.x"), "trajectory.x", N + 1, n).transpose();
+  file.policy.nominal_controls =
+      reader.Rows(reader.At(trajectory, "u", "trajectory.u"), "trajectory.u", N, m).transpose();
   const json& gains = reader.At(reader.At(root, "policy", "policy"), "gains", "policy.gains");
   if (!gains.is_array() || static_cast<int>(gains.size()) != N)
-    reader.Fail("policy.gains", "expected a list of horizon = " + std::to_string(N) + " steps, found " + Describe(gains));
+    reader.Fail("policy.gains", "expected a list of horizon = " + std::to_string(N) +
+                                    " steps, found " + Describe(gains));
   // Every step's block count first: k comes from the file and sizes the allocation below.
   for (int i = 0; i < N; ++i)
     if (!gains[i].is_array() || static_cast<int>(gains[i].size()) != k + 1)
       reader.Fail("policy.gains[" + std::to_string(i) + "]",
-                  "expected k+1 = " + std::to_string(k + 1) + " gain blocks (problem.delay_steps = " +
-                      std::to_string(k) + "), found " + Describe(gains[i]));
+                  "expected k+1 = " + std::to_string(k + 1) +
+                      " gain blocks (problem.delay_steps = " + std::to_string(k) + "), found " +
+                      Describe(gains[i]));
   // Each K(i) (m x n(k+1)) is allocated only after its k+1 blocks were read: declared sizes
   // alone once made a 200-byte file allocate gigabytes.
   file.policy.gains.reserve(N);
@@ -126,7 +134,8 @@ PolicyFile ParsePolicyText(const std::string& text, const std::string& path) {
   for (int i = 0; i < N; ++i) {
     const std::string at = "policy.gains[" + std::to_string(i) + "]";
     blocks.clear();
-    for (int j = 0; j <= k; ++j) blocks.push_back(reader.Rows(gains[i][j], at + "[" + std::to_string(j) + "]", m, n));
+    for (int j = 0; j <= k; ++j)
+      blocks.push_back(reader.Rows(gains[i][j], at + "[" + std::to_string(j) + "]", m, n));
     Matrix& K = file.policy.gains.emplace_back(m, static_cast<Eigen::Index>(n) * (k + 1));
     for (int j = 0; j <= k; ++j) K.middleCols(static_cast<Eigen::Index>(j) * n, n) = blocks[j];
   }

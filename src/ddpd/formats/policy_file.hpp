@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Reads the policy of a `ddpd solve` result.json (nominal x, u and the gains K_j(i)) for
 // `ddpd simulate`.

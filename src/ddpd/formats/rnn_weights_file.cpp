@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/formats/rnn_weights_file.hpp"
 
 #include <sys/stat.h>
@@ -12,9 +13,9 @@
 #include <vector>
 
 #include "ddpd/config/config_error.hpp"
-#include "ddpd/output/deferred_signals.hpp"
 #include "ddpd/formats/input_file.hpp"
 #include "ddpd/formats/json_reader.hpp"
+#include "ddpd/output/deferred_signals.hpp"
 #include "ddpd/output/output_file.hpp"
 
 namespace ddpd::io {
@@ -31,15 +32,22 @@ constexpr long long kMaxControlDim = 10'000;
 // Short description of a JSON value for "found ..." in messages.
 std::string Describe(const json& v) {
   switch (v.type()) {
-    case json::value_t::null: return "null";
-    case json::value_t::boolean: return std::string("the boolean ") + (v.get<bool>() ? "true" : "false");
-    case json::value_t::string: return "the string " + v.dump();
-    case json::value_t::array: return "a list of " + std::to_string(v.size()) + (v.size() == 1 ? " entry" : " entries");
-    case json::value_t::object: return "an object";
+    case json::value_t::null:
+      return "null";
+    case json::value_t::boolean:
+      return std::string("the boolean ") + (v.get<bool>() ? "true" : "false");
+    case json::value_t::string:
+      return "the string " + v.dump();
+    case json::value_t::array:
+      return "a list of " + std::to_string(v.size()) + (v.size() == 1 ? " entry" : " entries");
+    case json::value_t::object:
+      return "an object";
     case json::value_t::number_float:
     case json::value_t::number_integer:
-    case json::value_t::number_unsigned: return "the number " + v.dump();
-    default: return "a value of another kind";
+    case json::value_t::number_unsigned:
+      return "the number " + v.dump();
+    default:
+      return "a value of another kind";
   }
 }
 
@@ -56,15 +64,15 @@ class WeightsReader {
   }
 
   // object[key]; path names it in the message (default: key itself, for top-level keys).
-  const json& Required(const json& object, const std::string& key, const std::string& path = "") const {
+  const json& Required(const json& object, const std::string& key,
+                       const std::string& path = "") const {
     if (!object.contains(key)) Fail(path.empty() ? key : path, "missing required key");
     return object.at(key);
   }
 
   long long Integer(const json& object, const std::string& key, long long lo, long long hi) const {
     const json& v = Required(object, key);
-    if (!v.is_number_integer())
-      Fail(key, "expected an integer, found " + Describe(v));
+    if (!v.is_number_integer()) Fail(key, "expected an integer, found " + Describe(v));
     const long long value = v.get<long long>();
     if (value < lo || value > hi)
       Fail(key, "expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) +
@@ -119,14 +127,15 @@ class WeightsReader {
 
 const std::set<std::string>& TopLevelKeys() {
   static const std::set<std::string> keys = {
-      "format",      "version",     "delay_steps", "state_dim",    "visible_dim",
-      "control_dim", "activation",  "dt",          "lag_weights",  "lag_biases",
+      "format",       "version",    "delay_steps", "state_dim",   "visible_dim",
+      "control_dim",  "activation", "dt",          "lag_weights", "lag_biases",
       "input_weight", "input_bias", "observation", "training"};
   return keys;
 }
 
 const std::vector<std::string>& ObservationKinds() {
-  static const std::vector<std::string> kinds = {"pendulum", "cartpole_positions", "expressions", "state", "none"};
+  static const std::vector<std::string> kinds = {"pendulum", "cartpole_positions", "expressions",
+                                                 "state", "none"};
   return kinds;
 }
 bool IsObservationKind(const std::string& kind) {
@@ -205,13 +214,18 @@ WeightsFileNesting::WeightsFileNesting(const std::string& path) {
     return text + path;
   };
   if (cycle_start < stack.size()) {
-    error_ = "expected a plant that is not the network itself, found a cycle of weights files, each recording the "
-             "next as its plant (observation.plant): " + chain(cycle_start);
+    error_ =
+        "expected a plant that is not the network itself, found a cycle of weights files, each "
+        "recording the "
+        "next as its plant (observation.plant): " +
+        chain(cycle_start);
     return;
   }
   if (stack.size() >= static_cast<std::size_t>(kMaxWeightsFileNesting)) {
-    error_ = "expected at most " + std::to_string(kMaxWeightsFileNesting) +
-             " weights files nested through their recorded plants (observation.plant), found more: " + chain(0);
+    error_ =
+        "expected at most " + std::to_string(kMaxWeightsFileNesting) +
+        " weights files nested through their recorded plants (observation.plant), found more: " +
+        chain(0);
     return;
   }
   stack.push_back(std::move(entry));
@@ -267,7 +281,8 @@ RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& p
 
   if (root.contains("dt")) {
     file.dt = reader.Number(root.at("dt"), "dt");
-    if (!(file.dt > 0)) reader.Fail("dt", "expected a time step > 0 (seconds), found " + root.at("dt").dump());
+    if (!(file.dt > 0))
+      reader.Fail("dt", "expected a time step > 0 (seconds), found " + root.at("dt").dump());
   }
 
   for (const char* key : {"lag_weights", "lag_biases"}) {
@@ -292,7 +307,8 @@ RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& p
   {
     const json& kind = reader.Required(observation, "kind", "observation.kind");
     if (!kind.is_string() || !IsObservationKind(kind.get<std::string>()))
-      reader.Fail("observation.kind", "expected one of " + ObservationKindList() + ", found " + Describe(kind));
+      reader.Fail("observation.kind",
+                  "expected one of " + ObservationKindList() + ", found " + Describe(kind));
     file.observation_kind = kind.get<std::string>();
   }
   file.observation_extra = json::object();
@@ -301,34 +317,43 @@ RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& p
       file.observation_extra[key] = value;
   if (file.observation_kind == "pendulum") {
     if (!observation.contains("scale"))
-      reader.Fail("observation.scale", "missing required key (the pendulum observation is "
-                                       "scale (sin theta, -cos theta))");
+      reader.Fail("observation.scale",
+                  "missing required key (the pendulum observation is "
+                  "scale (sin theta, -cos theta))");
     file.observation_scale = reader.Number(observation.at("scale"), "observation.scale");
     if (!(file.observation_scale > 0))
-      reader.Fail("observation.scale", "expected a number > 0, found " + observation.at("scale").dump());
+      reader.Fail("observation.scale",
+                  "expected a number > 0, found " + observation.at("scale").dump());
     if (w.visible_dim != 2)
-      reader.Fail("visible_dim", "the pendulum observation has 2 visible coordinates, found visible_dim = " +
-                                     std::to_string(w.visible_dim));
+      reader.Fail("visible_dim",
+                  "the pendulum observation has 2 visible coordinates, found visible_dim = " +
+                      std::to_string(w.visible_dim));
   }
 
   if (file.observation_kind != "pendulum" && file.observation_kind != "none") {
     // The map is the plant's own or written over its states: the plant must be recorded.
     const json& plant = reader.Required(observation, "plant", "observation.plant");
     if (!plant.is_object() || !plant.contains("type") || !plant.at("type").is_string())
-      reader.Fail("observation.plant", "expected the plant's model section (an object with \"type\"), found " + Describe(plant));
+      reader.Fail(
+          "observation.plant",
+          "expected the plant's model section (an object with \"type\"), found " + Describe(plant));
   }
   if (file.observation_kind == "expressions") {
     const json& list = reader.Required(observation, "expressions", "observation.expressions");
     if (!list.is_array() || static_cast<int>(list.size()) != w.visible_dim)
-      reader.Fail("observation.expressions", "expected a list of visible_dim = " + std::to_string(w.visible_dim) +
-                                                 " expressions, found " + Describe(list));
+      reader.Fail("observation.expressions",
+                  "expected a list of visible_dim = " + std::to_string(w.visible_dim) +
+                      " expressions, found " + Describe(list));
     for (std::size_t i = 0; i < list.size(); ++i)
       if (!list[i].is_string())
-        reader.Fail("observation.expressions[" + std::to_string(i) + "]", "expected a string, found " + Describe(list[i]));
+        reader.Fail("observation.expressions[" + std::to_string(i) + "]",
+                    "expected a string, found " + Describe(list[i]));
   }
   if (file.observation_kind == "cartpole_positions" && w.visible_dim != 3)
-    reader.Fail("visible_dim", "the cartpole_positions observation has 3 visible coordinates, found visible_dim = " +
-                                   std::to_string(w.visible_dim));
+    reader.Fail(
+        "visible_dim",
+        "the cartpole_positions observation has 3 visible coordinates, found visible_dim = " +
+            std::to_string(w.visible_dim));
 
   const json& training = reader.Required(root, "training");
   if (!training.is_object())
@@ -344,16 +369,14 @@ json RnnWeightsToJson(const RnnWeightsFile& file) {
   const RnnWeights& w = file.weights;
   if (const std::string why = w.Validate(); !why.empty())
     throw std::invalid_argument("RnnWeightsToJson: invalid weights: " + why);
-  json root = {{"format", kRnnWeightsFormat},
-               {"version", kRnnWeightsVersion},
-               {"delay_steps", w.delay_steps},
-               {"state_dim", w.state_dim},
-               {"visible_dim", w.visible_dim},
-               {"control_dim", w.control_dim},
+  json root = {{"format", kRnnWeightsFormat},  {"version", kRnnWeightsVersion},
+               {"delay_steps", w.delay_steps}, {"state_dim", w.state_dim},
+               {"visible_dim", w.visible_dim}, {"control_dim", w.control_dim},
                {"activation", "tanh"}};
   if (file.dt != 0) {
     if (!(file.dt > 0) || !std::isfinite(file.dt))
-      throw std::invalid_argument("RnnWeightsToJson: dt must be > 0 and finite (or 0: not recorded)");
+      throw std::invalid_argument(
+          "RnnWeightsToJson: dt must be > 0 and finite (or 0: not recorded)");
     root["dt"] = file.dt;
   }
   auto rows_of = [](const Matrix& a) {
@@ -365,7 +388,9 @@ json RnnWeightsToJson(const RnnWeightsFile& file) {
     }
     return rows;
   };
-  auto list_of = [](const Vector& v) { return json(std::vector<double>(v.data(), v.data() + v.size())); };
+  auto list_of = [](const Vector& v) {
+    return json(std::vector<double>(v.data(), v.data() + v.size()));
+  };
   json lag_weights = json::array(), lag_biases = json::array();
   for (int j = 0; j <= w.delay_steps; ++j) {
     lag_weights.push_back(rows_of(w.lag_weights[j]));
@@ -377,21 +402,25 @@ json RnnWeightsToJson(const RnnWeightsFile& file) {
   root["input_bias"] = list_of(w.input_bias);
 
   if (!IsObservationKind(file.observation_kind))
-    throw std::invalid_argument("RnnWeightsToJson: observation kind must be one of " + ObservationKindList());
+    throw std::invalid_argument("RnnWeightsToJson: observation kind must be one of " +
+                                ObservationKindList());
   if (file.observation_kind != "pendulum" && file.observation_kind != "none" &&
       !(file.observation_extra.is_object() && file.observation_extra.contains("plant")))
-    throw std::invalid_argument("RnnWeightsToJson: the " + file.observation_kind + " observation needs its plant");
+    throw std::invalid_argument("RnnWeightsToJson: the " + file.observation_kind +
+                                " observation needs its plant");
   if (!file.observation_extra.is_object() || file.observation_extra.contains("kind") ||
       (file.observation_kind == "pendulum" && file.observation_extra.contains("scale")))
     throw std::invalid_argument(
-        "RnnWeightsToJson: observation_extra must be an object without kind (or scale, for pendulum)");
+        "RnnWeightsToJson: observation_extra must be an object without kind (or scale, for "
+        "pendulum)");
   json observation = file.observation_extra;
   observation["kind"] = file.observation_kind;
   if (file.observation_kind == "pendulum") {
     if (!(file.observation_scale > 0) || !std::isfinite(file.observation_scale))
       throw std::invalid_argument("RnnWeightsToJson: observation scale must be > 0 and finite");
     if (w.visible_dim != 2)
-      throw std::invalid_argument("RnnWeightsToJson: the pendulum observation needs visible_dim = 2");
+      throw std::invalid_argument(
+          "RnnWeightsToJson: the pendulum observation needs visible_dim = 2");
     observation["scale"] = file.observation_scale;
   }
   root["observation"] = observation;
@@ -405,11 +434,13 @@ bool LooksLikeWeightsFile(const std::string& prefix) {
   // The writer puts "format" first; another JSON writer may not, so the whole prefix is searched.
   const std::size_t start = prefix.find_first_not_of(" \t\r\n");
   if (start == std::string::npos || prefix[start] != '{') return false;
-  for (std::size_t at = prefix.find("\"format\""); at != std::string::npos; at = prefix.find("\"format\"", at + 1)) {
+  for (std::size_t at = prefix.find("\"format\""); at != std::string::npos;
+       at = prefix.find("\"format\"", at + 1)) {
     std::size_t value = prefix.find_first_not_of(" \t\r\n", at + 8);
     if (value == std::string::npos || prefix[value] != ':') continue;
     value = prefix.find_first_not_of(" \t\r\n", value + 1);
-    if (value != std::string::npos && prefix.compare(value, 18, "\"ddpd-delayed-rnn\"") == 0) return true;
+    if (value != std::string::npos && prefix.compare(value, 18, "\"ddpd-delayed-rnn\"") == 0)
+      return true;
   }
   return false;
 }
@@ -428,8 +459,8 @@ void SaveRnnWeightsFile(const std::string& path, const RnnWeightsFile& file) {
   auto add = [&](const std::string& key, const std::string& value, bool last = false) {
     text += "  " + json(key).dump() + ": " + value + (last ? "\n" : ",\n");
   };
-  for (const char* key : {"format", "version", "delay_steps", "state_dim", "visible_dim", "control_dim",
-                          "activation", "dt"})
+  for (const char* key : {"format", "version", "delay_steps", "state_dim", "visible_dim",
+                          "control_dim", "activation", "dt"})
     if (root.contains(key)) add(key, root.at(key).dump());
   std::string lag_weights = "[", lag_biases = "[";
   for (int j = 0; j <= w.delay_steps; ++j) {

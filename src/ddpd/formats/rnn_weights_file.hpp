@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The weights file of a delayed recurrent network (models/rnn_weights.hpp, paper eq:nn), as
 // written by `ddpd train` and read by `model: {type: rnn, weights: PATH}`.
@@ -38,11 +39,10 @@
 // 17 significant digits, so a save/load round trip is bit-exact.
 
 #include <nlohmann/json.hpp>
-
 #include <string>
 
-#include "ddpd/output/output_directory.hpp"
 #include "ddpd/models/rnn_weights.hpp"
+#include "ddpd/output/output_directory.hpp"
 
 namespace ddpd::io {
 
@@ -51,18 +51,19 @@ inline constexpr int kRnnWeightsVersion = 1;
 
 struct RnnWeightsFile {
   RnnWeights weights;
-  std::string observation_kind = "pendulum";  // pendulum | cartpole_positions | expressions | state | none
-  double observation_scale = 0.9;             // pendulum: v = scale (sin theta, -cos theta)
-  double dt = 0;                              // seconds per step; 0: not recorded in the file
+  std::string observation_kind =
+      "pendulum";                  // pendulum | cartpole_positions | expressions | state | none
+  double observation_scale = 0.9;  // pendulum: v = scale (sin theta, -cos theta)
+  double dt = 0;                   // seconds per step; 0: not recorded in the file
   // The other keys of "observation" ("plant": the model section the data came from; the
   // expressions).
   nlohmann::json observation_extra = nlohmann::json::object();
   nlohmann::json training = nlohmann::json::object();  // free-form
 };
 
-// Reads and checks the whole file. Throws ConfigError (config/config_error.hpp) with one issue whose
-// location is the path, whose key is the JSON key at fault (e.g. "lag_weights[2][5]") and whose
-// message says what was expected and found. Never crashes on a malformed file.
+// Reads and checks the whole file. Throws ConfigError (config/config_error.hpp) with one issue
+// whose location is the path, whose key is the JSON key at fault (e.g. "lag_weights[2][5]") and
+// whose message says what was expected and found. Never crashes on a malformed file.
 RnnWeightsFile LoadRnnWeightsFile(const std::string& path);
 // The same checks on the file's text; source names it in the issues (as path does above).
 RnnWeightsFile ParseRnnWeightsText(const std::string& text, const std::string& source);
@@ -95,7 +96,8 @@ nlohmann::json RnnWeightsToJson(const RnnWeightsFile& file);
 // "" if path may receive a weights file, else why not: an existing file is replaced only if it
 // is a ddpd weights file (judged from its first kOutputPrefixBytes: a 300 MB JSON is not
 // parsed to decide), never a directory, FIFO or device, nor one of inputs.
-std::string CheckWeightsOutputPath(const std::string& path, const std::vector<InputFile>& inputs = {});
+std::string CheckWeightsOutputPath(const std::string& path,
+                                   const std::vector<InputFile>& inputs = {});
 
 // Writes RnnWeightsToJson(file) to path atomically: to a temporary file beside it, then renamed
 // over path, so a reader never sees a half-written file. Throws std::invalid_argument (bad

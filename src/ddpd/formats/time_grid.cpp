@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/formats/time_grid.hpp"
 
 #include <charconv>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The time of step i, t_i = i dt, as the decimal a user expects (0.15, not 0.15000000000000002).
 //

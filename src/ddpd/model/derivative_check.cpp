@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/model/derivative_check.hpp"
 
 #include <algorithm>
@@ -44,15 +45,15 @@ struct Point {
   Vector u;       // m (empty for the terminal cost)
   double time = 0;
   WindowView View() const {
-    return WindowView(window.data() + (window.cols() - 1) * window.rows(), static_cast<int>(window.rows()),
-                      static_cast<int>(window.cols()) - 1, time);
+    return WindowView(window.data() + (window.cols() - 1) * window.rows(),
+                      static_cast<int>(window.rows()), static_cast<int>(window.cols()) - 1, time);
   }
   // Entry r of block j (x_{i-j}).
   double& State(int j, int r) { return window(r, window.cols() - 1 - j); }
 };
 
-void CheckDynamics(const DelayedDynamics& f, Point& p, const Vector& lambda, double step, int point, int i,
-                   Recorder& out) {
+void CheckDynamics(const DelayedDynamics& f, Point& p, const Vector& lambda, double step, int point,
+                   int i, Recorder& out) {
   const int n = f.state_dim(), m = f.control_dim(), s = f.stacked_dim();
   const auto scratch = f.CreateScratch();
   Matrix jacobian(n, s), hessian(s, s);
@@ -77,7 +78,8 @@ void CheckDynamics(const DelayedDynamics& f, Point& p, const Vector& lambda, dou
   }
   for (int a = 0; a < f.num_active(); ++a)
     out.Add("f_x[j=" + std::to_string(f.active_blocks()[a]) + "]",
-            RelativeError(jacobian.middleCols(a * n, n), numeric_jacobian.middleCols(a * n, n)), point, i);
+            RelativeError(jacobian.middleCols(a * n, n), numeric_jacobian.middleCols(a * n, n)),
+            point, i);
   out.Add("f_u", RelativeError(jacobian.rightCols(m), numeric_jacobian.rightCols(m)), point, i);
   out.Add("lambda.f_zz", RelativeError(hessian, numeric_hessian), point, i);
 }
@@ -85,7 +87,8 @@ void CheckDynamics(const DelayedDynamics& f, Point& p, const Vector& lambda, dou
 // Stage (m > 0) or terminal (u empty) cost: gradient from values, Hessian from gradients. The
 // full state Hessian is differenced, so the block-separability the solver relies on (no
 // coupling between different blocks) is checked too: its off-diagonal blocks must be zero.
-void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int point, int i, Recorder& out) {
+void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int point, int i,
+               Recorder& out) {
   const int n = static_cast<int>(p.window.rows()), blocks = static_cast<int>(p.window.cols());
   const int m = static_cast<int>(p.u.size());
   CostDerivatives analytic, plus, minus;
@@ -111,19 +114,23 @@ void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int
     const double slope = (value_up - value_down) / (2 * h);
     if (c < states) {
       numeric_gradient(r, j) = slope;
-      numeric_state_hessian.col(c) = (flat(plus.state_gradient) - flat(minus.state_gradient)) / (2 * h);
+      numeric_state_hessian.col(c) =
+          (flat(plus.state_gradient) - flat(minus.state_gradient)) / (2 * h);
       if (m > 0 && j == 0)  // d2L / dx^0_r du
-        numeric_cross.row(r) = ((plus.control_gradient - minus.control_gradient) / (2 * h)).transpose();
+        numeric_cross.row(r) =
+            ((plus.control_gradient - minus.control_gradient) / (2 * h)).transpose();
     } else {
       numeric_control_gradient[c - states] = slope;
-      numeric_control_hessian.col(c - states) = (plus.control_gradient - minus.control_gradient) / (2 * h);
+      numeric_control_hessian.col(c - states) =
+          (plus.control_gradient - minus.control_gradient) / (2 * h);
     }
   }
   // The analytic state Hessian is block diagonal: block j of state_hessian on the diagonal.
   Matrix analytic_state_hessian = Matrix::Zero(states, states);
   for (int j = 0; j < blocks; ++j)
     if (cost.HasStateHessianBlock(j))
-      analytic_state_hessian.block(j * n, j * n, n, n) = analytic.state_hessian.middleCols(j * n, n);
+      analytic_state_hessian.block(j * n, j * n, n, n) =
+          analytic.state_hessian.middleCols(j * n, n);
   const std::string prefix = terminal ? "L_N," : "L_";
   out.Add(prefix + "x", RelativeError(analytic.state_gradient, numeric_gradient), point, i);
   out.Add(prefix + "xx", RelativeError(analytic_state_hessian, numeric_state_hessian), point, i);
@@ -142,17 +149,25 @@ bool DerivativeCheckReport::passed() const {
   return !blocks.empty();
 }
 
-DerivativeCheckReport CheckDerivatives(const Problem& problem, const Matrix& states, const Matrix& controls,
+DerivativeCheckReport CheckDerivatives(const Problem& problem, const Matrix& states,
+                                       const Matrix& controls,
                                        const DerivativeCheckOptions& options) {
-  const int n = problem.state_dim(), m = problem.control_dim(), k = problem.num_delays(), N = problem.horizon;
-  if (states.rows() != n || states.cols() != N + 1 + k || controls.rows() != m || controls.cols() != N)
-    throw std::invalid_argument("CheckDerivatives: states must be n x (N + 1 + k) and controls m x N");
-  if (options.points < 0 || options.max_steps < 1 || !(options.step > 0) || !(options.perturbation >= 0))
-    throw std::invalid_argument("CheckDerivatives: points >= 0, max_steps >= 1, step > 0, perturbation >= 0");
+  const int n = problem.state_dim(), m = problem.control_dim(), k = problem.num_delays(),
+            N = problem.horizon;
+  if (states.rows() != n || states.cols() != N + 1 + k || controls.rows() != m ||
+      controls.cols() != N)
+    throw std::invalid_argument(
+        "CheckDerivatives: states must be n x (N + 1 + k) and controls m x N");
+  if (options.points < 0 || options.max_steps < 1 || !(options.step > 0) ||
+      !(options.perturbation >= 0))
+    throw std::invalid_argument(
+        "CheckDerivatives: points >= 0, max_steps >= 1, step > 0, perturbation >= 0");
   std::vector<int> steps;
   const int count = std::min(N, options.max_steps);
   for (int s = 0; s < count; ++s) {
-    const int i = count == 1 ? 0 : static_cast<int>(std::llround(static_cast<double>(s) * (N - 1) / (count - 1)));
+    const int i =
+        count == 1 ? 0
+                   : static_cast<int>(std::llround(static_cast<double>(s) * (N - 1) / (count - 1)));
     if (steps.empty() || steps.back() != i) steps.push_back(i);
   }
   Recorder out;
@@ -161,7 +176,8 @@ DerivativeCheckReport CheckDerivatives(const Problem& problem, const Matrix& sta
     const auto uniform = [&] { return 2.0 * random.UniformClosedOpen() - 1.0; };
     const auto perturb = [&](auto&& x) {
       if (point == 0) return;
-      for (Eigen::Index e = 0; e < x.size(); ++e) x(e) += options.perturbation * (std::abs(x(e)) + 0.1) * uniform();
+      for (Eigen::Index e = 0; e < x.size(); ++e)
+        x(e) += options.perturbation * (std::abs(x(e)) + 0.1) * uniform();
     };
     for (int i : steps) {
       Point p{states.middleCols(i, k + 1), controls.col(i), i * problem.time_step};

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A derivative checker for any problem: the analytic Jacobian f_z, the contraction lambda . f_zz
 // and the stage and terminal cost derivatives against central finite differences, at the
@@ -30,7 +31,8 @@ struct DerivativeCheckOptions {
 };
 
 struct DerivativeBlockCheck {
-  std::string block;  // "f_x[j=0]", "f_u", "lambda.f_zz", "L_x", "L_u", "L_xx", "L_ux", "L_uu", "L_N,x", "L_N,xx"
+  std::string block;  // "f_x[j=0]", "f_u", "lambda.f_zz", "L_x", "L_u", "L_xx", "L_ux", "L_uu",
+                      // "L_N,x", "L_N,xx"
   double error = 0;   // worst relative error
   int point = 0;      // where it was worst: 0 = the rollout, p = perturbation p
   int step = 0;       // time step i (N for the terminal cost)
@@ -46,7 +48,8 @@ struct DerivativeCheckReport {
 // states: n x (N + 1 + k), the rollout of controls (m x N) from the problem's history, stored
 // as in Trajectory (column c is the state at time c - k). Throws std::invalid_argument on
 // wrong sizes or options.
-DerivativeCheckReport CheckDerivatives(const Problem& problem, const Matrix& states, const Matrix& controls,
+DerivativeCheckReport CheckDerivatives(const Problem& problem, const Matrix& states,
+                                       const Matrix& controls,
                                        const DerivativeCheckOptions& options = {});
 
 }  // namespace ddpd

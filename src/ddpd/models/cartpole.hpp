@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The cart-pole: a cart of mass M on a horizontal track, pushed by a horizontal force u (N), with
 // a pole of length l pivoting on it whose mass m sits at its tip (a massless rod). State

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/models/cartpole_dynamics.hpp"
 
 #include <cmath>
@@ -24,13 +25,14 @@ std::string ValidateCartPoleParameters(const CartPoleParameters& p) {
   nonnegative(p.gravity, "gravity");
   nonnegative(p.cart_friction, "cart_friction");
   nonnegative(p.pole_friction, "pole_friction");
-  if (!(p.observation_scale > 0 && p.observation_scale < 1)) why << "observation_scale must be in (0, 1); ";
+  if (!(p.observation_scale > 0 && p.observation_scale < 1))
+    why << "observation_scale must be in (0, 1); ";
   if (p.substeps < 1) why << "substeps must be >= 1; ";
   return why.str();
 }
 
-Eigen::Vector4d CartPoleStepDerivatives(const CartPoleParameters& p, const Eigen::Vector4d& x, double u,
-                                        Eigen::Matrix<double, 4, 5>& jacobian,
+Eigen::Vector4d CartPoleStepDerivatives(const CartPoleParameters& p, const Eigen::Vector4d& x,
+                                        double u, Eigen::Matrix<double, 4, 5>& jacobian,
                                         std::array<Eigen::Matrix<double, 5, 5>, 4>* hessians) {
   using D = Dual2<5>;
   CartPoleState<D> state;
@@ -53,25 +55,30 @@ CartPoleDynamics::CartPoleDynamics(const CartPoleParameters& parameters) : param
   if (!why.empty()) throw std::invalid_argument("CartPoleDynamics: " + why);
 }
 
-void CartPoleDynamics::Next(const WindowView& w, ConstVectorRef u, VectorRef next, ModelScratch*) const {
+void CartPoleDynamics::Next(const WindowView& w, ConstVectorRef u, VectorRef next,
+                            ModelScratch*) const {
   const auto x = w.block(0);
-  const CartPoleState<double> out = CartPoleStep(parameters_, CartPoleState<double>{x[0], x[1], x[2], x[3]}, u[0]);
+  const CartPoleState<double> out =
+      CartPoleStep(parameters_, CartPoleState<double>{x[0], x[1], x[2], x[3]}, u[0]);
   for (int i = 0; i < 4; ++i) next[i] = out[i];
 }
 
-void CartPoleDynamics::Jacobian(const WindowView& w, ConstVectorRef u, MatrixRef jacobian, ModelScratch*) const {
+void CartPoleDynamics::Jacobian(const WindowView& w, ConstVectorRef u, MatrixRef jacobian,
+                                ModelScratch*) const {
   Eigen::Matrix<double, 4, 5> first;
   CartPoleStepDerivatives(parameters_, w.block(0), u[0], first, nullptr);
   jacobian = first;
 }
 
-void CartPoleDynamics::HessianContraction(const WindowView& w, ConstVectorRef u, ConstVectorRef lambda,
-                                          MatrixRef hessian, ModelScratch*) const {
+void CartPoleDynamics::HessianContraction(const WindowView& w, ConstVectorRef u,
+                                          ConstVectorRef lambda, MatrixRef hessian,
+                                          ModelScratch*) const {
   Eigen::Matrix<double, 4, 5> first;
   std::array<Eigen::Matrix<double, 5, 5>, 4> second;
   CartPoleStepDerivatives(parameters_, w.block(0), u[0], first, &second);
   // Each second[r] is exactly symmetric (models/second_order_dual.hpp), so the sum is too.
-  hessian = lambda[0] * second[0] + lambda[1] * second[1] + lambda[2] * second[2] + lambda[3] * second[3];
+  hessian =
+      lambda[0] * second[0] + lambda[1] * second[1] + lambda[2] * second[2] + lambda[3] * second[3];
 }
 
 }  // namespace ddpd

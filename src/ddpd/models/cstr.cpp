@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/models/cstr.hpp"
 
 #include <cmath>
@@ -11,7 +12,7 @@ struct Arrhenius {
   explicit Arrhenius(double T) {
     const double s = T + 2.0;
     value = std::exp(25.0 * T / s);
-    const double g1 = 50.0 / (s * s);       // d/dT of 25T/(T+2)
+    const double g1 = 50.0 / (s * s);        // d/dT of 25T/(T+2)
     const double g2 = -100.0 / (s * s * s);  // d2/dT2
     d1 = value * g1;
     d2 = value * (g1 * g1 + g2);
@@ -58,12 +59,12 @@ void TwoStageCstr::RhsHessianContraction(ConstVectorRef x, ConstVectorRef, Const
   // R1 enters F1 with -1 and F2 with +1; R2 enters F3 with -1 and F4 with +1.
   const double w1 = lambda[1] - lambda[0], w2 = lambda[3] - lambda[2];
   H.setZero();
-  H(0, 1) = H(1, 0) = w1 * E1.d1;                // d2R1/dx1dx2
-  H(1, 1) = w1 * (x[0] + 0.5) * E1.d2;           // d2R1/dx2^2
-  H(2, 3) = H(3, 2) = w2 * E2.d1;                // d2R2/dx3dx4
-  H(3, 3) = w2 * (x[2] + 0.25) * E2.d2;          // d2R2/dx4^2
-  H(1, 8) = H(8, 1) = -lambda[1];                // -u1 (x2 + 0.25)
-  H(3, 9) = H(9, 3) = -lambda[3];                // -u2 (x4 + 0.25)
+  H(0, 1) = H(1, 0) = w1 * E1.d1;        // d2R1/dx1dx2
+  H(1, 1) = w1 * (x[0] + 0.5) * E1.d2;   // d2R1/dx2^2
+  H(2, 3) = H(3, 2) = w2 * E2.d1;        // d2R2/dx3dx4
+  H(3, 3) = w2 * (x[2] + 0.25) * E2.d2;  // d2R2/dx4^2
+  H(1, 8) = H(8, 1) = -lambda[1];        // -u1 (x2 + 0.25)
+  H(3, 9) = H(9, 3) = -lambda[3];        // -u2 (x4 + 0.25)
 }
 
 }  // namespace ddpd

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Two-stage continuous stirred tank reactor with a state delay (paper Section IV, after
 // Dadebo & Luus 1992). States: x1, x3 normalised concentrations; x2, x4 normalised

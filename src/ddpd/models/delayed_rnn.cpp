@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/models/delayed_rnn.hpp"
 
 #include <stdexcept>
@@ -47,8 +48,9 @@ void Forward(const RnnWeights& net, RnnTanh tanh, const WindowView& w, ConstVect
   const int blocks = net.delay_steps + 1;
   for (int j = 0; j < blocks; ++j)
     RnnLagActivation(tanh, net.lag_weights[j], net.lag_biases[j], w.block(j), s.lag_outputs.col(j));
-  RnnOutput(tanh, net.input_weight, net.input_bias, u, blocks,
-            [&](int j) { return s.lag_outputs.col(j); }, s.output);
+  RnnOutput(
+      tanh, net.input_weight, net.input_bias, u, blocks,
+      [&](int j) { return s.lag_outputs.col(j); }, s.output);
   s.output_slope = 1.0 - s.output.array().square();
 }
 

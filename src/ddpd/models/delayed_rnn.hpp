@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The delayed recurrent network of the paper (eq:nn) as DelayedDynamics:
 //   h_j     = tanh(W_j x_{i-j} + b_j),                      j = 0..k   (n each)

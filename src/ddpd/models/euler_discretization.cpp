@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/models/euler_discretization.hpp"
 
 #include <stdexcept>
@@ -69,8 +70,8 @@ void EulerDiscretization::HessianContraction(const WindowView& w, ConstVectorRef
     return;
   }
   // One state argument: y = (x, x, u) = P z with z = (x, u); the Hessian in z is P^T H P.
-  const auto xx = H.topLeftCorner(n, n) + H.block(0, n, n, n) + H.block(n, 0, n, n) +
-                  H.block(n, n, n, n);
+  const auto xx =
+      H.topLeftCorner(n, n) + H.block(0, n, n, n) + H.block(n, 0, n, n) + H.block(n, n, n, n);
   const auto xu = H.block(0, 2 * n, n, m) + H.block(n, 2 * n, n, m);
   hessian.topLeftCorner(n, n) = dt_ * xx;
   hessian.topRightCorner(n, m) = dt_ * xu;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/models/linear_delayed.hpp"
 
 #include <stdexcept>

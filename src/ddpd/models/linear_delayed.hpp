@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Linear delayed dynamics x_{i+1} = sum_j A_j x_{i-j} + B u_i + c, j = 0..k, k = len(A) - 1.
 // Blocks whose A_j is exactly zero are inactive. The Hessian contraction is zero.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The true pendulum of the paper's Section V: state (theta, theta_dot), theta = 0 hanging,
 // theta = pi upright; the input acts as an angular acceleration:
@@ -24,13 +25,15 @@ struct PendulumParameters {
 };
 
 // d/dt (theta, theta_dot).
-inline Eigen::Vector2d PendulumRhs(const PendulumParameters& p, const Eigen::Vector2d& x, double u) {
+inline Eigen::Vector2d PendulumRhs(const PendulumParameters& p, const Eigen::Vector2d& x,
+                                   double u) {
   const double inertia = p.mass * p.length * p.length;
   return {x[1], -(p.gravity / p.length) * std::sin(x[0]) - p.damping / inertia * x[1] + u};
 }
 
 // One step of dt (RK4 with p.substeps substeps), control held constant.
-inline Eigen::Vector2d PendulumStep(const PendulumParameters& p, const Eigen::Vector2d& x, double u) {
+inline Eigen::Vector2d PendulumStep(const PendulumParameters& p, const Eigen::Vector2d& x,
+                                    double u) {
   return Rk4Step(
       x, p.dt, p.substeps, [&](const Eigen::Vector2d& at) { return PendulumRhs(p, at, u); },
       VectorRk4Arithmetic());

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/models/pendulum_angle_cost.hpp"
 
 #include <cmath>
@@ -10,8 +11,8 @@ bool NonNegative(double v) { return std::isfinite(v) && v >= 0; }
 
 }  // namespace
 
-PendulumAngleCost::PendulumAngleCost(AngleSource source, double angle_weight,
-                                     double control_weight, double target_angle, int state_dim)
+PendulumAngleCost::PendulumAngleCost(AngleSource source, double angle_weight, double control_weight,
+                                     double target_angle, int state_dim)
     : source_(source),
       angle_weight_(angle_weight),
       control_weight_(control_weight),
@@ -32,8 +33,8 @@ double PendulumAngleCost::Value(const WindowView& w, ConstVectorRef u, CostScrat
   if (source_ == AngleSource::kVisible) {
     // a . v with a = (sin target, -cos target): |v| cos(theta - target).
     const double along = target_sin_ * x[0] - target_cos_ * x[1];
-    const double radius = std::sqrt(x[0] * x[0] + x[1] * x[1] +
-                                    kRadiusRegularization * kRadiusRegularization);
+    const double radius =
+        std::sqrt(x[0] * x[0] + x[1] * x[1] + kRadiusRegularization * kRadiusRegularization);
     angle_error = 1.0 - along / radius;
   } else {
     angle_error = 1.0 - std::cos(x[0] - target_angle_);

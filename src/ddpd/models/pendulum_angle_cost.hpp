@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Pendulum swing-up cost on the current state (window block 0 only):
 //   stage     L   = angle_weight (1 - cos(theta - target)) + 1/2 control_weight |u|^2
@@ -26,7 +27,7 @@ namespace ddpd {
 
 enum class AngleSource { kVisible, kState };
 inline constexpr EnumName<AngleSource> kAngleSourceNames[] = {{AngleSource::kVisible, "visible"},
-                                                             {AngleSource::kState, "state"}};
+                                                              {AngleSource::kState, "state"}};
 
 class PendulumAngleCost final : public WindowCost {
  public:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/models/pendulum_dynamics.hpp"
 
 #include <cmath>
@@ -14,7 +15,7 @@ using Jacobian23 = Eigen::Matrix<double, 2, 3>;
 // A 2-vector quantity of the RK4 step with its derivatives in z = (theta, theta_dot, u).
 struct Tracked {
   Eigen::Vector2d value;
-  Jacobian23 first;                   // d value / dz
+  Jacobian23 first;                       // d value / dz
   std::array<Eigen::Matrix3d, 2> second;  // d2 value[r] / dz2 (only when tracking second order)
 };
 
@@ -69,9 +70,12 @@ std::string ValidatePendulumParameters(const PendulumParameters& p) {
   positive(p.mass, "mass");
   positive(p.length, "length");
   positive(p.dt, "dt");
-  if (!(p.observation_scale > 0 && p.observation_scale < 1)) why << "observation_scale must be in (0, 1); ";
-  if (!(p.damping >= 0) || !std::isfinite(p.damping)) why << "damping must be a finite number >= 0; ";
-  if (!(p.gravity >= 0) || !std::isfinite(p.gravity)) why << "gravity must be a finite number >= 0; ";
+  if (!(p.observation_scale > 0 && p.observation_scale < 1))
+    why << "observation_scale must be in (0, 1); ";
+  if (!(p.damping >= 0) || !std::isfinite(p.damping))
+    why << "damping must be a finite number >= 0; ";
+  if (!(p.gravity >= 0) || !std::isfinite(p.gravity))
+    why << "gravity must be a finite number >= 0; ";
   if (p.substeps < 1) why << "substeps must be >= 1; ";
   return why.str();
 }

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The true pendulum (models/pendulum.hpp) as DelayedDynamics without delay: k = 0, state
 // x = (theta, theta_dot) (n = 2), control u (m = 1, an angular acceleration), one step of dt =
@@ -15,12 +16,11 @@
 // same way. Everything is fixed-size (2 x 3 and 3 x 3), on the stack: no heap allocation, and
 // the model needs no scratch.
 
+#include <Eigen/Core>
 #include <array>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "ddpd/model/delayed_dynamics.hpp"
 #include "ddpd/models/pendulum.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/models/quadratic_window_cost.hpp"
 
 #include <algorithm>
@@ -23,8 +24,8 @@ double HalfQuadraticForm(const Matrix& P, const V& x, const Vector& t) {
 
 }  // namespace
 
-QuadraticWindowCost::QuadraticWindowCost(Matrix state_weight, Matrix control_weight,
-                                         Vector target, CostWindow window, int num_delays)
+QuadraticWindowCost::QuadraticWindowCost(Matrix state_weight, Matrix control_weight, Vector target,
+                                         CostWindow window, int num_delays)
     : state_weight_(std::move(state_weight)),
       control_weight_(std::move(control_weight)),
       target_(std::move(target)),

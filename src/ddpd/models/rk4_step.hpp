@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The classical RK4 step of the models that integrate an ODE (the pendulum, the cart-pole), one
 // loop for their values and for their exact derivatives: the state type decides what a stage
@@ -51,7 +52,8 @@ struct ElementwiseRk4Arithmetic {
   }
   template <class A>
   void Advance(A& x, double w, const A& k1, const A& k2, const A& k3, const A& k4) const {
-    for (size_t i = 0; i < x.size(); ++i) x[i] = x[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    for (size_t i = 0; i < x.size(); ++i)
+      x[i] = x[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
   }
 };
 

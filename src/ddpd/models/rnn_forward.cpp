@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/models/rnn_forward.hpp"
 
 #include <algorithm>

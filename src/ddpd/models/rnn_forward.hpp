@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The forward pass of the delayed recurrent network (eq:nn), one code path for the model
 // (DelayedRnnDynamics: one state per call) and the trainer (train/rnn_trainer.cpp: a shard of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Parameters of the delayed recurrent network of the paper (eq:nn):
 //   x_{i+1} = tanh(W_u u_i + b_u + sum_{j=0}^{k} tanh(W_j x_{i-j} + b_j))
@@ -15,7 +16,7 @@ struct RnnWeights {
   int delay_steps = 0;  // k
   int state_dim = 0;    // n, visible + hidden
   int visible_dim = 0;
-  int control_dim = 0;  // m
+  int control_dim = 0;              // m
   std::vector<Matrix> lag_weights;  // W_0..W_k, each n x n
   std::vector<Vector> lag_biases;   // b_0..b_k, each n
   Matrix input_weight;              // W_u, n x m

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A number carried with its exact gradient and Hessian in N variables (forward-mode automatic
 // differentiation of second order). Evaluating a function templated on its scalar type with
@@ -14,9 +15,8 @@
 // operation is the plain double operation, so a function's value is bit-identical to its
 // double instantiation.
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 namespace ddpd {
 

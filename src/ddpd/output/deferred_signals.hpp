@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Holds back SIGINT and SIGTERM while results are staged and renamed into place, so that an
 // interrupt lands either before anything was written (the default action ends the process

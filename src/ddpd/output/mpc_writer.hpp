@@ -1,9 +1,10 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Writes a `ddpd mpc` run, atomically: samples.csv (as simulate's: sample,i,t,x1..xn,u1..um of
-// the plant), steps.csv (one row per re-solve: sample,i,horizon,solve_time_s,solve_cpu_s,iterations,status,
-// predicted_cost) and summary.json (cost statistics, final-state error against the first plan,
-// the angle from upright for a pendulum-like plant, divergence count, re-solve times and the
-// real-time factor dt / p95).
+// the plant), steps.csv (one row per re-solve:
+// sample,i,horizon,solve_time_s,solve_cpu_s,iterations,status, predicted_cost) and summary.json
+// (cost statistics, final-state error against the first plan, the angle from upright for a
+// pendulum-like plant, divergence count, re-solve times and the real-time factor dt / p95).
 
 #include <functional>
 #include <nlohmann/json.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/output/output_directory.hpp"
 
 #include <fcntl.h>
@@ -71,7 +72,8 @@ bool ReadManifest(const fs::path& dir, std::set<std::string>& names) {
   if (fs::file_size(manifest, error) > kMaxManifestBytes || error) return false;
   int read_error = 0;
   std::istringstream in(ReadPrefix(manifest.string(), kMaxManifestBytes, &read_error));
-  if (IsSystemFailure(read_error)) ThrowSystemFailure("cannot read " + manifest.string(), read_error);
+  if (IsSystemFailure(read_error))
+    ThrowSystemFailure("cannot read " + manifest.string(), read_error);
   std::string line;
   if (!std::getline(in, line) || line != kManifestHeader) return false;
   while (std::getline(in, line))
@@ -114,7 +116,8 @@ std::string WhyNotReplaceable(const fs::path& dir, bool require_result) {
     if (!listed.count(name))
       return Refusal(dir, "holds '" + name + "', which ddpd did not write (not on its manifest)");
   }
-  if (error && IsSystemFailure(error.value())) ThrowSystemFailure("cannot read " + dir.string(), error.value());
+  if (error && IsSystemFailure(error.value()))
+    ThrowSystemFailure("cannot read " + dir.string(), error.value());
   if (error) return "cannot read " + dir.string() + ": " + error.message();
   if (empty && require_result)
     return Refusal(dir, "is the current directory and not a ddpd result");
@@ -167,7 +170,8 @@ constexpr std::size_t kMaxPidDigits = 7;
 // may have.
 std::size_t NameMax(fs::path path) {
   std::error_code error;
-  while (!path.empty() && !fs::exists(path, error) && path != path.parent_path()) path = path.parent_path();
+  while (!path.empty() && !fs::exists(path, error) && path != path.parent_path())
+    path = path.parent_path();
   const long limit = path.empty() ? -1 : ::pathconf(path.c_str(), _PC_NAME_MAX);
   return limit > 0 ? static_cast<std::size_t>(limit) : NAME_MAX;
 }
@@ -176,8 +180,17 @@ std::size_t NameMax(fs::path path) {
 
 bool IsSystemFailure(int error_number) {
   switch (error_number) {
-    case EMFILE: case ENFILE: case ENOSPC: case EDQUOT: case EIO: case ENOMEM: case ENOBUFS: case EFBIG:
-    case ENOLCK: case EAGAIN: case ESTALE:
+    case EMFILE:
+    case ENFILE:
+    case ENOSPC:
+    case EDQUOT:
+    case EIO:
+    case ENOMEM:
+    case ENOBUFS:
+    case EFBIG:
+    case ENOLCK:
+    case EAGAIN:
+    case ESTALE:
       return true;
     default:
       return false;
@@ -189,7 +202,8 @@ std::string CheckOutputNameLengths(const fs::path& target, const std::string& st
   const std::size_t name_max = NameMax(target);
   for (const auto& part : target.relative_path()) {
     if (part.string().size() > name_max)
-      return target.string() + ": the name '" + part.string() + "' is " + std::to_string(part.string().size()) +
+      return target.string() + ": the name '" + part.string() + "' is " +
+             std::to_string(part.string().size()) +
              " bytes long; expected at most the file system's " + std::to_string(name_max) +
              " bytes per name; choose a shorter output path";
   }
@@ -199,13 +213,15 @@ std::string CheckOutputNameLengths(const fs::path& target, const std::string& st
     return target.string() + ": its last name is " + std::to_string(name.size()) +
            " bytes long; ddpd writes beside it as .NAME" + staging_suffix +
            "PID and renames that into place, which needs a NAME of at most " +
-           std::to_string(name_max - (staged_name - name.size())) + " bytes (the file system's limit is " +
-           std::to_string(name_max) + " per name); choose a shorter output name";
-  const std::size_t staged_path =
-      target.parent_path().string().size() + 1 + staged_name + (inner.empty() ? 0 : 1 + inner.size());
+           std::to_string(name_max - (staged_name - name.size())) +
+           " bytes (the file system's limit is " + std::to_string(name_max) +
+           " per name); choose a shorter output name";
+  const std::size_t staged_path = target.parent_path().string().size() + 1 + staged_name +
+                                  (inner.empty() ? 0 : 1 + inner.size());
   if (staged_path > PATH_MAX - 1)
     return target.string() + ": the path is " + std::to_string(target.string().size()) +
-           " bytes long; with ddpd's staging name beside it" + (inner.empty() ? "" : " and the files inside") +
+           " bytes long; with ddpd's staging name beside it" +
+           (inner.empty() ? "" : " and the files inside") +
            " it would exceed the system's limit of " + std::to_string(PATH_MAX - 1) +
            " bytes per path; choose a shorter output path";
   return "";
@@ -234,7 +250,9 @@ std::string CheckOutputDirectory(const std::string& directory,
   try {
     if (std::string why = CheckOutputSparesInputs(directory, inputs); !why.empty()) return why;
     const fs::path target = ResolveOutputPath(directory);
-    if (std::string why = CheckOutputNameLengths(target, ".partial-", LongestOwnFile()); !why.empty()) return why;
+    if (std::string why = CheckOutputNameLengths(target, ".partial-", LongestOwnFile());
+        !why.empty())
+      return why;
     // Under the writers' lock: a concurrent writer swaps the target in two renames, and between
     // them the target is missing (a listing taken before and a manifest read after would
     // disagree). Without a parent there is nothing to swap; one we cannot open fails the write.
@@ -383,7 +401,8 @@ WriteReport WriteFilesAtomically(const std::string& directory,
   }
 
   WriteReport report;
-  std::optional<DirectoryLock> lock(std::in_place, parent);  // one writer at a time replaces anything in parent
+  std::optional<DirectoryLock> lock(std::in_place,
+                                    parent);  // one writer at a time replaces anything in parent
   RemoveStaleStaging(target, {".partial-", ".old-"});
   // The commands checked the target before their run, but it may have changed since (a file
   // added, another run's result): decide now, under the lock, and keep the new result rather

@@ -1,5 +1,7 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
-// Output safety for the result directories of solve and simulate (docs/outputs.md, "Output safety").
+// Output safety for the result directories of solve and simulate (docs/outputs.md, "Output
+// safety").
 //
 // Files are written into a hidden staging directory beside the target (.NAME.partial-PID) and
 // renamed into place at the end, so a failed or interrupted run leaves the previous result
@@ -63,7 +65,8 @@ std::string CheckOutputSparesInputs(const std::string& output,
 // the staged path plus "/" + inner (the longest file written inside a staged directory; "" for
 // a single file) at most PATH_MAX - 1. Checked before the run: the system refuses such a name
 // only when it is created, which is after the solve.
-std::string CheckOutputNameLengths(const std::filesystem::path& target, const std::string& staging_suffix,
+std::string CheckOutputNameLengths(const std::filesystem::path& target,
+                                   const std::string& staging_suffix,
                                    const std::string& inner = "");
 
 // "" if directory may receive results (and spares inputs), else why not. Throws OutputIoError

@@ -1,14 +1,14 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/output/output_file.hpp"
 
 #include <unistd.h>
 
 #include <cstring>
-
 #include <filesystem>
 #include <fstream>
 
-#include "ddpd/output/deferred_signals.hpp"
 #include "ddpd/formats/input_file.hpp"
+#include "ddpd/output/deferred_signals.hpp"
 
 namespace ddpd::io {
 namespace fs = std::filesystem;
@@ -34,8 +34,10 @@ std::string CheckOutputFile(const std::string& path,
   // A link that leads nowhere would be replaced by the file (rename replaces the link itself):
   // the user's link is kept, as for result directories.
   if (fs::is_symlink(fs::symlink_status(target, error)) && !fs::exists(fs::status(target, error)))
-    return path + " is a symbolic link that leads nowhere; refusing to replace it (choose another output or "
-                  "remove the link)";
+    return path +
+           " is a symbolic link that leads nowhere; refusing to replace it (choose another output "
+           "or "
+           "remove the link)";
   const fs::file_status status = fs::status(target, error);  // a link is judged by what it leads to
   if (fs::exists(status)) {
     if (fs::is_directory(status))
@@ -47,7 +49,8 @@ std::string CheckOutputFile(const std::string& path,
     int read_error = 0;
     const std::string prefix = ReadPrefix(target.string(), kOutputPrefixBytes, &read_error);
     if (IsSystemFailure(read_error))
-      throw OutputIoError("cannot read " + path + " to check that it is " + kind + ": " + std::strerror(read_error));
+      throw OutputIoError("cannot read " + path + " to check that it is " + kind + ": " +
+                          std::strerror(read_error));
     if (!is_ours(prefix))
       return path + " exists and is not " + kind +
              "; refusing to replace it (choose another output or remove it)";

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Output safety for single-file outputs (the weights file of `ddpd train`, the CSV of
 // `ddpd bench`): the file is written beside its target (.NAME.tmp-PID) and renamed over it,

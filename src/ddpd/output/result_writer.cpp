@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/output/result_writer.hpp"
 
 #include <charconv>
@@ -8,29 +9,40 @@
 #include "ddpd/formats/json_layout.hpp"
 #include "ddpd/formats/json_stream.hpp"
 #include "ddpd/formats/number_format.hpp"
-#include "ddpd/output/output_directory.hpp"
 #include "ddpd/formats/time_grid.hpp"
+#include "ddpd/output/output_directory.hpp"
 
 namespace ddpd::io {
 namespace {
 
 // A wall-clock value, or null when timings are off (the file is then the same on every run).
-nlohmann::json Seconds(double seconds, bool timings) { return timings ? nlohmann::json(seconds) : nlohmann::json(); }
+nlohmann::json Seconds(double seconds, bool timings) {
+  return timings ? nlohmann::json(seconds) : nlohmann::json();
+}
 
 nlohmann::json IterationJson(const IterationRecord& r, bool timings) {
-  return {{"iteration", r.iteration}, {"cost", r.cost}, {"expected_reduction", r.expected_reduction},
-          {"actual_reduction", r.actual_reduction}, {"alpha", r.alpha}, {"mu", r.mu},
-          {"step_norm", r.step_norm}, {"time_s", Seconds(r.time_s, timings)},
-          {"derivatives_s", Seconds(r.derivatives_s, timings)}, {"backward_s", Seconds(r.backward_s, timings)},
-          {"line_search_s", Seconds(r.line_search_s, timings)}, {"accepted", r.accepted},
-          {"backward_passes", r.backward_passes}, {"line_search_trials", r.line_search_trials}};
+  return {{"iteration", r.iteration},
+          {"cost", r.cost},
+          {"expected_reduction", r.expected_reduction},
+          {"actual_reduction", r.actual_reduction},
+          {"alpha", r.alpha},
+          {"mu", r.mu},
+          {"step_norm", r.step_norm},
+          {"time_s", Seconds(r.time_s, timings)},
+          {"derivatives_s", Seconds(r.derivatives_s, timings)},
+          {"backward_s", Seconds(r.backward_s, timings)},
+          {"line_search_s", Seconds(r.line_search_s, timings)},
+          {"accepted", r.accepted},
+          {"backward_passes", r.backward_passes},
+          {"line_search_trials", r.line_search_trials}};
 }
 
 // One JSON row per column of a column-major block.
 template <class Block>
 void Rows(JsonStream& json, const Block& columns) {
   json.BeginArray();
-  for (Eigen::Index c = 0; c < columns.cols(); ++c) json.Numbers(columns.col(c).data(), columns.rows());
+  for (Eigen::Index c = 0; c < columns.cols(); ++c)
+    json.Numbers(columns.col(c).data(), columns.rows());
   json.End();
 }
 
@@ -39,7 +51,8 @@ void Rows(JsonStream& json, const Block& columns) {
 nlohmann::json SmallParts(const SolveOutput& o) {
   const Problem& p = o.problem;
   nlohmann::json iterations = nlohmann::json::array();
-  for (const auto& r : o.summary.history) iterations.push_back(IterationJson(r, o.config.output.timings));
+  for (const auto& r : o.summary.history)
+    iterations.push_back(IterationJson(r, o.config.output.timings));
   nlohmann::json small = {
       {"ddpd_version", o.version},
       {"summary",
@@ -52,8 +65,12 @@ nlohmann::json SmallParts(const SolveOutput& o) {
         {"solve_time_s", Seconds(o.summary.solve_time_s, o.config.output.timings)},
         {"policy_at_final_trajectory", o.policy_matches_trajectory}}},
       {"problem",
-       {{"state_dim", p.state_dim()}, {"control_dim", p.control_dim()}, {"delay_steps", p.num_delays()},
-        {"horizon", p.horizon}, {"dt", p.time_step}, {"active_blocks", p.dynamics->active_blocks()}}},
+       {{"state_dim", p.state_dim()},
+        {"control_dim", p.control_dim()},
+        {"delay_steps", p.num_delays()},
+        {"horizon", p.horizon},
+        {"dt", p.time_step},
+        {"active_blocks", p.dynamics->active_blocks()}}},
       {"iterations", iterations},
       {"config", ToJson(o.config)},
   };
@@ -84,13 +101,15 @@ void StreamLargePart(JsonStream& json, const std::string& key, const SolveOutput
       const Matrix& K = o.policy.gains[i];
       for (int j = 0; j <= k; ++j) {
         json.BeginArray();
-        for (Eigen::Index r = 0; r < K.rows(); ++r) json.Numbers(K.data() + r + K.rows() * j * n, n, K.rows());
+        for (Eigen::Index r = 0; r < K.rows(); ++r)
+          json.Numbers(K.data() + r + K.rows() * j * n, n, K.rows());
         json.End();
       }
       json.End();
     }
     json.End();
-    json.Key("gains_layout").Value("gains[i][j] is K_j(i), m x n rows: u_i += K_j(i) (x_{i-j} - xbar_{i-j})");
+    json.Key("gains_layout")
+        .Value("gains[i][j] is K_j(i), m x n rows: u_i += K_j(i) (x_{i-j} - xbar_{i-j})");
   } else {  // trajectory
     std::vector<double> t(N + 1);
     for (int i = 0; i <= N; ++i) t[i] = TimeAt(i, p.time_step);
@@ -158,8 +177,8 @@ void IterationsCsv(const SolveOutput& o, TextSink& sink) {
       out += ",", AppendNumber(out, v);
     out += ",";  // time_s: an empty cell when timings are off
     if (o.config.output.timings) AppendNumber(out, r.time_s);
-    out += "," + std::to_string(r.accepted ? 1 : 0) + "," + std::to_string(r.backward_passes) + "," +
-           std::to_string(r.line_search_trials) + "\n";
+    out += "," + std::to_string(r.accepted ? 1 : 0) + "," + std::to_string(r.backward_passes) +
+           "," + std::to_string(r.line_search_trials) + "\n";
     sink.Chunk();
   }
 }
@@ -222,7 +241,7 @@ bool AllFinite(const SolveOutput& o) {
 }  // namespace
 
 WriteReport WriteSolveOutput(const SolveOutput& output, const std::string& directory,
-                      const std::string& format) {
+                             const std::string& format) {
   if (!AllFinite(output)) throw std::runtime_error("refusing to write non-finite results");
   // Each file is streamed into the staging directory as it is produced: the text of a fine
   // grid's gains (tens of MB) is never held in memory.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Writes a solve's results: result.json (summary, iterations, resolved config, history,
 // trajectory, policy) and trajectory.csv, iterations.csv, feedforward.csv, gains.csv.
@@ -5,8 +6,8 @@
 
 #include <string>
 
-#include "ddpd/output/output_directory.hpp"
 #include "ddpd/config/problem_config.hpp"
+#include "ddpd/output/output_directory.hpp"
 #include "ddpd/solver/solver.hpp"
 
 namespace ddpd::io {
@@ -25,6 +26,6 @@ struct SolveOutput {
 // value (nothing is then left behind), OutputRefused (output_directory.hpp) if the target
 // stopped being replaceable during the run.
 WriteReport WriteSolveOutput(const SolveOutput& output, const std::string& directory,
-                      const std::string& format);
+                             const std::string& format);
 
 }  // namespace ddpd::io

@@ -1,15 +1,17 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/output/simulation_writer.hpp"
 
 #include <cmath>
 #include <numeric>
 
 #include "ddpd/formats/number_format.hpp"
-#include "ddpd/output/output_directory.hpp"
 #include "ddpd/formats/time_grid.hpp"
+#include "ddpd/output/output_directory.hpp"
 
 namespace ddpd::io {
 
-std::string SamplesCsv(const Problem& plant, size_t count, const std::function<const SampleOutcome&(size_t)>& at) {
+std::string SamplesCsv(const Problem& plant, size_t count,
+                       const std::function<const SampleOutcome&(size_t)>& at) {
   const int n = plant.state_dim(), m = plant.control_dim(), N = plant.horizon;
   std::string out = "sample,i,t";
   for (int r = 1; r <= n; ++r) out += ",x" + std::to_string(r);
@@ -90,7 +92,8 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
     if (o.observation.dim() > 0) {  // distance in the observed coordinates
       Vector observed(o.observation.dim());
       o.observation.map->Map(s.states.col(N), observed, nullptr);
-      errors.push_back((observed - o.policy.nominal_states.col(N).head(o.observation.dim())).norm());
+      errors.push_back(
+          (observed - o.policy.nominal_states.col(N).head(o.observation.dim())).norm());
     } else {
       errors.push_back((s.states.col(N) - o.policy.nominal_states.col(N)).norm());
     }
@@ -101,11 +104,12 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
   cost["p95"] = costs.empty() ? nlohmann::json(nullptr) : nlohmann::json(Percentile(costs, 95));
   cost["per_sample"] = per_sample;
   nlohmann::json final_error = MeanStd(errors);
-  final_error["max"] = errors.empty() ? nlohmann::json(nullptr)
-                                      : nlohmann::json(*std::max_element(errors.begin(), errors.end()));
-  nlohmann::json summary = {{"samples", o.samples.size()}, {"diverged", diverged},
-                            {"cost", cost},              {"final_state_error", final_error},
-                            {"feedback", o.feedback},    {"noise", o.noise}};
+  final_error["max"] = errors.empty()
+                           ? nlohmann::json(nullptr)
+                           : nlohmann::json(*std::max_element(errors.begin(), errors.end()));
+  nlohmann::json summary = {
+      {"samples", o.samples.size()},      {"diverged", diverged},   {"cost", cost},
+      {"final_state_error", final_error}, {"feedback", o.feedback}, {"noise", o.noise}};
   summary.update(o.extra);
   return summary;
 }
@@ -113,9 +117,10 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
 WriteReport WriteSimulationOutput(const SimulationOutput& output, const std::string& directory) {
   const StateStatistics stats = ComputeStatistics(output.samples);
   const auto at = [&](size_t s) -> const SampleOutcome& { return output.samples[s]; };
-  return WriteFilesAtomically(directory, {{"samples.csv", SamplesCsv(output.plant, output.samples.size(), at)},
-                                   {"stats.csv", StatsCsv(output, stats)},
-                                   {"summary.json", SimulationSummary(output).dump(2) + "\n"}});
+  return WriteFilesAtomically(directory,
+                              {{"samples.csv", SamplesCsv(output.plant, output.samples.size(), at)},
+                               {"stats.csv", StatsCsv(output, stats)},
+                               {"summary.json", SimulationSummary(output).dump(2) + "\n"}});
 }
 
 }  // namespace ddpd::io

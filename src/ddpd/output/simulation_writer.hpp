@@ -1,12 +1,12 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Writes a simulate run: samples.csv (long: sample,i,t,x1..xn,u1..um), stats.csv (per step:
 // the policy's nominal state, and mean, standard deviation and standard error of every state
 // over the samples that did not diverge) and summary.json (costs, divergence count,
 // final-state error), atomically.
 
-#include <nlohmann/json.hpp>
-
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -21,13 +21,14 @@ struct SimulationOutput {
   const std::vector<SampleOutcome>& samples;
   nlohmann::json feedback;  // the selection, as in the resolved config
   double noise = 0;
-  nlohmann::json extra;     // merged into summary.json (policy path, seed, config, ...)
+  nlohmann::json extra;               // merged into summary.json (policy path, seed, config, ...)
   PlantObservation observation = {};  // dim > 0: the policy's states are observed coordinates
 };
 
 // samples.csv: sample,i,t,x1..xn,u1..um for count samples (at(s) is sample s), every step a
 // sample completed; a diverged sample's non-finite last state and missing controls are empty.
-std::string SamplesCsv(const Problem& plant, size_t count, const std::function<const SampleOutcome&(size_t)>& at);
+std::string SamplesCsv(const Problem& plant, size_t count,
+                       const std::function<const SampleOutcome&(size_t)>& at);
 
 nlohmann::json SimulationSummary(const SimulationOutput& output);
 WriteReport WriteSimulationOutput(const SimulationOutput& output, const std::string& directory);

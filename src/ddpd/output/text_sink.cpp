@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/output/text_sink.hpp"
 
 #include <fcntl.h>

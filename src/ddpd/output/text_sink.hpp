@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A file written in chunks: a producer appends to text() and calls Chunk() between pieces
 // (a row, an array); the buffer goes to the file once it is larger than a chunk. Large outputs

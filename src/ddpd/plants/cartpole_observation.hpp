@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The cart-pole seen by positions only (the paper's network experiment): the cart's position and
 // the pole tip's position relative to the cart, in pole lengths, each scaled into tanh's range:

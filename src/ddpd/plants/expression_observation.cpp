@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/plants/expression_observation.hpp"
 
 #include <stdexcept>
@@ -8,7 +9,8 @@
 namespace ddpd {
 
 ExpressionObservation::ExpressionObservation(std::vector<std::string> state_names,
-                                             std::vector<std::string> expressions, const Vector& rest_state)
+                                             std::vector<std::string> expressions,
+                                             const Vector& rest_state)
     : state_names_(std::move(state_names)), expressions_(std::move(expressions)) {
   using namespace expr;
   std::vector<ExpressionIssue> issues;
@@ -25,11 +27,13 @@ ExpressionObservation::ExpressionObservation(std::vector<std::string> state_name
   std::vector<int> roots;
   if (issues.empty())
     for (int i = 0; i < static_cast<int>(expressions_.size()); ++i)
-      roots.push_back(ParseExpression(expressions_[i], names, g, symbols, {Part::kEquation, i, "", 0, "", "", ""}, issues));
+      roots.push_back(ParseExpression(expressions_[i], names, g, symbols,
+                                      {Part::kEquation, i, "", 0, "", "", ""}, issues));
   if (!issues.empty()) throw ExpressionError(std::move(issues));
   for (int sym = 0; sym < symbols.size(); ++sym)
     if (symbols[sym].kind == Symbol::Kind::kTime)
-      throw ExpressionError({{Part::kEquation, -1, "", 0, "an expression of the plant's state", "t", ""}});
+      throw ExpressionError(
+          {{Part::kEquation, -1, "", 0, "an expression of the plant's state", "t", ""}});
   const int n = static_cast<int>(state_names_.size());
   std::vector<int> outputs;
   for (int sym = 0; sym < symbols.size(); ++sym) {
@@ -43,13 +47,17 @@ ExpressionObservation::ExpressionObservation(std::vector<std::string> state_name
   }
   value_ = Program(g, roots, symbols.size());
   jacobian_ = Program(g, outputs, symbols.size());
-  for (size_t o = 0; o < outputs.size(); ++o) jacobian_stores_[o].reg = jacobian_.output_register(static_cast<int>(o));
+  for (size_t o = 0; o < outputs.size(); ++o)
+    jacobian_stores_[o].reg = jacobian_.output_register(static_cast<int>(o));
   for (int sym = 0; sym < symbols.size(); ++sym) {
     if (symbols[sym].kind != Symbol::Kind::kState) continue;
-    if (const int reg = value_.input_register(sym); reg >= 0) value_loads_.push_back({reg, symbols[sym].index});
-    if (const int reg = jacobian_.input_register(sym); reg >= 0) jacobian_loads_.push_back({reg, symbols[sym].index});
+    if (const int reg = value_.input_register(sym); reg >= 0)
+      value_loads_.push_back({reg, symbols[sym].index});
+    if (const int reg = jacobian_.input_register(sym); reg >= 0)
+      jacobian_loads_.push_back({reg, symbols[sym].index});
   }
-  if (rest_state.size() != n) throw std::invalid_argument("ExpressionObservation: the rest state has the wrong size");
+  if (rest_state.size() != n)
+    throw std::invalid_argument("ExpressionObservation: the rest state has the wrong size");
   rest_ = Vector(dim());
   Map(rest_state, rest_, nullptr);
   if (!rest_.allFinite())

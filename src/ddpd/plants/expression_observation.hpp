@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // An observation written as expressions of the plant's current state (the expression language
 // of expr/parser.hpp, no controls, no lags, no t):
@@ -41,7 +42,8 @@ class ExpressionObservation final : public Observation {
   };
   struct Scratch;
   // Runs program on x in regs (of that program).
-  void Run(const expr::Program& program, const std::vector<Load>& loads, ConstVectorRef x, double* regs) const;
+  void Run(const expr::Program& program, const std::vector<Load>& loads, ConstVectorRef x,
+           double* regs) const;
 
   std::vector<std::string> state_names_, expressions_;
   expr::Program value_, jacobian_;

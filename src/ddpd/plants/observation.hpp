@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // What a controller or a learned model sees of a plant: y = h(x) for the plant state x.
 // A network trained on a plant's observations has the observation as its visible states, so a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The pendulum seen by its positions only, as the paper's network is trained:
 //   y = scale (sin theta, -cos theta),   H = scale [cos theta, 0; sin theta, 0]

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // How far a pole angle is from upright, for the plants with a pole (pendulum, cart-pole): the
 // angle is 0 hanging and pi upright; the result is |angle - pi| wrapped into [0, 180] degrees.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A solved policy as a controller for a plant (eq:forwardpassdelay with alpha = 0 around the
 // solved trajectory):
@@ -17,14 +18,16 @@
 namespace ddpd {
 
 struct ClosedLoopPolicy {
-  Matrix nominal_states;    // n x (N+1), times 0..N
-  Matrix nominal_controls;  // m x N
+  Matrix nominal_states;      // n x (N+1), times 0..N
+  Matrix nominal_controls;    // m x N
   std::vector<Matrix> gains;  // N entries, m x n(k_p+1); block j multiplies x_{i-j} - xbar_{i-j}
 
   int state_dim() const { return static_cast<int>(nominal_states.rows()); }
   int control_dim() const { return static_cast<int>(nominal_controls.rows()); }
   int horizon() const { return static_cast<int>(nominal_controls.cols()); }
-  int num_blocks() const { return gains.empty() ? 1 : static_cast<int>(gains[0].cols()) / state_dim(); }
+  int num_blocks() const {
+    return gains.empty() ? 1 : static_cast<int>(gains[0].cols()) / state_dim();
+  }
 };
 
 // How the controller sees the plant. Identity (no map, dim() = 0): the plant's state is the

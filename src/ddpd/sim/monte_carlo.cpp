@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/sim/monte_carlo.hpp"
 
 #include <algorithm>
@@ -29,9 +30,10 @@ struct ControllerWorkspace {
   std::unique_ptr<ObservationScratch> map_scratch;
 };
 
-void RunSample(const Problem& plant, const ClosedLoopPolicy& policy, const SimulationOptions& options,
-               const PlantObservation& observation, int sample, Trajectory& traj,
-               RolloutWorkspace& ws, ControllerWorkspace& cw, SampleOutcome& out) {
+void RunSample(const Problem& plant, const ClosedLoopPolicy& policy,
+               const SimulationOptions& options, const PlantObservation& observation, int sample,
+               Trajectory& traj, RolloutWorkspace& ws, ControllerWorkspace& cw,
+               SampleOutcome& out) {
   const int n = plant.state_dim(), N = plant.horizon;
   NetworkObserver* observer = cw.observer.get();
   const int seen = observer ? policy.state_dim() : observation.map ? observation.dim() : n;

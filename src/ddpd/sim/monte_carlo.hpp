@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Runs a ClosedLoopPolicy on a plant, with Wiener process noise on every state:
 //   x_{i+1} = f_plant(w_i, u_i) + xi_i,   xi_i ~ N(0, (sigma sqrt(dt))^2 I)   (paper Sec. IV)
@@ -8,28 +9,28 @@
 #include <cstdint>
 #include <vector>
 
+#include "ddpd/model/control_bounds.hpp"
 #include "ddpd/model/problem.hpp"
 #include "ddpd/sim/closed_loop_policy.hpp"
 #include "ddpd/sim/divergence_bound.hpp"
-
-#include "ddpd/model/control_bounds.hpp"
 
 namespace ddpd {
 
 struct SimulationOptions {
   int samples = 1;
   uint64_t seed = 0;
-  double noise_sigma = 0;         // sigma; per step std is sigma * sqrt(dt)
-  double divergence_bound = kDefaultDivergenceBound;  // max |x|_inf before a sample counts as diverged
-  int threads = 0;                // 0: all hardware threads
+  double noise_sigma = 0;  // sigma; per step std is sigma * sqrt(dt)
+  double divergence_bound =
+      kDefaultDivergenceBound;  // max |x|_inf before a sample counts as diverged
+  int threads = 0;              // 0: all hardware threads
   // Non-empty: the closed-loop control ubar + sum K dx is clamped into this box (the actuator
   // saturates at the limits the policy was solved with).
   ControlBounds saturation;
 };
 
 struct SampleOutcome {
-  Matrix states;    // n x (N+1), times 0..N (valid up to steps_completed)
-  Matrix controls;  // m x N
+  Matrix states;            // n x (N+1), times 0..N (valid up to steps_completed)
+  Matrix controls;          // m x N
   int steps_completed = 0;  // controls applied; N unless diverged
   bool diverged = false;
   double cost = 0;  // J under the plant problem's cost (only if not diverged)
@@ -42,7 +43,7 @@ std::vector<SampleOutcome> SimulatePolicy(const Problem& plant, const ClosedLoop
                                           const SimulationOptions& options,
                                           const PlantObservation& observation = {});
 
-struct StateStatistics {  // per time step i = 0..N over the samples that did not diverge
+struct StateStatistics {            // per time step i = 0..N over the samples that did not diverge
   Matrix mean, std_dev, std_error;  // n x (N+1)
   int count = 0;
 };

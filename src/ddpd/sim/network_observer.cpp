@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/sim/network_observer.hpp"
 
 #include <stdexcept>
@@ -47,8 +48,8 @@ void NetworkObserver::Advance(ConstVectorRef control, ConstVectorRef plant_state
   observation_->Map(plant_state_next, observed_, observation_scratch_.get());
   // The filter refuses only a singular innovation covariance (measurement variance 0): then
   // the measurement is taken as exact, as kReplace does.
-  if (!filter_ || !filter_->Step(window, control, states_.middleCols(c + 1 - k_, k_ + 1),
-                                 observed_, scratch_.get()))
+  if (!filter_ || !filter_->Step(window, control, states_.middleCols(c + 1 - k_, k_ + 1), observed_,
+                                 scratch_.get()))
     states_.col(c + 1).head(observed_.size()) = observed_;
   ++time_;
 }

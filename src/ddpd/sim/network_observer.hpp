@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A running estimate of a learned network's full state (visible and hidden units) while it
 // drives a plant that shows only an observation y = h(x_plant) of itself (plants/observation.hpp):

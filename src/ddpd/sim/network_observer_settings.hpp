@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // How the network observer (sim/network_observer.hpp) corrects its estimate of a network's
 // state from the plant's measurements: the config's `observer:` and `kalman:` keys.

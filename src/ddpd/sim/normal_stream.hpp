@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Standard normal numbers from a 64-bit seed, identical on every platform and standard
 // library (std::normal_distribution is not specified bit for bit): RandomBits, Box-Muller.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/sim/plant_fit.hpp"
 
 namespace ddpd {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Whether the plant of `ddpd simulate` or `ddpd mpc` fits what drives it: the policy (and the
 // network it was solved on) or the re-solved model. Each rule returns "" when it holds, else

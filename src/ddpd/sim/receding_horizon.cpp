@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/sim/receding_horizon.hpp"
 
 #include <time.h>

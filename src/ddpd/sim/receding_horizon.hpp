@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Receding-horizon control (MPC) with Delayed DDP: at every re-solve step i the problem is
 // solved again from the plant's actual window (x_i, ..., x_{i-k}) as its history, warm-started
@@ -49,7 +50,8 @@ struct ResolveRecord {
   int step = 0;  // i
   int horizon = 0;
   double solve_time_s = 0;  // wall clock (the solver's own)
-  double solve_cpu_s = 0;   // this thread's CPU time over the Solve call (not inflated by other load)
+  double solve_cpu_s =
+      0;  // this thread's CPU time over the Solve call (not inflated by other load)
   int iterations = 0;
   // kStopped by the per-re-solve limit is reported as kIterationLimit.
   SolverStatus status = SolverStatus::kNoFiniteSolution;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/sim/window_kalman_filter.hpp"
 
 #include <stdexcept>

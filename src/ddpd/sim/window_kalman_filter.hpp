@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // An extended Kalman filter on a delayed model's whole window, for the network observer
 // (sim/network_observer.hpp). The filtered variable is the stacked window
@@ -47,8 +48,8 @@ class WindowKalmanFilter {
   Matrix state_row_;    // n x N: F, the companion's first block row (inactive blocks zero)
   Matrix row_product_;  // n x N: F P
   Matrix product_;      // N x N: P⁻ while it is built, then K H P⁻
-  Matrix covariance_;  // N x N: P
-  Matrix gain_;        // N x d: K
+  Matrix covariance_;   // N x N: P
+  Matrix gain_;         // N x d: K
   Matrix innovation_covariance_;  // d x d
   Eigen::LLT<Matrix> innovation_llt_;
   Vector innovation_, correction_;

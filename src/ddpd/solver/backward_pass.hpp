@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Backward pass interface shared by the structured delayed recursion and the dense
 // augmented-state reference. Both produce d_i, K_j(i) and the expected reduction
@@ -35,8 +36,8 @@ class BackwardPass {
   // Returns false when the control step is undefined at some step (a regularised Q_uu not
   // positive definite); the policy then is partly written and must not be used.
   virtual bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
-                   const BackwardPassSettings& settings, Policy& policy,
-                   ExpectedReduction& expected) = 0;
+                             const BackwardPassSettings& settings, Policy& policy,
+                             ExpectedReduction& expected) = 0;
   // Forgets any state carried from pass to pass (the control step's warm start); the solver
   // calls it at the start of every solve.
   virtual void Reset() = 0;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/solver/box_control_step.hpp"
 
 #include <algorithm>

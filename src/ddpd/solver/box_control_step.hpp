@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The box-constrained control step (Tassa, Mansard & Todorov 2014, "Control-limited
 // differential dynamic programming", Sec. III): at step i, with the nominal control u_i,

@@ -1,11 +1,11 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/solver/control_step.hpp"
 
+#include <Eigen/Cholesky>
 #include <cmath>
 
-#include <Eigen/Cholesky>
-
-#include "ddpd/solver/small_product.hpp"
 #include "ddpd/solver/small_cholesky.hpp"
+#include "ddpd/solver/small_product.hpp"
 #include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The control step of a backward pass (docs/algorithm.md, "Policy"): from the regularised
 // Q~_uu, the gradient Q_u and the regularised cross term Q~_wu = Q~_uw^T (one row per window

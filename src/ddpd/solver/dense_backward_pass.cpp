@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Dense augmented-state DDP: classic DDP on w = (x_i, ..., x_{i-k}) with the shift dynamics
 //   F(w, u) = (f(w, u), x_i, ..., x_{i-k+1}),   F_w = [f_0 ... f_k; I 0 ...; ...; 0 .. I 0].
 // Every matrix is formed in full, O((k n)^3) per step. It shares nothing with the structured
@@ -15,8 +16,8 @@ class DenseBackwardPass final : public BackwardPass {
  public:
   DenseBackwardPass(const Problem& problem, std::unique_ptr<ControlStep> control_step);
   bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
-           const BackwardPassSettings& settings, Policy& policy,
-           ExpectedReduction& expected) override;
+                     const BackwardPassSettings& settings, Policy& policy,
+                     ExpectedReduction& expected) override;
   void Reset() override { control_step_->Reset(); }
 
  private:
@@ -53,14 +54,29 @@ DenseBackwardPass::DenseBackwardPass(const Problem& problem,
       scratch_(problem.dynamics->CreateScratch()),
       cost_scratch_(problem),
       control_step_(std::move(control_step)),
-      l_w_(size_), l_u_(m_), l_ww_(size_, size_), l_wu_(size_, m_), l_uu_(m_, m_),
-      f_w_(size_, size_), f_u_(size_, m_),
-      v_w_(size_), v_ww_(size_, size_),
-      q_w_(size_), q_u_(m_), q_ww_(size_, size_), q_uw_(m_, size_), q_uu_(m_, m_),
-      q_uu_reg_(m_, m_), q_uw_reg_(m_, size_), q_wu_reg_(size_, m_),
-      v_f_w_(size_, size_), v_f_u_(size_, m_),
+      l_w_(size_),
+      l_u_(m_),
+      l_ww_(size_, size_),
+      l_wu_(size_, m_),
+      l_uu_(m_, m_),
+      f_w_(size_, size_),
+      f_u_(size_, m_),
+      v_w_(size_),
+      v_ww_(size_, size_),
+      q_w_(size_),
+      q_u_(m_),
+      q_ww_(size_, size_),
+      q_uw_(m_, size_),
+      q_uu_(m_, m_),
+      q_uu_reg_(m_, m_),
+      q_uw_reg_(m_, size_),
+      q_wu_reg_(size_, m_),
+      v_f_w_(size_, size_),
+      v_f_u_(size_, m_),
       contraction_(problem.dynamics->stacked_dim(), problem.dynamics->stacked_dim()),
-      d_(m_), gains_(m_, size_), gains_t_(size_, m_) {
+      d_(m_),
+      gains_(m_, size_),
+      gains_t_(size_, m_) {
   cost_.Resize(n_, m_, k_ + 1);
 }
 
@@ -76,8 +92,8 @@ WorkspaceSize DenseBackwardPassWorkspace(const SolverDimensions& d) {
 
 namespace {
 
-void DenseBackwardPass::AugmentedCost(const WindowCost& cost, const WindowView& w,
-                                      ConstVectorRef u, CostScratch* scratch) {
+void DenseBackwardPass::AugmentedCost(const WindowCost& cost, const WindowView& w, ConstVectorRef u,
+                                      CostScratch* scratch) {
   cost.Derivatives(w, u, cost_, scratch);
   l_ww_.setZero();
   for (int j = 0; j <= k_; ++j) {
@@ -101,9 +117,10 @@ void DenseBackwardPass::AugmentedDynamics(const Matrix& jac) {
   f_u_.topRows(n_) = jac.rightCols(m_);
 }
 
-bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
-                            const BackwardPassSettings& settings, Policy& policy,
-                            ExpectedReduction& expected) {
+bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal,
+                                      const std::vector<Matrix>& jacobians,
+                                      const BackwardPassSettings& settings, Policy& policy,
+                                      ExpectedReduction& expected) {
   const auto& active = problem_.dynamics->active_blocks();
   const int num_active = static_cast<int>(active.size());
   expected = ExpectedReduction();
@@ -185,8 +202,8 @@ bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal, const std::vect
 std::unique_ptr<BackwardPass> MakeDenseBackwardPass(const Problem& problem,
                                                     std::unique_ptr<ControlStep> control_step) {
   if (!control_step)
-    control_step = MakeLltControlStep(problem.control_dim(),
-                                      (problem.num_delays() + 1) * problem.state_dim());
+    control_step =
+        MakeLltControlStep(problem.control_dim(), (problem.num_delays() + 1) * problem.state_dim());
   return std::make_unique<DenseBackwardPass>(problem, std::move(control_step));
 }
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The step of one iteration: closed-loop rollouts of the new policy from the nominal at the
 // step lengths of the options, the first whose actual cost reduction is close enough to the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/solver/options.hpp"
 
 #include <cmath>
@@ -30,7 +31,8 @@ std::vector<SolverOptions::Issue> SolverOptions::Issues() const {
     rule(ls.alpha > 0 && ls.alpha <= 1, "line_search.alpha", ls.alpha, "a number in (0, 1]");
   } else {
     rule(!ls.alphas.empty(), "line_search.alphas", 0, "a non-empty list");
-    for (double a : ls.alphas) rule(a > 0 && a <= 1, "line_search.alphas", a, "every entry in (0, 1]");
+    for (double a : ls.alphas)
+      rule(a > 0 && a <= 1, "line_search.alphas", a, "every entry in (0, 1]");
     rule(ls.max_alpha >= 1 && ls.max_alpha <= 1024, "line_search.max_alpha", ls.max_alpha,
          "a number in [1, 1024]");
   }

@@ -1,10 +1,11 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/solver/rollout.hpp"
-
-#include "ddpd/solver/feedback_law.hpp"
-#include "ddpd/solver/workspace_size.hpp"
 
 #include <algorithm>
 #include <cmath>
+
+#include "ddpd/solver/feedback_law.hpp"
+#include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd {
 
@@ -32,8 +33,8 @@ bool RolloutOpenLoop(const Problem& problem, Trajectory& traj, RolloutWorkspace&
     cost += problem.stage_cost->Value(w, traj.controls.col(i), ws.costs.stage.get());
     if (!traj.state(i + 1).allFinite() || !std::isfinite(cost)) return false;
   }
-  cost += problem.terminal_cost->Value(traj.window(problem.horizon), Vector(),
-                                      ws.costs.terminal.get());
+  cost +=
+      problem.terminal_cost->Value(traj.window(problem.horizon), Vector(), ws.costs.terminal.get());
   traj.cost = cost;
   return std::isfinite(cost);
 }
@@ -61,7 +62,7 @@ bool RolloutClosedLoop(const Problem& problem, const Trajectory& nominal, const 
       return false;
   }
   cost += problem.terminal_cost->Value(candidate.window(problem.horizon), Vector(),
-                                      ws.costs.terminal.get());
+                                       ws.costs.terminal.get());
   candidate.cost = cost;
   return std::isfinite(cost);
 }

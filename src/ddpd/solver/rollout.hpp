@@ -1,6 +1,8 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Rollouts. The closed-loop one is the forward pass of eq:forwardpassdelay:
-//   u_hat_i = u_i + alpha d_i + sum_j K_j(i) (x_hat_{i-j} - x_{i-j}),  x_hat_{i+1} = f(w_hat_i, u_hat_i)
+//   u_hat_i = u_i + alpha d_i + sum_j K_j(i) (x_hat_{i-j} - x_{i-j}),  x_hat_{i+1} = f(w_hat_i,
+//   u_hat_i)
 // Deviations before time 0 are zero (the history is given), so those blocks are skipped.
 // With control bounds (Problem::control_bounds) u_hat_i is clamped into the box.
 // Both return false as soon as a state, a control or the cost stops being finite.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Cholesky factor, solve and inverse of a small symmetric positive definite matrix (Q~_uu or a
 // free block of it, m x m), with plain loops: for m of a few units Eigen's LLT and its
@@ -9,9 +10,8 @@
 // map, or a callable (the box QP reads its free block through an index list). A compile-time m
 // passed as a constant, with fixed-size operands, lets the compiler unroll the loops.
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 namespace ddpd {
 

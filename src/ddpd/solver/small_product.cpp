@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/solver/small_product.hpp"
 
 // For a compile-time r every entry of dst is read and written once and the row loop
@@ -58,30 +59,37 @@ __attribute__((always_inline)) inline void Product(ColumnMajorView dst, ConstCol
   const auto rs = right.row_stride;
   const auto rc = right.col_stride;
   switch (r) {
-    case 1: return FixedProduct<1, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
-    case 2: return FixedProduct<2, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
-    case 3: return FixedProduct<3, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
-    case 4: return FixedProduct<4, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
-    case 6: return FixedProduct<6, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
-    case 8: return FixedProduct<8, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
-    default: return RuntimeProduct<kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols, r);
+    case 1:
+      return FixedProduct<1, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    case 2:
+      return FixedProduct<2, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    case 3:
+      return FixedProduct<3, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    case 4:
+      return FixedProduct<4, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    case 6:
+      return FixedProduct<6, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    case 8:
+      return FixedProduct<8, kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols);
+    default:
+      return RuntimeProduct<kAccumulate>(d, ds, l, ls, rt, rs, rc, rows, cols, r);
   }
 }
 
-using ProductFunction = void (*)(ColumnMajorView, ConstColumnMajorView, StridedView,
-                                 Index, Index, Index);
+using ProductFunction = void (*)(ColumnMajorView, ConstColumnMajorView, StridedView, Index, Index,
+                                 Index);
 
 template <bool kAccumulate>
-void BaselineProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
-                     Index rows, Index cols, Index r) {
+void BaselineProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right, Index rows,
+                     Index cols, Index r) {
   Product<kAccumulate>(dst, left, right, rows, cols, r);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
 template <bool kAccumulate>
 __attribute__((target("avx2"))) void Avx2Product(ColumnMajorView dst, ConstColumnMajorView left,
-                                                 StridedView right, Index rows,
-                                                 Index cols, Index r) {
+                                                 StridedView right, Index rows, Index cols,
+                                                 Index r) {
   Product<kAccumulate>(dst, left, right, rows, cols, r);
 }
 
@@ -130,10 +138,14 @@ FixedColumnsProductFunction FixedColumnsFor() {
 template <int C>
 FixedColumnsProductFunction FixedColumnsForInner(int r) {
   switch (r) {
-    case 1: return FixedColumnsFor<C, 1>();
-    case 2: return FixedColumnsFor<C, 2>();
-    case 4: return FixedColumnsFor<C, 4>();
-    default: return nullptr;
+    case 1:
+      return FixedColumnsFor<C, 1>();
+    case 2:
+      return FixedColumnsFor<C, 2>();
+    case 4:
+      return FixedColumnsFor<C, 4>();
+    default:
+      return nullptr;
   }
 }
 
@@ -141,21 +153,25 @@ FixedColumnsProductFunction FixedColumnsForInner(int r) {
 
 FixedColumnsProductFunction SelectFixedColumnsProduct(int columns, int r) {
   switch (columns) {
-    case 2: return FixedColumnsForInner<2>(r);
-    case 3: return FixedColumnsForInner<3>(r);
-    case 4: return FixedColumnsForInner<4>(r);
-    default: return nullptr;
+    case 2:
+      return FixedColumnsForInner<2>(r);
+    case 3:
+      return FixedColumnsForInner<3>(r);
+    case 4:
+      return FixedColumnsForInner<4>(r);
+    default:
+      return nullptr;
   }
 }
 
-void AddSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
-                     Index rows, Index cols, Index r) {
+void AddSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right, Index rows,
+                     Index cols, Index r) {
   static const ProductFunction product = SelectProduct<true>();
   product(dst, left, right, rows, cols, r);
 }
 
-void SetSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right,
-                     Index rows, Index cols, Index r) {
+void SetSmallProduct(ColumnMajorView dst, ConstColumnMajorView left, StridedView right, Index rows,
+                     Index cols, Index r) {
   static const ProductFunction product = SelectProduct<false>();
   product(dst, left, right, rows, cols, r);
 }

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Products with a short inner dimension (r = n, m or 2m, typically 1..8) for the structured
 // backward pass, on raw column-major storage (its block loops are in the pass itself).
@@ -6,9 +7,8 @@
 // units, and its lazy product does not vectorise over rows for a runtime r. Long inner
 // dimensions should use Eigen's GEMM instead (see UseSmallProduct).
 
-#include <type_traits>
-
 #include <Eigen/Core>
+#include <type_traits>
 
 namespace ddpd {
 
@@ -29,7 +29,8 @@ struct StridedView {
   const double* data;
   Eigen::Index row_stride;
   Eigen::Index col_stride;
-  StridedView(const double* d, Eigen::Index rs, Eigen::Index cs) : data(d), row_stride(rs), col_stride(cs) {}
+  StridedView(const double* d, Eigen::Index rs, Eigen::Index cs)
+      : data(d), row_stride(rs), col_stride(cs) {}
   StridedView(ConstColumnMajorView v) : StridedView(v.data, 1, v.stride) {}  // NOLINT: implicit
   StridedView(ColumnMajorView v) : StridedView(v.data, 1, v.stride) {}       // NOLINT: implicit
 };
@@ -86,12 +87,9 @@ struct Lanes {
 
 // Rows row..row+W-1 of the C columns of FixedColumnsProduct below.
 template <int W, int C, int R>
-__attribute__((always_inline)) inline void FixedColumnsRows(double* __restrict dst,
-                                                            Eigen::Index dst_stride,
-                                                            const double* __restrict left,
-                                                            Eigen::Index left_stride,
-                                                            const double (&coefficient)[C][R],
-                                                            Eigen::Index row) {
+__attribute__((always_inline)) inline void FixedColumnsRows(
+    double* __restrict dst, Eigen::Index dst_stride, const double* __restrict left,
+    Eigen::Index left_stride, const double (&coefficient)[C][R], Eigen::Index row) {
   using V = typename Lanes<W>::type;
   V in[R];
   for (int p = 0; p < R; ++p) Lanes<W>::Load(in[p], left + p * left_stride + row);
@@ -113,10 +111,9 @@ __attribute__((always_inline)) inline void FixedColumnsRows(double* __restrict d
 // multiply-add is fused; with -march=native the compiler may fuse either differently).
 template <int C, int R>
 __attribute__((always_inline)) inline void AddFixedColumnsProduct(
-    double* __restrict dst, Eigen::Index dst_stride,
-                                   const double* __restrict left, Eigen::Index left_stride,
-                                   const double* __restrict right, Eigen::Index right_row_stride,
-                                   Eigen::Index right_col_stride, Eigen::Index rows) {
+    double* __restrict dst, Eigen::Index dst_stride, const double* __restrict left,
+    Eigen::Index left_stride, const double* __restrict right, Eigen::Index right_row_stride,
+    Eigen::Index right_col_stride, Eigen::Index rows) {
   double coefficient[C][R];
   for (int c = 0; c < C; ++c)
     for (int p = 0; p < R; ++p)

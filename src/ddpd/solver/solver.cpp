@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/solver/solver.hpp"
 
 #include "ddpd/solver/solver_core.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/solver/solver_core.hpp"
 
 #include <algorithm>
@@ -24,9 +25,7 @@ const Problem& Checked(const Problem& problem, const SolverOptions& options) {
 }  // namespace
 
 SolverCore::SolverCore(const Problem& problem, const SolverOptions& options)
-    : problem_(Checked(problem, options)),
-      options_(options),
-      rollout_ws_(problem_) {
+    : problem_(Checked(problem, options)), options_(options), rollout_ws_(problem_) {
   const bool dense = options.backend == Backend::kDense;
   if (problem_.control_bounds.active()) {
     // The box step around each backend's own unconstrained step (box_control_step.hpp).
@@ -60,8 +59,9 @@ SolverDimensions SolverDimensions::Of(const Problem& problem) {
 }
 
 // The constructor's buffers above, part by part: the copies of the problem (its initial history
-// and bounds) and of the options (the step lengths), the backward pass with its control step, the Jacobians, three trajectories
-// (the nominal and the line search's two), two policies and the rollout workspace.
+// and bounds) and of the options (the step lengths), the backward pass with its control step, the
+// Jacobians, three trajectories (the nominal and the line search's two), two policies and the
+// rollout workspace.
 WorkspaceSize SolverWorkspace(const SolverDimensions& d, const SolverOptions& options) {
   const double alphas = static_cast<double>(options.line_search.alphas.size());
   WorkspaceSize size{d.n * (d.k + 1) + (d.bounded ? 2 * d.m : 0) + alphas, 0,
@@ -175,7 +175,9 @@ bool SolverCore::BackwardPassWithRestarts(IterationRecord& record, TerminationRe
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
 }  // namespace
 
 SolveSummary SolverCore::Solve(const Matrix& initial_controls, const IterationCallback& callback) {
@@ -183,7 +185,7 @@ SolveSummary SolverCore::Solve(const Matrix& initial_controls, const IterationCa
 }
 
 SolveSummary SolverCore::Solve(const Matrix& initial_history, const Matrix& initial_controls,
-                           const IterationCallback& callback) {
+                               const IterationCallback& callback) {
   SolveSummary summary;
   Solve(initial_history, initial_controls, summary, callback);
   return summary;
@@ -194,7 +196,7 @@ bool SolverCore::Regularized() const {
 }
 
 void SolverCore::Solve(const Matrix& initial_history, const Matrix& initial_controls,
-                   SolveSummary& summary, const IterationCallback& callback) {
+                       SolveSummary& summary, const IterationCallback& callback) {
   const auto start = Clock::now();
   CheckArguments(initial_history, initial_controls);
   if (!Start(initial_history, initial_controls, summary)) {
@@ -236,7 +238,8 @@ void SolverCore::Solve(const Matrix& initial_history, const Matrix& initial_cont
   summary.solve_time_s = Seconds(start);
 }
 
-void SolverCore::CheckArguments(const Matrix& initial_history, const Matrix& initial_controls) const {
+void SolverCore::CheckArguments(const Matrix& initial_history,
+                                const Matrix& initial_controls) const {
   if (initial_controls.rows() != problem_.control_dim() ||
       initial_controls.cols() != problem_.horizon)
     throw std::invalid_argument("initial controls must be m x N");
@@ -248,7 +251,7 @@ void SolverCore::CheckArguments(const Matrix& initial_history, const Matrix& ini
 // Forgets every earlier solve and rolls the initial controls out; false (summary says why) if
 // that rollout is not finite.
 bool SolverCore::Start(const Matrix& initial_history, const Matrix& initial_controls,
-                   SolveSummary& summary) {
+                       SolveSummary& summary) {
   std::vector<IterationRecord> records = std::move(summary.history);
   records.clear();  // keeps its capacity
   summary = SolveSummary();
@@ -272,7 +275,7 @@ bool SolverCore::Start(const Matrix& initial_history, const Matrix& initial_cont
 
 // Backward pass, stopping tests, step: the termination if the iteration ends the solve.
 std::optional<SolverCore::Termination> SolverCore::Iterate(IterationRecord& record,
-                                                   bool& policy_current) {
+                                                           bool& policy_current) {
   TerminationReason failure{};
   auto phase = Clock::now();
   const bool backward_ok = BackwardPassWithRestarts(record, failure);
@@ -354,42 +357,70 @@ void SolverCore::Finish(bool policy_current, SolveSummary& summary) {
 
 const char* ToString(SolverStatus s) {
   switch (s) {
-    case SolverStatus::kConverged: return "converged";
-    case SolverStatus::kIterationLimit: return "iteration_limit";
-    case SolverStatus::kStalled: return "stalled";
-    case SolverStatus::kStopped: return "stopped";
-    case SolverStatus::kNoFiniteSolution: return "no_finite_solution";
+    case SolverStatus::kConverged:
+      return "converged";
+    case SolverStatus::kIterationLimit:
+      return "iteration_limit";
+    case SolverStatus::kStalled:
+      return "stalled";
+    case SolverStatus::kStopped:
+      return "stopped";
+    case SolverStatus::kNoFiniteSolution:
+      return "no_finite_solution";
   }
   return "?";
 }
 
 const char* ToString(TerminationReason r) {
   switch (r) {
-    case TerminationReason::kCostChange: return "cost_change";
-    case TerminationReason::kStepSize: return "step_size";
-    case TerminationReason::kMaxIterations: return "max_iterations";
-    case TerminationReason::kRegularizationLimit: return "regularization_limit";
-    case TerminationReason::kLineSearchFailed: return "line_search_failed";
-    case TerminationReason::kNotPositiveDefinite: return "q_uu_not_positive_definite";
-    case TerminationReason::kNonFiniteInitialRollout: return "non_finite_initial_rollout";
-    case TerminationReason::kCallbackStop: return "stopped_by_callback";
+    case TerminationReason::kCostChange:
+      return "cost_change";
+    case TerminationReason::kStepSize:
+      return "step_size";
+    case TerminationReason::kMaxIterations:
+      return "max_iterations";
+    case TerminationReason::kRegularizationLimit:
+      return "regularization_limit";
+    case TerminationReason::kLineSearchFailed:
+      return "line_search_failed";
+    case TerminationReason::kNotPositiveDefinite:
+      return "q_uu_not_positive_definite";
+    case TerminationReason::kNonFiniteInitialRollout:
+      return "non_finite_initial_rollout";
+    case TerminationReason::kCallbackStop:
+      return "stopped_by_callback";
   }
   return "?";
 }
 
 std::string SolveSummary::Message() const {
   std::ostringstream out;
-  out << ToString(status) << " (" << ToString(reason) << ") after " << iterations
-      << " iterations";
+  out << ToString(status) << " (" << ToString(reason) << ") after " << iterations << " iterations";
   switch (reason) {
-    case TerminationReason::kCostChange: out << ": relative cost change below tolerance"; break;
-    case TerminationReason::kStepSize: out << ": feed-forward step below tolerance"; break;
-    case TerminationReason::kMaxIterations: out << ": iteration limit reached"; break;
-    case TerminationReason::kRegularizationLimit: out << ": regularisation exceeded its maximum"; break;
-    case TerminationReason::kLineSearchFailed: out << ": no step length reduced the cost"; break;
-    case TerminationReason::kNotPositiveDefinite: out << ": Q_uu not positive definite (no regularisation)"; break;
-    case TerminationReason::kNonFiniteInitialRollout: out << ": the initial rollout is not finite"; break;
-    case TerminationReason::kCallbackStop: out << ": the iteration callback asked to stop"; break;
+    case TerminationReason::kCostChange:
+      out << ": relative cost change below tolerance";
+      break;
+    case TerminationReason::kStepSize:
+      out << ": feed-forward step below tolerance";
+      break;
+    case TerminationReason::kMaxIterations:
+      out << ": iteration limit reached";
+      break;
+    case TerminationReason::kRegularizationLimit:
+      out << ": regularisation exceeded its maximum";
+      break;
+    case TerminationReason::kLineSearchFailed:
+      out << ": no step length reduced the cost";
+      break;
+    case TerminationReason::kNotPositiveDefinite:
+      out << ": Q_uu not positive definite (no regularisation)";
+      break;
+    case TerminationReason::kNonFiniteInitialRollout:
+      out << ": the initial rollout is not finite";
+      break;
+    case TerminationReason::kCallbackStop:
+      out << ": the iteration callback asked to stop";
+      break;
   }
   return out.str();
 }

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The solver itself, behind ddpd::Solver (include/ddpd/solver/solver.hpp), which holds one and
 // forwards to it: its members are the passes' and the line search's workspaces, which are
@@ -37,8 +38,8 @@ class SolverCore {
   SolveSummary Solve(const Matrix& initial_controls, const IterationCallback& callback = {});
   // The same into an existing summary, whose history's capacity is reused: once it holds
   // max_iterations + 1 records, such a Solve allocates nothing at all (for repeated solves).
-  void Solve(const Matrix& initial_history, const Matrix& initial_controls,
-             SolveSummary& summary, const IterationCallback& callback = {});
+  void Solve(const Matrix& initial_history, const Matrix& initial_controls, SolveSummary& summary,
+             const IterationCallback& callback = {});
 
   const Trajectory& trajectory() const { return nominal_; }
   const Policy& policy() const { return policy_; }

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Structured delayed backward pass (eq:coeffdelay, eq:valueupdatedelay).
 //
 // The value expansion V' at time i+1 (blocks V'_j, V'_{jl}, j,l = 0..k) is a ValueWindow
@@ -43,8 +44,10 @@ using Index = Eigen::Index;
 // A rows x cols block of a column-major matrix at (row, col), as a map of compile-time size
 // Rows x Cols (Eigen::Dynamic for a run-time one).
 template <int Rows, int Cols>
-Eigen::Map<Eigen::Matrix<double, Rows, Cols>, 0, Eigen::OuterStride<>> BlockOf(
-    Matrix& a, Index row, Index col, Index rows, Index cols) {
+Eigen::Map<Eigen::Matrix<double, Rows, Cols>, 0, Eigen::OuterStride<>> BlockOf(Matrix& a, Index row,
+                                                                               Index col,
+                                                                               Index rows,
+                                                                               Index cols) {
   return {a.data() + row + col * a.outerStride(), rows, cols,
           Eigen::OuterStride<>(a.outerStride())};
 }
@@ -117,8 +120,8 @@ class StructuredBackwardPass final : public BackwardPass {
  public:
   StructuredBackwardPass(const Problem& problem, std::unique_ptr<ControlStep> control_step);
   bool ComputePolicy(const Trajectory& nominal, const std::vector<Matrix>& jacobians,
-           const BackwardPassSettings& settings, Policy& policy,
-           ExpectedReduction& expected) override;
+                     const BackwardPassSettings& settings, Policy& policy,
+                     ExpectedReduction& expected) override;
   void Reset() override { control_step_->Reset(); }
 
  private:
@@ -186,10 +189,10 @@ class StructuredBackwardPass final : public BackwardPass {
   std::unique_ptr<ControlStep> control_step_;
   CostDerivatives cost_;
   std::vector<char> stage_hessian_block_;  // the stage cost's HasStateHessianBlock(j)
-  ValueWindow<N> value_;  // V' before a step, V after it
-  Vector lambda_;    // V'_0
-  Matrix y_;         // V'_{:,0} jac, physical rows
-  Matrix gram_;      // jac^T V'_00 jac + contraction
+  ValueWindow<N> value_;                   // V' before a step, V after it
+  Vector lambda_;                          // V'_0
+  Matrix y_;                               // V'_{:,0} jac, physical rows
+  Matrix gram_;                            // jac^T V'_00 jac + contraction
   Matrix contraction_;
   Matrix jac_t_;     // jac^T
   Matrix jac_t_fu_;  // jac^T f_u, for state regularisation
@@ -409,8 +412,7 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
     // Relabel: new lag j < k is old lag j + 1; the new lag k, cleared, takes the slot of V'_0
     // (in y_ too).
     value_.Shift();
-    typename ValueWindow<N>::Rows(y_.data() + value_.row(k_), n, stacked_,
-                                  Eigen::OuterStride<>(ld))
+    typename ValueWindow<N>::Rows(y_.data() + value_.row(k_), n, stacked_, Eigen::OuterStride<>(ld))
         .setZero();
 
     problem_.stage_cost->Derivatives(w, u, cost_, cost_scratch_.stage.get());
@@ -552,8 +554,8 @@ std::unique_ptr<BackwardPass> MakeForSize(const Problem& problem,
 
 }  // namespace
 
-std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(const Problem& problem,
-                                                         std::unique_ptr<ControlStep> control_step) {
+std::unique_ptr<BackwardPass> MakeStructuredBackwardPass(
+    const Problem& problem, std::unique_ptr<ControlStep> control_step) {
   if (!control_step) control_step = MakeInverseControlStep(problem.control_dim());
   return MakeForSize<1, 1>(problem, std::move(control_step));
 }

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/solver/trajectory.hpp"
 
 #include "ddpd/solver/workspace_size.hpp"

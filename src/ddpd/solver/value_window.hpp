@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The value expansion of the structured backward pass (structured_backward_pass.cpp) over the
 // k+1 lags of a window: the gradient blocks V_j and the Hessian blocks V_jl, j, l = 0..k, each

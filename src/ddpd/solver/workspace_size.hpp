@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // What a Solver allocates when it is constructed, from the problem's sizes alone
 // (SolverWorkspace): what a caller checks against a memory budget before building anything
@@ -35,9 +36,7 @@ struct WorkspaceSize {
   double buffers = 0;      // separately allocated buffers, each with an allocator's overhead
 
   // Bytes, with per_buffer bytes of overhead for each buffer (allocator header, alignment).
-  double Bytes(double per_buffer) const {
-    return 8 * doubles + other_bytes + per_buffer * buffers;
-  }
+  double Bytes(double per_buffer) const { return 8 * doubles + other_bytes + per_buffer * buffers; }
   WorkspaceSize& operator+=(const WorkspaceSize& other) {
     doubles += other.doubles;
     other_bytes += other.other_bytes;
@@ -53,14 +52,14 @@ inline WorkspaceSize operator*(double copies, const WorkspaceSize& a) {
 
 // The whole solver (solver.cpp), and its parts.
 WorkspaceSize SolverWorkspace(const SolverDimensions& d, const SolverOptions& options);
-WorkspaceSize TrajectoryWorkspace(const SolverDimensions& d);                // trajectory.cpp
-WorkspaceSize PolicyWorkspace(const SolverDimensions& d);                    // trajectory.cpp
-WorkspaceSize RolloutWorkspaceSize(const SolverDimensions& d);               // rollout.cpp
-WorkspaceSize StructuredBackwardPassWorkspace(const SolverDimensions& d);    // its .cpp
-WorkspaceSize DenseBackwardPassWorkspace(const SolverDimensions& d);         // its .cpp
-WorkspaceSize InverseControlStepWorkspace(const SolverDimensions& d);        // control_step.cpp
-WorkspaceSize LltControlStepWorkspace(const SolverDimensions& d);            // control_step.cpp
-WorkspaceSize BoxControlStepWorkspace(const SolverDimensions& d);            // box_control_step.cpp
+WorkspaceSize TrajectoryWorkspace(const SolverDimensions& d);              // trajectory.cpp
+WorkspaceSize PolicyWorkspace(const SolverDimensions& d);                  // trajectory.cpp
+WorkspaceSize RolloutWorkspaceSize(const SolverDimensions& d);             // rollout.cpp
+WorkspaceSize StructuredBackwardPassWorkspace(const SolverDimensions& d);  // its .cpp
+WorkspaceSize DenseBackwardPassWorkspace(const SolverDimensions& d);       // its .cpp
+WorkspaceSize InverseControlStepWorkspace(const SolverDimensions& d);      // control_step.cpp
+WorkspaceSize LltControlStepWorkspace(const SolverDimensions& d);          // control_step.cpp
+WorkspaceSize BoxControlStepWorkspace(const SolverDimensions& d);          // box_control_step.cpp
 
 // A pass's CostDerivatives, as CostDerivatives::Resize (model/problem.cpp) sizes them.
 inline WorkspaceSize CostDerivativesWorkspace(const SolverDimensions& d) {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/train/rnn_trainer.hpp"
 
 #include <algorithm>
@@ -79,7 +80,7 @@ class ShardWork {
   // Sum of squared visible errors of the sequences data[indices[0..count-1]]. With gradient,
   // adds d(scale * sum)/dparams to *gradient (which must be zero-shaped like params).
   double SquaredError(const Params& p, const SequenceDataset& data, const int* indices, int count,
-             double scale, Params* gradient) {
+                      double scale, Params* gradient) {
     const int n = static_cast<int>(p.Ws.cols());
     const int blocks = static_cast<int>(p.Ws.rows()) / n, k = blocks - 1;
     const int v = data.visible_dim(), m = data.control_dim(), T = data.steps(), B = count;
@@ -100,8 +101,9 @@ class ShardWork {
     for (int i = 0; i < T; ++i) {
       const int c = i + k;
       LagActivations(p, c, B);
-      RnnOutput(RnnTanh::kFast, p.Wu, p.bu, U_.middleCols(i * B, B), blocks,
-                [&](int j) { return A_.block(j * n, (c - j) * B, n, B); }, X_.middleCols((c + 1) * B, B));
+      RnnOutput(
+          RnnTanh::kFast, p.Wu, p.bu, U_.middleCols(i * B, B), blocks,
+          [&](int j) { return A_.block(j * n, (c - j) * B, n, B); }, X_.middleCols((c + 1) * B, B));
       auto target = Y_.middleCols(i * B, B);
       const auto error = X_.block(0, (c + 1) * B, v, B) - target;
       sse += error.squaredNorm();
@@ -157,7 +159,9 @@ class ShardWork {
   }
 
   // n x B states x_1..x_T of the last SquaredError (column block i-1 = time i).
-  Matrix States(int n, int B, int T, int k) const { return X_.middleCols((k + 1) * B, T * B).topRows(n); }
+  Matrix States(int n, int B, int T, int k) const {
+    return X_.middleCols((k + 1) * B, T * B).topRows(n);
+  }
 
  private:
   void LagActivations(const Params& p, int c, int B) {
@@ -170,12 +174,14 @@ class ShardWork {
 // A set of shards computed by up to `threads` threads, summed in shard order.
 class ShardedPass {
  public:
-  ShardedPass(const Params& shape, int threads) : threads_(std::max(1, threads)) { shape_.SetZeroLike(shape); }
+  ShardedPass(const Params& shape, int threads) : threads_(std::max(1, threads)) {
+    shape_.SetZeroLike(shape);
+  }
 
   // Mean-normalised loss of data[indices]: sum of squared errors / (count * T * v); with
   // gradient, its gradient.
   double Loss(const Params& p, const SequenceDataset& data, const std::vector<int>& indices,
-             Params* gradient) {
+              Params* gradient) {
     const int count = static_cast<int>(indices.size());
     const int shards = (count + kShardColumns - 1) / kShardColumns;
     const int threads = WorkerCount(threads_, shards);
@@ -221,13 +227,16 @@ std::vector<int> Iota(int count) {
 }
 
 void CheckFits(const RnnWeights& w, const SequenceDataset& data, const std::string& what) {
-  if (const std::string why = w.Validate(); !why.empty()) throw std::invalid_argument("weights: " + why);
-  if (const std::string why = data.Validate(); !why.empty()) throw std::invalid_argument(what + ": " + why);
+  if (const std::string why = w.Validate(); !why.empty())
+    throw std::invalid_argument("weights: " + why);
+  if (const std::string why = data.Validate(); !why.empty())
+    throw std::invalid_argument(what + ": " + why);
   if (data.size() == 0) return;
   if (data.control_dim() != w.control_dim || data.visible_dim() != w.visible_dim)
-    throw std::invalid_argument(what + ": has " + std::to_string(data.control_dim()) + " controls and " +
-                                std::to_string(data.visible_dim()) + " visible states; the network has " +
-                                std::to_string(w.control_dim) + " and " + std::to_string(w.visible_dim));
+    throw std::invalid_argument(
+        what + ": has " + std::to_string(data.control_dim()) + " controls and " +
+        std::to_string(data.visible_dim()) + " visible states; the network has " +
+        std::to_string(w.control_dim) + " and " + std::to_string(w.visible_dim));
 }
 
 // One Adam moment pair per parameter array.
@@ -252,7 +261,8 @@ struct Adam {
 
 }  // namespace
 
-UniformStream::UniformStream(uint64_t seed, uint64_t stream) : bits_(seed, stream, 0xD1B54A32D192ED03ull) {}
+UniformStream::UniformStream(uint64_t seed, uint64_t stream)
+    : bits_(seed, stream, 0xD1B54A32D192ED03ull) {}
 
 double UniformStream::Next() { return bits_.UniformClosedOpen(); }
 
@@ -284,8 +294,8 @@ std::string SequenceDataset::Validate() const {
   if (!initial_visible.allFinite() || (initial_visible.array().abs() >= 1.0).any())
     why << "the initial visible state must be finite and inside (-1, 1); ";
   for (size_t i = 0; i < inputs.size() && i < targets.size(); ++i) {
-    if (inputs[i].cols() != size() || targets[i].cols() != size() || inputs[i].rows() != control_dim() ||
-        targets[i].rows() != visible_dim()) {
+    if (inputs[i].cols() != size() || targets[i].cols() != size() ||
+        inputs[i].rows() != control_dim() || targets[i].rows() != visible_dim()) {
       why << "step " << i << " has the wrong shape; ";
       break;
     }
@@ -331,7 +341,8 @@ RnnWeights InitialWeights(const InitOptions& o, const Vector& rest_visible) {
   rest.head(o.visible_dim) = rest_visible;
   // x_rest = tanh(b_u + sum_j tanh(W_j x_rest + b_j)) at u = 0.
   Vector inner = Vector::Zero(n);
-  for (int j = 0; j < blocks; ++j) inner += (w.lag_weights[j] * rest + w.lag_biases[j]).array().tanh().matrix();
+  for (int j = 0; j < blocks; ++j)
+    inner += (w.lag_weights[j] * rest + w.lag_biases[j]).array().tanh().matrix();
   w.input_bias = rest.array().atanh().matrix() - inner;
   return w;
 }
@@ -350,7 +361,8 @@ std::string TrainingOptions::Validate() const {
   return why.str();
 }
 
-double SequenceLoss(const RnnWeights& weights, const SequenceDataset& data, RnnWeights* gradient, int threads) {
+double SequenceLoss(const RnnWeights& weights, const SequenceDataset& data, RnnWeights* gradient,
+                    int threads) {
   CheckFits(weights, data, "data");
   if (data.size() == 0) throw std::invalid_argument("data: no sequences");
   const Params p = Params::From(weights);
@@ -368,7 +380,8 @@ double MultiStepRmse(const RnnWeights& weights, const SequenceDataset& data, int
   return std::sqrt(SequenceLoss(weights, data, nullptr, threads));
 }
 
-Matrix RolloutNetwork(const RnnWeights& weights, const Vector& rest_visible, const Matrix& controls) {
+Matrix RolloutNetwork(const RnnWeights& weights, const Vector& rest_visible,
+                      const Matrix& controls) {
   SequenceDataset one;
   one.initial_visible = rest_visible;
   for (Eigen::Index i = 0; i < controls.cols(); ++i) {
@@ -391,9 +404,12 @@ TrainingResult TrainRnn(const RnnWeights& initial, const SequenceDataset& train,
   CheckFits(initial, validation, "validation data");
   if (train.size() == 0) throw std::invalid_argument("training data: no sequences");
   if (validation.size() > 0 && validation.steps() != train.steps())
-    throw std::invalid_argument("validation data: a different number of steps than the training data");
+    throw std::invalid_argument(
+        "validation data: a different number of steps than the training data");
   const auto start = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
 
   Params p = Params::From(initial), g, best = p;
   Adam adam;
@@ -407,10 +423,11 @@ TrainingResult TrainRnn(const RnnWeights& initial, const SequenceDataset& train,
   double best_rmse = std::numeric_limits<double>::infinity();
   const int batch = std::min(o.batch_size, train.size());
   for (int epoch = 1; epoch <= o.epochs; ++epoch) {
-    const double lr = o.final_learning_rate > 0 && o.epochs > 1
-                          ? o.learning_rate * std::pow(o.final_learning_rate / o.learning_rate,
-                                                       static_cast<double>(epoch - 1) / (o.epochs - 1))
-                          : o.learning_rate;
+    const double lr =
+        o.final_learning_rate > 0 && o.epochs > 1
+            ? o.learning_rate * std::pow(o.final_learning_rate / o.learning_rate,
+                                         static_cast<double>(epoch - 1) / (o.epochs - 1))
+            : o.learning_rate;
     // Fisher-Yates with a stream of its own per epoch.
     UniformStream shuffle(o.seed, static_cast<uint64_t>(epoch));
     for (int i = train.size() - 1; i > 0; --i)
@@ -434,8 +451,9 @@ TrainingResult TrainRnn(const RnnWeights& initial, const SequenceDataset& train,
     record.epochs = o.epochs;
     record.train_loss = loss_sum / batches;
     record.learning_rate = lr;
-    record.validation_rmse = has_validation ? std::sqrt(pass.Loss(p, validation, all_validation, nullptr))
-                                            : std::numeric_limits<double>::quiet_NaN();
+    record.validation_rmse = has_validation
+                                 ? std::sqrt(pass.Loss(p, validation, all_validation, nullptr))
+                                 : std::numeric_limits<double>::quiet_NaN();
     // With no validation set, "best" is the last epoch.
     const double score = has_validation ? record.validation_rmse : -epoch;
     if (std::isfinite(score) && score < best_rmse) {
@@ -456,8 +474,9 @@ TrainingResult TrainRnn(const RnnWeights& initial, const SequenceDataset& train,
   result.weights = initial;
   best.To(result.weights);
   result.train_rmse = std::sqrt(pass.Loss(best, train, Iota(train.size()), nullptr));
-  result.validation_rmse = has_validation ? std::sqrt(pass.Loss(best, validation, all_validation, nullptr))
-                                          : std::numeric_limits<double>::quiet_NaN();
+  result.validation_rmse = has_validation
+                               ? std::sqrt(pass.Loss(best, validation, all_validation, nullptr))
+                               : std::numeric_limits<double>::quiet_NaN();
   result.seconds = elapsed();
   return result;
 }

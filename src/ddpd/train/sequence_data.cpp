@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/train/sequence_data.hpp"
 
 #include <cmath>
@@ -16,7 +17,8 @@ std::string ExcitationOptions::Validate(int control_dim) const {
     why << "input_bound must have one entry per control (" << control_dim << ")\n";
   for (double bound : input_bound)
     if (!(bound >= 0) || !std::isfinite(bound)) why << "input_bound must be >= 0\n";
-  if (!(sinusoid_fraction >= 0 && sinusoid_fraction <= 1)) why << "sinusoid_fraction must be in [0, 1]\n";
+  if (!(sinusoid_fraction >= 0 && sinusoid_fraction <= 1))
+    why << "sinusoid_fraction must be in [0, 1]\n";
   if (!(min_frequency >= 0 && min_frequency <= max_frequency) || !std::isfinite(max_frequency))
     why << "need 0 <= min_frequency <= max_frequency\n";
   return why.str();
@@ -26,8 +28,10 @@ std::string DataOptions::Validate() const {
   std::ostringstream why;
   if (trajectories < 1) why << "trajectories must be >= 1\n";
   if (steps < 1) why << "steps must be >= 1\n";
-  if (!(validation_fraction >= 0 && validation_fraction < 1)) why << "validation_fraction must be in [0, 1)\n";
-  if (validation_fraction > 0 && trajectories < 2) why << "a validation split needs at least 2 trajectories\n";
+  if (!(validation_fraction >= 0 && validation_fraction < 1))
+    why << "validation_fraction must be in [0, 1)\n";
+  if (validation_fraction > 0 && trajectories < 2)
+    why << "a validation split needs at least 2 trajectories\n";
   return why.str();
 }
 
@@ -41,7 +45,8 @@ Matrix ExcitationInputs(const ExcitationOptions& e, const DataOptions& d, double
     if (sinusoid) {
       const double frequency = random.Next(e.min_frequency, e.max_frequency);
       const double phase = random.Next(0.0, kTwoPi);
-      for (int i = 0; i < d.steps; ++i) u(c, i) = amplitude * std::sin(kTwoPi * frequency * i * dt + phase);
+      for (int i = 0; i < d.steps; ++i)
+        u(c, i) = amplitude * std::sin(kTwoPi * frequency * i * dt + phase);
     } else {
       for (int i = 0; i < d.steps; ++i) u(c, i) = random.Next(-amplitude, amplitude);
     }
@@ -69,7 +74,8 @@ Matrix ObservedRollout(const PlantUnderObservation& plant, const Matrix& control
 SplitDataset GenerateSequenceData(const PlantUnderObservation& plant, const ExcitationOptions& e,
                                   const DataOptions& d) {
   const int m = plant.dynamics->control_dim();
-  if (const std::string why = e.Validate(m) + d.Validate(); !why.empty()) throw std::invalid_argument(why);
+  if (const std::string why = e.Validate(m) + d.Validate(); !why.empty())
+    throw std::invalid_argument(why);
   if (!(plant.dt > 0)) throw std::invalid_argument("the plant's dt must be > 0\n");
   const int count = d.trajectories, T = d.steps;
   SequenceDataset all;
@@ -88,7 +94,8 @@ SplitDataset GenerateSequenceData(const PlantUnderObservation& plant, const Exci
   std::vector<int> order(count);
   for (int t = 0; t < count; ++t) order[t] = t;
   UniformStream shuffle(d.seed, kSplitStream);
-  for (int i = count - 1; i > 0; --i) std::swap(order[i], order[shuffle.Below(static_cast<uint64_t>(i) + 1)]);
+  for (int i = count - 1; i > 0; --i)
+    std::swap(order[i], order[shuffle.Below(static_cast<uint64_t>(i) + 1)]);
   int validation = static_cast<int>(std::floor(d.validation_fraction * count));
   if (d.validation_fraction > 0 && validation < 1) validation = 1;
   if (validation >= count) validation = count - 1;

@@ -1,9 +1,10 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Training data for a delayed network from any plant: trajectories of the plant from its rest
 // window, driven by a random excitation, recorded through an observation (what the network will
 // see, e.g. the pendulum's positions only). Two kinds of input, drawn per trajectory and control:
-//   sinusoid: u(t) = A sin(2 pi f t + phi), A ~ U(0, bound), f ~ U(f_min, f_max) Hz, phi ~ U(0, 2 pi)
-//   uniform:  u_i ~ U(-A, A) independently per step, A ~ U(0, bound)
+//   sinusoid: u(t) = A sin(2 pi f t + phi), A ~ U(0, bound), f ~ U(f_min, f_max) Hz, phi ~ U(0, 2
+//   pi) uniform:  u_i ~ U(-A, A) independently per step, A ~ U(0, bound)
 // The amplitude A is itself random so that gentle and violent motions are both present (the
 // pendulum swing-up needs the slow regime near upright, which a fixed large amplitude would
 // rarely visit).
@@ -48,7 +49,8 @@ struct PlantUnderObservation {
 };
 
 // The inputs (m x steps) of trajectory `index`.
-Matrix ExcitationInputs(const ExcitationOptions& excitation, const DataOptions& data, double dt, int index);
+Matrix ExcitationInputs(const ExcitationOptions& excitation, const DataOptions& data, double dt,
+                        int index);
 
 // Observations (dim x T) of the plant from its rest window under controls (m x T), each held for
 // one step: column i is h(x_{i+1}).
@@ -60,7 +62,7 @@ struct SplitDataset {
 };
 
 // Throws std::invalid_argument on bad options.
-SplitDataset GenerateSequenceData(const PlantUnderObservation& plant, const ExcitationOptions& excitation,
-                                  const DataOptions& data);
+SplitDataset GenerateSequenceData(const PlantUnderObservation& plant,
+                                  const ExcitationOptions& excitation, const DataOptions& data);
 
 }  // namespace ddpd::train

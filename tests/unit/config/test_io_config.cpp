@@ -1,10 +1,11 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Config reader: valid specs resolve to the right structs; each bad one is rejected with an
 // issue naming the key, the line, what was expected and what was found.
 
 #include <catch2/catch.hpp>
 
-#include "ddpd/config/registry/cost_types/quadratic.hpp"
 #include "ddpd/config/problem_config.hpp"
+#include "ddpd/config/registry/cost_types/quadratic.hpp"
 
 using namespace ddpd;
 using namespace ddpd::io;
@@ -23,7 +24,8 @@ cost:
   terminal_weight: [[2, 1, 0, 0], [1, 2, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
 )";
 
-std::vector<ConfigIssue> IssuesOf(const std::string& yaml, const std::vector<std::string>& sets = {}) {
+std::vector<ConfigIssue> IssuesOf(const std::string& yaml,
+                                  const std::vector<std::string>& sets = {}) {
   std::vector<Override> overrides;
   for (const auto& s : sets) overrides.push_back(ParseOverride(s));
   try {
@@ -60,7 +62,8 @@ TEST_CASE("a valid config resolves every default") {
   CHECK(json["solver"]["regularization"]["max"] == 1e10);
   CHECK(json["solver"]["line_search"]["max_alpha"] == 4.0);
   // Read, validated against [1, 1024] elsewhere, and echoed as given.
-  const ProblemConfig set = ParseProblemConfig(kValid, "test.yaml", {ParseOverride("solver.line_search.max_alpha=16")});
+  const ProblemConfig set =
+      ParseProblemConfig(kValid, "test.yaml", {ParseOverride("solver.line_search.max_alpha=16")});
   CHECK(set.solver.line_search.max_alpha == 16.0);
   CHECK(ToJson(set)["solver"]["line_search"]["max_alpha"] == 16.0);
   CHECK(json["model"]["delay_steps"] == 2);
@@ -81,7 +84,8 @@ TEST_CASE("command-line overrides replace values and create missing optional key
 
 TEST_CASE("a delay is a whole number of steps up to 1e-9 steps (core/delay_steps.hpp)") {
   // 0.3 / 0.1 = 2.9999999999999996
-  CHECK(ParseProblemConfig(kValid, "test.yaml", {ParseOverride("model.dt=0.1"), ParseOverride("model.delay=0.3")})
+  CHECK(ParseProblemConfig(kValid, "test.yaml",
+                           {ParseOverride("model.dt=0.1"), ParseOverride("model.delay=0.3")})
             .model.delay_steps == 3);
   const auto issues = IssuesOf(kValid, {"model.dt=0.1", "model.delay=0.3000000003"});
   REQUIRE(issues.size() == 1);
@@ -115,53 +119,191 @@ struct BadCase {
   const char* name;
   std::string yaml;
   std::vector<std::string> sets;
-  const char* key;       // the key path the issue must name
-  const char* message;   // a fragment of what it must say
-  int line;              // expected 1-based line, 0 = not checked
+  const char* key;      // the key path the issue must name
+  const char* message;  // a fragment of what it must say
+  int line;             // expected 1-based line, 0 = not checked
 };
 
 TEST_CASE("bad configs are rejected with the key, the line, expected and found") {
   const std::string v = kValid;
   const std::vector<BadCase> cases = {
-      {"unknown key with suggestion", Replace(v, "  delay: 0.1", "  delay: 0.1\n  dely: 3"), {},
-       "model.dely", "did you mean 'delay'", 5},
+      {"unknown key with suggestion",
+       Replace(v, "  delay: 0.1", "  delay: 0.1\n  dely: 3"),
+       {},
+       "model.dely",
+       "did you mean 'delay'",
+       5},
       {"unknown top-level key", v + "horizn: 3\n", {}, "horizn", "did you mean 'horizon'", 11},
-      {"missing required key", Replace(v, "horizon: 20\n", ""), {}, "horizon", "missing required key", 0},
-      {"missing model", Replace(Replace(Replace(Replace(v, "model:\n", ""), "  type: cstr\n", ""), "  dt: 0.05\n", ""), "  delay: 0.1\n", ""),
-       {}, "model", "missing required key", 0},
-      {"wrong choice", Replace(v, "type: cstr", "type: cstrr"), {}, "model.type", "found 'cstrr'", 2},
-      {"negative dt", Replace(v, "dt: 0.05", "dt: -0.05"), {}, "model.dt", "expected a number > 0", 3},
-      {"non-integer delay steps", Replace(v, "delay: 0.1", "delay: 0.12"), {}, "model.delay", "is not an integer", 4},
-      {"negative delay", Replace(v, "delay: 0.1", "delay: -0.1"), {}, "model.delay", "expected a delay >= 0", 4},
+      {"missing required key",
+       Replace(v, "horizon: 20\n", ""),
+       {},
+       "horizon",
+       "missing required key",
+       0},
+      {"missing model",
+       Replace(
+           Replace(Replace(Replace(v, "model:\n", ""), "  type: cstr\n", ""), "  dt: 0.05\n", ""),
+           "  delay: 0.1\n", ""),
+       {},
+       "model",
+       "missing required key",
+       0},
+      {"wrong choice",
+       Replace(v, "type: cstr", "type: cstrr"),
+       {},
+       "model.type",
+       "found 'cstrr'",
+       2},
+      {"negative dt",
+       Replace(v, "dt: 0.05", "dt: -0.05"),
+       {},
+       "model.dt",
+       "expected a number > 0",
+       3},
+      {"non-integer delay steps",
+       Replace(v, "delay: 0.1", "delay: 0.12"),
+       {},
+       "model.delay",
+       "is not an integer",
+       4},
+      {"negative delay",
+       Replace(v, "delay: 0.1", "delay: -0.1"),
+       {},
+       "model.delay",
+       "expected a delay >= 0",
+       4},
       {"non-number", Replace(v, "dt: 0.05", "dt: fast"), {}, "model.dt", "found 'fast'", 3},
       {"NaN", Replace(v, "dt: 0.05", "dt: .nan"), {}, "model.dt", "expected a finite number", 3},
-      {"wrong state size", Replace(v, "[0.15, -0.03, 0.1, 0.0]", "[0.15, -0.03]"), {}, "initial_state", "expected a list of 4 numbers, found 2", 5},
-      {"both initial forms", v + "initial_history: [[0,0,0,0]]\n", {}, "initial_history", "not both", 0},
-      {"history length", Replace(v, "initial_state: [0.15, -0.03, 0.1, 0.0]", "initial_history: [[0, 0, 0, 0]]"), {},
-       "initial_history", "expected k+1 = 3 states", 5},
-      {"horizon zero", Replace(v, "horizon: 20", "horizon: 0"), {}, "horizon", "expected an integer in 1..", 6},
-      {"horizon not integer", Replace(v, "horizon: 20", "horizon: 2.5"), {}, "horizon", "expected an integer", 6},
-      {"negative weight", Replace(v, "state_weight: 1", "state_weight: -1"), {}, "cost.state_weight", "positive semidefinite", 8},
-      {"asymmetric weight", Replace(v, "[[2, 1, 0, 0], [1, 2", "[[2, 1, 0, 0], [0, 2"), {}, "cost.terminal_weight", "symmetric", 10},
-      {"indefinite weight", Replace(v, "[[2, 1, 0, 0], [1, 2", "[[1, 2, 0, 0], [2, 1"), {}, "cost.terminal_weight", "smallest eigenvalue -1", 10},
-      {"weight size", Replace(v, "control_weight: [0.1, 0.2]", "control_weight: [0.1, 0.2, 0.3]"), {}, "cost.control_weight", "expected a list of 2 numbers", 9},
+      {"wrong state size",
+       Replace(v, "[0.15, -0.03, 0.1, 0.0]", "[0.15, -0.03]"),
+       {},
+       "initial_state",
+       "expected a list of 4 numbers, found 2",
+       5},
+      {"both initial forms",
+       v + "initial_history: [[0,0,0,0]]\n",
+       {},
+       "initial_history",
+       "not both",
+       0},
+      {"history length",
+       Replace(v, "initial_state: [0.15, -0.03, 0.1, 0.0]", "initial_history: [[0, 0, 0, 0]]"),
+       {},
+       "initial_history",
+       "expected k+1 = 3 states",
+       5},
+      {"horizon zero",
+       Replace(v, "horizon: 20", "horizon: 0"),
+       {},
+       "horizon",
+       "expected an integer in 1..",
+       6},
+      {"horizon not integer",
+       Replace(v, "horizon: 20", "horizon: 2.5"),
+       {},
+       "horizon",
+       "expected an integer",
+       6},
+      {"negative weight",
+       Replace(v, "state_weight: 1", "state_weight: -1"),
+       {},
+       "cost.state_weight",
+       "positive semidefinite",
+       8},
+      {"asymmetric weight",
+       Replace(v, "[[2, 1, 0, 0], [1, 2", "[[2, 1, 0, 0], [0, 2"),
+       {},
+       "cost.terminal_weight",
+       "symmetric",
+       10},
+      {"indefinite weight",
+       Replace(v, "[[2, 1, 0, 0], [1, 2", "[[1, 2, 0, 0], [2, 1"),
+       {},
+       "cost.terminal_weight",
+       "smallest eigenvalue -1",
+       10},
+      {"weight size",
+       Replace(v, "control_weight: [0.1, 0.2]", "control_weight: [0.1, 0.2, 0.3]"),
+       {},
+       "cost.control_weight",
+       "expected a list of 2 numbers",
+       9},
       {"target size", v + "  target: [1]\n", {}, "cost.target", "expected a list of 4 numbers", 11},
-      {"wrong window", v + "  window: all\n", {}, "cost.window", "expected one of history, current", 11},
-      {"solver method typo", v + "solver: {method: dpp}\n", {}, "solver.method", "did you mean 'ddp'", 11},
-      {"alpha out of range", v + "solver: {line_search: {type: fixed, alpha: 0}}\n", {}, "solver.line_search.alpha", "in (0, 1]", 11},
-      {"regularization factor", v + "solver:\n  regularization: {factor: 1}\n", {}, "solver.regularization.factor", "a number > 1", 12},
-      {"max_iterations", v + "solver: {max_iterations: -1}\n", {}, "solver.max_iterations", "expected an integer in 0..", 11},
-      {"gauss-newton fallback word", v + "solver:\n  regularization: {gauss_newton_fallback: sometimes}\n", {},
-       "solver.regularization.gauss_newton_fallback", "expected one of auto, always, never", 12},
-      {"negative kkt tolerance", v + "solver: {kkt_tolerance: -1.0e-9}\n", {}, "solver.kkt_tolerance", "a number >= 0", 11},
-      {"initial controls size", v + "initial_controls: [1, 2, 3]\n", {}, "initial_controls", "expected a list of 2 numbers", 11},
-      {"initial controls word", v + "initial_controls: zero\n", {}, "initial_controls", "expected 'zeros'", 11},
-      {"output format", v + "output: {format: xml}\n", {}, "output.format", "expected one of json, csv, both", 11},
+      {"wrong window",
+       v + "  window: all\n",
+       {},
+       "cost.window",
+       "expected one of history, current",
+       11},
+      {"solver method typo",
+       v + "solver: {method: dpp}\n",
+       {},
+       "solver.method",
+       "did you mean 'ddp'",
+       11},
+      {"alpha out of range",
+       v + "solver: {line_search: {type: fixed, alpha: 0}}\n",
+       {},
+       "solver.line_search.alpha",
+       "in (0, 1]",
+       11},
+      {"regularization factor",
+       v + "solver:\n  regularization: {factor: 1}\n",
+       {},
+       "solver.regularization.factor",
+       "a number > 1",
+       12},
+      {"max_iterations",
+       v + "solver: {max_iterations: -1}\n",
+       {},
+       "solver.max_iterations",
+       "expected an integer in 0..",
+       11},
+      {"gauss-newton fallback word",
+       v + "solver:\n  regularization: {gauss_newton_fallback: sometimes}\n",
+       {},
+       "solver.regularization.gauss_newton_fallback",
+       "expected one of auto, always, never",
+       12},
+      {"negative kkt tolerance",
+       v + "solver: {kkt_tolerance: -1.0e-9}\n",
+       {},
+       "solver.kkt_tolerance",
+       "a number >= 0",
+       11},
+      {"initial controls size",
+       v + "initial_controls: [1, 2, 3]\n",
+       {},
+       "initial_controls",
+       "expected a list of 2 numbers",
+       11},
+      {"initial controls word",
+       v + "initial_controls: zero\n",
+       {},
+       "initial_controls",
+       "expected 'zeros'",
+       11},
+      {"output format",
+       v + "output: {format: xml}\n",
+       {},
+       "output.format",
+       "expected one of json, csv, both",
+       11},
       {"section not a mapping", v + "solver: 3\n", {}, "solver", "expected a mapping", 11},
       {"--set bad value", v, {"model.delay=0.33"}, "model.delay", "is not an integer", 0},
       {"--set unknown key", v, {"model.delya=0.2"}, "model.delya", "did you mean 'delay'", 0},
-      {"--set below a scalar", v, {"horizon.steps=3"}, "horizon", "expected an integer, found a mapping", 0},
-      {"--set below a list", v, {"initial_state.x=3"}, "initial_state.x", "is a list, not a mapping", 0},
+      {"--set below a scalar",
+       v,
+       {"horizon.steps=3"},
+       "horizon",
+       "expected an integer, found a mapping",
+       0},
+      {"--set below a list",
+       v,
+       {"initial_state.x=3"},
+       "initial_state.x",
+       "is a list, not a mapping",
+       0},
   };
   for (const auto& c : cases) {
     SECTION(c.name) {
@@ -172,7 +314,9 @@ TEST_CASE("bad configs are rejected with the key, the line, expected and found")
         if (issue.key != c.key) continue;
         found = true;
         CHECK_THAT(issue.message, Catch::Contains(c.message));
-        if (c.line > 0) CHECK(issue.location == "test.yaml:" + std::to_string(issue.line) + ":" + std::to_string(issue.column));
+        if (c.line > 0)
+          CHECK(issue.location ==
+                "test.yaml:" + std::to_string(issue.line) + ":" + std::to_string(issue.column));
         if (c.line > 0) CHECK(issue.line == c.line);
         if (!c.sets.empty()) CHECK_THAT(issue.location, Catch::StartsWith("--set "));
       }
@@ -220,7 +364,8 @@ TEST_CASE("a repeated key is reported at its second occurrence in every mapping"
     CHECK(issues[0].location == "test.yaml:4:3");
   }
   SECTION("flow mapping two levels down") {
-    const auto issues = IssuesOf(v + "solver: {line_search: {type: fixed, alpha: 0.5, alpha: 0.4}}\n");
+    const auto issues =
+        IssuesOf(v + "solver: {line_search: {type: fixed, alpha: 0.5, alpha: 0.4}}\n");
     REQUIRE(issues.size() == 1);
     CHECK(issues[0].key == "solver.line_search.alpha");
     CHECK(issues[0].location == "test.yaml:11:49");

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // formats/csv_field: the one function through which ddpd's CSV writers put text fields.
 
 #include <catch2/catch.hpp>

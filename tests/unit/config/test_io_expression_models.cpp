@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The shipped expression-model configs (model.type ode | discrete, cost.type expression) read
 // through the I/O layer and solved: they reproduce the built-in models they restate, converge to
 // their measured costs on both backends, and model.parameters sweep with --set.
@@ -7,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/config/problem_config.hpp"
+#include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/solver/solver.hpp"
 
 using namespace ddpd;
@@ -107,8 +108,8 @@ TEST_CASE("the example expression configs converge to their measured costs on bo
       // changed, not on another compiler's rounding.
       CHECK(structured.summary.final_cost == Approx(e.measured_cost).epsilon(1e-9));
       const Solved dense = SolveConfig(e.config, {"solver.backend=dense"});
-      // The dense backend computes the same iterates on the stacked state (docs/algorithm.md, "Backward pass");
-      // only the summation order of the stacked products differs.
+      // The dense backend computes the same iterates on the stacked state (docs/algorithm.md,
+      // "Backward pass"); only the summation order of the stacked products differs.
       CHECK(dense.summary.final_cost == Approx(structured.summary.final_cost).epsilon(1e-9));
       CHECK(dense.summary.iterations == structured.summary.iterations);
     }
@@ -123,13 +124,14 @@ TEST_CASE("cstr_paper_expression.yaml: model.parameters.tau set with --set sweep
   const Solved builtin = SolveConfig("cstr_paper.yaml", {"model.delay=0.3"});
   CHECK(expression.summary.iterations == builtin.summary.iterations);
   CHECK(RelativeDifference(expression.summary.final_cost, builtin.summary.final_cost) <= 1e-12);
-  // and another problem than at tau = 0.5 (J = 2.44339009231126, docs/getting-started.md): the override is used.
+  // and another problem than at tau = 0.5 (J = 2.44339009231126, docs/getting-started.md): the
+  // override is used.
   CHECK(std::abs(expression.summary.final_cost - 2.44339009231126) > 0.1);
 }
 
 TEST_CASE("t in an expression model is the time of each step in the solver's rollout") {
-  // x_{i+1} = x_i + dt cos(t_i) + u: the open-loop rollout of u = 0 is x_i = sum_{l<i} dt cos(l dt),
-  // summed here in the same order, so the states agree to the last bit or two (1e-15).
+  // x_{i+1} = x_i + dt cos(t_i) + u: the open-loop rollout of u = 0 is x_i = sum_{l<i} dt cos(l
+  // dt), summed here in the same order, so the states agree to the last bit or two (1e-15).
   const std::string yaml = R"(model:
   type: discrete
   dt: 0.1

@@ -1,8 +1,8 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // io/json_reader: the strict JSON parse of the weights and policy files. Positions are checked
 // against a hand-written document whose lines and columns can be counted by eye.
 
 #include <catch2/catch.hpp>
-
 #include <string>
 
 #include "ddpd/config/config_error.hpp"
@@ -25,11 +25,12 @@ ConfigIssue RejectionOf(const std::string& text) {
 }
 
 const std::string kText =
-    "{\n"                                  // line 1
-    "  \"a\": 1,\n"                        // line 2: a's value at column 8
-    "  \"b\": {\"c\": [10, [20, 30]],\n"   // line 3: b at 8, b.c at 14, [0] at 15, [1] at 19, [1][1] at 24
-    "         \"d\": \"x\"},\n"            // line 4: b.d at 15
-    "  \"e\": [{\"f\": null}, true]\n"     // line 5: e at 8, e[0] at 9, e[0].f at 15, e[1] at 22
+    "{\n"                                 // line 1
+    "  \"a\": 1,\n"                       // line 2: a's value at column 8
+    "  \"b\": {\"c\": [10, [20, 30]],\n"  // line 3: b at 8, b.c at 14, [0] at 15, [1] at 19, [1][1]
+                                          // at 24
+    "         \"d\": \"x\"},\n"           // line 4: b.d at 15
+    "  \"e\": [{\"f\": null}, true]\n"    // line 5: e at 8, e[0] at 9, e[0].f at 15, e[1] at 22
     "}\n";
 
 }  // namespace
@@ -67,7 +68,8 @@ TEST_CASE("json reader: a repeated key is an error at the repeat, with the line 
   CHECK(nested.message == "duplicate key (first at line 1)");
 
   // The same key in different objects is fine.
-  CHECK_NOTHROW(ParseJsonDocument("{\"a\": {\"k\": 1}, \"b\": {\"k\": 2}, \"c\": [{\"k\": 1}, {\"k\": 2}]}", "f.json"));
+  CHECK_NOTHROW(ParseJsonDocument(
+      "{\"a\": {\"k\": 1}, \"b\": {\"k\": 2}, \"c\": [{\"k\": 1}, {\"k\": 2}]}", "f.json"));
 }
 
 TEST_CASE("json reader: a syntax error is at line:column, with the key path being read") {
@@ -90,12 +92,16 @@ TEST_CASE("json reader: a syntax error is at line:column, with the key path bein
   CHECK(RejectionOf("").location == "f.json:1:1");
 }
 
-TEST_CASE("json reader: nesting is bounded at kMaxJsonDepth levels, refused where the limit is passed") {
-  const auto nested = [](std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); };
+TEST_CASE(
+    "json reader: nesting is bounded at kMaxJsonDepth levels, refused where the limit is passed") {
+  const auto nested = [](std::size_t depth) {
+    return std::string(depth, '[') + std::string(depth, ']');
+  };
   CHECK_NOTHROW(ParseJsonDocument(nested(kMaxJsonDepth), "f.json"));
   const ConfigIssue list = RejectionOf(nested(kMaxJsonDepth + 1));
   CHECK(list.location == "f.json:1:" + std::to_string(kMaxJsonDepth + 1));
-  CHECK(list.message == "expected at most 256 levels of nested lists and objects, found a list opening level 257");
+  CHECK(list.message ==
+        "expected at most 256 levels of nested lists and objects, found a list opening level 257");
 
   // Deep enough to have crashed nlohmann's recursive copy, and to need gigabytes of key paths:
   // the parse stops at level 257, long before either.
@@ -107,6 +113,7 @@ TEST_CASE("json reader: nesting is bounded at kMaxJsonDepth levels, refused wher
   const ConfigIssue deep_object = RejectionOf("\n" + object);
   CHECK(deep_object.location == "f.json:2:" + std::to_string(256 * 6 + 1));
   CHECK_THAT(deep_object.key, Catch::StartsWith("k.k.k.k") && Catch::EndsWith("..."));
-  CHECK(deep_object.message ==
-        "expected at most 256 levels of nested lists and objects, found an object opening level 257");
+  CHECK(
+      deep_object.message ==
+      "expected at most 256 levels of nested lists and objects, found an object opening level 257");
 }

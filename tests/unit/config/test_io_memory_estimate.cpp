@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The solver's workspace-size query (solver/workspace_size.hpp) against what its constructor
 // allocates, and the solve memory estimate (config/memory_estimate.cpp) against the query.
 //

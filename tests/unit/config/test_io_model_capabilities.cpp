@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // What only some model types have (config/registry/model_capabilities.hpp): which types answer
 // which interface, and the answer for a type without it (no rest window, the whole state seen,
 // no upright angle, no recorded plant, the angle read from the state).

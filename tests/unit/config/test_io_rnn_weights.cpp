@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The delayed-RNN weights file (formats/rnn_weights_file.hpp) and the config keys of the pendulum
 // experiment: a save/load round trip is bit-exact and atomic; every malformed file is rejected
 // with a ConfigError naming the file and the JSON key at fault; model types rnn and pendulum
@@ -7,20 +8,19 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 
+#include "ddpd/config/problem_config.hpp"
 #include "ddpd/config/registry/cost_types/pendulum_angle.hpp"
 #include "ddpd/config/registry/model_types/pendulum.hpp"
 #include "ddpd/config/registry/problem_builder.hpp"
-#include "ddpd/config/problem_config.hpp"
 #include "ddpd/formats/rnn_weights_file.hpp"
 #include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/models/pendulum_angle_cost.hpp"
@@ -38,7 +38,8 @@ constexpr double kPi = 3.14159265358979323846;
 
 // A scratch directory per process, removed at the end of each test.
 struct TempDir {
-  fs::path path = fs::temp_directory_path() / ("ddpd_rnn_weights_test_" + std::to_string(::getpid()));
+  fs::path path =
+      fs::temp_directory_path() / ("ddpd_rnn_weights_test_" + std::to_string(::getpid()));
   TempDir() {
     fs::remove_all(path);
     fs::create_directories(path);
@@ -61,7 +62,8 @@ std::string ReadText(const std::string& path) {
 
 // Seeded weights whose doubles need all 17 digits (and a few awkward ones), so that a lossy
 // number format could not pass the round trip.
-RnnWeightsFile RandomWeightsFile(int n = 6, int visible = 2, int k = 3, int m = 1, uint32_t seed = 11) {
+RnnWeightsFile RandomWeightsFile(int n = 6, int visible = 2, int k = 3, int m = 1,
+                                 uint32_t seed = 11) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> dist(-1.0, 1.0);
   auto matrix = [&](int rows, int cols) {
@@ -82,17 +84,20 @@ RnnWeightsFile RandomWeightsFile(int n = 6, int visible = 2, int k = 3, int m = 
   }
   w.input_weight = matrix(n, m);
   w.input_bias = matrix(n, 1);
-  w.lag_weights[0](0, 0) = 0.1;                                           // not exact in binary
+  w.lag_weights[0](0, 0) = 0.1;  // not exact in binary
   w.lag_weights[0](1, 0) = 1.0 / 3.0;
   w.lag_weights[k](n - 1, n - 2) = std::numeric_limits<double>::denorm_min();  // smallest subnormal
-  w.lag_weights[k](n - 1, n - 1) = -0.0;                                  // the sign must survive
+  w.lag_weights[k](n - 1, n - 1) = -0.0;  // the sign must survive
   w.input_bias[0] = 1e300;
   w.input_bias[n - 1] = -std::numeric_limits<double>::max();
   file.observation_kind = "pendulum";
   file.observation_scale = 0.9;
   file.dt = 0.02;
   file.observation_extra = {{"mass", 0.1}, {"length", 1.0}};
-  file.training = {{"epochs", 3}, {"loss", 0.0123}, {"validation_rmse", 0.045}, {"seed", 7},
+  file.training = {{"epochs", 3},
+                   {"loss", 0.0123},
+                   {"validation_rmse", 0.045},
+                   {"seed", 7},
                    {"config", {{"hidden", 30}}}};
   return file;
 }
@@ -124,7 +129,8 @@ std::vector<ConfigIssue> IssuesOf(const std::string& yaml) {
   return {};
 }
 
-bool AnyIssue(const std::vector<ConfigIssue>& issues, const std::string& key, const std::string& words) {
+bool AnyIssue(const std::vector<ConfigIssue>& issues, const std::string& key,
+              const std::string& words) {
   for (const auto& issue : issues)
     if (issue.key == key && issue.message.find(words) != std::string::npos) return true;
   return false;
@@ -194,7 +200,8 @@ TEST_CASE("weights file: saving replaces a file atomically and refuses invalid c
   CHECK_THROWS_AS(SaveRnnWeightsFile(path, bad), std::invalid_argument);
   CHECK(ReadText(path) == before);  // untouched by the refused saves
   CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 1);
-  CHECK_THROWS_AS(SaveRnnWeightsFile(dir.File("no/such/dir/net.json"), RandomWeightsFile()), std::runtime_error);
+  CHECK_THROWS_AS(SaveRnnWeightsFile(dir.File("no/such/dir/net.json"), RandomWeightsFile()),
+                  std::runtime_error);
 }
 
 TEST_CASE("weights file: every malformed file is rejected, naming the key and what is wrong") {
@@ -224,39 +231,53 @@ TEST_CASE("weights file: every malformed file is rejected, naming the key and wh
       {"empty", "  \n", "", "empty"},
       {"truncated", full.substr(0, full.size() / 2), "", "not valid JSON"},
       {"a list, not an object", "[1, 2, 3]", "", "expected a JSON object"},
-      {"wrong format name", with([](json& j) { j["format"] = "ddpd-policy"; }), "format", "ddpd-delayed-rnn"},
+      {"wrong format name", with([](json& j) { j["format"] = "ddpd-policy"; }), "format",
+       "ddpd-delayed-rnn"},
       {"wrong version", with([](json& j) { j["version"] = 2; }), "version", "found the number 2"},
       {"missing key", with([](json& j) { j.erase("input_bias"); }), "input_bias", "missing"},
-      {"unknown key", with([](json& j) { j["lag_weight"] = 1; }), "lag_weight", "did you mean 'lag_weights'"},
-      {"wrong type", with([](json& j) { j["state_dim"] = "6"; }), "state_dim", "expected an integer"},
-      {"non-integer size", with([](json& j) { j["control_dim"] = 1.5; }), "control_dim", "expected an integer"},
-      {"visible_dim above state_dim", with([](json& j) { j["visible_dim"] = 7; }), "visible_dim", "1..6"},
+      {"unknown key", with([](json& j) { j["lag_weight"] = 1; }), "lag_weight",
+       "did you mean 'lag_weights'"},
+      {"wrong type", with([](json& j) { j["state_dim"] = "6"; }), "state_dim",
+       "expected an integer"},
+      {"non-integer size", with([](json& j) { j["control_dim"] = 1.5; }), "control_dim",
+       "expected an integer"},
+      {"visible_dim above state_dim", with([](json& j) { j["visible_dim"] = 7; }), "visible_dim",
+       "1..6"},
       {"wrong activation", with([](json& j) { j["activation"] = "relu"; }), "activation", "tanh"},
       {"wrong delay count", with([](json& j) { j["delay_steps"] = 4; }), "lag_weights", "k+1 = 5"},
       {"too few biases", with([](json& j) { j["lag_biases"].erase(0); }), "lag_biases", "k+1 = 4"},
-      {"wrong shape (row)", with([](json& j) { j["lag_weights"][2][5].erase(0); }), "lag_weights[2][5]",
-       "list of 6 numbers"},
-      {"wrong shape (rows)", with([](json& j) { j["input_weight"].erase(1); }), "input_weight", "6 x 1"},
-      {"NaN as a string", with([](json& j) { j["lag_weights"][1][0][3] = "NaN"; }), "lag_weights[1][0][3]",
-       "finite number, found the string \"NaN\""},
+      {"wrong shape (row)", with([](json& j) { j["lag_weights"][2][5].erase(0); }),
+       "lag_weights[2][5]", "list of 6 numbers"},
+      {"wrong shape (rows)", with([](json& j) { j["input_weight"].erase(1); }), "input_weight",
+       "6 x 1"},
+      {"NaN as a string", with([](json& j) { j["lag_weights"][1][0][3] = "NaN"; }),
+       "lag_weights[1][0][3]", "finite number, found the string \"NaN\""},
       {"null (how JSON writers spell NaN)", with([](json& j) { j["lag_biases"][2][1] = nullptr; }),
        "lag_biases[2][1]", "finite number, found null"},
-      {"a number that overflows a double", replacing([](json& j) { j["input_bias"][4] = 12345.678; }, "1e999"),
-       "input_bias[4]", "overflow"},
-      {"observation without kind", with([](json& j) { j["observation"].erase("kind"); }), "observation.kind",
-       "missing"},
-      {"observation of an unknown kind", with([](json& j) { j["observation"]["kind"] = "cartpole"; }),
-       "observation.kind", "expected one of \"pendulum\", \"cartpole_positions\", \"expressions\", \"state\", \"none\""},
+      {"a number that overflows a double",
+       replacing([](json& j) { j["input_bias"][4] = 12345.678; }, "1e999"), "input_bias[4]",
+       "overflow"},
+      {"observation without kind", with([](json& j) { j["observation"].erase("kind"); }),
+       "observation.kind", "missing"},
+      {"observation of an unknown kind",
+       with([](json& j) { j["observation"]["kind"] = "cartpole"; }), "observation.kind",
+       "expected one of \"pendulum\", \"cartpole_positions\", \"expressions\", \"state\", "
+       "\"none\""},
       {"cart-pole observation without its plant", with([](json& j) {
          j["observation"] = {{"kind", "cartpole_positions"}};
-       }), "observation.plant", "missing required key"},
+       }),
+       "observation.plant", "missing required key"},
       {"expressions observation of the wrong length", with([](json& j) {
-         j["observation"] = {{"kind", "expressions"}, {"plant", {{"type", "pendulum"}}}, {"expressions", {"theta"}}};
-       }), "observation.expressions", "expected a list of visible_dim = 2 expressions"},
+         j["observation"] = {{"kind", "expressions"},
+                             {"plant", {{"type", "pendulum"}}},
+                             {"expressions", {"theta"}}};
+       }),
+       "observation.expressions", "expected a list of visible_dim = 2 expressions"},
       {"pendulum scale not positive", with([](json& j) { j["observation"]["scale"] = -0.9; }),
        "observation.scale", "> 0"},
       {"negative dt", with([](json& j) { j["dt"] = -0.02; }), "dt", "> 0"},
-      {"training not an object", with([](json& j) { j["training"] = "none"; }), "training", "object"},
+      {"training not an object", with([](json& j) { j["training"] = "none"; }), "training",
+       "object"},
   };
   for (const Case& c : cases) {
     INFO("case: " << c.name);
@@ -299,7 +320,8 @@ TEST_CASE("config: model type rnn reads the weights file, starts at rest and bui
     REQUIRE(c.initial_history.rows() == 6);
     REQUIRE(c.initial_history.cols() == 4);
     for (int j = 0; j < 4; ++j) {  // [visible rest; hidden 0] in every block
-      CHECK(c.initial_history(0, j) == Approx(0.0).margin(1e-16));  // 0.9 sin 0: zero up to its sign
+      CHECK(c.initial_history(0, j) ==
+            Approx(0.0).margin(1e-16));  // 0.9 sin 0: zero up to its sign
       CHECK(c.initial_history(1, j) == -0.9);
       CHECK(c.initial_history.col(j).tail(4).isZero(0.0));
     }
@@ -335,22 +357,25 @@ TEST_CASE("config: model type rnn reads the weights file, starts at rest and bui
     CHECK(c.cost.As<PendulumAngleCostSpec>()->terminal_weight == 10.0);
   }
   SECTION("an explicit state or history of n numbers, and the quadratic cost, work too") {
-    const std::string yaml = "model:\n  type: rnn\n  weights: " + weights +
-                             "\ninitial_state: [0, -0.9, 0, 0, 0, 0.1]\nhorizon: 5\n"
-                             "cost: {state_weight: 1, control_weight: 0.1, terminal_weight: 0, window: current}\n";
+    const std::string yaml =
+        "model:\n  type: rnn\n  weights: " + weights +
+        "\ninitial_state: [0, -0.9, 0, 0, 0, 0.1]\nhorizon: 5\n"
+        "cost: {state_weight: 1, control_weight: 0.1, terminal_weight: 0, window: current}\n";
     const ProblemConfig c = ParseProblemConfig(yaml, "test.yaml");
     CHECK(c.initial_history(5, 3) == 0.1);
     CHECK(c.cost.type == "quadratic");
     CHECK(BuildProblem(c).Validate().empty());
   }
   SECTION("a delay that contradicts the file, a broken file, a wrong angle source are errors") {
-    auto issues = IssuesOf("model:\n  type: rnn\n  weights: " + weights + "\n  delay: 0.04\nhorizon: 5\n"
+    auto issues = IssuesOf("model:\n  type: rnn\n  weights: " + weights +
+                           "\n  delay: 0.04\nhorizon: 5\n"
                            "cost: {type: pendulum_angle}\n");
     INFO(Describe(issues));
     CHECK(AnyIssue(issues, "model.delay", "k = 3"));
 
     WriteText(dir.File("broken.json"), "{\"format\": \"ddpd-delayed-rnn\", \"version\": 1");
-    issues = IssuesOf("model: {type: rnn, weights: " + dir.File("broken.json") + "}\nhorizon: 5\n"
+    issues = IssuesOf("model: {type: rnn, weights: " + dir.File("broken.json") +
+                      "}\nhorizon: 5\n"
                       "cost: {type: pendulum_angle}\n");
     INFO(Describe(issues));
     CHECK(AnyIssue(issues, "model.weights", "not valid JSON"));
@@ -367,7 +392,8 @@ TEST_CASE("config: model type rnn reads the weights file, starts at rest and bui
     file.observation_extra = json::object();
     const std::string plain = dir.File("plain.json");
     SaveRnnWeightsFile(plain, file);
-    const auto issues = IssuesOf("model: {type: rnn, weights: " + plain + "}\nhorizon: 5\n"
+    const auto issues = IssuesOf("model: {type: rnn, weights: " + plain +
+                                 "}\nhorizon: 5\n"
                                  "cost: {type: pendulum_angle}\n");
     INFO(Describe(issues));
     CHECK(AnyIssue(issues, "initial_state", "no at-rest window"));
@@ -377,7 +403,8 @@ TEST_CASE("config: model type rnn reads the weights file, starts at rest and bui
 TEST_CASE("config: model type pendulum and cost type pendulum_angle") {
   SECTION("defaults are the paper authors' pendulum; the angle is read from the state") {
     const ProblemConfig c = ParseProblemConfig(
-        "model: {type: pendulum}\ninitial_state: at_rest\nhorizon: 50\ncost: {type: pendulum_angle}\n",
+        "model: {type: pendulum}\ninitial_state: at_rest\nhorizon: 50\ncost: {type: "
+        "pendulum_angle}\n",
         "test.yaml");
     const PendulumParameters& p = c.model.As<PendulumModelSpec>()->parameters;
     CHECK(p.mass == 0.1);
@@ -436,19 +463,23 @@ TEST_CASE("config: model type pendulum and cost type pendulum_angle") {
     CHECK(AnyIssue(issues, "cost.angle_from", "use angle_from: state"));
     CHECK(AnyIssue(issues, "cost.state_weight", "unknown key"));
   }
-  SECTION("a misspelt cost type is an error with a suggestion; at_rest needs a model that has one") {
-    auto issues = IssuesOf("model: {type: pendulum}\ninitial_state: [0, 0]\nhorizon: 5\n"
-                           "cost: {type: pendulum_angel}\n");
+  SECTION(
+      "a misspelt cost type is an error with a suggestion; at_rest needs a model that has one") {
+    auto issues = IssuesOf(
+        "model: {type: pendulum}\ninitial_state: [0, 0]\nhorizon: 5\n"
+        "cost: {type: pendulum_angel}\n");
     INFO(Describe(issues));
     CHECK(AnyIssue(issues, "cost.type", "did you mean 'pendulum_angle'"));
-    issues = IssuesOf("model: {type: cstr, dt: 0.05, delay: 0}\ninitial_state: at_rest\nhorizon: 5\n"
-                      "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n");
+    issues = IssuesOf(
+        "model: {type: cstr, dt: 0.05, delay: 0}\ninitial_state: at_rest\nhorizon: 5\n"
+        "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n");
     INFO(Describe(issues));
     CHECK(AnyIssue(issues, "initial_state", "rnn, pendulum and cartpole"));
   }
   SECTION("an existing quadratic config may now say type: quadratic") {
     const ProblemConfig c = ParseProblemConfig(
-        "model: {type: cstr, dt: 0.05, delay: 0.1}\ninitial_state: [0.15, -0.03, 0.1, 0]\nhorizon: 5\n"
+        "model: {type: cstr, dt: 0.05, delay: 0.1}\ninitial_state: [0.15, -0.03, 0.1, 0]\nhorizon: "
+        "5\n"
         "cost: {type: quadratic, state_weight: 1, control_weight: 0.1, terminal_weight: 1}\n",
         "test.yaml");
     CHECK(c.cost.type == "quadratic");
@@ -460,10 +491,12 @@ TEST_CASE("config: a pendulum plant under a network problem reads its own angle"
   const TempDir dir;
   const std::string weights = dir.File("net.json");
   SaveRnnWeightsFile(weights, RandomWeightsFile());
-  const ProblemConfig c = ParseProblemConfig(
-      "model: {type: rnn, weights: " + weights + "}\nhorizon: 50\ncost: {type: pendulum_angle}\n"
-      "simulation:\n  plant:\n    model: {type: pendulum, substeps: 2}\n    initial_state: at_rest\n",
-      "test.yaml");
+  const ProblemConfig c =
+      ParseProblemConfig("model: {type: rnn, weights: " + weights +
+                             "}\nhorizon: 50\ncost: {type: pendulum_angle}\n"
+                             "simulation:\n  plant:\n    model: {type: pendulum, substeps: 2}\n    "
+                             "initial_state: at_rest\n",
+                         "test.yaml");
   CHECK(c.simulation.plant_history == Matrix::Zero(2, 1));
   const Problem plant = BuildPlant(c);
   CHECK(plant.Validate().empty());
@@ -479,7 +512,8 @@ TEST_CASE("config: a pendulum plant under a network problem reads its own angle"
 }
 
 TEST_CASE("configs/pendulum_swingup.yaml: classic DDP swings the true pendulum up") {
-  const ProblemConfig c = LoadProblemConfig(std::string(DDPD_SOURCE_DIR) + "/configs/pendulum_swingup.yaml");
+  const ProblemConfig c =
+      LoadProblemConfig(std::string(DDPD_SOURCE_DIR) + "/configs/pendulum_swingup.yaml");
   CHECK(c.model.type == "pendulum");
   CHECK(c.horizon == 50);
   CHECK(c.model.dt == 0.02);
@@ -501,14 +535,18 @@ TEST_CASE("configs/pendulum_swingup.yaml: classic DDP swings the true pendulum u
 // was allocated at its declared n x n before its rows were checked; with state_dim = 100000 that
 // is an 80 GB request, which fails (std::bad_alloc, exit 1) wherever memory is not overcommitted
 // without limit. Now the rows are checked first and the file is a clean input error.
-TEST_CASE("weights file: a declared state_dim is checked against the rows present before allocating") {
+TEST_CASE(
+    "weights file: a declared state_dim is checked against the rows present before allocating") {
   const int n = 100000;
   std::string rows;
   for (int r = 0; r < n; ++r) rows += r ? ",[]" : "[]";
   const std::string text =
-      "{\"format\": \"ddpd-delayed-rnn\", \"version\": 1, \"delay_steps\": 0, \"state_dim\": " + std::to_string(n) +
-      ", \"visible_dim\": 1, \"control_dim\": 1, \"activation\": \"tanh\", \"lag_weights\": [[" + rows +
-      "]], \"lag_biases\": [[]], \"input_weight\": [], \"input_bias\": [], \"observation\": {\"kind\": \"none\"},"
+      "{\"format\": \"ddpd-delayed-rnn\", \"version\": 1, \"delay_steps\": 0, \"state_dim\": " +
+      std::to_string(n) +
+      ", \"visible_dim\": 1, \"control_dim\": 1, \"activation\": \"tanh\", \"lag_weights\": [[" +
+      rows +
+      "]], \"lag_biases\": [[]], \"input_weight\": [], \"input_bias\": [], \"observation\": "
+      "{\"kind\": \"none\"},"
       " \"training\": {}}";
   std::string key, message;
   try {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The model types without delay (pendulum, cart-pole; ReadUndelayedModel): their fixed sizes
 // and k = 0, and a delay other than 0 rejected at model.delay, naming the model.
 

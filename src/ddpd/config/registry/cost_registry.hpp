@@ -1,11 +1,12 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The cost registry: every `cost.type` is one entry in its own file under io/cost_types/,
-// read, built and written back only through here (the same shape as config/registry/model_registry.hpp).
-// Adding a cost type is one new file plus one line in DDPD_COST_TYPES below.
-
-#include <nlohmann/json.hpp>
+// read, built and written back only through here (the same shape as
+// config/registry/model_registry.hpp). Adding a cost type is one new file plus one line in
+// DDPD_COST_TYPES below.
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -37,7 +38,9 @@ struct CostConfig {
   std::shared_ptr<const CostSpec> spec;  // null until the section was read without errors
 
   template <class Spec>
-  const Spec* As() const { return dynamic_cast<const Spec*>(spec.get()); }
+  const Spec* As() const {
+    return dynamic_cast<const Spec*>(spec.get());
+  }
 };
 
 struct CostTypeEntry {

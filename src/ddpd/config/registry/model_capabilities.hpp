@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // What only some model types have: each is a small interface that a type's ModelSpec also
 // derives from when the type has it (ModelSpec itself is what every model has), asked for with

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/registry/model_registry.hpp"
 
 #include <cmath>
@@ -35,7 +36,8 @@ std::vector<std::string> ModelTypeNames() {
 
 std::string ModelTypeList(const char* separator) {
   std::string list;
-  for (const ModelTypeEntry* entry : ModelTypes()) list += (list.empty() ? "" : separator) + std::string(entry->name);
+  for (const ModelTypeEntry* entry : ModelTypes())
+    list += (list.empty() ? "" : separator) + std::string(entry->name);
   return list;
 }
 
@@ -54,21 +56,25 @@ ModelSizesKnown ReadModelSection(MapReader& section, ModelConfig& model) {
 }
 
 nlohmann::json ToJson(const ModelConfig& m) {
-  nlohmann::json model = {{"type", m.type}, {"dt", m.dt}, {"delay", m.delay}, {"delay_steps", m.delay_steps}};
+  nlohmann::json model = {
+      {"type", m.type}, {"dt", m.dt}, {"delay", m.delay}, {"delay_steps", m.delay_steps}};
   if (m.spec) m.spec->AddJson(m, model);
   return model;
 }
 
 std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model) {
-  if (!model.spec) throw std::logic_error("BuildDynamics: model section '" + model.type + "' was not read");
+  if (!model.spec)
+    throw std::logic_error("BuildDynamics: model section '" + model.type + "' was not read");
   return model.spec->BuildDynamics(model);
 }
 
 bool ReadTimeStep(MapReader& section, ModelConfig& model, bool required, double fallback) {
-  const auto dt = required ? section.Number("dt", true) : std::optional<double>(section.Number("dt", fallback));
+  const auto dt =
+      required ? section.Number("dt", true) : std::optional<double>(section.Number("dt", fallback));
   if (!dt) return false;
   if (!(*dt > 0)) {
-    section.log().Add(section.Get("dt"), section.PathOf("dt"), "expected a number > 0, found " + DescribeNumber(*dt));
+    section.log().Add(section.Get("dt"), section.PathOf("dt"),
+                      "expected a number > 0, found " + DescribeNumber(*dt));
     return false;
   }
   model.dt = *dt;
@@ -84,16 +90,17 @@ bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int ma
   const double steps = delay / model.dt;
   if (steps > max_steps) {
     section.log().Add(section.Get("delay"), section.PathOf("delay"),
-                      "expected k = delay / dt of at most " + std::to_string(max_steps) + ", found " +
-                          DescribeNumber(delay) + " / " + DescribeNumber(model.dt) + " = " + DescribeNumber(steps) +
-                          ", which exceeds the limit on k");
+                      "expected k = delay / dt of at most " + std::to_string(max_steps) +
+                          ", found " + DescribeNumber(delay) + " / " + DescribeNumber(model.dt) +
+                          " = " + DescribeNumber(steps) + ", which exceeds the limit on k");
     return false;
   }
   const std::optional<double> whole = WholeDelaySteps(steps);
   if (!whole) {
-    section.log().Add(section.Get("delay"), section.PathOf("delay"),
-                      "expected a whole number of time steps: delay / dt = " + DescribeNumber(delay) + " / " +
-                          DescribeNumber(model.dt) + " = " + DescribeNumber(steps) + " is not an integer");
+    section.log().Add(
+        section.Get("delay"), section.PathOf("delay"),
+        "expected a whole number of time steps: delay / dt = " + DescribeNumber(delay) + " / " +
+            DescribeNumber(model.dt) + " = " + DescribeNumber(steps) + " is not an integer");
     return false;
   }
   model.delay = delay;

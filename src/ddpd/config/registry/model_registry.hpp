@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The model registry: every model type of a config's `model:` section (and of
 // `simulation.plant.model`) is one entry, in its own file under model_types/, and is read,
@@ -8,15 +9,14 @@
 // A ModelConfig is the part every model has (type, dt, delay, sizes) plus the type's own
 // resolved section (ModelSpec, immutable, shared by copies of the config).
 
-#include <nlohmann/json.hpp>
-
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include "ddpd/core/window.hpp"
 #include "ddpd/config/registry/model_capabilities.hpp"
 #include "ddpd/config/yaml_reader.hpp"
+#include "ddpd/core/window.hpp"
 #include "ddpd/model/delayed_dynamics.hpp"
 
 namespace ddpd::io {
@@ -48,7 +48,9 @@ struct ModelConfig {
 
   // The spec as its concrete type or as one of its interfaces (model_capabilities.hpp), or null.
   template <class Spec>
-  const Spec* As() const { return dynamic_cast<const Spec*>(spec.get()); }
+  const Spec* As() const {
+    return dynamic_cast<const Spec*>(spec.get());
+  }
 };
 
 // What reading a section established: n and m (sizes of weights, states and controls can be

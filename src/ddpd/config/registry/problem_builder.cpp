@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/registry/problem_builder.hpp"
 
 #include "ddpd/config/config_error.hpp"
@@ -53,10 +54,13 @@ Matrix BuildInitialControls(const ProblemConfig& config) {
   const int m = config.model.control_dim, N = config.horizon;
   const auto& ic = config.initial_controls;
   switch (ic.kind) {
-    case InitialControlsConfig::Kind::kZeros: return Matrix::Zero(m, N);
-    case InitialControlsConfig::Kind::kConstant: return ic.constant.replicate(1, N);
+    case InitialControlsConfig::Kind::kZeros:
+      return Matrix::Zero(m, N);
+    case InitialControlsConfig::Kind::kConstant:
+      return ic.constant.replicate(1, N);
     case InitialControlsConfig::Kind::kFile:
-      return ReadControlsCsv(ic.file, m, N, config.Where("initial_controls.file"), config.Where("horizon"));
+      return ReadControlsCsv(ic.file, m, N, config.Where("initial_controls.file"),
+                             config.Where("horizon"));
   }
   return Matrix::Zero(m, N);
 }

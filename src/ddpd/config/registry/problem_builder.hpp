@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Turns a validated ProblemConfig into the solver's Problem and the initial
 // control sequence.

@@ -1,12 +1,14 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // cost.type expression: a stage cost `stage:` in the current states, controls, parameters and t,
 // and a terminal cost `terminal:` in the final states, parameters and t, with exact gradients and
 // Hessians (src/ddpd/expr/expression_cost.hpp). The names are the model's: an ode or discrete
 // model's states, controls and parameters; for a built-in model x1..xn and u1..um.
 
-#include "ddpd/expr/expression_cost.hpp"
-#include "ddpd/config/registry/cost_registry.hpp"
 #include "ddpd/config/registry/model_types/expression.hpp"
+
 #include "ddpd/config/problem_config.hpp"
+#include "ddpd/config/registry/cost_registry.hpp"
+#include "ddpd/expr/expression_cost.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -20,7 +22,8 @@ expr::CostSpec NamesOf(const ModelConfig& model) {
     names.parameters = expression->source.parameters;
   } else {
     for (int s = 0; s < model.state_dim; ++s) names.states.push_back("x" + std::to_string(s + 1));
-    for (int c = 0; c < model.control_dim; ++c) names.controls.push_back("u" + std::to_string(c + 1));
+    for (int c = 0; c < model.control_dim; ++c)
+      names.controls.push_back("u" + std::to_string(c + 1));
   }
   names.num_delays = model.delay_steps;
   return names;
@@ -30,16 +33,19 @@ class ExpressionCostSpec final : public CostSpec {
  public:
   std::string stage, terminal;
 
-  std::shared_ptr<const expr::ExpressionCost> Compile(const ModelConfig& model, bool is_terminal) const {
+  std::shared_ptr<const expr::ExpressionCost> Compile(const ModelConfig& model,
+                                                      bool is_terminal) const {
     expr::CostSpec spec = NamesOf(model);
     spec.expression = is_terminal ? terminal : stage;
     spec.terminal = is_terminal;
     return expr::CompileCost(spec);
   }
-  std::shared_ptr<const WindowCost> BuildStage(const ModelConfig&, const ModelConfig& model) const override {
+  std::shared_ptr<const WindowCost> BuildStage(const ModelConfig&,
+                                               const ModelConfig& model) const override {
     return Compile(model, false);
   }
-  std::shared_ptr<const WindowCost> BuildTerminal(const ModelConfig&, const ModelConfig& model) const override {
+  std::shared_ptr<const WindowCost> BuildTerminal(const ModelConfig&,
+                                                  const ModelConfig& model) const override {
     return Compile(model, true);
   }
   // A plant must offer the names the expressions use.

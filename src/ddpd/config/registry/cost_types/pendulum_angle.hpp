@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // cost.type pendulum_angle: models/pendulum_angle_cost.hpp on the current state.
 //   L = angle_weight (1 - cos(theta - target_angle)) + 1/2 control_weight |u|^2,
@@ -16,7 +17,7 @@ class PendulumAngleCostSpec final : public CostSpec {
   double control_weight = 0.0008;
   double terminal_weight = 0.0;
   double target_angle = 3.14159265358979323846;  // pi: upright
-  std::optional<AngleSource> angle_from;  // absent: the model's default
+  std::optional<AngleSource> angle_from;         // absent: the model's default
 
   // Where the angle is read for `model`: angle_from if given and the model is of the problem's
   // own type, else the model's default (visible for a network, state otherwise), so a pendulum

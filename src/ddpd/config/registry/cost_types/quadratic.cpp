@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/registry/cost_types/quadratic.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -8,7 +9,8 @@ namespace ddpd::io {
 namespace {
 
 // A weight: a scalar (s I), a diagonal list, or a full symmetric PSD matrix.
-std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const std::string& key, int dim) {
+std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const std::string& key,
+                                 int dim) {
   Matrix weight;
   if (node.IsScalar()) {
     const auto s = ReadNumber(log, node, key);
@@ -25,9 +27,10 @@ std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const st
       Eigen::Index r = 0, c = 0;
       (weight - weight.transpose()).cwiseAbs().maxCoeff(&r, &c);
       log.Add(node, key,
-              "expected a symmetric matrix, found " + key + "[" + std::to_string(r) + "][" + std::to_string(c) +
-                  "] = " + DescribeNumber(weight(r, c)) + " but " + key + "[" + std::to_string(c) + "][" +
-                  std::to_string(r) + "] = " + DescribeNumber(weight(c, r)));
+              "expected a symmetric matrix, found " + key + "[" + std::to_string(r) + "][" +
+                  std::to_string(c) + "] = " + DescribeNumber(weight(r, c)) + " but " + key + "[" +
+                  std::to_string(c) + "][" + std::to_string(r) +
+                  "] = " + DescribeNumber(weight(c, r)));
       return std::nullopt;
     }
     weight = 0.5 * (weight + weight.transpose());
@@ -37,16 +40,20 @@ std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const st
     weight = diagonal->asDiagonal();
   } else {
     log.Add(node, key,
-            "expected a scalar, a list of " + std::to_string(dim) + " diagonal entries or a " + std::to_string(dim) +
-                " x " + std::to_string(dim) + " matrix, found " + Describe(node));
+            "expected a scalar, a list of " + std::to_string(dim) + " diagonal entries or a " +
+                std::to_string(dim) + " x " + std::to_string(dim) + " matrix, found " +
+                Describe(node));
     return std::nullopt;
   }
   if (dim > 0) {
-    const double smallest =
-        Eigen::SelfAdjointEigenSolver<Matrix>(weight, Eigen::EigenvaluesOnly).eigenvalues().minCoeff();
+    const double smallest = Eigen::SelfAdjointEigenSolver<Matrix>(weight, Eigen::EigenvaluesOnly)
+                                .eigenvalues()
+                                .minCoeff();
     const double scale = std::max(1.0, weight.cwiseAbs().maxCoeff());
     if (smallest < -1e-12 * scale) {
-      log.Add(node, key, "expected a positive semidefinite weight, found smallest eigenvalue " + DescribeNumber(smallest));
+      log.Add(node, key,
+              "expected a positive semidefinite weight, found smallest eigenvalue " +
+                  DescribeNumber(smallest));
       return std::nullopt;
     }
   }
@@ -84,20 +91,26 @@ std::shared_ptr<const CostSpec> Read(MapReader& cost, const ModelConfig& model, 
 
 }  // namespace
 
-std::shared_ptr<const WindowCost> QuadraticCostSpec::BuildStage(const ModelConfig&, const ModelConfig& model) const {
-  return std::make_shared<QuadraticWindowCost>(state_weight, control_weight, target, window, model.delay_steps);
+std::shared_ptr<const WindowCost> QuadraticCostSpec::BuildStage(const ModelConfig&,
+                                                                const ModelConfig& model) const {
+  return std::make_shared<QuadraticWindowCost>(state_weight, control_weight, target, window,
+                                               model.delay_steps);
 }
 
 std::shared_ptr<const WindowCost> QuadraticCostSpec::BuildTerminal(const ModelConfig&,
                                                                    const ModelConfig& model) const {
-  return std::make_shared<QuadraticWindowCost>(terminal_weight, Matrix(0, 0), target, window, model.delay_steps);
+  return std::make_shared<QuadraticWindowCost>(terminal_weight, Matrix(0, 0), target, window,
+                                               model.delay_steps);
 }
 
-std::string QuadraticCostSpec::PlantIssue(const ProblemConfig& config, const ModelConfig& model) const {
-  if (state_weight.rows() == model.state_dim && control_weight.rows() == model.control_dim) return "";
-  return "expected a plant of the quadratic cost's sizes n = " + std::to_string(state_weight.rows()) +
-         ", m = " + std::to_string(control_weight.rows()) + " (cost.state_weight at " +
-         config.Where("cost.state_weight") + "), found n = " + std::to_string(model.state_dim) +
+std::string QuadraticCostSpec::PlantIssue(const ProblemConfig& config,
+                                          const ModelConfig& model) const {
+  if (state_weight.rows() == model.state_dim && control_weight.rows() == model.control_dim)
+    return "";
+  return "expected a plant of the quadratic cost's sizes n = " +
+         std::to_string(state_weight.rows()) + ", m = " + std::to_string(control_weight.rows()) +
+         " (cost.state_weight at " + config.Where("cost.state_weight") +
+         "), found n = " + std::to_string(model.state_dim) +
          ", m = " + std::to_string(model.control_dim) +
          "; give the plant a model of the same sizes or use cost.type pendulum_angle";
 }
@@ -113,7 +126,9 @@ nlohmann::json QuadraticCostSpec::ToJson(const ModelConfig&) const {
 
 const CostTypeEntry& QuadraticCostType() {
   static const CostTypeEntry entry{
-      "quadratic", {"state_weight", "control_weight", "terminal_weight", "target", "window"}, &Read};
+      "quadratic",
+      {"state_weight", "control_weight", "terminal_weight", "target", "window"},
+      &Read};
   return entry;
 }
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // cost.type quadratic (the default): models/quadratic_window_cost.hpp over the delay window.
 
@@ -12,8 +13,10 @@ class QuadraticCostSpec final : public CostSpec {
   Vector target;                                         // x*
   CostWindow window = CostWindow::kHistory;
 
-  std::shared_ptr<const WindowCost> BuildStage(const ModelConfig&, const ModelConfig& model) const override;
-  std::shared_ptr<const WindowCost> BuildTerminal(const ModelConfig&, const ModelConfig& model) const override;
+  std::shared_ptr<const WindowCost> BuildStage(const ModelConfig&,
+                                               const ModelConfig& model) const override;
+  std::shared_ptr<const WindowCost> BuildTerminal(const ModelConfig&,
+                                                  const ModelConfig& model) const override;
   // The weights are sized for the problem's model: a plant must have the same n and m.
   std::string PlantIssue(const ProblemConfig& config, const ModelConfig& model) const override;
   nlohmann::json ToJson(const ModelConfig& problem_model) const override;

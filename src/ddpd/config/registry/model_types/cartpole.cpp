@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/registry/model_types/cartpole.hpp"
 
 #include <cmath>
@@ -31,7 +32,8 @@ std::string CartPoleModelSpec::RestHistory(const ModelConfig&, Matrix& history) 
 }
 
 std::shared_ptr<const Observation> CartPoleModelSpec::PlantObservation() const {
-  return std::make_shared<CartPolePositionObservation>(parameters.position_scale, parameters.observation_scale);
+  return std::make_shared<CartPolePositionObservation>(parameters.position_scale,
+                                                       parameters.observation_scale);
 }
 
 std::vector<std::string> CartPoleModelSpec::StateNames(const ModelConfig&) const {
@@ -52,7 +54,8 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
   p.pole_friction = NumberIn(section, "pole_friction", p.pole_friction, 0, false);
   p.dt = NumberIn(section, "dt", p.dt, 0, true);
   p.substeps = static_cast<int>(IntegerIn(section, "substeps", p.substeps, 1, 100000));
-  p.observation_scale = NumberIn(section, "observation_scale", p.observation_scale, 0, true, 1, true);
+  p.observation_scale =
+      NumberIn(section, "observation_scale", p.observation_scale, 0, true, 1, true);
   p.position_scale = NumberIn(section, "position_scale", p.position_scale, 0, true);
   return ReadUndelayedModel(section, m, "the cart-pole", p.dt, 4, 1, spec);
 }
@@ -60,12 +63,12 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
 }  // namespace
 
 const ModelTypeEntry& CartpoleModelType() {
-  static const ModelTypeEntry entry{"cartpole",
-                                    {"dt", "delay", "cart_mass", "pole_mass", "pole_length", "gravity",
-                                     "cart_friction", "pole_friction", "substeps", "observation_scale",
-                                     "position_scale"},
-                                    true,
-                                    &Read};
+  static const ModelTypeEntry entry{
+      "cartpole",
+      {"dt", "delay", "cart_mass", "pole_mass", "pole_length", "gravity", "cart_friction",
+       "pole_friction", "substeps", "observation_scale", "position_scale"},
+      true,
+      &Read};
   return entry;
 }
 

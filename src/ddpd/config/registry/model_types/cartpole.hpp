@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // model.type cartpole: the true cart-pole (models/cartpole_dynamics.hpp), k = 0, n = 4, m = 1.
 
@@ -6,7 +7,10 @@
 
 namespace ddpd::io {
 
-class CartPoleModelSpec final : public ModelSpec, public HasRestWindow, public ObservedPlant, public UprightPlant {
+class CartPoleModelSpec final : public ModelSpec,
+                                public HasRestWindow,
+                                public ObservedPlant,
+                                public UprightPlant {
  public:
   CartPoleParameters parameters;
 

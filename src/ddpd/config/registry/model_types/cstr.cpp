@@ -1,8 +1,10 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // model.type cstr: the paper's two-stage reactor (models/cstr.hpp), n = 4, m = 2, explicit
 // Euler with step dt and state delay k = delay / dt.
 
-#include "ddpd/config/registry/model_registry.hpp"
 #include "ddpd/models/cstr.hpp"
+
+#include "ddpd/config/registry/model_registry.hpp"
 #include "ddpd/models/euler_discretization.hpp"
 
 namespace ddpd::io {
@@ -13,7 +15,8 @@ constexpr int kMaxDelaySteps = 1'000'000;
 class CstrSpec final : public ModelSpec {
  public:
   std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& m) const override {
-    return std::make_shared<EulerDiscretization>(std::make_shared<TwoStageCstr>(), m.dt, m.delay_steps);
+    return std::make_shared<EulerDiscretization>(std::make_shared<TwoStageCstr>(), m.dt,
+                                                 m.delay_steps);
   }
 };
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/registry/model_types/expression.hpp"
 
 #include <algorithm>
@@ -26,11 +27,13 @@ std::vector<std::string> ReadNameList(MapReader& section, const std::string& key
   const YAML::Node node = section.Get(key);
   if (!section.Has(key)) {
     if (required)
-      section.log().Add(section.node(), section.PathOf(key), "missing required key (expected a list of names)");
+      section.log().Add(section.node(), section.PathOf(key),
+                        "missing required key (expected a list of names)");
     return names;
   }
   if (!node.IsSequence()) {
-    section.log().Add(node, section.PathOf(key), "expected a list of names, e.g. [x1, x2], found " + Describe(node));
+    section.log().Add(node, section.PathOf(key),
+                      "expected a list of names, e.g. [x1, x2], found " + Describe(node));
     return names;
   }
   for (size_t i = 0; i < node.size(); ++i) {
@@ -62,13 +65,15 @@ std::vector<expr::NamedValue> ReadParameters(MapReader& section, std::vector<YAM
     // typo (the sweep would run unchanged), as an unknown key is.
     if (entry.first.Mark().is_null()) {
       const std::string close = expr::ClosestName(name, declared);
-      section.log().Add(entry.second, section.PathOf("parameters") + "." + name,
-                        "expected a parameter declared in the file's model.parameters (--set changes a "
-                        "value, it does not add a name), found the new name '" + name + "'" +
-                            (close.empty() ? "" : "; did you mean '" + close + "'?"));
+      section.log().Add(
+          entry.second, section.PathOf("parameters") + "." + name,
+          "expected a parameter declared in the file's model.parameters (--set changes a "
+          "value, it does not add a name), found the new name '" +
+              name + "'" + (close.empty() ? "" : "; did you mean '" + close + "'?"));
       continue;
     }
-    const auto value = ReadNumber(section.log(), entry.second, section.PathOf("parameters") + "." + name);
+    const auto value =
+        ReadNumber(section.log(), entry.second, section.PathOf("parameters") + "." + name);
     if (!value) continue;
     parameters.push_back({name, *value});
     nodes.push_back(entry.second);
@@ -76,12 +81,14 @@ std::vector<expr::NamedValue> ReadParameters(MapReader& section, std::vector<YAM
   return parameters;
 }
 
-void LogExpressionIssues(IssueLog& log, const expr::ExpressionError& error,
-                         const std::function<std::pair<YAML::Node, std::string>(const expr::ExpressionIssue&)>& at) {
+void LogExpressionIssues(
+    IssueLog& log, const expr::ExpressionError& error,
+    const std::function<std::pair<YAML::Node, std::string>(const expr::ExpressionIssue&)>& at) {
   for (const expr::ExpressionIssue& issue : error.issues()) {
     const auto [node, key] = at(issue);
     std::string message = "expected " + issue.expected + ", found " + issue.found;
-    if (issue.column > 0) message = "column " + std::to_string(issue.column) + " of the expression: " + message;
+    if (issue.column > 0)
+      message = "column " + std::to_string(issue.column) + " of the expression: " + message;
     if (!issue.hint.empty()) message += "; " + issue.hint;
     log.Add(node, key, message);
   }
@@ -108,9 +115,10 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
   const YAML::Node equations = section.Get("equations");
   std::map<std::string, YAML::Node> equation_nodes, equation_keys;
   if (!section.Has("equations")) {
-    section.log().Add(section.node(), section.PathOf("equations"),
-                      std::string("missing required key (expected a mapping state: expression of ") +
-                          (ode ? "dx/dt" : "x_{i+1}") + " for every state)");
+    section.log().Add(
+        section.node(), section.PathOf("equations"),
+        std::string("missing required key (expected a mapping state: expression of ") +
+            (ode ? "dx/dt" : "x_{i+1}") + " for every state)");
   } else if (!equations.IsMap()) {
     section.log().Add(equations, section.PathOf("equations"),
                       "expected a mapping state: expression, found " + Describe(equations));
@@ -134,31 +142,39 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
   try {
     spec->dynamics = expr::CompileModel(s);
   } catch (const expr::ExpressionError& error) {
-    LogExpressionIssues(section.log(), error, [&](const expr::ExpressionIssue& issue) -> std::pair<YAML::Node, std::string> {
-      const auto item = [&](const char* key) -> std::pair<YAML::Node, std::string> {
-        const YAML::Node list = section.Get(key);
-        if (issue.index >= 0 && list.IsSequence() && issue.index < static_cast<int>(list.size()))
-          return {list[issue.index], section.PathOf(key) + "[" + std::to_string(issue.index) + "]"};
-        return {list, section.PathOf(key)};
-      };
-      switch (issue.part) {
-        case expr::Part::kEquation:
-          // An equation for an unknown state: the key is wrong, not the expression.
-          if (std::find(s.states.begin(), s.states.end(), issue.name) == s.states.end() &&
-              equation_keys.count(issue.name))
-            return {equation_keys[issue.name], section.PathOf("equations") + "." + issue.name};
-          if (const auto found = equation_nodes.find(issue.name); found != equation_nodes.end())
-            return {found->second, section.PathOf("equations") + "." + issue.name};
-          return {equations, section.PathOf("equations")};
-        case expr::Part::kStateName: return item("states");
-        case expr::Part::kControlName: return item("controls");
-        case expr::Part::kParameterName:
-          if (issue.index >= 0 && issue.index < static_cast<int>(parameter_nodes.size()))
-            return {parameter_nodes[issue.index], section.PathOf("parameters") + "." + issue.name};
-          return {section.Get("parameters"), section.PathOf("parameters")};
-        default: return {section.node(), section.PathOf("equations")};
-      }
-    });
+    LogExpressionIssues(
+        section.log(), error,
+        [&](const expr::ExpressionIssue& issue) -> std::pair<YAML::Node, std::string> {
+          const auto item = [&](const char* key) -> std::pair<YAML::Node, std::string> {
+            const YAML::Node list = section.Get(key);
+            if (issue.index >= 0 && list.IsSequence() &&
+                issue.index < static_cast<int>(list.size()))
+              return {list[issue.index],
+                      section.PathOf(key) + "[" + std::to_string(issue.index) + "]"};
+            return {list, section.PathOf(key)};
+          };
+          switch (issue.part) {
+            case expr::Part::kEquation:
+              // An equation for an unknown state: the key is wrong, not the expression.
+              if (std::find(s.states.begin(), s.states.end(), issue.name) == s.states.end() &&
+                  equation_keys.count(issue.name))
+                return {equation_keys[issue.name], section.PathOf("equations") + "." + issue.name};
+              if (const auto found = equation_nodes.find(issue.name); found != equation_nodes.end())
+                return {found->second, section.PathOf("equations") + "." + issue.name};
+              return {equations, section.PathOf("equations")};
+            case expr::Part::kStateName:
+              return item("states");
+            case expr::Part::kControlName:
+              return item("controls");
+            case expr::Part::kParameterName:
+              if (issue.index >= 0 && issue.index < static_cast<int>(parameter_nodes.size()))
+                return {parameter_nodes[issue.index],
+                        section.PathOf("parameters") + "." + issue.name};
+              return {section.Get("parameters"), section.PathOf("parameters")};
+            default:
+              return {section.node(), section.PathOf("equations")};
+          }
+        });
     return {true, false};
   }
   m.delay_steps = spec->dynamics->num_delays();
@@ -167,7 +183,9 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
   return {true, true};
 }
 
-ModelSizesKnown ReadOde(MapReader& section, ModelConfig& m) { return Read(section, m, expr::ModelSpec::Kind::kOde); }
+ModelSizesKnown ReadOde(MapReader& section, ModelConfig& m) {
+  return Read(section, m, expr::ModelSpec::Kind::kOde);
+}
 ModelSizesKnown ReadDiscrete(MapReader& section, ModelConfig& m) {
   return Read(section, m, expr::ModelSpec::Kind::kDiscrete);
 }
@@ -176,7 +194,10 @@ ModelSizesKnown ReadDiscrete(MapReader& section, ModelConfig& m) {
 
 const ModelTypeEntry& OdeModelType() {
   static const ModelTypeEntry entry{
-      "ode", {"dt", "integrator", "states", "controls", "parameters", "equations"}, false, &ReadOde};
+      "ode",
+      {"dt", "integrator", "states", "controls", "parameters", "equations"},
+      false,
+      &ReadOde};
   return entry;
 }
 

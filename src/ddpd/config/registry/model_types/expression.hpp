@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // model.type ode | discrete: the user's own delayed system, written as expressions
 // (src/ddpd/expr/), compiled once with exact first and second derivatives.
@@ -9,9 +10,9 @@
 #include <functional>
 #include <utility>
 
+#include "ddpd/config/registry/model_registry.hpp"
 #include "ddpd/expr/expression_dynamics.hpp"
 #include "ddpd/expr/expression_error.hpp"
-#include "ddpd/config/registry/model_registry.hpp"
 
 namespace ddpd::io {
 
@@ -20,7 +21,9 @@ class ExpressionModelSpec final : public ModelSpec {
   expr::ModelSpec source;  // as read (names, parameter values, equation texts)
   std::shared_ptr<const expr::ExpressionDynamics> dynamics;
 
-  std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig&) const override { return dynamics; }
+  std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig&) const override {
+    return dynamics;
+  }
   void AddJson(const ModelConfig& model, nlohmann::json& json) const override;
   std::vector<std::string> StateNames(const ModelConfig&) const override { return source.states; }
 };
@@ -31,7 +34,8 @@ std::vector<std::string> ReadNameList(MapReader& section, const std::string& key
 std::vector<expr::NamedValue> ReadParameters(MapReader& section, std::vector<YAML::Node>& nodes);
 // Logs every issue of an expression error at the YAML node it belongs to. at(issue) gives the
 // node and key path of the issue's piece.
-void LogExpressionIssues(IssueLog& log, const expr::ExpressionError& error,
-                         const std::function<std::pair<YAML::Node, std::string>(const expr::ExpressionIssue&)>& at);
+void LogExpressionIssues(
+    IssueLog& log, const expr::ExpressionError& error,
+    const std::function<std::pair<YAML::Node, std::string>(const expr::ExpressionIssue&)>& at);
 
 }  // namespace ddpd::io

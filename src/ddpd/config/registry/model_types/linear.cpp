@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // model.type linear: x_{i+1} = sum_j A_j x_{i-j} + B u_i + c (models/linear_delayed.hpp);
 // k = len(A) - 1, dt only labels the t column.
 
@@ -40,7 +41,8 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
     const int n = static_cast<int>(a[0].size());
     bool ok = true;
     for (size_t j = 0; j < a.size(); ++j) {
-      auto lag = ReadMatrix(section.log(), a[j], section.PathOf("A") + "[" + std::to_string(j) + "]", n, n);
+      auto lag = ReadMatrix(section.log(), a[j],
+                            section.PathOf("A") + "[" + std::to_string(j) + "]", n, n);
       ok = ok && lag.has_value();
       if (lag) spec->lag_matrices.push_back(*lag);
     }
@@ -50,7 +52,8 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
     }
   }
   if (!section.Has("B")) {
-    section.log().Add(section.node(), section.PathOf("B"), "missing required key (expected an n x m matrix)");
+    section.log().Add(section.node(), section.PathOf("B"),
+                      "missing required key (expected an n x m matrix)");
   } else if (m.state_dim > 0) {
     auto input = ReadMatrix(section.log(), section.Get("B"), section.PathOf("B"), m.state_dim, -1);
     if (input) {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/registry/model_types/pendulum.hpp"
 
 #include <cmath>
@@ -31,7 +32,8 @@ double PendulumModelSpec::UprightAngleErrorDeg(ConstVectorRef state) const {
 
 std::string PendulumModelSpec::AngleSourceIssue(const ModelConfig&, AngleSource source) const {
   if (source == AngleSource::kVisible)
-    return "the pendulum's state is (theta, theta_dot), not visible coordinates (sin theta, -cos theta): use "
+    return "the pendulum's state is (theta, theta_dot), not visible coordinates (sin theta, -cos "
+           "theta): use "
            "angle_from: state";
   return "";
 }
@@ -47,7 +49,8 @@ void ReadPendulumParameters(MapReader& map, PendulumParameters& p) {
 }
 
 nlohmann::json PendulumParametersJson(const PendulumParameters& p, bool with_dt) {
-  nlohmann::json json = {{"mass", p.mass}, {"length", p.length}, {"damping", p.damping}, {"gravity", p.gravity}};
+  nlohmann::json json = {
+      {"mass", p.mass}, {"length", p.length}, {"damping", p.damping}, {"gravity", p.gravity}};
   if (with_dt) json["dt"] = p.dt;
   json["substeps"] = p.substeps;
   json["observation_scale"] = p.observation_scale;

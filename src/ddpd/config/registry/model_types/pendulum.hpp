@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // model.type pendulum: the true pendulum (models/pendulum_dynamics.hpp), k = 0, n = 2, m = 1.
 // Its parameters are read by one reader, shared with the `pendulum:` section of a training
@@ -23,7 +24,9 @@ class PendulumModelSpec final : public ModelSpec,
   // Positions only: scale (sin theta, -cos theta).
   std::shared_ptr<const Observation> PlantObservation() const override;
   std::string AngleSourceIssue(const ModelConfig& model, AngleSource source) const override;
-  std::vector<std::string> StateNames(const ModelConfig&) const override { return {"theta", "theta_dot"}; }
+  std::vector<std::string> StateNames(const ModelConfig&) const override {
+    return {"theta", "theta_dot"};
+  }
   // |theta - pi| wrapped into [0, 180] degrees (theta = 0 hangs, pi is upright).
   double UprightAngleErrorDeg(ConstVectorRef state) const override;
 };

@@ -1,11 +1,12 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/registry/model_types/rnn.hpp"
 
 #include <cmath>
 #include <optional>
 
+#include "ddpd/config/observation_config.hpp"
 #include "ddpd/core/delay_steps.hpp"
 #include "ddpd/expr/expression_error.hpp"
-#include "ddpd/config/observation_config.hpp"
 #include "ddpd/formats/rnn_weights_file.hpp"
 #include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/plants/pendulum_observation.hpp"
@@ -28,19 +29,21 @@ void RnnModelSpec::AddJson(const ModelConfig& m, nlohmann::json& model) const {
 
 std::string RnnModelSpec::RestHistory(const ModelConfig&, Matrix& history) const {
   if (!observation)
-    return "the network in " + weights_path + " has no observation of a plant (observation.kind is '" +
-           observation_kind + "'), so it has no at-rest window; give initial_state (n numbers) or initial_history";
+    return "the network in " + weights_path +
+           " has no observation of a plant (observation.kind is '" + observation_kind +
+           "'), so it has no at-rest window; give initial_state (n numbers) or initial_history";
   history = RnnRestHistory(weights, observation->RestValue());
   return "";
 }
 
 std::string RnnModelSpec::AngleSourceIssue(const ModelConfig& model, AngleSource source) const {
   if (source == AngleSource::kVisible && weights.visible_dim < 2)
-    return "the angle from the visible coordinates needs visible_dim >= 2, the network in " + weights_path +
-           " has " + std::to_string(weights.visible_dim);
+    return "the angle from the visible coordinates needs visible_dim >= 2, the network in " +
+           weights_path + " has " + std::to_string(weights.visible_dim);
   if (const std::string why = StateCountAngleSourceIssue(model, source); !why.empty()) return why;
   if (source == AngleSource::kState && observation_kind == "pendulum")
-    return "the network's states are the pendulum observation scale (sin theta, -cos theta), not theta: use "
+    return "the network's states are the pendulum observation scale (sin theta, -cos theta), not "
+           "theta: use "
            "angle_from: visible";
   return "";
 }
@@ -61,9 +64,12 @@ std::string ReadRecordedObservation(const RnnWeightsFile& file, RnnModelSpec& sp
   if (file.observation_kind == "pendulum") {
     spec.observation = std::make_shared<PendulumPositionObservation>(file.observation_scale);
   } else if (file.observation_kind != "none") {
-    if (!spec.plant) return "observation.plant: missing (the " + file.observation_kind + " observation needs its plant)";
+    if (!spec.plant)
+      return "observation.plant: missing (the " + file.observation_kind +
+             " observation needs its plant)";
     ObservationChoice choice{file.observation_kind, {}};
-    if (extra.contains("expressions")) choice.expressions = extra.at("expressions").get<std::vector<std::string>>();
+    if (extra.contains("expressions"))
+      choice.expressions = extra.at("expressions").get<std::vector<std::string>>();
     try {
       spec.observation = BuildObservation(*spec.plant, choice);
     } catch (const expr::ExpressionError& e) {
@@ -73,7 +79,8 @@ std::string ReadRecordedObservation(const RnnWeightsFile& file, RnnModelSpec& sp
     }
   }
   if (spec.observation && spec.observation->dim() != file.weights.visible_dim)
-    return "visible_dim: the " + file.observation_kind + " observation has " + std::to_string(spec.observation->dim()) +
+    return "visible_dim: the " + file.observation_kind + " observation has " +
+           std::to_string(spec.observation->dim()) +
            " coordinates, found visible_dim = " + std::to_string(file.weights.visible_dim);
   return "";
 }
@@ -91,17 +98,19 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
     nesting.emplace(*path);
     if (!nesting->error().empty())
       section.log().Add(section.Get("weights"), section.PathOf("weights"), nesting->error());
-    else try {
-      file = LoadRnnWeightsFile(*path);
-      loaded = true;
-    } catch (const ConfigError& e) {
-      for (const ConfigIssue& issue : e.issues())
-        section.log().Add(section.Get("weights"), section.PathOf("weights"),
-                          "cannot use the weights file " + issue.location + ": " +
-                              (issue.key.empty() ? "" : issue.key + ": ") + issue.message);
-    }
+    else
+      try {
+        file = LoadRnnWeightsFile(*path);
+        loaded = true;
+      } catch (const ConfigError& e) {
+        for (const ConfigIssue& issue : e.issues())
+          section.log().Add(section.Get("weights"), section.PathOf("weights"),
+                            "cannot use the weights file " + issue.location + ": " +
+                                (issue.key.empty() ? "" : issue.key + ": ") + issue.message);
+      }
   }
-  const bool dt_usable = ReadTimeStep(section, m, /*required=*/false, loaded && file.dt > 0 ? file.dt : kDefaultDt);
+  const bool dt_usable =
+      ReadTimeStep(section, m, /*required=*/false, loaded && file.dt > 0 ? file.dt : kDefaultDt);
   const auto delay = section.Number("delay", false);
   if (!loaded) return {};
   spec->weights = file.weights;
@@ -119,7 +128,8 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
   m.spec = spec;
   if (delay && dt_usable && WholeDelaySteps(*delay / m.dt) != m.delay_steps)
     section.log().Add(section.Get("delay"), section.PathOf("delay"),
-                      "the network in " + spec->weights_path + " has k = " + std::to_string(m.delay_steps) +
+                      "the network in " + spec->weights_path +
+                          " has k = " + std::to_string(m.delay_steps) +
                           " delay steps, so delay must be k dt = " + DescribeNumber(m.delay) +
                           " s (or be left out), found " + DescribeNumber(*delay));
   return {true, true};

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // model.type rnn: the paper's delayed recurrent network (models/delayed_rnn.hpp), loaded from a
 // weights file (formats/rnn_weights_file.hpp) that gives k, n, m and the visible states' meaning.
@@ -14,9 +15,9 @@ class RnnModelSpec final : public ModelSpec,
  public:
   std::string weights_path;
   RnnWeights weights;
-  std::string observation_kind;    // the file's (formats/rnn_weights_file.hpp)
-  double observation_scale = 0.9;  // pendulum: visible = scale (sin theta, -cos theta)
-  std::shared_ptr<const ModelConfig> plant;        // the recorded plant, if the file has one
+  std::string observation_kind;              // the file's (formats/rnn_weights_file.hpp)
+  double observation_scale = 0.9;            // pendulum: visible = scale (sin theta, -cos theta)
+  std::shared_ptr<const ModelConfig> plant;  // the recorded plant, if the file has one
   std::shared_ptr<const Observation> observation;  // the visible states' map (null: none)
 
   std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model) const override;
