@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -90,10 +91,14 @@ std::string ReadPrefix(const std::string& path, std::size_t limit, int* error) {
     return "";
   }
   if (!S_ISREG(info.st_mode)) return "";
-  std::string text(limit, '\0');
+  // Sized by the file, not by the limit: zero-filling a 1 MiB buffer for a 91-byte manifest
+  // cost 2.4 ms of page faults, twice per solve that replaces its own result. One byte more
+  // than the size shows a file that grew; the buffer then grows as it is filled.
+  std::string text(std::min<std::size_t>(limit, static_cast<std::size_t>(info.st_size) + 1), '\0');
   std::size_t have = 0;
   while (have < limit) {
-    const ssize_t got = ::read(file.fd, &text[have], limit - have);
+    if (have == text.size()) text.resize(std::min(limit, 2 * text.size() + 4096));
+    const ssize_t got = ::read(file.fd, &text[have], text.size() - have);
     if (got < 0 && errno == EINTR) continue;
     if (got < 0 && error) *error = errno;
     if (got <= 0) break;
