@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The structured delayed backward pass against the dense augmented-state reference: classic DDP
-// on w = (x_i, ..., x_{i-k}) with the shift dynamics is the same recursion (algorithm.md), so
+// on w = (x_i, ..., x_{i-k}) with the shift dynamics is the same recursion (docs/algorithm.md), so
 // both backends must produce the same policies, predictions and iterates up to rounding.
 // The last tests check the Solver's contract about which policy it returns.
 //

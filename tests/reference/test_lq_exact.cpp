@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Linear-quadratic delayed problems are solved exactly by one iteration of DDP with mu = 0 and
-// alpha = 1 tried first (algorithm.md, "Regularisation"). The optimum is computed here
+// alpha = 1 tried first (docs/algorithm.md, "Regularisation"). The optimum is computed here
 // independently of the library by a condensed batch solve:
 //   x = G U + h  (simulated here from unit inputs),   J(U) = 1/2 U^T H U + g^T U + const,
 //   U* = -H^{-1} g,  J* = J(U*),

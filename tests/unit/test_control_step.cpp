@@ -91,7 +91,7 @@ Trajectory Nominal(const Problem& problem) {
 }
 
 // Problems on which the passes are defined at mu = 0 (full DDP on the unstable CSTR is not:
-// algorithm.md): iLQR on the CSTR, and full DDP on a linear-quadratic problem (k = 3, an
+// docs/algorithm.md): iLQR on the CSTR, and full DDP on a linear-quadratic problem (k = 3, an
 // inactive lag, the history window).
 struct Case {
   const char* name;
