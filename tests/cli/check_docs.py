@@ -129,8 +129,16 @@ for page, text in texts.items():
     check(not broken, f"{rel(page)}: every relative link points to an existing file and heading" +
           "".join("\n      " + b for b in broken))
 
+# Nothing a user lacks: no path in the text (links, code spans, prose) that climbs out of the
+# source tree.
 for page, text in texts.items():
-    check("../shared" not in text and "/work/shared" not in text, f"{rel(page)}: cites nothing outside the repository")
+    leaving = []
+    for match in re.finditer(r"(?:\.\./)+[\w.-]+", text):
+        resolved = os.path.normpath(os.path.join(os.path.dirname(page), match.group(0)))
+        if not resolved.startswith(source + os.sep):
+            leaving.append(match.group(0))
+    check(not leaving, f"{rel(page)}: cites nothing outside the repository" +
+          "".join("\n      " + p for p in leaving))
 
 
 # --- runnable blocks -----------------------------------------------------------------------
