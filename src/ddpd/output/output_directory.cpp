@@ -3,6 +3,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <stdio.h>  // renameat2
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -176,6 +177,23 @@ std::size_t NameMax(fs::path path) {
   return limit > 0 ? static_cast<std::size_t>(limit) : NAME_MAX;
 }
 
+// Swaps the directories at a and b in one step (Linux's renameat2 RENAME_EXCHANGE), so that
+// neither path is ever missing; false, with nothing changed, where the system or the file system
+// does not support it (the caller then renames in two steps). Throws on any other failure.
+bool ExchangePaths(const fs::path& a, const fs::path& b) {
+#if defined(__linux__) && defined(RENAME_EXCHANGE)
+  if (::renameat2(AT_FDCWD, a.c_str(), AT_FDCWD, b.c_str(), RENAME_EXCHANGE) == 0) return true;
+  const int error = errno;
+  if (error == EINVAL || error == ENOSYS || error == ENOTSUP || error == EOPNOTSUPP) return false;
+  throw fs::filesystem_error("cannot exchange " + a.string() + " and " + b.string(), a, b,
+                             std::error_code(error, std::generic_category()));
+#else
+  (void)a;
+  (void)b;
+  return false;
+#endif
+}
+
 }  // namespace
 
 bool IsSystemFailure(int error_number) {
@@ -307,6 +325,61 @@ DirectoryLock::~DirectoryLock() {
   if (fd_ >= 0) ::close(fd_);  // releases the lock
 }
 
+SweepLock::SweepLock(const fs::path& directory) : path_(directory / kSweepLockName) {
+  // Opened, locked and written under the writers' lock, and removed under it too: a second run
+  // either finds the file held or makes its own, never an unlinked one.
+  const DirectoryLock lock(directory);
+  fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    const int error = errno;
+    if (IsSystemFailure(error)) ThrowSystemFailure("cannot open " + path_.string(), error);
+    throw OutputRefused(path_.string() + " cannot be opened as the sweep's lock file (" +
+                        std::strerror(error) + "); remove it or choose another -o DIR");
+  }
+  struct stat status {};
+  if (::fstat(fd_, &status) != 0 || !S_ISREG(status.st_mode)) {
+    ::close(fd_);
+    fd_ = -1;
+    throw OutputRefused(path_.string() +
+                        " is not a regular file; it cannot be the sweep's lock file (remove it "
+                        "or choose another -o DIR)");
+  }
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int error = errno;
+    char holder[32] = {};
+    const ssize_t got = ::pread(fd_, holder, sizeof holder - 1, 0);
+    std::string pid = got > 0 ? std::string(holder, static_cast<size_t>(got)) : "";
+    while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) pid = "unknown";
+    ::close(fd_);
+    fd_ = -1;
+    if (error != EWOULDBLOCK) ThrowSystemFailure("cannot lock " + path_.string(), error);
+    throw OutputRefused(directory.string() + " is in use by another ddpd sweep (pid " + pid +
+                        ", holding " + path_.string() +
+                        "); wait for it to finish or choose another -o DIR");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) != 0 ||
+      ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    const int error = errno;
+    ::unlink(path_.c_str());
+    ::close(fd_);
+    fd_ = -1;
+    ThrowSystemFailure("cannot write " + path_.string(), error);
+  }
+}
+
+SweepLock::~SweepLock() {
+  if (fd_ < 0) return;
+  try {
+    const DirectoryLock lock(path_.parent_path());
+    ::unlink(path_.c_str());
+  } catch (const std::exception&) {
+    // Without the writers' lock the file stays: the next sweep takes it over.
+  }
+  ::close(fd_);
+}
+
 void RemoveStaleStaging(const fs::path& target, const std::vector<std::string>& suffixes) {
   const fs::path parent = target.parent_path();
   const std::string prefix = "." + target.filename().string();
@@ -424,9 +497,21 @@ WriteReport WriteFilesAtomically(const std::string& directory,
                         (moved ? kept : stage).string());
   }
   const bool replacing = fs::exists(Status(target));
+  // Where the previous result ends up, to be removed.
+  fs::path previous = old;
   try {
-    if (replacing) fs::rename(target, old);
-    fs::rename(stage, target);
+    if (replacing && ExchangePaths(stage, target)) {
+      // One step: the new result is in place and the old one at the staging name, so a reader
+      // of the target never finds it missing. Moved aside to its usual name for the removal
+      // (if that rename fails, it is removed from the staging name).
+      std::error_code error;
+      fs::rename(stage, old, error);
+      if (error) previous = stage;
+    } else {
+      // Where the file system cannot exchange: two renames, the target missing in between.
+      if (replacing) fs::rename(target, old);
+      fs::rename(stage, target);
+    }
   } catch (...) {
     if (replacing && !fs::exists(Status(target)) && fs::exists(Status(old)))
       fs::rename(old, target, ignored);
@@ -434,11 +519,11 @@ WriteReport WriteFilesAtomically(const std::string& directory,
     throw;
   }
   if (replacing)
-    if (const std::string why = RemoveResultDirectory(old); !why.empty())
+    if (const std::string why = RemoveResultDirectory(previous); !why.empty())
       report.warning = "the new result is in " + target.string() +
                        ", but the previous one could not be removed "
                        "completely (" +
-                       why + "); what is left of it is in " + old.string() +
+                       why + "); what is left of it is in " + previous.string() +
                        " (the next run writing here removes it)";
   return report;
 }

@@ -5,7 +5,10 @@
 //
 // Files are written into a hidden staging directory beside the target (.NAME.partial-PID) and
 // renamed into place at the end, so a failed or interrupted run leaves the previous result
-// (or nothing) and never a partial one. Every result directory holds a manifest
+// (or nothing) and never a partial one. A previous result is swapped with the new one in one
+// step (renameat2 RENAME_EXCHANGE) where the file system supports it, so a reader of the target
+// never finds it missing; elsewhere it is moved aside first. Every result directory holds a
+// manifest
 // (.ddpd-manifest) listing the files ddpd wrote into it (scripts/plot.py adds its figures).
 // An existing directory is replaced only if it is empty or a ddpd result: every entry is a
 // regular file named on its manifest (no subdirectory, no link, no other name). The rule is
@@ -98,6 +101,25 @@ class DirectoryLock {
   DirectoryLock& operator=(const DirectoryLock&) = delete;
 
  private:
+  int fd_ = -1;
+};
+
+// The lock of a run that fills one directory with several results for its whole length (ddpd
+// sweep's -o DIR): the file DIR/.ddpd-sweep.lock, held with flock(LOCK_EX) and holding the
+// holder's process id, created and removed under DirectoryLock(DIR). A second holder is refused
+// at once: OutputRefused naming the holder's pid. A lock file left by a killed or interrupted
+// holder is taken over (its flock ended with the process). Throws OutputIoError when the system
+// fails, OutputRefused when the lock file's path is not a regular file.
+inline constexpr const char* kSweepLockName = ".ddpd-sweep.lock";
+class SweepLock {
+ public:
+  explicit SweepLock(const std::filesystem::path& directory);
+  ~SweepLock();  // removes the lock file
+  SweepLock(const SweepLock&) = delete;
+  SweepLock& operator=(const SweepLock&) = delete;
+
+ private:
+  std::filesystem::path path_;
   int fd_ = -1;
 };
 

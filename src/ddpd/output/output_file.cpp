@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -98,6 +99,21 @@ void WriteFileAtomically(const std::string& path, const std::string& text,
   } catch (...) {
     fs::remove(temporary, ignored);
     throw;
+  }
+}
+
+void RemoveOutputFile(const std::string& path, const std::function<std::string()>& check) {
+  const fs::path target = ResolveOutputPath(path);
+  std::error_code error;
+  if (!fs::is_directory(target.parent_path(), error)) return;  // nothing there to remove
+  const DirectoryLock lock(target.parent_path());
+  if (!fs::exists(fs::symlink_status(target, error))) return;
+  if (const std::string why = check ? check() : ""; !why.empty()) throw OutputRefused(why);
+  if (::unlink(target.c_str()) != 0 && errno != ENOENT) {
+    const int failure = errno;
+    const std::string message = "cannot remove " + path + ": " + std::strerror(failure);
+    if (IsSystemFailure(failure)) throw OutputIoError(message);
+    throw std::runtime_error(message);
   }
 }
 

@@ -32,4 +32,9 @@ std::string CheckOutputFile(const std::string& path,
 void WriteFileAtomically(const std::string& path, const std::string& text,
                          const std::function<std::string()>& check);
 
+// Removes the file at path, if there is one, under the same lock after check() ("" = may
+// replace) said again that it is of its kind: an output that describes others (ddpd sweep's
+// table) is gone before they change. Throws OutputRefused (nothing removed) or OutputIoError.
+void RemoveOutputFile(const std::string& path, const std::function<std::string()>& check);
+
 }  // namespace ddpd::io
