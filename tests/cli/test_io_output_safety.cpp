@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <random>
@@ -393,6 +394,35 @@ TEST_CASE(
     pids.clear();
   }
   for (int code : codes) CHECK(code == 0);
+  CHECK(CompleteSolveResult(out));
+  CHECK(Leftovers(tmp.path).empty());
+}
+
+TEST_CASE("a reader of a result directory never finds it missing while runs replace it") {
+  // The old result was moved aside and the new one renamed into place in two steps: a reader
+  // polling DIR/result.json found nothing in between (a few times in 30 replacements). Now the
+  // two are exchanged in one step (renameat2 RENAME_EXCHANGE).
+  TempDir tmp;
+  const fs::path cfg = tmp.path / "c.yaml", out = tmp.path / "r";
+  Write(cfg, kTiny);
+  REQUIRE(Run("solve " + cfg.string() + " -q -o " + out.string()) == 0);
+  std::atomic<bool> stop{false};
+  std::atomic<long> polls{0}, misses{0};
+  std::thread reader([&] {
+    const std::string path = (out / "result.json").string();
+    while (!stop) {
+      ++polls;
+      if (::access(path.c_str(), F_OK) != 0) ++misses;
+    }
+  });
+  int failures = 0;
+  for (int i = 0; i < 30; ++i)
+    failures += Run("solve " + cfg.string() + " -q -o " + out.string()) != 0;
+  stop = true;
+  reader.join();
+  INFO(polls << " polls");
+  CHECK(failures == 0);
+  CHECK(misses == 0);
   CHECK(CompleteSolveResult(out));
   CHECK(Leftovers(tmp.path).empty());
 }
