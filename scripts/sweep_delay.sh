@@ -7,7 +7,8 @@
 #   e.g. scripts/sweep_delay.sh configs/cstr_paper.yaml "0 0.1 0.2 0.3 0.4 0.5" -j 2
 # Writes OUTPUT_DIR/tau_<delay>/ per job and OUTPUT_DIR/sweep.csv (default out/sweep_<config>).
 # CONFIG, OUTPUT_DIR and DDPD are relative to the current directory. Exits 1 (naming them) if
-# any delay failed; sweep.csv then holds the delays that were solved.
+# any delay failed (sweep.csv then holds the delays that were written), else 5 (naming them)
+# if a written delay did not converge (status iteration_limit or stalled), else 0.
 # One ddpd process per delay: the path for several machines or a job scheduler (docs/getting-started.md,
 # "Scripts", has a Slurm array). On one machine `ddpd sweep CONFIG --param model.delay --values LIST -o DIR`
 # solves every delay in one process (about 2x faster over 21 paper-CSTR delays, scripts/bench_sweep.sh);
@@ -21,7 +22,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 # Debian's python3-matplotlib is installed for /usr/bin/python3 (not for a pyenv/venv python).
 python=${PYTHON:-/usr/bin/python3}
 [[ -x $python ]] || python=python3
-usage() { sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 (($# >= 2)) || usage
 config=$1 delays=$2
 shift 2
@@ -55,7 +56,8 @@ run_one() {
   # shellcheck disable=SC2086
   "$DDPD_BIN" solve "$SWEEP_CONFIG" -q --set "model.delay=$1" -o "$SWEEP_OUT/tau_$1" $SWEEP_EXTRA || rc=$?
   echo "$rc" > "$SWEEP_STATUS/$1"
-  ((rc == 0)) || echo "sweep_delay.sh: delay $1 failed (ddpd exit $rc)" >&2
+  # 5: written, but the solve did not converge (counted below from sweep.csv's status)
+  ((rc == 0 || rc == 5)) || echo "sweep_delay.sh: delay $1 failed (ddpd exit $rc)" >&2
   return 0
 }
 export -f run_one
@@ -68,7 +70,7 @@ if ((warm)); then
     # shellcheck disable=SC2086
     "$ddpd" solve "$config" -q --set "model.delay=$d" "${start[@]}" -o "$out/tau_$d" $SWEEP_EXTRA || rc=$?
     echo "$rc" > "$status_dir/$d"
-    if ((rc == 0)); then
+    if ((rc == 0 || rc == 5)); then
       previous=$out/tau_$d
     else
       echo "sweep_delay.sh: delay $d failed (ddpd exit $rc)" >&2
@@ -82,7 +84,10 @@ fi
 
 dirs=() failed=()
 for d in $delays; do
-  if [[ $(cat "$status_dir/$d" 2>/dev/null) == 0 ]]; then dirs+=("$out/tau_$d"); else failed+=("$d"); fi
+  case $(cat "$status_dir/$d" 2>/dev/null) in
+    0 | 5) dirs+=("$out/tau_$d") ;;
+    *) failed+=("$d") ;;
+  esac
 done
 if ((${#dirs[@]})); then
   "$python" "$root/scripts/summarize.py" --sweep "${dirs[@]}" > "$out/sweep.csv"
@@ -94,4 +99,10 @@ column -s, -t < "$out/sweep.csv" 2>/dev/null || cat "$out/sweep.csv"
 if ((${#failed[@]})); then
   echo "sweep_delay.sh: ${#failed[@]} of $(wc -w <<<"$delays") delays failed: ${failed[*]} (see the errors above)" >&2
   exit 1
+fi
+# Written but not converged (by the status column, whatever ddpd solve's exit status was).
+not_converged=$(awk -F, 'NR > 1 && $5 != "converged" {printf "%s%s", sep, $1; sep = " "}' "$out/sweep.csv")
+if [[ -n $not_converged ]]; then
+  echo "sweep_delay.sh: $(wc -w <<<"$not_converged") of $(wc -w <<<"$delays") delays did not converge: $not_converged (see sweep.csv's status)" >&2
+  exit 5
 fi

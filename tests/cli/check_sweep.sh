@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # scripts/sweep_delay.sh as a user runs it from their own directory: relative
 # config and output paths resolve against the caller's directory, a failed delay makes the exit
-# status 1 and is named, and no other script's usage text appears. Usage: check_sweep.sh DDPD SOURCE_DIR
+# status 1 and is named, one that did not converge makes it 5 and is named, and no other
+# script's usage text appears. Usage: check_sweep.sh DDPD SOURCE_DIR
 set -uo pipefail
 ddpd=$1 source=$2
 work=$(mktemp -d)
@@ -41,6 +42,18 @@ DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.2 0.123 0.1" --war
 status=$?
 check $((status != 1)) "--warm: exit 1 when a delay fails (exit $status)"
 [[ $(cut -d, -f1 warm/sweep.csv | tr '\n' ' ') == "delay 0.2 0.1 " ]]; check $? "--warm: sweep.csv in the caller's directory"
+
+# Every delay written, one not converged (an iteration limit): exit 5, naming it, and its
+# tau_D/ counted in sweep.csv.
+# (With 13 iterations, 0.1 and 0.5 converge and 0.2 needs one more.)
+DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.1 0.2" -o limit -- --set solver.max_iterations=13 >out5.txt 2>err5.txt
+status=$?
+check $((status != 5)) "exit 5 when a delay did not converge (exit $status)"
+grep -q "1 of 2 delays did not converge: 0.2" err5.txt; check $? "the delay that did not converge is named"
+[[ $(cut -d, -f1,5 limit/sweep.csv | tr '\n' ' ') == "delay,status 0.1,converged 0.2,iteration_limit " ]]; check $? "sweep.csv holds both delays and their status"
+DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.5 0.2" --warm -o limit_warm -- --set solver.max_iterations=1 >/dev/null 2>&1
+status=$?
+check $((status != 5)) "--warm: exit 5 when a delay did not converge (exit $status)"
 
 # All delays solved: exit 0.
 DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.1 0.2" -o ok >/dev/null 2>&1
