@@ -28,14 +28,24 @@ times=$out/times.csv
 echo "round,what,wall_s,cpu_s" > "$times"
 
 measure() {  # measure ROUND WHAT COMMAND...: wall and user+sys of the command and its children
-  local round=$1 what=$2
+  local round=$1 what=$2 rc=0
   shift 2
   local TIMEFORMAT='%3R %3U %3S'  # bash's time: milliseconds (GNU time prints 10 ms)
-  { time "$@" >/dev/null 2>"$out/stderr.txt" || { cat "$out/stderr.txt" >&2; exit 1; }; } 2>"$out/time.txt"
+  # Exit 5 (every value written, one did not converge, e.g. with CONFIG's iteration limit) is a
+  # complete run to time; any other failure ends the benchmark.
+  { time "$@" >/dev/null 2>"$out/stderr.txt" || rc=$?; } 2>"$out/time.txt"
+  ((rc == 0 || rc == 5)) || { cat "$out/stderr.txt" >&2; exit 1; }
   awk -v r="$round" -v w="$what" '{print r "," w "," $1 "," $2 + $3}' "$out/time.txt" >> "$times"
 }
-loop() {
-  for d in $delays; do "$ddpd" solve "$config" -q --no-timings --set "model.delay=$d" -o "$out/loop/delay_$d"; done
+loop() {  # exit 5 (written, not converged) like the sweep's
+  local d rc worst=0
+  for d in $delays; do
+    rc=0
+    "$ddpd" solve "$config" -q --no-timings --set "model.delay=$d" -o "$out/loop/delay_$d" || rc=$?
+    ((rc == 0 || rc == 5)) || return "$rc"
+    ((rc == 0)) || worst=5
+  done
+  return "$worst"
 }
 export -f loop
 export ddpd config out delays
