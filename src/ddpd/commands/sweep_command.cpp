@@ -399,10 +399,15 @@ int RunSweep(const SweepCommandOptions& o) {
   // The memory of jobs solves at once, each value's problem built for its estimate and dropped.
   const int jobs = o.warm ? 1 : WorkerCount(o.jobs, static_cast<int>(runs.size()));
   io::MemoryEstimate largest;
-  for (auto& run : runs) {
-    const io::MemoryEstimate estimate =
-        io::EstimateSolveMemory(run.config, io::BuildProblem(run.config));
-    if (estimate.bytes > largest.bytes) largest = estimate;
+  try {
+    for (auto& run : runs) {
+      const io::MemoryEstimate estimate =
+          io::EstimateSolveMemory(run.config, io::BuildProblem(run.config));
+      if (estimate.bytes > largest.bytes) largest = estimate;
+    }
+  } catch (const io::ConfigError& e) {
+    ReportConfigError(e, o.config_path);
+    return kExitInvalidInput;
   }
   largest.bytes *= jobs;  // that many solves at once
   if (jobs > 1) largest.what = "sweep (" + std::to_string(jobs) + " solves at once, -j)";
