@@ -294,8 +294,9 @@ int RunSweep(const SweepCommandOptions& o) {
     return kExitInvalidInput;
   }
 
-  // Every value's config, read and checked before anything is solved (its problem and initial
-  // controls are built here to check them, and again when the value is solved).
+  // Every value's config, read and checked before anything is solved (its initial controls are
+  // built here to check them and its problem for the memory estimate below, both dropped and
+  // built again when the value is solved).
   std::vector<ValueRun> runs(values.size());
   bool bad = false;
   for (size_t i = 0; i < values.size(); ++i) {
