@@ -19,6 +19,23 @@
 #include <vector>
 
 #include "cli_runner.hpp"
+#include "skip.hpp"
+
+// The instrumented build (scripts/build_instrumented.sh) runs an ASan binary, 50-100x slower
+// and keeping freed memory in quarantine (its resident memory follows what was allocated, not
+// what is live).
+#if defined(__SANITIZE_ADDRESS__)
+#define DDPD_TEST_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DDPD_TEST_UNDER_ASAN 1
+#endif
+#endif
+#ifdef DDPD_TEST_UNDER_ASAN
+constexpr bool kUnderAddressSanitizer = true;
+#else
+constexpr bool kUnderAddressSanitizer = false;
+#endif
 
 namespace {
 
@@ -117,16 +134,19 @@ TEST_CASE("an interrupted re-run of a sweep leaves no sweep.csv of the earlier r
   // named J values the directories no longer held.
   TempDir tmp;
   const fs::path out = tmp.path / "sweep";
-  const std::vector<std::string> args = {"sweep",        kPaper,     "--param", "horizon",
-                                         "--values",     "50,30000", "-j",      "1",
-                                         "--no-timings", "-q",       "-o",      out.string()};
+  const std::vector<std::string> args = {
+      "sweep",   kPaper,     "--param",
+      "horizon", "--values", kUnderAddressSanitizer ? "50,3000" : "50,30000",
+      "-j",      "1",        "--no-timings",
+      "-q",      "-o",       out.string()};
   std::vector<std::string> first = args;
   first.insert(first.end(), {"--set", "solver.max_iterations=2"});
   const int first_code = Wait(Spawn(first));
   REQUIRE((first_code == 5 || first_code == 0));  // written; whether it converged is not the point
   RequireTableDescribesDirectories(out);
   const std::string before = Read(out / "horizon_50" / "result.json");
-  // The second run changes horizon_50 first (-j 1 solves in order), then solves N = 30000 for
+  // The second run changes horizon_50 first (-j 1 solves in order), then solves N = 30000 (3000
+  // under ASan) for
   // long enough to be interrupted there.
   std::vector<std::string> second = args;
   second.insert(second.end(), {"--set", "solver.max_iterations=4"});
@@ -150,13 +170,14 @@ TEST_CASE("a second sweep into the same -o while one runs is refused, exit 2, na
   // Both ran and exited 0, and rows of sweep.csv disagreed with the result.json beside them.
   TempDir tmp;
   const fs::path out = tmp.path / "sweep", err = tmp.path / "err.txt";
-  const std::vector<std::string> args = {"sweep",        kPaper,
-                                         "--param",      "solver.regularization.initial",
-                                         "--values",     "1e-6,2e-6,3e-6,4e-6,5e-6,6e-6",
-                                         "-j",           "1",
-                                         "--set",        "horizon=6000",
-                                         "--no-timings", "-q",
-                                         "-o",           out.string()};
+  const std::vector<std::string> args = {
+      "sweep",        kPaper,
+      "--param",      "solver.regularization.initial",
+      "--values",     "1e-6,2e-6,3e-6,4e-6,5e-6,6e-6",
+      "-j",           "1",
+      "--set",        kUnderAddressSanitizer ? "horizon=600" : "horizon=6000",
+      "--no-timings", "-q",
+      "-o",           out.string()};
   const pid_t first = Spawn(args);
   // Once a value's directory is there, the first sweep holds DIR.
   REQUIRE(WaitFor([&] { return fs::exists(out / "initial_1e-6" / "result.json"); },
@@ -308,6 +329,11 @@ TEST_CASE("sweep's peak memory does not grow with the number of values") {
   // jobs + 1 values are held at once. The tolerance, 10 MB, is about one more value in flight
   // (its policy alone is m n (k + 1) N doubles = 7 MB) plus allocator slack; 21 more values
   // held to the end would be 57 MB.
+  if (kUnderAddressSanitizer) {
+    DDPD_SKIP(
+        "under AddressSanitizer: its quarantine keeps freed memory resident (the Release run "
+        "covers it)");
+  }
   TempDir tmp;
   const auto peak = [&](int values) {
     std::string list;
