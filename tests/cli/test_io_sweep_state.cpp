@@ -252,6 +252,16 @@ TEST_CASE("sweep exits 5 when a value did not converge, 0 when every value conve
   CHECK(rows[1][1] == "converged");
   RequireTableDescribesDirectories(out);
   CHECK(Run(base + " --param solver.max_iterations --values 50,100") == 0);
+  // A value without a finite solution is more serious than one that did not converge: 3. (From
+  // u = 30, dt = 0.5 s diverges; dt = 0.05 s stops at the iteration limit.)
+  CHECK(Run(base +
+            " --set initial_controls=[30,30] --set model.delay=0 --set solver.max_iterations=2 "
+            "--param model.dt --values 0.05,0.5") == 3);
+  const auto mixed = Rows(out / "sweep.csv");
+  REQUIRE(mixed.size() == 2);
+  CHECK(mixed[0][1] == "iteration_limit");
+  CHECK(mixed[1][1] == "no_finite_solution");
+  RequireTableDescribesDirectories(out);
   // With --warm too.
   CHECK(Run(base + " --param model.delay --values 0.5,0.25 --warm --set solver.max_iterations=3") ==
         5);
