@@ -212,7 +212,7 @@ TEST_CASE("the sweep lock of a killed sweep is taken over; a lock that is not a 
   // A refused sweep into a new directory leaves nothing behind.
   const fs::path fresh = tmp.path / "fresh";
   CHECK(Run("sweep " + kPaper + " --param model.delay --values 0 -q --max-memory 1K -o " +
-            fresh.string()) == 2);
+            (fresh / "a" / "b").string()) == 2);
   CHECK_FALSE(fs::exists(fresh));
 }
 

@@ -254,12 +254,15 @@ void SolveWarm(std::vector<ValueRun>& runs, const std::string& format, bool quie
   }
 }
 
-// Removes the directory it was made for at scope exit if it is empty then (the sweep created
-// DIR but was refused before writing anything into it).
+// Removes at scope exit the directories the sweep made for DIR (DIR and its missing parents,
+// up to `top`), each only if it is empty then: the sweep was refused before writing anything.
 struct RemoveIfEmpty {
-  fs::path directory;
+  fs::path directory, top;
   ~RemoveIfEmpty() {
-    if (!directory.empty()) ::rmdir(directory.c_str());
+    if (directory.empty()) return;
+    for (fs::path d = directory; ::rmdir(d.c_str()) == 0 && d != top && d.has_parent_path();
+         d = d.parent_path()) {
+    }
   }
 };
 
@@ -371,8 +374,12 @@ int RunSweep(const SweepCommandOptions& o) {
   try {
     std::error_code error;
     if (!fs::exists(dir, error)) {
+      fs::path top = dir;  // the outermost directory that does not exist yet
+      while (top.has_parent_path() && top.parent_path() != top &&
+             !fs::exists(top.parent_path(), error))
+        top = top.parent_path();
       fs::create_directories(dir);
-      made.directory = dir;
+      made.directory = dir, made.top = top;
     }
     lock.emplace(dir);
   } catch (const io::OutputRefused& e) {
