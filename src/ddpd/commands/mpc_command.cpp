@@ -54,6 +54,7 @@ int RunMpc(const MpcCommandOptions& o) {
     observation.map = map;
     observation.network = model.dynamics;
     observation.network_history = model.initial_history;
+    observation.network_time_step = model.time_step;
     observation.observer_settings = mpc.observer_settings;
     const bool kalman = mpc.observer_settings.correction == ObserverCorrection::kKalman;
     if (!o.quiet)

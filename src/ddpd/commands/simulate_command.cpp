@@ -72,6 +72,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
       return report("simulation.observer", why);
     observation.network = network.dynamics;
     observation.network_history = network.initial_history;
+    observation.network_time_step = network.time_step;
     observation.observer_settings = config.simulation.observer_settings;
     const bool kalman = observation.observer_settings.correction == ObserverCorrection::kKalman;
     if (!o.quiet)

@@ -45,6 +45,9 @@ struct PlantObservation {
   std::shared_ptr<const DelayedDynamics> network;  // null: no observer
   Matrix network_history;  // the network's initial window (n_p x (k_p+1), newest first)
   NetworkObserverSettings observer_settings;  // how the observer corrects its estimate
+  // The network's dt: the observer evaluates it on the window of step i at t = i dt, the time
+  // the plant is at (0: at t = 0 throughout, for a network that does not read t).
+  double network_time_step = 0;
   int dim() const { return map ? map->dim() : 0; }
   bool observer() const { return map && network; }
 };

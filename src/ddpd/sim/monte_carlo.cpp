@@ -21,9 +21,9 @@ struct ControllerWorkspace {
         deviation(dim),
         map_scratch(observation.map ? observation.map->CreateScratch() : nullptr) {
     if (observation.observer())
-      observer = std::make_unique<NetworkObserver>(observation.network, observation.map,
-                                                   observation.network_history, steps,
-                                                   observation.observer_settings);
+      observer = std::make_unique<NetworkObserver>(
+          observation.network, observation.map, observation.network_history, steps,
+          observation.observer_settings, observation.network_time_step);
   }
   Vector observed, deviation;
   std::unique_ptr<NetworkObserver> observer;  // simulation.observer: network or kalman

@@ -9,8 +9,8 @@ namespace ddpd {
 NetworkObserver::NetworkObserver(std::shared_ptr<const DelayedDynamics> network,
                                  std::shared_ptr<const Observation> observation,
                                  const Matrix& network_history, int steps,
-                                 const NetworkObserverSettings& settings)
-    : network_(std::move(network)), observation_(std::move(observation)) {
+                                 const NetworkObserverSettings& settings, double time_step)
+    : network_(std::move(network)), observation_(std::move(observation)), time_step_(time_step) {
   if (!network_ || !observation_)
     throw std::invalid_argument("observer: a network and an observation are needed");
   const int n = network_->state_dim();
@@ -43,7 +43,7 @@ void NetworkObserver::Advance(ConstVectorRef control, ConstVectorRef plant_state
   if (time_ + 1 + k_ >= states_.cols())
     throw std::out_of_range("observer: more steps than it was sized for");
   const int c = time_ + k_;  // column of z_i
-  const WindowView window(states_.data() + c * states_.rows(), state_dim(), k_);
+  const WindowView window(states_.data() + c * states_.rows(), state_dim(), k_, time_ * time_step_);
   network_->Next(window, control, states_.col(c + 1), scratch_.get());
   observation_->Map(plant_state_next, observed_, observation_scratch_.get());
   // The filter refuses only a singular innovation covariance (measurement variance 0): then

@@ -34,11 +34,13 @@ namespace ddpd {
 class NetworkObserver {
  public:
   // network_history: n x (k+1), newest first (the network's initial window, e.g. its rest
-  // window); steps: how many Advance calls a run makes at most. Throws std::invalid_argument
-  // when the observation does not fit the network (dim > n) or the history has the wrong size.
+  // window); steps: how many Advance calls a run makes at most; time_step: the network's dt,
+  // the step from z_i is evaluated at t = i time_step (the plant's time at step i). Throws
+  // std::invalid_argument when the observation does not fit the network (dim > n) or the history
+  // has the wrong size.
   NetworkObserver(std::shared_ptr<const DelayedDynamics> network,
                   std::shared_ptr<const Observation> observation, const Matrix& network_history,
-                  int steps, const NetworkObserverSettings& settings = {});
+                  int steps, const NetworkObserverSettings& settings = {}, double time_step = 0);
 
   // Starts a run at time 0 from the plant's state x_0.
   void Reset(ConstVectorRef plant_state);
@@ -65,6 +67,7 @@ class NetworkObserver {
   Vector observed_;
   std::unique_ptr<WindowKalmanFilter> filter_;  // kKalman only
   int k_ = 0, time_ = 0;
+  double time_step_ = 0;
 };
 
 }  // namespace ddpd

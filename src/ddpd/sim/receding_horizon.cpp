@@ -13,6 +13,7 @@
 #include "ddpd/core/parallel_for.hpp"
 #include "ddpd/sim/network_observer.hpp"
 #include "ddpd/sim/normal_stream.hpp"
+#include "ddpd/sim/time_origin.hpp"
 #include "ddpd/solver/feedback_law.hpp"
 #include "ddpd/solver/rollout.hpp"
 #include "ddpd/solver/solver.hpp"
@@ -70,7 +71,8 @@ class MpcWorker {
  public:
   MpcWorker(const Problem& model, const SolverOptions& solver_options, const Problem& plant,
             const RecedingHorizonOptions& o, const PlantObservation& observation)
-      : model_(model),
+      : origin_(std::make_shared<TimeOrigin>()),
+        model_(ShiftedInTime(model, origin_)),
         plant_(plant),
         o_(o),
         first_limit_(solver_options.max_iterations),
@@ -83,7 +85,7 @@ class MpcWorker {
     for (int i = 0; i < o.steps; i += o.resolve_every) {
       const int h = ResolveHorizon(o, i);
       if (solvers_[h]) continue;
-      Problem p = model;
+      Problem p = model_;  // each re-solve sees the absolute time of its steps
       p.horizon = h;
       solvers_[h] = std::make_unique<Solver>(p, options);
       warm_[h] = Trajectory(p);
@@ -94,9 +96,9 @@ class MpcWorker {
     warm_control_ = Vector::Zero(model.control_dim());
     warm_scratch_ = model.dynamics->CreateScratch();
     if (observation.observer())
-      observer_ = std::make_unique<NetworkObserver>(observation.network, observation.map,
-                                                    observation.network_history, o.steps,
-                                                    observation.observer_settings);
+      observer_ = std::make_unique<NetworkObserver>(
+          observation.network, observation.map, observation.network_history, o.steps,
+          observation.observer_settings, observation.network_time_step);
     // A pointer fits std::function's small buffer: constructing the callback allocates nothing.
     callback_ = [limit = &limit_](const IterationRecord& r) {
       return r.iteration >= *limit ? IterationDecision::kStop : IterationDecision::kContinue;
@@ -143,6 +145,7 @@ class MpcWorker {
         }
         Trajectory& warm_traj = warm_[h];
         Matrix& warm = warm_traj.controls;
+        origin_->step = i;  // the warm start's rollout and the re-solve start at t = i dt
         if (i == 0) {
           ShiftWarmStart(initial_controls, 0, warm);
         } else if (plan) {
@@ -208,7 +211,8 @@ class MpcWorker {
   }
 
  private:
-  const Problem& model_;
+  std::shared_ptr<TimeOrigin> origin_;  // the step of the re-solve under way
+  Problem model_;                       // the model and its costs seen from origin_
   const Problem& plant_;
   const RecedingHorizonOptions& o_;
   int first_limit_;
