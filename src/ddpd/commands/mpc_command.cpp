@@ -7,11 +7,13 @@
 #include <cmath>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/commands/non_finite_report.hpp"
 #include "ddpd/config/memory_estimate.hpp"
 #include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/output/mpc_writer.hpp"
 #include "ddpd/output/output_directory.hpp"
 #include "ddpd/sim/plant_fit.hpp"
+#include "ddpd/sim/time_origin.hpp"
 
 namespace ddpd::commands {
 
@@ -103,6 +105,17 @@ int RunMpc(const MpcCommandOptions& o) {
   try {
     result = RunRecedingHorizon(model, config.solver, loaded.initial_controls, plant, options,
                                 observation, progress);
+  } catch (const NonFinitePlanError& e) {
+    // The re-solve's problem, at the absolute time of its steps.
+    Problem resolve = model;
+    resolve.horizon = static_cast<int>(e.plan.controls.cols());
+    const auto origin = std::make_shared<TimeOrigin>();
+    origin->step = e.step;
+    spdlog::error(
+        "{}; nothing was written",
+        NonFiniteMessage(fmt::format("mpc: sample {}, re-solve at step {}", e.sample, e.step),
+                         config, ShiftedInTime(resolve, origin), e.plan));
+    return kExitNoSolution;
   } catch (const std::exception& e) {
     spdlog::error("mpc: {}; nothing was written", e.what());
     return kExitInternalError;

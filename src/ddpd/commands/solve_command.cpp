@@ -6,6 +6,7 @@
 #include "ddpd/commands/config_loading.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
+#include "ddpd/commands/non_finite_report.hpp"
 #include "ddpd/commands/progress_printer.hpp"
 #include "ddpd/config/memory_estimate.hpp"
 #include "ddpd/config/registry/problem_builder.hpp"
@@ -64,6 +65,11 @@ int RunSolve(const SolveCommandOptions& o) {
   });
   if (summary.status == SolverStatus::kNoFiniteSolution) {
     spdlog::error("{}; nothing was written", summary.Message());
+    return kExitNoSolution;
+  }
+  if (!SolutionFinite(solver.trajectory(), solver.policy())) {
+    spdlog::error("{}; nothing was written",
+                  NonFiniteMessage(o.config_path, config, problem, solver.trajectory()));
     return kExitNoSolution;
   }
   if (const int written =

@@ -14,6 +14,7 @@
 #include <optional>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/commands/non_finite_report.hpp"
 #include "ddpd/config/sweep_values.hpp"
 #include "ddpd/core/parallel_for.hpp"
 #include "ddpd/formats/csv_field.hpp"
@@ -84,6 +85,12 @@ void WriteValue(ValueRun& run, const Solution& s, const std::string& format, boo
   }
   if (s.summary.status == SolverStatus::kNoFiniteSolution) {
     spdlog::error("{}: {}; nothing was written for this value", run.directory, s.summary.Message());
+    run.exit_code = kExitNoSolution;
+    return;
+  }
+  if (!SolutionFinite(s.trajectory, s.policy)) {
+    spdlog::error("{}; nothing was written for this value",
+                  NonFiniteMessage(run.directory, run.config, *run.problem, s.trajectory));
     run.exit_code = kExitNoSolution;
     return;
   }

@@ -30,7 +30,9 @@ std::string SamplesCsv(const Problem& plant, size_t count,
       }
       for (int r = 0; r < m; ++r) {
         out += ",";
-        if (i < sample.steps_completed && i < N) AppendNumber(out, sample.controls(r, i));
+        // Nor a control that stopped being finite as the sample diverged: no NaN is written.
+        if (i < sample.steps_completed && i < N && std::isfinite(sample.controls(r, i)))
+          AppendNumber(out, sample.controls(r, i));
       }
       out += "\n";
     }

@@ -57,7 +57,26 @@ bool ClosedLoopWarmStart(const Problem& model, const Trajectory& previous, const
   return true;
 }
 
+NonFinitePlanError::NonFinitePlanError(int sample_index, int step_index, Trajectory trajectory)
+    : std::runtime_error("mpc: sample " + std::to_string(sample_index) + ", re-solve at step " +
+                         std::to_string(step_index) +
+                         ": the plan is not finite (a derivative of the model or the cost is "
+                         "not finite along it)"),
+      sample(sample_index),
+      step(step_index),
+      plan(std::move(trajectory)) {}
+
 namespace {
+
+bool PlanFinite(const Solver& solver) {
+  const Trajectory& x = solver.trajectory();
+  const Policy& policy = solver.policy();
+  if (!x.states.allFinite() || !x.controls.allFinite() || !policy.feedforward.allFinite())
+    return false;
+  for (const Matrix& gain : policy.gains)
+    if (!gain.allFinite()) return false;
+  return true;
+}
 
 // CPU seconds of the calling thread (0 where the clock is unavailable).
 double ThreadCpuSeconds() {
@@ -117,6 +136,7 @@ class MpcWorker {
     run.diverged = false;
     run.steps_completed = 0;
     out.resolves.clear();
+    out.non_finite_step = -1;
     out.resolves.reserve(static_cast<size_t>((steps + o_.resolve_every - 1) / o_.resolve_every));
     plant_traj_.SetHistory(plant_.initial_history);
     if (observer_) observer_->Reset(plant_traj_.state(0));
@@ -172,6 +192,12 @@ class MpcWorker {
             summary_.status == SolverStatus::kNoFiniteSolution ? 0.0 : summary_.final_cost;
         out.resolves.push_back(record);
         plan_start = i;
+        if (summary_.status != SolverStatus::kNoFiniteSolution && !PlanFinite(solver)) {
+          // No policy to apply (never written): RunRecedingHorizon reports it.
+          out.non_finite_step = i;
+          out.non_finite_plan = solver.trajectory();
+          return;
+        }
         if (summary_.status == SolverStatus::kNoFiniteSolution) {
           plan = nullptr;
           fallback = &warm;
@@ -275,6 +301,10 @@ RecedingHorizonResult RunRecedingHorizon(const Problem& model, const SolverOptio
       if (progress) progress(done);
     };
   });
+  for (size_t s = 0; s < result.samples.size(); ++s)
+    if (MpcSampleOutcome& sample = result.samples[s]; sample.non_finite_step >= 0)
+      throw NonFinitePlanError(static_cast<int>(s), sample.non_finite_step,
+                               std::move(sample.non_finite_plan));
   return result;
 }
 

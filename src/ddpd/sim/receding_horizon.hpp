@@ -21,6 +21,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <vector>
 
 #include "ddpd/model/problem.hpp"
@@ -61,6 +62,22 @@ struct ResolveRecord {
 struct MpcSampleOutcome {
   SampleOutcome run;  // plant states (times 0..steps), applied controls, divergence, cost
   std::vector<ResolveRecord> resolves;
+  // >= 0: the step whose re-solve returned a plan that is not finite (the sample stopped
+  // there); non_finite_plan is that re-solve's trajectory.
+  int non_finite_step = -1;
+  Trajectory non_finite_plan;
+};
+
+// Thrown by RunRecedingHorizon when a re-solve returns a plan (states, controls, feed-forward
+// or gains) that is not finite: a derivative of the model or the cost is not finite along it
+// (e.g. pow(x, x) at x = 0), so there is no policy to apply. The lowest such sample is
+// reported, whatever the thread count.
+class NonFinitePlanError : public std::runtime_error {
+ public:
+  NonFinitePlanError(int sample, int step, Trajectory plan);
+  int sample, step;
+  // The re-solve's trajectory; its window c is labelled c dt, the absolute time is step + c.
+  Trajectory plan;
 };
 
 struct RecedingHorizonResult {
@@ -70,7 +87,8 @@ struct RecedingHorizonResult {
   Matrix first_plan_states;
 };
 
-// Throws std::invalid_argument when the model, the plant and the options do not fit:
+// Throws std::invalid_argument when the model, the plant and the options do not fit, and
+// NonFinitePlanError when a re-solve's plan is not finite:
 // model: the controller's problem (dynamics, cost, control bounds, initial history used by the
 //        first solve only for a network observer's initial window), any horizon;
 // initial_controls: m x (any N >= 1), the first solve's warm start (cut or its last column
