@@ -117,6 +117,24 @@ int RunSimulate(const SimulateCommandOptions& o) {
     ReportConfigError(io::ConfigError(issues), o.config_path);
     return kExitInvalidInput;
   }
+  // The policy belongs to the config's problem model (the plant may differ: simulation.plant).
+  if (policy_file.model.is_null()) {
+    spdlog::warn(
+        "policy {} records no model (written by an older ddpd): it cannot be checked to be "
+        "solved for the config's model",
+        o.policy_path);
+  } else {
+    for (const io::ModelDifference& d :
+         io::ModelDifferences(policy_file.model, io::ModelFingerprint(config.model)))
+      issues.push_back({policy_file.Where("policy.model"), "policy.model",
+                        "policy " + o.policy_path + " was solved for a model with " + d.policy +
+                            ", the config's model (at " + config.Where("model") + ") has " +
+                            d.config});
+    if (!issues.empty()) {
+      ReportConfigError(io::ConfigError(issues), o.config_path);
+      return kExitInvalidInput;
+    }
+  }
   if (std::abs(policy_file.dt - plant.time_step) > 1e-12 * plant.time_step)
     spdlog::warn("policy was solved with dt = {}, the plant steps with dt = {}", policy_file.dt,
                  plant.time_step);

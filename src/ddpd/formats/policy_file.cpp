@@ -2,6 +2,9 @@
 #include "ddpd/formats/policy_file.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -9,8 +12,10 @@
 #include <vector>
 
 #include "ddpd/config/config_error.hpp"
+#include "ddpd/config/registry/model_types/rnn.hpp"
 #include "ddpd/formats/input_file.hpp"
 #include "ddpd/formats/json_reader.hpp"
+#include "ddpd/formats/number_format.hpp"
 
 namespace ddpd::io {
 namespace {
@@ -69,7 +74,109 @@ class PolicyReader {
   const JsonDocument* document_;
 };
 
+// 64-bit FNV-1a over the little-endian bytes of integers and of doubles' bit patterns.
+class Digest {
+ public:
+  void Add(uint64_t bits) {
+    for (int b = 0; b < 8; ++b) {
+      hash_ ^= (bits >> (8 * b)) & 0xffu;
+      hash_ *= 0x100000001b3ull;
+    }
+  }
+  void Add(const double* values, Eigen::Index count) {
+    for (Eigen::Index i = 0; i < count; ++i) {
+      uint64_t bits;
+      std::memcpy(&bits, values + i, sizeof bits);
+      Add(bits);
+    }
+  }
+  std::string Hex() const {
+    char text[17];
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(hash_));
+    return std::string("fnv1a64:") + text;
+  }
+
+ private:
+  uint64_t hash_ = 0xcbf29ce484222325ull;
+};
+
+std::string WeightsDigest(const RnnWeights& w) {
+  Digest d;
+  for (const int size : {w.delay_steps, w.state_dim, w.visible_dim, w.control_dim})
+    d.Add(static_cast<uint64_t>(static_cast<int64_t>(size)));
+  const auto add = [&d](const auto& m) {
+    d.Add(static_cast<uint64_t>(m.rows()));
+    d.Add(static_cast<uint64_t>(m.cols()));
+    d.Add(m.data(), m.size());
+  };
+  for (const Matrix& m : w.lag_weights) add(m);
+  for (const Vector& b : w.lag_biases) add(b);
+  add(w.input_weight);
+  add(w.input_bias);
+  return d.Hex();
+}
+
+// A fingerprint value as a message shows it: strings bare, the rest as compact JSON.
+std::string Shown(const json& v) {
+  if (v.is_null()) return "(none)";
+  if (v.is_number_float()) {  // as every output writes it: 2, not 2.0
+    std::string text;
+    AppendNumber(text, v.get<double>());
+    return text;
+  }
+  return v.is_string() ? v.get<std::string>() : v.dump();
+}
+
 }  // namespace
+
+nlohmann::json ModelFingerprint(const ModelConfig& model) {
+  json fingerprint = ToJson(model);
+  for (const char* derived : {"delay", "active_blocks"}) fingerprint.erase(derived);
+  if (const auto* network = model.As<RnnModelSpec>()) {
+    fingerprint.erase("weights");
+    fingerprint["weights_digest"] = WeightsDigest(network->weights);
+    if (fingerprint.contains("observation")) fingerprint["observation"].erase("plant");
+  }
+  return fingerprint;
+}
+
+std::vector<ModelDifference> ModelDifferences(const nlohmann::json& policy_model,
+                                              const nlohmann::json& config_model) {
+  std::vector<ModelDifference> out;
+  const auto at = [](const json& object, const std::string& key) {
+    return object.is_object() && object.contains(key) ? object.at(key) : json();
+  };
+  std::map<std::string, int> keys;  // sorted: the order of the messages
+  for (const json* side : {&policy_model, &config_model})
+    if (side->is_object())
+      for (auto it = side->begin(); it != side->end(); ++it) keys[it.key()];
+  // Named entries (a parameter, a state's equation, the observation's kind) one by one.
+  const std::map<std::string, std::string> named = {
+      {"parameters", "parameter "}, {"equations", "equation "}, {"observation", "observation "}};
+  // Another type: its own keys would only repeat that. Other state names: so would the
+  // equations, which are keyed by them.
+  const bool other_type = at(policy_model, "type") != at(config_model, "type");
+  const bool other_states = at(policy_model, "states") != at(config_model, "states");
+  for (const auto& [key, unused] : keys) {
+    const json a = at(policy_model, key), b = at(config_model, key);
+    if (a == b || (other_type && key != "type") || (other_states && key == "equations")) continue;
+    const char* is = key == "equations" ? ": " : " = ";
+    const auto kind = named.find(key);
+    if (kind != named.end() && (a.is_object() || a.is_null()) && (b.is_object() || b.is_null())) {
+      std::map<std::string, int> names;
+      for (const json* side : {&a, &b})
+        if (side->is_object())
+          for (auto it = side->begin(); it != side->end(); ++it) names[it.key()];
+      for (const auto& [name, unused_name] : names)
+        if (at(a, name) != at(b, name))
+          out.push_back(
+              {kind->second + name + is + Shown(at(a, name)), name + is + Shown(at(b, name))});
+      continue;
+    }
+    out.push_back({key + " = " + Shown(a), key + " = " + Shown(b)});
+  }
+  return out;
+}
 
 PolicyFile LoadPolicyFile(const std::string& path) {
   // A directory opens as a stream, then fails inside the JSON parser with an I/O exception.
@@ -116,7 +223,15 @@ PolicyFile ParsePolicyText(const std::string& text, const std::string& path) {
       reader.Rows(reader.At(trajectory, "x", "trajectory.x"), "trajectory.x", N + 1, n).transpose();
   file.policy.nominal_controls =
       reader.Rows(reader.At(trajectory, "u", "trajectory.u"), "trajectory.u", N, m).transpose();
-  const json& gains = reader.At(reader.At(root, "policy", "policy"), "gains", "policy.gains");
+  const json& policy = reader.At(root, "policy", "policy");
+  if (policy.is_object() && policy.contains("model")) {
+    if (!policy.at("model").is_object())
+      reader.Fail("policy.model", "expected the model's fingerprint (an object), found " +
+                                      Describe(policy.at("model")));
+    file.model = policy.at("model");
+    file.locations["policy.model"] = document.Locate("policy.model");
+  }
+  const json& gains = reader.At(policy, "gains", "policy.gains");
   if (!gains.is_array() || static_cast<int>(gains.size()) != N)
     reader.Fail("policy.gains", "expected a list of horizon = " + std::to_string(N) +
                                     " steps, found " + Describe(gains));

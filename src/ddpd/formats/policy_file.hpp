@@ -1,11 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Reads the policy of a `ddpd solve` result.json (nominal x, u and the gains K_j(i)) for
-// `ddpd simulate`.
+// `ddpd simulate`, and the fingerprint of the model it was solved for (policy.model), which
+// `ddpd solve` records and `ddpd simulate` compares with the config's problem model.
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
+#include "ddpd/config/registry/model_registry.hpp"
 #include "ddpd/sim/closed_loop_policy.hpp"
 
 namespace ddpd::io {
@@ -17,6 +21,9 @@ struct PolicyFile {
   double final_cost = 0;
   std::string status;
   std::string path;
+  // policy.model: the model the policy was solved for (ModelFingerprint); null in a file
+  // written before ddpd recorded it.
+  nlohmann::json model;
   // "FILE:LINE:COLUMN" of problem.state_dim, control_dim, delay_steps, horizon and dt, for
   // errors found when the policy meets the plant.
   std::map<std::string, std::string> locations;
@@ -25,6 +32,24 @@ struct PolicyFile {
     return at == locations.end() ? path : at->second;
   }
 };
+
+// The problem model as policy.model records it: the resolved model section (as result.json's
+// config.model writes it) without what does not define the dynamics (delay in seconds, which
+// is delay_steps dt; derived active blocks; a network's recorded plant), a network's weights
+// path replaced by its content: weights_digest, a 64-bit FNV-1a digest of the sizes and the
+// bits of every weight. Canonical: the same model gives the same bytes, whatever file holds it.
+nlohmann::json ModelFingerprint(const ModelConfig& model);
+
+// One difference between two fingerprints: "parameter k = 2" in the policy's, "k = 3" in the
+// config's (a missing entry is "(none)").
+struct ModelDifference {
+  std::string policy;  // e.g. "parameter k = 2"
+  std::string config;  // e.g. "k = 3"
+};
+// Every difference, in key order (only the type when the types differ; the equations are left
+// out when the state names differ); empty when the models are the same.
+std::vector<ModelDifference> ModelDifferences(const nlohmann::json& policy_model,
+                                              const nlohmann::json& config_model);
 
 // Throws ConfigError naming the file (with line:column once parsed), the JSON key that is
 // missing or malformed, and a repeated key anywhere in the file.

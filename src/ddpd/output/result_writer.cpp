@@ -9,6 +9,7 @@
 #include "ddpd/formats/json_layout.hpp"
 #include "ddpd/formats/json_stream.hpp"
 #include "ddpd/formats/number_format.hpp"
+#include "ddpd/formats/policy_file.hpp"
 #include "ddpd/formats/time_grid.hpp"
 #include "ddpd/output/output_directory.hpp"
 
@@ -110,6 +111,8 @@ void StreamLargePart(JsonStream& json, const std::string& key, const SolveOutput
     json.End();
     json.Key("gains_layout")
         .Value("gains[i][j] is K_j(i), m x n rows: u_i += K_j(i) (x_{i-j} - xbar_{i-j})");
+    // The model the policy belongs to (formats/policy_file.hpp): simulate refuses it on another.
+    json.Key("model").Value(ModelFingerprint(o.config.model));
   } else {  // trajectory
     std::vector<double> t(N + 1);
     for (int i = 0; i <= N; ++i) t[i] = TimeAt(i, p.time_step);
