@@ -114,16 +114,23 @@ TEST_CASE_METHOD(Fixture, "simulate rejects policies that do not fit the plant")
 
 TEST_CASE_METHOD(Fixture, "a policy solved without delay runs on the delayed plant") {
   REQUIRE(Run("solve " + kConfigs + "cstr_nodelay.yaml -q -o " + Out("classic")) == 0);
-  REQUIRE(Run("simulate " + kConfigs + "cstr_paper.yaml -q --policy " + Out("classic") +
+  // The policy belongs to the config's own model (no delay); the delayed reactor is the plant.
+  REQUIRE(Run("simulate " + kConfigs + "cstr_nodelay.yaml -q --policy " + Out("classic") +
               "/result.json --set simulation.samples=1 --set simulation.noise=0 --set "
-              "simulation.feedback=none -o " +
+              "simulation.feedback=none --set 'simulation.plant={model: {type: cstr, dt: 0.05, "
+              "delay: 0.5}, initial_state: [0.15, -0.03, 0.1, 0.0]}' -o " +
               Out("classic_on_delayed")) == 0);
+  // The delayed config's own problem model is another one: refused.
+  CHECK(Run("simulate " + kConfigs + "cstr_paper.yaml -q --policy " + Out("classic") +
+            "/result.json -o " + Out("refused")) == 2);
+  CHECK(!fs::exists(Out("refused")));
   auto summary = nlohmann::json::parse(Read(Out("classic_on_delayed") + "/summary.json"));
   auto delayed = nlohmann::json::parse(Read(dir / "paper/result.json"));
   CHECK(summary["policy"]["delay_steps"] == 0);
   CHECK(summary["plant"]["delay_steps"] == 10);
-  // The cost is the delayed problem's own cost, so it compares directly with Delayed DDP's
-  // optimum, which it cannot beat (measured 3.88 vs 2.443).
+  // The cost is the config's cost over the delayed plant's window: cstr_paper.yaml has the same
+  // weights, so it compares directly with Delayed DDP's optimum, which it cannot beat (measured
+  // 3.88 vs 2.443, as when this ran under cstr_paper.yaml).
   CHECK(summary["cost"]["mean"].get<double>() > delayed["summary"]["final_cost"].get<double>());
 }
 
