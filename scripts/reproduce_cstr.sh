@@ -26,11 +26,13 @@ echo "== 1. uncontrolled vs Delayed DDP (tau = 0.5 s, k = 10)"
 
 echo "== 2. classic DDP (tau = 0) on the delayed plant"
 "$ddpd" solve configs/cstr_nodelay.yaml -q -o "$out/classic_ddp"
-# Same plant and cost as Delayed DDP (the tau = 0.5 config), the tau = 0 policy, no noise.
-"$ddpd" simulate "$paper" -q --policy "$out/classic_ddp/result.json" -o "$out/classic_open_loop_on_delayed_plant" \
-  --set simulation.samples=1 --set simulation.noise=0 --set simulation.feedback=none
-"$ddpd" simulate "$paper" -q --policy "$out/classic_ddp/result.json" -o "$out/classic_feedback_on_delayed_plant" \
-  --set simulation.samples=1 --set simulation.noise=0 --set simulation.feedback=all
+# The tau = 0 policy on its own config, with the tau = 0.5 reactor as the plant: the same plant
+# and cost (the same weights over the plant's window) as Delayed DDP, no noise.
+delayed_plant='simulation.plant={model: {type: cstr, dt: 0.05, delay: 0.5}, initial_state: [0.15, -0.03, 0.1, 0.0]}'
+"$ddpd" simulate configs/cstr_nodelay.yaml -q --policy "$out/classic_ddp/result.json" -o "$out/classic_open_loop_on_delayed_plant" \
+  --set "$delayed_plant" --set simulation.samples=1 --set simulation.noise=0 --set simulation.feedback=none
+"$ddpd" simulate configs/cstr_nodelay.yaml -q --policy "$out/classic_ddp/result.json" -o "$out/classic_feedback_on_delayed_plant" \
+  --set "$delayed_plant" --set simulation.samples=1 --set simulation.noise=0 --set simulation.feedback=all
 
 echo "== 3. process noise sigma = 0.01, 100 samples, without and with feedback"
 "$ddpd" simulate "$paper" -q --policy "$out/delayed_ddp/result.json" -o "$out/noise_open_loop" \
