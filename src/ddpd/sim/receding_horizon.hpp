@@ -11,6 +11,10 @@
 // act. The plant steps as in sim/monte_carlo.hpp (Wiener noise from NormalStream(seed, sample):
 // the same realisations as `simulate` with the same seed), with divergence detection.
 //
+// Time: the re-solve at step i sees its step c at the absolute time t = (i + c) dt (a model or
+// cost that reads t predicts the times the plant will be at; sim/time_origin.hpp), as do the
+// warm start's rollout and the plant.
+//
 // The first solve (i = 0, before the plant moves) runs the solver's own max_iterations, as an
 // offline plan would; every later re-solve at most `max_iterations` (stopped through the
 // iteration callback). Each worker thread sizes its solvers once (one, or one per horizon
