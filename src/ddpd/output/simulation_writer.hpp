@@ -26,7 +26,8 @@ struct SimulationOutput {
 };
 
 // samples.csv: sample,i,t,x1..xn,u1..um for count samples (at(s) is sample s), every step a
-// sample completed; a diverged sample's non-finite last state and missing controls are empty.
+// sample completed; a diverged sample's non-finite last state, a non-finite control and missing
+// controls are empty cells (no NaN or infinity is ever written).
 std::string SamplesCsv(const Problem& plant, size_t count,
                        const std::function<const SampleOutcome&(size_t)>& at);
 
