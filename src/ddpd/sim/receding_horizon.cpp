@@ -13,6 +13,7 @@
 #include "ddpd/core/parallel_for.hpp"
 #include "ddpd/sim/network_observer.hpp"
 #include "ddpd/sim/normal_stream.hpp"
+#include "ddpd/sim/time_origin.hpp"
 #include "ddpd/solver/feedback_law.hpp"
 #include "ddpd/solver/rollout.hpp"
 #include "ddpd/solver/solver.hpp"
@@ -56,7 +57,26 @@ bool ClosedLoopWarmStart(const Problem& model, const Trajectory& previous, const
   return true;
 }
 
+NonFinitePlanError::NonFinitePlanError(int sample_index, int step_index, Trajectory trajectory)
+    : std::runtime_error("mpc: sample " + std::to_string(sample_index) + ", re-solve at step " +
+                         std::to_string(step_index) +
+                         ": the plan is not finite (a derivative of the model or the cost is "
+                         "not finite along it)"),
+      sample(sample_index),
+      step(step_index),
+      plan(std::move(trajectory)) {}
+
 namespace {
+
+bool PlanFinite(const Solver& solver) {
+  const Trajectory& x = solver.trajectory();
+  const Policy& policy = solver.policy();
+  if (!x.states.allFinite() || !x.controls.allFinite() || !policy.feedforward.allFinite())
+    return false;
+  for (const Matrix& gain : policy.gains)
+    if (!gain.allFinite()) return false;
+  return true;
+}
 
 // CPU seconds of the calling thread (0 where the clock is unavailable).
 double ThreadCpuSeconds() {
@@ -70,7 +90,8 @@ class MpcWorker {
  public:
   MpcWorker(const Problem& model, const SolverOptions& solver_options, const Problem& plant,
             const RecedingHorizonOptions& o, const PlantObservation& observation)
-      : model_(model),
+      : origin_(std::make_shared<TimeOrigin>()),
+        model_(ShiftedInTime(model, origin_)),
         plant_(plant),
         o_(o),
         first_limit_(solver_options.max_iterations),
@@ -83,7 +104,7 @@ class MpcWorker {
     for (int i = 0; i < o.steps; i += o.resolve_every) {
       const int h = ResolveHorizon(o, i);
       if (solvers_[h]) continue;
-      Problem p = model;
+      Problem p = model_;  // each re-solve sees the absolute time of its steps
       p.horizon = h;
       solvers_[h] = std::make_unique<Solver>(p, options);
       warm_[h] = Trajectory(p);
@@ -94,9 +115,9 @@ class MpcWorker {
     warm_control_ = Vector::Zero(model.control_dim());
     warm_scratch_ = model.dynamics->CreateScratch();
     if (observation.observer())
-      observer_ = std::make_unique<NetworkObserver>(observation.network, observation.map,
-                                                    observation.network_history, o.steps,
-                                                    observation.observer_settings);
+      observer_ = std::make_unique<NetworkObserver>(
+          observation.network, observation.map, observation.network_history, o.steps,
+          observation.observer_settings, observation.network_time_step);
     // A pointer fits std::function's small buffer: constructing the callback allocates nothing.
     callback_ = [limit = &limit_](const IterationRecord& r) {
       return r.iteration >= *limit ? IterationDecision::kStop : IterationDecision::kContinue;
@@ -115,6 +136,7 @@ class MpcWorker {
     run.diverged = false;
     run.steps_completed = 0;
     out.resolves.clear();
+    out.non_finite_step = -1;
     out.resolves.reserve(static_cast<size_t>((steps + o_.resolve_every - 1) / o_.resolve_every));
     plant_traj_.SetHistory(plant_.initial_history);
     if (observer_) observer_->Reset(plant_traj_.state(0));
@@ -143,6 +165,7 @@ class MpcWorker {
         }
         Trajectory& warm_traj = warm_[h];
         Matrix& warm = warm_traj.controls;
+        origin_->step = i;  // the warm start's rollout and the re-solve start at t = i dt
         if (i == 0) {
           ShiftWarmStart(initial_controls, 0, warm);
         } else if (plan) {
@@ -169,6 +192,12 @@ class MpcWorker {
             summary_.status == SolverStatus::kNoFiniteSolution ? 0.0 : summary_.final_cost;
         out.resolves.push_back(record);
         plan_start = i;
+        if (summary_.status != SolverStatus::kNoFiniteSolution && !PlanFinite(solver)) {
+          // No policy to apply (never written): RunRecedingHorizon reports it.
+          out.non_finite_step = i;
+          out.non_finite_plan = solver.trajectory();
+          return;
+        }
         if (summary_.status == SolverStatus::kNoFiniteSolution) {
           plan = nullptr;
           fallback = &warm;
@@ -208,7 +237,8 @@ class MpcWorker {
   }
 
  private:
-  const Problem& model_;
+  std::shared_ptr<TimeOrigin> origin_;  // the step of the re-solve under way
+  Problem model_;                       // the model and its costs seen from origin_
   const Problem& plant_;
   const RecedingHorizonOptions& o_;
   int first_limit_;
@@ -271,6 +301,10 @@ RecedingHorizonResult RunRecedingHorizon(const Problem& model, const SolverOptio
       if (progress) progress(done);
     };
   });
+  for (size_t s = 0; s < result.samples.size(); ++s)
+    if (MpcSampleOutcome& sample = result.samples[s]; sample.non_finite_step >= 0)
+      throw NonFinitePlanError(static_cast<int>(s), sample.non_finite_step,
+                               std::move(sample.non_finite_plan));
   return result;
 }
 
