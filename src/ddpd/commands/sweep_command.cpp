@@ -123,7 +123,9 @@ void WriteValue(ValueRun& run, const Solution& s, const std::string& format, boo
   }
   if (!SolutionFinite(s.trajectory, s.policy)) {
     spdlog::error("{}; nothing was written for this value",
-                  NonFiniteMessage(run.directory, run.config, *run.problem, s.trajectory));
+                  NonFiniteMessage(run.directory, run.config, *s.problem, s.trajectory));
+    run.status = SolverStatus::kNoFiniteSolution;
+    run.outcome = Outcome::kNoSolution;
     run.exit_code = kExitNoSolution;
     return;
   }
