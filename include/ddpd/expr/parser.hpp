@@ -16,7 +16,9 @@
 // depends only on numbers and parameters is folded into one constant.
 // Columns in errors are 1-based byte offsets into the expression string.
 
+#include <cstdint>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -35,6 +37,7 @@ struct Symbol {
 
 class SymbolTable {
  public:
+  // Each lookup is one hash probe, so a model of 10^5 states is parsed in linear time.
   int State(int index, int lag) { return Find(Symbol{Symbol::Kind::kState, index, lag}); }
   int Control(int index) { return Find(Symbol{Symbol::Kind::kControl, index, 0}); }
   int Time() { return Find(Symbol{Symbol::Kind::kTime, 0, 0}); }
@@ -45,6 +48,7 @@ class SymbolTable {
  private:
   int Find(const Symbol& s);
   std::vector<Symbol> symbols_;
+  std::unordered_map<std::uint64_t, int> index_;  // (kind, index, lag) -> symbol
 };
 
 struct NamedValue {
@@ -61,6 +65,26 @@ struct NameSpace {
   double dt = 0;                 // > 0: delay(name, seconds) is allowed, lag = seconds / dt
   // Why lag()/delay()/a control are not allowed, for the message ("a cost ...").
   std::string context;
+
+  // What a name is: a state (index into states), a control or a parameter; kind kNone when
+  // it is none of them. States shadow controls and controls parameters (names declared twice
+  // are reported by CheckNames). One hash lookup: the index is built on the first call, so the
+  // lists must not change after it.
+  struct Declared {
+    enum class Kind { kNone, kState, kControl, kParameter };
+    Kind kind = Kind::kNone;
+    int index = -1;
+  };
+  Declared Find(const std::string& name) const;
+  // Whether an unknown name may still get a did-you-mean hint (each costs a pass over every
+  // declared name; only the first kMaxHints get one, so a file of 10^5 mistakes stays linear).
+  bool TakeHint() const { return hints_given_++ < kMaxHints; }
+  static constexpr int kMaxHints = 100;
+
+ private:
+  mutable std::unordered_map<std::string, Declared> index_;
+  mutable bool indexed_ = false;
+  mutable int hints_given_ = 0;
 };
 
 // The reserved words: the functions, lag, delay, t and pi.
@@ -74,7 +98,7 @@ int ParseExpression(const std::string& text, const NameSpace& names, Graph& grap
 
 // Checks the declared names: identifiers ([A-Za-z_][A-Za-z0-9_]*), none reserved, none
 // declared twice across states, controls and parameters, parameter values finite, at least
-// one state. Appends one issue per problem.
+// one state. Appends one issue per problem. Linear in the number of names (a hash set).
 void CheckNames(const std::vector<std::string>& states, const std::vector<std::string>& controls,
                 const std::vector<NamedValue>& parameters, std::vector<ExpressionIssue>& issues);
 

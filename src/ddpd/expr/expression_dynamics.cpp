@@ -96,17 +96,17 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
   for (size_t e = 0; e < spec.equations.size(); ++e) {
     const Equation& eq = spec.equations[e];
     const ExpressionIssue where{Part::kEquation, static_cast<int>(e), eq.state, 0, "", "", ""};
-    const auto it = std::find(spec.states.begin(), spec.states.end(), eq.state);
-    if (it == spec.states.end()) {
+    const NameSpace::Declared declared = names.Find(eq.state);
+    if (declared.kind != NameSpace::Declared::Kind::kState) {
       ExpressionIssue issue = where;
       issue.expected = "an equation for a declared state";
       issue.found = "the unknown state '" + eq.state + "'";
-      const std::string close = ClosestName(eq.state, spec.states);
+      const std::string close = names.TakeHint() ? ClosestName(eq.state, spec.states) : "";
       if (!close.empty()) issue.hint = "did you mean '" + close + "'?";
       issues.push_back(issue);
       continue;
     }
-    const int s = static_cast<int>(it - spec.states.begin());
+    const int s = declared.index;
     if (defined_by[s] >= 0) {
       ExpressionIssue issue = where;
       issue.expected = "one equation per state";

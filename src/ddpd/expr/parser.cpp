@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "ddpd/core/delay_steps.hpp"
 #include "ddpd/core/read_number.hpp"
@@ -262,10 +264,12 @@ class Parser {
     return c;
   }
 
-  static int IndexOf(const std::vector<std::string>& list, const std::string& name) {
-    for (size_t i = 0; i < list.size(); ++i)
-      if (list[i] == name) return static_cast<int>(i);
-    return -1;
+  int IndexOf(NameSpace::Declared::Kind kind, const std::string& name) const {
+    const NameSpace::Declared d = names_.Find(name);
+    return d.kind == kind ? d.index : -1;
+  }
+  std::string Closest(const std::string& name, bool with_functions) const {
+    return names_.TakeHint() ? ClosestName(name, Candidates(with_functions)) : "";
   }
 
   int Name() {
@@ -283,7 +287,7 @@ class Parser {
       return Call(t, *f);
     }
     if (call) {
-      const std::string close = ClosestName(name, Candidates(true));
+      const std::string close = Closest(name, true);
       throw Failure{t.begin, "a function name before '('", "'" + name + "'",
                     FindFunction(close) ? "did you mean '" + close + "'?" : ""};
     }
@@ -291,17 +295,18 @@ class Parser {
   }
 
   int Variable(const Token& t, const std::string& name) {
-    if (int s = IndexOf(names_.states, name); s >= 0) return graph_.Variable(symbols_.State(s, 0));
-    if (int c = IndexOf(names_.controls, name); c >= 0) {
+    using Kind = NameSpace::Declared::Kind;
+    const NameSpace::Declared d = names_.Find(name);
+    if (d.kind == Kind::kState) return graph_.Variable(symbols_.State(d.index, 0));
+    if (d.kind == Kind::kControl) {
       if (!names_.controls_allowed)
         throw Failure{t.begin, "no control in " + names_.context, "the control '" + name + "'", ""};
-      return graph_.Variable(symbols_.Control(c));
+      return graph_.Variable(symbols_.Control(d.index));
     }
-    for (const NamedValue& p : names_.parameters)
-      if (p.name == name) return graph_.Constant(p.value);
+    if (d.kind == Kind::kParameter) return graph_.Constant(names_.parameters[d.index].value);
     if (name == "t") return graph_.Variable(symbols_.Time());
     if (name == "pi") return graph_.Constant(3.141592653589793238462643383279502884);
-    const std::string close = ClosestName(name, Candidates(true));
+    const std::string close = Closest(name, true);
     throw Failure{t.begin, "a state, control, parameter, t or pi",
                   "the unknown name '" + name + "'",
                   close.empty() ? "" : "did you mean '" + close + "'?"};
@@ -361,13 +366,13 @@ class Parser {
       throw Failure{name_token.begin, "a state name as the first argument of " + fn + "()",
                     Describe(name_token), ""};
     const std::string name = Text(name_token);
-    const int state = IndexOf(names_.states, name);
+    const int state = IndexOf(NameSpace::Declared::Kind::kState, name);
     if (state < 0) {
-      if (IndexOf(names_.controls, name) >= 0)
+      if (IndexOf(NameSpace::Declared::Kind::kControl, name) >= 0)
         throw Failure{name_token.begin,
                       "a state as the first argument of " + fn + "() (only states can be delayed)",
                       "the control '" + name + "'", ""};
-      const std::string close = ClosestName(name, names_.states);
+      const std::string close = names_.TakeHint() ? ClosestName(name, names_.states) : "";
       throw Failure{name_token.begin, "a state as the first argument of " + fn + "()",
                     "'" + name + "'", close.empty() ? "" : "did you mean '" + close + "'?"};
     }
@@ -416,12 +421,30 @@ class Parser {
 }  // namespace
 
 int SymbolTable::Find(const Symbol& s) {
-  for (int i = 0; i < size(); ++i) {
-    const Symbol& o = symbols_[i];
-    if (o.kind == s.kind && o.index == s.index && o.lag == s.lag) return i;
+  // index < 2^31 and lag <= kMaxLag < 2^30 (parser), kind < 4: one 64-bit key.
+  const std::uint64_t key =
+      (static_cast<std::uint64_t>(static_cast<std::uint32_t>(s.index)) << 32) |
+      (static_cast<std::uint64_t>(static_cast<std::uint32_t>(s.lag)) << 2) |
+      static_cast<std::uint64_t>(s.kind);
+  const auto [it, inserted] = index_.emplace(key, size());
+  if (inserted) symbols_.push_back(s);
+  return it->second;
+}
+
+NameSpace::Declared NameSpace::Find(const std::string& name) const {
+  if (!indexed_) {
+    index_.reserve(states.size() + controls.size() + parameters.size());
+    using Kind = Declared::Kind;
+    for (size_t i = 0; i < states.size(); ++i)
+      index_.emplace(states[i], Declared{Kind::kState, static_cast<int>(i)});
+    for (size_t i = 0; i < controls.size(); ++i)
+      index_.emplace(controls[i], Declared{Kind::kControl, static_cast<int>(i)});
+    for (size_t i = 0; i < parameters.size(); ++i)
+      index_.emplace(parameters[i].name, Declared{Kind::kParameter, static_cast<int>(i)});
+    indexed_ = true;
   }
-  symbols_.push_back(s);
-  return size() - 1;
+  const auto it = index_.find(name);
+  return it == index_.end() ? Declared{} : it->second;
 }
 
 const std::vector<std::string>& ReservedNames() {
@@ -441,7 +464,8 @@ void CheckNames(const std::vector<std::string>& states, const std::vector<std::s
     int index;
     const char* kind;
   };
-  std::vector<std::pair<std::string, Declared>> seen;
+  std::unordered_map<std::string, Declared> seen;
+  seen.reserve(states.size() + controls.size() + parameters.size());
   const auto check = [&](const std::string& name, Part part, int index, const char* kind) {
     ExpressionIssue issue{part, index, name, 0, "", "", ""};
     bool identifier =
@@ -455,23 +479,23 @@ void CheckNames(const std::vector<std::string>& states, const std::vector<std::s
       issues.push_back(issue);
       return;
     }
-    for (const std::string& r : ReservedNames())
-      if (r == name) {
-        issue.expected =
-            std::string("a ") + kind + " name that is not a function, lag, delay, t or pi";
-        issue.found = "'" + name + "', which would shadow the built-in";
-        issues.push_back(issue);
-        return;
-      }
-    for (const auto& [other, where] : seen)
-      if (other == name) {
-        issue.expected = std::string("a ") + kind + " name used once";
-        issue.found =
-            "'" + name + "', already declared as " + where.kind + " " + std::to_string(where.index);
-        issues.push_back(issue);
-        return;
-      }
-    seen.emplace_back(name, Declared{part, index, kind});
+    static const std::unordered_set<std::string> reserved(ReservedNames().begin(),
+                                                          ReservedNames().end());
+    if (reserved.count(name)) {
+      issue.expected =
+          std::string("a ") + kind + " name that is not a function, lag, delay, t or pi";
+      issue.found = "'" + name + "', which would shadow the built-in";
+      issues.push_back(issue);
+      return;
+    }
+    const auto [it, inserted] = seen.emplace(name, Declared{part, index, kind});
+    if (!inserted) {
+      const Declared& where = it->second;
+      issue.expected = std::string("a ") + kind + " name used once";
+      issue.found =
+          "'" + name + "', already declared as " + where.kind + " " + std::to_string(where.index);
+      issues.push_back(issue);
+    }
   };
   if (states.empty())
     issues.push_back({Part::kStateName, -1, "", 0, "at least one state", "none", ""});
