@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace ddpd::expr {
@@ -96,6 +97,12 @@ class Graph {
   // each over the nodes reachable from roots (found once).
   std::vector<std::vector<int>> Derivatives(const std::vector<int>& roots,
                                             const std::vector<int>& symbols);
+
+  // The same, sparse: for each of symbols, the (index into roots, node) pairs of the roots
+  // whose derivative is not zero, in the order of roots. Its memory is bounded by the budget
+  // (one unit per pair), however many roots and symbols there are.
+  std::vector<std::vector<std::pair<int, int>>> SparseDerivatives(const std::vector<int>& roots,
+                                                                  const std::vector<int>& symbols);
 
   // Reverse mode: d(sum_r seeds[r] * roots[r]) / d symbol for each of symbols, as nodes (one
   // backward sweep over the DAG, however many symbols). With seeds = lambda this is the

@@ -158,49 +158,57 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
       z_symbol[A * n + s.index] = sym;
     }
   }
-  // First derivatives: forward sweeps (one per z variable) or reverse sweeps (one per state),
-  // whichever compiles to fewer instructions (reverse wins for rk4's nested stages).
-  std::vector<std::vector<int>> jac(z_symbol.size());  // jac[col][row]
-  {
-    std::vector<int> used;
-    for (int sym : z_symbol)
-      if (sym >= 0) used.push_back(sym);
-    std::vector<std::vector<int>> forward(z_symbol.size()),
-        reverse(z_symbol.size(), std::vector<int>(n));
-    std::vector<int> all_forward, all_reverse;
-    const std::vector<std::vector<int>> by_symbol = g.Derivatives(f, used);
-    for (size_t c = 0, u = 0; c < z_symbol.size(); ++c) {
-      forward[c] = z_symbol[c] >= 0 ? by_symbol[u++] : std::vector<int>(n, g.zero());
-      all_forward.insert(all_forward.end(), forward[c].begin(), forward[c].end());
+  // The z symbols that exist and their columns (the others cannot enter f). Every table below
+  // is sparse, (row, column, node) for the derivatives that are not zero: a model of 10^5
+  // controls that f does not read needs no 10^5 x 10^5 table.
+  std::vector<int> used, used_column;
+  for (size_t c = 0; c < z_symbol.size(); ++c)
+    if (z_symbol[c] >= 0) {
+      used.push_back(z_symbol[c]);
+      used_column.push_back(static_cast<int>(c));
     }
+  struct Entry {
+    int row, col, node;
+  };
+  const auto nodes_of = [](const std::vector<Entry>& entries) {
+    std::vector<int> nodes;
+    nodes.reserve(entries.size());
+    for (const Entry& e : entries) nodes.push_back(e.node);
+    return nodes;
+  };
+  // First derivatives: forward sweeps (one per z variable) or reverse sweeps (one per state),
+  // whichever compiles to fewer instructions (reverse wins for rk4's nested stages). Both
+  // list the entries by column, then row.
+  std::vector<Entry> jac;
+  {
+    std::vector<Entry> forward, reverse;
+    const auto by_symbol = g.SparseDerivatives(f, used);
+    for (size_t u = 0; u < used.size(); ++u)
+      for (const auto& [row, node] : by_symbol[u]) forward.push_back({row, used_column[u], node});
     for (int p = 0; p < n; ++p) {
       const std::vector<int> row = g.Gradient({f[p]}, {g.one()}, used);
-      for (size_t c = 0, u = 0; c < z_symbol.size(); ++c) {
-        reverse[c][p] = z_symbol[c] >= 0 ? row[u++] : g.zero();
-        all_reverse.push_back(reverse[c][p]);
-      }
+      for (size_t u = 0; u < used.size(); ++u)
+        if (row[u] != g.zero()) reverse.push_back({p, used_column[u], row[u]});
     }
-    const auto instructions = [&](const std::vector<int>& outputs) {
-      return Program(g, outputs, symbols.size()).num_instructions();
+    std::stable_sort(reverse.begin(), reverse.end(),
+                     [](const Entry& a, const Entry& b) { return a.col < b.col; });
+    const auto instructions = [&](const std::vector<Entry>& entries) {
+      return Program(g, nodes_of(entries), symbols.size()).num_instructions();
     };
-    jac = instructions(all_reverse) < instructions(all_forward) ? reverse : forward;
+    jac = instructions(reverse) < instructions(forward) ? std::move(reverse) : std::move(forward);
   }
   // lambda . f_zz: G = f_z^T lambda by reverse mode (one sweep, the size of f's DAG), then
-  // H(c, d) = dG_c/dz_d for c <= d by forward sweeps (forward over reverse).
+  // H(c, d) = dG_c/dz_d for c <= d by forward sweeps (forward over reverse), by d, then c.
   std::vector<int> lambda(n);
   for (int p = 0; p < n; ++p) lambda[p] = g.Variable(symbols.Auxiliary(p));
-  std::vector<int> used;  // the z symbols that exist
-  for (int sym : z_symbol)
-    if (sym >= 0) used.push_back(sym);
   const std::vector<int> gradient = g.Gradient(f, lambda, used);
-  std::vector<int> contracted(z_symbol.size(), g.zero());
-  for (size_t c = 0, u = 0; c < z_symbol.size(); ++c)
-    if (z_symbol[c] >= 0) contracted[c] = gradient[u++];
-  std::vector<std::vector<int>> hess(z_symbol.size());  // hess[d][c]
+  std::vector<Entry> hess;  // row c <= column d
   {
-    const std::vector<std::vector<int>> by_symbol = g.Derivatives(contracted, used);
-    for (size_t d = 0, u = 0; d < z_symbol.size(); ++d)
-      hess[d] = z_symbol[d] >= 0 ? by_symbol[u++] : std::vector<int>(z_symbol.size(), g.zero());
+    const auto by_symbol = g.SparseDerivatives(gradient, used);
+    for (size_t u = 0; u < used.size(); ++u)
+      for (const auto& [c, node] : by_symbol[u])
+        if (used_column[c] <= used_column[u])
+          hess.push_back({used_column[c], used_column[u], node});
   }
 
   // Programs and their loads and stores.
@@ -243,28 +251,14 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
     for (int p = 0; p < n; ++p) where.emplace_back(p, 0);
     model->next_ = compile(f, where);
   }
-  {
-    std::vector<int> outputs;
+  const auto compile_entries = [&](const std::vector<Entry>& entries) {
     std::vector<std::pair<int, int>> where;
-    for (size_t c = 0; c < jac.size(); ++c)
-      for (int p = 0; p < n; ++p)
-        if (jac[c][p] != g.zero()) {
-          outputs.push_back(jac[c][p]);
-          where.emplace_back(p, static_cast<int>(c));
-        }
-    model->jacobian_ = compile(outputs, where);
-  }
-  {
-    std::vector<int> outputs;
-    std::vector<std::pair<int, int>> where;
-    for (size_t d = 0; d < hess.size(); ++d)
-      for (size_t c = 0; c <= d; ++c)
-        if (hess[d][c] != g.zero()) {
-          outputs.push_back(hess[d][c]);
-          where.emplace_back(static_cast<int>(c), static_cast<int>(d));
-        }
-    model->hessian_ = compile(outputs, where);
-  }
+    where.reserve(entries.size());
+    for (const Entry& e : entries) where.emplace_back(e.row, e.col);
+    return compile(nodes_of(entries), where);
+  };
+  model->jacobian_ = compile_entries(jac);
+  model->hessian_ = compile_entries(hess);
   return model;
 }
 

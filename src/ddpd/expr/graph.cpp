@@ -245,13 +245,23 @@ std::vector<int> Graph::Derivative(const std::vector<int>& roots, int symbol) {
 
 std::vector<std::vector<int>> Graph::Derivatives(const std::vector<int>& roots,
                                                  const std::vector<int>& symbols) {
+  Spend(static_cast<long>(roots.size() * symbols.size()));  // the dense columns
+  const std::vector<std::vector<std::pair<int, int>>> sparse = SparseDerivatives(roots, symbols);
+  std::vector<std::vector<int>> out(symbols.size(), std::vector<int>(roots.size(), zero_));
+  for (size_t s = 0; s < sparse.size(); ++s)
+    for (const auto& [root, node] : sparse[s]) out[s][root] = node;
+  return out;
+}
+
+std::vector<std::vector<std::pair<int, int>>> Graph::SparseDerivatives(
+    const std::vector<int>& roots, const std::vector<int>& symbols) {
   Spend(size());
   const std::vector<char> reach = Reachable(roots);
   std::vector<int> order;  // the reachable nodes, ascending (topological)
   for (int id = 0; id < static_cast<int>(reach.size()); ++id)
     if (reach[id]) order.push_back(id);
   std::vector<int> d(reach.size(), -1);
-  std::vector<std::vector<int>> out;
+  std::vector<std::vector<std::pair<int, int>>> out;
   out.reserve(symbols.size());
   for (int symbol : symbols) {
     Spend(static_cast<long>(order.size()));
@@ -264,9 +274,10 @@ std::vector<std::vector<int>> Graph::Derivatives(const std::vector<int>& roots,
       else
         d[id] = DerivativeOf(id, d);
     }
-    std::vector<int> column;
-    column.reserve(roots.size());
-    for (int r : roots) column.push_back(d[r]);
+    std::vector<std::pair<int, int>> column;
+    for (size_t r = 0; r < roots.size(); ++r)
+      if (d[roots[r]] != zero_) column.emplace_back(static_cast<int>(r), d[roots[r]]);
+    Spend(static_cast<long>(column.size()));  // bounds the memory of the columns too
     out.push_back(std::move(column));
   }
   return out;

@@ -1,21 +1,46 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/registry/cost_types/quadratic.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
 
 #include "ddpd/config/problem_config.hpp"
 
 namespace ddpd::io {
 namespace {
 
-// A weight: a scalar (s I), a diagonal list, or a full symmetric PSD matrix.
+// The weights are stored as dense dim x dim matrices (as the cost evaluates them): a larger
+// state or control vector is refused before anything of that size is allocated
+// (docs/limitations.md).
+constexpr int kMaxWeightDim = 4096;
+
+// Full matrices up to this size are checked by their eigenvalues (the message names the
+// smallest), larger ones by an LDLT factorisation (a third of the work, and no workspace
+// beyond the factor).
+constexpr int kMaxEigenCheckDim = 512;
+
+bool IsNegative(double value, double scale) { return value < -1e-12 * scale; }
+
+std::optional<Matrix> NotPsd(IssueLog& log, const YAML::Node& node, const std::string& key,
+                             const std::string& found) {
+  log.Add(node, key, "expected a positive semidefinite weight, found " + found);
+  return std::nullopt;
+}
+
+// A weight: a scalar (s I), a diagonal list, or a full symmetric PSD matrix. A scalar or a
+// diagonal is PSD when no entry is negative (no factorisation).
 std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const std::string& key,
                                  int dim) {
   Matrix weight;
   if (node.IsScalar()) {
     const auto s = ReadNumber(log, node, key);
     if (!s) return std::nullopt;
+    if (dim > 0 && IsNegative(*s, std::max(1.0, std::abs(*s))))
+      return NotPsd(log, node, key, "smallest eigenvalue " + DescribeNumber(*s));
     weight = *s * Matrix::Identity(dim, dim);
+    return weight;
   } else if (node.IsSequence() && node.size() > 0 && node[0].IsSequence()) {
     const auto full = ReadMatrix(log, node, key, dim, dim);
     if (!full) return std::nullopt;
@@ -37,7 +62,13 @@ std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const st
   } else if (node.IsSequence()) {
     const auto diagonal = ReadVector(log, node, key, dim);
     if (!diagonal) return std::nullopt;
+    if (dim > 0) {
+      const double smallest = diagonal->minCoeff();
+      if (IsNegative(smallest, std::max(1.0, diagonal->cwiseAbs().maxCoeff())))
+        return NotPsd(log, node, key, "smallest eigenvalue " + DescribeNumber(smallest));
+    }
     weight = diagonal->asDiagonal();
+    return weight;
   } else {
     log.Add(node, key,
             "expected a scalar, a list of " + std::to_string(dim) + " diagonal entries or a " +
@@ -45,17 +76,21 @@ std::optional<Matrix> ReadWeight(IssueLog& log, const YAML::Node& node, const st
                 Describe(node));
     return std::nullopt;
   }
-  if (dim > 0) {
+  const double scale = std::max(1.0, weight.cwiseAbs().maxCoeff());
+  if (dim > 0 && dim <= kMaxEigenCheckDim) {
     const double smallest = Eigen::SelfAdjointEigenSolver<Matrix>(weight, Eigen::EigenvaluesOnly)
                                 .eigenvalues()
                                 .minCoeff();
-    const double scale = std::max(1.0, weight.cwiseAbs().maxCoeff());
-    if (smallest < -1e-12 * scale) {
-      log.Add(node, key,
-              "expected a positive semidefinite weight, found smallest eigenvalue " +
-                  DescribeNumber(smallest));
-      return std::nullopt;
-    }
+    if (IsNegative(smallest, scale))
+      return NotPsd(log, node, key, "smallest eigenvalue " + DescribeNumber(smallest));
+  } else if (dim > kMaxEigenCheckDim) {
+    // Pivoted LDLT: a PSD matrix has D >= 0 (up to round-off); a negative pivot proves an
+    // indefinite one.
+    const Eigen::LDLT<Matrix> ldlt(weight);
+    const double smallest = ldlt.vectorD().minCoeff();
+    if (ldlt.info() != Eigen::Success || IsNegative(smallest, scale))
+      return NotPsd(log, node, key,
+                    "a negative pivot " + DescribeNumber(smallest) + " in its LDLT factorisation");
   }
   return weight;
 }
@@ -78,6 +113,13 @@ std::shared_ptr<const CostSpec> Read(MapReader& cost, const ModelConfig& model, 
       continue;
     }
     if (!sized) continue;
+    if (w.dim > kMaxWeightDim) {
+      cost.log().Add(cost.Get(w.key), cost.PathOf(w.key),
+                     "expected a model of at most " + std::to_string(kMaxWeightDim) +
+                         " states and controls for a quadratic cost (its weights are dense " +
+                         "matrices), found " + std::to_string(w.dim));
+      continue;
+    }
     auto weight = ReadWeight(cost.log(), cost.Get(w.key), cost.PathOf(w.key), w.dim);
     if (weight) *w.out = *weight;
   }
