@@ -135,6 +135,9 @@ void AddCheckCommand(CLI::App& app, CheckCommandOptions& o, int& exit_code) {
   check->add_option("--set", o.overrides, "Override a config key (repeatable)")
       ->type_name("KEY.PATH=VALUE");
   check->add_flag("-q,--quiet", o.quiet, "Only the verdict line");
+  check->add_option(
+      "--max-memory", o.max_memory,
+      "Refuse a check estimated to need more memory (e.g. 8G; default: half of the machine's)");
   check->callback([&o, &exit_code] { exit_code = commands::RunCheck(o); });
 }
 

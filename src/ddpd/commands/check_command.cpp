@@ -8,6 +8,7 @@
 
 #include "ddpd/commands/config_loading.hpp"
 #include "ddpd/commands/exit_codes.hpp"
+#include "ddpd/config/memory_estimate.hpp"
 #include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/model/derivative_check.hpp"
 #include "ddpd/solver/rollout.hpp"
@@ -20,6 +21,10 @@ int RunCheck(const CheckCommandOptions& o) {
   const io::ProblemConfig& config = loaded.config;
   const Matrix& initial_controls = loaded.initial_controls;
   const Problem problem = io::BuildProblem(config);
+  if (const int code = CheckMemoryOrReport([&] { return io::EstimateCheckMemory(config, problem); },
+                                           o.max_memory, config.memory_limit, o.config_path);
+      code != kExitSuccess)
+    return code;
   Trajectory rollout(problem);
   rollout.controls = initial_controls;
   RolloutWorkspace workspace(problem);

@@ -10,6 +10,7 @@
 
 #include "ddpd/config/config_error.hpp"
 #include "ddpd/core/parallel_for.hpp"
+#include "ddpd/model/derivative_check.hpp"
 #include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd::io {
@@ -55,6 +56,23 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
     e.keys.push_back("initial_history");
   char sizes[160];
   std::snprintf(sizes, sizeof sizes, "n = %.0f, m = %.0f, k = %.0f, N = %.0f", n, m, k, N);
+  e.sizes = sizes;
+  return e;
+}
+
+MemoryEstimate EstimateCheckMemory(const ProblemConfig& config, const Problem& problem) {
+  const double n = problem.state_dim(), m = problem.control_dim(), k = problem.num_delays();
+  const double N = problem.horizon;
+  // The initial controls (as read and in the rollout), the rollout's states and its workspace.
+  const double trajectories = (2 * m * N + 2 * n * (N + 1 + k)) * kDouble + 4 * kMatrixOverhead;
+  MemoryEstimate e;
+  e.bytes = kBaseline + kMargin * (trajectories + DerivativeCheckBytes(problem));
+  e.what = "derivative check";
+  e.keys = {"horizon"};
+  for (const auto& key : ModelSizeKeys(config.model, "model.")) e.keys.push_back(key);
+  char sizes[200];
+  std::snprintf(sizes, sizeof sizes, "n = %.0f, m = %.0f, k = %.0f, %d active blocks, N = %.0f", n,
+                m, k, problem.dynamics->num_active(), N);
   e.sizes = sizes;
   return e;
 }

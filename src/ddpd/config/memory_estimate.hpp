@@ -24,6 +24,9 @@ struct MemoryEstimate {
 };
 
 MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& problem);
+// ddpd check: the rollout of the initial controls and the derivative check's dense matrices
+// (model/derivative_check.hpp).
+MemoryEstimate EstimateCheckMemory(const ProblemConfig& config, const Problem& problem);
 MemoryEstimate EstimateSimulateMemory(const ProblemConfig& config, const Problem& plant,
                                       int policy_blocks);
 // ddpd mpc: every worker's solvers (one per horizon length when shrinking) and the outputs.

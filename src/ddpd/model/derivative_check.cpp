@@ -143,6 +143,23 @@ void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int
 
 }  // namespace
 
+double DerivativeCheckBytes(const Problem& problem) {
+  const double n = problem.state_dim(), m = problem.control_dim(), k = problem.num_delays();
+  const double s = problem.dynamics->stacked_dim(), states = n * (k + 1);
+  constexpr double kDouble = 8;
+  // CheckDynamics: hessian and numeric_hessian (s x s), jacobian, numeric_jacobian, jac_up,
+  // jac_down (n x s), up, down, lambda (n).
+  const double dynamics = 2 * s * s + 4 * n * s + 3 * n;
+  // CheckCost: analytic_state_hessian and numeric_state_hessian (states x states), three
+  // CostDerivatives (n x (k+1), m, n x n(k+1), n x m, m x m) and the differenced gradients.
+  const double derivatives = states + m + n * states + n * m + m * m;
+  const double cost = 2 * states * states + 3 * derivatives + states + n * m + m * m + m;
+  // The point: a window n x (k+1) and u; the models' scratch (registers) is small beside these.
+  const double point = states + m;
+  // The two checks run one after the other; the larger is what is live at once.
+  return kDouble * (std::max(dynamics, cost) + point);
+}
+
 bool DerivativeCheckReport::passed() const {
   for (const auto& b : blocks)
     if (!(b.error <= tolerance)) return false;

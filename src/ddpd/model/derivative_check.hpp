@@ -45,6 +45,13 @@ struct DerivativeCheckReport {
   bool passed() const;
 };
 
+// The bytes CheckDerivatives allocates at once for problem (its largest evaluation: the
+// dynamics' dense s x s Hessians, s = stacked_dim(), and the cost's dense n(k+1) x n(k+1) state
+// Hessians, analytic and differenced), without the states and controls it is given. For
+// `ddpd check`'s memory estimate (config/memory_estimate.hpp), so that a model of 20,000 lags is
+// refused before its 3 GB Hessians are allocated.
+double DerivativeCheckBytes(const Problem& problem);
+
 // states: n x (N + 1 + k), the rollout of controls (m x N) from the problem's history, stored
 // as in Trajectory (column c is the state at time c - k). Throws std::invalid_argument on
 // wrong sizes or options.
