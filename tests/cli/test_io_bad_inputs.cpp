@@ -52,6 +52,7 @@ solver:
 )";
 const std::string kQuadraticCost =
     "  state_weight: 1\n  control_weight: 0.1\n  terminal_weight: 1\n";
+const std::string kQuadraticCostInline = "{state_weight: 1, control_weight: 1, terminal_weight: 1}";
 
 std::string Sub(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
@@ -75,6 +76,32 @@ std::string AliasBomb() {
   return "model:\n  type: linear\n  A: [[" + rows +
          "]]\n  B: [[1]]\ninitial_state: [1]\nhorizon: 5\n"
          "cost: {state_weight: 1, control_weight: 1, terminal_weight: 1}\n";
+}
+
+// A discrete model of `states` states x0.. (x_{i+1} = x), `controls` controls u0.. and
+// `parameters` parameters p0.. = 1, with equation x0 replaced by first if given: a huge model in
+// a few hundred KB of text.
+std::string HugeModel(int states, int controls, int parameters, const std::string& cost,
+                      const std::string& first = "") {
+  const auto names = [](const std::string& prefix, int count) {
+    std::string text;
+    for (int i = 0; i < count; ++i) text += (i ? ", " : "") + prefix + std::to_string(i);
+    return text;
+  };
+  std::string text = "model:\n  type: discrete\n  states: [" + names("x", states) +
+                     "]\n  controls: [" + names("u", controls) + "]\n";
+  if (parameters > 0) {
+    text += "  parameters: {";
+    for (int i = 0; i < parameters; ++i) text += (i ? ", p" : "p") + std::to_string(i) + ": 1";
+    text += "}\n";
+  }
+  text += "  equations:\n";
+  for (int i = 0; i < states; ++i)
+    text += "    x" + std::to_string(i) + ": " +
+            (i == 0 && !first.empty() ? first : "x" + std::to_string(i)) + "\n";
+  std::string zeros = "0";
+  for (int i = 1; i < states; ++i) zeros += ", 0";
+  return text + "initial_state: [" + zeros + "]\nhorizon: 2\ncost: " + cost + "\n";
 }
 
 // open repeated depth times around inner, then close as many times.
@@ -697,6 +724,28 @@ std::vector<BadCase> Cases() {
        "output.directory: expected a directory path, found an empty string"},
       {"aliases expanding to a 10000 x 10000 matrix", "solve", AliasBomb(), "",
        "the document expands to more than 4000000 YAML nodes"},
+      // Huge models (the expression compiler's dense tables took 40 GB for 10^5 controls; the
+      // PSD check decomposed dense 10^4 x 10^4 weights; name checks were quadratic): refused
+      // before anything of that size is allocated (test_io_memory_bounds times them).
+      {"10^5 controls with a quadratic cost", "solve",
+       HugeModel(1, 100000, 0, kQuadraticCostInline, "x0 + u0"), "",
+       "cost.control_weight: expected a model of at most 4096 states and controls for a "
+       "quadratic cost (its weights are dense matrices), found 100000"},
+      {"10^5 controls with an expression cost",
+       "solve",
+       HugeModel(1, 100000, 0, "{type: expression, stage: x0^2 + u0^2, terminal: x0^2}", "x0 + u0"),
+       "",
+       "this solve would need about",
+       {},
+       "n = 1, m = 100000, k = 0, N = 2"},
+      {"10^5 parameters and a misspelt one", "solve",
+       HugeModel(1, 1, 100000, kQuadraticCostInline, "x0 + q99999*u0"), "",
+       "model.equations.x0: column 6 of the expression: expected a state, control, parameter, t "
+       "or pi, found the unknown name 'q99999'; did you mean 'p99999'?"},
+      {"4000 states beyond the compile budget", "solve",
+       HugeModel(4000, 1, 0, kQuadraticCostInline), "",
+       "model.equations: expected a model whose equations and their first and second "
+       "derivatives take at most 50000000 operations to build"},
       {"train data not finite: huge dt", "train", kTrainBase, "--set pendulum.dt=1e10",
        "pendulum.dt: the generated training data is not finite"},
       {"train data not finite: cart-pole with a huge dt", "train",
