@@ -74,6 +74,29 @@ printf '\x02sin(lag(x, 2)) + atan2(y, 1 + x^2)*u\npow(1.5 + cos(y), 1.2) - tanh(
   >"$work/corpus/fuzz_expression/rk4_functions"
 printf '\x00x + 0.1*y\ny + 0.1*(u - 0.5*lag(x, 3))\nx^2 + 1e-3*u^2 + .5*y^2 + 2.5E+4*0' >"$work/corpus/fuzz_expression/linear"
 
+# Huge models: mode byte 3 * j + kind adds 100, 3000 or 20000 controls and parameters (j = 1..3).
+printf '\x0ax + q2999*c2999\ny + 0.1*u\nx^2 + c0^2' >"$work/corpus/fuzz_expression/huge_controls"
+# Deep JSON (within and beyond the 256-level bound) and a weights file whose recorded
+# observation plant names itself.
+python3 - "$work/corpus/fuzz_weights" data/pendulum_rnn.json <<'PY'
+import json, sys
+out, source = sys.argv[1], sys.argv[2]
+text = open(source).read()
+for depth in (250, 300):
+    open(f"{out}/deep_{depth}.json", "w").write(
+        text.replace('"kind": "pendulum",', '"kind": "pendulum", "deep": ' + "[" * depth + "]" * depth + ",", 1))
+open(f"{out}/self_plant.json", "w").write(
+    text.replace('"kind": "pendulum",', '"kind": "pendulum", "plant": {"type": "rnn", "weights": "fuzz.json"},', 1))
+PY
+# A huge model config: 5000 controls and parameters.
+python3 - "$work/corpus/fuzz_config/huge_model.yaml" <<'PY'
+import sys
+n = 5000
+open(sys.argv[1], "w").write(
+    "model:\n  type: discrete\n  states: [x]\n  controls: [" + ", ".join(f"u{i}" for i in range(n)) +
+    "]\n  parameters: {" + ", ".join(f"p{i}: 1" for i in range(n)) + "}\n  equations:\n    x: x + p1*u0\n"
+    "initial_state: [0]\nhorizon: 2\ncost: {type: expression, stage: x^2 + u0^2}\n")
+PY
 dictionary() {
   case $1 in
     fuzz_config) echo tests/fuzz/yaml.dict ;;

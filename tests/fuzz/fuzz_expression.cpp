@@ -3,6 +3,9 @@
 // first byte picks the model kind (discrete, ode euler, ode rk4); the rest is split at newlines
 // into the equations of the states x and y and a cost expression (compiled as a stage and as a
 // terminal cost). Model: states x, y; control u; parameters a = 0.5, tau = 0.2; dt = 0.1.
+// The first byte's higher digits (data[0] / 3 % 4) add 0, 100, 3000 or 20000 controls c0, c1, ...
+// and as many parameters q0, q1, ... that the equations may name (huge models: the compiler's
+// tables and name checks must stay linear in them, within libFuzzer's -malloc_limit_mb).
 // Whatever compiles is evaluated (Next, Jacobian, Hessian contraction, cost derivatives) at a
 // fixed point. A clean ExpressionError is the expected answer to a bad input; any other
 // exception, a crash or a sanitizer report is a finding, and so is an issue whose column lies
@@ -73,6 +76,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   spec.controls = {"u"};
   spec.parameters = {{"a", 0.5}, {"tau", 0.2}};
   spec.equations = {{"x", lines[0]}, {"y", lines[1]}};
+  constexpr int kExtra[] = {0, 100, 3000, 20000};
+  const int extra = kExtra[(data[0] / 3) % 4];
+  for (int i = 0; i < extra; ++i) {
+    spec.controls.push_back("c" + std::to_string(i));
+    spec.parameters.push_back({"q" + std::to_string(i), 0.01 * i});
+  }
   // A tenth of the default: the largest model then compiles in well under libFuzzer's -timeout
   // even under the sanitizers; the budget's error is a clean one like any other.
   spec.compile_budget = expr::Graph::kDefaultBudget / 10;
@@ -81,14 +90,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       [&] {
         const auto f = expr::CompileModel(spec);
         k = f->num_delays();
-        fuzz::Check(f->state_dim() == 2 && f->control_dim() == 1, "wrong sizes");
+        fuzz::Check(f->state_dim() == 2 && f->control_dim() == 1 + extra, "wrong sizes");
         fuzz::Check(!f->active_blocks().empty() && f->active_blocks().back() == k,
                     "active blocks do not end at k");
         if (k > 10000) return;  // a legitimately long window; the model itself does not depend on k
+        if (extra > 100) return;  // dense s x s evaluation buffers: legitimately large
         Matrix window = Matrix::Constant(2, k + 1, 0.3);
         for (int j = 0; j <= k; ++j) window(1, j) = -0.2 + 0.01 * j;
         const WindowView w(window.data() + 2 * k, 2, k);
-        const Vector u = Vector::Constant(1, 0.7), lambda = Vector::Constant(2, 1.3);
+        const Vector u = Vector::Constant(1 + extra, 0.7), lambda = Vector::Constant(2, 1.3);
         Vector next(2);
         Matrix jac(2, f->stacked_dim()), hess(f->stacked_dim(), f->stacked_dim());
         auto scratch = f->CreateScratch();
@@ -103,6 +113,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     cost.states = spec.states;
     cost.controls = spec.controls;
     cost.parameters = spec.parameters;
+    if (extra > 100) continue;  // the cost's dense m x m Hessian: legitimately large
     cost.expression = lines[2];
     cost.terminal = terminal;
     cost.num_delays = 2;
@@ -112,9 +123,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           const auto c = expr::CompileCost(cost);
           Matrix window = Matrix::Constant(2, 3, 0.4);
           const WindowView w(window.data() + 4, 2, 2);
-          const Vector u = terminal ? Vector() : Vector::Constant(1, -0.3);
+          const Vector u = terminal ? Vector() : Vector::Constant(1 + extra, -0.3);
           CostDerivatives d;
-          d.Resize(2, terminal ? 0 : 1, 3);
+          d.Resize(2, terminal ? 0 : 1 + extra, 3);
           (void)c->ValueAt(w, u, 0.1, nullptr);
           c->DerivativesAt(w, u, 0.1, d, nullptr);
           fuzz::Check(Symmetric(d.state_hessian.leftCols(2)), "the cost Hessian is not symmetric");
