@@ -17,8 +17,15 @@ namespace ddpd::io {
 namespace {
 
 constexpr double kDouble = 8;
-constexpr double kMatrixOverhead = 64;  // an Eigen matrix in a std::vector, and malloc's header
-constexpr double kMargin = 1.25;        // for what the terms below do not name
+// Per separately allocated buffer: an Eigen matrix's object in its std::vector (24 bytes) and
+// its heap block's overhead. The build aligns Eigen's buffers to 64 bytes
+// (EIGEN_MAX_ALIGN_BYTES, core/window.hpp), which glibc's malloc does not give, so Eigen asks
+// for 64 bytes more and aligns inside the block: 64 + malloc's 8-byte header + rounding to 16
+// bytes, 72 to 87 bytes. Measured: a million 2 x 1 matrices in a vector take 120 bytes each
+// (16 of data). With 64 here the per-step buffers of small models (the pendulum's 2 x 2 and
+// 1 x 2 blocks) were under-counted by 40 bytes each.
+constexpr double kMatrixOverhead = 112;
+constexpr double kMargin = 1.25;                // for what the terms below do not name
 constexpr double kBaseline = 64.0 * (1 << 20);  // the process itself, libraries, small buffers
 
 // The outputs of a solve are streamed into their files (output/text_sink.hpp): a chunk buffer and
@@ -46,6 +53,9 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
   // Every buffer the solver's constructor allocates, as the solver itself counts them.
   double bytes =
       SolverWorkspace(SolverDimensions::Of(problem), config.solver).Bytes(kMatrixOverhead);
+  // Beside the solver: the initial controls as built from the config (m x N, kept through the
+  // solve) and the outputs' time column (N + 1 + k numbers, result.json's t and history t).
+  bytes += (m * N + N + 1 + k) * kDouble + 2 * kMatrixOverhead;
   bytes += kOutputBuffers;
   MemoryEstimate e;
   e.bytes = kBaseline + kMargin * bytes;

@@ -14,6 +14,7 @@
 #include "ddpd/config/memory_estimate.hpp"
 #include "ddpd/config/problem_config.hpp"
 #include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/model/derivative_check.hpp"
 #include "ddpd/solver/solver.hpp"
 #include "ddpd/solver/workspace_size.hpp"
 #include "malloc_counter.hpp"
@@ -77,20 +78,45 @@ TEST_CASE("the workspace query counts what the solver's constructor allocates") 
 }
 
 TEST_CASE("the solve memory estimate is the solver's query with the process and output terms") {
-  // Two horizons of the paper CSTR: the estimate grows by the margin times the query's growth,
-  // so the solver's buffers enter it through the query alone.
+  // Two horizons of the paper CSTR: the estimate grows by the margin times the query's growth
+  // and the initial controls and time column, so the solver's buffers enter it through the query
+  // alone.
   auto config = io::LoadProblemConfig(cli::Config("cstr_paper.yaml"));
   const auto problem = io::BuildProblem(config);
   Problem longer = problem;
   longer.horizon = 10 * problem.horizon;
   for (Backend backend : {Backend::kStructured, Backend::kDense}) {
     config.solver.backend = backend;
-    const double query = SolverWorkspace(SolverDimensions::Of(problem), config.solver).Bytes(64);
+    // 112: the estimate's per-buffer overhead (64-byte aligned Eigen blocks, memory_estimate.cpp).
+    const double query = SolverWorkspace(SolverDimensions::Of(problem), config.solver).Bytes(112);
     const double longer_query =
-        SolverWorkspace(SolverDimensions::Of(longer), config.solver).Bytes(64);
+        SolverWorkspace(SolverDimensions::Of(longer), config.solver).Bytes(112);
+    // Beside the solver: the initial controls (m x N) and the outputs' time column (N + 1 + k).
+    const double outside = 8.0 * (problem.control_dim() + 1) * (longer.horizon - problem.horizon);
     const double estimate = io::EstimateSolveMemory(config, problem).bytes;
     const double longer_estimate = io::EstimateSolveMemory(config, longer).bytes;
     CHECK(estimate > query);
-    CHECK(longer_estimate - estimate == Approx(1.25 * (longer_query - query)).epsilon(1e-12));
+    CHECK(longer_estimate - estimate ==
+          Approx(1.25 * (longer_query - query + outside)).epsilon(1e-12));
   }
+}
+
+TEST_CASE("the check estimate counts the derivative check's dense Hessians before they exist") {
+  // The CSTR with k = 2000: the cost's state Hessian over the window is 8004 x 8004, twice
+  // (analytic and differenced), 1.0 GB; the dynamics' s x s with s = 2 n + m = 10 are small.
+  auto config = io::LoadProblemConfig(cli::Config("cstr_paper.yaml"));
+  const Problem problem = MakeCstrProblem(2000, 20);
+  const double window = 4.0 * 2001;
+  const double hessians = 2 * window * window * 8;
+  CHECK(DerivativeCheckBytes(problem) >= hessians);
+  CHECK(DerivativeCheckBytes(problem) <= 1.1 * hessians);
+  const io::MemoryEstimate e = io::EstimateCheckMemory(config, problem);
+  CHECK(e.bytes >= 1.25 * hessians);
+  CHECK(e.what == "derivative check");
+  CHECK_THAT(e.sizes, Catch::Contains("k = 2000"));
+  // Refused under a smaller budget, with the sizes in the message.
+  CHECK_THROWS_WITH(io::CheckMemoryBudget(e, "512M", 0, "c.yaml"),
+                    Catch::Contains("this derivative check would need about") &&
+                        Catch::Contains("more than the limit of 512 MiB (--max-memory)"));
+  CHECK_NOTHROW(io::CheckMemoryBudget(e, "4G", 0, "c.yaml"));
 }
