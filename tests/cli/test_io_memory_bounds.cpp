@@ -13,6 +13,7 @@
 #include <chrono>
 #include <regex>
 #include <string>
+#include <utility>
 
 #include "cli_runner.hpp"
 #include "skip.hpp"
@@ -105,22 +106,30 @@ TEST_CASE("the solve memory estimate covers the measured peak of every model typ
   for (const Case& c : cases) {
     SECTION(c.config) {
       cli::TempDir tmp;
-      const std::string base = "solve configs/" + std::string(c.config) +
-                               " --set horizon=" + std::to_string(c.horizon) + " " + c.extra +
-                               " -o " + (tmp.path / "out").string();
-      const Child refused = RunDdpd(base + " --max-memory 1", tmp);
-      REQUIRE(refused.code == 2);
-      const double estimate = EstimateOf(refused.stderr_text);
-      const Child run = RunDdpd(base + " --set solver.max_iterations=1 -q", tmp);
+      const auto measure = [&](int horizon) {
+        const std::string args = "solve configs/" + std::string(c.config) +
+                                 " --set horizon=" + std::to_string(horizon) + " " + c.extra +
+                                 " -o " + (tmp.path / "out").string();
+        const Child refused = RunDdpd(args + " --max-memory 1", tmp);
+        REQUIRE(refused.code == 2);
+        const Child run = RunDdpd(args + " --set solver.max_iterations=1 -q", tmp);
+        INFO(run.stderr_text);
+        REQUIRE(run.code == 0);
+        return std::make_pair(EstimateOf(refused.stderr_text), run);
+      };
+      const auto [estimate, run] = measure(c.horizon);
+      const auto [half_estimate, half_run] = measure(c.horizon / 2);
       INFO(c.config << ": estimate " << estimate / kMiB << " MiB, peak " << run.peak / kMiB
-                    << " MiB, " << run.seconds << " s\n"
-                    << run.stderr_text);
-      REQUIRE(run.code == 0);
+                    << " MiB, " << run.seconds << " s; at N/2 " << half_estimate / kMiB
+                    << " MiB and " << half_run.peak / kMiB << " MiB");
       // The estimate counts the process itself (64 MiB of its baseline) beside every buffer, so
       // it must not fall below the whole peak; and it must stay useful: at most twice the peak
       // plus that baseline.
       CHECK(estimate >= run.peak);
       CHECK(estimate <= 2 * run.peak + 64 * kMiB);
+      // Memory grows linearly in N: the estimate's growth must cover the peak's, or a long
+      // enough horizon runs past it (the baseline hides a shortfall per step at these N).
+      CHECK(estimate - half_estimate >= run.peak - half_run.peak);
     }
   }
 }
