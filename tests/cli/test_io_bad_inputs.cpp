@@ -729,7 +729,7 @@ std::vector<BadCase> Cases() {
       // before anything of that size is allocated (test_io_memory_bounds times them).
       {"10^5 controls with a quadratic cost", "solve",
        HugeModel(1, 100000, 0, kQuadraticCostInline, "x0 + u0"), "",
-       "cost.control_weight: expected a model of at most 4096 states and controls for a "
+       "cost.control_weight: expected a model of at most 2048 states and controls for a "
        "quadratic cost (its weights are dense matrices), found 100000"},
       {"10^5 controls with an expression cost",
        "solve",

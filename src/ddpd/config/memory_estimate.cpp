@@ -233,7 +233,9 @@ std::string FormatBytes(double bytes) {
   int u = 0;
   while (bytes >= 1024 && u < 6) bytes /= 1024, ++u;
   char text[64];
-  std::snprintf(text, sizeof text, u == 0 ? "%.0f %s" : "%.3g %s", bytes, units[u]);
+  // Three significant digits, but 1000 to 1023 in full (%.3g would print 1e+03).
+  std::snprintf(text, sizeof text, u == 0 || bytes >= 999.5 ? "%.0f %s" : "%.3g %s", bytes,
+                units[u]);
   return text;
 }
 

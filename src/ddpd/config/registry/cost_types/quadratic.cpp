@@ -14,7 +14,7 @@ namespace {
 // The weights are stored as dense dim x dim matrices (as the cost evaluates them): a larger
 // state or control vector is refused before anything of that size is allocated
 // (docs/limitations.md).
-constexpr int kMaxWeightDim = 4096;
+constexpr int kMaxWeightDim = 2048;
 
 // Full matrices up to this size are checked by their eigenvalues (the message names the
 // smallest), larger ones by an LDLT factorisation (a third of the work, and no workspace
