@@ -46,9 +46,10 @@ struct Child {
 // address-space limit (3 GB where it must fail fast), its own rusage by wait4.
 Child RunDdpd(const std::string& args, const cli::TempDir& tmp, long limit_kb = 4000000) {
   const std::string err = (tmp.path / "stderr.txt").string();
-  const std::string command = "cd '" + cli::kSource + "' && ulimit -v " + std::to_string(limit_kb) +
-                              " && exec " + DDPD_BINARY + " " + args + " >/dev/null 2>'" + err +
-                              "'";
+  // The soft limit only, and best effort: a lower hard limit of the caller's stays in force.
+  const std::string command = "cd '" + cli::kSource + "' && { ulimit -S -v " +
+                              std::to_string(limit_kb) + " 2>/dev/null; exec " + DDPD_BINARY + " " +
+                              args + " >/dev/null 2>'" + err + "'; }";
   const auto start = std::chrono::steady_clock::now();
   const pid_t pid = ::fork();
   REQUIRE(pid >= 0);
@@ -228,7 +229,7 @@ TEST_CASE("huge expression models are refused or handled within seconds and boun
     const Child c = RunDdpd("solve " + config + " -q -o " + out, tmp);
     INFO(c.stderr_text);
     CHECK(c.code == 0);
-    CHECK(c.seconds < 15);  // 47 s of quadratic name checks before
+    CHECK(c.seconds < 10);  // 16 to 47 s of quadratic name checks before, 2 s now
   }
   SECTION("4000 trivial states with scalar weights: no dense eigendecomposition") {
     // Both 4000 x 4000 weights were decomposed (36 s) before the compile budget refused the
