@@ -10,14 +10,22 @@
 
 #include "ddpd/config/config_error.hpp"
 #include "ddpd/core/parallel_for.hpp"
+#include "ddpd/model/derivative_check.hpp"
 #include "ddpd/solver/workspace_size.hpp"
 
 namespace ddpd::io {
 namespace {
 
 constexpr double kDouble = 8;
-constexpr double kMatrixOverhead = 64;  // an Eigen matrix in a std::vector, and malloc's header
-constexpr double kMargin = 1.25;        // for what the terms below do not name
+// Per separately allocated buffer: an Eigen matrix's object in its std::vector (24 bytes) and
+// its heap block's overhead. The build aligns Eigen's buffers to 64 bytes
+// (EIGEN_MAX_ALIGN_BYTES, core/window.hpp), which glibc's malloc does not give, so Eigen asks
+// for 64 bytes more and aligns inside the block: 64 + malloc's 8-byte header + rounding to 16
+// bytes, 72 to 87 bytes. Measured: a million 2 x 1 matrices in a vector take 120 bytes each
+// (16 of data). With 64 here the per-step buffers of small models (the pendulum's 2 x 2 and
+// 1 x 2 blocks) were under-counted by 40 bytes each.
+constexpr double kMatrixOverhead = 112;
+constexpr double kMargin = 1.25;                // for what the terms below do not name
 constexpr double kBaseline = 64.0 * (1 << 20);  // the process itself, libraries, small buffers
 
 // The outputs of a solve are streamed into their files (output/text_sink.hpp): a chunk buffer and
@@ -45,6 +53,9 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
   // Every buffer the solver's constructor allocates, as the solver itself counts them.
   double bytes =
       SolverWorkspace(SolverDimensions::Of(problem), config.solver).Bytes(kMatrixOverhead);
+  // Beside the solver: the initial controls as built from the config (m x N, kept through the
+  // solve) and the outputs' time column (N + 1 + k numbers, result.json's t and history t).
+  bytes += (m * N + N + 1 + k) * kDouble + 2 * kMatrixOverhead;
   bytes += kOutputBuffers;
   MemoryEstimate e;
   e.bytes = kBaseline + kMargin * bytes;
@@ -55,6 +66,23 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
     e.keys.push_back("initial_history");
   char sizes[160];
   std::snprintf(sizes, sizeof sizes, "n = %.0f, m = %.0f, k = %.0f, N = %.0f", n, m, k, N);
+  e.sizes = sizes;
+  return e;
+}
+
+MemoryEstimate EstimateCheckMemory(const ProblemConfig& config, const Problem& problem) {
+  const double n = problem.state_dim(), m = problem.control_dim(), k = problem.num_delays();
+  const double N = problem.horizon;
+  // The initial controls (as read and in the rollout), the rollout's states and its workspace.
+  const double trajectories = (2 * m * N + 2 * n * (N + 1 + k)) * kDouble + 4 * kMatrixOverhead;
+  MemoryEstimate e;
+  e.bytes = kBaseline + kMargin * (trajectories + DerivativeCheckBytes(problem));
+  e.what = "derivative check";
+  e.keys = {"horizon"};
+  for (const auto& key : ModelSizeKeys(config.model, "model.")) e.keys.push_back(key);
+  char sizes[200];
+  std::snprintf(sizes, sizeof sizes, "n = %.0f, m = %.0f, k = %.0f, %d active blocks, N = %.0f", n,
+                m, k, problem.dynamics->num_active(), N);
   e.sizes = sizes;
   return e;
 }
@@ -205,7 +233,9 @@ std::string FormatBytes(double bytes) {
   int u = 0;
   while (bytes >= 1024 && u < 6) bytes /= 1024, ++u;
   char text[64];
-  std::snprintf(text, sizeof text, u == 0 ? "%.0f %s" : "%.3g %s", bytes, units[u]);
+  // Three significant digits, but 1000 to 1023 in full (%.3g would print 1e+03).
+  std::snprintf(text, sizeof text, u == 0 || bytes >= 999.5 ? "%.0f %s" : "%.3g %s", bytes,
+                units[u]);
   return text;
 }
 
