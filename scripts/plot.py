@@ -82,7 +82,7 @@ def grid(count):
 
 
 # Tests set this to a list: finish() then appends (path, figure) and leaves the figure open, so
-# that tests/cli/check_plot.py can inspect what was drawn.
+# that tests/scripts/check_plot.py can inspect what was drawn.
 RECORD = None
 
 

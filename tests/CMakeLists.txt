@@ -55,7 +55,7 @@ find_program(DDPD_TEST_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT DDPD_TEST_PYTHON)
   find_program(DDPD_TEST_PYTHON python3)
 endif()
-set(ddpd_script_checks ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+set(ddpd_script_checks ${CMAKE_CURRENT_SOURCE_DIR}/scripts)
 add_test(NAME scripts_check_plot
          COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_plot.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
 add_test(NAME scripts_check_sweep
