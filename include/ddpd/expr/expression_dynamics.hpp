@@ -87,6 +87,7 @@ class ExpressionDynamics final : public DelayedDynamics {
                             MatrixRef hessian, ModelScratch* scratch) const;
 
   bool uses_time() const { return uses_time_; }
+  double explicit_euler_step() const override { return euler_dt_; }  // ode with integrator euler
   // Sizes of the compiled programs (instructions), for benchmarks and reports.
   int next_instructions() const { return next_.program.num_instructions(); }
   int jacobian_instructions() const { return jacobian_.program.num_instructions(); }
@@ -118,6 +119,7 @@ class ExpressionDynamics final : public DelayedDynamics {
                   const double* lambda, double* regs) const;
 
   int n_ = 0, m_ = 0, k_ = 0;
+  double euler_dt_ = 0;
   std::vector<int> active_;
   bool uses_time_ = false;
   Compiled next_, jacobian_, hessian_;

@@ -48,6 +48,10 @@ class DelayedDynamics {
   virtual void HessianContraction(const WindowView& w, ConstVectorRef u, ConstVectorRef lambda,
                                   MatrixRef hessian, ModelScratch* scratch) const = 0;
 
+  // dt when f is an explicit Euler step x_i + dt F(...) of an ode (then f_0 - I = dt F_x, whose
+  // eigenvalues the solver checks against Euler's stability region), 0 for any other model.
+  virtual double explicit_euler_step() const { return 0.0; }
+
   int num_active() const { return static_cast<int>(active_blocks().size()); }
   int stacked_dim() const { return num_active() * state_dim() + control_dim(); }
 };

@@ -32,6 +32,7 @@ class EulerDiscretization final : public DelayedDynamics {
                           MatrixRef hessian, ModelScratch* scratch) const override;
 
   double dt() const { return dt_; }
+  double explicit_euler_step() const override { return dt_; }
 
  private:
   std::shared_ptr<const ContinuousDelayedModel> model_;

@@ -26,10 +26,18 @@ enum class GaussNewtonFallback { kAuto, kAlways, kNever };
 struct RegularizationOptions {
   RegularizationType type = RegularizationType::kState;
   double initial = 1.0;  // mu_0
-  double factor = 1.6;   // Delta_0 of Tassa's quadratic schedule
-  double min = 1e-6;     // below this mu is set to 0
-  double max = 1e10;     // above this the solve stops (status stalled)
+  // Delta_0 of Tassa's quadratic schedule, at least kMinFactor: closer to 1 mu barely moves
+  // between restarts (1 + 2e-16 never reached max), and the restart bound ends the solve first.
+  double factor = 1.6;
+  double min = 1e-6;  // below this mu is set to 0
+  double max = 1e10;  // above this the solve stops (status stalled)
   GaussNewtonFallback gauss_newton_fallback = GaussNewtonFallback::kAuto;
+
+  static constexpr double kMinFactor = 1.01;
+  // Backward passes restarted with a larger mu within one iteration, at most; then the solve
+  // stops (stalled, restart_limit). From mu = min = 1e-6 to max = 1e10 takes ~86 restarts at
+  // factor 1.01 and 11 at the default 1.6 (mu's factor itself grows on every restart).
+  static constexpr int kMaxRestarts = 200;
 };
 
 struct LineSearchOptions {
@@ -63,6 +71,12 @@ struct SolverOptions {
   // cost tolerance of 1e-12 leaves steps of ~1e-6 and residuals of ~1e-7 (paper CSTR, asymmetric
   // box). Unused without bounds.
   double kkt_tolerance = 1e-9;
+  // converged also requires summary.stationarity (the exact projected gradient of J, relative
+  // to 1 + |J|) to be at most this; a convergence test that holds above it ends the solve as
+  // stalled, not_stationary. Measured (docs/algorithm.md, "Stopping rules"): 1e-4 at the paper
+  // CSTR's optimum, where J is so curved that a Newton step would be 1e-15 long; 0.24 at
+  // iLQR's non-stationary stop there.
+  double stationarity_tolerance = 1e-3;
   RegularizationOptions regularization;
   LineSearchOptions line_search;
 

@@ -10,7 +10,8 @@ namespace ddpd {
 enum class SolverStatus {
   kConverged,        // a convergence test held
   kIterationLimit,   // max_iterations reached; the last accepted iterate is returned
-  kStalled,          // no step could be accepted (line search, Q_uu, or mu > mu_max)
+  kStalled,          // no step could be accepted (line search, Q_uu, mu > mu_max, restarts), or the
+                     // convergence tests held at a point that is not stationary (kNotStationary)
   kStopped,          // the iteration callback asked to stop; the last accepted iterate is returned
   kNoFiniteSolution  // the initial rollout is not finite: nothing usable exists
 };
@@ -23,7 +24,16 @@ enum class TerminationReason {
   kLineSearchFailed,     // every step length failed and mu cannot grow (type none)
   kNotPositiveDefinite,  // Q_uu not positive definite and mu cannot grow (type none)
   kNonFiniteInitialRollout,
-  kCallbackStop  // the iteration callback returned IterationDecision::kStop
+  kCallbackStop,  // the iteration callback returned IterationDecision::kStop
+  // A convergence test held but the exact gradient of J is not small (stationarity >
+  // stationarity_tolerance): the model predicted no progress, yet the point is not stationary.
+  kNotStationary,
+  // A convergence test held and the gradient is small, but the trajectory has unstable explicit
+  // Euler steps (SolveDiagnostics), where rounding-level changes move J and its gradient by
+  // orders of magnitude: the point cannot be certified.
+  kUnstableStep,
+  kRestartLimit  // the backward pass failed RegularizationOptions::kMaxRestarts + 1 times in an
+                 // iteration
 };
 
 // What an iteration callback tells the solver after seeing a record.
@@ -48,6 +58,26 @@ struct IterationRecord {
   double line_search_s = 0;
 };
 
+// What the checks after a solve found along the returned trajectory and policy; plain numbers
+// (a Solve allocates nothing), put into words by SolveSummary::Warnings().
+struct SolveDiagnostics {
+  // Explicit Euler models (DelayedDynamics::explicit_euler_step() > 0): for each step, the
+  // eigenvalues z of dt F_x = f_0 - I (f_0 = df/dx_i) give the Euler step's growth |1 + z| of
+  // a mode against the exact flow's e^{Re z} over the same dt. A step is unstable when
+  // |1 + z| > kUnstableStepGrowth * max(1, e^{Re z}) for some z: it amplifies a mode at least
+  // twice as much as the continuous system does, and at least doubles it (docs/algorithm.md).
+  int unstable_steps = 0;
+  int first_unstable_step = -1;  // i of the first such step, -1 if none
+  double worst_step_growth = 0;  // max_i of |1 + z| / max(1, e^{Re z}); 0 if not Euler
+  double worst_step_factor = 0;  // |z| of the eigenvalue that gives worst_step_growth
+  // max_i of cond(Q~_uu) = max|eig| / min|eig| of the matrix the written policy factored.
+  double q_uu_condition = 0;
+
+  static constexpr double kUnstableStepGrowth = 2.0;
+  // Above this, solving with Q~_uu loses 10 of double's 16 digits in d and K.
+  static constexpr double kIllConditionedQuu = 1e10;
+};
+
 struct SolveSummary {
   SolverStatus status = SolverStatus::kNoFiniteSolution;
   TerminationReason reason = TerminationReason::kNonFiniteInitialRollout;
@@ -62,10 +92,21 @@ struct SolveSummary {
   int active_bounds = 0;
   bool gauss_newton_fallback = false;  // the option in effect (auto resolved)
   int gauss_newton_passes = 0;         // backward passes taken without the f_zz terms
-  double kkt_residual = 0;
+  double kkt_residual = 0;             // = stationarity (the name of earlier versions)
+  // max_{i,c} |P(g)_{ic}| / (1 + |J|) at the returned trajectory, g the exact gradient of J in
+  // the controls (an unregularised adjoint pass, stationarity.hpp), P the projection onto the
+  // box (a control at a bound whose gradient pushes outwards counts 0). converged requires it to
+  // be at most stationarity_tolerance.
+  double stationarity = 0;
+  // The mu of the backward pass that computed the written policy: 0 when Q_uu is positive
+  // definite at the returned trajectory without regularisation (the exact gains).
+  double policy_regularization = 0;
+  SolveDiagnostics diagnostics;
   std::vector<IterationRecord> history;
 
   std::string Message() const;
+  // Plain-words warnings from the diagnostics (empty when there is nothing to warn about).
+  std::vector<std::string> Warnings() const;
 };
 
 const char* ToString(SolverStatus);

@@ -76,13 +76,20 @@ int RunSolve(const SolveCommandOptions& o) {
                          });
       written != kExitSuccess)
     return written;
+  // Warnings are printed even with --quiet: they say what the result cannot be trusted for.
+  for (const std::string& warning : summary.Warnings()) spdlog::warn("{}", warning);
   if (!o.quiet) {
     spdlog::info("{}: J = {:.15g} (initial {:.15g}), solve time {:.4f} s", summary.Message(),
                  summary.final_cost, summary.initial_cost, summary.solve_time_s);
+    spdlog::info("stationarity {:.3g} (exact projected gradient of J / (1 + |J|))",
+                 summary.stationarity);
     if (problem.control_bounds.active())
-      spdlog::info("control bounds: {} active (step, control) pairs, KKT residual {:.3g}",
-                   summary.active_bounds, summary.kkt_residual);
+      spdlog::info("control bounds: {} active (step, control) pairs", summary.active_bounds);
     spdlog::info("wrote {}/ ({})", directory, format == "both" ? "result.json and CSVs" : format);
+  }
+  if (summary.status != SolverStatus::kConverged) {
+    if (o.quiet) spdlog::warn("{}", summary.Message());
+    return kExitNotConverged;
   }
   return kExitSuccess;
 }

@@ -79,6 +79,8 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
   options.cost_tolerance = solver.Number("cost_tolerance", options.cost_tolerance);
   options.step_tolerance = solver.Number("step_tolerance", options.step_tolerance);
   options.kkt_tolerance = solver.Number("kkt_tolerance", options.kkt_tolerance);
+  options.stationarity_tolerance =
+      solver.Number("stationarity_tolerance", options.stationarity_tolerance);
 
   MapReader line_search = solver.Map("line_search");
   auto& ls = options.line_search;
@@ -493,6 +495,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
         {"cost_tolerance", s.cost_tolerance},
         {"step_tolerance", s.step_tolerance},
         {"kkt_tolerance", s.kkt_tolerance},
+        {"stationarity_tolerance", s.stationarity_tolerance},
         {"line_search", line_search},
         {"regularization",
          {{"type", ToString(s.regularization.type)},

@@ -131,6 +131,7 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
   auto model = std::shared_ptr<ExpressionDynamics>(new ExpressionDynamics());
   model->n_ = n;
   model->m_ = m;
+  if (ode && spec.method == ModelSpec::Method::kEuler) model->euler_dt_ = spec.dt;
   // Active blocks: the lags of the state symbols f depends on.
   const std::vector<char> reach = g.Reachable(f);
   std::vector<int> lags;

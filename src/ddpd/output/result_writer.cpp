@@ -63,7 +63,11 @@ nlohmann::json SmallParts(const SolveOutput& o) {
         {"final_cost", o.summary.final_cost},
         {"iterations", o.summary.iterations},
         {"solve_time_s", Seconds(o.summary.solve_time_s, o.config.output.timings)},
-        {"policy_at_final_trajectory", o.policy_matches_trajectory}}},
+        {"policy_at_final_trajectory", o.policy_matches_trajectory},
+        {"policy_regularization", o.summary.policy_regularization},
+        {"stationarity", o.summary.stationarity},
+        {"kkt_residual", o.summary.kkt_residual},
+        {"warnings", o.summary.Warnings()}}},
       {"problem",
        {{"state_dim", p.state_dim()},
         {"control_dim", p.control_dim()},
@@ -76,7 +80,6 @@ nlohmann::json SmallParts(const SolveOutput& o) {
   };
   if (p.control_bounds.active()) {  // only then: unconstrained results keep their bytes
     small["summary"]["active_bounds"] = o.summary.active_bounds;
-    small["summary"]["kkt_residual"] = o.summary.kkt_residual;
   }
   if (o.summary.gauss_newton_fallback)
     small["summary"]["gauss_newton_passes"] = o.summary.gauss_newton_passes;

@@ -6,6 +6,10 @@
 // with the regularised Q~ used for the gains and the unregularised Q_uu in the value update
 // (Tassa, Erez & Todorov 2012, eq. 11; see docs/algorithm.md).
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -26,7 +30,20 @@ struct BackwardPassSettings {
   Method method = Method::kDdp;
   RegularizationType regularization = RegularizationType::kState;
   double mu = 0;
+  // When set, the pass writes the largest condition number max|eig| / min|eig| of the Q~_uu it
+  // factors over its steps (infinity for a singular one); the solver asks for it only in the
+  // pass of the written policy.
+  double* q_uu_condition = nullptr;
 };
+
+// max|eig| / min|eig| of the symmetric a (eigen: sized for a, so that nothing allocates).
+inline double ConditionNumber(const Matrix& a, Eigen::SelfAdjointEigenSolver<Matrix>& eigen) {
+  eigen.compute(a, Eigen::EigenvaluesOnly);
+  if (eigen.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+  const auto magnitudes = eigen.eigenvalues().cwiseAbs();
+  const double smallest = magnitudes.minCoeff(), largest = magnitudes.maxCoeff();
+  return smallest > 0 ? largest / smallest : std::numeric_limits<double>::infinity();
+}
 
 class BackwardPass {
  public:

@@ -41,7 +41,8 @@ class DenseBackwardPass final : public BackwardPass {
   Matrix v_f_w_, v_f_u_;
   Matrix contraction_;
   Vector d_;
-  Matrix gains_, gains_t_;  // K and K^T
+  Matrix gains_, gains_t_;                       // K and K^T
+  Eigen::SelfAdjointEigenSolver<Matrix> eigen_;  // for settings.q_uu_condition
 };
 
 DenseBackwardPass::DenseBackwardPass(const Problem& problem,
@@ -76,17 +77,19 @@ DenseBackwardPass::DenseBackwardPass(const Problem& problem,
       contraction_(problem.dynamics->stacked_dim(), problem.dynamics->stacked_dim()),
       d_(m_),
       gains_(m_, size_),
-      gains_t_(size_, m_) {
+      gains_t_(size_, m_),
+      eigen_(m_) {
   cost_.Resize(n_, m_, k_ + 1);
 }
 
 }  // namespace
 
 // The constructor's buffers above: five s x s, eight s x m (or m x s), three m x m, three of s
-// and three of m, the contraction S x S; and the cost derivatives.
+// and three of m, the contraction S x S, the eigen solver's m x m and three m; and the cost
+// derivatives.
 WorkspaceSize DenseBackwardPassWorkspace(const SolverDimensions& d) {
   const double s = d.window(), m = d.m, S = d.stacked();
-  return WorkspaceSize{5 * s * s + 8 * s * m + 3 * m * m + 3 * s + 3 * m + S * S, 0, 23} +
+  return WorkspaceSize{5 * s * s + 8 * s * m + 4 * m * m + 3 * s + 6 * m + S * S, 0, 27} +
          CostDerivativesWorkspace(d);
 }
 
@@ -124,6 +127,7 @@ bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal,
   const auto& active = problem_.dynamics->active_blocks();
   const int num_active = static_cast<int>(active.size());
   expected = ExpectedReduction();
+  if (settings.q_uu_condition) *settings.q_uu_condition = 0;
   AugmentedCost(*problem_.terminal_cost, nominal.window(problem_.horizon), Vector(),
                 cost_scratch_.terminal.get());
   v_w_ = l_w_;
@@ -172,6 +176,9 @@ bool DenseBackwardPass::ComputePolicy(const Trajectory& nominal,
     q_wu_reg_ = q_uw_reg_.transpose();
     control_step_->BeginStep(i, u);
     if (!control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, gains_t_).defined) return false;
+    if (settings.q_uu_condition)
+      *settings.q_uu_condition =
+          std::max(*settings.q_uu_condition, ConditionNumber(q_uu_reg_, eigen_));
     gains_ = gains_t_.transpose();
 
     expected.linear += d_.dot(q_u_);

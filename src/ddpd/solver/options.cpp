@@ -21,9 +21,12 @@ std::vector<SolverOptions::Issue> SolverOptions::Issues() const {
   rule(cost_tolerance >= 0, "cost_tolerance", cost_tolerance, "a number >= 0");
   rule(step_tolerance >= 0, "step_tolerance", step_tolerance, "a number >= 0");
   rule(kkt_tolerance >= 0, "kkt_tolerance", kkt_tolerance, "a number >= 0");
+  rule(stationarity_tolerance >= 0, "stationarity_tolerance", stationarity_tolerance,
+       "a number >= 0");
   const auto& reg = regularization;
   rule(reg.initial >= 0, "regularization.initial", reg.initial, "a number >= 0");
-  rule(reg.factor > 1, "regularization.factor", reg.factor, "a number > 1");
+  rule(reg.factor >= RegularizationOptions::kMinFactor, "regularization.factor", reg.factor,
+       "a number >= 1.01");
   rule(reg.min > 0, "regularization.min", reg.min, "a number > 0");
   rule(reg.max > reg.min, "regularization.max", reg.max, "a number > regularization.min");
   const auto& ls = line_search;

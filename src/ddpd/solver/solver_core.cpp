@@ -25,7 +25,10 @@ const Problem& Checked(const Problem& problem, const SolverOptions& options) {
 }  // namespace
 
 SolverCore::SolverCore(const Problem& problem, const SolverOptions& options)
-    : problem_(Checked(problem, options)), options_(options), rollout_ws_(problem_) {
+    : problem_(Checked(problem, options)),
+      options_(options),
+      rollout_ws_(problem_),
+      checks_(problem_) {
   const bool dense = options.backend == Backend::kDense;
   if (problem_.control_bounds.active()) {
     // The box step around each backend's own unconstrained step (box_control_step.hpp).
@@ -72,6 +75,7 @@ WorkspaceSize SolverWorkspace(const SolverDimensions& d, const SolverOptions& op
   if (d.bounded) size += BoxControlStepWorkspace(d);
   size += WorkspaceSize{d.horizon * d.n * d.stacked(), d.horizon * sizeof(Matrix), d.horizon + 1};
   size += 3 * TrajectoryWorkspace(d) + 2 * PolicyWorkspace(d) + RolloutWorkspaceSize(d);
+  size += FinalChecksWorkspace(d);
   return size;
 }
 
@@ -137,15 +141,27 @@ double SolverCore::StepNorm() const {
   return norm;
 }
 
-bool SolverCore::BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure) {
+// One pass at settings into trial_policy_, which replaces policy_ if it completes (a pass that
+// fails part-way has overwritten some steps).
+bool SolverCore::RunBackwardPass(const BackwardPassSettings& settings, bool measure) {
+  BackwardPassSettings run = settings;
+  const bool record_condition = measure || settings.mu == 0;
+  run.q_uu_condition = record_condition ? &q_uu_condition_ : nullptr;
+  if (!backward_->ComputePolicy(nominal_, jacobians_, run, trial_policy_, expected_)) return false;
+  std::swap(policy_, trial_policy_);
+  policy_mu_ = settings.mu;
+  policy_gauss_newton_ = settings.method != options_.method;
+  policy_condition_ = record_condition ? q_uu_condition_ : -1;
+  return true;
+}
+
+bool SolverCore::BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure,
+                                          bool measure) {
   const bool can_regularize = Regularized();
-  for (;;) {
+  for (int restarts = 0;; ++restarts) {
     const BackwardPassSettings settings{options_.method, options_.regularization.type, mu_};
     ++record.backward_passes;
-    // A pass that fails part-way has overwritten some steps: it writes into trial_policy_,
-    // which replaces policy_ only when complete.
-    if (backward_->ComputePolicy(nominal_, jacobians_, settings, trial_policy_, expected_)) {
-      std::swap(policy_, trial_policy_);
+    if (RunBackwardPass(settings, measure)) {
       record.mu = mu_;
       return true;
     }
@@ -153,8 +169,7 @@ bool SolverCore::BackwardPassWithRestarts(IterationRecord& record, TerminationRe
       const BackwardPassSettings gauss_newton{Method::kIlqr, settings.regularization, mu_};
       ++record.backward_passes;
       ++gauss_newton_passes_;
-      if (backward_->ComputePolicy(nominal_, jacobians_, gauss_newton, trial_policy_, expected_)) {
-        std::swap(policy_, trial_policy_);
+      if (RunBackwardPass(gauss_newton, measure)) {
         record.mu = mu_;
         return true;
       }
@@ -164,6 +179,10 @@ bool SolverCore::BackwardPassWithRestarts(IterationRecord& record, TerminationRe
       failure = TerminationReason::kNotPositiveDefinite;
       return false;
     }
+    if (restarts >= RegularizationOptions::kMaxRestarts) {
+      failure = TerminationReason::kRestartLimit;
+      return false;
+    }
     IncreaseMu();
     if (mu_ > options_.regularization.max) {
       record.mu = mu_;
@@ -171,6 +190,27 @@ bool SolverCore::BackwardPassWithRestarts(IterationRecord& record, TerminationRe
       return false;
     }
   }
+}
+
+double SolverCore::NominalStationarity() {
+  if (!gradient_current_) {
+    checks_.Gradient(nominal_, jacobians_);
+    stationarity_ = checks_.Stationarity(nominal_);
+    gradient_current_ = true;
+  }
+  return stationarity_;
+}
+
+SolverCore::Termination SolverCore::Converged(TerminationReason reason) {
+  if (NominalStationarity() > options_.stationarity_tolerance)
+    return Termination{SolverStatus::kStalled, TerminationReason::kNotStationary};
+  // Where explicit Euler is unstable, rounding-level changes of the trajectory move J's gradient
+  // by orders of magnitude (docs/algorithm.md, "Stopping rules"): no test certifies such a point.
+  SolveDiagnostics at_nominal;
+  checks_.CheckEulerSteps(jacobians_, at_nominal);
+  if (at_nominal.unstable_steps > 0)
+    return Termination{SolverStatus::kStalled, TerminationReason::kUnstableStep};
+  return Termination{SolverStatus::kConverged, reason};
 }
 
 namespace {
@@ -257,6 +297,10 @@ bool SolverCore::Start(const Matrix& initial_history, const Matrix& initial_cont
   summary = SolveSummary();
   summary.history = std::move(records);
   policy_matches_ = false;
+  gradient_current_ = false;
+  policy_mu_ = 0;
+  policy_condition_ = -1;
+  policy_gauss_newton_ = false;
   // All three trajectories carry the history: they swap roles on every accepted step (and the
   // line search's two with each other on every kept doubling).
   nominal_.SetHistory(initial_history);
@@ -294,16 +338,15 @@ std::optional<SolverCore::Termination> SolverCore::Iterate(IterationRecord& reco
 
 // The tests on the new policy's step, before any rollout: records its norm and the full step's
 // predicted reduction.
-std::optional<SolverCore::Termination> SolverCore::StopBeforeStep(IterationRecord& record) const {
+std::optional<SolverCore::Termination> SolverCore::StopBeforeStep(IterationRecord& record) {
   record.step_norm = StepNorm();
   record.expected_reduction = expected_.At(1.0);
-  if (record.step_norm <= options_.step_tolerance)
-    return Termination{SolverStatus::kConverged, TerminationReason::kStepSize};
+  if (record.step_norm <= options_.step_tolerance) return Converged(TerminationReason::kStepSize);
   if (std::abs(record.expected_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost) &&
       KktSettled(record.expected_reduction)) {
     // Even the full step predicts a change below rounding: a line search would only compare
     // noise (seen on the CSTR: predicted 1e-19, measured 4e-16).
-    return Termination{SolverStatus::kConverged, TerminationReason::kCostChange};
+    return Converged(TerminationReason::kCostChange);
   }
   return std::nullopt;
 }
@@ -312,6 +355,7 @@ std::optional<SolverCore::Termination> SolverCore::StopBeforeStep(IterationRecor
 // measured reduction.
 std::optional<SolverCore::Termination> SolverCore::AcceptStep(IterationRecord& record) {
   std::swap(nominal_, line_search_.accepted());  // swaps buffers, no copy
+  gradient_current_ = false;
   record.cost = nominal_.cost;
   const auto phase = Clock::now();
   ComputeJacobians();
@@ -320,7 +364,7 @@ std::optional<SolverCore::Termination> SolverCore::AcceptStep(IterationRecord& r
   // With bounds binding the next pass decides (KktSettled needs the gradient there).
   if (std::abs(record.actual_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost) &&
       !BoundsBind())
-    return Termination{SolverStatus::kConverged, TerminationReason::kCostChange};
+    return Converged(TerminationReason::kCostChange);
   return std::nullopt;
 }
 
@@ -338,21 +382,39 @@ std::optional<SolverCore::Termination> SolverCore::RejectStep(IterationRecord& r
 
 // The returned policy must belong to the returned trajectory; then the summary's totals.
 void SolverCore::Finish(bool policy_current, SolveSummary& summary) {
-  if (policy_current) {
-    policy_matches_ = true;
-  } else {
-    IterationRecord scratch_record;
-    TerminationReason failure{};
-    // Start within the limits, so that "matches" means a pass at an admissible mu.
-    mu_ = Regularized() ? std::min(mu_, options_.regularization.max) : 0.0;
-    policy_matches_ = BackwardPassWithRestarts(scratch_record, failure);
-  }
+  RecomputeFinalPolicy(policy_current);
+  summary.policy_regularization = policy_mu_;
+  summary.diagnostics.q_uu_condition = policy_condition_ < 0 ? 0 : policy_condition_;
+  checks_.CheckEulerSteps(jacobians_, summary.diagnostics);
+  summary.stationarity = NominalStationarity();
   summary.final_cost = nominal_.cost;
   summary.active_bounds = problem_.control_bounds.CountActive(nominal_.controls);
   summary.gauss_newton_fallback = GaussNewtonFallbackInEffect();
   summary.gauss_newton_passes = gauss_newton_passes_;
-  summary.kkt_residual =
-      problem_.control_bounds.KktResidual(nominal_.controls, policy_.control_gradient);
+  summary.kkt_residual = summary.stationarity;
+}
+
+// The written policy at mu = 0 where Q_uu is positive definite there (the exact gains of the
+// quadratic model, not those of the last pass's regularisation), else at the smallest mu from
+// the current one on that works; policy_mu_ says which.
+void SolverCore::RecomputeFinalPolicy(bool policy_current) {
+  if (policy_current && policy_mu_ == 0 && !policy_gauss_newton_ && policy_condition_ >= 0) {
+    policy_matches_ = true;
+    return;
+  }
+  const BackwardPassSettings exact{options_.method, options_.regularization.type, 0.0};
+  if (RunBackwardPass(exact, true)) {
+    policy_matches_ = true;
+    return;
+  }
+  IterationRecord scratch_record;
+  TerminationReason failure{};
+  // Start within the limits, so that "matches" means a pass at an admissible mu.
+  mu_ = Regularized()
+            ? std::min(std::max(mu_, options_.regularization.min), options_.regularization.max)
+            : 0.0;
+  policy_matches_ = BackwardPassWithRestarts(scratch_record, failure, true);
+  if (!policy_matches_) policy_condition_ = -1;
 }
 
 const char* ToString(SolverStatus s) {
@@ -389,6 +451,12 @@ const char* ToString(TerminationReason r) {
       return "non_finite_initial_rollout";
     case TerminationReason::kCallbackStop:
       return "stopped_by_callback";
+    case TerminationReason::kNotStationary:
+      return "not_stationary";
+    case TerminationReason::kRestartLimit:
+      return "restart_limit";
+    case TerminationReason::kUnstableStep:
+      return "unstable_step";
   }
   return "?";
 }
@@ -421,8 +489,47 @@ std::string SolveSummary::Message() const {
     case TerminationReason::kCallbackStop:
       out << ": the iteration callback asked to stop";
       break;
+    case TerminationReason::kNotStationary:
+      out << ": the cost stopped changing, but the gradient of J is not small (stationarity "
+          << stationarity << ")";
+      break;
+    case TerminationReason::kUnstableStep:
+      out << ": the convergence tests held, but on a trajectory where an explicit Euler step is "
+             "unstable (see the warnings), where no test can certify a local minimum";
+      break;
+    case TerminationReason::kRestartLimit:
+      out << ": the backward pass failed " << RegularizationOptions::kMaxRestarts + 1
+          << " times in one iteration";
+      break;
   }
   return out.str();
+}
+
+std::vector<std::string> SolveSummary::Warnings() const {
+  std::vector<std::string> warnings;
+  const SolveDiagnostics& d = diagnostics;
+  if (d.unstable_steps > 0) {
+    std::ostringstream out;
+    out << "unstable explicit Euler step: at " << d.unstable_steps << " step"
+        << (d.unstable_steps == 1 ? "" : "s")
+        << " of the returned trajectory (first i = " << d.first_unstable_step
+        << ") explicit Euler is past its stability limit: it "
+        << "amplifies a mode by up to " << d.worst_step_growth
+        << " times the exact flow's growth over one step (|dt * eigenvalue of dF/dx| = "
+        << d.worst_step_factor
+        << "); there J and its gradient change by orders of magnitude with rounding-level changes "
+           "of the controls, and describe the discretisation, not the ode (use a smaller dt or "
+           "integrator rk4)";
+    warnings.push_back(out.str());
+  }
+  if (d.q_uu_condition > SolveDiagnostics::kIllConditionedQuu) {
+    std::ostringstream out;
+    out << "Q_uu is extremely ill-conditioned (condition number " << d.q_uu_condition << " > "
+        << SolveDiagnostics::kIllConditionedQuu
+        << "): the written feed-forward and gains may have lost most of their digits";
+    warnings.push_back(out.str());
+  }
+  return warnings;
 }
 
 }  // namespace ddpd

@@ -17,6 +17,7 @@
 #include "ddpd/solver/line_search.hpp"
 #include "ddpd/solver/options.hpp"
 #include "ddpd/solver/rollout.hpp"
+#include "ddpd/solver/stationarity.hpp"
 #include "ddpd/solver/summary.hpp"
 
 namespace ddpd {
@@ -62,8 +63,16 @@ class SolverCore {
   void Finish(bool policy_current, SolveSummary& summary);
   // The phases of an iteration.
   void ComputeJacobians();  // the derivatives along the nominal
-  bool BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure);
-  std::optional<Termination> StopBeforeStep(IterationRecord& record) const;
+  // measure: record cond(Q~_uu) of the pass (as every pass at mu = 0 does) in q_uu_condition_.
+  bool BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure,
+                                bool measure = false);
+  bool RunBackwardPass(const BackwardPassSettings& settings, bool measure);
+  std::optional<Termination> StopBeforeStep(IterationRecord& record);
+  // converged for a test that held, unless the exact gradient at the nominal says the point is
+  // not stationary (then stalled, not_stationary).
+  Termination Converged(TerminationReason reason);
+  double NominalStationarity();  // of nominal_, its gradient computed once per nominal
+  void RecomputeFinalPolicy(bool policy_current);
   std::optional<Termination> AcceptStep(IterationRecord& record);
   std::optional<Termination> RejectStep(IterationRecord& record);
 
@@ -91,6 +100,13 @@ class SolverCore {
   bool FallBackToGaussNewton() const;        // ... and for the current nominal
   int gauss_newton_passes_ = 0;
   bool policy_matches_ = false;
+  FinalChecks checks_;
+  bool gradient_current_ = false;  // checks_ holds the gradient at nominal_
+  double stationarity_ = 0;
+  // Of the pass that computed policy_: its mu, whether it was a Gauss-Newton fallback pass,
+  // and cond(Q~_uu) if it was measured (negative otherwise).
+  double policy_mu_ = 0, policy_condition_ = -1, q_uu_condition_ = 0;
+  bool policy_gauss_newton_ = false;
 };
 
 }  // namespace ddpd

@@ -203,6 +203,7 @@ class StructuredBackwardPass final : public BackwardPass {
   // [Q_wu  K^T  M^T], (k+1)n x 3m, physical rows, M = Q_uu K + Q_uw: the value update
   // [Q_wu K^T] [K^T M^T]^T reads two adjacent panel pairs, so nothing is transposed.
   Matrix update_;
+  Eigen::SelfAdjointEigenSolver<Matrix> eigen_;  // for settings.q_uu_condition
   // The value update's block-column kernel for inner size 2m and m (small_product.hpp), looked
   // up once: null where n or m has none (then the run-time-size product).
   FixedColumnsProductFunction full_update_ = nullptr, gains_update_ = nullptr;
@@ -236,7 +237,8 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
       q_wu_reg_(size_, m_),
       d_(m_),
       quu_d_plus_qu_(m_),
-      update_(size_, 3 * m_) {
+      update_(size_, 3 * m_),
+      eigen_(m_) {
   cost_.Resize(n_, m_, blocks_);
   if (kFixed) {
     full_update_ = SelectFixedColumnsProduct(N, 2 * M);
@@ -248,13 +250,13 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
 
 // The constructor's buffers above: the ValueWindow s x s and s, lambda_ n, y_ s x S, gram_ and
 // contraction_ S x S, jac_t_ S x n, jac_t_fu_ S x m, q_u_, d_, quu_d_plus_qu_ m, q_uu_ and
-// q_uu_reg_ m x m, q_wu_reg_ s x m, update_ s x 3m; the flags of stage_hessian_block_; and the
-// cost derivatives.
+// q_uu_reg_ m x m, q_wu_reg_ s x m, update_ s x 3m; the flags of stage_hessian_block_; the
+// eigen solver's m x m and three m; and the cost derivatives.
 WorkspaceSize StructuredBackwardPassWorkspace(const SolverDimensions& d) {
   const double n = d.n, m = d.m, s = d.window(), S = d.stacked();
   return WorkspaceSize{s * s + s + n + s * S + 2 * S * S + S * n + S * m + 3 * m + 2 * m * m +
-                           s * m + 3 * s * m,
-                       d.k + 1, 16} +
+                           s * m + 3 * s * m + m * m + 3 * m,
+                       d.k + 1, 20} +
          CostDerivativesWorkspace(d);
 }
 
@@ -388,6 +390,7 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
   for (int j = 0; j < blocks_; ++j)
     stage_hessian_block_[j] = problem_.stage_cost->HasStateHessianBlock(j);
   InitializeTerminal(nominal);
+  if (settings.q_uu_condition) *settings.q_uu_condition = 0;
 
   double* const grad = value_.gradient_slots().data();
   double* const q_wu = this->q_wu();
@@ -490,6 +493,9 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
     const ControlStepResult step =
         control_step_->Compute(q_uu_reg_, q_u_, q_wu_reg_, d_, update_.middleCols(m_, m_));
     if (!step.defined) return false;
+    if (settings.q_uu_condition)
+      *settings.q_uu_condition =
+          std::max(*settings.q_uu_condition, ConditionNumber(q_uu_reg_, eigen_));
 
     expected.linear += d_.dot(q_u_);
     quu_d_plus_qu_.noalias() = q_uu_.lazyProduct(d_);
