@@ -363,8 +363,11 @@ std::optional<SolverCore::Termination> SolverCore::AcceptStep(IterationRecord& r
   DecreaseMu();
   // With bounds binding the next pass decides (KktSettled needs the gradient there).
   if (std::abs(record.actual_reduction) <= options_.cost_tolerance * std::abs(nominal_.cost) &&
-      !BoundsBind())
+      !BoundsBind()) {
+    // A step that changed J little but left a gradient: the next pass's tests decide.
+    if (NominalStationarity() > options_.stationarity_tolerance) return std::nullopt;
     return Converged(TerminationReason::kCostChange);
+  }
   return std::nullopt;
 }
 
