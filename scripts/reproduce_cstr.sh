@@ -20,9 +20,11 @@ mkdir -p "$out"
 paper=configs/cstr_paper.yaml
 
 echo "== 1. uncontrolled vs Delayed DDP (tau = 0.5 s, k = 10)"
-"$ddpd" solve "$paper" -q --set solver.max_iterations=0 -o "$out/uncontrolled"
+# Exit 5: written, not converged. max_iterations=0 only evaluates the zero controls, and the
+# paper's iLQR run stops at its 20 iterations: both are expected here.
+"$ddpd" solve "$paper" -q --set solver.max_iterations=0 -o "$out/uncontrolled" || [[ $? == 5 ]]
 "$ddpd" solve "$paper" -q -o "$out/delayed_ddp"
-"$ddpd" solve configs/cstr_paper_ilqr_fixed.yaml -q -o "$out/delayed_ilqr_fixed"
+"$ddpd" solve configs/cstr_paper_ilqr_fixed.yaml -q -o "$out/delayed_ilqr_fixed" || [[ $? == 5 ]]
 
 echo "== 2. classic DDP (tau = 0) on the delayed plant"
 "$ddpd" solve configs/cstr_nodelay.yaml -q -o "$out/classic_ddp"

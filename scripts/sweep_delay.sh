@@ -55,7 +55,7 @@ run_one() {
   # shellcheck disable=SC2086
   "$DDPD_BIN" solve "$SWEEP_CONFIG" -q --set "model.delay=$1" -o "$SWEEP_OUT/tau_$1" $SWEEP_EXTRA || rc=$?
   echo "$rc" > "$SWEEP_STATUS/$1"
-  ((rc == 0)) || echo "sweep_delay.sh: delay $1 failed (ddpd exit $rc)" >&2
+  ((rc == 0 || rc == 5)) || echo "sweep_delay.sh: delay $1 failed (ddpd exit $rc)" >&2
   return 0
 }
 export -f run_one
@@ -68,7 +68,7 @@ if ((warm)); then
     # shellcheck disable=SC2086
     "$ddpd" solve "$config" -q --set "model.delay=$d" "${start[@]}" -o "$out/tau_$d" $SWEEP_EXTRA || rc=$?
     echo "$rc" > "$status_dir/$d"
-    if ((rc == 0)); then
+    if ((rc == 0 || rc == 5)); then  # 5: written, not converged (summary.status says why)
       previous=$out/tau_$d
     else
       echo "sweep_delay.sh: delay $d failed (ddpd exit $rc)" >&2
@@ -82,7 +82,10 @@ fi
 
 dirs=() failed=()
 for d in $delays; do
-  if [[ $(cat "$status_dir/$d" 2>/dev/null) == 0 ]]; then dirs+=("$out/tau_$d"); else failed+=("$d"); fi
+  case $(cat "$status_dir/$d" 2>/dev/null) in
+    0 | 5) dirs+=("$out/tau_$d") ;;
+    *) failed+=("$d") ;;
+  esac
 done
 if ((${#dirs[@]})); then
   "$python" "$root/scripts/summarize.py" --sweep "${dirs[@]}" > "$out/sweep.csv"

@@ -56,8 +56,9 @@ with tempfile.TemporaryDirectory() as tmp:
                 f"solver: {{max_iterations: 0}}\ninitial_controls: {u}\n")
     done = subprocess.run([ddpd, "solve", os.path.join(tmp, "cstr.yaml"), "-q", "--format", "json",
                            "-o", os.path.join(tmp, "r")], capture_output=True, text=True)
-    check(done.returncode == 0, "ddpd solve of the CSTR rollout " + done.stderr)
-    result = json.load(open(os.path.join(tmp, "r", "result.json"))) if done.returncode == 0 else None
+    # max_iterations 0 only evaluates the controls: written, not converged (exit 5).
+    check(done.returncode == 5, "ddpd solve of the CSTR rollout " + done.stderr)
+    result = json.load(open(os.path.join(tmp, "r", "result.json"))) if done.returncode == 5 else None
 if result and lines:
     dt, k = result["problem"]["dt"], result["problem"]["delay_steps"]
     window = [list(x) for x in result["history"]["x"]]  # x_{-k} .. x_0, oldest first
