@@ -118,7 +118,9 @@ struct Policies {
     auto solve = [&](const std::string& yaml, const std::string& name) {
       cli::Write(cfg, yaml);
       const std::string out = (dir.path / name).string();
-      REQUIRE(cli::Run("solve " + cfg + " -q -o " + out) == 0);
+      // max_iterations: 3 may end at the iteration limit: exit 5, the result is written.
+      const int code = cli::Run("solve " + cfg + " -q -o " + out);
+      REQUIRE((code == 0 || code == 5));
       return out + "/result.json";
     };
     good = solve(kBase, "good");

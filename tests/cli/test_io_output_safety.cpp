@@ -55,7 +55,7 @@ const std::string kTiny = R"(model: {type: cstr, dt: 0.05, delay: 0.1}
 initial_state: [0.15, -0.03, 0.1, 0.0]
 horizon: 10
 cost: {state_weight: 1, control_weight: 0.1, terminal_weight: 1}
-solver: {max_iterations: 3}
+solver: {max_iterations: 20}
 )";
 
 const std::vector<std::string> kSolveFiles = {"result.json",    "trajectory.csv",

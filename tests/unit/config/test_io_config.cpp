@@ -251,7 +251,7 @@ TEST_CASE("bad configs are rejected with the key, the line, expected and found")
        v + "solver:\n  regularization: {factor: 1}\n",
        {},
        "solver.regularization.factor",
-       "a number > 1",
+       "a number >= 1.01",
        12},
       {"max_iterations",
        v + "solver: {max_iterations: -1}\n",
