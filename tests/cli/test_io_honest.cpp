@@ -150,16 +150,16 @@ TEST_CASE("solve: a written result that did not converge exits 5", "[cli][honest
             err.string()) == 5);
   CHECK(ReadResult(limit)["summary"]["status"] == "iteration_limit");
   CHECK(cli::Read(err).find("iteration_limit") != std::string::npos);
-  // iLQR with a line search stops where the cost stops changing, at a point whose gradient is
-  // not small.
+  // iLQR with a line search stops where the cost stops changing, on a trajectory through an
+  // unstable Euler step (its stationarity is 0.26 when the cost test first holds, 5.5e-3 after
+  // three more steps that change J by 5e-13).
   const auto stalled = tmp.path / "stalled";
   CHECK(Run("solve " + cli::Config("cstr_paper.yaml") + " -q --no-timings -o '" + stalled.string() +
                 "' --set solver.method=ilqr",
             err.string()) == 5);
   const json summary = ReadResult(stalled)["summary"];
   CHECK(summary["status"] == "stalled");
-  CHECK(summary["termination_reason"] == "not_stationary");
-  CHECK(summary["stationarity"].get<double>() > 0.1);  // measured 0.26
+  CHECK(summary["termination_reason"] == "unstable_step");
   // A converged solve exits 0.
   const auto converged = tmp.path / "converged";
   CHECK(Run("solve " + cli::Config("cstr_paper.yaml") + " -q --no-timings -o '" +

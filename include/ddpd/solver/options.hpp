@@ -72,12 +72,13 @@ struct SolverOptions {
   // box). Unused without bounds.
   double kkt_tolerance = 1e-9;
   // converged also requires summary.stationarity (the exact projected gradient of J, relative
-  // to 1 + |J|) to be at most this; a convergence test that holds above it ends the solve as
-  // stalled, not_stationary. A veto on gross non-stationarity, not a precision target: where J
-  // is extremely curved (the CSTRs: ~1e11 along the gradient), rounding-level changes of the
-  // controls move it by ~1e-3 (cstr_nodelay: 2.1e-3 at iteration 13, 4e-9 after a step of 5e-14
-  // in the controls; paper CSTR 5.5e-5), while iLQR's non-stationary stop on the paper CSTR
-  // has 0.26 and the other shipped problems end below 1e-8 (docs/algorithm.md).
+  // to 1 + |J|) to be at most this; where a convergence test holds above it the line search
+  // still tries the step, and finding none ends the solve as stalled, not_stationary. A veto on
+  // gross non-stationarity, not a precision target: where J is extremely curved (the CSTRs: ~1e11
+  // along the gradient), rounding-level changes of the controls move it by ~1e-3
+  // (cstr_nodelay: 2.1e-3 at iteration 13, 4e-9 after a step of 5e-14 in the controls; paper
+  // CSTR 5.5e-5), while iLQR's non-stationary stop on the paper CSTR has 0.26 when its cost test
+  // first holds, and the other shipped problems end below 1e-8 (docs/algorithm.md).
   double stationarity_tolerance = 1e-2;
   RegularizationOptions regularization;
   LineSearchOptions line_search;

@@ -326,12 +326,16 @@ std::optional<SolverCore::Termination> SolverCore::Iterate(IterationRecord& reco
   record.backward_s = Seconds(phase);
   if (!backward_ok) return Termination{SolverStatus::kStalled, failure};
   policy_current = true;
-  if (const auto converged = StopBeforeStep(record)) return converged;
+  // A test that held where the gradient is not small: the line search still gets its chance
+  // (the model's step can be tiny and yet lower J and the gradient), and ends the solve if it
+  // finds nothing.
+  std::optional<Termination> unsettled = StopBeforeStep(record);
+  if (unsettled && unsettled->reason != TerminationReason::kNotStationary) return unsettled;
 
   phase = Clock::now();
   const bool accepted = line_search_.Run(nominal_, policy_, expected_, rollout_ws_, record);
   record.line_search_s = Seconds(phase);
-  if (!accepted) return RejectStep(record);
+  if (!accepted) return unsettled ? unsettled : RejectStep(record);
   policy_current = false;
   return AcceptStep(record);
 }
