@@ -68,7 +68,7 @@ struct SolveDiagnostics {
   // twice as much as the continuous system does, and at least doubles it (docs/algorithm.md).
   int unstable_steps = 0;
   int first_unstable_step = -1;  // i of the first such step, -1 if none
-  double worst_step_growth = 0;  // max_i of |1 + z| / max(1, e^{Re z}); 0 if not Euler
+  double worst_step_growth = 0;  // max of |1 + z| / max(1, e^{Re z}) over unstable steps, or 0
   double worst_step_factor = 0;  // |z| of the eigenvalue that gives worst_step_growth
   // max_i of cond(Q~_uu) = max|eig| / min|eig| of the matrix the written policy factored.
   double q_uu_condition = 0;

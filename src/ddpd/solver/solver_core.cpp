@@ -192,6 +192,14 @@ bool SolverCore::BackwardPassWithRestarts(IterationRecord& record, TerminationRe
   }
 }
 
+const SolveDiagnostics& SolverCore::NominalEulerSteps() {
+  if (!euler_current_) {
+    checks_.CheckEulerSteps(jacobians_, euler_);
+    euler_current_ = true;
+  }
+  return euler_;
+}
+
 double SolverCore::NominalStationarity() {
   if (!gradient_current_) {
     checks_.Gradient(nominal_, jacobians_);
@@ -206,9 +214,7 @@ SolverCore::Termination SolverCore::Converged(TerminationReason reason) {
     return Termination{SolverStatus::kStalled, TerminationReason::kNotStationary};
   // Where explicit Euler is unstable, rounding-level changes of the trajectory move J's gradient
   // by orders of magnitude (docs/algorithm.md, "Stopping rules"): no test certifies such a point.
-  SolveDiagnostics at_nominal;
-  checks_.CheckEulerSteps(jacobians_, at_nominal);
-  if (at_nominal.unstable_steps > 0)
+  if (NominalEulerSteps().unstable_steps > 0)
     return Termination{SolverStatus::kStalled, TerminationReason::kUnstableStep};
   return Termination{SolverStatus::kConverged, reason};
 }
@@ -298,6 +304,7 @@ bool SolverCore::Start(const Matrix& initial_history, const Matrix& initial_cont
   summary.history = std::move(records);
   policy_matches_ = false;
   gradient_current_ = false;
+  euler_current_ = false;
   policy_mu_ = 0;
   policy_condition_ = -1;
   policy_gauss_newton_ = false;
@@ -360,6 +367,7 @@ std::optional<SolverCore::Termination> SolverCore::StopBeforeStep(IterationRecor
 std::optional<SolverCore::Termination> SolverCore::AcceptStep(IterationRecord& record) {
   std::swap(nominal_, line_search_.accepted());  // swaps buffers, no copy
   gradient_current_ = false;
+  euler_current_ = false;
   record.cost = nominal_.cost;
   const auto phase = Clock::now();
   ComputeJacobians();
@@ -392,7 +400,11 @@ void SolverCore::Finish(bool policy_current, SolveSummary& summary) {
   RecomputeFinalPolicy(policy_current);
   summary.policy_regularization = policy_mu_;
   summary.diagnostics.q_uu_condition = policy_condition_ < 0 ? 0 : policy_condition_;
-  checks_.CheckEulerSteps(jacobians_, summary.diagnostics);
+  const SolveDiagnostics& euler = NominalEulerSteps();
+  summary.diagnostics.unstable_steps = euler.unstable_steps;
+  summary.diagnostics.first_unstable_step = euler.first_unstable_step;
+  summary.diagnostics.worst_step_growth = euler.worst_step_growth;
+  summary.diagnostics.worst_step_factor = euler.worst_step_factor;
   summary.stationarity = NominalStationarity();
   summary.final_cost = nominal_.cost;
   summary.active_bounds = problem_.control_bounds.CountActive(nominal_.controls);

@@ -102,6 +102,9 @@ class SolverCore {
   bool policy_matches_ = false;
   FinalChecks checks_;
   bool gradient_current_ = false;  // checks_ holds the gradient at nominal_
+  bool euler_current_ = false;     // euler_ was checked at nominal_
+  SolveDiagnostics euler_;
+  const SolveDiagnostics& NominalEulerSteps();
   double stationarity_ = 0;
   // Of the pass that computed policy_: its mu, whether it was a Gauss-Newton fallback pass,
   // and cond(Q~_uu) if it was measured (negative otherwise).

@@ -80,7 +80,11 @@ void FinalChecks::CheckEulerSteps(const std::vector<Matrix>& jacobians,
   const std::vector<int>& active = problem_.dynamics->active_blocks();
   if (!(problem_.dynamics->explicit_euler_step() > 0) || active.empty() || active[0] != 0) return;
   for (int i = 0; i < problem_.horizon; ++i) {
-    step_ = jacobians[i].leftCols(n);
+    // |1 + z| <= ||f_0||_inf for every eigenvalue: no eigen solve where that rules it out.
+    const auto f_0 = jacobians[i].leftCols(n);
+    if (f_0.cwiseAbs().rowwise().sum().maxCoeff() <= SolveDiagnostics::kUnstableStepGrowth)
+      continue;
+    step_ = f_0;
     step_.diagonal().array() -= 1.0;  // dt F_x
     eigen_.compute(step_, false);
     if (eigen_.info() != Eigen::Success) continue;
@@ -88,11 +92,12 @@ void FinalChecks::CheckEulerSteps(const std::vector<Matrix>& jacobians,
     for (Eigen::Index e = 0; e < n; ++e) {
       const std::complex<double> z = eigen_.eigenvalues()[e];
       const double growth = std::abs(1.0 + z) / std::max(1.0, std::exp(z.real()));
+      if (growth <= SolveDiagnostics::kUnstableStepGrowth) continue;
+      unstable = true;
       if (growth > diagnostics.worst_step_growth) {
         diagnostics.worst_step_growth = growth;
         diagnostics.worst_step_factor = std::abs(z);
       }
-      if (growth > SolveDiagnostics::kUnstableStepGrowth) unstable = true;
     }
     if (unstable) {
       if (diagnostics.unstable_steps == 0) diagnostics.first_unstable_step = i;
