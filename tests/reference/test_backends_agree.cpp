@@ -234,8 +234,9 @@ TEST_CASE("long inner dimensions: backends agree on a delayed RNN (n = 10, k = 3
 TEST_CASE("Solver::policy() after the last iteration belongs to the returned trajectory",
           "[backends][cstr]") {
   // With max_iterations = 1 the policy the solver exposes is NOT the one of its first backward
-  // pass: after the accepted step it is recomputed at the new trajectory, with mu decreased
-  // once. Check exactly that, then that both backends agree on it.
+  // pass: after the accepted step it is recomputed at the new trajectory, at mu = 0 where Q_uu
+  // is positive definite there (iLQR), else with mu decreased once (full DDP on the CSTR).
+  // Check exactly that, then that both backends agree on it.
   const Method method = GENERATE(Method::kDdp, Method::kIlqr);
   INFO("method " << ToString(method));
   const Problem problem = MakeCstrProblem(10);
@@ -253,8 +254,12 @@ TEST_CASE("Solver::policy() after the last iteration belongs to the returned tra
     // many restarts preceded (p restarts grow the factor to f^p; one success sets it to 1/f).
     REQUIRE(summary.history[1].accepted);
     REQUIRE(solver.policy_matches_trajectory());
-    const double mu_after = summary.history[1].mu / options.regularization.factor;
-    REQUIRE(mu_after >= options.regularization.min);  // else the schedule would set mu = 0
+    const double decreased = summary.history[1].mu / options.regularization.factor;
+    REQUIRE(decreased >= options.regularization.min);  // else the schedule would set mu = 0
+    // The mu of the written policy: 0, or the decreased one (the same up to its last bit).
+    const double mu_after = summary.policy_regularization == 0 ? 0.0 : decreased;
+    if (mu_after != 0) CHECK(summary.policy_regularization == Approx(decreased).epsilon(1e-15));
+    if (method == Method::kIlqr) CHECK(summary.policy_regularization == 0);
 
     const Trajectory& returned = solver.trajectory();
     // The returned trajectory is the accepted closed-loop rollout: consistent states and cost.
