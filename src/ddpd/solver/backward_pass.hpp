@@ -37,7 +37,16 @@ struct BackwardPassSettings {
 };
 
 // max|eig| / min|eig| of the symmetric a (eigen: sized for a, so that nothing allocates).
+// One and two controls in closed form.
 inline double ConditionNumber(const Matrix& a, Eigen::SelfAdjointEigenSolver<Matrix>& eigen) {
+  constexpr double kInfinity = std::numeric_limits<double>::infinity();
+  if (a.rows() == 1) return a(0, 0) != 0 ? 1.0 : kInfinity;
+  if (a.rows() == 2) {
+    const double mean = 0.5 * (a(0, 0) + a(1, 1)), half = 0.5 * (a(0, 0) - a(1, 1));
+    const double radius = std::sqrt(half * half + a(1, 0) * a(1, 0));
+    const double large = std::abs(mean) + radius, small = std::abs(std::abs(mean) - radius);
+    return small > 0 ? large / small : kInfinity;
+  }
   eigen.compute(a, Eigen::EigenvaluesOnly);
   if (eigen.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
   const auto magnitudes = eigen.eigenvalues().cwiseAbs();

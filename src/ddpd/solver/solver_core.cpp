@@ -145,7 +145,7 @@ double SolverCore::StepNorm() const {
 // fails part-way has overwritten some steps).
 bool SolverCore::RunBackwardPass(const BackwardPassSettings& settings, bool measure) {
   BackwardPassSettings run = settings;
-  const bool record_condition = measure || settings.mu == 0;
+  const bool record_condition = measure;
   run.q_uu_condition = record_condition ? &q_uu_condition_ : nullptr;
   if (!backward_->ComputePolicy(nominal_, jacobians_, run, trial_policy_, expected_)) return false;
   std::swap(policy_, trial_policy_);

@@ -63,7 +63,7 @@ class SolverCore {
   void Finish(bool policy_current, SolveSummary& summary);
   // The phases of an iteration.
   void ComputeJacobians();  // the derivatives along the nominal
-  // measure: record cond(Q~_uu) of the pass (as every pass at mu = 0 does) in q_uu_condition_.
+  // measure: record cond(Q~_uu) of the pass in q_uu_condition_ (only the written policy's).
   bool BackwardPassWithRestarts(IterationRecord& record, TerminationReason& failure,
                                 bool measure = false);
   bool RunBackwardPass(const BackwardPassSettings& settings, bool measure);
