@@ -171,7 +171,8 @@ def plot_solve(folder, title, hidden=False):
     traj = read_csv(os.path.join(folder, "trajectory.csv"))
     result = load_json(os.path.join(folder, "result.json"))
     config = result["config"] if result else None
-    model = config["model"] if config else {}
+    # What the model derives (a network's visible_dim and observation) is in "problem".
+    model = {**(config["model"] if config else {}), **((result or {}).get("problem") or {})}
     label = title or os.path.basename(os.path.normpath(folder))
     all_states = names(traj, "x")
     states = shown_states(traj, model, hidden)
@@ -437,8 +438,8 @@ def cartpole_of(run, position_scale):
 
 
 def network_position_scale(folder):
-    model = load_json(os.path.join(folder, "result.json"))["config"]["model"]
-    return model["observation"]["plant"]["position_scale"]
+    problem = load_json(os.path.join(folder, "result.json"))["problem"]
+    return problem["observation"]["plant"]["position_scale"]
 
 
 def plot_cartpole(folders, out, title):

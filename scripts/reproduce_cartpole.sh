@@ -62,7 +62,7 @@ for name in ("network_ddp", "classic_ddp"):
     print(f"{name}: status {s['status']} after {s['iterations']} iterations, cost {s['final_cost']:.6g}")
 net = json.load(open(f"{out}/network_ddp/result.json"))
 x = net["trajectory"]["x"][-1]
-scale = net["config"]["model"]["observation"]["plant"]["position_scale"]
+scale = net["problem"]["observation"]["plant"]["position_scale"]
 print(f"network_ddp (the network's own prediction): pole {angle_error(math.atan2(x[1], -x[2])):.2f} deg from upright, "
       f"cart at {x[0] / scale:+.3f} m")
 classic = json.load(open(f"{out}/classic_ddp/result.json"))["trajectory"]["x"][-1]

@@ -33,7 +33,7 @@ def main(argv):
             if result is None:
                 print(f"summarize.py: {folder}: no result.json", file=sys.stderr)
                 continue
-            s, model = result["summary"], result["config"]["model"]
+            s, model = result["summary"], result["problem"]
             print(f"{model['delay']!r},{model['delay_steps']},{s['final_cost']!r},{s['iterations']},"
                   f"{s['status']},{'' if s['solve_time_s'] is None else repr(s['solve_time_s'])}")
         elif result is not None:

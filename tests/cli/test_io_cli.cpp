@@ -49,7 +49,7 @@ TEST_CASE("cstr_paper.yaml converges and drives all four states to 0") {
   // uncontrolled one (measured 2.443 vs 119.5).
   CHECK(result["summary"]["final_cost"].get<double>() <
         0.05 * result["summary"]["initial_cost"].get<double>());
-  CHECK(result["config"]["model"]["delay_steps"] == 10);
+  CHECK(result["problem"]["delay_steps"] == 10);  // derived: in problem, not in the config
   CHECK(result["policy"]["gains"].size() == 100);
   CHECK(result["policy"]["gains"][0].size() == 11);  // K_0..K_10
 }

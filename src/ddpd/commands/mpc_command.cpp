@@ -121,7 +121,7 @@ int RunMpc(const MpcCommandOptions& o) {
                                           : nlohmann::json("none")},
       {"plant", {{"delay_steps", plant.num_delays()}, {"dt", plant.time_step}}},
       {"output", {{"directory", directory}}},
-      {"config", io::ToJson(config)}};
+      {"config", io::ToJson(config, directory)}};
   io::MpcOutput output{plant, result, observation, {}, config.output.timings, extra};
   if (const auto* pole = plant_model.As<io::UprightPlant>()) {
     const std::shared_ptr<const io::UprightPlant> upright(plant_model.spec,

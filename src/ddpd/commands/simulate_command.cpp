@@ -148,7 +148,7 @@ int RunSimulate(const SimulateCommandOptions& o) {
       {"horizon", plant.horizon},
       {"seed", options.seed},
       {"output", {{"directory", directory}}},  // -o or <output.directory>_simulate
-      {"config", io::ToJson(config)}};
+      {"config", io::ToJson(config, directory)}};
   if (config.control_bounds.active()) extra["saturate"] = options.saturation.active();
   io::SimulationOutput output{
       plant, policy, samples, io::ToJson(sim.feedback), options.noise_sigma, extra, observation};

@@ -66,6 +66,36 @@ void ReadInitialHistory(MapReader& map, const ModelConfig& model_config, bool di
   constant = false;
 }
 
+// The scalar at keys below root, if there is one (never inserts).
+YAML::Node ScalarAt(const YAML::Node& root, std::initializer_list<const char*> keys) {
+  YAML::Node node;
+  node.reset(root);
+  for (const char* key : keys) {
+    if (!node.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+    const YAML::Node next = static_cast<const YAML::Node&>(node)[key];
+    if (!next.IsDefined()) return YAML::Node(YAML::NodeType::Undefined);
+    node.reset(next);
+  }
+  return node.IsScalar() ? node : YAML::Node(YAML::NodeType::Undefined);
+}
+
+// paths_relative_to: config_file: every relative input path of the document is made relative to
+// the working directory by prefixing base, the config file's directory (its node, and so its
+// position in the file, is kept).
+void RebaseInputPaths(YAML::Node& document, const std::filesystem::path& base) {
+  if (base.empty()) return;
+  for (const auto& keys : std::initializer_list<std::initializer_list<const char*>>{
+           {"model", "weights"},
+           {"simulation", "plant", "model", "weights"},
+           {"mpc", "plant", "model", "weights"},
+           {"initial_controls", "file"}}) {
+    YAML::Node node = ScalarAt(document, keys);
+    if (!node.IsDefined() || node.Scalar().empty()) continue;
+    const std::filesystem::path path(node.Scalar());
+    if (path.is_relative()) node = (base / path).lexically_normal().string();
+  }
+}
+
 void ReadSolver(MapReader& solver, SolverOptions& options) {
   if (auto method = solver.Choice("method", kMethodNames, false)) options.method = *method;
   if (auto backend = solver.Choice("backend", kBackendNames, false)) options.backend = *backend;
@@ -338,12 +368,16 @@ void ReadMpc(MapReader& section, ProblemConfig& config, bool dims_known, bool de
 ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string& source,
                                  const std::vector<Override>& overrides) {
   IssueLog log(source);
-  const YAML::Node document = ParseDocument(
+  YAML::Node document = ParseDocument(
       yaml_text, source, overrides, log,
       "the file is empty; expected a mapping with model, horizon, cost, ... (see docs/config.md)");
   ProblemConfig config;
   config.source = source;
   MapReader root(log, document, "");
+  // Before anything reads a file: the base of relative input paths.
+  if (root.Choice("paths_relative_to", {"working_directory", "config_file"}, false) ==
+      "config_file")
+    RebaseInputPaths(document, std::filesystem::path(source).parent_path());
   MapReader model = root.Map("model");
   if (!root.Has("model"))
     log.Add(document, "model",
@@ -454,9 +488,33 @@ nlohmann::json ToJson(const FeedbackSelection& f) {
   return selection;
 }
 
-nlohmann::json ToJson(const ProblemConfig& c) {
+std::string RecordedInputPath(const std::string& path, const std::string& directory) {
+  namespace fs = std::filesystem;
+  if (path.empty()) return path;
+  std::error_code error;
+  const fs::path file = fs::weakly_canonical(fs::absolute(path, error), error);
+  if (error) return path;
+  const fs::path home = fs::weakly_canonical(fs::absolute(directory, error), error);
+  if (error) return path;
+  // No directory in common but the root: "../../../home/..." would say no more than the
+  // absolute path and depend on how deep the directory is.
+  auto f = file.begin(), h = home.begin();
+  if (f == file.end() || h == home.end() || *f != *h || ++f == file.end() || ++h == home.end() ||
+      *f != *h)
+    return file.string();
+  const fs::path relative = file.lexically_relative(home);
+  return relative.empty() ? file.string() : relative.string();
+}
+
+nlohmann::json ProblemJson(const ProblemConfig& config) { return ModelDerivedJson(config.model); }
+
+nlohmann::json ToJson(const ProblemConfig& c, const std::string& written_to) {
   using nlohmann::json;
-  const json model = ToJson(c.model);
+  const PathMap map =
+      written_to.empty() ? PathMap() : PathMap([&written_to](const std::string& path) {
+        return RecordedInputPath(path, written_to);
+      });
+  const json model = ToJson(c.model, map);
   const json history = HistoryJson(c.initial_history);
   const auto& s = c.solver;
   json line_search = {{"type", ToString(s.line_search.type)}};
@@ -478,7 +536,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
       break;
     }
     case InitialControlsConfig::Kind::kFile:
-      initial_controls = {{"file", c.initial_controls.file}};
+      initial_controls = {{"file", map ? map(c.initial_controls.file) : c.initial_controls.file}};
       break;
   }
   json result = {
@@ -502,6 +560,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
           {"max", s.regularization.max},
           {"gauss_newton_fallback", ToString(s.regularization.gauss_newton_fallback)}}}}},
       {"initial_controls", initial_controls},
+      {"paths_relative_to", written_to.empty() ? "working_directory" : "config_file"},
       {"output",
        {{"directory", c.output.directory},
         {"format", c.output.format},
@@ -520,7 +579,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
     if (c.control_bounds.active()) simulation["saturate"] = s.saturate;
     if (s.network_observer) simulation["observer"] = ObserverJson(s.observer_settings);
     if (s.has_plant)
-      simulation["plant"] = {{"model", ToJson(s.plant_model)},
+      simulation["plant"] = {{"model", ToJson(s.plant_model, map)},
                              {"initial_history", HistoryJson(s.plant_history)}};
     result["simulation"] = simulation;
   }
@@ -539,7 +598,7 @@ nlohmann::json ToJson(const ProblemConfig& c) {
                 {"threads", r.threads}};
     if (p.observer_given) mpc["observer"] = ObserverJson(p.observer_settings);
     if (p.has_plant)
-      mpc["plant"] = {{"model", ToJson(p.plant_model)},
+      mpc["plant"] = {{"model", ToJson(p.plant_model, map)},
                       {"initial_history", HistoryJson(p.plant_history)}};
     result["mpc"] = mpc;
   }

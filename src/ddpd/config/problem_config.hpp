@@ -115,8 +115,22 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
 // controls file and the weights files of the model and the plant. An output must spare them.
 std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig& config);
 
-// The fully resolved config (every default filled in), as written into result.json.
-nlohmann::json ToJson(const ProblemConfig& config);
+// The fully resolved config (every default filled in), as written into result.json: a config
+// that reads back as this one (derived values such as k and n are not in it: ProblemJson).
+// written_to: the directory of the file that will hold it. Given, every relative input path
+// (weights files, initial_controls.file) is written relative to that directory and the config
+// says `paths_relative_to: config_file`, so that it still finds its inputs when it is read from
+// there, from any working directory; empty, the paths are written relative to the working
+// directory (`paths_relative_to: working_directory`).
+nlohmann::json ToJson(const ProblemConfig& config, const std::string& written_to = "");
+// What result.json records about the problem besides the config: ModelDerivedJson of its model
+// (delay, delay_steps, state_dim, control_dim; a network's visible_dim and observation).
+nlohmann::json ProblemJson(const ProblemConfig& config);
+
+// path (relative to the working directory, or absolute) as a file in directory records it:
+// relative to directory, unless the two have no directory in common but the root (then
+// absolute). Symbolic links are resolved in both.
+std::string RecordedInputPath(const std::string& path, const std::string& directory);
 nlohmann::json ToJson(const FeedbackSelection& feedback);
 
 // The observer as the resolved config writes it: "network", or {type: kalman, its variances}.

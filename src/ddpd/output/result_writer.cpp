@@ -48,7 +48,8 @@ void Rows(JsonStream& json, const Block& columns) {
 
 // The parts of result.json that are small: built as a document (its keys sorted, as nlohmann
 // keeps them). The large arrays (history, trajectory, policy) are streamed by ResultJson.
-nlohmann::json SmallParts(const SolveOutput& o) {
+// directory: where result.json goes (its config's input paths are recorded relative to it).
+nlohmann::json SmallParts(const SolveOutput& o, const std::string& directory) {
   const Problem& p = o.problem;
   nlohmann::json iterations = nlohmann::json::array();
   for (const auto& r : o.summary.history)
@@ -72,8 +73,9 @@ nlohmann::json SmallParts(const SolveOutput& o) {
         {"dt", p.time_step},
         {"active_blocks", p.dynamics->active_blocks()}}},
       {"iterations", iterations},
-      {"config", ToJson(o.config)},
+      {"config", ToJson(o.config, directory)},
   };
+  small["problem"].update(ProblemJson(o.config));  // what the config derives (k, a network's map)
   if (p.control_bounds.active()) {  // only then: unconstrained results keep their bytes
     small["summary"]["active_bounds"] = o.summary.active_bounds;
     small["summary"]["kkt_residual"] = o.summary.kkt_residual;
@@ -122,8 +124,8 @@ void StreamLargePart(JsonStream& json, const std::string& key, const SolveOutput
 
 // result.json: the layout of DumpIndented (json_layout.hpp) over the whole document, the
 // members in nlohmann's (sorted) key order, written as it is produced.
-void ResultJson(const SolveOutput& o, TextSink& sink) {
-  const nlohmann::json small = SmallParts(o);
+void ResultJson(const SolveOutput& o, const std::string& directory, TextSink& sink) {
+  const nlohmann::json small = SmallParts(o, directory);
   std::map<std::string, const nlohmann::json*> members;  // sorted as nlohmann sorts its keys
   for (auto it = small.begin(); it != small.end(); ++it) members[it.key()] = &it.value();
   for (const char* large : {"history", "trajectory", "policy"}) members[large] = nullptr;
@@ -249,7 +251,10 @@ WriteReport WriteSolveOutput(const SolveOutput& output, const std::string& direc
   const auto from = [&output](void (*write)(const SolveOutput&, TextSink&)) {
     return [&output, write](TextSink& sink) { write(output, sink); };
   };
-  if (format != "csv") files.emplace_back("result.json", from(ResultJson));
+  if (format != "csv")
+    files.emplace_back("result.json", [&output, &directory](TextSink& sink) {
+      ResultJson(output, directory, sink);
+    });
   if (format != "json") {
     files.emplace_back("trajectory.csv", from(TrajectoryCsv));
     files.emplace_back("iterations.csv", from(IterationsCsv));

@@ -66,7 +66,8 @@ TEST_CASE("a valid config resolves every default") {
       ParseProblemConfig(kValid, "test.yaml", {ParseOverride("solver.line_search.max_alpha=16")});
   CHECK(set.solver.line_search.max_alpha == 16.0);
   CHECK(ToJson(set)["solver"]["line_search"]["max_alpha"] == 16.0);
-  CHECK(json["model"]["delay_steps"] == 2);
+  CHECK(ProblemJson(c)["delay_steps"] == 2);  // derived: not a key of the config
+  CHECK_FALSE(json["model"].contains("delay_steps"));
 }
 
 TEST_CASE("command-line overrides replace values and create missing optional keys") {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/registry/model_registry.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <sstream>
@@ -55,11 +56,25 @@ ModelSizesKnown ReadModelSection(MapReader& section, ModelConfig& model) {
   return entry->read(section, model);
 }
 
-nlohmann::json ToJson(const ModelConfig& m) {
-  nlohmann::json model = {
-      {"type", m.type}, {"dt", m.dt}, {"delay", m.delay}, {"delay_steps", m.delay_steps}};
+nlohmann::json ToJson(const ModelConfig& m, const PathMap& map) {
+  nlohmann::json model = {{"type", m.type}, {"dt", m.dt}};
+  const ModelTypeEntry* entry = nullptr;
+  for (const ModelTypeEntry* candidate : ModelTypes())
+    if (m.type == candidate->name) entry = candidate;
+  if (entry && std::find(entry->keys.begin(), entry->keys.end(), "delay") != entry->keys.end())
+    model["delay"] = m.delay;
   if (m.spec) m.spec->AddJson(m, model);
+  if (m.spec && map) m.spec->MapInputPaths(model, map);
   return model;
+}
+
+nlohmann::json ModelDerivedJson(const ModelConfig& m) {
+  nlohmann::json derived = {{"delay", m.delay},
+                            {"delay_steps", m.delay_steps},
+                            {"state_dim", m.state_dim},
+                            {"control_dim", m.control_dim}};
+  if (m.spec) m.spec->AddDerivedJson(m, derived);
+  return derived;
 }
 
 std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model) {

@@ -9,6 +9,7 @@
 // A ModelConfig is the part every model has (type, dt, delay, sizes) plus the type's own
 // resolved section (ModelSpec, immutable, shared by copies of the config).
 
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -23,14 +24,24 @@ namespace ddpd::io {
 
 struct ModelConfig;
 
+// Rewrites an input path (relative to the working directory) for a resolved config written
+// elsewhere (config/problem_config.hpp, RecordedInputPath).
+using PathMap = std::function<std::string(const std::string&)>;
+
 // The type-specific part of a resolved model section: what every model has. A type's spec
 // also derives from the interfaces of model_capabilities.hpp that the type has.
 class ModelSpec {
  public:
   virtual ~ModelSpec() = default;
   virtual std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model) const = 0;
-  // Adds the type's own keys to the resolved config (after type, dt, delay, delay_steps).
+  // Adds the type's own keys to the resolved config (after type, dt and, for a type that has
+  // the key, delay): only keys the section accepts, so that the resolved config reads back.
   virtual void AddJson(const ModelConfig&, nlohmann::json&) const {}
+  // Adds what the type derives (a network's sizes and recorded observation) to the problem
+  // description of result.json (ModelDerivedJson), not to the config.
+  virtual void AddDerivedJson(const ModelConfig&, nlohmann::json&) const {}
+  // Rewrites the section's input paths (as AddJson wrote them) with map.
+  virtual void MapInputPaths(nlohmann::json&, const PathMap&) const {}
   // Files the section reads (e.g. a network's weights file): an output must never replace them.
   virtual std::vector<std::string> InputFiles() const { return {}; }
   // The names of the state components (what an observation's expressions may use); empty when
@@ -85,8 +96,13 @@ std::string ModelTypeList(const char* separator = " | ");
 // every type's keys as known, so that only real typos are reported.
 ModelSizesKnown ReadModelSection(MapReader& section, ModelConfig& model);
 
-// The resolved section as written into result.json.
-nlohmann::json ToJson(const ModelConfig& model);
+// The resolved section as written into result.json: type, dt, delay (for a type that has the
+// key) and the type's own keys, every default filled in; it reads back as the same section.
+// map (if set) rewrites its input paths.
+nlohmann::json ToJson(const ModelConfig& model, const PathMap& map = {});
+// What is derived from the section, not part of it: delay_steps, state_dim, control_dim and the
+// type's own (AddDerivedJson).
+nlohmann::json ModelDerivedJson(const ModelConfig& model);
 
 // Throws std::logic_error if the section was not read successfully.
 std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model);

@@ -19,7 +19,6 @@ void ExpressionModelSpec::AddJson(const ModelConfig&, nlohmann::json& model) con
   nlohmann::json equations = nlohmann::json::object();
   for (const auto& e : source.equations) equations[e.state] = e.text;
   model["equations"] = equations;
-  model["active_blocks"] = dynamics ? dynamics->active_blocks() : std::vector<int>{};
 }
 
 std::vector<std::string> ReadNameList(MapReader& section, const std::string& key, bool required) {
@@ -136,6 +135,14 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
       section.log().Remember(entry.second, section.PathOf("equations") + "." + state);
     }
   }
+  // In the order of `states`, whatever the mapping's order: the order the equations are
+  // compiled in decides the last bits of the results, and the resolved config writes the
+  // mapping sorted by name, so it must read back as the same model.
+  const auto rank = [&s](const expr::Equation& e) {
+    return std::find(s.states.begin(), s.states.end(), e.state) - s.states.begin();
+  };
+  std::stable_sort(s.equations.begin(), s.equations.end(),
+                   [&](const auto& a, const auto& b) { return rank(a) < rank(b); });
   m.state_dim = static_cast<int>(s.states.size());
   m.control_dim = static_cast<int>(s.controls.size());
   if (section.log().issues().size() != issues_before || !dt_usable) return {};

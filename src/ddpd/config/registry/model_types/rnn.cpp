@@ -17,14 +17,19 @@ std::shared_ptr<const DelayedDynamics> RnnModelSpec::BuildDynamics(const ModelCo
   return std::make_shared<DelayedRnnDynamics>(weights);
 }
 
-void RnnModelSpec::AddJson(const ModelConfig& m, nlohmann::json& model) const {
+void RnnModelSpec::AddJson(const ModelConfig&, nlohmann::json& model) const {
   model["weights"] = weights_path;
-  model["state_dim"] = m.state_dim;
-  model["visible_dim"] = weights.visible_dim;
-  model["control_dim"] = m.control_dim;
-  model["observation"] = {{"kind", observation_kind}};
-  if (observation_kind == "pendulum") model["observation"]["scale"] = observation_scale;
-  if (plant) model["observation"]["plant"] = ToJson(*plant);
+}
+
+void RnnModelSpec::AddDerivedJson(const ModelConfig&, nlohmann::json& derived) const {
+  derived["visible_dim"] = weights.visible_dim;
+  derived["observation"] = {{"kind", observation_kind}};
+  if (observation_kind == "pendulum") derived["observation"]["scale"] = observation_scale;
+  if (plant) derived["observation"]["plant"] = ToJson(*plant);
+}
+
+void RnnModelSpec::MapInputPaths(nlohmann::json& model, const PathMap& map) const {
+  model["weights"] = map(weights_path);
 }
 
 std::string RnnModelSpec::RestHistory(const ModelConfig&, Matrix& history) const {

@@ -22,6 +22,9 @@ class RnnModelSpec final : public ModelSpec,
 
   std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model) const override;
   void AddJson(const ModelConfig& model, nlohmann::json& json) const override;
+  // visible_dim and the recorded observation (its kind, scale and plant).
+  void AddDerivedJson(const ModelConfig& model, nlohmann::json& json) const override;
+  void MapInputPaths(nlohmann::json& json, const PathMap& map) const override;
   // Every one of the k+1 blocks is [the observation at the plant's rest; hidden = 0], exactly
   // the window `ddpd train` starts every sequence from (RnnRestHistory).
   std::string RestHistory(const ModelConfig& model, Matrix& history) const override;
