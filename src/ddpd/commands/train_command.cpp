@@ -58,8 +58,10 @@ int RunTrain(const TrainCommandOptions& o) {
   }
   if (!o.weights_path.empty()) config.weights_path = o.weights_path;
   if (o.no_timings) config.timings = false;
+  // Every input reachable from the config (the config, a network plant's weights file and the
+  // plants it records) is refused as the output.
   if (const std::string why =
-          io::CheckWeightsOutputPath(config.weights_path, {{"config", o.config_path}});
+          io::CheckWeightsOutputPath(config.weights_path, io::InputFiles(config));
       !why.empty()) {
     spdlog::error("output: {}", why);
     return kExitInvalidInput;

@@ -450,15 +450,12 @@ std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig&
   std::vector<std::pair<std::string, std::string>> files{{"config", config.source}};
   if (config.initial_controls.kind == InitialControlsConfig::Kind::kFile)
     files.emplace_back("initial controls file", config.initial_controls.file);
-  if (config.model.spec)
-    for (const std::string& file : config.model.spec->InputFiles())
-      files.emplace_back("weights file", file);
-  if (config.mpc.has_plant && config.mpc.plant_model.spec)
-    for (const std::string& file : config.mpc.plant_model.spec->InputFiles())
-      files.emplace_back("plant weights file", file);
-  if (config.simulation.has_plant && config.simulation.plant_model.spec)
-    for (const std::string& file : config.simulation.plant_model.spec->InputFiles())
-      files.emplace_back("plant weights file", file);
+  const auto add = [&files](const ModelConfig& model, const std::string& kind) {
+    for (auto& file : ModelInputFiles(model, kind)) files.push_back(std::move(file));
+  };
+  add(config.model, "weights file");
+  if (config.mpc.has_plant) add(config.mpc.plant_model, "plant weights file");
+  if (config.simulation.has_plant) add(config.simulation.plant_model, "plant weights file");
   return files;
 }
 

@@ -112,7 +112,8 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
                                  const std::vector<Override>& overrides = {});
 
 // The files a run of this config reads, as (kind, path): the config itself, the initial
-// controls file and the weights files of the model and the plant. An output must spare them.
+// controls file, the weights files of the model and of the simulation and mpc plants, and of
+// the plants those networks record (ModelInputFiles). An output must spare them.
 std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig& config);
 
 // The fully resolved config (every default filled in), as written into result.json: a config

@@ -235,6 +235,13 @@ TrainConfig LoadTrainConfig(const std::string& path, const std::vector<Override>
   return ParseTrainConfig(ReadConfigText(path), path, overrides);
 }
 
+std::vector<std::pair<std::string, std::string>> InputFiles(const TrainConfig& config) {
+  std::vector<std::pair<std::string, std::string>> files{{"config", config.source}};
+  for (auto& file : ModelInputFiles(config.plant, config.plant_key + " weights file"))
+    files.push_back(std::move(file));
+  return files;
+}
+
 nlohmann::json ToJson(const TrainConfig& c) {
   const auto& d = c.data;
   const auto& e = c.excitation;

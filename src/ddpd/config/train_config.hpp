@@ -55,6 +55,10 @@ TrainConfig LoadTrainConfig(const std::string& path, const std::vector<Override>
 TrainConfig ParseTrainConfig(const std::string& yaml_text, const std::string& source,
                              const std::vector<Override>& overrides = {});
 
+// The files a training run reads, as (kind, path): the config itself and the plant's weights
+// files (a network plant, and the plants it records). The weights output must spare them.
+std::vector<std::pair<std::string, std::string>> InputFiles(const TrainConfig& config);
+
 // The resolved config (every default filled in), as recorded in the weights file.
 nlohmann::json ToJson(const TrainConfig& config);
 

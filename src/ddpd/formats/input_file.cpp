@@ -9,6 +9,8 @@
 #include <cerrno>
 #include <cstring>
 
+#include "ddpd/output/output_directory.hpp"
+
 namespace ddpd::io {
 namespace {
 
@@ -29,6 +31,15 @@ struct Fd {
   }
 };
 
+// A failure of the system while opening or reading path is no property of the input.
+void ThrowIfSystemFailure(int error_number, const std::string& path, const std::string& what,
+                          const char* doing) {
+  if (IsSystemFailure(error_number))
+    throw InputIoError(path + ": cannot " + doing + " the " + what + " (" +
+                       std::strerror(error_number) +
+                       "): the system failed, not the input; nothing was written");
+}
+
 }  // namespace
 
 InputText ReadInputText(const std::string& path, const std::string& expected,
@@ -37,11 +48,13 @@ InputText ReadInputText(const std::string& path, const std::string& expected,
   // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked right after.
   const Fd file{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
   if (file.fd < 0) {
+    ThrowIfSystemFailure(errno, path, what, "open");
     result.error = "cannot open the " + what + " (" + std::strerror(errno) + ")";
     return result;
   }
   struct stat info {};
   if (::fstat(file.fd, &info) != 0) {
+    ThrowIfSystemFailure(errno, path, what, "read");
     result.error = "cannot read the " + what + " (" + std::strerror(errno) + ")";
     return result;
   }
@@ -67,6 +80,7 @@ InputText ReadInputText(const std::string& path, const std::string& expected,
     const ssize_t got = ::read(file.fd, buffer, sizeof buffer);
     if (got < 0 && errno == EINTR) continue;
     if (got < 0) {
+      ThrowIfSystemFailure(errno, path, what, "read");
       result.text.clear();
       result.error = "error while reading the " + what + " (" + std::strerror(errno) + ")";
       return result;

@@ -6,6 +6,7 @@
 // kMaxInputFileBytes long (docs/outputs.md, "Resource limits").
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 
 namespace ddpd::io {
@@ -17,8 +18,18 @@ struct InputText {
   std::string error;  // "" when read; else what is wrong, e.g. "is a directory; expected ..."
 };
 
+// The input could not be read because the system failed, not because of the input: out of file
+// descriptors (EMFILE, ENFILE) or memory, a device error (output/output_directory.hpp,
+// IsSystemFailure). Not a ConfigError: the commands let it through to exit code 1, where a bad
+// input is 2.
+class InputIoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 // expected: what the file should be ("a YAML config file"), for the messages; what: its name in
-// "cannot open the ..." ("config file").
+// "cannot open the ..." ("config file"). A failure to open or read it that is the system's
+// (IsSystemFailure) throws InputIoError naming path; any other problem is returned in error.
 InputText ReadInputText(const std::string& path, const std::string& expected,
                         const std::string& what);
 

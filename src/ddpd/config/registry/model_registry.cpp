@@ -77,6 +77,25 @@ nlohmann::json ModelDerivedJson(const ModelConfig& m) {
   return derived;
 }
 
+std::vector<std::pair<std::string, std::string>> ModelInputFiles(const ModelConfig& model,
+                                                                 const std::string& kind) {
+  std::vector<std::pair<std::string, std::string>> files;
+  std::string recorded_by;
+  for (const ModelConfig* m = &model; m && m->spec && files.size() < 64;) {
+    for (const std::string& file : m->spec->InputFiles())
+      files.emplace_back(
+          recorded_by.empty() ? kind : "weights file of the plant recorded in " + recorded_by,
+          file);
+    const auto* network = m->As<RecordedNetworkPlant>();
+    const auto plant = network ? network->RecordedPlant() : nullptr;
+    if (!plant) break;
+    const auto own = m->spec->InputFiles();
+    recorded_by = own.empty() ? std::string("a weights file") : own.front();
+    m = plant.get();
+  }
+  return files;
+}
+
 std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model) {
   if (!model.spec)
     throw std::logic_error("BuildDynamics: model section '" + model.type + "' was not read");

@@ -104,6 +104,12 @@ nlohmann::json ToJson(const ModelConfig& model, const PathMap& map = {});
 // type's own (AddDerivedJson).
 nlohmann::json ModelDerivedJson(const ModelConfig& model);
 
+// The files the section reads, as (kind, path): its own (ModelSpec::InputFiles, as `kind`)
+// and, for a network that records the plant it was trained on, that plant's, recursively
+// ("plant recorded in PATH").
+std::vector<std::pair<std::string, std::string>> ModelInputFiles(const ModelConfig& model,
+                                                                 const std::string& kind);
+
 // Throws std::logic_error if the section was not read successfully.
 std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model);
 
