@@ -3,8 +3,10 @@
 // Input errors: every problem found in a config, each naming where it is (file:line:column,
 // or the --set option it came from), the key path, what was expected and what was found.
 
+#include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace ddpd::io {
@@ -26,6 +28,15 @@ class ConfigError : public std::runtime_error {
  private:
   std::vector<ConfigIssue> issues_;
 };
+
+// User text as an error message quotes it: at most max_bytes of it (never cutting a UTF-8
+// character), control characters and bytes that are not UTF-8 escaped (\0, \n, \x1b, ...),
+// and when cut, "… (N bytes)" after it. Every message that echoes an input uses it, so that a
+// 50 MB CSV cell or a key name with a NUL or a terminal escape never reaches the terminal whole.
+inline constexpr std::size_t kMaxExcerptBytes = 80;
+std::string Excerpt(std::string_view text, std::size_t max_bytes = kMaxExcerptBytes);
+// The same in single quotes: 'text' or 'text…' (N bytes).
+std::string Quoted(std::string_view text, std::size_t max_bytes = kMaxExcerptBytes);
 
 // Closest candidate by edit distance, or "" if none is close enough to suggest.
 std::string ClosestMatch(const std::string& word, const std::vector<std::string>& candidates);

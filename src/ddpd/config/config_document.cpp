@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/config/config_document.hpp"
 
+#include <yaml-cpp/depthguard.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +19,12 @@ Override ParseOverride(const std::string& text) {
   const std::string path = text.substr(0, eq);
   if (path.front() == '.' || path.back() == '.' || path.find("..") != std::string::npos)
     throw ConfigError({{"--set " + text, path, "malformed key path"}});
+  // Each part is a level of mappings below the top-level one (ParseDocument bounds the depth).
+  if (static_cast<std::size_t>(std::count(path.begin(), path.end(), '.')) + 1 >= kMaxYamlDepth)
+    throw ConfigError(
+        {{"--set " + text, path,
+          "the key path has more than " + std::to_string(kMaxYamlDepth - 1) +
+              " parts; a config nests at most " + std::to_string(kMaxYamlDepth) + " levels"}});
   return {text, path, text.substr(eq + 1)};
 }
 
@@ -44,7 +52,7 @@ void ApplyOverride(YAML::Node& root, const Override& override_, IssueLog& log) {
       next.reset(current[parts[p]]);
     } else if (!next.IsMap()) {
       log.Add(YAML::Node(), override_.path,
-              "cannot set a key below '" + walked + "', which is a list, not a mapping");
+              "cannot set a key below " + Quoted(walked) + ", which is a list, not a mapping");
       return;
     }
     current.reset(next);
@@ -83,7 +91,31 @@ std::size_t CountNodes(const YAML::Node& root, std::size_t limit) {
   return count;
 }
 
+YAML::Node NodeDeeperThan(const YAML::Node& root, std::size_t limit) {
+  // An explicit stack of (node, level): the recursion of a reader would be as deep as the tree.
+  std::vector<std::pair<YAML::Node, std::size_t>> pending{{root, 1}};
+  while (!pending.empty()) {
+    const auto [node, level] = pending.back();
+    pending.pop_back();
+    if (!node.IsSequence() && !node.IsMap()) continue;
+    if (level > limit) return node;
+    if (node.IsSequence())
+      for (const auto& child : node) pending.emplace_back(child, level + 1);
+    else
+      for (const auto& entry : node) {
+        pending.emplace_back(entry.first, level + 1);
+        pending.emplace_back(entry.second, level + 1);
+      }
+  }
+  return YAML::Node(YAML::NodeType::Undefined);
+}
+
 namespace {
+
+std::string TooDeep() {
+  return "the document nests lists and mappings more than " + std::to_string(kMaxYamlDepth) +
+         " levels deep (the top-level mapping is level 1); that is the limit on a config";
+}
 
 // YAML forbids tabs in indentation, and yaml-cpp then reports only a consequence ("illegal map
 // value"), often on another line. The first tab in a line's leading whitespace, at or before the
@@ -108,6 +140,12 @@ YAML::Node ParseDocument(const std::string& text, const std::string& source,
   YAML::Node document;
   try {
     document = YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {
+    // yaml-cpp's own bound on its recursion (about 500 levels), reported as the config's.
+    const std::string where = e.mark.is_null() ? source
+                                               : source + ":" + std::to_string(e.mark.line + 1) +
+                                                     ":" + std::to_string(e.mark.column + 1);
+    throw ConfigError({{where, "", TooDeep()}});
   } catch (const YAML::Exception& e) {
     const std::string where = e.mark.is_null() ? source
                                                : source + ":" + std::to_string(e.mark.line + 1) +
@@ -141,6 +179,13 @@ YAML::Node ParseDocument(const std::string& text, const std::string& source,
           "the document expands to more than " + std::to_string(kMaxYamlNodes) +
               " YAML nodes (values, lists and mappings, with every alias counted where it is "
               "used); that is the limit on a config"}});
+  if (const YAML::Node deep = NodeDeeperThan(document, kMaxYamlDepth); deep.IsDefined()) {
+    const YAML::Mark mark = deep.Mark();
+    const std::string where = mark.is_null() ? source
+                                             : source + ":" + std::to_string(mark.line + 1) + ":" +
+                                                   std::to_string(mark.column + 1);
+    throw ConfigError({{where, "", TooDeep()}});
+  }
   return document;
 }
 

@@ -36,10 +36,19 @@ inline constexpr std::size_t kMaxYamlNodes = 4'000'000;
 // Nodes of the tree under root with aliases expanded, counting stops past limit.
 std::size_t CountNodes(const YAML::Node& root, std::size_t limit);
 
+// The most levels a config document may nest lists and mappings (the top-level mapping is level
+// 1), as for JSON inputs (formats/json_reader.hpp, kMaxJsonDepth): no config needs more than 10.
+inline constexpr std::size_t kMaxYamlDepth = 256;
+
+// A list or mapping of the tree under root at level limit + 1 (root is level 1; aliases
+// expanded), or an undefined node when it nests at most limit levels. Linear in the nodes.
+YAML::Node NodeDeeperThan(const YAML::Node& root, std::size_t limit);
+
 // YAML text -> top-level mapping with the overrides applied (and registered in log, so that
 // their issues name the option). Throws ConfigError for a syntax error, a document that is not
 // a mapping, or an empty one when empty_message is not empty (else empty = all defaults), or
-// one that expands to more than kMaxYamlNodes nodes.
+// one that expands to more than kMaxYamlNodes nodes or nests deeper than kMaxYamlDepth levels
+// (also when --set made it so).
 YAML::Node ParseDocument(const std::string& text, const std::string& source,
                          const std::vector<Override>& overrides, IssueLog& log,
                          const std::string& empty_message);

@@ -11,8 +11,6 @@
 namespace ddpd::io {
 namespace {
 
-constexpr std::size_t kMaxQuoted = 100;  // characters of a value quoted in a message
-
 // Well-formed UTF-8 (RFC 3629: no overlong forms, surrogates or code points past U+10FFFF)?
 bool IsUtf8(const std::string& text) {
   const auto byte = [&](size_t i) {
@@ -87,14 +85,9 @@ void IssueLog::Add(const YAML::Node& node, const std::string& key, const std::st
 std::string Describe(const YAML::Node& node) {
   if (!node.IsDefined() || node.IsNull()) return "nothing (null)";
   if (node.IsScalar()) {
-    // A text file that is not YAML is one big scalar: quote at most its first line, cut short,
-    // so that a large (or private) file is never echoed whole.
-    const std::string& text = node.Scalar();
-    const std::size_t end = std::min(text.find_first_of("\r\n"), kMaxQuoted);
-    return "'" + text.substr(0, end) + "'" +
-           (end < text.size()
-                ? " (cut; the value is " + std::to_string(text.size()) + " characters)"
-                : "");
+    // A text file that is not YAML is one big scalar: quote its start only, escaped, so that a
+    // large (or private) file is never echoed whole and no control character reaches the terminal.
+    return Quoted(node.Scalar());
   }
   if (node.IsSequence())
     return "a list of " + std::to_string(node.size()) + (node.size() == 1 ? " entry" : " entries");
@@ -117,8 +110,8 @@ MapReader::MapReader(IssueLog& log, const YAML::Node& node, std::string path)
     const std::string where = at->second.is_null()
                                   ? std::string("elsewhere")
                                   : "at line " + std::to_string(at->second.line + 1);
-    log_.Add(entry.first, PathOf(entry.first.Scalar()), "duplicate key (first " + where + ")",
-             true);
+    log_.Add(entry.first, PathOf(Excerpt(entry.first.Scalar())),
+             "duplicate key (first " + where + ")", true);
   }
 }
 
@@ -232,7 +225,7 @@ void MapReader::Finish() {
     std::string valid;
     for (const auto& k : known) valid += (valid.empty() ? "" : ", ") + k;
     message += " (valid keys here: " + valid + ")";
-    log_.Add(entry.first, PathOf(key), message);
+    log_.Add(entry.first, PathOf(Excerpt(key)), message);  // a key name may be huge
   }
 }
 

@@ -80,7 +80,7 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
       throw fail(1, 0,
                  "expected a header with columns " + columns_wanted +
                      " (m = " + std::to_string(control_dim) + "), found no column '" + name +
-                     "' in '" + line + "'");
+                     "' in " + Quoted(line));
     columns.push_back(found);
   }
   Matrix controls(control_dim, horizon);
@@ -104,7 +104,7 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
         throw fail(
             line_number, present ? starts[col] : static_cast<int>(line.size()) + 1,
             "column u" + std::to_string(c + 1) + ": expected a finite number, found " +
-                (present ? "'" + text + "'"
+                (present ? Quoted(text)
                          : "no field (the row has " + std::to_string(fields.size()) + " fields)"));
       controls(c, row) = value;
     }

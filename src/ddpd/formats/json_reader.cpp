@@ -119,7 +119,9 @@ class TrackingSax {
       message.erase(0, message.find("] ") + 2);
     if (message.rfind("parse error", 0) == 0 && message.find(": ") != std::string::npos)
       message.erase(0, message.find(": ") + 2);
-    error_message_ = "not valid JSON: " + message;
+    // nlohmann quotes the last token read ("last read: '...'"), which may be huge or hold
+    // control characters.
+    error_message_ = "not valid JSON: " + Excerpt(message, 240);
     if (ex.id == 406) error_message_ += " (a number must fit a double; JSON has no infinity)";
     return false;
   }

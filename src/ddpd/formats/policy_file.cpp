@@ -22,7 +22,7 @@ std::string Describe(const json& v) {
   if (v.is_array())
     return "a list of " + std::to_string(v.size()) + (v.size() == 1 ? " entry" : " entries");
   if (v.is_object()) return "an object";
-  return v.dump();
+  return Excerpt(v.dump());  // a string may be huge, or hold control characters
 }
 
 class PolicyReader {

@@ -37,7 +37,7 @@ std::string Describe(const json& v) {
     case json::value_t::boolean:
       return std::string("the boolean ") + (v.get<bool>() ? "true" : "false");
     case json::value_t::string:
-      return "the string " + v.dump();
+      return "the string " + Excerpt(v.dump());  // may be huge, or hold control characters
     case json::value_t::array:
       return "a list of " + std::to_string(v.size()) + (v.size() == 1 ? " entry" : " entries");
     case json::value_t::object:
