@@ -12,17 +12,20 @@
 
 namespace ddpd::io {
 
+// The option as messages name it: an excerpt (a value may be huge or hold control characters).
+static std::string OptionText(const std::string& text) { return Excerpt("--set " + text, 120); }
+
 Override ParseOverride(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw ConfigError({{"--set " + text, "", "expected key.path=value"}});
+    throw ConfigError({{OptionText(text), "", "expected key.path=value"}});
   const std::string path = text.substr(0, eq);
   if (path.front() == '.' || path.back() == '.' || path.find("..") != std::string::npos)
-    throw ConfigError({{"--set " + text, path, "malformed key path"}});
+    throw ConfigError({{OptionText(text), Excerpt(path), "malformed key path"}});
   // Each part is a level of mappings below the top-level one (ParseDocument bounds the depth).
   if (static_cast<std::size_t>(std::count(path.begin(), path.end(), '.')) + 1 >= kMaxYamlDepth)
     throw ConfigError(
-        {{"--set " + text, path,
+        {{OptionText(text), Excerpt(path),
           "the key path has more than " + std::to_string(kMaxYamlDepth - 1) +
               " parts; a config nests at most " + std::to_string(kMaxYamlDepth) + " levels"}});
   return {text, path, text.substr(eq + 1)};
@@ -168,7 +171,7 @@ YAML::Node ParseDocument(const std::string& text, const std::string& source,
     throw ConfigError(
         {{source, "", "expected a mapping at the top level, found " + Describe(document)}});
   for (const auto& o : overrides) {
-    log.AddOverride(o.path, "--set " + o.text);
+    log.AddOverride(o.path, OptionText(o.text));
     ApplyOverride(document, o, log);
   }
   // Aliases let a small file describe a huge tree (a 250 KB file, a 10000 x 10000 matrix) or

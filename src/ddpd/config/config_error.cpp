@@ -121,8 +121,10 @@ std::string Quoted(std::string_view text, std::size_t max_bytes) {
 std::string ConfigIssue::ToString() const {
   // The sources quote user text with Excerpt; this bounds what any of them missed (a key path
   // holding a 20 MB key name) and keeps control characters off the terminal.
-  return Excerpt(location, 512) + ": " + (key.empty() ? "" : Excerpt(key, 512) + ": ") +
-         Excerpt(message, 2048);
+  // (A location holds a path, up to PATH_MAX; a message may chain a few paths, e.g. nested
+  // weights files.)
+  return Excerpt(location, 4200) + ": " + (key.empty() ? "" : Excerpt(key, 1024) + ": ") +
+         Excerpt(message, 16384);
 }
 
 ConfigError::ConfigError(std::vector<ConfigIssue> issues)

@@ -332,7 +332,8 @@ TEST_CASE("config: model type rnn reads the weights file, starts at rest and bui
     CHECK(c.cost.As<PendulumAngleCostSpec>()->target_angle == kPi);
     const json resolved = ToJson(c);
     CHECK(resolved["model"]["weights"] == weights);
-    CHECK(resolved["model"]["observation"]["scale"] == 0.9);
+    CHECK(ProblemJson(c)["observation"]["scale"] == 0.9);  // derived: not a key of the config
+    CHECK_FALSE(resolved["model"].contains("observation"));
     CHECK(resolved["cost"]["type"] == "pendulum_angle");
     CHECK(resolved["cost"]["angle_from"] == "visible");
 

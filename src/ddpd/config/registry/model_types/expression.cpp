@@ -85,10 +85,11 @@ void LogExpressionIssues(
     const std::function<std::pair<YAML::Node, std::string>(const expr::ExpressionIssue&)>& at) {
   for (const expr::ExpressionIssue& issue : error.issues()) {
     const auto [node, key] = at(issue);
-    std::string message = "expected " + issue.expected + ", found " + issue.found;
+    // found and hint quote the expression's text (a name may be huge): excerpts of them.
+    std::string message = "expected " + issue.expected + ", found " + Excerpt(issue.found, 160);
     if (issue.column > 0)
       message = "column " + std::to_string(issue.column) + " of the expression: " + message;
-    if (!issue.hint.empty()) message += "; " + issue.hint;
+    if (!issue.hint.empty()) message += "; " + Excerpt(issue.hint, 240);
     log.Add(node, key, message);
   }
 }
