@@ -296,8 +296,9 @@ TEST_CASE("sweep --warm over the horizon cuts or pads the previous controls") {
   REQUIRE(rows.size() == 3);
   for (const auto& row : rows) CHECK(row[1] == "converged");
   const auto recorded = nlohmann::json::parse(Read(out / "horizon_150" / "result.json"));
+  // Recorded relative to the result directory (paths_relative_to: config_file, config.md).
   CHECK(recorded["config"]["initial_controls"]["file"].get<std::string>() ==
-        (out / "horizon_100" / "trajectory.csv").string());
+        "../horizon_100/trajectory.csv");
   fs::rename(out, swept);
 
   // 150: the 100 controls of horizon_100, the last one repeated 50 times, as a controls file.
