@@ -27,7 +27,7 @@ std::string Describe(const json& v) {
   if (v.is_array())
     return "a list of " + std::to_string(v.size()) + (v.size() == 1 ? " entry" : " entries");
   if (v.is_object()) return "an object";
-  return v.dump();
+  return Excerpt(v.dump());  // a string may be huge, or hold control characters
 }
 
 class PolicyReader {
@@ -130,11 +130,18 @@ std::string Shown(const json& v) {
 }  // namespace
 
 nlohmann::json ModelFingerprint(const ModelConfig& model) {
+  // The resolved section (config.model) holds only the config's keys; k, and a network's sizes
+  // and observation, are derived (ModelDerivedJson, result.json's problem) and define the
+  // dynamics too. The delay in seconds does not (it is k dt).
   json fingerprint = ToJson(model);
-  for (const char* derived : {"delay", "active_blocks"}) fingerprint.erase(derived);
+  const json derived = ModelDerivedJson(model);
+  fingerprint.erase("delay");
+  fingerprint["delay_steps"] = derived.at("delay_steps");
   if (const auto* network = model.As<RnnModelSpec>()) {
     fingerprint.erase("weights");
     fingerprint["weights_digest"] = WeightsDigest(network->weights);
+    for (const char* key : {"state_dim", "visible_dim", "control_dim", "observation"})
+      if (derived.contains(key)) fingerprint[key] = derived.at(key);
     if (fingerprint.contains("observation")) fingerprint["observation"].erase("plant");
   }
   return fingerprint;

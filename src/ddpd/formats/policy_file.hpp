@@ -34,7 +34,8 @@ struct PolicyFile {
 };
 
 // The problem model as policy.model records it: the resolved model section (as result.json's
-// config.model writes it) without what does not define the dynamics (delay in seconds, which
+// config.model writes it) with delay_steps (and a network's sizes and observation, from
+// ModelDerivedJson) and without what does not define the dynamics (delay in seconds, which
 // is delay_steps dt; derived active blocks; a network's recorded plant), a network's weights
 // path replaced by its content: weights_digest, a 64-bit FNV-1a digest of the sizes and the
 // bits of every weight. Canonical: the same model gives the same bytes, whatever file holds it.

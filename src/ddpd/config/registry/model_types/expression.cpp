@@ -19,7 +19,6 @@ void ExpressionModelSpec::AddJson(const ModelConfig&, nlohmann::json& model) con
   nlohmann::json equations = nlohmann::json::object();
   for (const auto& e : source.equations) equations[e.state] = e.text;
   model["equations"] = equations;
-  model["active_blocks"] = dynamics ? dynamics->active_blocks() : std::vector<int>{};
 }
 
 std::vector<std::string> ReadNameList(MapReader& section, const std::string& key, bool required) {
@@ -86,10 +85,11 @@ void LogExpressionIssues(
     const std::function<std::pair<YAML::Node, std::string>(const expr::ExpressionIssue&)>& at) {
   for (const expr::ExpressionIssue& issue : error.issues()) {
     const auto [node, key] = at(issue);
-    std::string message = "expected " + issue.expected + ", found " + issue.found;
+    // found and hint quote the expression's text (a name may be huge): excerpts of them.
+    std::string message = "expected " + issue.expected + ", found " + Excerpt(issue.found, 160);
     if (issue.column > 0)
       message = "column " + std::to_string(issue.column) + " of the expression: " + message;
-    if (!issue.hint.empty()) message += "; " + issue.hint;
+    if (!issue.hint.empty()) message += "; " + Excerpt(issue.hint, 240);
     log.Add(node, key, message);
   }
 }
@@ -136,6 +136,14 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
       section.log().Remember(entry.second, section.PathOf("equations") + "." + state);
     }
   }
+  // In the order of `states`, whatever the mapping's order: the order the equations are
+  // compiled in decides the last bits of the results, and the resolved config writes the
+  // mapping sorted by name, so it must read back as the same model.
+  const auto rank = [&s](const expr::Equation& e) {
+    return std::find(s.states.begin(), s.states.end(), e.state) - s.states.begin();
+  };
+  std::stable_sort(s.equations.begin(), s.equations.end(),
+                   [&](const auto& a, const auto& b) { return rank(a) < rank(b); });
   m.state_dim = static_cast<int>(s.states.size());
   m.control_dim = static_cast<int>(s.controls.size());
   if (section.log().issues().size() != issues_before || !dt_usable) return {};
