@@ -269,14 +269,14 @@ TEST_CASE("solve and simulate -o refuse every input reachable from the config") 
   CheckRefused(RunCaptured(n.dir, "solve solve_u.yaml -q -o plant"), n.dir / "plant/u.csv",
                Read(n.dir / "plant/u.csv"), "initial controls file plant/u.csv");
   // A simulation plant's weights file and the plant it records.
-  REQUIRE(RunCaptured(n.dir, "solve solve.yaml -q -o solved").code == 0);
+  REQUIRE(Solved(RunCaptured(n.dir, "solve solve.yaml -q -o solved").code));
   Write(n.dir / "sim.yaml", SolveConfig("N.json") +
                                 "simulation: {samples: 1, plant: {model: {type: rnn, weights: "
                                 "N.json}, initial_state: at_rest}}\n");
   CheckRefused(RunCaptured(n.dir, "simulate sim.yaml -q --policy solved/result.json -o plant"),
                n.dir / "plant/W.json", plant,
                "weights file of the plant recorded in N.json plant/W.json");
-  CHECK(RunCaptured(n.dir, "solve solve.yaml -q -o elsewhere").code == 0);
+  CHECK(Solved(RunCaptured(n.dir, "solve solve.yaml -q -o elsewhere").code));
 }
 
 TEST_CASE("no file descriptor left to read an input is an I/O failure (exit 1), not a bad input") {

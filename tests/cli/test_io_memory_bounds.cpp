@@ -115,7 +115,8 @@ TEST_CASE("the solve memory estimate covers the measured peak of every model typ
         REQUIRE(refused.code == 2);
         const Child run = RunDdpd(args + " --set solver.max_iterations=1 -q", tmp);
         INFO(run.stderr_text);
-        REQUIRE(run.code == 0);
+        // 5: written, ended at the iteration limit (one iteration is all the measure needs).
+        REQUIRE((run.code == 0 || run.code == 5));
         return std::make_pair(EstimateOf(refused.stderr_text), run);
       };
       const auto [estimate, run] = measure(c.horizon);

@@ -132,9 +132,12 @@ TEST_CASE("policy model: a network is recorded by its weights' content, not thei
   const std::string copy = config("copy.yaml", (tmp.path / "copy.json").string());
   const std::string other = config("changed.yaml", (tmp.path / "changed.json").string());
   const fs::path a = tmp.path / "a", b = tmp.path / "b";
-  for (const auto& [cfg, out] : {std::pair{shipped, a}, std::pair{copy, b}})
-    REQUIRE(cli::Run("solve " + cfg + " -q --no-timings --set solver.max_iterations=2 -o " +
-                     out.string()) == 0);
+  for (const auto& [cfg, out] : {std::pair{shipped, a}, std::pair{copy, b}}) {
+    // 5: written, ended at the iteration limit (two iterations are enough for a policy file).
+    const int code = cli::Run("solve " + cfg +
+                              " -q --no-timings --set solver.max_iterations=2 -o " + out.string());
+    REQUIRE((code == 0 || code == 5));
+  }
   const auto model = [](const fs::path& dir) {
     return nlohmann::json::parse(cli::Read(dir / "result.json"))["policy"]["model"];
   };
