@@ -181,3 +181,36 @@ TEST_CASE("solve: a regularisation factor too close to 1 is a config error", "[c
 }
 
 }  // namespace
+
+TEST_CASE("solve: an extremely ill-conditioned Q_uu is warned about, a mild one is not",
+          "[cli][honest]") {
+  // The shipped linear example with a second control that moves nothing: its Q_uu entry is its
+  // weight alone, so cond(Q_uu) is about (0.01 + B'VB) / w. With w = 1e-14 that is about 2e12,
+  // two orders above the warning's 1e10; with w = 1e-6 about 2e4, six orders below.
+  const auto config = [](const std::string& weight) {
+    return "model:\n  type: linear\n  dt: 0.1\n  A:\n    - [[1.0, 0.1], [0.0, 0.95]]\n"
+           "    - [[0.0, 0.0], [0.05, 0.0]]\n  B: [[0.0, 0.0], [0.1, 0.0]]\n"
+           "initial_state: [1.0, 0.0]\nhorizon: 50\ncost:\n  state_weight: [1.0, 0.1]\n"
+           "  control_weight: [0.01, " +
+           weight +
+           "]\n  terminal_weight: [[10, 0], [0, 1]]\n  target: [0.0, 0.0]\n  window: current\n"
+           "solver: {method: ddp, regularization: {type: none}}\n";
+  };
+  for (const auto& [weight, warned] : {std::pair{"1e-14", true}, std::pair{"1e-6", false}}) {
+    INFO("second control's weight " << weight);
+    cli::TempDir tmp;
+    const auto cfg = tmp.path / "illc.yaml";
+    cli::Write(cfg, config(weight));
+    const auto out = tmp.path / "out";
+    const auto err = tmp.path / "stderr.txt";
+    CHECK(Run("solve '" + cfg.string() + "' -q -o '" + out.string() + "'", err.string()) == 0);
+    const json summary = ReadResult(out)["summary"];
+    INFO(summary.dump());
+    REQUIRE(summary.contains("warnings"));
+    const bool listed = summary["warnings"].dump().find("ill-conditioned") != std::string::npos;
+    const bool printed = cli::Read(err).find("ill-conditioned") != std::string::npos;
+    CHECK(listed == warned);
+    CHECK(printed == warned);                 // on stderr even with -q
+    CHECK(summary["status"] == "converged");  // a warning, not a verdict
+  }
+}
