@@ -16,6 +16,7 @@
 #include "command_line.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
+#include "ddpd/formats/input_file.hpp"
 #include "heap_prefault.hpp"
 
 int main(int argc, char** argv) {
@@ -69,6 +70,11 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return ddpd::commands::kExitInvalidInput;
+  } catch (const ddpd::io::InputIoError& e) {
+    // The system failed while reading an input (out of descriptors, memory, a device error):
+    // no bug of ddpd's and no bad input, but exit 1 all the same.
+    spdlog::error("{}", e.what());
+    return ddpd::commands::kExitInternalError;
   } catch (const std::exception& e) {
     spdlog::error("internal error: {}", e.what());
     return ddpd::commands::kExitInternalError;

@@ -9,8 +9,8 @@
 //
 // Registers are the caller's (CreateScratch): with a scratch no call allocates; without one a
 // call makes temporary registers.
-// Time: as for ExpressionDynamics, a cost that uses t must be evaluated through ValueAt /
-// DerivativesAt; the plain overrides throw std::logic_error for it.
+// Time: as for ExpressionDynamics, t is the time of the window's newest state; the plain
+// overrides read it from the window (WindowView::time()), ValueAt / DerivativesAt take it.
 
 #include <memory>
 #include <string>
