@@ -57,7 +57,7 @@ def run(binary, config, sets, repeat):
         for s in sets:
             args += ["--set", s]
         proc = subprocess.run(args, capture_output=True, text=True)
-        if proc.returncode not in (0, 3):
+        if proc.returncode not in (0, 5):  # 5: written, not converged (the status column says why)
             return {"status": f"exit {proc.returncode}", "J": float("nan"), "it": 0, "passes": 0, "t": float("nan")}
         res = json.load(open(os.path.join(out, "result.json")))
         with open(os.path.join(out, "iterations.csv")) as f:

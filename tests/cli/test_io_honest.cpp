@@ -214,3 +214,26 @@ TEST_CASE("solve: an extremely ill-conditioned Q_uu is warned about, a mild one 
     CHECK(summary["status"] == "converged");  // a warning, not a verdict
   }
 }
+
+TEST_CASE(
+    "solve: a long-horizon optimum whose exact gradient is rounding converges, with a warning",
+    "[cli][honest]") {
+  // The paper CSTR over N = 400 steps (20 s) is open-loop unstable about its target: the exact
+  // gradient at its optimum is about 8e7 (stationarity 2.3e7, far above the tolerance 1e-2)
+  // while the unregularised Newton step predicts a change of about 1e-30. The optimum is the
+  // same J at N = 400 from either line-search strategy (docs/performance.md, 2.44339009243224);
+  // it must be converged (exit 0) with the warning that says why the gradient is large.
+  cli::TempDir tmp;
+  const auto out = tmp.path / "out";
+  const auto err = tmp.path / "stderr.txt";
+  CHECK(Run("solve " + cli::Config("cstr_paper.yaml") + " -q --set horizon=400 -o '" +
+                out.string() + "'",
+            err.string()) == 0);
+  const json summary = ReadResult(out)["summary"];
+  INFO(summary.dump());
+  CHECK(summary["status"] == "converged");
+  CHECK(summary["stationarity"].get<double>() > 1e-2);  // honest: the number is reported as is
+  CHECK(summary["final_cost"].get<double>() == Approx(2.44339009243224).epsilon(1e-12));
+  CHECK(summary["warnings"].dump().find("Newton step predicts no decrease") != std::string::npos);
+  CHECK(cli::Read(err).find("Newton step predicts no decrease") != std::string::npos);
+}

@@ -72,6 +72,9 @@ struct SolveDiagnostics {
   double worst_step_factor = 0;  // |z| of the eigenvalue that gives worst_step_growth
   // max_i of cond(Q~_uu) = max|eig| / min|eig| of the matrix the written policy factored.
   double q_uu_condition = 0;
+  // converged although stationarity was above its tolerance: no step was accepted and the
+  // unregularised Newton step predicted no decrease (docs/algorithm.md, "Stopping rules").
+  bool gradient_at_rounding = false;
 
   static constexpr double kUnstableStepGrowth = 2.0;
   // Above this, solving with Q~_uu loses 10 of double's 16 digits in d and K.

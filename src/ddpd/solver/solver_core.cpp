@@ -210,6 +210,7 @@ double SolverCore::NominalStationarity() {
 }
 
 SolverCore::Termination SolverCore::Converged(TerminationReason reason) {
+  held_reason_ = reason;
   if (NominalStationarity() > options_.stationarity_tolerance)
     return Termination{SolverStatus::kStalled, TerminationReason::kNotStationary};
   // Where explicit Euler is unstable, rounding-level changes of the trajectory move J's gradient
@@ -217,6 +218,25 @@ SolverCore::Termination SolverCore::Converged(TerminationReason reason) {
   if (NominalEulerSteps().unstable_steps > 0)
     return Termination{SolverStatus::kStalled, TerminationReason::kUnstableStep};
   return Termination{SolverStatus::kConverged, reason};
+}
+
+SolverCore::Termination SolverCore::SettleWithoutStep(const Termination& unsettled) {
+  if (unsettled.reason != TerminationReason::kNotStationary) return unsettled;
+  // On an open-loop unstable system over a long horizon (the CSTR at N = 400) J curves so much
+  // along some control directions that the exact gradient of the optimum in double precision is
+  // 1e7 and more, while the Newton step predicts a change of 1e-30: no representable control
+  // lowers J. A heavily regularised pass would predict no change anywhere, so only the
+  // unregularised one may decide.
+  if (policy_mu_ != 0 || policy_gauss_newton_) {
+    const BackwardPassSettings exact{options_.method, options_.regularization.type, 0.0};
+    if (!RunBackwardPass(exact, true)) return unsettled;
+  }
+  if (std::abs(expected_.At(1.0)) > options_.cost_tolerance * std::abs(nominal_.cost))
+    return unsettled;
+  if (NominalEulerSteps().unstable_steps > 0)
+    return Termination{SolverStatus::kStalled, TerminationReason::kUnstableStep};
+  gradient_at_rounding_ = true;
+  return Termination{SolverStatus::kConverged, held_reason_};
 }
 
 namespace {
@@ -305,6 +325,7 @@ bool SolverCore::Start(const Matrix& initial_history, const Matrix& initial_cont
   policy_matches_ = false;
   gradient_current_ = false;
   euler_current_ = false;
+  gradient_at_rounding_ = false;
   policy_mu_ = 0;
   policy_condition_ = -1;
   policy_gauss_newton_ = false;
@@ -342,7 +363,7 @@ std::optional<SolverCore::Termination> SolverCore::Iterate(IterationRecord& reco
   phase = Clock::now();
   const bool accepted = line_search_.Run(nominal_, policy_, expected_, rollout_ws_, record);
   record.line_search_s = Seconds(phase);
-  if (!accepted) return unsettled ? unsettled : RejectStep(record);
+  if (!accepted) return unsettled ? SettleWithoutStep(*unsettled) : RejectStep(record);
   policy_current = false;
   return AcceptStep(record);
 }
@@ -406,6 +427,7 @@ void SolverCore::Finish(bool policy_current, SolveSummary& summary) {
   summary.diagnostics.worst_step_growth = euler.worst_step_growth;
   summary.diagnostics.worst_step_factor = euler.worst_step_factor;
   summary.stationarity = NominalStationarity();
+  summary.diagnostics.gradient_at_rounding = gradient_at_rounding_;
   summary.final_cost = nominal_.cost;
   summary.active_bounds = problem_.control_bounds.CountActive(nominal_.controls);
   summary.gauss_newton_fallback = GaussNewtonFallbackInEffect();
@@ -539,6 +561,15 @@ std::vector<std::string> SolveSummary::Warnings() const {
         << "); there J and its gradient change by orders of magnitude with rounding-level changes "
            "of the controls, and describe the discretisation, not the ode (use a smaller dt or "
            "integrator rk4)";
+    warnings.push_back(out.str());
+  }
+  if (d.gradient_at_rounding) {
+    std::ostringstream out;
+    out << "the exact gradient of J is not small (stationarity " << stationarity
+        << "), but an unregularised Newton step predicts no decrease: J is so ill-conditioned in "
+           "the controls (e.g. an open-loop unstable system over a long horizon) that its "
+           "gradient cannot get smaller in double precision; the point is a minimum as far as "
+           "the solver can tell";
     warnings.push_back(out.str());
   }
   if (d.q_uu_condition > SolveDiagnostics::kIllConditionedQuu) {

@@ -71,6 +71,10 @@ class SolverCore {
   // converged for a test that held, unless the exact gradient at the nominal says the point is
   // not stationary (then stalled, not_stationary).
   Termination Converged(TerminationReason reason);
+  // A test held above the stationarity tolerance and the line search found no step: converged
+  // if an unregularised Newton step predicts no decrease either (the gradient is the rounding
+  // of an ill-conditioned J, recorded for a warning), else stalled, not_stationary.
+  Termination SettleWithoutStep(const Termination& unsettled);
   double NominalStationarity();  // of nominal_, its gradient computed once per nominal
   void RecomputeFinalPolicy(bool policy_current);
   std::optional<Termination> AcceptStep(IterationRecord& record);
@@ -106,6 +110,8 @@ class SolverCore {
   SolveDiagnostics euler_;
   const SolveDiagnostics& NominalEulerSteps();
   double stationarity_ = 0;
+  TerminationReason held_reason_{};    // the test that last held in Converged()
+  bool gradient_at_rounding_ = false;  // SettleWithoutStep accepted a large gradient
   // Of the pass that computed policy_: its mu, whether it was a Gauss-Newton fallback pass,
   // and cond(Q~_uu) if it was measured (negative otherwise).
   double policy_mu_ = 0, policy_condition_ = -1, q_uu_condition_ = 0;
