@@ -18,19 +18,6 @@
 #include "cli_runner.hpp"
 #include "skip.hpp"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define DDPD_TEST_UNDER_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define DDPD_TEST_UNDER_ASAN 1
-#endif
-#endif
-#ifdef DDPD_TEST_UNDER_ASAN
-constexpr bool kUnderAddressSanitizer = true;
-#else
-constexpr bool kUnderAddressSanitizer = false;
-#endif
-
 namespace {
 
 constexpr double kMiB = 1024.0 * 1024.0;

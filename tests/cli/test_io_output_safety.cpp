@@ -19,25 +19,13 @@
 #include <vector>
 
 #include "cli_runner.hpp"
-#include "skip.hpp"
-
-// The instrumented build (scripts/build_instrumented.sh) runs this suite on an ASan binary, about
-// 50-100x slower and unable to run under an address-space limit (its shadow memory alone
-// reserves terabytes of it).
-#if defined(__SANITIZE_ADDRESS__)
-#define DDPD_TEST_UNDER_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define DDPD_TEST_UNDER_ASAN 1
-#endif
-#endif
-#ifdef DDPD_TEST_UNDER_ASAN
-constexpr bool kUnderAddressSanitizer = true;
-#else
-constexpr bool kUnderAddressSanitizer = false;
-#endif
 #include "ddpd/config/config_error.hpp"
 #include "ddpd/config/memory_estimate.hpp"
+#include "skip.hpp"
+
+// kUnderAddressSanitizer (skip.hpp): the instrumented build (scripts/build_instrumented.sh) runs
+// this suite on an ASan binary, about 50-100x slower and unable to run under an address-space
+// limit (its shadow memory alone reserves terabytes of it).
 #include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/formats/rnn_weights_file.hpp"
 #include "ddpd/output/output_directory.hpp"

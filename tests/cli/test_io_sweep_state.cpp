@@ -21,21 +21,10 @@
 #include "cli_runner.hpp"
 #include "skip.hpp"
 
-// The instrumented build (scripts/build_instrumented.sh) runs an ASan binary, 50-100x slower
+// kUnderAddressSanitizer (skip.hpp): the instrumented build (scripts/build_instrumented.sh) runs
+// an ASan binary, 50-100x slower
 // and keeping freed memory in quarantine (its resident memory follows what was allocated, not
 // what is live).
-#if defined(__SANITIZE_ADDRESS__)
-#define DDPD_TEST_UNDER_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define DDPD_TEST_UNDER_ASAN 1
-#endif
-#endif
-#ifdef DDPD_TEST_UNDER_ASAN
-constexpr bool kUnderAddressSanitizer = true;
-#else
-constexpr bool kUnderAddressSanitizer = false;
-#endif
 
 namespace {
 

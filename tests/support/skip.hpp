@@ -11,3 +11,18 @@
     WARN("DDPD_SKIP: " << reason); \
     return;                        \
   } while (false)
+
+// Whether this test program is built with AddressSanitizer (GCC defines __SANITIZE_ADDRESS__,
+// clang has __has_feature): cases that measure memory or time skip themselves there.
+#if defined(__SANITIZE_ADDRESS__)
+#define DDPD_TEST_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DDPD_TEST_UNDER_ASAN 1
+#endif
+#endif
+#ifdef DDPD_TEST_UNDER_ASAN
+constexpr bool kUnderAddressSanitizer = true;
+#else
+constexpr bool kUnderAddressSanitizer = false;
+#endif
