@@ -18,6 +18,7 @@
 
 #include "ddpd/expr/parser.hpp"
 #include "ddpd/expr/program.hpp"
+#include "ddpd/model/delayed_dynamics.hpp"
 #include "ddpd/model/window_cost.hpp"
 
 namespace ddpd::expr {
@@ -29,6 +30,10 @@ struct CostSpec {
   std::string expression;
   bool terminal = false;
   int num_delays = 0;  // k of the problem's model (sizes the window's derivative blocks)
+  // The past controls the model's window carries (DelayedDynamics::control_history()); empty
+  // controls when it carries none. lag(u, l) of a carried control reads state
+  // model_states + h at lag l - 1.
+  ControlHistory control_history;
   // Most work the compiler may do (Graph budget) before giving up with an ExpressionError.
   long compile_budget = Graph::kDefaultBudget;
 };

@@ -45,7 +45,8 @@ struct Equation {
 
 struct ModelSpec {
   enum class Kind { kDiscrete, kOde };
-  enum class Method { kEuler, kRk4 };
+  enum class Method { kEuler, kRk4, kImplicitEuler, kTrapezoidal };
+  enum class Interpolation { kLinear, kCubic };
   Kind kind = Kind::kDiscrete;
   Method method = Method::kEuler;  // ode only
   double dt = 0;  // ode: the step (> 0), also the unit of delay(); discrete: unused
@@ -53,6 +54,16 @@ struct ModelSpec {
   std::vector<std::string> controls;
   std::vector<NamedValue> parameters;  // constants; the caller overrides values before compiling
   std::vector<Equation> equations;     // one per state, any order
+  // A delay between window slots (fractional or varying) reads this interpolation of them.
+  Interpolation delay_interpolation = Interpolation::kLinear;
+  // Seconds (ode) or steps (discrete); > 0 allows delays that vary (depend on t, states,
+  // controls) and sizes the window for them; 0: every delay must be constant.
+  double max_delay = 0;
+  // Past controls the window must carry whatever f reads (for costs that read them): per
+  // control (size m, or empty for none), the least lag in steps to carry (0: none).
+  std::vector<int> control_history_lags;
+  // The least window k (for costs that read older states than f does).
+  int min_window = 0;
   // Most work the compiler may do (Graph budget) before giving up with an ExpressionError.
   long compile_budget = Graph::kDefaultBudget;
 };

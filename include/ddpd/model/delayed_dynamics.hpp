@@ -16,6 +16,18 @@
 
 namespace ddpd {
 
+// Input delays (dead time). A model whose f reads past controls u_{i-l}, l >= 1, carries them in
+// its window: its state is (x, p), x the model's own model_states states and, appended after
+// them, p_h = u_{i-1}[controls[h]] for h = 0..H-1, so that u_{i-l}[controls[h]] is p_h at lag
+// l - 1 (window block l - 1). f's rows for p copy the control: p_{i+1} = u_i. The solver needs
+// nothing else (the shift of the window relabels past controls as it does past states); outputs
+// show x alone and report the gains on p as gains on past controls.
+struct ControlHistory {
+  int model_states = 0;          // n_x; state_dim() = n_x + controls.size()
+  std::vector<int> controls;     // the carried controls, ascending
+  std::vector<int> longest_lag;  // per carried control: the longest lag read (steps, >= 1)
+};
+
 // Per-caller scratch a model may need to evaluate without allocating (one per thread).
 class ModelScratch {
  public:
@@ -51,6 +63,14 @@ class DelayedDynamics {
   // dt when f is an explicit Euler step x_i + dt F(...) of an ode (then f_0 - I = dt F_x, whose
   // eigenvalues the solver checks against Euler's stability region), 0 for any other model.
   virtual double explicit_euler_step() const { return 0.0; }
+
+  // Past controls carried in the state (see ControlHistory); null when f reads none.
+  virtual const ControlHistory* control_history() const { return nullptr; }
+  // n_x: the model's own states, without carried past controls.
+  int model_state_dim() const {
+    const ControlHistory* h = control_history();
+    return h ? h->model_states : state_dim();
+  }
 
   int num_active() const { return static_cast<int>(active_blocks().size()); }
   int stacked_dim() const { return num_active() * state_dim() + control_dim(); }
