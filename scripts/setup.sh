@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 # clang and libclang-rt-14-dev: the sanitizer and libFuzzer build of scripts/test.sh (in CI) and
 # scripts/fuzz.sh; the default build uses g++.
 packages=(build-essential cmake pkg-config libeigen3-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
-          libspdlog-dev catch2 python3-matplotlib clang libclang-rt-14-dev clang-format)
+          libspdlog-dev catch2 python3-matplotlib python3-yaml clang libclang-rt-14-dev clang-format)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

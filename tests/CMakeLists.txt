@@ -64,10 +64,13 @@ add_test(NAME scripts_check_reproduce
          COMMAND bash ${ddpd_script_checks}/check_reproduce.sh $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
 add_test(NAME scripts_check_readme
          COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_readme.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
+# Dead time: native against hand-made shift states, simulate and mpc (PyYAML: scripts/setup.sh).
+add_test(NAME scripts_check_dead_time
+         COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_dead_time.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
 # Every shell block of README.md and docs/ marked runnable, run; links, README length, no diary.
 add_test(NAME scripts_check_docs
          COMMAND ${DDPD_TEST_PYTHON} ${ddpd_script_checks}/check_docs.py $<TARGET_FILE:ddpd> ${PROJECT_SOURCE_DIR})
-set_tests_properties(scripts_check_plot scripts_check_sweep scripts_check_reproduce scripts_check_readme scripts_check_docs
+set_tests_properties(scripts_check_plot scripts_check_sweep scripts_check_reproduce scripts_check_readme scripts_check_docs scripts_check_dead_time
                      PROPERTIES ENVIRONMENT "PYTHON=${DDPD_TEST_PYTHON}")
 # Every C++ file formatted as .clang-format says.
 add_test(NAME format_check COMMAND bash ${ddpd_script_checks}/check_format.sh ${PROJECT_SOURCE_DIR})

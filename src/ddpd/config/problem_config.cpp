@@ -88,7 +88,8 @@ void RebaseInputPaths(YAML::Node& document, const std::filesystem::path& base) {
            {"model", "weights"},
            {"simulation", "plant", "model", "weights"},
            {"mpc", "plant", "model", "weights"},
-           {"initial_controls", "file"}}) {
+           {"initial_controls", "file"},
+           {"initial_control_history", "file"}}) {
     YAML::Node node = ScalarAt(document, keys);
     if (!node.IsDefined() || node.Scalar().empty()) continue;
     const std::filesystem::path path(node.Scalar());
@@ -408,6 +409,7 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   MapReader solver = root.Map("solver");
   ReadSolver(solver, config.solver);
   ReadInitialControls(root, config, sized);
+  ReadControlHistory(root, config.model, sized, config.initial_control_history);
   ReadConstraints(root, config.model.control_dim, sized, config.control_bounds);
   if (root.Has("simulation")) {
     MapReader simulation = root.Map("simulation");
@@ -452,6 +454,8 @@ std::vector<std::pair<std::string, std::string>> InputFiles(const ProblemConfig&
   std::vector<std::pair<std::string, std::string>> files{{"config", config.source}};
   if (config.initial_controls.kind == InitialControlsConfig::Kind::kFile)
     files.emplace_back("initial controls file", config.initial_controls.file);
+  if (config.initial_control_history.kind == ControlHistoryConfig::Kind::kFile)
+    files.emplace_back("initial control history file", config.initial_control_history.file);
   const auto add = [&files](const ModelConfig& model, const std::string& kind) {
     for (auto& file : ModelInputFiles(model, kind)) files.push_back(std::move(file));
   };
@@ -566,6 +570,11 @@ nlohmann::json ToJson(const ProblemConfig& c, const std::string& written_to) {
         {"format", c.output.format},
         {"timings", c.output.timings}}},
   };
+  // Written where it matters (a model that reads past controls, or given): other configs'
+  // resolved form stays as it was.
+  if (c.initial_control_history.kind != ControlHistoryConfig::Kind::kZeros ||
+      LongestControlLag(c.model) > 0)
+    result["initial_control_history"] = ToJson(c.initial_control_history, map);
   if (c.control_bounds.active()) result["constraints"] = ToJson(c.control_bounds);
   if (c.simulation.present) {
     const auto& s = c.simulation;

@@ -17,6 +17,7 @@
 #include "ddpd/sim/closed_loop_policy.hpp"
 #include "ddpd/sim/monte_carlo.hpp"
 #include "ddpd/sim/receding_horizon.hpp"
+#include "ddpd/config/control_history_config.hpp"
 #include "ddpd/solver/options.hpp"
 
 namespace ddpd::io {
@@ -97,6 +98,7 @@ struct ProblemConfig {
   CostConfig cost;
   SolverOptions solver;
   InitialControlsConfig initial_controls;
+  ControlHistoryConfig initial_control_history;  // u before t = 0, for a model with dead time
   ControlBounds control_bounds;  // constraints.control; empty: unconstrained
   OutputConfig output;
   SimulationConfig simulation;

@@ -64,7 +64,9 @@ void RunSample(const Problem& plant, const ClosedLoopPolicy& policy,
     traj.controls.col(i) = ws.control;
     plant.dynamics->Next(traj.window(i), ws.control, traj.state(i + 1), ws.scratch.get());
     if (step_std > 0)
-      for (int r = 0; r < n; ++r) traj.state(i + 1)[r] += step_std * noise.Next();
+      // Not on carried past controls (dead time): the plant applied exactly those.
+      for (int r = 0; r < plant.dynamics->model_state_dim(); ++r)
+        traj.state(i + 1)[r] += step_std * noise.Next();
     out.steps_completed = i + 1;
     if (!ws.control.allFinite() || !traj.state(i + 1).allFinite() ||
         traj.state(i + 1).lpNorm<Eigen::Infinity>() > options.divergence_bound) {

@@ -221,7 +221,9 @@ class MpcWorker {
       plant_.dynamics->Next(plant_traj_.window(i), u, plant_traj_.state(i + 1),
                             plant_ws_.scratch.get());
       if (step_std > 0)
-        for (int r = 0; r < n; ++r) plant_traj_.state(i + 1)[r] += step_std * noise.Next();
+        // Not on carried past controls (dead time): the plant applied exactly those.
+        for (int r = 0; r < plant_.dynamics->model_state_dim(); ++r)
+          plant_traj_.state(i + 1)[r] += step_std * noise.Next();
       run.steps_completed = i + 1;
       if (!u.allFinite() || !plant_traj_.state(i + 1).allFinite() ||
           plant_traj_.state(i + 1).lpNorm<Eigen::Infinity>() > o_.divergence_bound) {

@@ -16,7 +16,8 @@ Problem BuildFor(const ProblemConfig& config, const ModelConfig& model, const Ma
   problem.terminal_cost = config.cost.spec->BuildTerminal(config.model, model);
   problem.horizon = config.horizon;
   problem.time_step = model.dt;
-  problem.initial_history = history;
+  problem.initial_history =
+      WithControlHistory(history, *problem.dynamics, config.initial_control_history);
   return problem;
 }
 

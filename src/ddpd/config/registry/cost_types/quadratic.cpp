@@ -131,18 +131,39 @@ std::shared_ptr<const CostSpec> Read(MapReader& cost, const ModelConfig& model, 
   return spec;
 }
 
+// The state the cost sees: a model with dead time carries the past controls it reads as states
+// after its own (ControlHistory); the weights give them none.
+int WindowStateDim(const ModelConfig& model) {
+  const auto dynamics = model.spec ? model.spec->BuildDynamics(model) : nullptr;
+  return dynamics ? dynamics->state_dim() : model.state_dim;
+}
+Matrix Padded(const Matrix& weight, int n) {
+  if (weight.rows() >= n) return weight;
+  Matrix padded = Matrix::Zero(n, n);
+  padded.topLeftCorner(weight.rows(), weight.cols()) = weight;
+  return padded;
+}
+Vector Padded(const Vector& target, int n) {
+  if (target.size() >= n) return target;
+  Vector padded = Vector::Zero(n);
+  padded.head(target.size()) = target;
+  return padded;
+}
+
 }  // namespace
 
 std::shared_ptr<const WindowCost> QuadraticCostSpec::BuildStage(const ModelConfig&,
                                                                 const ModelConfig& model) const {
-  return std::make_shared<QuadraticWindowCost>(state_weight, control_weight, target, window,
-                                               model.delay_steps);
+  const int n = WindowStateDim(model);
+  return std::make_shared<QuadraticWindowCost>(Padded(state_weight, n), control_weight,
+                                               Padded(target, n), window, model.delay_steps);
 }
 
 std::shared_ptr<const WindowCost> QuadraticCostSpec::BuildTerminal(const ModelConfig&,
                                                                    const ModelConfig& model) const {
-  return std::make_shared<QuadraticWindowCost>(terminal_weight, Matrix(0, 0), target, window,
-                                               model.delay_steps);
+  const int n = WindowStateDim(model);
+  return std::make_shared<QuadraticWindowCost>(Padded(terminal_weight, n), Matrix(0, 0),
+                                               Padded(target, n), window, model.delay_steps);
 }
 
 std::string QuadraticCostSpec::PlantIssue(const ProblemConfig& config,

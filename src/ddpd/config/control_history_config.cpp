@@ -1,0 +1,92 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "ddpd/config/control_history_config.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "ddpd/config/config_error.hpp"
+#include "ddpd/formats/controls_csv.hpp"
+
+namespace ddpd::io {
+
+int LongestControlLag(const ModelConfig& model) {
+  if (!model.spec) return 0;
+  const std::shared_ptr<const DelayedDynamics> dynamics = model.spec->BuildDynamics(model);
+  const ControlHistory* history = dynamics ? dynamics->control_history() : nullptr;
+  if (!history || history->longest_lag.empty()) return 0;
+  return *std::max_element(history->longest_lag.begin(), history->longest_lag.end());
+}
+
+void ReadControlHistory(MapReader& root, const ModelConfig& model, bool sized,
+                        ControlHistoryConfig& out) {
+  const std::string key = "initial_control_history";
+  if (!root.Has(key)) return;
+  const YAML::Node node = root.Get(key);
+  out.origin = root.log().LocationOf(node, key);
+  if (node.IsScalar()) {
+    if (node.Scalar() == "zeros") return;
+    root.log().Add(node, key,
+                   "expected 'zeros', a list of m numbers (the controls at every step before t = "
+                   "0) or {file: path.csv}, found " +
+                       Describe(node));
+  } else if (node.IsSequence()) {
+    out.kind = ControlHistoryConfig::Kind::kConstant;
+    if (!sized) return;
+    if (auto constant = ReadVector(root.log(), node, key, model.control_dim))
+      out.constant = *constant;
+  } else {
+    MapReader file(root.log(), node, key);
+    if (auto path = file.String("file", true)) {
+      out.kind = ControlHistoryConfig::Kind::kFile;
+      out.file = *path;
+      if (out.file.empty())
+        root.log().Add(file.Get("file"), key + ".file",
+                       "expected a file path, found an empty string");
+    }
+    file.Finish();
+  }
+}
+
+nlohmann::json ToJson(const ControlHistoryConfig& c,
+                      const std::function<std::string(const std::string&)>& map) {
+  switch (c.kind) {
+    case ControlHistoryConfig::Kind::kZeros:
+      return "zeros";
+    case ControlHistoryConfig::Kind::kConstant:
+      return std::vector<double>(c.constant.data(), c.constant.data() + c.constant.size());
+    case ControlHistoryConfig::Kind::kFile:
+      return {{"file", map ? map(c.file) : c.file}};
+  }
+  return "zeros";
+}
+
+Matrix WithControlHistory(const Matrix& history, const DelayedDynamics& dynamics,
+                          const ControlHistoryConfig& config) {
+  const ControlHistory* carried = dynamics.control_history();
+  if (!carried || carried->controls.empty()) return history;
+  const int n_x = carried->model_states, blocks = static_cast<int>(history.cols());
+  const int carried_count = static_cast<int>(carried->controls.size());
+  const int longest = *std::max_element(carried->longest_lag.begin(), carried->longest_lag.end());
+  // column r = u_{-1-r}: what the window's block r holds in the carried rows.
+  Matrix past = Matrix::Zero(dynamics.control_dim(), std::max(longest, 1));
+  switch (config.kind) {
+    case ControlHistoryConfig::Kind::kZeros:
+      break;
+    case ControlHistoryConfig::Kind::kConstant:
+      past = config.constant.replicate(1, past.cols());
+      break;
+    case ControlHistoryConfig::Kind::kFile:
+      past = ReadControlsCsv(config.file, dynamics.control_dim(), longest, config.origin, "");
+      break;
+  }
+  Matrix window(n_x + carried_count, blocks);
+  window.topRows(n_x) = history;
+  // Blocks at or beyond a control's longest lag are never read; they repeat the oldest value
+  // given, so the window holds no made-up number.
+  for (int h = 0; h < carried_count; ++h)
+    for (int j = 0; j < blocks; ++j)
+      window(n_x + h, j) = past(carried->controls[h], std::min<int>(j, past.cols() - 1));
+  return window;
+}
+
+}  // namespace ddpd::io
