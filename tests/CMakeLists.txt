@@ -8,6 +8,8 @@ include(Catch)
 #               pieces (ddpd_config)
 #   reference/  the solver and the models against independent references (dense augmented-state
 #               DDP, exact LQ solutions, central differences): ddpd_core only
+#   expr/       the expression engine's delays (dead time, fractional and varying delays)
+#               against hand-made equivalents and central differences (ddpd_core)
 #   cli/        the ddpd executable run as a user runs it (and the Python/shell checks of the
 #               scripts, the docs and the installed package)
 #   support/    headers the tests share; fuzz/ the libFuzzer targets
@@ -47,6 +49,7 @@ endfunction()
 ddpd_add_test_folder(unit ddpd_core)
 ddpd_add_test_folder(unit/config ddpd_config)
 ddpd_add_test_folder(reference ddpd_core)
+ddpd_add_test_folder(expr ddpd_core)
 ddpd_add_test_folder(cli ddpd_config)
 
 # The scripts, the README and docs/ as a user meets them: Python and shell checks on the

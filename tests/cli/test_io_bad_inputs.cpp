@@ -820,10 +820,17 @@ std::vector<BadCase> Cases() {
        "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a constant delay "
        "(numbers and "
        "parameters only), found an expression of states, controls or t"},
-      {"expression: delay() of a control", "solve", Sub(kOde, "delay(x, tau)", "delay(u, tau)"), "",
-       "config.yaml:9:8: model.equations.v: column 10 of the expression: expected a state as the "
-       "first argument of "
-       "delay() (only states can be delayed), found the control 'u'"},
+      {"expression: a delayed control in a model that declares no controls", "solve",
+       Sub(Sub(kOde, "controls: [u]", "controls: []"), "-a*delay(x, tau) + u",
+           "-a*x + delay(u, tau)"),
+       "",
+       "config.yaml:9:8: model.equations.v: column 14 of the expression: expected a state or a "
+       "control as the first argument of delay(), found the unknown name 'u'; the model declares "
+       "no controls: a delayed control must be listed under controls"},
+      {"expression: a negative constant delay", "solve",
+       Sub(kOde, "delay(x, tau)", "delay(u, -tau)"), "",
+       "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a delay >= 0 "
+       "(seconds), found -0.3"},
       {"expression: a negative lag", "solve", Sub(kOde, "delay(x, tau)", "lag(x, -1)"), "",
        "config.yaml:9:8: model.equations.v: column 11 of the expression: expected a non-negative "
        "whole number of "

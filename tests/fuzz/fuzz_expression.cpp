@@ -90,22 +90,28 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       [&] {
         const auto f = expr::CompileModel(spec);
         k = f->num_delays();
-        fuzz::Check(f->state_dim() == 2 && f->control_dim() == 1 + extra, "wrong sizes");
+        // Past controls the equations read (dead time) are carried as states after x, y.
+        const ControlHistory* history = f->control_history();
+        const int n = 2 + (history ? static_cast<int>(history->controls.size()) : 0);
+        fuzz::Check(f->state_dim() == n && f->control_dim() == 1 + extra, "wrong sizes");
+        fuzz::Check(f->model_state_dim() == 2, "wrong model state count");
         fuzz::Check(!f->active_blocks().empty() && f->active_blocks().back() == k,
                     "active blocks do not end at k");
         if (k > 10000) return;  // a legitimately long window; the model itself does not depend on k
         if (extra > 100) return;  // dense s x s evaluation buffers: legitimately large
-        Matrix window = Matrix::Constant(2, k + 1, 0.3);
+        Matrix window = Matrix::Constant(n, k + 1, 0.3);
         for (int j = 0; j <= k; ++j) window(1, j) = -0.2 + 0.01 * j;
-        const WindowView w(window.data() + 2 * k, 2, k);
-        const Vector u = Vector::Constant(1 + extra, 0.7), lambda = Vector::Constant(2, 1.3);
-        Vector next(2);
+        const WindowView w(window.data() + n * k, n, k);
+        const Vector u = Vector::Constant(1 + extra, 0.7), lambda = Vector::Constant(n, 1.3);
+        Vector next(n);
         Matrix jac(2, f->stacked_dim()), hess(f->stacked_dim(), f->stacked_dim());
         auto scratch = f->CreateScratch();
         f->NextAt(w, u, 0.4, next, scratch.get());
         f->JacobianAt(w, u, 0.4, jac, scratch.get());
         f->HessianContractionAt(w, u, 0.4, lambda, hess, scratch.get());
         fuzz::Check(Symmetric(hess), "the Hessian contraction is not symmetric");
+        for (int h = 2; h < n; ++h)  // p next = the current control
+          fuzz::Check(next[h] == u[history->controls[h - 2]], "a carried control is not copied");
       },
       lines);
   for (bool terminal : {false, true}) {

@@ -181,12 +181,13 @@ TEST_CASE("delays: negative, not a multiple of dt, not constant, of a control, l
   i = IssueOf("delay(x1, x2)", 0.05);
   CHECK(i.column == 11);
   CHECK(i.expected == "a constant delay (numbers and parameters only)");
-  i = IssueOf("delay(u1, 0.1)", 0.05);
-  CHECK(i.column == 7);
-  CHECK(i.expected == "a state as the first argument of delay() (only states can be delayed)");
-  CHECK(i.found == "the control 'u1'");
-  i = IssueOf("lag(u1, 1)");
-  CHECK(i.found == "the control 'u1'");
+  // A control may be delayed (dead time): carried in the state, no error.
+  CHECK(Issues(Spec("delay(u1, 0.1)", 0.05)).empty());
+  CHECK(Issues(Spec("lag(u1, 1)")).empty());
+  i = IssueOf("lag(g, 1)");
+  CHECK(i.column == 5);
+  CHECK(i.expected == "a state or a control as the first argument of lag()");
+  CHECK(i.found == "the parameter 'g'");
   i = IssueOf("lag(x1, 2.5)");
   CHECK(i.column == 9);
   CHECK(i.expected == "a non-negative whole number of steps");

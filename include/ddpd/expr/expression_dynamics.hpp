@@ -22,8 +22,14 @@
 //              both lags l and l - 1 are active. A lag of 0 (delay(s, 0), lag(s, 0)) is the
 //              stage state itself, as the bare name. The derivatives are those of this
 //              discrete map (chain rule through the four stages, exact).
+// Input delays: lag(u, l) / delay(u, tau) of a control is u_{i-l}; with rk4 it is held over
+//   the step (u_{i-l} at every stage). The discrete map over (x, u_{i-1}, ...) is built first,
+//   then each control read with a lag l >= 1 is carried in the state (ControlHistory): its
+//   past values u_{i-l} become the state p_h (index n_x + h) at lag l - 1, and f gets the row
+//   p_h next = u_i. state_dim() = n_x + H.
 // Active blocks: exactly the lags the discrete map depends on (for ode always including 0,
-// since x_i is added); k is the largest. A discrete map that depends on no state gets {0}.
+// since x_i is added); k is the largest (at least ModelSpec::min_window and the longest carried
+// lag - 1). A discrete map that depends on no state gets {0}.
 //
 // Time: t in an equation is t_i, the time of the window's newest state (WindowView::time(),
 // i dt in the solver's trajectories); the *At methods take it explicitly.
@@ -97,6 +103,9 @@ class ExpressionDynamics final : public DelayedDynamics {
   void HessianContractionAt(const WindowView& w, ConstVectorRef u, double t, ConstVectorRef lambda,
                             MatrixRef hessian, ModelScratch* scratch) const;
 
+  // Past controls f reads (dead time), carried as states n_x.. (see ControlHistory).
+  const ControlHistory* control_history() const override { return history_.get(); }
+
   bool uses_time() const { return uses_time_; }
   double explicit_euler_step() const override { return euler_dt_; }  // ode with integrator euler
   // Sizes of the compiled programs (instructions), for benchmarks and reports.
@@ -132,6 +141,7 @@ class ExpressionDynamics final : public DelayedDynamics {
   int n_ = 0, m_ = 0, k_ = 0;
   double euler_dt_ = 0;
   std::vector<int> active_;
+  std::unique_ptr<const ControlHistory> history_;
   bool uses_time_ = false;
   Compiled next_, jacobian_, hessian_;
 };

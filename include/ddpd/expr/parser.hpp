@@ -8,7 +8,8 @@
 //   power      := primary ('^' unary)?          right-associative, binds tighter than unary
 //                                                minus: -x^2 = -(x^2), 2^-1 = 0.5
 //   primary    := number | name | function '(' expression (',' expression)* ')'
-//               | 'lag' '(' state ',' steps ')' | 'delay' '(' state ',' seconds ')'
+//               | 'lag' '(' name ',' steps ')' | 'delay' '(' name ',' seconds ')'
+//                                                name: a state or a control
 //               | '(' expression ')'
 // Numbers are C's: 1, 1.5, .5, 1., 1e-3, 2.5E+4. Names: [A-Za-z_][A-Za-z0-9_]*. Built in:
 // pi, t, and the functions sin cos tan exp log sqrt tanh sinh cosh atan (one argument),
@@ -32,14 +33,14 @@ struct Symbol {
   enum class Kind { kState, kControl, kTime, kAuxiliary };
   Kind kind;
   int index;    // state, control or auxiliary index
-  int lag = 0;  // states: steps back (0 = current)
+  int lag = 0;  // states and controls: steps back (0 = current)
 };
 
 class SymbolTable {
  public:
   // Each lookup is one hash probe, so a model of 10^5 states is parsed in linear time.
   int State(int index, int lag) { return Find(Symbol{Symbol::Kind::kState, index, lag}); }
-  int Control(int index) { return Find(Symbol{Symbol::Kind::kControl, index, 0}); }
+  int Control(int index, int lag = 0) { return Find(Symbol{Symbol::Kind::kControl, index, lag}); }
   int Time() { return Find(Symbol{Symbol::Kind::kTime, 0, 0}); }
   int Auxiliary(int index) { return Find(Symbol{Symbol::Kind::kAuxiliary, index, 0}); }
   const Symbol& operator[](int symbol) const { return symbols_[symbol]; }

@@ -72,6 +72,44 @@ std::vector<int> DiscreteMap(const ModelSpec& spec, Graph& g, SymbolTable& symbo
   return f;
 }
 
+// Input delays: every past control u_{i-l}[c] (l >= 1) that f reads becomes the carried state
+// p_h at lag l - 1 (state n + h), and f gets the rows p_h next = u_i[c]. Controls are carried
+// in ascending order, each to the longest lag f reads or the spec asks for.
+ControlHistory CarryPastControls(const ModelSpec& spec, Graph& g, SymbolTable& symbols,
+                                 std::vector<int>& f) {
+  const int n = static_cast<int>(spec.states.size());
+  const int m = static_cast<int>(spec.controls.size());
+  std::vector<int> longest(m, 0);
+  const std::vector<char> reach = g.Reachable(f);
+  for (int id = 0; id < g.size(); ++id) {
+    if (!reach[id] || g.node(id).op != Op::kVar) continue;
+    const Symbol& s = symbols[g.node(id).a];
+    if (s.kind == Symbol::Kind::kControl) longest[s.index] = std::max(longest[s.index], s.lag);
+  }
+  for (int c = 0; c < m && c < static_cast<int>(spec.control_history_lags.size()); ++c)
+    longest[c] = std::max(longest[c], spec.control_history_lags[c]);
+  ControlHistory history;
+  history.model_states = n;
+  std::vector<int> carried(m, -1);
+  for (int c = 0; c < m; ++c)
+    if (longest[c] > 0) {
+      carried[c] = static_cast<int>(history.controls.size());
+      history.controls.push_back(c);
+      history.longest_lag.push_back(longest[c]);
+    }
+  if (history.controls.empty()) return history;
+  const int parsed = symbols.size();
+  std::vector<int> replacement(parsed, -1);
+  for (int sym = 0; sym < parsed; ++sym) {
+    const Symbol s = symbols[sym];  // a copy: State() below may grow the table
+    if (s.kind == Symbol::Kind::kControl && s.lag >= 1)
+      replacement[sym] = g.Variable(symbols.State(n + carried[s.index], s.lag - 1));
+  }
+  f = g.Substitute(f, replacement);
+  for (int c : history.controls) f.push_back(g.Variable(symbols.Control(c, 0)));
+  return history;
+}
+
 }  // namespace
 
 std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const ModelSpec& spec) {
@@ -127,9 +165,11 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
   if (!issues.empty()) throw ExpressionError(std::move(issues));
 
   std::vector<int> f = DiscreteMap(spec, g, symbols, rhs);
+  ControlHistory history = CarryPastControls(spec, g, symbols, f);
+  const int N = n + static_cast<int>(history.controls.size());  // with the carried controls
 
   auto model = std::shared_ptr<ExpressionDynamics>(new ExpressionDynamics());
-  model->n_ = n;
+  model->n_ = N;
   model->m_ = m;
   if (ode && spec.method == ModelSpec::Method::kEuler) model->euler_dt_ = spec.dt;
   // Active blocks: the lags of the state symbols f depends on.
@@ -145,18 +185,21 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
   std::sort(lags.begin(), lags.end());
   lags.erase(std::unique(lags.begin(), lags.end()), lags.end());
   model->active_ = lags;
-  model->k_ = lags.back();
+  model->k_ = std::max(lags.back(), spec.min_window);
+  // u_{i-l} is p at lag l - 1: the window must hold the longest carried lag.
+  for (int l : history.longest_lag) model->k_ = std::max(model->k_, l - 1);
+  if (!history.controls.empty()) model->history_ = std::make_unique<ControlHistory>(history);
 
   // The stacked variable z: (state s, active position a) at a n + s, control c at A n + c.
   const int A = static_cast<int>(lags.size());
-  std::vector<int> z_symbol(A * n + m, -1);  // -1: f cannot depend on it
+  std::vector<int> z_symbol(A * N + m, -1);  // -1: f cannot depend on it
   for (int sym = 0; sym < symbols.size(); ++sym) {
     const Symbol& s = symbols[sym];
     if (s.kind == Symbol::Kind::kState) {
       const auto pos = std::lower_bound(lags.begin(), lags.end(), s.lag);
-      if (pos != lags.end() && *pos == s.lag) z_symbol[(pos - lags.begin()) * n + s.index] = sym;
-    } else if (s.kind == Symbol::Kind::kControl) {
-      z_symbol[A * n + s.index] = sym;
+      if (pos != lags.end() && *pos == s.lag) z_symbol[(pos - lags.begin()) * N + s.index] = sym;
+    } else if (s.kind == Symbol::Kind::kControl && s.lag == 0) {  // past ones are now states
+      z_symbol[A * N + s.index] = sym;
     }
   }
   // The z symbols that exist and their columns (the others cannot enter f). Every table below
@@ -186,7 +229,7 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
     const auto by_symbol = g.SparseDerivatives(f, used);
     for (size_t u = 0; u < used.size(); ++u)
       for (const auto& [row, node] : by_symbol[u]) forward.push_back({row, used_column[u], node});
-    for (int p = 0; p < n; ++p) {
+    for (int p = 0; p < N; ++p) {
       const std::vector<int> row = g.Gradient({f[p]}, {g.one()}, used);
       for (size_t u = 0; u < used.size(); ++u)
         if (row[u] != g.zero()) reverse.push_back({p, used_column[u], row[u]});
@@ -200,8 +243,8 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
   }
   // lambda . f_zz: G = f_z^T lambda by reverse mode (one sweep, the size of f's DAG), then
   // H(c, d) = dG_c/dz_d for c <= d by forward sweeps (forward over reverse), by d, then c.
-  std::vector<int> lambda(n);
-  for (int p = 0; p < n; ++p) lambda[p] = g.Variable(symbols.Auxiliary(p));
+  std::vector<int> lambda(N);
+  for (int p = 0; p < N; ++p) lambda[p] = g.Variable(symbols.Auxiliary(p));
   const std::vector<int> gradient = g.Gradient(f, lambda, used);
   std::vector<Entry> hess;  // row c <= column d
   {
@@ -249,7 +292,7 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
   };
   {
     std::vector<std::pair<int, int>> where;
-    for (int p = 0; p < n; ++p) where.emplace_back(p, 0);
+    for (int p = 0; p < N; ++p) where.emplace_back(p, 0);
     model->next_ = compile(f, where);
   }
   const auto compile_entries = [&](const std::vector<Entry>& entries) {

@@ -363,19 +363,32 @@ class Parser {
     Advance();
     const Token name_token = token_;
     if (name_token.kind != Tok::kName)
-      throw Failure{name_token.begin, "a state name as the first argument of " + fn + "()",
+      throw Failure{name_token.begin,
+                    "a state or a control name as the first argument of " + fn + "()",
                     Describe(name_token), ""};
     const std::string name = Text(name_token);
-    const int state = IndexOf(NameSpace::Declared::Kind::kState, name);
-    if (state < 0) {
-      if (IndexOf(NameSpace::Declared::Kind::kControl, name) >= 0)
-        throw Failure{name_token.begin,
-                      "a state as the first argument of " + fn + "() (only states can be delayed)",
-                      "the control '" + name + "'", ""};
-      const std::string close = names_.TakeHint() ? ClosestName(name, names_.states) : "";
-      throw Failure{name_token.begin, "a state as the first argument of " + fn + "()",
-                    "'" + name + "'", close.empty() ? "" : "did you mean '" + close + "'?"};
+    using Kind = NameSpace::Declared::Kind;
+    const NameSpace::Declared declared = names_.Find(name);
+    if (declared.kind != Kind::kState && declared.kind != Kind::kControl) {
+      std::vector<std::string> candidates = names_.states;
+      if (names_.controls_allowed)
+        candidates.insert(candidates.end(), names_.controls.begin(), names_.controls.end());
+      const std::string close = names_.TakeHint() ? ClosestName(name, candidates) : "";
+      std::string hint = close.empty() ? "" : "did you mean '" + close + "'?";
+      // The likely mistake: dead time on an input the model forgot to declare.
+      if (names_.controls.empty() && names_.controls_allowed && declared.kind == Kind::kNone)
+        hint += std::string(hint.empty() ? "" : " ") +
+                "the model declares no controls: a delayed control must be listed under "
+                "controls";
+      throw Failure{name_token.begin, "a state or a control as the first argument of " + fn + "()",
+                    declared.kind == Kind::kParameter ? "the parameter '" + name + "'"
+                                                      : "the unknown name '" + name + "'",
+                    hint};
     }
+    if (declared.kind == Kind::kControl && !names_.controls_allowed)
+      throw Failure{name_token.begin, "no control in " + names_.context,
+                    "the control '" + name + "'", ""};
+    const bool control = declared.kind == Kind::kControl;
     Advance();
     Expect(Tok::kComma,
            "',' and the " + std::string(seconds ? "delay in seconds" : "number of steps"));
@@ -393,6 +406,8 @@ class Parser {
     double steps = value;
     if (seconds) {
       if (!(value >= 0)) throw Failure{amount_at, "a delay >= 0 (seconds)", Number(value), ""};
+      if (!std::isfinite(value))
+        throw Failure{amount_at, "a finite delay (seconds)", Number(value), ""};
       steps = value / names_.dt;
       const std::optional<double> whole = WholeDelaySteps(steps);
       if (!whole)
@@ -407,7 +422,9 @@ class Parser {
     if (steps > kMaxLag)
       throw Failure{amount_at, "at most " + std::to_string(kMaxLag) + " steps",
                     Number(steps) + " steps", ""};
-    return graph_.Variable(symbols_.State(state, static_cast<int>(steps)));
+    const int lag = static_cast<int>(steps);
+    return graph_.Variable(control ? symbols_.Control(declared.index, lag)
+                                   : symbols_.State(declared.index, lag));
   }
 
   const std::string& text_;
