@@ -827,6 +827,24 @@ std::vector<BadCase> Cases() {
        "config.yaml:9:8: model.equations.v: column 14 of the expression: expected a state or a "
        "control as the first argument of delay(), found the unknown name 'u'; the model declares "
        "no controls: a delayed control must be listed under controls"},
+      // initial_control_history (a model with dead time: u read 0.3 s = 3 steps back)
+      {"initial control history of the wrong length", "solve",
+       Sub(kOde, "delay(x, tau) + u", "delay(x, tau) + delay(u, tau)") +
+           "initial_control_history: [0, 1]\n",
+       "", "config.yaml:18:26: initial_control_history: expected a list of 1 numbers, found 2"},
+      {"initial control history not a list", "solve",
+       Sub(kOde, "delay(x, tau) + u", "delay(x, tau) + delay(u, tau)") +
+           "initial_control_history: ones\n",
+       "",
+       "config.yaml:18:26: initial_control_history: expected 'zeros', a list of m numbers (the "
+       "controls at every step before t = 0) or {file: path.csv}, found 'ones'"},
+      {"initial control history file too short", "solve",
+       Sub(kOde, "delay(x, tau) + u", "delay(x, tau) + delay(u, tau)") +
+           "initial_control_history: {file: @IN@/past.csv}\n",
+       "",
+       "@IN@/past.csv:3: initial_control_history.file: expected 3 rows (one per past step, "
+       "newest first: the longest dead time is 3 steps), found 2",
+       {{"past.csv", "u\n0.5\n0.25\n"}}},
       {"expression: a negative constant delay", "solve",
        Sub(kOde, "delay(x, tau)", "delay(u, -tau)"), "",
        "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a delay >= 0 "
