@@ -272,8 +272,11 @@ std::vector<BadCase> Cases() {
       // out of range
       {"negative delay", "solve", Sub(b, "delay: 0.1", "delay: -0.1"), "",
        "model.delay: expected a delay >= 0"},
-      {"non-integer delay", "solve", Sub(b, "delay: 0.1", "delay: 0.12"), "", "model.delay:"},
-      {"non-integer delay via --set", "solve", b, "--set model.delay=0.33", "model.delay:"},
+      {"delay interpolation not a choice", "solve",
+       Sub(b, "delay: 0.1", "delay: 0.12\n  delay_interpolation: spline"), "",
+       "model.delay_interpolation: expected one of linear, cubic; found 'spline'"},
+      {"delay interpolation via --set", "solve", b, "--set model.delay_interpolation=2",
+       "model.delay_interpolation:"},
       {"dt zero", "solve", Sub(b, "dt: 0.05", "dt: 0"), "", "model.dt: expected a number > 0"},
       {"dt negative", "solve", Sub(b, "dt: 0.05", "dt: -0.05"), "",
        "model.dt: expected a number > 0"},

@@ -103,7 +103,7 @@ TEST_CASE("invalid input exits 2 and writes nothing") {
       << "model: {type: cstr, dt: 0.05, delay: 0.5}\nhorizon: 10\n";  // no cost, no state
   CHECK(Run("solve " + bad.string() + " -o " + out.string()) == 2);
   CHECK(Run("solve " + (tmp.path / "missing.yaml").string() + " -o " + out.string()) == 2);
-  CHECK(Run("solve " + Config("cstr_paper.yaml") + " --set model.delay=0.33 -o " + out.string()) ==
+  CHECK(Run("solve " + Config("cstr_paper.yaml") + " --set model.delay=-0.33 -o " + out.string()) ==
         2);
   CHECK(Run("solve " + Config("cstr_paper.yaml") +
             " --set initial_controls.file=/nonexistent.csv -o " + out.string()) == 2);

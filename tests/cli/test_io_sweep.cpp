@@ -121,9 +121,9 @@ TEST_CASE("sweep refuses bad keys, values and outputs with exit 2 and writes not
   const fs::path err = tmp.path / "stderr.txt";
   CHECK(Run(base + " --param model.dealy --values 0,0.5", err.string()) == 2);
   CHECK(Read(err).find("unknown key; did you mean 'delay'") != std::string::npos);
-  CHECK(Run(base + " --param model.delay --values 0,0.33", err.string()) ==
-        2);  // 0.33 / 0.05 is no integer
-  CHECK(Read(err).find("--values 0.33 (--param model.delay)") != std::string::npos);
+  CHECK(Run(base + " --param model.delay --values 0,-0.33", err.string()) ==
+        2);  // a negative delay
+  CHECK(Read(err).find("--values -0.33 (--param model.delay)") != std::string::npos);
   CHECK(Run(base + " --param model.delay --values 0:0:1") == 2);
   CHECK(Run(base + " --param model.delay --values 0,0") == 2);
   CHECK(Run(base + " --param model..delay --values 0") == 2);

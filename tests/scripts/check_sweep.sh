@@ -16,11 +16,11 @@ cd "$work" || exit 1
 mkdir conf
 cp "$source/configs/cstr_paper.yaml" conf/mine.yaml
 
-# 0.123 is not a whole number of steps (dt = 0.05): that delay fails, the others are solved.
-DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.1 0.123 0.2" -j 2 -o res >out.txt 2>err.txt
+# 99999 s is 2e6 steps (dt = 0.05), beyond the limit on k: that delay fails, the others are solved.
+DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.1 99999 0.2" -j 2 -o res >out.txt 2>err.txt
 status=$?
 check $((status != 1)) "exit 1 when a delay fails (exit $status)"
-grep -q "delays failed: 0.123" err.txt; check $? "the failed delay is named"
+grep -q "delays failed: 99999" err.txt; check $? "the failed delay is named"
 [[ -f $work/res/sweep.csv && -f $work/res/tau_0.1/result.json ]]; check $? "res/ is in the caller's directory"
 [[ ! -e $source/res ]]; check $? "nothing written under the repository"
 [[ $(cut -d, -f1 res/sweep.csv | tr '\n' ' ') == "delay 0.1 0.2 " ]]; check $? "sweep.csv holds the solved delays"
@@ -29,16 +29,16 @@ grep -q "delays failed: 0.123" err.txt; check $? "the failed delay is named"
 DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.1" -o res --set-nothing >out2.txt 2>err2.txt
 status=$?
 check $((status != 2)) "an unknown option is a usage error (exit $status)"
-cp -r res/tau_0.1 res/tau_0.123
-DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.123" -o res >out3.txt 2>err3.txt
+cp -r res/tau_0.1 res/tau_99999
+DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "99999" -o res >out3.txt 2>err3.txt
 status=$?
 check $((status != 1)) "exit 1 when every delay fails (exit $status)"
-[[ $(wc -l < res/sweep.csv) == 1 ]]; check $? "a stale res/tau_0.123/ is not counted as solved"
+[[ $(wc -l < res/sweep.csv) == 1 ]]; check $? "a stale res/tau_99999/ is not counted as solved"
 ! grep -q "summarize.py\|One line per ddpd output folder\|Usage" err3.txt out3.txt; check $? "no other script's usage text"
-grep -q "1 of 1 delays failed: 0.123" err3.txt; check $? "the failed delay is named when all fail"
+grep -q "1 of 1 delays failed: 99999" err3.txt; check $? "the failed delay is named when all fail"
 
 # --warm: in order, each from the previous solution; a failure is counted the same way.
-DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.2 0.123 0.1" --warm -o warm >out4.txt 2>err4.txt
+DDPD=$ddpd "$source/scripts/sweep_delay.sh" conf/mine.yaml "0.2 99999 0.1" --warm -o warm >out4.txt 2>err4.txt
 status=$?
 check $((status != 1)) "--warm: exit 1 when a delay fails (exit $status)"
 [[ $(cut -d, -f1 warm/sweep.csv | tr '\n' ' ') == "delay 0.2 0.1 " ]]; check $? "--warm: sweep.csv in the caller's directory"

@@ -132,10 +132,10 @@ std::string Shown(const json& v) {
 nlohmann::json ModelFingerprint(const ModelConfig& model) {
   // The resolved section (config.model) holds only the config's keys; k, and a network's sizes
   // and observation, are derived (ModelDerivedJson, result.json's problem) and define the
-  // dynamics too. The delay in seconds does not (it is k dt).
+  // dynamics too. The delay in seconds does not (it is k dt), unless it lies between slots.
   json fingerprint = ToJson(model);
   const json derived = ModelDerivedJson(model);
-  fingerprint.erase("delay");
+  if (!HasFractionalDelay(model)) fingerprint.erase("delay");
   fingerprint["delay_steps"] = derived.at("delay_steps");
   if (const auto* network = model.As<RnnModelSpec>()) {
     fingerprint.erase("weights");

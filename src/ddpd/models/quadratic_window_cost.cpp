@@ -2,6 +2,7 @@
 #include "ddpd/models/quadratic_window_cost.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace ddpd {
@@ -30,7 +31,8 @@ QuadraticWindowCost::QuadraticWindowCost(Matrix state_weight, Matrix control_wei
       control_weight_(std::move(control_weight)),
       target_(std::move(target)),
       window_(window),
-      num_delays_(num_delays) {
+      num_delays_(num_delays),
+      full_blocks_(num_delays) {
   if (state_weight_.rows() != state_weight_.cols() || target_.size() != state_weight_.rows())
     throw std::invalid_argument("QuadraticWindowCost: P must be n x n and the target n");
   if (control_weight_.rows() != control_weight_.cols())
@@ -39,6 +41,18 @@ QuadraticWindowCost::QuadraticWindowCost(Matrix state_weight, Matrix control_wei
   const Matrix off_diagonal = state_weight_ - Matrix(state_weight_.diagonal().asDiagonal());
   state_weight_is_diagonal_ = (off_diagonal.array() == 0).all();
   state_weight_diagonal_ = state_weight_.diagonal();
+}
+
+QuadraticWindowCost::QuadraticWindowCost(Matrix state_weight, Matrix control_weight, Vector target,
+                                         CostWindow window, int num_delays, double history_steps)
+    : QuadraticWindowCost(std::move(state_weight), std::move(control_weight), std::move(target),
+                          window, num_delays) {
+  const double whole = std::floor(history_steps);
+  if (!(history_steps > whole) || !(whole + 1 <= num_delays))
+    throw std::invalid_argument(
+        "QuadraticWindowCost: a fractional history needs floor(steps) + 1 <= num_delays");
+  full_blocks_ = static_cast<int>(whole);
+  partial_weight_ = history_steps - whole;
 }
 
 // Diagonal weights (the usual case, and every shipped config) cost n per block instead of n^2:
@@ -57,6 +71,7 @@ double QuadraticWindowCost::HalfStateForm(const V& x) const {
 double QuadraticWindowCost::Value(const WindowView& w, ConstVectorRef u, CostScratch*) const {
   double value = 0.0;
   for (int j = 0; j <= last_block(); ++j) value += HalfStateForm(w.block(j));
+  if (has_partial_block()) value += partial_weight_ * HalfStateForm(w.block(last_block() + 1));
   if (control_weight_.size() > 0) value += HalfQuadraticForm(control_weight_, u, Vector());
   return value;
 }
@@ -85,7 +100,22 @@ void QuadraticWindowCost::Derivatives(const WindowView& w, ConstVectorRef u, Cos
     }
     std::copy_n(state_weight_.data(), n * n, hessian + j * n * n);
   }
-  std::fill(gradient + (last_block() + 1) * n, gradient + blocks * n, 0.0);
+  int zero_from = last_block() + 1;
+  if (has_partial_block()) {
+    const int j = zero_from++;
+    const double* x = w.block(j).data();
+    double* g = gradient + j * n;
+    double* h = hessian + j * n * n;
+    const double* p = state_weight_.data();
+    // theta P (x - x*), as a full product: this block is one per step, the diagonal shortcut
+    // above buys nothing here.
+    for (int r = 0; r < n; ++r) g[r] = 0.0;
+    for (int c = 0; c < n; ++c)
+      for (int r = 0; r < n; ++r) g[r] += p[r + c * n] * (x[c] - t[c]);
+    for (int r = 0; r < n; ++r) g[r] *= partial_weight_;
+    for (int e = 0; e < n * n; ++e) h[e] = partial_weight_ * p[e];
+  }
+  std::fill(gradient + zero_from * n, gradient + blocks * n, 0.0);
   out.cross_hessian.setZero();
   if (control_weight_.size() > 0) {
     out.control_gradient.noalias() = control_weight_.lazyProduct(u);
@@ -93,6 +123,8 @@ void QuadraticWindowCost::Derivatives(const WindowView& w, ConstVectorRef u, Cos
   }
 }
 
-bool QuadraticWindowCost::HasStateHessianBlock(int j) const { return j <= last_block(); }
+bool QuadraticWindowCost::HasStateHessianBlock(int j) const {
+  return j <= last_block() || (has_partial_block() && j == last_block() + 1);
+}
 
 }  // namespace ddpd

@@ -85,12 +85,21 @@ TEST_CASE("command-line overrides replace values and create missing optional key
 
 TEST_CASE("a delay is a whole number of steps up to 1e-9 steps (core/delay_steps.hpp)") {
   // 0.3 / 0.1 = 2.9999999999999996
-  CHECK(ParseProblemConfig(kValid, "test.yaml",
-                           {ParseOverride("model.dt=0.1"), ParseOverride("model.delay=0.3")})
-            .model.delay_steps == 3);
-  const auto issues = IssuesOf(kValid, {"model.dt=0.1", "model.delay=0.3000000003"});
-  REQUIRE(issues.size() == 1);
-  CHECK_THAT(issues[0].message, Catch::Contains("= 3.000000003 is not an integer"));
+  const auto whole = ParseProblemConfig(
+      kValid, "test.yaml", {ParseOverride("model.dt=0.1"), ParseOverride("model.delay=0.3")});
+  CHECK(whole.model.delay_steps == 3);
+  CHECK_FALSE(ddpd::io::HasFractionalDelay(whole.model));
+  // Beyond the tolerance it lies between slots: the cstr reads it interpolated, and its window
+  // k is the oldest slot read (linear: floor + 1, cubic: floor + 2).
+  const auto fractional = ParseProblemConfig(
+      kValid, "test.yaml",
+      {ParseOverride("model.dt=0.1"), ParseOverride("model.delay=0.3000000003")});
+  CHECK(fractional.model.delay_steps == 4);
+  CHECK(ddpd::io::HasFractionalDelay(fractional.model));
+  CHECK(ParseProblemConfig(
+            kValid, "test.yaml",
+            {ParseOverride("model.delay=0.12"), ParseOverride("model.delay_interpolation=cubic")})
+            .model.delay_steps == 4);
 }
 
 TEST_CASE("an initial_history is read newest first") {
@@ -161,12 +170,12 @@ TEST_CASE("bad configs are rejected with the key, the line, expected and found")
        "model.dt",
        "expected a number > 0",
        3},
-      {"non-integer delay steps",
-       Replace(v, "delay: 0.1", "delay: 0.12"),
+      {"delay interpolation not a choice",
+       Replace(v, "  delay: 0.1", "  delay: 0.12\n  delay_interpolation: quadratic"),
        {},
-       "model.delay",
-       "is not an integer",
-       4},
+       "model.delay_interpolation",
+       "expected one of linear, cubic; found 'quadratic'",
+       5},
       {"negative delay",
        Replace(v, "delay: 0.1", "delay: -0.1"),
        {},
@@ -291,7 +300,7 @@ TEST_CASE("bad configs are rejected with the key, the line, expected and found")
        "expected one of json, csv, both",
        11},
       {"section not a mapping", v + "solver: 3\n", {}, "solver", "expected a mapping", 11},
-      {"--set bad value", v, {"model.delay=0.33"}, "model.delay", "is not an integer", 0},
+      {"--set bad value", v, {"model.delay=-0.33"}, "model.delay", "expected a delay >= 0", 0},
       {"--set unknown key", v, {"model.delya=0.2"}, "model.delya", "did you mean 'delay'", 0},
       {"--set below a scalar",
        v,

@@ -115,31 +115,46 @@ bool ReadTimeStep(MapReader& section, ModelConfig& model, bool required, double 
   return true;
 }
 
-bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int max_steps) {
+bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int max_steps,
+                    std::optional<DelayInterpolation> fractional,
+                    const std::string& whole_only_why) {
   if (delay < 0) {
     section.log().Add(section.Get("delay"), section.PathOf("delay"),
                       "expected a delay >= 0 (seconds), found " + DescribeNumber(delay));
     return false;
   }
   const double steps = delay / model.dt;
-  if (steps > max_steps) {
+  const std::optional<double> whole = WholeDelaySteps(steps);
+  // A fractional delay reads one or two slots beyond floor(steps): the window must hold them.
+  const double window = whole || !fractional || !(steps <= max_steps)
+                            ? steps
+                            : FractionalDelayWindow(steps, *fractional);
+  if (!(window <= max_steps)) {
     section.log().Add(section.Get("delay"), section.PathOf("delay"),
                       "expected k = delay / dt of at most " + std::to_string(max_steps) +
                           ", found " + DescribeNumber(delay) + " / " + DescribeNumber(model.dt) +
-                          " = " + DescribeNumber(steps) + ", which exceeds the limit on k");
+                          " = " + DescribeNumber(steps) +
+                          (window == steps ? std::string()
+                                           : " (a window of " + DescribeNumber(window) +
+                                                 " steps, with the interpolation)") +
+                          ", which exceeds the limit on k");
     return false;
   }
-  const std::optional<double> whole = WholeDelaySteps(steps);
-  if (!whole) {
+  if (!whole && !fractional) {
     section.log().Add(
         section.Get("delay"), section.PathOf("delay"),
         "expected a whole number of time steps: delay / dt = " + DescribeNumber(delay) + " / " +
-            DescribeNumber(model.dt) + " = " + DescribeNumber(steps) + " is not an integer");
+            DescribeNumber(model.dt) + " = " + DescribeNumber(steps) + " is not an integer" +
+            (whole_only_why.empty() ? std::string() : " (" + whole_only_why + ")"));
     return false;
   }
   model.delay = delay;
-  model.delay_steps = static_cast<int>(*whole);
+  model.delay_steps = static_cast<int>(whole ? *whole : window);
   return true;
+}
+
+bool HasFractionalDelay(const ModelConfig& model) {
+  return !WholeDelaySteps(model.delay / model.dt).has_value();
 }
 
 ModelSizesKnown ReadUndelayedModel(MapReader& section, ModelConfig& model, const std::string& name,

@@ -12,6 +12,7 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@
 #include "ddpd/config/yaml_reader.hpp"
 #include "ddpd/core/window.hpp"
 #include "ddpd/model/delayed_dynamics.hpp"
+#include "ddpd/models/delay_interpolation.hpp"
 
 namespace ddpd::io {
 
@@ -52,8 +54,8 @@ class ModelSpec {
 struct ModelConfig {
   std::string type;
   double dt = 0.05;     // s
-  double delay = 0.0;   // s, = delay_steps dt
-  int delay_steps = 0;  // k
+  double delay = 0.0;   // s, = delay_steps dt unless fractional (HasFractionalDelay)
+  int delay_steps = 0;  // k, the window: for a fractional delay the oldest lag it reads
   int state_dim = 0, control_dim = 0;
   std::shared_ptr<const ModelSpec> spec;  // null until a section was read without errors
 
@@ -118,9 +120,17 @@ std::shared_ptr<const DelayedDynamics> BuildDynamics(const ModelConfig& model);
 nlohmann::json MatrixJson(const Matrix& m);
 // Reads `dt` (required, or with fallback) and checks > 0; returns whether it is usable.
 bool ReadTimeStep(MapReader& section, ModelConfig& model, bool required, double fallback);
-// k = delay / dt when it is a whole number of steps (core/delay_steps.hpp) and at most max_steps;
-// logs at `delay`.
-bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int max_steps);
+// Sets delay and k from `delay` (seconds, >= 0), logging at `delay`. A whole number of steps
+// delay / dt (core/delay_steps.hpp) is k itself. Any other is refused when the model's delay is
+// whole steps only (no `fractional`, and `whole_only_why` says why in the message), else
+// k is the window the interpolation reads (models/delay_interpolation.hpp,
+// FractionalDelayWindow). Either way k is at most max_steps.
+bool ReadDelaySteps(MapReader& section, ModelConfig& model, double delay, int max_steps,
+                    std::optional<DelayInterpolation> fractional = std::nullopt,
+                    const std::string& whole_only_why = "");
+// Whether the model's delay lies between window slots (delay / dt is not a whole number of
+// steps), so that it is read interpolated and is not k dt.
+bool HasFractionalDelay(const ModelConfig& model);
 // A model without delay (k = 0) of fixed sizes, e.g. the pendulum: a `delay` other than 0 is an
 // issue naming the model ("the pendulum"); sets dt, k = 0, n, m and the spec. Everything known.
 ModelSizesKnown ReadUndelayedModel(MapReader& section, ModelConfig& model, const std::string& name,

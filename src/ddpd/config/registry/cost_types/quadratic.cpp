@@ -133,16 +133,30 @@ std::shared_ptr<const CostSpec> Read(MapReader& cost, const ModelConfig& model, 
 
 }  // namespace
 
-std::shared_ptr<const WindowCost> QuadraticCostSpec::BuildStage(const ModelConfig&,
-                                                                const ModelConfig& model) const {
+namespace {
+
+// A fractional delay's history window weighs its partial last step (quadratic_window_cost.hpp),
+// so that J is continuous in the delay; a whole delay keeps the k + 1 blocks.
+std::shared_ptr<const WindowCost> Build(const Matrix& state_weight, const Matrix& control_weight,
+                                        const Vector& target, CostWindow window,
+                                        const ModelConfig& model) {
+  if (window == CostWindow::kHistory && HasFractionalDelay(model))
+    return std::make_shared<QuadraticWindowCost>(state_weight, control_weight, target, window,
+                                                 model.delay_steps, model.delay / model.dt);
   return std::make_shared<QuadraticWindowCost>(state_weight, control_weight, target, window,
                                                model.delay_steps);
 }
 
+}  // namespace
+
+std::shared_ptr<const WindowCost> QuadraticCostSpec::BuildStage(const ModelConfig&,
+                                                                const ModelConfig& model) const {
+  return Build(state_weight, control_weight, target, window, model);
+}
+
 std::shared_ptr<const WindowCost> QuadraticCostSpec::BuildTerminal(const ModelConfig&,
                                                                    const ModelConfig& model) const {
-  return std::make_shared<QuadraticWindowCost>(terminal_weight, Matrix(0, 0), target, window,
-                                               model.delay_steps);
+  return Build(terminal_weight, Matrix(0, 0), target, window, model);
 }
 
 std::string QuadraticCostSpec::PlantIssue(const ProblemConfig& config,

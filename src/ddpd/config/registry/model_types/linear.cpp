@@ -29,6 +29,14 @@ class LinearSpec final : public ModelSpec {
 ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
   auto spec = std::make_shared<LinearSpec>();
   ReadTimeStep(section, m, /*required=*/false, 1.0);
+  // Its delay is structural (one lag matrix per step): a `delay` key is refused with that reason
+  // rather than as a mere unknown key, since other types take one.
+  if (section.Has("delay"))
+    section.log().Add(section.Get("delay"), section.PathOf("delay"),
+                      "a linear model has no delay key: its delay is k = len(A) - 1 whole steps, "
+                      "one lag matrix A_j per step, never between steps (a delay in seconds or "
+                      "between steps needs an ode model or cstr); remove the key, found " +
+                          Describe(section.Get("delay")));
   const YAML::Node a = section.Get("A");
   if (!section.Has("A")) {
     section.log().Add(section.node(), section.PathOf("A"),

@@ -136,7 +136,9 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m) {
                       "the network in " + spec->weights_path +
                           " has k = " + std::to_string(m.delay_steps) +
                           " delay steps, so delay must be k dt = " + DescribeNumber(m.delay) +
-                          " s (or be left out), found " + DescribeNumber(*delay));
+                          " s (or be left out; a network's delay is its lag blocks, whole steps "
+                          "only, never between them), found " +
+                          DescribeNumber(*delay));
   return {true, true};
 }
 
