@@ -180,6 +180,32 @@ TEST_CASE("structured solver: no allocation inside iterations on the paper CSTR 
   CHECK(total.iterations > 0);
 }
 
+TEST_CASE("structured solver: no allocation inside iterations on the CSTR with a fractional delay",
+          "[allocation][cstr][delay]") {
+  // tau = 0.52 s at dt = 0.05: 10.4 steps, read between slots (the interpolated argument and
+  // the history cost's partial block are the new work per step).
+  const DelayInterpolation interpolation =
+      GENERATE(DelayInterpolation::kLinear, DelayInterpolation::kCubic);
+  const double steps = 10.4;
+  Problem problem = MakeCstrProblem(10);
+  const auto dynamics = std::make_shared<EulerDiscretization>(std::make_shared<TwoStageCstr>(),
+                                                              0.05, steps, interpolation);
+  const int k = dynamics->num_delays();
+  problem.dynamics = dynamics;
+  problem.stage_cost =
+      std::make_shared<QuadraticWindowCost>(Matrix::Identity(4, 4), 0.1 * Matrix::Identity(2, 2),
+                                            Vector::Zero(4), CostWindow::kHistory, k, steps);
+  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(
+      Matrix::Identity(4, 4), Matrix(0, 0), Vector::Zero(4), CostWindow::kHistory, k, steps);
+  problem.initial_history = problem.initial_history.col(0).replicate(1, k + 1);
+  const Matrix u0 = Matrix::Zero(2, problem.horizon);
+  for (Method method : {Method::kDdp, Method::kIlqr}) {
+    INFO("method " << ToString(method));
+    const Outcome out = SolveTraced(problem, Structured(method), u0);
+    CHECK(CheckNoAllocation(out).iterations > 0);
+  }
+}
+
 TEST_CASE("structured solver: no allocation inside iterations on a linear model",
           "[allocation][linear]") {
   std::mt19937 rng(4242);
