@@ -89,8 +89,8 @@ TEST_CASE(
 
   // Increasing, and smooth. For a twice differentiable J sampled at h = 0.01 s, the second
   // difference over the first is h J''/J' + O(h^2). J varies on the scale of the delay itself
-  // (~0.5 s), so |J''/J'| ~ 2 /s and the ratio ~ 0.02 at most; measured (linear and cubic):
-  // |D2| <= 3e-4 D1. A step in J at a slot (as a window cost counting whole blocks would
+  // (~0.5 s), so |J''/J'| ~ 2 /s and the ratio ~ 0.02 at most; measured: |D2| <= 3.5e-4 D1
+  // (linear), 9e-4 D1 (cubic). A step in J at a slot (as a window cost counting whole blocks would
   // make) or a kink in the interpolation gives D2 of the order of D1 itself. The bound
   // 0.02 min D1 lies between the two.
   std::vector<double> first;

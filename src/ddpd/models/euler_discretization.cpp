@@ -26,6 +26,13 @@ EulerScratch& ScratchOf(ModelScratch* given, std::unique_ptr<ModelScratch>& fall
   return *static_cast<EulerScratch*>(fallback.get());
 }
 
+// x(t_i - tau) = sum_j c_j x_{i - lag_j}, into scratch storage (the hot loop allocates nothing).
+void Interpolate(const DelayStencil& stencil, const WindowView& w, Vector& delayed) {
+  delayed.setZero();
+  for (size_t j = 0; j < stencil.lags.size(); ++j)
+    delayed += stencil.weights[j] * w.block(stencil.lags[j]);
+}
+
 }  // namespace
 
 EulerDiscretization::EulerDiscretization(std::shared_ptr<const ContinuousDelayedModel> model,
@@ -69,9 +76,7 @@ void EulerDiscretization::Next(const WindowView& w, ConstVectorRef u, VectorRef 
   if (fractional()) {
     std::unique_ptr<ModelScratch> fallback;
     Vector& delayed = ScratchOf(scratch, fallback, *this).delayed;
-    delayed.setZero();
-    for (size_t j = 0; j < stencil_.lags.size(); ++j)
-      delayed += stencil_.weights[j] * w.block(stencil_.lags[j]);
+    Interpolate(stencil_, w, delayed);
     model_->Rhs(w.block(0), delayed, u, next);
     next = w.block(0) + dt_ * next;
     return;
@@ -126,9 +131,7 @@ void EulerDiscretization::FractionalJacobian(const WindowView& w, ConstVectorRef
   std::unique_ptr<ModelScratch> fallback;
   EulerScratch& s = ScratchOf(scratch, fallback, *this);
   Vector& delayed = s.delayed;
-  delayed.setZero();
-  for (size_t j = 0; j < stencil_.lags.size(); ++j)
-    delayed += stencil_.weights[j] * w.block(stencil_.lags[j]);
+  Interpolate(stencil_, w, delayed);
   model_->RhsJacobian(w.block(0), delayed, u, s.jacobian);
   const Matrix& F = s.jacobian;
   for (int a = 0; a < A; ++a)
@@ -148,9 +151,7 @@ void EulerDiscretization::FractionalHessianContraction(const WindowView& w, Cons
   std::unique_ptr<ModelScratch> fallback;
   EulerScratch& s = ScratchOf(scratch, fallback, *this);
   Vector& delayed = s.delayed;
-  delayed.setZero();
-  for (size_t j = 0; j < stencil_.lags.size(); ++j)
-    delayed += stencil_.weights[j] * w.block(stencil_.lags[j]);
+  Interpolate(stencil_, w, delayed);
   model_->RhsHessianContraction(w.block(0), delayed, u, lambda, s.hessian);
   const Matrix& H = s.hessian;
   const auto dd = H.block(n, n, n, n);
