@@ -18,10 +18,10 @@ struct Problem {
   std::shared_ptr<const DelayedDynamics> dynamics;
   std::shared_ptr<const WindowCost> stage_cost;
   std::shared_ptr<const WindowCost> terminal_cost;
-  int horizon = 0;               // N
-  double time_step = 1.0;        // dt, for the t column of outputs
-  Matrix initial_history;        // n x (k+1), column j = x_{-j} (newest first); with carried
-                                 // past controls (ControlHistory) rows n_x.. hold u_{-1-j}
+  int horizon = 0;         // N
+  double time_step = 1.0;  // dt, for the t column of outputs
+  Matrix initial_history;  // n x (k+1), column j = x_{-j} (newest first); with carried
+                           // past controls (ControlHistory) rows n_x.. hold u_{-1-j}
   // The model's own names for outputs: model_state_dim() states and control_dim() controls;
   // empty: x1..xn and u1..um.
   std::vector<std::string> state_names, control_names;
