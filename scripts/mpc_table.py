@@ -5,8 +5,9 @@ summary.json / samples.csv files of ddpd simulate and ddpd mpc runs.
 
 Usage: mpc_table.py cstr LABEL=DIR ...      mean cost, final-state error, diverged
        mpc_table.py angle LABEL=DIR ...     final angle from upright (deg): mean, std, max
-The angle of a simulate run is read from its samples.csv (theta = x1 at each sample's last row,
-|theta - pi| wrapped); an mpc run has it in summary.json and is cross-checked the same way.
+The angle of a simulate run is read from its samples.csv (theta = the first state, the column
+after sample,i,t, at each sample's last row, |theta - pi| wrapped); an mpc run has it in
+summary.json and is cross-checked the same way.
 """
 import csv
 import json
@@ -18,10 +19,12 @@ import sys
 def final_angles(directory):
     last = {}
     with open(f"{directory}/samples.csv") as f:
-        for row in csv.DictReader(f):
-            last[row["sample"]] = row
-    return [abs(math.remainder(float(r["x1"]) - math.pi, 2 * math.pi)) * 180 / math.pi
-            for r in last.values() if r["x1"]]
+        rows = csv.reader(f)
+        next(rows)  # sample,i,t, then the states (x1 or the model's own name), then the controls
+        for row in rows:
+            last[row[0]] = row
+    return [abs(math.remainder(float(r[3]) - math.pi, 2 * math.pi)) * 180 / math.pi
+            for r in last.values() if r[3]]
 
 
 def fmt(x, spec=".4g"):

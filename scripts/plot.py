@@ -69,6 +69,31 @@ def names(columns, prefix):
     return found
 
 
+def state_control_columns(folder, columns):
+    """The state and the control columns, in order, of a folder's trajectory.csv (i,t,...) or
+    samples.csv (sample,i,t,...): an ode or discrete model names them itself (Tm, v), a built-in
+    model x1..xn, u1..um. The states are counted from result.json's problem.state_dim (solve),
+    stats.csv's mean_* columns (simulate) or the recorded config's model states (mpc)."""
+    header = list(columns)
+    lead = 3 if header[:1] == ["sample"] else 2
+    n = None
+    result = load_json(os.path.join(folder, "result.json"))
+    if lead == 2 and result and "state_dim" in result.get("problem", {}):
+        n = int(result["problem"]["state_dim"])
+    elif lead == 3 and os.path.exists(os.path.join(folder, "stats.csv")):
+        with open(os.path.join(folder, "stats.csv"), newline="") as f:
+            n = sum(1 for name in next(csv.reader(f)) if name.startswith("mean_"))
+    elif lead == 3:
+        config = (load_json(os.path.join(folder, "summary.json")) or {}).get("config") or {}
+        plant = (config.get("mpc", {}).get("plant", {}).get("model")
+                 or config.get("simulation", {}).get("plant", {}).get("model") or config.get("model", {}))
+        if "states" in plant:
+            n = len(plant["states"])
+    if n is None:
+        n = len(names(columns, "x"))
+    return header[lead:lead + n], header[lead + n:]
+
+
 def grid(count):
     cols = 2 if count > 1 else 1
     rows = math.ceil(count / cols)
@@ -110,9 +135,8 @@ def load_json(path):
         return json.load(f)
 
 
-def shown_states(columns, model, hidden):
+def shown_states(states, model, hidden):
     """The state columns to draw: a network's visible states only, unless hidden is set."""
-    states = names(columns, "x")
     if model and model.get("type") == "rnn" and not hidden:
         return states[:int(model.get("visible_dim", len(states)))]
     return states
@@ -174,8 +198,8 @@ def plot_solve(folder, title, hidden=False):
     # What the model derives (a network's visible_dim and observation) is in "problem".
     model = {**(config["model"] if config else {}), **((result or {}).get("problem") or {})}
     label = title or os.path.basename(os.path.normpath(folder))
-    all_states = names(traj, "x")
-    states = shown_states(traj, model, hidden)
+    all_states, controls = state_control_columns(folder, traj)
+    states = shown_states(all_states, model, hidden)
     levels = reference_levels(config, model, len(all_states))
     fig, axes = grid(len(states))
     for ax, name in zip(axes, states):
@@ -188,7 +212,6 @@ def plot_solve(folder, title, hidden=False):
     target = "" if config else " (no result.json: no cost target drawn)"
     finish(fig, os.path.join(folder, "states.png"), f"{label}: states{shown}{target}")
 
-    controls = names(traj, "u")
     fig, axes = grid(len(controls))
     for ax, name in zip(axes, controls):
         t, u = without_none(traj["t"], traj[name])
@@ -239,8 +262,8 @@ def plot_simulate(folder, title, traces, hidden=False):
     label = title or os.path.basename(os.path.normpath(folder))
     detail = (f"sigma = {summary['noise']}, feedback = {json.dumps(summary['feedback'])}, "
               f"{summary['diverged']}/{summary['samples']} diverged")
-    all_states = names(samples, "x")
-    states = shown_states(samples, plant, hidden)
+    all_states, controls = state_control_columns(folder, samples)
+    states = shown_states(all_states, plant, hidden)
     levels = reference_levels(config, plant, len(all_states))
     by_id = samples_by_id(samples)
     # A network policy on the pendulum has no nominal plant states: the nominal columns are empty.
@@ -267,7 +290,6 @@ def plot_simulate(folder, title, traces, hidden=False):
     finish(fig, os.path.join(folder, "samples.png"),
            f"{label}: {what}{min(traces, len(by_id))} samples (blue)\n{detail}")
 
-    controls = names(samples, "u")
     nominal = nominal_controls(summary)
     fig, axes = grid(len(controls))
     for ax, name in zip(axes, controls):
@@ -347,7 +369,8 @@ def plot_sweep(folder, out):
 
 
 def first_run(folder):
-    """(t, {x1: [...], u1: [...]}) of a solve folder or of sample 0 of a simulate folder."""
+    """{t: [...], x1: [...], u1: [...]} of a solve folder or of sample 0 of a simulate folder (the
+    columns in the CSV's order)."""
     if os.path.exists(os.path.join(folder, "trajectory.csv")):
         return read_csv(os.path.join(folder, "trajectory.csv"))
     samples = read_csv(os.path.join(folder, "samples.csv"))
@@ -360,7 +383,7 @@ def plot_overlay(specs, out, title):
     for spec in specs:
         folder, _, label = spec.partition("=")
         runs.append((label or os.path.basename(os.path.normpath(folder)), first_run(folder)))
-    states, controls = names(runs[0][1], "x"), names(runs[0][1], "u")
+    states, controls = state_control_columns(specs[0].partition("=")[0], runs[0][1])
     fig, axes = grid(len(states) + len(controls))
     for label, run in runs:
         for ax, name in zip(axes, states):

@@ -132,6 +132,25 @@ with tempfile.TemporaryDirectory() as tmp:
     check(len(controls.axes) == 2 and len(controls.axes[0].get_lines()) >= 10,
           "controls.png: u1, u2 of the sampled runs (and the policy's ubar)")
 
+    # An ode model's own names: every state and control panel is labelled with them, in the
+    # solve folder and in a simulate folder (its states counted from stats.csv).
+    run("solve", config("heated_tanks_transport.yaml"), "-q", "--no-timings", "-o", T("tanks"), cwd=source)
+    run("simulate", config("heated_tanks_transport.yaml"), "-q", "--no-timings", "--policy",
+        T("tanks/result.json"), "--set", "simulation.samples=2", "-o", T("tanks_sim"), cwd=source)
+    with open(T("tanks/result.json")) as f:
+        model = json.load(f)["config"]["model"]
+    for folder, state_png, control_png in (("tanks", "states.png", "controls.png"),
+                                           ("tanks_sim", "samples.png", "controls.png")):
+        plot.RECORD.clear()
+        if folder == "tanks":
+            plot.plot_solve(T(folder), None)
+        else:
+            plot.plot_simulate(T(folder), None, 2)
+        labels = [a.get_ylabel() for a in figures()[state_png].axes if a.get_visible()]
+        check(labels == model["states"], f"{folder}/{state_png}: the model's state names {labels}")
+        labels = [a.get_ylabel().replace(" applied", "") for a in figures()[control_png].axes if a.get_visible()]
+        check(labels == model["controls"], f"{folder}/{control_png}: the model's control names {labels}")
+
     # 18. plot.py --sweep DIR: final cost against the delay.
     os.makedirs(T("sweep"))
     with open(T("sweep/sweep.csv"), "w") as f:

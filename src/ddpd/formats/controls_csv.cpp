@@ -11,6 +11,7 @@
 
 #include "ddpd/config/config_error.hpp"
 #include "ddpd/core/read_number.hpp"
+#include "ddpd/formats/column_names.hpp"
 #include "ddpd/formats/input_file.hpp"
 
 namespace ddpd::io {
@@ -39,10 +40,40 @@ std::vector<std::string> SplitCsvLine(const std::string& line, std::vector<int>*
 
 }  // namespace
 
-Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
+namespace {
+
+// "u1..u2" for numbered controls (as ddpd names a built-in model's), else the names listed.
+std::string ColumnsWanted(const std::vector<std::string>& names) {
+  if (names == NumberedNames("u", static_cast<int>(names.size())))
+    return "u1..u" + std::to_string(names.size());
+  std::string list;
+  for (const std::string& name : names) list += (list.empty() ? "" : ", ") + name;
+  return list;
+}
+
+// The header column of each name, or empty if one is missing (then *missing is its name).
+std::vector<int> FindColumns(const std::vector<std::string>& header,
+                             const std::vector<std::string>& names, std::string* missing) {
+  std::vector<int> columns;
+  for (const std::string& name : names) {
+    int found = -1;
+    for (size_t h = 0; h < header.size(); ++h)
+      if (header[h] == name) found = static_cast<int>(h);
+    if (found < 0) {
+      if (missing) *missing = name;
+      return {};
+    }
+    columns.push_back(found);
+  }
+  return columns;
+}
+
+}  // namespace
+
+Matrix ReadControlsCsv(const std::string& path, const std::vector<std::string>& names, int horizon,
                        const std::string& config_location, const std::string& horizon_location) {
   const std::string key = "initial_controls.file";
-  const std::string columns_wanted = "u1..u" + std::to_string(control_dim);
+  const std::string columns_wanted = ColumnsWanted(names);
   // A file that cannot be read has no line to point at: the config line that names it.
   auto fail_file = [&](const std::string& message) {
     return ConfigError(
@@ -54,13 +85,26 @@ Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
       ReadInputText(path, "a CSV file with columns " + columns_wanted, "initial controls file");
   if (!input.error.empty()) throw fail_file(input.error);
   std::istringstream in(input.text);
-  return ReadControlsCsv(in, path, control_dim, horizon, horizon_location);
+  return ReadControlsCsv(in, path, names, horizon, horizon_location);
+}
+
+Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
+                       const std::string& config_location, const std::string& horizon_location) {
+  return ReadControlsCsv(path, NumberedNames("u", control_dim), horizon, config_location,
+                         horizon_location);
 }
 
 Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_dim, int horizon,
                        const std::string& horizon_location) {
+  return ReadControlsCsv(in, source, NumberedNames("u", control_dim), horizon, horizon_location);
+}
+
+Matrix ReadControlsCsv(std::istream& in, const std::string& source,
+                       const std::vector<std::string>& names, int horizon,
+                       const std::string& horizon_location) {
+  const int control_dim = static_cast<int>(names.size());
   const std::string key = "initial_controls.file";
-  const std::string columns_wanted = "u1..u" + std::to_string(control_dim);
+  const std::string columns_wanted = ColumnsWanted(names);
   auto fail = [&](int line, int column, const std::string& message) {
     return ConfigError(
         {{source + ":" + std::to_string(line) + (column > 0 ? ":" + std::to_string(column) : ""),
@@ -70,19 +114,20 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
   if (!std::getline(in, line))
     throw fail(1, 0, "the file is empty; expected a header row with " + columns_wanted);
   const auto header = SplitCsvLine(line);
-  std::vector<int> columns;
-  for (int c = 1; c <= control_dim; ++c) {
-    const std::string name = "u" + std::to_string(c);
-    int found = -1;
-    for (size_t h = 0; h < header.size(); ++h)
-      if (header[h] == name) found = static_cast<int>(h);
-    if (found < 0)
-      throw fail(1, 0,
-                 "expected a header with columns " + columns_wanted +
-                     " (m = " + std::to_string(control_dim) + "), found no column '" + name +
-                     "' in " + Quoted(line));
-    columns.push_back(found);
+  std::string missing;
+  std::vector<int> columns = FindColumns(header, names, &missing);
+  std::vector<std::string> used = names;
+  // A named model's controls in a file of an earlier ddpd (or typed by hand) as u1..um.
+  const std::vector<std::string> numbered = NumberedNames("u", control_dim);
+  if (columns.empty() && control_dim > 0 && names != numbered) {
+    columns = FindColumns(header, numbered, nullptr);
+    used = numbered;
   }
+  if (columns.empty() && control_dim > 0)
+    throw fail(1, 0,
+               "expected a header with columns " + columns_wanted +
+                   " (m = " + std::to_string(control_dim) + "), found no column '" + missing +
+                   "' in " + Quoted(line));
   Matrix controls(control_dim, horizon);
   int row = 0, line_number = 1;
   std::vector<int> starts;
@@ -103,7 +148,7 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
       if (!ReadFiniteNumber(text.data(), text.data() + text.size(), value))
         throw fail(
             line_number, present ? starts[col] : static_cast<int>(line.size()) + 1,
-            "column u" + std::to_string(c + 1) + ": expected a finite number, found " +
+            "column " + used[c] + ": expected a finite number, found " +
                 (present ? Quoted(text)
                          : "no field (the row has " + std::to_string(fields.size()) + " fields)"));
       controls(c, row) = value;

@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
-// Reads a control sequence from a CSV with a header row naming columns u1..um (any other
-// columns are ignored, so a trajectory.csv of a previous solve warm-starts a new one).
-// Rows are taken in file order; the first N rows with all u columns filled are used.
+// Reads a control sequence from a CSV with a header row naming the controls' columns (any
+// other columns are ignored, so a trajectory.csv of a previous solve warm-starts a new one):
+// the model's own control names, or u1..um (a built-in model's, and what a file of an earlier
+// ddpd names a model's controls). Rows are taken in file order; the first N rows with all
+// control columns filled are used.
 
 #include <istream>
 #include <string>
+#include <vector>
 
 #include "ddpd/core/window.hpp"
 
@@ -19,6 +22,13 @@ Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
                        const std::string& horizon_location = "");
 // The same from a stream; source names it in the issues (as path does above).
 Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_dim, int horizon,
+                       const std::string& horizon_location = "");
+// The same for controls named `names` (m entries; u1..um also accepted).
+Matrix ReadControlsCsv(const std::string& path, const std::vector<std::string>& names, int horizon,
+                       const std::string& config_location = "",
+                       const std::string& horizon_location = "");
+Matrix ReadControlsCsv(std::istream& in, const std::string& source,
+                       const std::vector<std::string>& names, int horizon,
                        const std::string& horizon_location = "");
 
 }  // namespace ddpd::io

@@ -238,28 +238,92 @@ PolicyFile ParsePolicyText(const std::string& text, const std::string& path) {
     file.model = policy.at("model");
     file.locations["policy.model"] = document.Locate("policy.model");
   }
-  const json& gains = reader.At(policy, "gains", "policy.gains");
-  if (!gains.is_array() || static_cast<int>(gains.size()) != N)
-    reader.Fail("policy.gains", "expected a list of horizon = " + std::to_string(N) +
-                                    " steps, found " + Describe(gains));
-  // Every step's block count first: k comes from the file and sizes the allocation below.
-  for (int i = 0; i < N; ++i)
-    if (!gains[i].is_array() || static_cast<int>(gains[i].size()) != k + 1)
-      reader.Fail("policy.gains[" + std::to_string(i) + "]",
-                  "expected k+1 = " + std::to_string(k + 1) +
-                      " gain blocks (problem.delay_steps = " + std::to_string(k) + "), found " +
-                      Describe(gains[i]));
+  // The format version: none in a file of version 1.
+  if (policy.is_object() && policy.contains("version")) {
+    const json& v = policy.at("version");
+    if (!v.is_number_integer() || v.get<long long>() < 1 ||
+        v.get<long long>() > kPolicyFormatVersion)
+      reader.Fail("policy.version", "expected 1 or " + std::to_string(kPolicyFormatVersion) +
+                                        " (the policy versions this ddpd reads), found " +
+                                        Describe(v));
+    file.version = static_cast<int>(v.get<long long>());
+  }
+  // Version 2: the carried past controls, each a state after the model's n (formats header).
+  Vector before_start;
+  if (file.version >= 2) {
+    const json& past = reader.At(policy, "past_controls", "policy.past_controls");
+    const json& controls = reader.At(past, "controls", "policy.past_controls.controls");
+    if (!controls.is_array() || controls.empty() || static_cast<int>(controls.size()) > m)
+      reader.Fail("policy.past_controls.controls",
+                  "expected a list of 1.." + std::to_string(m) +
+                      " control indices (problem.control_dim = " + std::to_string(m) + "), found " +
+                      Describe(controls));
+    for (size_t h = 0; h < controls.size(); ++h) {
+      const json& c = controls[h];
+      const long long previous = h == 0 ? -1 : file.past_controls.back();
+      if (!c.is_number_integer() || c.get<long long>() <= previous || c.get<long long>() >= m)
+        reader.Fail("policy.past_controls.controls[" + std::to_string(h) + "]",
+                    "expected a control index in " + std::to_string(previous + 1) + ".." +
+                        std::to_string(m - 1) + " (ascending, 0-based), found " + Describe(c));
+      file.past_controls.push_back(static_cast<int>(c.get<long long>()));
+    }
+    const int H = static_cast<int>(file.past_controls.size());
+    const std::string at = "policy.past_controls.last_before_start";
+    const json& last = reader.At(past, "last_before_start", at);
+    if (!last.is_array() || static_cast<int>(last.size()) != H)
+      reader.Fail(at, "expected a list of " + std::to_string(H) + " numbers (u_{-1} of each " +
+                          "past control), found " + Describe(last));
+    before_start.resize(H);
+    for (int h = 0; h < H; ++h)
+      before_start[h] = reader.Number(last[h], at + "[" + std::to_string(h) + "]");
+  }
+  const int H = static_cast<int>(file.past_controls.size()), n_full = n + H;
+  if (H > 0) {  // p_0 = u_{-1}, p_t = ubar_{t-1}: the nominal of the carried controls
+    Matrix states(n_full, N + 1);
+    states.topRows(n) = file.policy.nominal_states;
+    for (int h = 0; h < H; ++h) {
+      states(n + h, 0) = before_start[h];
+      states.row(n + h).tail(N) = file.policy.nominal_controls.row(file.past_controls[h]);
+    }
+    file.policy.nominal_states = std::move(states);
+  }
+  // gains[i][j] (m x n) and, in version 2, past_control_gains[i][j] (m x H): K_j(i)'s columns.
+  const auto read_blocks = [&](const std::string& key, int columns) {
+    const json& gains = reader.At(policy, key, "policy." + key);
+    if (!gains.is_array() || static_cast<int>(gains.size()) != N)
+      reader.Fail("policy." + key, "expected a list of horizon = " + std::to_string(N) +
+                                       " steps, found " + Describe(gains));
+    // Every step's block count first: k comes from the file and sizes the allocation below.
+    for (int i = 0; i < N; ++i)
+      if (!gains[i].is_array() || static_cast<int>(gains[i].size()) != k + 1)
+        reader.Fail("policy." + key + "[" + std::to_string(i) + "]",
+                    "expected k+1 = " + std::to_string(k + 1) +
+                        " gain blocks (problem.delay_steps = " + std::to_string(k) + "), found " +
+                        Describe(gains[i]));
+    return &gains;
+  };
+  const json& gains = *read_blocks("gains", n);
+  const json* past_gains = H > 0 ? read_blocks("past_control_gains", H) : nullptr;
   // Each K(i) (m x n(k+1)) is allocated only after its k+1 blocks were read: declared sizes
   // alone once made a 200-byte file allocate gigabytes.
   file.policy.gains.reserve(N);
-  std::vector<Matrix> blocks;
+  std::vector<Matrix> blocks, past_blocks;
   for (int i = 0; i < N; ++i) {
     const std::string at = "policy.gains[" + std::to_string(i) + "]";
+    const std::string past_at = "policy.past_control_gains[" + std::to_string(i) + "]";
     blocks.clear();
-    for (int j = 0; j <= k; ++j)
+    past_blocks.clear();
+    for (int j = 0; j <= k; ++j) {
       blocks.push_back(reader.Rows(gains[i][j], at + "[" + std::to_string(j) + "]", m, n));
-    Matrix& K = file.policy.gains.emplace_back(m, static_cast<Eigen::Index>(n) * (k + 1));
-    for (int j = 0; j <= k; ++j) K.middleCols(static_cast<Eigen::Index>(j) * n, n) = blocks[j];
+      if (past_gains)
+        past_blocks.push_back(
+            reader.Rows((*past_gains)[i][j], past_at + "[" + std::to_string(j) + "]", m, H));
+    }
+    Matrix& K = file.policy.gains.emplace_back(m, static_cast<Eigen::Index>(n_full) * (k + 1));
+    for (int j = 0; j <= k; ++j) {
+      K.middleCols(static_cast<Eigen::Index>(j) * n_full, n) = blocks[j];
+      if (past_gains) K.middleCols(static_cast<Eigen::Index>(j) * n_full + n, H) = past_blocks[j];
+    }
   }
   return file;
 }

@@ -14,9 +14,22 @@
 
 namespace ddpd::io {
 
+// The policy's layout in result.json. Version 1 (a file without policy.version): gains[i][j]
+// over the model's states. Version 2, written for a model that carries past controls in its
+// state (ControlHistory): also past_control_gains[i][j] (m rows, one number per carried control:
+// the gain on u_{i-1-j}[c]) and past_controls {controls (0-based), names, longest_lag,
+// last_before_start (u_{-1}[c])}; problem.state_dim and trajectory.x are the model's states.
+// The reader reassembles the full gain over (x, p) and the nominal p (p_0 = u_{-1}, then
+// p_t = ubar_{t-1}), so ClosedLoopPolicy is the solver's policy, bit for bit.
+inline constexpr int kPolicyFormatVersion = 2;
+
 struct PolicyFile {
   ClosedLoopPolicy policy;
   int delay_steps = 0;  // k of the model the policy was solved on
+  int version = 1;      // policy.version (1: none in the file)
+  // The carried past controls (0-based; empty in version 1): policy.state_dim() is the model's
+  // states plus one per entry.
+  std::vector<int> past_controls;
   double dt = 0;
   double final_cost = 0;
   std::string status;

@@ -82,7 +82,8 @@ nlohmann::json MpcSummary(const MpcOutput& o) {
         o.observation.map->Map(final_state, observed, nullptr);
         errors.push_back((observed - plan.col(steps).head(o.observation.dim())).norm());
       } else {
-        errors.push_back((final_state - plan.col(steps)).norm());
+        const int n = o.plant.dynamics->model_state_dim();  // not the carried past controls
+        errors.push_back((final_state.head(n) - plan.col(steps).head(n)).norm());
       }
     }
     if (o.upright_error_deg)

@@ -6,6 +6,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "ddpd/formats/column_names.hpp"
 #include "ddpd/formats/json_layout.hpp"
 #include "ddpd/formats/json_stream.hpp"
 #include "ddpd/formats/number_format.hpp"
@@ -81,6 +82,12 @@ nlohmann::json SmallParts(const SolveOutput& o, const std::string& directory) {
       {"config", ToJson(o.config, directory)},
   };
   small["problem"].update(ProblemJson(o.config));  // what the config derives (k, a network's map)
+  // Past controls carried in the state are not the model's states (policy.past_controls).
+  if (p.dynamics->control_history()) small["problem"]["state_dim"] = p.dynamics->model_state_dim();
+  if (const ColumnNames names = NamesOf(p); names.own) {  // built-in models keep their bytes
+    small["problem"]["state_names"] = names.states;
+    small["problem"]["control_names"] = names.controls;
+  }
   if (p.control_bounds.active()) {  // only then: unconstrained results keep their bytes
     small["summary"]["active_bounds"] = o.summary.active_bounds;
   }
@@ -89,41 +96,68 @@ nlohmann::json SmallParts(const SolveOutput& o, const std::string& directory) {
   return small;
 }
 
+// gains[i][j]: for each step i and window block j, the m rows of the `count` columns of K_j(i)
+// from column `first` of the block (n columns per block).
+void GainBlocks(JsonStream& json, const Policy& policy, int k, int n, int first, int count) {
+  json.BeginArray();
+  for (const Matrix& K : policy.gains) {
+    json.BeginArray();
+    for (int j = 0; j <= k; ++j) {
+      json.BeginArray();
+      for (Eigen::Index r = 0; r < K.rows(); ++r)
+        json.Numbers(K.data() + r + K.rows() * (static_cast<Eigen::Index>(j) * n + first), count,
+                     K.rows());
+      json.End();
+    }
+    json.End();
+  }
+  json.End();
+}
+
 void StreamLargePart(JsonStream& json, const std::string& key, const SolveOutput& o) {
   const Problem& p = o.problem;
-  const int n = p.state_dim(), k = p.num_delays(), N = p.horizon;
+  const int n = p.state_dim(), n_x = p.dynamics->model_state_dim(), k = p.num_delays(),
+            N = p.horizon;
+  const ControlHistory* carried = p.dynamics->control_history();
   const Trajectory& x = o.trajectory;
   json.Key(key).BeginObject();
   if (key == "history") {
     std::vector<double> history_t(k + 1);
     for (int j = 0; j <= k; ++j) history_t[j] = TimeAt(j - k, p.time_step);
     json.Key("t").Numbers(history_t.data(), k + 1);
-    Rows(json.Key("x"), x.states.leftCols(k + 1));
+    Rows(json.Key("x"), x.states.leftCols(k + 1).topRows(n_x));
   } else if (key == "policy") {
     Rows(json.Key("feedforward"), o.policy.feedforward);
-    json.Key("gains").BeginArray();  // gains[i][j] = rows of K_j(i)
-    for (int i = 0; i < N; ++i) {
-      json.BeginArray();
-      const Matrix& K = o.policy.gains[i];
-      for (int j = 0; j <= k; ++j) {
-        json.BeginArray();
-        for (Eigen::Index r = 0; r < K.rows(); ++r)
-          json.Numbers(K.data() + r + K.rows() * j * n, n, K.rows());
-        json.End();
-      }
-      json.End();
-    }
-    json.End();
+    GainBlocks(json.Key("gains"), o.policy, k, n, 0, n_x);  // gains[i][j] = rows of K_j(i)
     json.Key("gains_layout")
         .Value("gains[i][j] is K_j(i), m x n rows: u_i += K_j(i) (x_{i-j} - xbar_{i-j})");
     // The model the policy belongs to (formats/policy_file.hpp): simulate refuses it on another.
     json.Key("model").Value(ModelFingerprint(o.config.model));
+    if (carried) {
+      // Version 2 (formats/policy_file.hpp): the gains on past controls as their own blocks.
+      const int H = static_cast<int>(carried->controls.size());
+      GainBlocks(json.Key("past_control_gains"), o.policy, k, n, n_x, H);
+      const ColumnNames names = NamesOf(p);
+      std::vector<std::string> carried_names;
+      std::vector<double> before_start(H);
+      for (int h = 0; h < H; ++h) {
+        carried_names.push_back(names.controls[carried->controls[h]]);
+        before_start[h] = x.states(n_x + h, k);  // p_0 = u_{-1}
+      }
+      json.Key("past_controls").BeginObject();
+      json.Key("controls").Value(nlohmann::json(carried->controls));
+      json.Key("last_before_start").Numbers(before_start.data(), H);
+      json.Key("longest_lag").Value(nlohmann::json(carried->longest_lag));
+      json.Key("names").Value(nlohmann::json(carried_names));
+      json.End();
+      json.Key("version").Value(nlohmann::json(kPolicyFormatVersion));
+    }
   } else {  // trajectory
     std::vector<double> t(N + 1);
     for (int i = 0; i <= N; ++i) t[i] = TimeAt(i, p.time_step);
     json.Key("t").Numbers(t.data(), N + 1);
     Rows(json.Key("u"), x.controls);
-    Rows(json.Key("x"), x.states.rightCols(N + 1));
+    Rows(json.Key("x"), x.states.rightCols(N + 1).topRows(n_x));
   }
   json.End();
 }
@@ -154,11 +188,13 @@ void AppendInt(std::string& out, long value) {
 }
 
 void TrajectoryCsv(const SolveOutput& o, TextSink& sink) {
-  const int n = o.problem.state_dim(), m = o.problem.control_dim(), N = o.problem.horizon;
+  const int n = o.problem.dynamics->model_state_dim(), m = o.problem.control_dim(),
+            N = o.problem.horizon;
+  const ColumnNames names = NamesOf(o.problem);
   std::string& out = sink.text();
   out += "i,t";
-  for (int r = 1; r <= n; ++r) out += ",x" + std::to_string(r);
-  for (int r = 1; r <= m; ++r) out += ",u" + std::to_string(r);
+  for (const std::string& name : names.states) out += "," + name;
+  for (const std::string& name : names.controls) out += "," + name;
   out += "\n";
   for (int i = 0; i <= N; ++i) {
     AppendInt(out, i);
@@ -194,8 +230,11 @@ void IterationsCsv(const SolveOutput& o, TextSink& sink) {
 void FeedforwardCsv(const SolveOutput& o, TextSink& sink) {
   const int m = o.problem.control_dim();
   std::string& out = sink.text();
+  // The feedforward d_i of each control: under the control's own name, else d1..dm.
+  const ColumnNames names = NamesOf(o.problem);
   out += "i";
-  for (int r = 1; r <= m; ++r) out += ",d" + std::to_string(r);
+  for (int r = 0; r < m; ++r)
+    out += "," + (names.own ? names.controls[r] : "d" + std::to_string(r + 1));
   out += "\n";
   for (int i = 0; i < o.problem.horizon; ++i) {
     AppendInt(out, i);
@@ -205,10 +244,15 @@ void FeedforwardCsv(const SolveOutput& o, TextSink& sink) {
   }
 }
 
-void GainsCsv(const SolveOutput& o, TextSink& sink) {
+// The entries of every K_j(i) in columns first..first+count-1 of each block, one line each:
+// "i,J,row,col,value" (J = j + j_offset, col = cols[c]), then ",ROW_NAME,COLUMN_NAME" when
+// row_names is given (the m rows' names; column_name(j, c) the column's).
+template <class ColumnName>
+void GainLines(const SolveOutput& o, TextSink& sink, int j_offset, int first, int count,
+               const std::vector<int>& cols, const std::vector<std::string>* row_names,
+               const ColumnName& column_name) {
   const int n = o.problem.state_dim(), m = o.problem.control_dim(), k = o.problem.num_delays();
   std::string& out = sink.text();
-  out += "i,j,row,col,value\n";
   // Each line is assembled in a small buffer and appended once (1.6 M lines on a fine grid):
   // "i,j,row," once per gain row, then "col,value\n". 32 bytes hold any int or double's text.
   const auto put = [](char* p, auto value) { return std::to_chars(p, p + 32, value).ptr; };
@@ -218,20 +262,56 @@ void GainsCsv(const SolveOutput& o, TextSink& sink) {
       for (int r = 0; r < m; ++r) {
         char* prefix = put(line, i);
         *prefix++ = ',';
-        prefix = put(prefix, j);
+        prefix = put(prefix, j + j_offset);
         *prefix++ = ',';
         prefix = put(prefix, r + 1);
         *prefix++ = ',';
-        for (int c = 0; c < n; ++c) {
-          char* p = put(prefix, c + 1);
+        for (int c = 0; c < count; ++c) {
+          char* p = put(prefix, cols[c]);
           *p++ = ',';
-          p = put(p, o.policy.gains[i](r, j * n + c));  // the text of AppendNumber
-          *p++ = '\n';
+          p = put(p, o.policy.gains[i](r, j * n + first + c));  // the text of AppendNumber
+          if (!row_names) {
+            *p++ = '\n';
+            out.append(line, static_cast<std::size_t>(p - line));
+            continue;
+          }
           out.append(line, static_cast<std::size_t>(p - line));
+          out += ',';
+          out += (*row_names)[r];
+          out += ',';
+          out += column_name(j, c);
+          out += '\n';
         }
       }
       sink.Chunk();
     }
+}
+
+void GainsCsv(const SolveOutput& o, TextSink& sink) {
+  const int n_x = o.problem.dynamics->model_state_dim();
+  const ColumnNames names = NamesOf(o.problem);
+  // A named model's rows also name the control and the state (the columns before stay).
+  sink.text() += names.own ? "i,j,row,col,value,control,state\n" : "i,j,row,col,value\n";
+  std::vector<int> cols(n_x);
+  for (int c = 0; c < n_x; ++c) cols[c] = c + 1;
+  GainLines(o, sink, 0, 0, n_x, cols, names.own ? &names.controls : nullptr,
+            [&names](int, int c) -> const std::string& { return names.states[c]; });
+}
+
+// The gains on past controls u_{i-lag}[c] (carried in the state at window block lag - 1):
+// col is the 1-based number of the past control among the m controls.
+void PastControlGainsCsv(const SolveOutput& o, TextSink& sink) {
+  const ControlHistory& carried = *o.problem.dynamics->control_history();
+  const int H = static_cast<int>(carried.controls.size());
+  const ColumnNames names = NamesOf(o.problem);
+  sink.text() += "i,lag,row,col,value,control,past_control\n";
+  std::vector<int> cols(H);
+  for (int h = 0; h < H; ++h) cols[h] = carried.controls[h] + 1;
+  std::string past;  // "v[-3]" for u_{i-3}[v], window block j = 2
+  GainLines(o, sink, 1, o.problem.dynamics->model_state_dim(), H, cols, &names.controls,
+            [&](int j, int h) -> const std::string& {
+              return past = PastControlName(names.controls[carried.controls[h]], j + 1);
+            });
 }
 
 bool AllFinite(const SolveOutput& o) {
@@ -266,6 +346,8 @@ WriteReport WriteSolveOutput(const SolveOutput& output, const std::string& direc
     files.emplace_back("iterations.csv", from(IterationsCsv));
     files.emplace_back("feedforward.csv", from(FeedforwardCsv));
     files.emplace_back("gains.csv", from(GainsCsv));
+    if (output.problem.dynamics->control_history())
+      files.emplace_back("past_gains.csv", from(PastControlGainsCsv));
   }
   return WriteFilesAtomically(directory, files);
 }

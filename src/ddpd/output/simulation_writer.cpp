@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "ddpd/formats/column_names.hpp"
 #include "ddpd/formats/number_format.hpp"
 #include "ddpd/formats/time_grid.hpp"
 #include "ddpd/output/output_directory.hpp"
@@ -12,10 +13,12 @@ namespace ddpd::io {
 
 std::string SamplesCsv(const Problem& plant, size_t count,
                        const std::function<const SampleOutcome&(size_t)>& at) {
-  const int n = plant.state_dim(), m = plant.control_dim(), N = plant.horizon;
+  // The model's own states: past controls carried in the state are the u columns' earlier rows.
+  const int n = plant.dynamics->model_state_dim(), m = plant.control_dim(), N = plant.horizon;
+  const ColumnNames names = NamesOf(plant);
   std::string out = "sample,i,t";
-  for (int r = 1; r <= n; ++r) out += ",x" + std::to_string(r);
-  for (int r = 1; r <= m; ++r) out += ",u" + std::to_string(r);
+  for (const std::string& name : names.states) out += "," + name;
+  for (const std::string& name : names.controls) out += "," + name;
   out += "\n";
   for (size_t s = 0; s < count; ++s) {
     const SampleOutcome& sample = at(s);
@@ -23,7 +26,7 @@ std::string SamplesCsv(const Problem& plant, size_t count,
       out += std::to_string(s) + "," + std::to_string(i) + ",";
       AppendNumber(out, TimeAt(i, plant.time_step));
       // A diverged sample's last state may be huge or non-finite: it is not written.
-      const bool finite = sample.states.col(i).allFinite();
+      const bool finite = sample.states.col(i).head(n).allFinite();
       for (int r = 0; r < n; ++r) {
         out += ",";
         if (finite) AppendNumber(out, sample.states(r, i));
@@ -43,10 +46,11 @@ std::string SamplesCsv(const Problem& plant, size_t count,
 namespace {
 
 std::string StatsCsv(const SimulationOutput& o, const StateStatistics& stats) {
-  const int n = o.plant.state_dim();
+  const int n = o.plant.dynamics->model_state_dim();
+  const ColumnNames names = NamesOf(o.plant);
   std::string out = "i,t,count";
   for (const char* what : {"nominal", "mean", "std", "se"})
-    for (int r = 1; r <= n; ++r) out += std::string(",") + what + "_x" + std::to_string(r);
+    for (const std::string& name : names.states) out += std::string(",") + what + "_" + name;
   out += "\n";
   for (int i = 0; i <= o.plant.horizon; ++i) {
     out += std::to_string(i) + ",";
@@ -97,7 +101,8 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
       errors.push_back(
           (observed - o.policy.nominal_states.col(N).head(o.observation.dim())).norm());
     } else {
-      errors.push_back((s.states.col(N) - o.policy.nominal_states.col(N)).norm());
+      const int n = o.plant.dynamics->model_state_dim();  // not the carried past controls
+      errors.push_back((s.states.col(N).head(n) - o.policy.nominal_states.col(N).head(n)).norm());
     }
   }
   nlohmann::json cost = MeanStd(costs);

@@ -47,6 +47,8 @@ class ModelSpec {
   // The names of the state components (what an observation's expressions may use); empty when
   // the type has none of its own (then x1, ..., xn).
   virtual std::vector<std::string> StateNames(const ModelConfig&) const { return {}; }
+  // The names of the controls; empty when the type has none of its own (then u1, ..., um).
+  virtual std::vector<std::string> ControlNames(const ModelConfig&) const { return {}; }
 };
 
 struct ModelConfig {

@@ -2,6 +2,8 @@
 #include "ddpd/config/registry/problem_builder.hpp"
 
 #include "ddpd/config/config_error.hpp"
+#include "ddpd/config/registry/model_types/expression.hpp"
+#include "ddpd/formats/column_names.hpp"
 #include "ddpd/formats/controls_csv.hpp"
 
 namespace ddpd::io {
@@ -17,7 +19,22 @@ Problem BuildFor(const ProblemConfig& config, const ModelConfig& model, const Ma
   problem.horizon = config.horizon;
   problem.time_step = model.dt;
   problem.initial_history = history;
+  // Only the user's own model names its columns: the built-in types' state names (theta, ...)
+  // serve their observations, and their outputs keep x1..xn, u1..um.
+  if (model.As<ExpressionModelSpec>()) {
+    problem.state_names = model.spec->StateNames(model);
+    problem.control_names = model.spec->ControlNames(model);
+  }
   return problem;
+}
+
+// The columns a controls file names: the model's own control names, else u1..um.
+std::vector<std::string> ControlNamesOf(const ModelConfig& model) {
+  if (model.As<ExpressionModelSpec>()) {
+    std::vector<std::string> names = model.spec->ControlNames(model);
+    if (static_cast<int>(names.size()) == model.control_dim) return names;
+  }
+  return NumberedNames("u", model.control_dim);
 }
 
 }  // namespace
@@ -59,8 +76,8 @@ Matrix BuildInitialControls(const ProblemConfig& config) {
     case InitialControlsConfig::Kind::kConstant:
       return ic.constant.replicate(1, N);
     case InitialControlsConfig::Kind::kFile:
-      return ReadControlsCsv(ic.file, m, N, config.Where("initial_controls.file"),
-                             config.Where("horizon"));
+      return ReadControlsCsv(ic.file, ControlNamesOf(config.model), N,
+                             config.Where("initial_controls.file"), config.Where("horizon"));
   }
   return Matrix::Zero(m, N);
 }

@@ -26,6 +26,9 @@ class ExpressionModelSpec final : public ModelSpec {
   }
   void AddJson(const ModelConfig& model, nlohmann::json& json) const override;
   std::vector<std::string> StateNames(const ModelConfig&) const override { return source.states; }
+  std::vector<std::string> ControlNames(const ModelConfig&) const override {
+    return source.controls;
+  }
 };
 
 // Reads `names` (a list of identifiers) for an expression model or cost; logs at node.
