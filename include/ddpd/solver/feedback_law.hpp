@@ -12,6 +12,11 @@
 //
 // deviation(t) returns y_t - ybar_t (dim entries), typically a workspace vector it fills: the
 // law allocates nothing.
+//
+// With dead time on a control the state is (x, p), p the carried past controls
+// (model/delayed_dynamics.hpp, ControlHistory): the columns of p in block j are the gains on
+// u_{i-1-j} - ubar_{i-1-j}, applied by the same sum. A policy file keeps them as their own
+// blocks and its reader puts them back in these columns (formats/policy_file.hpp).
 
 #include <algorithm>
 

@@ -19,11 +19,13 @@
 
 #include "ddpd/config/config_error.hpp"
 #include "ddpd/config/problem_config.hpp"
+#include "ddpd/expr/expression_dynamics.hpp"
 #include "ddpd/formats/column_names.hpp"
 #include "ddpd/formats/controls_csv.hpp"
 #include "ddpd/formats/policy_file.hpp"
 #include "ddpd/models/quadratic_window_cost.hpp"
 #include "ddpd/output/result_writer.hpp"
+#include "ddpd/sim/monte_carlo.hpp"
 #include "ddpd/solver/solver.hpp"
 
 namespace ddpd::io {
@@ -176,6 +178,97 @@ TEST_CASE("policy version 2: past-control gains as their own blocks, read back b
   INFO("largest gain on a past control " << largest_past_gain);
   CHECK(largest_past_gain > 1e-3);
   fs::remove_all(dir);
+}
+
+// First-order plus dead time as an ode: dy/dt = (2 v(t - 0.3) - y) / 1.5, dt = 0.1. The engine
+// carries v_{i-1..i-3} (window k = 2).
+Problem DeadTimeOde() {
+  expr::ModelSpec spec;
+  spec.kind = expr::ModelSpec::Kind::kOde;
+  spec.dt = 0.1;
+  spec.states = {"y"};
+  spec.controls = {"v"};
+  spec.equations = {{"y", "(2*delay(v, 0.3) - y)/1.5"}};
+  Problem problem;
+  problem.dynamics = expr::CompileModel(spec);
+  const int n = problem.state_dim(), k = problem.num_delays();
+  Matrix weight = Matrix::Zero(n, n);
+  weight(0, 0) = 1.0;
+  Vector target = Vector::Zero(n);
+  target[0] = 1.0;
+  problem.stage_cost = std::make_shared<QuadraticWindowCost>(weight, Matrix::Constant(1, 1, 0.01),
+                                                             target, CostWindow::kCurrent, k);
+  problem.terminal_cost = std::make_shared<QuadraticWindowCost>(10 * weight, Matrix(0, 0), target,
+                                                                CostWindow::kCurrent, k);
+  problem.horizon = 30;
+  problem.time_step = 0.1;
+  problem.initial_history = Matrix::Zero(n, k + 1);
+  problem.initial_history.row(1).setConstant(0.25);  // v_{-1} = v_{-2} = v_{-3} = 0.25
+  problem.state_names = spec.states;
+  problem.control_names = spec.controls;
+  return problem;
+}
+
+TEST_CASE("an ode with delay(v, 0.3): the policy read back drives the plant as the solver's",
+          "[output][policy]") {
+  // The same model as a config (what result.json records of it: k, the fingerprint).
+  const ProblemConfig config = ParseProblemConfig(
+      "model:\n  type: ode\n  dt: 0.1\n  states: [y]\n  controls: [v]\n"
+      "  equations:\n    y: \"(2*delay(v, 0.3) - y)/1.5\"\n"
+      "horizon: 30\ninitial_state: [0]\n"
+      "cost: {state_weight: 1, control_weight: 0.01, terminal_weight: 10}\n",
+      "fopdt.yaml");
+  const Problem problem = DeadTimeOde();
+  const ControlHistory* carried = problem.dynamics->control_history();
+  REQUIRE(carried);
+  REQUIRE(problem.dynamics->model_state_dim() == 1);
+  REQUIRE(problem.state_dim() == 2);
+  REQUIRE(problem.num_delays() == 2);
+  Solver solver(problem, config.solver);
+  const SolveSummary summary = solver.Solve(Matrix::Zero(1, 30));
+  REQUIRE(summary.status == SolverStatus::kConverged);
+  const fs::path dir =
+      fs::temp_directory_path() / ("ddpd_policy_ode_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  WriteSolveOutput({config, problem, summary, solver.trajectory(), solver.policy(), true, "test"},
+                   dir.string(), "both");
+  CHECK(Lines(Read(dir / "trajectory.csv")).front() == "i,t,y,v");
+  const auto past = Lines(Read(dir / "past_gains.csv"));
+  REQUIRE(past.size() == 1 + 30 * 3);  // lags 1..k+1 = 3 of the one carried control
+  CHECK(past[3].substr(0, 8) == "0,3,1,1,");
+  CHECK(past[3].substr(past[3].size() - 8) == ",v,v[-3]");
+
+  const PolicyFile file = LoadPolicyFile((dir / "result.json").string());
+  fs::remove_all(dir);
+  ClosedLoopPolicy solved;  // the solver's own policy over (y, p)
+  solved.nominal_states = solver.trajectory().states.rightCols(31);
+  solved.nominal_controls = solver.trajectory().controls;
+  solved.gains = solver.policy().gains;
+  CHECK((file.policy.nominal_states.array() == solved.nominal_states.array()).all());
+  for (int i = 0; i < 30; ++i)
+    CHECK((file.policy.gains[i].array() == solved.gains[i].array()).all());
+
+  // Noisy closed loops: the same controls, bit for bit, from the file as from the solver; and
+  // the past-control gains act (without them the applied controls differ).
+  SimulationOptions options;
+  options.samples = 3;
+  options.noise_sigma = 0.2;
+  options.seed = 7;
+  options.threads = 1;
+  const auto from_solver = SimulatePolicy(problem, solved, options);
+  const auto from_file = SimulatePolicy(problem, file.policy, options);
+  ClosedLoopPolicy without_past = file.policy;
+  for (Matrix& K : without_past.gains)
+    for (int j = 0; j <= 2; ++j) K.col(j * 2 + 1).setZero();
+  const auto no_past = SimulatePolicy(problem, without_past, options);
+  double change = 0;
+  for (int s = 0; s < 3; ++s) {
+    CHECK((from_file[s].controls.array() == from_solver[s].controls.array()).all());
+    CHECK((from_file[s].states.array() == from_solver[s].states.array()).all());
+    change = std::max(change, (no_past[s].controls - from_file[s].controls).cwiseAbs().maxCoeff());
+  }
+  INFO("largest change of an applied control without the past-control gains: " << change);
+  CHECK(change > 1e-3);
 }
 
 TEST_CASE("a policy file of version 1 (written before past controls) still loads", "[policy]") {
