@@ -288,7 +288,7 @@ PolicyFile ParsePolicyText(const std::string& text, const std::string& path) {
     file.policy.nominal_states = std::move(states);
   }
   // gains[i][j] (m x n) and, in version 2, past_control_gains[i][j] (m x H): K_j(i)'s columns.
-  const auto read_blocks = [&](const std::string& key, int columns) {
+  const auto read_blocks = [&](const std::string& key) {
     const json& gains = reader.At(policy, key, "policy." + key);
     if (!gains.is_array() || static_cast<int>(gains.size()) != N)
       reader.Fail("policy." + key, "expected a list of horizon = " + std::to_string(N) +
@@ -302,8 +302,8 @@ PolicyFile ParsePolicyText(const std::string& text, const std::string& path) {
                         Describe(gains[i]));
     return &gains;
   };
-  const json& gains = *read_blocks("gains", n);
-  const json* past_gains = H > 0 ? read_blocks("past_control_gains", H) : nullptr;
+  const json& gains = *read_blocks("gains");
+  const json* past_gains = H > 0 ? read_blocks("past_control_gains") : nullptr;
   // Each K(i) (m x n(k+1)) is allocated only after its k+1 blocks were read: declared sizes
   // alone once made a 200-byte file allocate gigabytes.
   file.policy.gains.reserve(N);

@@ -272,7 +272,7 @@ TEST_CASE("an ode with delay(v, 0.3): the policy read back drives the plant as t
 }
 
 TEST_CASE("a policy file of version 1 (written before past controls) still loads", "[policy]") {
-  // Written by ddpd 1 (policy without a version): tiny discrete model h, q, k = 1, N = 3.
+  // Written by ddpd 0.1.0 (a policy without a version): tiny discrete model h, q, k = 1, N = 3.
   const std::string path =
       std::string(DDPD_SOURCE_DIR) + "/tests/unit/config/data/policy_version1_result.json";
   const PolicyFile file = LoadPolicyFile(path);
