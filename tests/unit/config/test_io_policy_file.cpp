@@ -10,6 +10,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
@@ -25,6 +26,7 @@
 #include "ddpd/formats/policy_file.hpp"
 #include "ddpd/models/quadratic_window_cost.hpp"
 #include "ddpd/output/result_writer.hpp"
+#include "ddpd/output/simulation_writer.hpp"
 #include "ddpd/sim/monte_carlo.hpp"
 #include "ddpd/solver/solver.hpp"
 
@@ -269,6 +271,12 @@ TEST_CASE("an ode with delay(v, 0.3): the policy read back drives the plant as t
   }
   INFO("largest change of an applied control without the past-control gains: " << change);
   CHECK(change > 1e-3);
+  // samples.csv shows the model's state y and the control v, not the carried past controls.
+  const auto rows =
+      Lines(SamplesCsv(problem, 3, [&](size_t s) -> const SampleOutcome& { return from_file[s]; }));
+  CHECK(rows.front() == "sample,i,t,y,v");
+  REQUIRE(rows.size() == 1 + 3 * 31);
+  for (const std::string& row : rows) CHECK(std::count(row.begin(), row.end(), ',') == 4);
 }
 
 TEST_CASE("a policy file of version 1 (written before past controls) still loads", "[policy]") {
