@@ -22,6 +22,7 @@
 //              both lags l and l - 1 are active. A lag of 0 (delay(s, 0), lag(s, 0)) is the
 //              stage state itself, as the bare name. The derivatives are those of this
 //              discrete map (chain rule through the four stages, exact).
+//   ode implicit_euler, trapezoidal: an implicit step solved by Newton (implicit_dynamics.hpp).
 // Active blocks: exactly the lags the discrete map depends on (for ode always including 0,
 // since x_i is added); k is the largest. A discrete map that depends on no state gets {0}.
 //
@@ -49,6 +50,9 @@ struct ModelSpec {
   enum class Interpolation { kLinear, kCubic };
   Kind kind = Kind::kDiscrete;
   Method method = Method::kEuler;  // ode only
+  // kImplicitEuler, kTrapezoidal: Newton's stop |dy|_inf <= tol (1 + |y|_inf), and its limit.
+  double newton_tolerance = 1e-10;
+  int newton_max_iterations = 20;
   double dt = 0;  // ode: the step (> 0), also the unit of delay(); discrete: unused
   std::vector<std::string> states;
   std::vector<std::string> controls;
@@ -69,6 +73,7 @@ struct ModelSpec {
 };
 
 class ExpressionDynamics;
+class ImplicitDynamics;
 
 // Compiles spec; throws ExpressionError with every issue found (names, each equation's first
 // error, missing and unknown equations).
@@ -134,6 +139,7 @@ class ExpressionDynamics final : public DelayedDynamics {
   std::vector<int> active_;
   bool uses_time_ = false;
   Compiled next_, jacobian_, hessian_;
+  std::shared_ptr<const ImplicitDynamics> implicit_;  // set: an implicit step does the work
 };
 
 }  // namespace ddpd::expr

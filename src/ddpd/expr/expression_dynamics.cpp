@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "ddpd/expr/implicit_dynamics.hpp"
+
 namespace ddpd::expr {
 
 struct ExpressionDynamics::Scratch final : ModelScratch {
@@ -126,6 +128,17 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
            "none for '" + spec.states[s] + "'", ""});
   if (!issues.empty()) throw ExpressionError(std::move(issues));
 
+  if (ode && (spec.method == ModelSpec::Method::kImplicitEuler ||
+              spec.method == ModelSpec::Method::kTrapezoidal)) {
+    auto model = std::shared_ptr<ExpressionDynamics>(new ExpressionDynamics());
+    model->implicit_ = ImplicitDynamics::Compile(spec, g, symbols, rhs);
+    model->n_ = n;
+    model->m_ = m;
+    model->k_ = model->implicit_->num_delays();
+    model->active_ = model->implicit_->active_blocks();
+    model->uses_time_ = model->implicit_->uses_time();
+    return model;
+  }
   std::vector<int> f = DiscreteMap(spec, g, symbols, rhs);
 
   auto model = std::shared_ptr<ExpressionDynamics>(new ExpressionDynamics());
@@ -264,6 +277,7 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
 }
 
 std::unique_ptr<ModelScratch> ExpressionDynamics::CreateScratch() const {
+  if (implicit_) return implicit_->CreateScratch();
   return std::make_unique<Scratch>(*this);
 }
 
@@ -312,6 +326,7 @@ void ExpressionDynamics::HessianContraction(const WindowView& w, ConstVectorRef 
 
 void ExpressionDynamics::NextAt(const WindowView& w, ConstVectorRef u, double t, VectorRef next,
                                 ModelScratch* scratch) const {
+  if (implicit_) return implicit_->NextAt(w, u, t, next, scratch);
   std::unique_ptr<ModelScratch> temporary;
   double* regs = ScratchOf(scratch, temporary).next.data();
   LoadInputs(next_, w, u, t, nullptr, regs);
@@ -321,6 +336,7 @@ void ExpressionDynamics::NextAt(const WindowView& w, ConstVectorRef u, double t,
 
 void ExpressionDynamics::JacobianAt(const WindowView& w, ConstVectorRef u, double t,
                                     MatrixRef jacobian, ModelScratch* scratch) const {
+  if (implicit_) return implicit_->JacobianAt(w, u, t, jacobian, scratch);
   std::unique_ptr<ModelScratch> temporary;
   double* regs = ScratchOf(scratch, temporary).jacobian.data();
   LoadInputs(jacobian_, w, u, t, nullptr, regs);
@@ -332,6 +348,7 @@ void ExpressionDynamics::JacobianAt(const WindowView& w, ConstVectorRef u, doubl
 void ExpressionDynamics::HessianContractionAt(const WindowView& w, ConstVectorRef u, double t,
                                               ConstVectorRef lambda, MatrixRef hessian,
                                               ModelScratch* scratch) const {
+  if (implicit_) return implicit_->HessianContractionAt(w, u, t, lambda, hessian, scratch);
   std::unique_ptr<ModelScratch> temporary;
   double* regs = ScratchOf(scratch, temporary).hessian.data();
   LoadInputs(hessian_, w, u, t, lambda.data(), regs);

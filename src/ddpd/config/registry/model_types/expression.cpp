@@ -8,9 +8,30 @@
 
 namespace ddpd::io {
 
+namespace {
+
+// The ode integrators, by their config word; the implicit ones take the Newton keys.
+constexpr EnumName<expr::ModelSpec::Method> kIntegrators[] = {
+    {expr::ModelSpec::Method::kEuler, "euler"},
+    {expr::ModelSpec::Method::kRk4, "rk4"},
+    {expr::ModelSpec::Method::kImplicitEuler, "implicit_euler"},
+    {expr::ModelSpec::Method::kTrapezoidal, "trapezoidal"}};
+const char* IntegratorName(expr::ModelSpec::Method method) { return NameOf(kIntegrators, method); }
+bool IsImplicit(expr::ModelSpec::Method method) {
+  return method == expr::ModelSpec::Method::kImplicitEuler ||
+         method == expr::ModelSpec::Method::kTrapezoidal;
+}
+
+}  // namespace
+
 void ExpressionModelSpec::AddJson(const ModelConfig&, nlohmann::json& model) const {
-  if (source.kind == expr::ModelSpec::Kind::kOde)
-    model["integrator"] = source.method == expr::ModelSpec::Method::kRk4 ? "rk4" : "euler";
+  if (source.kind == expr::ModelSpec::Kind::kOde) {
+    model["integrator"] = IntegratorName(source.method);
+    if (IsImplicit(source.method)) {
+      model["newton_tolerance"] = source.newton_tolerance;
+      model["newton_max_iterations"] = source.newton_max_iterations;
+    }
+  }
   model["states"] = source.states;
   model["controls"] = source.controls;
   nlohmann::json parameters = nlohmann::json::object();
@@ -104,10 +125,22 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
   const bool ode = kind == expr::ModelSpec::Kind::kOde;
   const bool dt_usable = ReadTimeStep(section, m, /*required=*/ode, 1.0);
   s.dt = ode ? m.dt : 0.0;
-  if (ode)
-    s.method = section.Choice("integrator", {"euler", "rk4"}, false).value_or("euler") == "rk4"
-                   ? expr::ModelSpec::Method::kRk4
-                   : expr::ModelSpec::Method::kEuler;
+  if (ode) {
+    s.method = section.Choice("integrator", kIntegrators, false).value_or(s.method);
+    for (const char* key : {"newton_tolerance", "newton_max_iterations"})
+      if (!IsImplicit(s.method) && section.Has(key))
+        section.log().Add(section.Get(key), section.PathOf(key),
+                          std::string("expected no ") + key + " for integrator " +
+                              IntegratorName(s.method) +
+                              " (Newton's method runs for implicit_euler and trapezoidal only)");
+    s.newton_tolerance = NumberIn(section, "newton_tolerance", s.newton_tolerance, 0, true);
+    s.newton_max_iterations = static_cast<int>(
+        IntegerIn(section, "newton_max_iterations", s.newton_max_iterations, 1, 1000));
+  } else if (section.Has("integrator")) {
+    section.log().Add(section.Get("integrator"), section.PathOf("integrator"),
+                      "expected no integrator (a discrete model gives x_{i+1} itself), found " +
+                          Describe(section.Get("integrator")));
+  }
   s.states = ReadNameList(section, "states", true);
   s.controls = ReadNameList(section, "controls", true);
   std::vector<YAML::Node> parameter_nodes;
@@ -179,6 +212,10 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
                 return {parameter_nodes[issue.index],
                         section.PathOf("parameters") + "." + issue.name};
               return {section.Get("parameters"), section.PathOf("parameters")};
+            case expr::Part::kModel:  // the integrator's own keys
+              if (section.Has(issue.name))
+                return {section.Get(issue.name), section.PathOf(issue.name)};
+              return {section.node(), section.PathOf("equations")};
             default:
               return {section.node(), section.PathOf("equations")};
           }
@@ -203,7 +240,8 @@ ModelSizesKnown ReadDiscrete(MapReader& section, ModelConfig& m) {
 const ModelTypeEntry& OdeModelType() {
   static const ModelTypeEntry entry{
       "ode",
-      {"dt", "integrator", "states", "controls", "parameters", "equations"},
+      {"dt", "integrator", "newton_tolerance", "newton_max_iterations", "states", "controls",
+       "parameters", "equations"},
       false,
       &ReadOde};
   return entry;
