@@ -10,6 +10,7 @@ include(Catch)
 #               DDP, exact LQ solutions, central differences): ddpd_core only
 #   cli/        the ddpd executable run as a user runs it (and the Python/shell checks of the
 #               scripts, the docs and the installed package)
+#   expr/       the expression models' features end to end (library and ddpd executable)
 #   support/    headers the tests share; fuzz/ the libFuzzer targets
 # Catch2's main() is Debian's prebuilt libCatch2WithMain.a: compiling CATCH_CONFIG_MAIN ourselves
 # took 65 s (gcc -O2) and 78 s (the instrumented build) on a loaded 2-core machine, the longest
@@ -48,6 +49,7 @@ ddpd_add_test_folder(unit ddpd_core)
 ddpd_add_test_folder(unit/config ddpd_config)
 ddpd_add_test_folder(reference ddpd_core)
 ddpd_add_test_folder(cli ddpd_config)
+ddpd_add_test_folder(expr ddpd_config)  # the expression models' integrators, end to end
 
 # The scripts, the README and docs/ as a user meets them: Python and shell checks on the
 # built ddpd. Debian's python3 has python3-matplotlib (scripts/setup.sh installs it).

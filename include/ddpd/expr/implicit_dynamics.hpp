@@ -7,7 +7,8 @@
 // A delayed argument x_s(t - l dt) read at t_i + dt is x_{i+1-l}[s]: the window state of lag
 // l - 1 for l >= 1 (D), and y itself for l = 0; read at t_i (D0) it is x_{i-l}[s] as for euler.
 //
-// Newton's method solves g = 0 from the explicit Euler predictor x_i + dt F(x_i, D0, u_i, t_i):
+// Newton's method solves g = 0 from the explicit Euler predictor x_i + dt F(x_i, D, u_i, t_i + dt)
+// (F as in g with x_i for y, so that it reads no window block g does not):
 // y <- y - g_y^{-1} g (an LU factorisation with partial pivoting of the n x n g_y), until
 // |dy|_inf <= tolerance (1 + |y|_inf), within max_iterations. A step that does not converge,
 // meets a singular g_y or a value that is not finite gives a next state of NaN: the solver's
@@ -101,7 +102,7 @@ class ImplicitDynamics final : public DelayedDynamics {
   bool uses_time_ = false;
   double tolerance_ = 0;
   int max_iterations_ = 0;
-  Compiled predictor_;  // x_i + dt F(x_i, D0, u_i, t_i), by row
+  Compiled predictor_;  // x_i + dt F(x_i, D, u_i, t_i + dt), by row
   Compiled residual_;   // g (column 0, row) and g_y (row, 1 + column)
   Compiled gz_;         // g_z (row, column)
   Compiled hessian_;    // mu . g_ww, w = (y, z): entries row <= column

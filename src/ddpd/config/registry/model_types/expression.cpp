@@ -127,12 +127,8 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
   s.dt = ode ? m.dt : 0.0;
   if (ode) {
     s.method = section.Choice("integrator", kIntegrators, false).value_or(s.method);
-    for (const char* key : {"newton_tolerance", "newton_max_iterations"})
-      if (!IsImplicit(s.method) && section.Has(key))
-        section.log().Add(section.Get(key), section.PathOf(key),
-                          std::string("expected no ") + key + " for integrator " +
-                              IntegratorName(s.method) +
-                              " (Newton's method runs for implicit_euler and trapezoidal only)");
+    // Read whatever the integrator: switching it (--set model.integrator=euler) keeps the file
+    // valid; euler and rk4 do not use them.
     s.newton_tolerance = NumberIn(section, "newton_tolerance", s.newton_tolerance, 0, true);
     s.newton_max_iterations = static_cast<int>(
         IntegerIn(section, "newton_max_iterations", s.newton_max_iterations, 1, 1000));
