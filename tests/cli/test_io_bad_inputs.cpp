@@ -833,6 +833,19 @@ std::vector<BadCase> Cases() {
        "config.yaml:9:8: model.equations.v: column 4 of the expression: expected lag(name, steps) "
        "(delay(name, "
        "seconds) needs an ode model with a time step dt), found 'delay('"},
+      {"expression: an implicit integrator on a discrete model", "solve",
+       Sub(Sub(kOde, "type: ode", "type: discrete\n  integrator: implicit_euler"), "delay(x, tau)",
+           "lag(x, 3)"),
+       "",
+       "config.yaml:3:15: model.integrator: expected no integrator (a discrete model gives "
+       "x_{i+1} itself), found 'implicit_euler'"},
+      {"expression: a Newton tolerance of 0", "solve",
+       Sub(kOde, "dt: 0.1", "dt: 0.1\n  integrator: trapezoidal\n  newton_tolerance: 0"), "",
+       "config.yaml:5:21: model.newton_tolerance: expected a number > 0, found 0"},
+      {"expression: a Newton iteration limit of 0", "solve",
+       Sub(kOde, "dt: 0.1", "dt: 0.1\n  integrator: implicit_euler\n  newton_max_iterations: 0"),
+       "",
+       "config.yaml:5:26: model.newton_max_iterations: expected an integer in 1..1000, found 0"},
       {"expression: a syntax error", "solve", Sub(kOde, "delay(x, tau) + u", "delay(x, tau) + * u"),
        "",
        "config.yaml:9:8: model.equations.v: column 20 of the expression: expected a number, a name "
