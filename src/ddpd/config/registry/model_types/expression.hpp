@@ -2,7 +2,9 @@
 #pragma once
 // model.type ode | discrete: the user's own delayed system, written as expressions
 // (src/ddpd/expr/), compiled once with exact first and second derivatives.
-//   ode:      equations give dx/dt per state; dt and integrator (euler | rk4) discretise it;
+//   ode:      equations give dx/dt per state; dt and integrator (euler | rk4 | implicit_euler |
+//             trapezoidal, the implicit ones with newton_tolerance and newton_max_iterations)
+//             discretise it;
 //             delay(name, seconds) and lag(name, steps) reach back.
 //   discrete: equations give x_{i+1} per state (the paper's general form); lag(name, steps).
 // Parameters are named constants (overridable with --set model.parameters.NAME=value).
