@@ -130,13 +130,16 @@ TEST_CASE("stiff reactor: explicit Euler at the same dt does not give a solution
                            out.string() + "'",
                        err.string());
   INFO(cli::Read(err));
-  // The Euler steps leave Euler's stability region (the solver stops, exit 5) or the rollout
-  // overflows (exit 3): never a converged solution.
-  CHECK((code == 3 || code == 5));
+  // The Euler steps leave Euler's stability region: the solver stops and says so (exit 5),
+  // never a converged solution.
+  CHECK(code == 5);  // measured: stalled at its initial J = 100.9
   if (code == 5) {
     const json result = json::parse(cli::Read(out / "result.json"));
     INFO(result["summary"].dump());
     CHECK(result["summary"]["status"] != "converged");
+    // The warning names the way out.
+    CHECK(result["summary"]["warnings"].dump().find("integrator implicit_euler") !=
+          std::string::npos);
   }
 }
 

@@ -559,8 +559,8 @@ std::vector<std::string> SolveSummary::Warnings() const {
         << " times the exact flow's growth over one step (|dt * eigenvalue of dF/dx| = "
         << d.worst_step_factor
         << "); there J and its gradient change by orders of magnitude with rounding-level changes "
-           "of the controls, and describe the discretisation, not the ode (use a smaller dt or "
-           "integrator rk4)";
+           "of the controls, and describe the discretisation, not the ode (use a smaller dt, "
+           "integrator rk4, or for a stiff model integrator implicit_euler)";
     warnings.push_back(out.str());
   }
   if (d.gradient_at_rounding) {
