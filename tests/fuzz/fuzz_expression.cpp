@@ -71,6 +71,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   expr::ModelSpec spec;
   spec.kind = mode == 0 ? expr::ModelSpec::Kind::kDiscrete : expr::ModelSpec::Kind::kOde;
   spec.method = mode == 2 ? expr::ModelSpec::Method::kRk4 : expr::ModelSpec::Method::kEuler;
+  if (mode != 0 && data[0] >= 192)  // the implicit steps (Newton per step) of the same ode
+    spec.method = data[0] % 2 ? expr::ModelSpec::Method::kTrapezoidal
+                              : expr::ModelSpec::Method::kImplicitEuler;
   spec.dt = 0.1;
   spec.states = {"x", "y"};
   spec.controls = {"u"};
