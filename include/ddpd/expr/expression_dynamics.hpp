@@ -27,6 +27,7 @@
 //   then each control read with a lag l >= 1 is carried in the state (ControlHistory): its
 //   past values u_{i-l} become the state p_h (index n_x + h) at lag l - 1, and f gets the row
 //   p_h next = u_i. state_dim() = n_x + H.
+//   ode implicit_euler, trapezoidal: an implicit step solved by Newton (implicit_dynamics.hpp).
 // Active blocks: exactly the lags the discrete map depends on (for ode always including 0,
 // since x_i is added); k is the largest (at least ModelSpec::min_window and the longest carried
 // lag - 1). A discrete map that depends on no state gets {0}.
@@ -55,6 +56,9 @@ struct ModelSpec {
   enum class Interpolation { kLinear, kCubic };
   Kind kind = Kind::kDiscrete;
   Method method = Method::kEuler;  // ode only
+  // kImplicitEuler, kTrapezoidal: Newton's stop |dy|_inf <= tol (1 + |y|_inf), and its limit.
+  double newton_tolerance = 1e-10;
+  int newton_max_iterations = 20;
   double dt = 0;  // ode: the step (> 0), also the unit of delay(); discrete: unused
   std::vector<std::string> states;
   std::vector<std::string> controls;
@@ -75,6 +79,7 @@ struct ModelSpec {
 };
 
 class ExpressionDynamics;
+class ImplicitDynamics;
 
 // Compiles spec; throws ExpressionError with every issue found (names, each equation's first
 // error, missing and unknown equations).
@@ -144,6 +149,7 @@ class ExpressionDynamics final : public DelayedDynamics {
   std::unique_ptr<const ControlHistory> history_;
   bool uses_time_ = false;
   Compiled next_, jacobian_, hessian_;
+  std::shared_ptr<const ImplicitDynamics> implicit_;  // set: an implicit step does the work
 };
 
 }  // namespace ddpd::expr
