@@ -799,27 +799,24 @@ std::vector<BadCase> Cases() {
       {"expression: a negative delay", "solve", Sub(kOde, "tau: 0.3", "tau: -0.3"), "",
        "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a delay >= 0 "
        "(seconds), found -0.3"},
-      {"expression: a delay that is not a multiple of dt", "solve",
-       Sub(kOde, "tau: 0.3", "tau: 0.33"), "",
-       "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a whole multiple "
-       "of dt = 0.1 "
-       "(within 1e-9 steps), found 0.33 s = 3.3 steps"},
-      {"expression: a delay swept off the grid with --set", "solve", kOde,
-       "--set model.parameters.tau=0.25",
-       "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a whole multiple "
-       "of dt = 0.1 "
-       "(within 1e-9 steps), found 0.25 s = 2.5 steps"},
+      {"expression: a non-finite constant delay", "solve",
+       Sub(kOde, "delay(x, tau)", "delay(x, tau*1e308*10)"), "",
+       "config.yaml:9:8: model.equations.v: column 22 of the expression: expected a finite value, "
+       "found inf (a constant subexpression)"},
+      {"expression: a negative max_delay", "solve",
+       Sub(kOde, "  dt: 0.1\n", "  dt: 0.1\n  max_delay: -1\n"), "",
+       "config.yaml:4:14: model.max_delay: expected a finite max_delay >= 0 (seconds), found -1"},
       {"expression: --set of a parameter the file does not declare", "solve", kOde,
        "--set model.parameters.tauu=0.2",
        "--set model.parameters.tauu=0.2: model.parameters.tauu: expected a parameter declared in "
        "the file's "
        "model.parameters (--set changes a value, it does not add a name), found the new name "
        "'tauu'; did you mean 'tau'?"},
-      {"expression: a delay that is not a constant", "solve",
+      {"expression: a varying delay without max_delay", "solve",
        Sub(kOde, "delay(x, tau)", "delay(x, tau*x)"), "",
-       "config.yaml:9:8: model.equations.v: column 13 of the expression: expected a constant delay "
-       "(numbers and "
-       "parameters only), found an expression of states, controls or t"},
+       "config.yaml:9:8: model.equations.v: column 13 of the expression: expected model.max_delay "
+       "(seconds) for a delay that varies, found a delay that depends on states, controls or t, "
+       "and no model.max_delay"},
       {"expression: a delayed control in a model that declares no controls", "solve",
        Sub(Sub(kOde, "controls: [u]", "controls: []"), "-a*delay(x, tau) + u",
            "-a*x + delay(u, tau)"),

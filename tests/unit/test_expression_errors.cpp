@@ -174,13 +174,14 @@ TEST_CASE("delays: negative, not a multiple of dt, not constant, of a control, l
   CHECK(i.column == 11);
   CHECK(i.expected == "a delay >= 0 (seconds)");
   CHECK(i.found == "-0.1");
-  i = IssueOf("x2 + delay(x1, 0.12)", 0.05);
-  CHECK(i.column == 16);
-  CHECK(i.expected == "a whole multiple of dt = 0.05 (within 1e-9 steps)");
-  CHECK(i.found == "0.12 s = 2.4 steps");
+  // Between slots (2.4 steps): the interpolation of slots 2 and 3, no error.
+  CHECK(expr::CompileModel(Spec("x2 + delay(x1, 0.12)", 0.05))->num_delays() == 3);
   i = IssueOf("delay(x1, x2)", 0.05);
   CHECK(i.column == 11);
-  CHECK(i.expected == "a constant delay (numbers and parameters only)");
+  CHECK(i.expected == "model.max_delay (seconds) for a delay that varies");
+  CHECK(i.found == "a delay that depends on states, controls or t, and no model.max_delay");
+  i = IssueOf("lag(x1, x2)");
+  CHECK(i.expected == "model.max_delay (steps) for a lag that varies");
   // A control may be delayed (dead time): carried in the state, no error.
   CHECK(Issues(Spec("delay(u1, 0.1)", 0.05)).empty());
   CHECK(Issues(Spec("lag(u1, 1)")).empty());

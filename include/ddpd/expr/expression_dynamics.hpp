@@ -27,6 +27,16 @@
 //   then each control read with a lag l >= 1 is carried in the state (ControlHistory): its
 //   past values u_{i-l} become the state p_h (index n_x + h) at lag l - 1, and f gets the row
 //   p_h next = u_i. state_dim() = n_x + H.
+// Delays between slots: a constant delay of s = l + theta steps (0 < theta < 1; whole ones
+//   within kDelayStepTolerance are their slot) reads the constant-weight interpolation of the
+//   slots around it, linear (1 - theta) X_l + theta X_{l+1} or cubic (Catmull-Rom Hermite,
+//   one-sided slope at lag 0), ModelSpec::delay_interpolation. A delay that varies (its tau
+//   depends on states, controls or t) needs max_delay: s = clamp(tau / dt, 0, L),
+//   L = ceil(max_delay / dt), and the value is sum_l K(s - l) X_l over slots 0..L (linear)
+//   or 0..L+1 (cubic), K the hat or the Catmull-Rom kernel; its derivatives include those
+//   through s (one-sided at the kernels' knots, see graph.cpp). Past controls interpolate
+//   the same way. With rk4 each slot X_l (l >= 1) is itself interpolated at the stage time
+//   as above, X_0 is the stage state, and tau is evaluated with the stage's states.
 // Active blocks: exactly the lags the discrete map depends on (for ode always including 0,
 // since x_i is added); k is the largest (at least ModelSpec::min_window and the longest carried
 // lag - 1). A discrete map that depends on no state gets {0}.
@@ -106,6 +116,16 @@ class ExpressionDynamics final : public DelayedDynamics {
   // Past controls f reads (dead time), carried as states n_x.. (see ControlHistory).
   const ControlHistory* control_history() const override { return history_.get(); }
 
+  // Delays that vary: each is clamped to [0, max_delay]. CountClampedDelays adds 1 to
+  // counts[d] for each varying delay d whose raw value at this step (the grid point t_i) is
+  // outside (or NaN); ClampedDelayWarnings counts along a trajectory (states n x (N + 1 + k),
+  // column c the time c - k; controls m x N) and says which delays were clamped how often.
+  int num_varying_delays() const { return static_cast<int>(varying_.size()); }
+  void CountClampedDelays(const WindowView& w, ConstVectorRef u, double t, int* counts,
+                          ModelScratch* scratch) const;
+  std::vector<std::string> ClampedDelayWarnings(const Matrix& states, const Matrix& controls,
+                                                double dt) const;
+
   bool uses_time() const { return uses_time_; }
   double explicit_euler_step() const override { return euler_dt_; }  // ode with integrator euler
   // Sizes of the compiled programs (instructions), for benchmarks and reports.
@@ -144,6 +164,9 @@ class ExpressionDynamics final : public DelayedDynamics {
   std::unique_ptr<const ControlHistory> history_;
   bool uses_time_ = false;
   Compiled next_, jacobian_, hessian_;
+  Compiled delays_;                   // the raw varying delays, in steps
+  std::vector<std::string> varying_;  // their texts, for the warnings
+  int max_delay_steps_ = 0;
 };
 
 }  // namespace ddpd::expr

@@ -40,12 +40,21 @@ enum class Op : std::uint8_t {
   kCosh,
   kAtan,
   kAtan2,  // atan2(a, b)
+  // Interpolation between window slots (delays that are not whole or that vary): the weight
+  // of a slot as a function of x = s - slot (s the delay in steps); c = 4 kind + order, kind 0
+  // the linear hat max(0, 1 - |x|), 1 the Catmull-Rom kernel, order the derivative in x.
+  kKernel,
+  kClamp,    // min(max(a, 0), c): a delay kept inside the window
+  kClampIn,  // d kClamp / da: 1 for 0 <= a < c, else 0
 };
+
+// c of a kKernel node.
+constexpr double KernelCode(int kind, int order) { return 4.0 * kind + order; }
 
 struct Node {
   Op op = Op::kConst;
   int a = -1, b = -1;  // operands (kVar: a is the symbol)
-  double c = 0;        // kConst: value; kPowConst: exponent
+  double c = 0;        // kConst: value; kPowConst: exponent; kKernel: code; kClamp(In): bound
 };
 
 // The value of op applied to numbers (used for folding and by the evaluator).
@@ -70,7 +79,8 @@ class Graph {
 
   int Constant(double value);
   int Variable(int symbol);
-  // Any operation; a binary op uses a and b, a unary one a, kPowConst a and c.
+  // Any operation; a binary op uses a and b, a unary one a, kPowConst, kKernel and kClamp(In)
+  // a and c.
   int Make(Op op, int a, int b = -1, double c = 0);
   int Add(int a, int b) { return Make(Op::kAdd, a, b); }
   int Sub(int a, int b) { return Make(Op::kSub, a, b); }

@@ -64,6 +64,11 @@ struct NameSpace {
   bool controls_allowed = true;  // false in a terminal cost
   bool lag_allowed = true;       // false in a cost (it acts on the current state only)
   double dt = 0;                 // > 0: delay(name, seconds) is allowed, lag = seconds / dt
+  // A delay between slots (fractional or varying) reads the cubic interpolation, not the linear.
+  bool cubic = false;
+  // > 0: a delay may vary (depend on states, controls, t), clamped to [0, max_delay_steps];
+  // < 0: the caller found the maximum unusable and reported it (the delay parses as 0).
+  int max_delay_steps = 0;
   // Why lag()/delay()/a control are not allowed, for the message ("a cost ...").
   std::string context;
 
@@ -88,14 +93,22 @@ struct NameSpace {
   mutable int hints_given_ = 0;
 };
 
+// A delay that varies, as parsed: its value in steps before it is clamped, and its text.
+struct VaryingDelay {
+  int steps;
+  std::string text;
+};
+
 // The reserved words: the functions, lag, delay, t and pi.
 const std::vector<std::string>& ReservedNames();
 
 // Parses text into graph (variables from symbols). On an error, appends one issue (a copy of
-// where with column, expected, found and hint filled in) and returns -1.
+// where with column, expected, found and hint filled in) and returns -1. Every delay that
+// varies is appended to varying when it is not null.
 int ParseExpression(const std::string& text, const NameSpace& names, Graph& graph,
                     SymbolTable& symbols, const ExpressionIssue& where,
-                    std::vector<ExpressionIssue>& issues);
+                    std::vector<ExpressionIssue>& issues,
+                    std::vector<VaryingDelay>* varying = nullptr);
 
 // Checks the declared names: identifiers ([A-Za-z_][A-Za-z0-9_]*), none reserved, none
 // declared twice across states, controls and parameters, parameter values finite, at least

@@ -106,6 +106,9 @@ struct SolveSummary {
   double policy_regularization = 0;
   SolveDiagnostics diagnostics;
   std::vector<IterationRecord> history;
+  // Warnings about the model along the returned trajectory that the caller found (e.g. a
+  // varying delay clamped to its window); Warnings() lists them after its own.
+  std::vector<std::string> model_warnings;
 
   std::string Message() const;
   // Plain-words warnings from the diagnostics (empty when there is nothing to warn about).

@@ -10,6 +10,7 @@
 #include "ddpd/commands/progress_printer.hpp"
 #include "ddpd/config/memory_estimate.hpp"
 #include "ddpd/config/registry/problem_builder.hpp"
+#include "ddpd/expr/expression_dynamics.hpp"
 #include "ddpd/output/result_writer.hpp"
 
 namespace ddpd::commands {
@@ -60,9 +61,13 @@ int RunSolve(const SolveCommandOptions& o) {
   Solver solver(problem, config.solver);
   const ProgressPrinter printer(stderr);
   if (!o.quiet) printer.Header();
-  const SolveSummary summary = solver.Solve(initial_controls, [&](const IterationRecord& record) {
+  SolveSummary summary = solver.Solve(initial_controls, [&](const IterationRecord& record) {
     if (!o.quiet) printer.Row(record);
   });
+  if (const auto* expression =
+          dynamic_cast<const expr::ExpressionDynamics*>(problem.dynamics.get()))
+    summary.model_warnings = expression->ClampedDelayWarnings(
+        solver.trajectory().states, solver.trajectory().controls, problem.time_step);
   if (summary.status == SolverStatus::kNoFiniteSolution) {
     spdlog::error("{}; nothing was written", summary.Message());
     return kExitNoSolution;

@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
+
+#include "ddpd/core/delay_steps.hpp"
 
 namespace ddpd::expr {
 
@@ -11,8 +14,9 @@ struct ExpressionDynamics::Scratch final : ModelScratch {
   explicit Scratch(const ExpressionDynamics& model)
       : next(model.next_.program.NewRegisters()),
         jacobian(model.jacobian_.program.NewRegisters()),
-        hessian(model.hessian_.program.NewRegisters()) {}
-  std::vector<double> next, jacobian, hessian;
+        hessian(model.hessian_.program.NewRegisters()),
+        delays(model.delays_.program.NewRegisters()) {}
+  std::vector<double> next, jacobian, hessian, delays;
 };
 
 namespace {
@@ -76,7 +80,7 @@ std::vector<int> DiscreteMap(const ModelSpec& spec, Graph& g, SymbolTable& symbo
 // p_h at lag l - 1 (state n + h), and f gets the rows p_h next = u_i[c]. Controls are carried
 // in ascending order, each to the longest lag f reads or the spec asks for.
 ControlHistory CarryPastControls(const ModelSpec& spec, Graph& g, SymbolTable& symbols,
-                                 std::vector<int>& f) {
+                                 std::vector<int>& f, std::vector<int>& also) {
   const int n = static_cast<int>(spec.states.size());
   const int m = static_cast<int>(spec.controls.size());
   std::vector<int> longest(m, 0);
@@ -106,6 +110,7 @@ ControlHistory CarryPastControls(const ModelSpec& spec, Graph& g, SymbolTable& s
       replacement[sym] = g.Variable(symbols.State(n + carried[s.index], s.lag - 1));
   }
   f = g.Substitute(f, replacement);
+  also = g.Substitute(also, replacement);
   for (int c : history.controls) f.push_back(g.Variable(symbols.Control(c, 0)));
   return history;
 }
@@ -129,6 +134,26 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
   names.controls = spec.controls;
   names.parameters = spec.parameters;
   names.dt = ode && spec.dt > 0 && std::isfinite(spec.dt) ? spec.dt : 0;
+  names.cubic = spec.delay_interpolation == ModelSpec::Interpolation::kCubic;
+  const char* const delay_unit = ode ? " (seconds)" : " (steps)";
+  if (!(spec.max_delay >= 0) || !std::isfinite(spec.max_delay)) {
+    issues.push_back({Part::kModel, -1, "max_delay", 0,
+                      std::string("a finite max_delay >= 0") + delay_unit, Fmt(spec.max_delay),
+                      ""});
+    names.max_delay_steps = -1;
+  } else if (spec.max_delay > 0 && (!ode || names.dt > 0)) {
+    // The window holds every slot a delay up to max_delay reads: L = ceil(max_delay / dt).
+    const double steps = ode ? spec.max_delay / names.dt : spec.max_delay;
+    const std::optional<double> whole = WholeDelaySteps(steps);
+    const double L = std::max(1.0, whole ? *whole : std::ceil(steps));
+    if (L > kMaxLag)
+      issues.push_back({Part::kModel, -1, "max_delay", 0,
+                        "a max_delay of at most " + std::to_string(kMaxLag) + " steps",
+                        Fmt(spec.max_delay) + " = " + Fmt(steps) + " steps", ""});
+    names.max_delay_steps = L > kMaxLag ? -1 : static_cast<int>(L);
+  }
+  std::vector<VaryingDelay> varying;
+  std::vector<int> varying_equation;  // the equation of each varying delay
   std::vector<int> rhs(n, -1);
   std::vector<int> defined_by(n, -1);
   for (size_t e = 0; e < spec.equations.size(); ++e) {
@@ -154,7 +179,8 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
       continue;
     }
     defined_by[s] = static_cast<int>(e);
-    rhs[s] = ParseExpression(eq.text, names, g, symbols, where, issues);
+    rhs[s] = ParseExpression(eq.text, names, g, symbols, where, issues, &varying);
+    varying_equation.resize(varying.size(), static_cast<int>(e));
   }
   for (int s = 0; s < n; ++s)
     if (defined_by[s] < 0)
@@ -165,7 +191,11 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
   if (!issues.empty()) throw ExpressionError(std::move(issues));
 
   std::vector<int> f = DiscreteMap(spec, g, symbols, rhs);
-  ControlHistory history = CarryPastControls(spec, g, symbols, f);
+  // The raw delays in steps at the grid point t_i (the first stage for rk4), for counting
+  // where they are clamped.
+  std::vector<int> raw_delays;
+  for (const VaryingDelay& d : varying) raw_delays.push_back(d.steps);
+  ControlHistory history = CarryPastControls(spec, g, symbols, f, raw_delays);
   const int N = n + static_cast<int>(history.controls.size());  // with the carried controls
 
   auto model = std::shared_ptr<ExpressionDynamics>(new ExpressionDynamics());
@@ -303,6 +333,16 @@ std::shared_ptr<const ExpressionDynamics> ExpressionDynamics::Compile(const Mode
   };
   model->jacobian_ = compile_entries(jac);
   model->hessian_ = compile_entries(hess);
+  if (!raw_delays.empty()) {
+    std::vector<std::pair<int, int>> where;
+    for (size_t d = 0; d < raw_delays.size(); ++d) {
+      where.emplace_back(static_cast<int>(d), 0);
+      model->varying_.push_back(varying[d].text + " in the equation of " +
+                                spec.equations[varying_equation[d]].state);
+    }
+    model->delays_ = compile(raw_delays, where);
+    model->max_delay_steps_ = names.max_delay_steps;
+  }
   return model;
 }
 
@@ -382,6 +422,41 @@ void ExpressionDynamics::HessianContractionAt(const WindowView& w, ConstVectorRe
   hessian.setZero();
   for (const Store& s : hessian_.stores)
     hessian(s.row, s.col) = hessian(s.col, s.row) = regs[s.reg];
+}
+
+void ExpressionDynamics::CountClampedDelays(const WindowView& w, ConstVectorRef u, double t,
+                                            int* counts, ModelScratch* scratch) const {
+  if (varying_.empty()) return;
+  std::unique_ptr<ModelScratch> temporary;
+  double* regs = ScratchOf(scratch, temporary).delays.data();
+  LoadInputs(delays_, w, u, t, nullptr, regs);
+  delays_.program.Run(regs);
+  for (const Store& s : delays_.stores) {
+    const double steps = regs[s.reg];
+    if (!(steps >= 0 && steps <= max_delay_steps_)) ++counts[s.row];  // NaN counts too
+  }
+}
+
+std::vector<std::string> ExpressionDynamics::ClampedDelayWarnings(const Matrix& states,
+                                                                  const Matrix& controls,
+                                                                  double dt) const {
+  std::vector<std::string> warnings;
+  if (varying_.empty()) return warnings;
+  std::vector<int> counts(varying_.size(), 0);
+  auto scratch = CreateScratch();
+  const int steps = static_cast<int>(controls.cols());
+  for (int i = 0; i < steps; ++i)
+    CountClampedDelays(WindowView(states.col(k_ + i).data(), n_, k_, i * dt), controls.col(i),
+                       i * dt, counts.data(), scratch.get());
+  for (size_t d = 0; d < varying_.size(); ++d) {
+    if (counts[d] == 0) continue;
+    warnings.push_back("the delay " + varying_[d] + " left [0, max_delay] (" +
+                       std::to_string(max_delay_steps_) + " steps) at " +
+                       std::to_string(counts[d]) + " of " + std::to_string(steps) +
+                       " steps of the returned trajectory and was clamped there (raise "
+                       "model.max_delay or bound what the delay depends on)");
+  }
+  return warnings;
 }
 
 std::shared_ptr<const ExpressionDynamics> CompileModel(const ModelSpec& spec) {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/expr/graph.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <utility>
@@ -22,10 +23,58 @@ bool IsUnary(Op op) {
     case Op::kSinh:
     case Op::kCosh:
     case Op::kAtan:
+    case Op::kKernel:
+    case Op::kClamp:
+    case Op::kClampIn:
       return true;
     default:
       return false;
   }
+}
+
+bool UsesConstant(Op op) {
+  return op == Op::kPowConst || op == Op::kKernel || op == Op::kClamp || op == Op::kClampIn;
+}
+
+// The kernels on half-open intervals [a, b) of x: where a piece of the kernel ends (the linear
+// kernel's kinks, the cubic's jumps of the second derivative), the derivatives are those of the
+// piece to the right, i.e. the derivative in s from above, the same rule for every slot, so
+// that the slot weights' derivatives still sum to the derivative of the interpolated value.
+double LinearKernel(double x, int order) {
+  if (x != x) return x;  // a NaN delay stays NaN (a rejected step), never a silent 0
+  if (x >= -1 && x < 0) return order == 0 ? 1 + x : 1;
+  if (x >= 0 && x < 1) return order == 0 ? 1 - x : -1;
+  return 0;
+}
+
+// Catmull-Rom (Keys, a = -1/2): 3/2 r^3 - 5/2 r^2 + 1 for r = |x| < 1,
+// -1/2 r^3 + 5/2 r^2 - 4 r + 2 for 1 <= r < 2; derivatives in x up to the third.
+double CubicKernel(double x, int order) {
+  if (x != x) return x;
+  const double r = std::abs(x), sign = x < 0 ? -1.0 : 1.0;
+  const bool inner = x >= -1 && x < 1, outer = (x >= -2 && x < -1) || (x >= 1 && x < 2);
+  if (!inner && !outer) return 0;
+  switch (order) {
+    case 0:
+      return inner ? (1.5 * r - 2.5) * r * r + 1 : ((-0.5 * r + 2.5) * r - 4) * r + 2;
+    case 1:
+      return sign * (inner ? (4.5 * r - 5) * r : (-1.5 * r + 5) * r - 4);
+    case 2:
+      return inner ? 9 * r - 5 : -3 * r + 5;
+    default:
+      return sign * (inner ? 9 : -3);
+  }
+}
+
+double Kernel(double x, double code) {
+  const int c = static_cast<int>(code);
+  return c / 4 == 0 ? LinearKernel(x, c % 4) : CubicKernel(x, c % 4);
+}
+
+// Whether a kernel node's derivative is zero almost everywhere (piecewise constant).
+bool KernelDerivativeVanishes(double code) {
+  const int c = static_cast<int>(code);
+  return c % 4 >= (c / 4 == 0 ? 1 : 3);
 }
 
 std::uint64_t Bits(double value) {
@@ -78,6 +127,12 @@ double Apply(Op op, double a, double b, double c) {
       return std::atan(a);
     case Op::kAtan2:
       return std::atan2(a, b);
+    case Op::kKernel:
+      return Kernel(a, c);
+    case Op::kClamp:
+      return a != a ? a : std::min(std::max(a, 0.0), c);
+    case Op::kClampIn:
+      return a >= 0 && a < c ? 1.0 : 0.0;  // from above at both ends, as the kernels
   }
   return 0;
 }
@@ -117,7 +172,7 @@ int Graph::Variable(int symbol) { return Intern(Op::kVar, symbol, -1, 0.0); }
 
 int Graph::Make(Op op, int a, int b, double c) {
   if (IsUnary(op)) b = -1;
-  if (op != Op::kPowConst) c = 0;
+  if (!UsesConstant(op)) c = 0;
   return Simplify(op, a, b, c);
 }
 
@@ -235,6 +290,13 @@ int Graph::DerivativeOf(int id, const std::vector<int>& d) {
       return Div(da, Add(one_, Mul(a, a)));
     case Op::kAtan2:  // atan2(y, x)' = (x y' - y x') / (x^2 + y^2)
       return Div(Sub(Mul(b, da), Mul(a, db)), Add(Mul(a, a), Mul(b, b)));
+    case Op::kKernel:
+      if (KernelDerivativeVanishes(n.c)) return zero_;
+      return Mul(Make(Op::kKernel, a, -1, n.c + 1), da);
+    case Op::kClamp:
+      return Mul(Make(Op::kClampIn, a, -1, n.c), da);
+    case Op::kClampIn:
+      return zero_;
   }
   return zero_;
 }
@@ -368,6 +430,14 @@ std::vector<int> Graph::Gradient(const std::vector<int>& roots, const std::vecto
         add(b, Neg(Mul(q, a)));
         break;
       }
+      case Op::kKernel:
+        if (!KernelDerivativeVanishes(n.c)) add(a, Mul(bar, Make(Op::kKernel, a, -1, n.c + 1)));
+        break;
+      case Op::kClamp:
+        add(a, Mul(bar, Make(Op::kClampIn, a, -1, n.c)));
+        break;
+      case Op::kClampIn:
+        break;
     }
   }
   std::unordered_map<int, int> variable;  // symbol -> its node, for the reachable variables

@@ -67,8 +67,9 @@ struct Token {
 
 class Parser {
  public:
-  Parser(const std::string& text, const NameSpace& names, Graph& graph, SymbolTable& symbols)
-      : text_(text), names_(names), graph_(graph), symbols_(symbols) {
+  Parser(const std::string& text, const NameSpace& names, Graph& graph, SymbolTable& symbols,
+         std::vector<VaryingDelay>* varying)
+      : text_(text), names_(names), graph_(graph), symbols_(symbols), varying_(varying) {
     Advance();
   }
 
@@ -394,14 +395,28 @@ class Parser {
            "',' and the " + std::string(seconds ? "delay in seconds" : "number of steps"));
     const size_t amount_at = token_.begin;
     const int amount = Expression();
+    const size_t end = token_.end;  // of the ')' (Expect checks it is one)
     Expect(Tok::kRParen, "')' to close the '(' at column " + std::to_string(open.begin + 1));
     --depth_;
-    if (!graph_.IsConstant(amount))
-      throw Failure{
-          amount_at,
-          std::string("a constant ") + (seconds ? "delay (numbers and parameters only)"
-                                                : "number of steps (numbers and parameters only)"),
-          "an expression of states, controls or t", ""};
+    // The window slot `lag` of the delayed name (a past control for a control).
+    const auto slot = [&](int lag) {
+      return graph_.Variable(control ? symbols_.Control(declared.index, lag)
+                                     : symbols_.State(declared.index, lag));
+    };
+    if (!graph_.IsConstant(amount)) {
+      const std::string what = seconds ? "delay" : "lag";
+      // < 0: max_delay is given but unusable, already an issue of its own.
+      if (names_.max_delay_steps < 0) return graph_.zero();
+      if (names_.max_delay_steps == 0)
+        throw Failure{
+            amount_at,
+            std::string(seconds ? "model.max_delay (seconds)" : "model.max_delay (steps)") +
+                " for a " + what + " that varies",
+            "a " + what + " that depends on states, controls or t, and no model.max_delay", ""};
+      const int raw = seconds ? graph_.Div(amount, graph_.Constant(names_.dt)) : amount;
+      if (varying_) varying_->push_back({raw, text_.substr(t.begin, end - t.begin)});
+      return VaryingValue(slot, graph_.Make(Op::kClamp, raw, -1, names_.max_delay_steps));
+    }
     const double value = graph_.node(amount).c;
     double steps = value;
     if (seconds) {
@@ -409,12 +424,6 @@ class Parser {
       if (!std::isfinite(value))
         throw Failure{amount_at, "a finite delay (seconds)", Number(value), ""};
       steps = value / names_.dt;
-      const std::optional<double> whole = WholeDelaySteps(steps);
-      if (!whole)
-        throw Failure{amount_at,
-                      "a whole multiple of dt = " + Number(names_.dt) + " (within 1e-9 steps)",
-                      Number(value) + " s = " + Number(steps) + " steps", ""};
-      steps = *whole;
     } else {
       if (!(value >= 0) || value != std::floor(value))
         throw Failure{amount_at, "a non-negative whole number of steps", Number(value), ""};
@@ -422,15 +431,60 @@ class Parser {
     if (steps > kMaxLag)
       throw Failure{amount_at, "at most " + std::to_string(kMaxLag) + " steps",
                     Number(steps) + " steps", ""};
-    const int lag = static_cast<int>(steps);
-    return graph_.Variable(control ? symbols_.Control(declared.index, lag)
-                                   : symbols_.State(declared.index, lag));
+    // A whole delay is its slot exactly (the same program as before fractional delays existed).
+    if (const std::optional<double> whole = WholeDelaySteps(steps))
+      return slot(static_cast<int>(*whole));
+    const int l = static_cast<int>(std::floor(steps));
+    return FractionalValue(slot, l, steps - l);
+  }
+
+  // s = l + theta (0 < theta < 1) steps back, with constant weights (exact derivatives follow).
+  //   linear: (1 - theta) X_l + theta X_{l+1}
+  //   cubic:  the Hermite cubic between X_l and X_{l+1} with the Catmull-Rom slopes
+  //           (X_{l+1} - X_{l-1}) / 2 and (X_{l+2} - X_l) / 2 per step of lag; at l = 0 the
+  //           one-sided X_1 - X_0 (no newer slot exists). In time these are the slopes
+  //           (X_{l-1} - X_{l+1}) / 2 and (X_l - X_{l+2}) / 2 and X_0 - X_1.
+  template <class Slot>
+  int FractionalValue(const Slot& slot, int l, double theta) {
+    const auto term = [&](double w, int lag) { return graph_.Mul(graph_.Constant(w), slot(lag)); };
+    if (!names_.cubic) return graph_.Add(term(1 - theta, l), term(theta, l + 1));
+    const double h00 = (2 * theta - 3) * theta * theta + 1, h10 = ((theta - 2) * theta + 1) * theta;
+    const double h01 = (3 - 2 * theta) * theta * theta, h11 = (theta - 1) * theta * theta;
+    if (l == 0)
+      return graph_.Add(graph_.Add(term(h00 - h10 - h11 / 2, 0), term(h01 + h10, 1)),
+                        term(h11 / 2, 2));
+    return graph_.Add(graph_.Add(term(-h10 / 2, l - 1), term(h00 - h11 / 2, l)),
+                      graph_.Add(term(h01 + h10 / 2, l + 1), term(h11 / 2, l + 2)));
+  }
+
+  // A delay of s steps, a node clamped to [0, L]: sum_l w_l(s) X_l with w_l(s) = K(s - l), K
+  // the hat max(0, 1 - |x|) (linear) or the Catmull-Rom kernel (cubic), which for a constant s
+  // are the weights of FractionalValue. The cubic one reads a newer slot X_{-1} for s < 1: as
+  // the one-sided slope there, it is the extrapolation 2 X_0 - X_1. Slots 0..L (linear) or
+  // 0..L+1 (cubic) all enter f (the window holds them); their derivatives include the
+  // derivative of the weights through s (the kernel op's rule).
+  template <class Slot>
+  int VaryingValue(const Slot& slot, int s) {
+    const int L = names_.max_delay_steps;
+    const double kind = names_.cubic ? 1 : 0;
+    const auto weight = [&](int l) {
+      return graph_.Make(Op::kKernel, graph_.Sub(s, graph_.Constant(l)), -1, KernelCode(kind, 0));
+    };
+    int sum = graph_.zero();
+    for (int l = 0; l <= L + (names_.cubic ? 1 : 0); ++l)
+      sum = graph_.Add(sum, graph_.Mul(weight(l), slot(l)));
+    if (names_.cubic) {
+      const int ghost = graph_.Sub(graph_.Mul(graph_.Constant(2.0), slot(0)), slot(1));
+      sum = graph_.Add(sum, graph_.Mul(weight(-1), ghost));
+    }
+    return sum;
   }
 
   const std::string& text_;
   const NameSpace& names_;
   Graph& graph_;
   SymbolTable& symbols_;
+  std::vector<VaryingDelay>* varying_;
   Token token_;
   int depth_ = 0;
 };
@@ -530,9 +584,9 @@ void CheckNames(const std::vector<std::string>& states, const std::vector<std::s
 
 int ParseExpression(const std::string& text, const NameSpace& names, Graph& graph,
                     SymbolTable& symbols, const ExpressionIssue& where,
-                    std::vector<ExpressionIssue>& issues) {
+                    std::vector<ExpressionIssue>& issues, std::vector<VaryingDelay>* varying) {
   try {
-    Parser parser(text, names, graph, symbols);
+    Parser parser(text, names, graph, symbols, varying);
     return parser.Parse();
   } catch (const Failure& f) {
     ExpressionIssue issue = where;

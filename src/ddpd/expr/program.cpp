@@ -85,6 +85,11 @@ void Program::Run(double* r) const {
       case Op::kAtan2:
         v = std::atan2(a, r[in.b]);
         break;
+      case Op::kKernel:
+      case Op::kClamp:
+      case Op::kClampIn:
+        v = Apply(in.op, a, 0.0, in.c);  // a few per delay: the call is not the cost
+        break;
       default:
         v = 0;
         break;  // kConst, kVar never appear as instructions

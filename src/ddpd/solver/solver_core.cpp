@@ -579,6 +579,7 @@ std::vector<std::string> SolveSummary::Warnings() const {
         << "): the written feed-forward and gains may have lost most of their digits";
     warnings.push_back(out.str());
   }
+  warnings.insert(warnings.end(), model_warnings.begin(), model_warnings.end());
   return warnings;
 }
 

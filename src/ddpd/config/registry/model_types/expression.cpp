@@ -19,6 +19,10 @@ void ExpressionModelSpec::AddJson(const ModelConfig&, nlohmann::json& model) con
   nlohmann::json equations = nlohmann::json::object();
   for (const auto& e : source.equations) equations[e.state] = e.text;
   model["equations"] = equations;
+  // Only when set: the resolved config of a model without them reads as before.
+  if (source.delay_interpolation == expr::ModelSpec::Interpolation::kCubic)
+    model["delay_interpolation"] = "cubic";
+  if (source.max_delay != 0) model["max_delay"] = source.max_delay;
 }
 
 std::vector<std::string> ReadNameList(MapReader& section, const std::string& key, bool required) {
@@ -108,6 +112,14 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
     s.method = section.Choice("integrator", {"euler", "rk4"}, false).value_or("euler") == "rk4"
                    ? expr::ModelSpec::Method::kRk4
                    : expr::ModelSpec::Method::kEuler;
+  if (section.Has("delay_interpolation") &&
+      section.Choice("delay_interpolation", {"linear", "cubic"}, false).value_or("linear") ==
+          "cubic")
+    s.delay_interpolation = expr::ModelSpec::Interpolation::kCubic;
+  if (section.Has("max_delay"))
+    if (const auto v =
+            ReadNumber(section.log(), section.Get("max_delay"), section.PathOf("max_delay")))
+      s.max_delay = *v;
   s.states = ReadNameList(section, "states", true);
   s.controls = ReadNameList(section, "controls", true);
   std::vector<YAML::Node> parameter_nodes;
@@ -179,6 +191,10 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
                 return {parameter_nodes[issue.index],
                         section.PathOf("parameters") + "." + issue.name};
               return {section.Get("parameters"), section.PathOf("parameters")};
+            case expr::Part::kModel:
+              if (issue.name == "max_delay" && section.Has("max_delay"))
+                return {section.Get("max_delay"), section.PathOf("max_delay")};
+              return {section.node(), section.PathOf("equations")};
             default:
               return {section.node(), section.PathOf("equations")};
           }
@@ -201,17 +217,20 @@ ModelSizesKnown ReadDiscrete(MapReader& section, ModelConfig& m) {
 }  // namespace
 
 const ModelTypeEntry& OdeModelType() {
-  static const ModelTypeEntry entry{
-      "ode",
-      {"dt", "integrator", "states", "controls", "parameters", "equations"},
-      false,
-      &ReadOde};
+  static const ModelTypeEntry entry{"ode",
+                                    {"dt", "integrator", "states", "controls", "parameters",
+                                     "equations", "delay_interpolation", "max_delay"},
+                                    false,
+                                    &ReadOde};
   return entry;
 }
 
 const ModelTypeEntry& DiscreteModelType() {
   static const ModelTypeEntry entry{
-      "discrete", {"dt", "states", "controls", "parameters", "equations"}, false, &ReadDiscrete};
+      "discrete",
+      {"dt", "states", "controls", "parameters", "equations", "delay_interpolation", "max_delay"},
+      false,
+      &ReadDiscrete};
   return entry;
 }
 
