@@ -6,6 +6,9 @@
 // The first byte's higher digits (data[0] / 3 % 4) add 0, 100, 3000 or 20000 controls c0, c1, ...
 // and as many parameters q0, q1, ... that the equations may name (huge models: the compiler's
 // tables and name checks must stay linear in them, within libFuzzer's -malloc_limit_mb).
+// Its remaining bits pick the delay forms: data[0] / 12 % 2 cubic interpolation between slots,
+// / 24 % 2 a max_delay of 0.5 (seconds for ode, steps for discrete) that allows varying delays,
+// / 48 % 2 past controls carried for a cost (u to lag 3) and a least window of 4.
 // Whatever compiles is evaluated (Next, Jacobian, Hessian contraction, cost derivatives) at a
 // fixed point. A clean ExpressionError is the expected answer to a bad input; any other
 // exception, a crash or a sanitizer report is a finding, and so is an issue whose column lies
@@ -76,6 +79,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   spec.controls = {"u"};
   spec.parameters = {{"a", 0.5}, {"tau", 0.2}};
   spec.equations = {{"x", lines[0]}, {"y", lines[1]}};
+  if ((data[0] / 12) % 2) spec.delay_interpolation = expr::ModelSpec::Interpolation::kCubic;
+  if ((data[0] / 24) % 2) spec.max_delay = 0.5;
+  const bool carried = (data[0] / 48) % 2;
+  if (carried) {
+    spec.control_history_lags = {3};
+    spec.min_window = 4;
+  }
   constexpr int kExtra[] = {0, 100, 3000, 20000};
   const int extra = kExtra[(data[0] / 3) % 4];
   for (int i = 0; i < extra; ++i) {
@@ -95,8 +105,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         const int n = 2 + (history ? static_cast<int>(history->controls.size()) : 0);
         fuzz::Check(f->state_dim() == n && f->control_dim() == 1 + extra, "wrong sizes");
         fuzz::Check(f->model_state_dim() == 2, "wrong model state count");
-        fuzz::Check(!f->active_blocks().empty() && f->active_blocks().back() == k,
+        // k is the last active block unless a cost's lags or the least window ask for more.
+        fuzz::Check(!f->active_blocks().empty() && f->active_blocks().back() <= k &&
+                        (carried || f->active_blocks().back() == k),
                     "active blocks do not end at k");
+        fuzz::Check(!carried || (k >= 4 && history && history->controls[0] == 0 &&
+                                 history->longest_lag[0] >= 3),
+                    "the carried lags or the least window are not honoured");
         if (k > 10000) return;  // a legitimately long window; the model itself does not depend on k
         if (extra > 100) return;  // dense s x s evaluation buffers: legitimately large
         Matrix window = Matrix::Constant(n, k + 1, 0.3);
@@ -109,7 +124,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         f->NextAt(w, u, 0.4, next, scratch.get());
         f->JacobianAt(w, u, 0.4, jac, scratch.get());
         f->HessianContractionAt(w, u, 0.4, lambda, hess, scratch.get());
+        std::vector<int> clamped(f->num_varying_delays(), 0);
+        f->CountClampedDelays(w, u, 0.4, clamped.data(), scratch.get());
         fuzz::Check(Symmetric(hess), "the Hessian contraction is not symmetric");
+        for (int c : clamped) fuzz::Check(c == 0 || c == 1, "a clamp counted more than once");
         for (int h = 2; h < n; ++h)  // p next = the current control
           fuzz::Check(next[h] == u[history->controls[h - 2]], "a carried control is not copied");
       },
