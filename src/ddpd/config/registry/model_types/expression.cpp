@@ -40,6 +40,10 @@ void ExpressionModelSpec::AddJson(const ModelConfig&, nlohmann::json& model) con
   nlohmann::json equations = nlohmann::json::object();
   for (const auto& e : source.equations) equations[e.state] = e.text;
   model["equations"] = equations;
+  // Only when set: the resolved config of a model without them reads as before.
+  if (source.delay_interpolation == expr::ModelSpec::Interpolation::kCubic)
+    model["delay_interpolation"] = "cubic";
+  if (source.max_delay != 0) model["max_delay"] = source.max_delay;
 }
 
 std::vector<std::string> ReadNameList(MapReader& section, const std::string& key, bool required) {
@@ -137,6 +141,14 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
                       "expected no integrator (a discrete model gives x_{i+1} itself), found " +
                           Describe(section.Get("integrator")));
   }
+  if (section.Has("delay_interpolation") &&
+      section.Choice("delay_interpolation", {"linear", "cubic"}, false).value_or("linear") ==
+          "cubic")
+    s.delay_interpolation = expr::ModelSpec::Interpolation::kCubic;
+  if (section.Has("max_delay"))
+    if (const auto v =
+            ReadNumber(section.log(), section.Get("max_delay"), section.PathOf("max_delay")))
+      s.max_delay = *v;
   s.states = ReadNameList(section, "states", true);
   s.controls = ReadNameList(section, "controls", true);
   std::vector<YAML::Node> parameter_nodes;
@@ -234,18 +246,21 @@ ModelSizesKnown ReadDiscrete(MapReader& section, ModelConfig& m) {
 }  // namespace
 
 const ModelTypeEntry& OdeModelType() {
-  static const ModelTypeEntry entry{
-      "ode",
-      {"dt", "integrator", "newton_tolerance", "newton_max_iterations", "states", "controls",
-       "parameters", "equations"},
-      false,
-      &ReadOde};
+  static const ModelTypeEntry entry{"ode",
+                                    {"dt", "integrator", "newton_tolerance",
+                                     "newton_max_iterations", "states", "controls", "parameters",
+                                     "equations", "delay_interpolation", "max_delay"},
+                                    false,
+                                    &ReadOde};
   return entry;
 }
 
 const ModelTypeEntry& DiscreteModelType() {
   static const ModelTypeEntry entry{
-      "discrete", {"dt", "states", "controls", "parameters", "equations"}, false, &ReadDiscrete};
+      "discrete",
+      {"dt", "states", "controls", "parameters", "equations", "delay_interpolation", "max_delay"},
+      false,
+      &ReadDiscrete};
   return entry;
 }
 
