@@ -17,6 +17,7 @@
 #include <catch2/catch.hpp>
 #include <csignal>
 
+#include "ddpd/expr/expression_cost.hpp"
 #include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/solver/backward_pass.hpp"
 #include "ddpd/solver/solver.hpp"
@@ -229,6 +230,54 @@ TEST_CASE("long inner dimensions: backends agree on a delayed RNN (n = 10, k = 3
   SolverOptions options;
   options.method = method;
   CheckSameIterates(problem, options, 5);
+}
+
+// A cost that couples window blocks (lag() in an expression cost: cross Hessians L_{x^j x^l}
+// and L_{x^j u} for j >= 1) on the linear models above, a fixed-size pass and the run-time one:
+// the structured pass's extra coupling step against the dense pass's full matrices, for the
+// first backward pass and the first iterates. The cost is not quadratic (cosh, a quartic), so
+// full DDP and iLQR differ.
+TEST_CASE("a cost on several lags: backends agree", "[backends][linear][lags]") {
+  const auto sizes = GENERATE(std::pair<int, int>{2, 1}, std::pair<int, int>{5, 3});
+  const Method method = GENERATE(Method::kDdp, Method::kIlqr);
+  INFO("n = " << sizes.first << ", m = " << sizes.second << ", method " << ToString(method));
+  const int n = sizes.first, m = sizes.second, k = 3;
+  std::mt19937 rng(29 + n);
+  LinearQuadraticData d = MakeLinearQuadratic(rng, n, m, k, 20, CostWindow::kHistory, {});
+  expr::CostSpec spec;
+  for (int r = 1; r <= n; ++r) spec.states.push_back("x" + std::to_string(r));
+  for (int c = 1; c <= m; ++c) spec.controls.push_back("u" + std::to_string(c));
+  spec.num_delays = k;
+  std::string stage = "0.1*u1^2*(1 + lag(x1, 2)^2) + 0.3*u1*lag(x1, 3)";
+  std::string terminal = "0";
+  for (int r = 1; r <= n; ++r) {
+    const std::string x = "x" + std::to_string(r);
+    stage += " + 2*(" + x + " - lag(" + x + ", 1))^2 + 0.5*" + x + "^2 + 0.05*(" + x + " - lag(" +
+             x + ", 2))^4";
+    terminal += " + cosh(" + x + " - lag(" + x + ", 3)) + " + x + "^2";
+  }
+  for (int c = 1; c <= m; ++c) stage += " + 0.2*u" + std::to_string(c) + "^2";
+  spec.expression = stage;
+  d.problem.stage_cost = expr::CompileCost(spec);
+  spec.terminal = true;
+  spec.expression = terminal;
+  d.problem.terminal_cost = expr::CompileCost(spec);
+  REQUIRE(d.problem.stage_cost->coupling().control_blocks == std::vector<int>{2, 3});
+  REQUIRE(d.problem.terminal_cost->coupling().state_pairs ==
+          std::vector<std::pair<int, int>>{{0, 3}});
+
+  const Trajectory nominal = RolloutControls(d.problem, Matrix::Zero(m, d.problem.horizon));
+  const PolicyPair p = RunBothPasses(d.problem, nominal, {method, RegularizationType::kState, 1.0});
+  REQUIRE(p.structured_ok);
+  REQUIRE(p.dense_ok);
+  CheckSamePolicy(d.problem, p.structured, p.dense);
+  CHECK(RelativeDifference(p.structured_expected.linear, p.dense_expected.linear) <
+        kBackendTolerance);
+  CHECK(RelativeDifference(p.structured_expected.quadratic, p.dense_expected.quadratic) <
+        kBackendTolerance);
+  SolverOptions options;
+  options.method = method;
+  CheckSameIterates(d.problem, options, 5);
 }
 
 TEST_CASE("Solver::policy() after the last iteration belongs to the returned trajectory",

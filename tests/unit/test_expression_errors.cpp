@@ -261,7 +261,7 @@ TEST_CASE("every equation's first error is reported at once", "[expr][errors]") 
   }
 }
 
-TEST_CASE("costs: no control in a terminal cost, no lag in any cost", "[expr][errors]") {
+TEST_CASE("costs: no control in a terminal cost, no lag beyond the window", "[expr][errors]") {
   expr::CostSpec spec;
   spec.states = {"x1", "x2"};
   spec.controls = {"u1"};
@@ -289,9 +289,25 @@ TEST_CASE("costs: no control in a terminal cost, no lag in any cost", "[expr][er
     REQUIRE(e.issues().size() == 1);
     CHECK(e.issues()[0].part == Part::kStageCost);
     CHECK(e.issues()[0].column == 8);
-    CHECK(e.issues()[0].expected ==
-          "no lag() in a cost (it depends on the current state, the control, parameters and t)");
+    CHECK(e.issues()[0].expected == "a lag of at most 0 steps (the model's window)");
+    CHECK(e.issues()[0].found == "lag 1 of the state 'x2'");
+    CHECK(e.issues()[0].hint.find("built-in model's window is its own delay") !=
+          std::string::npos);
   }
+  // The column is the offending call's, not the first lag's.
+  spec.num_delays = 2;
+  spec.expression = "lag(x1, 2) + (x1 - lag(x2, 3))^2";
+  try {
+    expr::CompileCost(spec);
+    FAIL("no error");
+  } catch (const ExpressionError& e) {
+    REQUIRE(e.issues().size() == 1);
+    CHECK(e.issues()[0].column == 20);
+    CHECK(e.issues()[0].found == "lag 3 of the state 'x2'");
+  }
+  spec.expression = "lag(x1, 2) + (x1 - lag(x2, 2))^2";
+  CHECK(expr::CompileCost(spec)->coupling().state_pairs ==
+        std::vector<std::pair<int, int>>{{0, 2}});
 }
 
 TEST_CASE("a model too large to compile within the budget is a clean error", "[expr][errors]") {

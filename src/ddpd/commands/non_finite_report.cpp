@@ -124,6 +124,7 @@ std::string DescribeNonFinite(const io::ProblemConfig& config, const Problem& pr
     CostScratch* s = terminal ? costs.terminal.get() : costs.stage.get();
     const double* u_data = terminal ? nullptr : u.data();
     cost.Resize(n, terminal ? 0 : m, problem.num_delays() + 1);
+    cost.FitCoupling(n, terminal ? 0 : m, l.coupling());
     if (const double value = l.Value(w, u, s); !std::isfinite(value))
       return fmt::format("{} is {} at {}", CostName(naming, terminal), Text(value),
                          At(naming, i, w, u_data));
@@ -133,7 +134,10 @@ std::string DescribeNonFinite(const io::ProblemConfig& config, const Problem& pr
         return fmt::format("{}: its {} with respect to {} is {} at {}", CostName(naming, terminal),
                            d == &cost.state_gradient ? "derivative" : "second derivative",
                            naming.states[e % n], Text(d->data()[e]), At(naming, i, w, u_data));
-    for (const Matrix* d : {&cost.cross_hessian, &cost.control_hessian})
+    if (!cost.pair_hessian.allFinite())
+      return fmt::format("{}: a second derivative across lags is not finite at {}",
+                         CostName(naming, terminal), At(naming, i, w, u_data));
+    for (const Matrix* d : {&cost.cross_hessian, &cost.block_cross_hessian, &cost.control_hessian})
       if (!terminal && !d->allFinite())
         return fmt::format(
             "{}: a second derivative with respect to the controls is not finite "

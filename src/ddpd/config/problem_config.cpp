@@ -7,6 +7,7 @@
 
 #include "ddpd/config/config_document.hpp"
 #include "ddpd/config/constraints_config.hpp"
+#include "ddpd/config/registry/cost_types/expression.hpp"
 #include "ddpd/config/yaml_reader.hpp"
 
 namespace ddpd::io {
@@ -206,6 +207,7 @@ void ReadPlant(MapReader& parent, ProblemConfig& config, bool dims_known, bool d
     ModelSizesKnown plant_known;
     if (plant.Has("model")) {
       MapReader model = plant.Map("model");
+      plant_model.cost_texts = config.model.cost_texts;  // the plant carries the cost's lags too
       plant_known = ReadModelSection(model, plant_model);
       model.Finish();
     } else {  // plant.model defaults to the problem's model (e.g. only another initial_history)
@@ -384,6 +386,11 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   if (!root.Has("model"))
     log.Add(document, "model",
             "missing required key (expected a mapping with type: " + ModelTypeList() + ")");
+  // The lags an expression cost reads, for the model to carry (before it compiles).
+  if (document.IsMap())
+    for (const auto& entry : document)
+      if (entry.first.IsScalar() && entry.first.Scalar() == "cost")
+        config.model.cost_texts = ExpressionCostTexts(entry.second);
   const ModelSizesKnown known = ReadModelSection(model, config.model);
   model.Finish();
   const bool sized = known.dims, delay_known = known.delay;

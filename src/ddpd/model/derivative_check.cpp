@@ -85,20 +85,26 @@ void CheckDynamics(const DelayedDynamics& f, Point& p, const Vector& lambda, dou
 }
 
 // Stage (m > 0) or terminal (u empty) cost: gradient from values, Hessian from gradients. The
-// full state Hessian is differenced, so the block-separability the solver relies on (no
-// coupling between different blocks) is checked too: its off-diagonal blocks must be zero.
+// full state Hessian and the full state-control Hessian are differenced, so the structure the
+// solver relies on is checked too: every block the cost does not declare (an off-diagonal block
+// not in coupling(), L_{x^j u} for j >= 1 not in it) must be zero. A coupled cost's declared
+// blocks are also reported one by one.
 void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int point, int i,
                Recorder& out) {
   const int n = static_cast<int>(p.window.rows()), blocks = static_cast<int>(p.window.cols());
   const int m = static_cast<int>(p.u.size());
   CostDerivatives analytic, plus, minus;
-  for (CostDerivatives* d : {&analytic, &plus, &minus}) d->Resize(n, m, blocks);
+  for (CostDerivatives* d : {&analytic, &plus, &minus}) {
+    d->Resize(n, m, blocks);
+    d->FitCoupling(n, m, cost.coupling());
+  }
   const auto scratch = cost.CreateScratch();
   cost.Derivatives(p.View(), p.u, analytic, scratch.get());
   const int states = n * blocks;
   Matrix numeric_gradient(n, blocks);
   Vector numeric_control_gradient(m);
-  Matrix numeric_state_hessian(states, states), numeric_cross(n, m), numeric_control_hessian(m, m);
+  Matrix numeric_state_hessian(states, states), numeric_cross(states, m),
+      numeric_control_hessian(m, m);
   const auto flat = [&](const Matrix& g) { return Eigen::Map<const Vector>(g.data(), g.size()); };
   for (int c = 0; c < states + m; ++c) {
     const int j = c / n, r = c % n;
@@ -116,8 +122,8 @@ void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int
       numeric_gradient(r, j) = slope;
       numeric_state_hessian.col(c) =
           (flat(plus.state_gradient) - flat(minus.state_gradient)) / (2 * h);
-      if (m > 0 && j == 0)  // d2L / dx^0_r du
-        numeric_cross.row(r) =
+      if (m > 0)  // d2L / dx^j_r du
+        numeric_cross.row(c) =
             ((plus.control_gradient - minus.control_gradient) / (2 * h)).transpose();
     } else {
       numeric_control_gradient[c - states] = slope;
@@ -125,20 +131,44 @@ void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int
           (plus.control_gradient - minus.control_gradient) / (2 * h);
     }
   }
-  // The analytic state Hessian is block diagonal: block j of state_hessian on the diagonal.
+  // The analytic Hessians: block j of state_hessian on the diagonal, the declared pairs off it;
+  // cross_hessian in block 0 of L_xu, the declared blocks below it.
+  const CostCoupling& coupling = cost.coupling();
   Matrix analytic_state_hessian = Matrix::Zero(states, states);
   for (int j = 0; j < blocks; ++j)
     if (cost.HasStateHessianBlock(j))
       analytic_state_hessian.block(j * n, j * n, n, n) =
           analytic.state_hessian.middleCols(j * n, n);
+  for (size_t q = 0; q < coupling.state_pairs.size(); ++q) {
+    const auto [j, l] = coupling.state_pairs[q];
+    const auto block = analytic.pair_hessian.middleCols(static_cast<Eigen::Index>(q) * n, n);
+    analytic_state_hessian.block(j * n, l * n, n, n) = block;
+    analytic_state_hessian.block(l * n, j * n, n, n) = block.transpose();
+  }
+  Matrix analytic_cross = Matrix::Zero(states, m);
+  analytic_cross.topRows(n) = analytic.cross_hessian;
+  for (size_t q = 0; q < coupling.control_blocks.size(); ++q)
+    analytic_cross.middleRows(coupling.control_blocks[q] * n, n) =
+        analytic.block_cross_hessian.middleCols(static_cast<Eigen::Index>(q) * m, m);
   const std::string prefix = terminal ? "L_N," : "L_";
   out.Add(prefix + "x", RelativeError(analytic.state_gradient, numeric_gradient), point, i);
   out.Add(prefix + "xx", RelativeError(analytic_state_hessian, numeric_state_hessian), point, i);
   if (m > 0) {
     out.Add("L_u", RelativeError(analytic.control_gradient, numeric_control_gradient), point, i);
-    out.Add("L_ux", RelativeError(analytic.cross_hessian, numeric_cross), point, i);
+    out.Add("L_ux", RelativeError(analytic_cross, numeric_cross), point, i);
     out.Add("L_uu", RelativeError(analytic.control_hessian, numeric_control_hessian), point, i);
   }
+  for (const auto& [j, l] : coupling.state_pairs)
+    out.Add(prefix + "xx[j=" + std::to_string(j) + ",l=" + std::to_string(l) + "]",
+            RelativeError(analytic_state_hessian.block(j * n, l * n, n, n),
+                          numeric_state_hessian.block(j * n, l * n, n, n)),
+            point, i);
+  if (m > 0)
+    for (int j : coupling.control_blocks)
+      out.Add(
+          "L_ux[j=" + std::to_string(j) + "]",
+          RelativeError(analytic_cross.middleRows(j * n, n), numeric_cross.middleRows(j * n, n)),
+          point, i);
 }
 
 }  // namespace
@@ -151,9 +181,11 @@ double DerivativeCheckBytes(const Problem& problem) {
   // jac_down (n x s), up, down, lambda (n).
   const double dynamics = 2 * s * s + 4 * n * s + 3 * n;
   // CheckCost: analytic_state_hessian and numeric_state_hessian (states x states), three
-  // CostDerivatives (n x (k+1), m, n x n(k+1), n x m, m x m) and the differenced gradients.
+  // CostDerivatives (n x (k+1), m, n x n(k+1), n x m, m x m), the differenced gradients and the
+  // analytic and numeric state-control Hessians (states x m); a coupled cost's few cross blocks
+  // are not counted.
   const double derivatives = states + m + n * states + n * m + m * m;
-  const double cost = 2 * states * states + 3 * derivatives + states + n * m + m * m + m;
+  const double cost = 2 * states * states + 3 * derivatives + states + 2 * states * m + m * m + m;
   // The point: a window n x (k+1) and u; the models' scratch (registers) is small beside these.
   const double point = states + m;
   // The two checks run one after the other; the larger is what is live at once.

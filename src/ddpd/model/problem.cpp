@@ -11,6 +11,21 @@ void CostDerivatives::Resize(int n, int m, int num_blocks) {
   state_hessian.setZero(n, n * num_blocks);
   cross_hessian.setZero(n, m);
   control_hessian.setZero(m, m);
+  pair_hessian.resize(n, 0);
+  block_cross_hessian.resize(n, 0);
+}
+
+void CostDerivatives::FitCoupling(int n, int m, const CostCoupling& coupling) {
+  const Eigen::Index pairs = static_cast<Eigen::Index>(coupling.state_pairs.size()) * n;
+  const Eigen::Index blocks = static_cast<Eigen::Index>(coupling.control_blocks.size()) * m;
+  if (pair_hessian.rows() != n || pair_hessian.cols() < pairs) pair_hessian.setZero(n, pairs);
+  if (block_cross_hessian.rows() != n || block_cross_hessian.cols() < blocks)
+    block_cross_hessian.setZero(n, blocks);
+}
+
+const CostCoupling& WindowCost::coupling() const {
+  static const CostCoupling kNone;
+  return kNone;
 }
 
 std::string Problem::Validate() const {

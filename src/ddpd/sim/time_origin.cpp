@@ -62,6 +62,7 @@ class ShiftedCost final : public WindowCost {
     inner_->Derivatives(shift_(w), u, out, scratch);
   }
   bool HasStateHessianBlock(int j) const override { return inner_->HasStateHessianBlock(j); }
+  const CostCoupling& coupling() const override { return inner_->coupling(); }
 
  private:
   std::shared_ptr<const WindowCost> inner_;

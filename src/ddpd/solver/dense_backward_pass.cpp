@@ -80,6 +80,8 @@ DenseBackwardPass::DenseBackwardPass(const Problem& problem,
       gains_t_(size_, m_),
       eigen_(m_) {
   cost_.Resize(n_, m_, k_ + 1);
+  cost_.FitCoupling(n_, m_, problem.stage_cost->coupling());
+  cost_.FitCoupling(n_, m_, problem.terminal_cost->coupling());
 }
 
 }  // namespace
@@ -106,6 +108,17 @@ void DenseBackwardPass::AugmentedCost(const WindowCost& cost, const WindowView& 
   }
   l_wu_.setZero();
   l_wu_.topRows(n_) = cost_.cross_hessian;
+  // The cross-block terms of a cost that couples lags, mirrored into the full matrix.
+  const CostCoupling& coupling = cost.coupling();
+  for (size_t p = 0; p < coupling.state_pairs.size(); ++p) {
+    const auto [j, l] = coupling.state_pairs[p];
+    const auto block = cost_.pair_hessian.middleCols(static_cast<Eigen::Index>(p) * n_, n_);
+    l_ww_.block(j * n_, l * n_, n_, n_) = block;
+    l_ww_.block(l * n_, j * n_, n_, n_) = block.transpose();
+  }
+  for (size_t q = 0; q < coupling.control_blocks.size(); ++q)
+    l_wu_.middleRows(coupling.control_blocks[q] * n_, n_) =
+        cost_.block_cross_hessian.middleCols(static_cast<Eigen::Index>(q) * m_, m_);
   l_u_ = cost_.control_gradient;
   l_uu_ = cost_.control_hessian;
 }

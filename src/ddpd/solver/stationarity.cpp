@@ -17,6 +17,9 @@ FinalChecks::FinalChecks(const Problem& problem)
       step_(problem.state_dim(), problem.state_dim()),
       eigen_(problem.state_dim()) {
   cost_.Resize(problem.state_dim(), problem.control_dim(), problem.num_delays() + 1);
+  // Only gradients are read here, but a coupled cost writes its cross blocks too.
+  cost_.FitCoupling(problem.state_dim(), problem.control_dim(), problem.stage_cost->coupling());
+  cost_.FitCoupling(problem.state_dim(), problem.control_dim(), problem.terminal_cost->coupling());
 }
 
 WorkspaceSize FinalChecksWorkspace(const SolverDimensions& d) {

@@ -27,6 +27,10 @@
 // in each, and in one variant differently after an unrelated edit of the function: check
 // edits here with scripts/compare_outputs.sh). The product kernels work on raw column-major
 // storage (all (k+1)n-row buffers share the leading dimension size_).
+//
+// A cost that couples window blocks (WindowCost::coupling(): L_{x^j x^l}, j < l, and L_{x^j u},
+// j >= 1) adds those terms to Q_lj and Q_ju in one more step, AddCostCoupling, taken only for
+// such a cost: a separable cost runs exactly the block-diagonal steps above.
 
 #include <vector>
 
@@ -176,6 +180,10 @@ class StructuredBackwardPass final : public BackwardPass {
   void ComputeGram(const Matrix& jac, int row_slot);
   void UpdateValueHessian(bool full);
   void UpdateValueHessianFixed(FixedColumnsProductFunction product);
+  // Adds the cost's cross-block terms in cost_ (its coupling()) to V (the Q being formed):
+  // L_{x^j x^l} to the kept block (l, j), and L_{x^j u} to Q_ju. Out of line, so that the
+  // separable path's code is the same with or without it.
+  void AddCostCoupling(const CostCoupling& coupling);
   // The three s x m panels of update_: Q_wu, K^T, M^T (see UpdateValueHessian).
   double* q_wu() { return update_.data(); }
   double* gains_t() { return update_.data() + m() * size_; }
@@ -189,6 +197,7 @@ class StructuredBackwardPass final : public BackwardPass {
   std::unique_ptr<ControlStep> control_step_;
   CostDerivatives cost_;
   std::vector<char> stage_hessian_block_;  // the stage cost's HasStateHessianBlock(j)
+  bool stage_coupled_ = false;             // the stage cost declares cross-block terms
   ValueWindow<N> value_;                   // V' before a step, V after it
   Vector lambda_;                          // V'_0
   Matrix y_;                               // V'_{:,0} jac, physical rows
@@ -240,6 +249,9 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
       update_(size_, 3 * m_),
       eigen_(m_) {
   cost_.Resize(n_, m_, blocks_);
+  cost_.FitCoupling(n_, m_, problem.stage_cost->coupling());
+  cost_.FitCoupling(n_, m_, problem.terminal_cost->coupling());
+  stage_coupled_ = !problem.stage_cost->coupling().empty();
   if (kFixed) {
     full_update_ = SelectFixedColumnsProduct(N, 2 * M);
     gains_update_ = SelectFixedColumnsProduct(N, M);
@@ -251,7 +263,8 @@ StructuredBackwardPass<N, M>::StructuredBackwardPass(const Problem& problem,
 // The constructor's buffers above: the ValueWindow s x s and s, lambda_ n, y_ s x S, gram_ and
 // contraction_ S x S, jac_t_ S x n, jac_t_fu_ S x m, q_u_, d_, quu_d_plus_qu_ m, q_uu_ and
 // q_uu_reg_ m x m, q_wu_reg_ s x m, update_ s x 3m; the flags of stage_hessian_block_; the
-// eigen solver's m x m and three m; and the cost derivatives.
+// eigen solver's m x m and three m; and the cost derivatives (not counted: a coupled cost's few
+// cross blocks, n x n and n x m each).
 WorkspaceSize StructuredBackwardPassWorkspace(const SolverDimensions& d) {
   const double n = d.n, m = d.m, s = d.window(), S = d.stacked();
   return WorkspaceSize{s * s + s + n + s * S + 2 * S * S + S * n + S * m + 3 * m + 2 * m * m +
@@ -272,6 +285,20 @@ void StructuredBackwardPass<N, M>::InitializeTerminal(const Trajectory& nominal)
     if (problem_.terminal_cost->HasStateHessianBlock(j))
       value_.hessian(j, j) = cost_.state_hessian.middleCols(j * n_, n_);
   }
+  if (!problem_.terminal_cost->coupling().empty())
+    AddCostCoupling(problem_.terminal_cost->coupling());
+}
+
+template <int N, int M>
+[[gnu::noinline]] void StructuredBackwardPass<N, M>::AddCostCoupling(const CostCoupling& coupling) {
+  const auto& pairs = coupling.state_pairs;
+  for (size_t p = 0; p < pairs.size(); ++p)
+    value_.hessian(pairs[p].second, pairs[p].first) +=
+        StateBlock(cost_.pair_hessian, 0, static_cast<Index>(p) * n()).transpose();
+  const auto& blocks = coupling.control_blocks;
+  for (size_t q = 0; q < blocks.size(); ++q)
+    StateControlBlock(update_, value_.row(blocks[q]), 0) +=
+        StateControlBlock(cost_.block_cross_hessian, 0, static_cast<Index>(q) * m());
 }
 
 // y_ = V'_{:,0} jac, V'_{:,0} being the whole physical column block column_slot. Its diagonal
@@ -461,6 +488,7 @@ bool StructuredBackwardPass<N, M>::ComputePolicy(const Trajectory& nominal,
     for (int j = 0; j < blocks_; ++j)
       if (stage_hessian_block_[j])
         value_.hessian(j, j) += StateBlock(cost_.state_hessian, 0, j * n);
+    if (stage_coupled_) AddCostCoupling(problem_.stage_cost->coupling());
 
     // Regularise and factor.
     CopyRange(q_uu_reg_.data(), q_uu_.data(), m * m);

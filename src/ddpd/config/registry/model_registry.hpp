@@ -56,6 +56,9 @@ struct ModelConfig {
   int delay_steps = 0;  // k
   int state_dim = 0, control_dim = 0;
   std::shared_ptr<const ModelSpec> spec;  // null until a section was read without errors
+  // Set before the section is read: the expressions of an expression cost on this model, whose
+  // lag() and delay() an ode or discrete model carries (expr::ScanCostLags).
+  std::vector<std::string> cost_texts;
 
   // The spec as its concrete type or as one of its interfaces (model_capabilities.hpp), or null.
   template <class Spec>

@@ -2,12 +2,15 @@
 // cost.type expression: a stage cost `stage:` in the current states, controls, parameters and t,
 // and a terminal cost `terminal:` in the final states, parameters and t, with exact gradients and
 // Hessians (src/ddpd/expr/expression_cost.hpp). The names are the model's: an ode or discrete
-// model's states, controls and parameters; for a built-in model x1..xn and u1..um.
+// model's states, controls and parameters; for a built-in model x1..xn and u1..um. lag() and
+// delay() read the model's window: an ode or discrete model is compiled to carry what the cost
+// reads (CostTextsOf, before the model section is read); a built-in model's window is its own.
 
-#include "ddpd/config/registry/model_types/expression.hpp"
+#include "ddpd/config/registry/cost_types/expression.hpp"
 
 #include "ddpd/config/problem_config.hpp"
 #include "ddpd/config/registry/cost_registry.hpp"
+#include "ddpd/config/registry/model_types/expression.hpp"
 #include "ddpd/expr/expression_cost.hpp"
 
 namespace ddpd::io {
@@ -20,10 +23,16 @@ expr::CostSpec NamesOf(const ModelConfig& model) {
     names.states = expression->source.states;
     names.controls = expression->source.controls;
     names.parameters = expression->source.parameters;
+    names.model_is_expression = true;
+    // delay() in seconds where the model's equations have it (ode): the same unit.
+    names.dt = expression->source.dt;
+    if (expression->dynamics && expression->dynamics->control_history())
+      names.control_history = *expression->dynamics->control_history();
   } else {
     for (int s = 0; s < model.state_dim; ++s) names.states.push_back("x" + std::to_string(s + 1));
     for (int c = 0; c < model.control_dim; ++c)
       names.controls.push_back("u" + std::to_string(c + 1));
+    names.dt = model.dt;
   }
   names.num_delays = model.delay_steps;
   return names;
@@ -84,6 +93,21 @@ std::shared_ptr<const CostSpec> Read(MapReader& cost, const ModelConfig& model, 
 }
 
 }  // namespace
+
+std::vector<std::string> ExpressionCostTexts(const YAML::Node& cost) {
+  std::vector<std::string> texts;
+  if (!cost.IsDefined() || !cost.IsMap()) return texts;
+  bool expression = false;
+  // By iteration: looking up an absent key of a const node gives a node that throws when asked.
+  for (const auto& entry : cost) {
+    if (!entry.first.IsScalar() || !entry.second.IsScalar()) continue;
+    const std::string& key = entry.first.Scalar();
+    if (key == "type") expression = entry.second.Scalar() == "expression";
+    if (key == "stage" || key == "terminal") texts.push_back(entry.second.Scalar());
+  }
+  if (!expression) texts.clear();
+  return texts;
+}
 
 const CostTypeEntry& ExpressionCostType() {
   static const CostTypeEntry entry{"expression", {"stage", "terminal"}, &Read};

@@ -1,0 +1,228 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Expression costs that read the window (lag(), delay() of states, and of controls the model
+// carries): every derivative block, first and second order, against central differences; and
+// a quadratic penalty on lags solved by the structured solver to the same J as the same problem
+// written with a hand-augmented state (there the cost is separable and takes the old path).
+
+#include <catch2/catch.hpp>
+#include <string>
+
+#include "ddpd/expr/expression_cost.hpp"
+#include "ddpd/expr/expression_dynamics.hpp"
+#include "ddpd/solver/solver.hpp"
+#include "test_helpers.hpp"
+
+namespace ddpd {
+namespace test {
+namespace {
+
+// As the model derivative tests: unit-scale smooth functions, central differences of step
+// 1e-6 have truncation ~1e-12 and rounding ~1e-10 relative; 1e-6 leaves room for the larger
+// curvature of exp and cosh terms without hiding a wrong entry (those are O(0.1) or more).
+constexpr double kStep = 1e-6, kTolerance = 1e-6;
+
+// The gradient (blocks 0..k, then u) and the full Hessian of a cost, assembled from its blocks:
+// the diagonal ones, the declared cross pairs and the declared state-control blocks. Entries the
+// cost does not declare stay zero, so the difference check below also checks the declarations.
+void FullDerivatives(const WindowCost& cost, const WindowBuffer& w, const Vector& u, int n, int m,
+                     int k, Vector& g, Matrix& h) {
+  CostDerivatives d;
+  d.Resize(n, m, k + 1);
+  d.FitCoupling(n, m, cost.coupling());
+  cost.Derivatives(w.view(), u, d, nullptr);
+  const int s = n * (k + 1);
+  g.resize(s + m);
+  for (int j = 0; j <= k; ++j) g.segment(j * n, n) = d.state_gradient.col(j);
+  g.tail(m) = d.control_gradient;
+  h.setZero(s + m, s + m);
+  for (int j = 0; j <= k; ++j)
+    if (cost.HasStateHessianBlock(j))
+      h.block(j * n, j * n, n, n) = d.state_hessian.middleCols(j * n, n);
+  const CostCoupling& c = cost.coupling();
+  for (size_t p = 0; p < c.state_pairs.size(); ++p) {
+    const auto [j, l] = c.state_pairs[p];
+    h.block(j * n, l * n, n, n) = d.pair_hessian.middleCols(p * n, n);
+    h.block(l * n, j * n, n, n) = d.pair_hessian.middleCols(p * n, n).transpose();
+  }
+  h.block(0, s, n, m) = d.cross_hessian;
+  for (size_t q = 0; q < c.control_blocks.size(); ++q)
+    h.block(c.control_blocks[q] * n, s, n, m) = d.block_cross_hessian.middleCols(q * m, m);
+  h.block(s, 0, m, s) = h.block(0, s, s, m).transpose();
+  h.bottomRightCorner(m, m) = d.control_hessian;
+}
+
+void CheckAgainstDifferences(const WindowCost& cost, int n, int m, int k, std::mt19937& rng) {
+  for (int sample = 0; sample < 3; ++sample) {
+    WindowBuffer w(n, k);
+    w.storage = RandomMatrix(rng, n, k + 1);
+    const Vector u0 = RandomVector(rng, m);
+    const int s = n * (k + 1);
+    Vector z0(s + m);
+    for (int j = 0; j <= k; ++j) z0.segment(j * n, n) = w.block(j);
+    z0.tail(m) = u0;
+    const auto at = [&](const Vector& z, WindowBuffer& ww, Vector& uu) {
+      ww = w;
+      for (int j = 0; j <= k; ++j) ww.block(j) = z.segment(j * n, n);
+      uu = z.tail(m);
+    };
+    const std::function<double(const Vector&)> value = [&](const Vector& z) {
+      WindowBuffer ww = w;
+      Vector uu;
+      at(z, ww, uu);
+      return cost.Value(ww.view(), uu, nullptr);
+    };
+    const VectorFunction grad = [&](const Vector& z) {
+      WindowBuffer ww = w;
+      Vector uu, g;
+      Matrix h;
+      at(z, ww, uu);
+      FullDerivatives(cost, ww, uu, n, m, k, g, h);
+      return g;
+    };
+    Vector g;
+    Matrix h;
+    FullDerivatives(cost, w, u0, n, m, k, g, h);
+    const DerivativeError eg = CheckGradient(value, z0, g, kStep);
+    INFO("gradient max_rel " << eg.max_rel << " at " << eg.col);
+    CHECK(eg.max_rel < kTolerance);
+    const DerivativeError eh = CheckJacobian(grad, z0, h, kStep);
+    INFO("Hessian max_rel " << eh.max_rel << " at (" << eh.row << "," << eh.col << ")");
+    CHECK(eh.max_rel < kTolerance);
+  }
+}
+
+TEST_CASE("expression costs with lags: every block matches central differences",
+          "[expr][cost][lags]") {
+  expr::CostSpec spec;
+  spec.states = {"a", "b"};
+  spec.controls = {"u", "w"};
+  spec.num_delays = 3;
+  spec.dt = 0.5;
+  const int n = 2, k = 3;
+  std::mt19937 rng(41);
+
+  SECTION("stage") {
+    // Block pairs (0,1) and (0,2); u with blocks 1 and 3; block 3 itself linear (no L_33).
+    spec.expression =
+        "(a - lag(a, 1))^2*b + sin(lag(b, 2)*a) + u*lag(a, 1) + w^2*lag(b, 3) + "
+        "exp(0.1*delay(a, 1.0)*lag(b, 2)) + 0.5*u^2 + w*a";
+    const auto cost = expr::CompileCost(spec);
+    const CostCoupling& c = cost->coupling();
+    CHECK(c.state_pairs == std::vector<std::pair<int, int>>{{0, 1}, {0, 2}});
+    CHECK(c.control_blocks == std::vector<int>{1, 3});
+    CHECK(cost->HasStateHessianBlock(0));
+    CHECK(cost->HasStateHessianBlock(1));
+    CHECK(cost->HasStateHessianBlock(2));
+    CHECK(!cost->HasStateHessianBlock(3));
+    CheckAgainstDifferences(*cost, n, 2, k, rng);
+  }
+  SECTION("terminal") {
+    spec.terminal = true;
+    spec.expression =
+        "cosh(a - lag(a, 1)) + lag(b, 3)^2*b + (a - 2*lag(a, 1) + lag(a, 2))^2 + lag(b, 1)";
+    const auto cost = expr::CompileCost(spec);
+    const CostCoupling& c = cost->coupling();
+    CHECK(c.state_pairs == std::vector<std::pair<int, int>>{{0, 1}, {0, 2}, {0, 3}, {1, 2}});
+    CHECK(c.control_blocks.empty());
+    for (int j = 0; j <= k; ++j) CHECK(cost->HasStateHessianBlock(j));
+    CheckAgainstDifferences(*cost, n, 0, k, rng);
+  }
+  SECTION("a cost without lags stays separable") {
+    spec.expression = "a^2*b + u*w + sin(a)*u";
+    const auto cost = expr::CompileCost(spec);
+    CHECK(cost->coupling().empty());
+    CHECK(cost->HasStateHessianBlock(0));
+    CHECK(!cost->HasStateHessianBlock(1));
+    CheckAgainstDifferences(*cost, n, 2, k, rng);
+  }
+}
+
+TEST_CASE("delay(x, seconds) in a cost is lag(x, seconds / dt)", "[expr][cost][lags]") {
+  expr::CostSpec spec;
+  spec.states = {"a"};
+  spec.controls = {"u"};
+  spec.num_delays = 4;
+  spec.dt = 0.25;
+  spec.expression = "(a - delay(a, 0.75))^2 + u^2";
+  const auto by_delay = expr::CompileCost(spec);
+  spec.expression = "(a - lag(a, 3))^2 + u^2";
+  const auto by_lag = expr::CompileCost(spec);
+  std::mt19937 rng(3);
+  WindowBuffer w(1, 4);
+  w.storage = RandomMatrix(rng, 1, 5);
+  const Vector u = RandomVector(rng, 1);
+  CHECK(by_delay->Value(w.view(), u, nullptr) == by_lag->Value(w.view(), u, nullptr));
+  CHECK(by_delay->coupling().state_pairs == std::vector<std::pair<int, int>>{{0, 3}});
+}
+
+// ---------------------------------------------------------------------------------------------
+// A linear model x_{i+1} = A_0 x_i + A_1 x_{i-1} + B u_i with a velocity-proxy penalty
+// (x - lag(x, 1))^2 is LQ in the window; written with the hand-augmented state z = (x, y),
+// y_i = x_{i-1}, and k = 0, it is the same problem with a separable cost. Both are solved by the
+// structured solver (iLQR: exact on an LQ problem) to the same J.
+
+TEST_CASE("a velocity penalty on the window solves to the hand-augmented problem's J",
+          "[expr][cost][lags][lq]") {
+  std::mt19937 rng(12);
+  const int n = 2, m = 1, horizon = 40;
+  const LinearQuadraticData d = MakeLinearQuadratic(rng, n, m, 1, horizon, CostWindow::kCurrent);
+  std::vector<std::string> x = {"x1", "x2"}, y = {"y1", "y2"};
+  const auto cost = [&](bool augmented, bool terminal) {
+    expr::CostSpec spec;
+    spec.states = augmented ? std::vector<std::string>{"x1", "x2", "y1", "y2"} : x;
+    spec.controls = {"u1"};
+    spec.num_delays = augmented ? 0 : 1;
+    spec.terminal = terminal;
+    std::string e;
+    for (int r = 0; r < n; ++r) {
+      const std::string past = augmented ? y[r] : "lag(" + x[r] + ", 1)";
+      e += (r ? " + " : "") + std::string(terminal ? "5" : "3") + "*(" + x[r] + " - " + past +
+           ")^2 + 0.5*(" + x[r] + " - 0.3)^2";
+    }
+    if (!terminal) e += " + 0.2*u1^2 + 0.4*u1*" + std::string(augmented ? "y1" : "lag(x1, 1)");
+    spec.expression = e;
+    return expr::CompileCost(spec);
+  };
+  Problem windowed;
+  windowed.dynamics = std::make_shared<LinearDelayedDynamics>(d.lags, d.input, Vector::Zero(n));
+  windowed.stage_cost = cost(false, false);
+  windowed.terminal_cost = cost(false, true);
+  windowed.horizon = horizon;
+  windowed.time_step = 0.1;
+  windowed.initial_history = d.history;
+  REQUIRE(!windowed.stage_cost->coupling().empty());
+
+  Problem augmented;
+  Matrix a = Matrix::Zero(2 * n, 2 * n), b = Matrix::Zero(2 * n, m);
+  a.topLeftCorner(n, n) = d.lags[0];
+  a.topRightCorner(n, n) = d.lags[1];
+  a.bottomLeftCorner(n, n).setIdentity();
+  b.topRows(n) = d.input;
+  augmented.dynamics =
+      std::make_shared<LinearDelayedDynamics>(std::vector<Matrix>{a}, b, Vector::Zero(2 * n));
+  augmented.stage_cost = cost(true, false);
+  augmented.terminal_cost = cost(true, true);
+  REQUIRE(augmented.stage_cost->coupling().empty());
+  augmented.horizon = horizon;
+  augmented.time_step = 0.1;
+  augmented.initial_history.resize(2 * n, 1);
+  augmented.initial_history << d.history.col(0), d.history.col(1);
+
+  SolverOptions options;
+  options.method = Method::kIlqr;
+  const SolveSummary windowed_run = Solver(windowed, options).Solve(Matrix::Zero(m, horizon));
+  const SolveSummary augmented_run = Solver(augmented, options).Solve(Matrix::Zero(m, horizon));
+  INFO("windowed J " << windowed_run.final_cost << " (" << windowed_run.Message()
+                     << "), augmented J " << augmented_run.final_cost);
+  CHECK(windowed_run.status == SolverStatus::kConverged);
+  CHECK(augmented_run.status == SolverStatus::kConverged);
+  // The same quadratic minimised by the same Newton step, in two summation orders: a few ulps of
+  // J per step over 40 steps, far below 1e-12.
+  CHECK(RelativeDifference(windowed_run.final_cost, augmented_run.final_cost) < 1e-12);
+  // And the penalty changed the answer (it is not trivially satisfied).
+  CHECK(windowed_run.final_cost > 1e-3);
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace ddpd
