@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <map>
 
+#include "ddpd/expr/expression_cost.hpp"
 #include "ddpd/expr/expression_error.hpp"
 
 namespace ddpd::io {
@@ -147,6 +148,13 @@ ModelSizesKnown Read(MapReader& section, ModelConfig& m, expr::ModelSpec::Kind k
   m.state_dim = static_cast<int>(s.states.size());
   m.control_dim = static_cast<int>(s.controls.size());
   if (section.log().issues().size() != issues_before || !dt_usable) return {};
+  // The lags an expression cost on this model reads: the model carries them too.
+  if (!m.cost_texts.empty()) {
+    const expr::CostLags lags =
+        expr::ScanCostLags(m.cost_texts, s.states, s.controls, s.parameters, s.dt);
+    s.min_window = lags.state_window;
+    s.control_history_lags = lags.control_lags;
+  }
   try {
     spec->dynamics = expr::CompileModel(s);
   } catch (const expr::ExpressionError& error) {
