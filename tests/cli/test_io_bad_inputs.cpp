@@ -838,7 +838,8 @@ std::vector<BadCase> Cases() {
        "",
        "config.yaml:18:26: initial_control_history: expected 'zeros', a list of m numbers (the "
        "controls at every step before t = 0) or {file: path.csv}, found 'ones'"},
-      {"initial control history file too short", "solve",
+      {"initial control history file too short",
+       "solve",
        Sub(kOde, "delay(x, tau) + u", "delay(x, tau) + delay(u, tau)") +
            "initial_control_history: {file: @IN@/past.csv}\n",
        "",
@@ -913,11 +914,31 @@ std::vector<BadCase> Cases() {
        "config.yaml:15:13: cost.terminal: column 7 of the expression: expected no control in the "
        "terminal cost (it "
        "depends on the final state, parameters and t), found the control 'u'"},
-      {"expression cost: delay() in the terminal cost", "solve",
-       Sub(kOde, kQuadraticCost, "  type: expression\n  stage: x^2\n  terminal: delay(x, 0.1)\n"),
+      {"expression cost: a past control in the terminal cost", "solve",
+       Sub(kOde, kQuadraticCost, "  type: expression\n  stage: x^2\n  terminal: x^2 + lag(u, 1)\n"),
        "",
-       "config.yaml:15:13: cost.terminal: column 1 of the expression: expected no delay() in the "
-       "terminal cost"},
+       "config.yaml:15:13: cost.terminal: column 11 of the expression: expected no control in the "
+       "terminal cost (it depends on the final state, parameters and t), found the control 'u'"},
+      {"expression cost: lag() of an unknown name", "solve",
+       Sub(kOde, kQuadraticCost, "  type: expression\n  stage: x^2 + lag(w, 1)^2\n"), "",
+       "config.yaml:14:10: cost.stage: column 11 of the expression: expected a state or a control "
+       "as the first argument of lag(), found the unknown name 'w'"},
+      {"expression cost: a state lag beyond a built-in model's window", "solve",
+       Sub(kBase,
+           "  state_weight: 1\n  control_weight: [0.1, 0.2]\n  terminal_weight: [1, 1, 1, 1]\n",
+           "  type: expression\n  stage: x1^2 + lag(x1, 2)^2 + lag(x2, 3)^2 + u1^2\n"),
+       "",
+       "config.yaml:9:10: cost.stage: column 29 of the expression: expected a lag of at most 2 "
+       "steps (the model's window), found lag 3 of the state 'x2'; a built-in model's window is "
+       "its own delay"},
+      {"expression cost: a past control on a built-in model", "solve",
+       Sub(kBase,
+           "  state_weight: 1\n  control_weight: [0.1, 0.2]\n  terminal_weight: [1, 1, 1, 1]\n",
+           "  type: expression\n  stage: x1^2 + (u1 - lag(u1, 1))^2\n"),
+       "",
+       "config.yaml:9:10: cost.stage: column 14 of the expression: expected a state (a built-in "
+       "model carries no past controls), found lag 1 of the control 'u1'; write the model as type "
+       "ode or discrete to penalise past controls"},
       {"expression cost: a list as the stage", "solve",
        Sub(kOde, kQuadraticCost, "  type: expression\n  stage: [x]\n"), "",
        "config.yaml:14:10: cost.stage: expected a string, found a list of 1 entry"},

@@ -108,6 +108,8 @@ std::shared_ptr<const ExpressionCost> ExpressionCost::Compile(const CostSpec& sp
         ParseExpression(spec.expression, names, g, symbols, {part, -1, "", 0, "", "", ""}, issues);
   if (!issues.empty()) throw ExpressionError(std::move(issues));
 
+  // Time() adds the time symbol if the expression has none: before the tables below are sized.
+  const bool uses_time = g.DependsOn({root}, symbols.Time());
   const ControlHistory& history = spec.control_history;
   const int carried = static_cast<int>(history.controls.size());
   const int own = static_cast<int>(spec.states.size());
@@ -171,7 +173,7 @@ std::shared_ptr<const ExpressionCost> ExpressionCost::Compile(const CostSpec& sp
   cost->m_ = m;
   cost->k_ = k;
   cost->terminal_ = spec.terminal;
-  cost->uses_time_ = g.DependsOn({root}, symbols.Time());
+  cost->uses_time_ = uses_time;
 
   // z = (x^0, u, then the other blocks' entries read, by block and index): the symbol of each
   // entry (-1: the cost cannot depend on it). Without lags z is (x^0, u) alone, and the graph

@@ -159,14 +159,14 @@ void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int
     out.Add("L_uu", RelativeError(analytic.control_hessian, numeric_control_hessian), point, i);
   }
   for (const auto& [j, l] : coupling.state_pairs)
-    out.Add(prefix + "xx[j=" + std::to_string(j) + ",l=" + std::to_string(l) + "]",
+    out.Add(prefix + "xx[" + std::to_string(j) + "," + std::to_string(l) + "]",
             RelativeError(analytic_state_hessian.block(j * n, l * n, n, n),
                           numeric_state_hessian.block(j * n, l * n, n, n)),
             point, i);
   if (m > 0)
     for (int j : coupling.control_blocks)
       out.Add(
-          "L_ux[j=" + std::to_string(j) + "]",
+          "L_ux[" + std::to_string(j) + "]",
           RelativeError(analytic_cross.middleRows(j * n, n), numeric_cross.middleRows(j * n, n)),
           point, i);
 }
