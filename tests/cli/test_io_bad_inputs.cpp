@@ -928,7 +928,7 @@ std::vector<BadCase> Cases() {
            "  state_weight: 1\n  control_weight: [0.1, 0.2]\n  terminal_weight: [1, 1, 1, 1]\n",
            "  type: expression\n  stage: x1^2 + lag(x1, 2)^2 + lag(x2, 3)^2 + u1^2\n"),
        "",
-       "config.yaml:9:10: cost.stage: column 29 of the expression: expected a lag of at most 2 "
+       "config.yaml:9:10: cost.stage: column 23 of the expression: expected a lag of at most 2 "
        "steps (the model's window), found lag 3 of the state 'x2'; a built-in model's window is "
        "its own delay"},
       {"expression cost: a past control on a built-in model", "solve",

@@ -39,6 +39,17 @@ std::string Problem::Validate() const {
   else if (!initial_history.allFinite())
     why << "initial history is not finite. ";
   why << control_bounds.Validate(control_dim());
+  // A cost's declared cross blocks must lie in the window (the passes index by them).
+  for (const WindowCost* cost : {stage_cost.get(), terminal_cost.get()}) {
+    const CostCoupling& c = cost->coupling();
+    for (const auto& [j, l] : c.state_pairs)
+      if (!(0 <= j && j < l && l <= num_delays()))
+        why << "a cost couples blocks (" << j << ", " << l
+            << "), expected 0 <= j < l <= " << num_delays() << ". ";
+    for (int j : c.control_blocks)
+      if (!(1 <= j && j <= num_delays()))
+        why << "a cost couples block " << j << " with u, expected 1.." << num_delays() << ". ";
+  }
   return why.str();
 }
 
