@@ -292,8 +292,7 @@ TEST_CASE("costs: no control in a terminal cost, no lag beyond the window", "[ex
     CHECK(e.issues()[0].column == 8);
     CHECK(e.issues()[0].expected == "a lag of at most 0 steps (the model's window)");
     CHECK(e.issues()[0].found == "lag 1 of the state 'x2'");
-    CHECK(e.issues()[0].hint.find("built-in model's window is its own delay") !=
-          std::string::npos);
+    CHECK(e.issues()[0].hint.find("built-in model's window is its own delay") != std::string::npos);
   }
   // The column is the offending call's, not the first lag's.
   spec.num_delays = 2;
