@@ -50,9 +50,8 @@ endfunction()
 ddpd_add_test_folder(unit ddpd_core)
 ddpd_add_test_folder(unit/config ddpd_config)
 ddpd_add_test_folder(reference ddpd_core)
-ddpd_add_test_folder(expr ddpd_core)
 ddpd_add_test_folder(cli ddpd_config)
-ddpd_add_test_folder(expr ddpd_config)  # the expression models' integrators, end to end
+ddpd_add_test_folder(expr ddpd_config)  # expression models: delays and integrators
 
 # The scripts, the README and docs/ as a user meets them: Python and shell checks on the
 # built ddpd. Debian's python3 has python3-matplotlib (scripts/setup.sh installs it).
