@@ -10,6 +10,7 @@
 
 #include "ddpd/config/config_document.hpp"
 #include "ddpd/config/config_error.hpp"
+#include "ddpd/config/control_history_config.hpp"
 #include "ddpd/config/registry/cost_registry.hpp"
 #include "ddpd/config/registry/model_registry.hpp"
 #include "ddpd/core/window.hpp"
@@ -17,7 +18,6 @@
 #include "ddpd/sim/closed_loop_policy.hpp"
 #include "ddpd/sim/monte_carlo.hpp"
 #include "ddpd/sim/receding_horizon.hpp"
-#include "ddpd/config/control_history_config.hpp"
 #include "ddpd/solver/options.hpp"
 
 namespace ddpd::io {
@@ -99,7 +99,7 @@ struct ProblemConfig {
   SolverOptions solver;
   InitialControlsConfig initial_controls;
   ControlHistoryConfig initial_control_history;  // u before t = 0, for a model with dead time
-  ControlBounds control_bounds;  // constraints.control; empty: unconstrained
+  ControlBounds control_bounds;                  // constraints.control; empty: unconstrained
   OutputConfig output;
   SimulationConfig simulation;
   MpcConfig mpc;
