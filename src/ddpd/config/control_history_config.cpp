@@ -61,7 +61,11 @@ nlohmann::json ToJson(const ControlHistoryConfig& c,
 }
 
 Matrix WithControlHistory(const Matrix& history, const DelayedDynamics& dynamics,
-                          const ControlHistoryConfig& config) {
+                          const ControlHistoryConfig& config,
+                          const std::vector<std::string>& control_names) {
+  std::vector<std::string> names = control_names;
+  for (int c = static_cast<int>(names.size()); c < dynamics.control_dim(); ++c)
+    names.push_back("u" + std::to_string(c + 1));
   const ControlHistory* carried = dynamics.control_history();
   if (!carried || carried->controls.empty()) return history;
   const int n_x = carried->model_states, blocks = static_cast<int>(history.cols());
@@ -75,9 +79,15 @@ Matrix WithControlHistory(const Matrix& history, const DelayedDynamics& dynamics
     case ControlHistoryConfig::Kind::kConstant:
       past = config.constant.replicate(1, past.cols());
       break;
-    case ControlHistoryConfig::Kind::kFile:
-      past = ReadControlsCsv(config.file, dynamics.control_dim(), longest, config.origin, "");
+    case ControlHistoryConfig::Kind::kFile: {
+      ControlsCsvUse use;
+      use.key = "initial_control_history.file";
+      use.kind = "initial control history file";
+      use.rows_reason = "one per past step, newest first: the longest dead time is " +
+                        std::to_string(longest) + " steps";
+      past = ReadControlsCsv(config.file, names, longest, config.origin, "", use);
       break;
+    }
   }
   Matrix window(n_x + carried_count, blocks);
   window.topRows(n_x) = history;

@@ -14,6 +14,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "ddpd/config/registry/model_registry.hpp"
 #include "ddpd/config/yaml_reader.hpp"
@@ -44,8 +45,10 @@ nlohmann::json ToJson(const ControlHistoryConfig& config,
 
 // history (n_x x (k+1), the model's own states) with the carried past controls' rows appended
 // from config: the window the solver starts from. Unchanged when the model carries none.
-// Throws std::invalid_argument if the file's rows do not cover the model's longest lag.
+// Throws ConfigError if the file cannot be read or its rows do not cover the longest lag.
+// control_names: the model's (empty: u1..um), the file's column names.
 Matrix WithControlHistory(const Matrix& history, const DelayedDynamics& dynamics,
-                          const ControlHistoryConfig& config);
+                          const ControlHistoryConfig& config,
+                          const std::vector<std::string>& control_names);
 
 }  // namespace ddpd::io

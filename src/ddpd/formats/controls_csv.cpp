@@ -71,8 +71,9 @@ std::vector<int> FindColumns(const std::vector<std::string>& header,
 }  // namespace
 
 Matrix ReadControlsCsv(const std::string& path, const std::vector<std::string>& names, int horizon,
-                       const std::string& config_location, const std::string& horizon_location) {
-  const std::string key = "initial_controls.file";
+                       const std::string& config_location, const std::string& horizon_location,
+                       const ControlsCsvUse& use) {
+  const std::string& key = use.key;
   const std::string columns_wanted = ColumnsWanted(names);
   // A file that cannot be read has no line to point at: the config line that names it.
   auto fail_file = [&](const std::string& message) {
@@ -82,10 +83,10 @@ Matrix ReadControlsCsv(const std::string& path, const std::vector<std::string>& 
   // A directory opens as a stream but reads as nothing ("the file is empty" would mislead);
   // /dev/zero would be read until memory runs out.
   const InputText input =
-      ReadInputText(path, "a CSV file with columns " + columns_wanted, "initial controls file");
+      ReadInputText(path, "a CSV file with columns " + columns_wanted, use.kind);
   if (!input.error.empty()) throw fail_file(input.error);
   std::istringstream in(input.text);
-  return ReadControlsCsv(in, path, names, horizon, horizon_location);
+  return ReadControlsCsv(in, path, names, horizon, horizon_location, use);
 }
 
 Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
@@ -101,9 +102,9 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_
 
 Matrix ReadControlsCsv(std::istream& in, const std::string& source,
                        const std::vector<std::string>& names, int horizon,
-                       const std::string& horizon_location) {
+                       const std::string& horizon_location, const ControlsCsvUse& use) {
   const int control_dim = static_cast<int>(names.size());
-  const std::string key = "initial_controls.file";
+  const std::string& key = use.key;
   const std::string columns_wanted = ColumnsWanted(names);
   auto fail = [&](int line, int column, const std::string& message) {
     return ConfigError(
@@ -155,6 +156,10 @@ Matrix ReadControlsCsv(std::istream& in, const std::string& source,
     }
     ++row;
   }
+  if (row < horizon && !use.rows_reason.empty())
+    throw fail(line_number, 0,
+               "expected " + std::to_string(horizon) + " rows (" + use.rows_reason + "), found " +
+                   std::to_string(row));
   if (row < horizon)
     throw fail(line_number, 0,
                "expected " + std::to_string(horizon) + " control rows (horizon" +

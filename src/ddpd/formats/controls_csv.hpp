@@ -23,12 +23,19 @@ Matrix ReadControlsCsv(const std::string& path, int control_dim, int horizon,
 // The same from a stream; source names it in the issues (as path does above).
 Matrix ReadControlsCsv(std::istream& in, const std::string& source, int control_dim, int horizon,
                        const std::string& horizon_location = "");
+// What a controls file is read for, as its messages say: the config key naming it, what it is,
+// and (when not the horizon) why it needs that many rows.
+struct ControlsCsvUse {
+  std::string key = "initial_controls.file";
+  std::string kind = "initial controls file";
+  std::string rows_reason;  // empty: "horizon"
+};
 // The same for controls named `names` (m entries; u1..um also accepted).
 Matrix ReadControlsCsv(const std::string& path, const std::vector<std::string>& names, int horizon,
                        const std::string& config_location = "",
-                       const std::string& horizon_location = "");
+                       const std::string& horizon_location = "", const ControlsCsvUse& use = {});
 Matrix ReadControlsCsv(std::istream& in, const std::string& source,
                        const std::vector<std::string>& names, int horizon,
-                       const std::string& horizon_location = "");
+                       const std::string& horizon_location = "", const ControlsCsvUse& use = {});
 
 }  // namespace ddpd::io

@@ -18,14 +18,14 @@ Problem BuildFor(const ProblemConfig& config, const ModelConfig& model, const Ma
   problem.terminal_cost = config.cost.spec->BuildTerminal(config.model, model);
   problem.horizon = config.horizon;
   problem.time_step = model.dt;
-  problem.initial_history =
-      WithControlHistory(history, *problem.dynamics, config.initial_control_history);
   // Only the user's own model names its columns: the built-in types' state names (theta, ...)
   // serve their observations, and their outputs keep x1..xn, u1..um.
   if (model.As<ExpressionModelSpec>()) {
     problem.state_names = model.spec->StateNames(model);
     problem.control_names = model.spec->ControlNames(model);
   }
+  problem.initial_history = WithControlHistory(
+      history, *problem.dynamics, config.initial_control_history, problem.control_names);
   return problem;
 }
 
