@@ -27,13 +27,13 @@ std::vector<std::string> Cells(const std::string& line) {
   return cells;
 }
 
-// The u1 column of trajectory.csv (its last row, x_N, has none).
+// The control column (the model names it u) of trajectory.csv (its last row, x_N, has none).
 std::vector<double> Controls(const cli::fs::path& directory) {
   std::istringstream in(cli::Read(directory / "trajectory.csv"));
   std::string line;
   std::getline(in, line);
   const std::vector<std::string> header = Cells(line);
-  const size_t column = std::find(header.begin(), header.end(), "u1") - header.begin();
+  const size_t column = std::find(header.begin(), header.end(), "u") - header.begin();
   std::vector<double> u;
   while (std::getline(in, line)) {
     const std::vector<std::string> cells = Cells(line);

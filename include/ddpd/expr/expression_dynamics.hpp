@@ -170,8 +170,8 @@ class ExpressionDynamics final : public DelayedDynamics {
   bool uses_time_ = false;
   Compiled next_, jacobian_, hessian_;
   std::shared_ptr<const ImplicitDynamics> implicit_;  // set: an implicit step does the work
-  Compiled delays_;                   // the raw varying delays, in steps
-  std::vector<std::string> varying_;  // their texts, for the warnings
+  Compiled delays_;                                   // the raw varying delays, in steps
+  std::vector<std::string> varying_;                  // their texts, for the warnings
   int max_delay_steps_ = 0;
 };
 

@@ -9,6 +9,23 @@
 
 namespace ddpd::io {
 
+namespace {
+
+// m x rows, column r = u_{-1-r}: the file's first rows (newest first).
+Matrix ReadHistoryFile(const ControlHistoryConfig& config, std::vector<std::string> names,
+                       int control_dim, int rows) {
+  for (int c = static_cast<int>(names.size()); c < control_dim; ++c)
+    names.push_back("u" + std::to_string(c + 1));
+  ControlsCsvUse use;
+  use.key = "initial_control_history.file";
+  use.kind = "initial control history file";
+  use.rows_reason = "one per past step, newest first: the longest dead time is " +
+                    std::to_string(rows) + " steps";
+  return ReadControlsCsv(config.file, names, rows, config.origin, "", use);
+}
+
+}  // namespace
+
 int LongestControlLag(const ModelConfig& model) {
   if (!model.spec) return 0;
   const std::shared_ptr<const DelayedDynamics> dynamics = model.spec->BuildDynamics(model);
@@ -45,6 +62,16 @@ void ReadControlHistory(MapReader& root, const ModelConfig& model, bool sized,
     }
     file.Finish();
   }
+  // Read now, so that a bad file is a config error of every command (exit 2, nothing
+  // written); the problem builder reuses the rows.
+  const int longest = sized ? LongestControlLag(model) : 0;
+  if (out.kind == ControlHistoryConfig::Kind::kFile && !out.file.empty() && longest > 0) {
+    try {
+      out.past = ReadHistoryFile(out, model.spec->ControlNames(model), model.control_dim, longest);
+    } catch (const ConfigError& error) {
+      for (const ConfigIssue& issue : error.issues()) root.log().AddIssue(issue);
+    }
+  }
 }
 
 nlohmann::json ToJson(const ControlHistoryConfig& c,
@@ -63,9 +90,6 @@ nlohmann::json ToJson(const ControlHistoryConfig& c,
 Matrix WithControlHistory(const Matrix& history, const DelayedDynamics& dynamics,
                           const ControlHistoryConfig& config,
                           const std::vector<std::string>& control_names) {
-  std::vector<std::string> names = control_names;
-  for (int c = static_cast<int>(names.size()); c < dynamics.control_dim(); ++c)
-    names.push_back("u" + std::to_string(c + 1));
   const ControlHistory* carried = dynamics.control_history();
   if (!carried || carried->controls.empty()) return history;
   const int n_x = carried->model_states, blocks = static_cast<int>(history.cols());
@@ -79,15 +103,11 @@ Matrix WithControlHistory(const Matrix& history, const DelayedDynamics& dynamics
     case ControlHistoryConfig::Kind::kConstant:
       past = config.constant.replicate(1, past.cols());
       break;
-    case ControlHistoryConfig::Kind::kFile: {
-      ControlsCsvUse use;
-      use.key = "initial_control_history.file";
-      use.kind = "initial control history file";
-      use.rows_reason = "one per past step, newest first: the longest dead time is " +
-                        std::to_string(longest) + " steps";
-      past = ReadControlsCsv(config.file, names, longest, config.origin, "", use);
+    case ControlHistoryConfig::Kind::kFile:
+      past = config.past.cols() >= longest
+                 ? config.past
+                 : ReadHistoryFile(config, control_names, dynamics.control_dim(), longest);
       break;
-    }
   }
   Matrix window(n_x + carried_count, blocks);
   window.topRows(n_x) = history;

@@ -34,6 +34,8 @@ class IssueLog {
   // file_position: name the node's place in the file even if key was set from the command line.
   void Add(const YAML::Node& node, const std::string& key, const std::string& message,
            bool file_position = false);
+  // An issue found outside the YAML (e.g. in a file a key names), already located.
+  void AddIssue(ConfigIssue issue) { issues_.push_back(std::move(issue)); }
   bool empty() const { return issues_.empty(); }
   // Where the value at key is: "file:line:column", or the --set option that set it.
   std::string LocationOf(const YAML::Node& node, const std::string& key) const {

@@ -6,8 +6,8 @@
 #include <optional>
 #include <stdexcept>
 
-#include "ddpd/expr/implicit_dynamics.hpp"
 #include "ddpd/core/delay_steps.hpp"
+#include "ddpd/expr/implicit_dynamics.hpp"
 
 namespace ddpd::expr {
 

@@ -254,12 +254,12 @@ ModelSizesKnown ReadDiscrete(MapReader& section, ModelConfig& m) {
 }  // namespace
 
 const ModelTypeEntry& OdeModelType() {
-  static const ModelTypeEntry entry{"ode",
-                                    {"dt", "integrator", "newton_tolerance",
-                                     "newton_max_iterations", "states", "controls", "parameters",
-                                     "equations", "delay_interpolation", "max_delay"},
-                                    false,
-                                    &ReadOde};
+  static const ModelTypeEntry entry{
+      "ode",
+      {"dt", "integrator", "newton_tolerance", "newton_max_iterations", "states", "controls",
+       "parameters", "equations", "delay_interpolation", "max_delay"},
+      false,
+      &ReadOde};
   return entry;
 }
 
