@@ -80,12 +80,27 @@ TEST_CASE(
     INFO("delay " << r.value);
     CHECK(r.status == "converged");
   }
-  // The whole delays take the whole-step model: today's J, bit for bit (compare_outputs.sh
-  // checks the files of the shipped configs byte for byte).
+  // The whole delays take the whole-step model: the J of a plain solve at that delay by the same
+  // binary, bit for bit, whatever the interpolation (compare_outputs.sh checks the shipped
+  // configs' files byte for byte against an older binary). Against the values measured with the
+  // GCC release build only to 1e-12: another compiler (the sanitizer build's clang) may round
+  // differently in the last bits.
   CHECK(rows.front().value == "0.5");
-  CHECK(rows.front().cost == kWholeJ050);
   CHECK(rows.back().value == "0.55");
-  CHECK(rows.back().cost == kWholeJ055);
+  const auto plain_solve = [&](const std::string& delay) {
+    const fs::path dir = tmp.path / ("plain_" + delay);
+    REQUIRE(Run("solve " + kPaper + " --set model.delay=" + delay + " --no-timings -q -o " +
+                dir.string()) == 0);
+    const std::string json = Read(dir / "result.json");
+    const std::string key = "\"final_cost\": ";
+    const size_t at = json.find(key);
+    REQUIRE(at != std::string::npos);
+    return std::stod(json.substr(at + key.size()));
+  };
+  CHECK(rows.front().cost == plain_solve("0.5"));
+  CHECK(rows.back().cost == plain_solve("0.55"));
+  CHECK(rows.front().cost == Approx(kWholeJ050).epsilon(1e-12));
+  CHECK(rows.back().cost == Approx(kWholeJ055).epsilon(1e-12));
 
   // Increasing, and smooth. For a twice differentiable J sampled at h = 0.01 s, the second
   // difference over the first is h J''/J' + O(h^2). J varies on the scale of the delay itself

@@ -197,7 +197,9 @@ TEST_CASE("structured solver: no allocation inside iterations on the CSTR with a
                                             Vector::Zero(4), CostWindow::kHistory, k, steps);
   problem.terminal_cost = std::make_shared<QuadraticWindowCost>(
       Matrix::Identity(4, 4), Matrix(0, 0), Vector::Zero(4), CostWindow::kHistory, k, steps);
-  problem.initial_history = problem.initial_history.col(0).replicate(1, k + 1);
+  // A copy first: assigning a replicate of its own column would resize under the read.
+  const Vector x0 = problem.initial_history.col(0);
+  problem.initial_history = x0.replicate(1, k + 1);
   const Matrix u0 = Matrix::Zero(2, problem.horizon);
   for (Method method : {Method::kDdp, Method::kIlqr}) {
     INFO("method " << ToString(method));
