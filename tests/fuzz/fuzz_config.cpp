@@ -51,7 +51,8 @@ bool LeadingOverrides(const std::string& text, std::vector<io::Override>& out) {
 void CheckProblem(const Problem& problem, const io::ModelConfig& model, const char* what) {
   const std::string why = problem.Validate();
   fuzz::Check(why.empty(), std::string(what) + " of a validated config is invalid: " + why);
-  fuzz::Check(problem.state_dim() == model.state_dim &&
+  // The model's own states: a model with dead time carries past controls after them.
+  fuzz::Check(problem.dynamics->model_state_dim() == model.state_dim &&
                   problem.control_dim() == model.control_dim &&
                   problem.num_delays() == model.delay_steps,
               std::string(what) + " sizes differ from the config's model");
