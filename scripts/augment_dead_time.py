@@ -15,6 +15,7 @@ Delays of states stay delays (lag(x, steps)); an `ode` model becomes x + dt*(dx/
 """
 import argparse
 import math
+import os
 import re
 import sys
 
@@ -34,6 +35,9 @@ def main():
     parser.add_argument("output")
     parser.add_argument("--set", action="append", default=[], metavar="model.parameters.NAME=V")
     args = parser.parse_args()
+    # The output must never replace the input (or any file that is the same one).
+    if os.path.exists(args.output) and os.path.samefile(args.config, args.output):
+        fail(f"{args.output} is the input config; give another output path")
     with open(args.config) as f:
         config = yaml.safe_load(f)
     model = config.get("model", {})
