@@ -81,6 +81,10 @@ class ExpressionCost final : public WindowCost {
                      CostScratch* scratch) const;
 
   bool uses_time() const { return uses_time_; }
+  // The window blocks whose states the expression's gradient can be nonzero in (sorted), and
+  // whether it can be nonzero in u: what a constraint's gradient outer product couples.
+  const std::vector<int>& gradient_blocks() const { return gradient_blocks_; }
+  bool reads_controls() const { return reads_controls_; }
 
  private:
   friend std::shared_ptr<const ExpressionCost> CompileCost(const CostSpec& spec);
@@ -107,7 +111,8 @@ class ExpressionCost final : public WindowCost {
                   double* regs) const;
 
   int n_ = 0, m_ = 0, k_ = 0;
-  bool terminal_ = false, uses_time_ = false;
+  bool terminal_ = false, uses_time_ = false, reads_controls_ = false;
+  std::vector<int> gradient_blocks_;
   std::vector<char> hessian_blocks_;  // per block j: d2L/dx^j dx^j can be nonzero
   CostCoupling coupling_;
   Program value_, derivatives_;

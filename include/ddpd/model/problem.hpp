@@ -10,6 +10,7 @@
 
 #include "ddpd/model/control_bounds.hpp"
 #include "ddpd/model/delayed_dynamics.hpp"
+#include "ddpd/model/path_constraint.hpp"
 #include "ddpd/model/window_cost.hpp"
 
 namespace ddpd {
@@ -26,6 +27,9 @@ struct Problem {
   // empty: x1..xn and u1..um.
   std::vector<std::string> state_names, control_names;
   ControlBounds control_bounds;  // empty: unconstrained
+  // Path, terminal and rate constraints (path_constraint.hpp); empty: none, and the solver is
+  // plain (box-)Delayed DDP.
+  std::vector<Constraint> constraints;
 
   int state_dim() const { return dynamics->state_dim(); }
   int control_dim() const { return dynamics->control_dim(); }

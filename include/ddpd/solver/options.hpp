@@ -57,6 +57,20 @@ struct LineSearchOptions {
   static std::vector<double> DefaultAlphas();  // 10^linspace(0, -3, 11)
 };
 
+// The augmented-Lagrangian outer loop for Problem::constraints (unused without them); the rules
+// are in docs/algorithm.md, "Constraints". Each outer iteration solves the inner (box-)DDP
+// problem on J plus the constraints' augmented terms, warm-started from the last controls, then
+// moves every multiplier to its first-order estimate and raises the penalty of each hard
+// constraint whose largest violation did not fall to at most violation_ratio of its previous one.
+struct ConstraintOptions {
+  double tolerance = 1e-6;        // the largest violation accepted, in the constraint's own units
+  double initial_penalty = 10.0;  // rho_0 of every constraint
+  double penalty_factor = 10.0;   // rho *= this when the violation did not fall enough
+  double max_penalty = 1e8;       // rho stops growing here
+  int max_outer = 20;             // outer iterations at most; then infeasible (if violated)
+  double violation_ratio = 0.25;  // "fell enough": to at most this times its previous value
+};
+
 struct SolverOptions {
   Method method = Method::kDdp;
   Backend backend = Backend::kStructured;
@@ -82,6 +96,7 @@ struct SolverOptions {
   double stationarity_tolerance = 1e-2;
   RegularizationOptions regularization;
   LineSearchOptions line_search;
+  ConstraintOptions constraints;
 
   // One entry per broken rule (empty when valid); Validate() joins them into lines.
   struct Issue {

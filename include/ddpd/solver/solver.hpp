@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "ddpd/model/problem.hpp"
+#include "ddpd/solver/constraint_table.hpp"
 #include "ddpd/solver/iteration_callback.hpp"
 #include "ddpd/solver/options.hpp"
 #include "ddpd/solver/summary.hpp"
@@ -50,6 +51,9 @@ class Solver {
   // failed at every mu up to regularization.max; the policy then is the last complete pass,
   // computed at the previous iterate).
   bool policy_matches_trajectory() const;
+  // With Problem::constraints: their values and multipliers at trajectory() (after a Solve);
+  // null for a problem without constraints.
+  const ConstraintTable* constraints() const;
 
  private:
   std::unique_ptr<SolverCore> core_;

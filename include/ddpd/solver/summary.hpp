@@ -8,12 +8,16 @@
 namespace ddpd {
 
 enum class SolverStatus {
-  kConverged,        // a convergence test held
-  kIterationLimit,   // max_iterations reached; the last accepted iterate is returned
-  kStalled,          // no step could be accepted (line search, Q_uu, mu > mu_max, restarts), or the
-                     // convergence tests held at a point that is not stationary (kNotStationary)
-  kStopped,          // the iteration callback asked to stop; the last accepted iterate is returned
-  kNoFiniteSolution  // the initial rollout is not finite: nothing usable exists
+  kConverged,       // a convergence test held
+  kIterationLimit,  // max_iterations reached; the last accepted iterate is returned
+  kStalled,         // no step could be accepted (line search, Q_uu, mu > mu_max, restarts), or the
+                    // convergence tests held at a point that is not stationary (kNotStationary)
+  kStopped,         // the iteration callback asked to stop; the last accepted iterate is returned
+  kNoFiniteSolution,  // the initial rollout is not finite: nothing usable exists
+  // A hard constraint (Problem::constraints) is still violated by more than its tolerance after
+  // constraints.max_outer outer iterations, or at the largest penalty; the last iterate is
+  // returned (worst_constraint and worst_constraint_step name the worst violation).
+  kInfeasible
 };
 
 enum class TerminationReason {
@@ -32,8 +36,9 @@ enum class TerminationReason {
   // Euler steps (SolveDiagnostics), where rounding-level changes move J and its gradient by
   // orders of magnitude: the point cannot be certified.
   kUnstableStep,
-  kRestartLimit  // the backward pass failed RegularizationOptions::kMaxRestarts + 1 times in an
-                 // iteration
+  kRestartLimit,  // the backward pass failed RegularizationOptions::kMaxRestarts + 1 times in an
+                  // iteration
+  kConstraintViolation  // the outer loop ended with a hard constraint violated (kInfeasible)
 };
 
 // What an iteration callback tells the solver after seeing a record.
@@ -56,6 +61,12 @@ struct IterationRecord {
   double derivatives_s = 0;
   double backward_s = 0;
   double line_search_s = 0;
+  // With constraints: the outer iteration this inner iteration belongs to (1, 2, ...), the
+  // largest violation of a hard constraint at the iterate, and the largest penalty rho in use.
+  // cost is J itself; the reductions and the line search are of the augmented Lagrangian.
+  int outer_iteration = 0;
+  double constraint_violation = 0;
+  double penalty = 0;
 };
 
 // What the checks after a solve found along the returned trajectory and policy; plain numbers
@@ -105,6 +116,14 @@ struct SolveSummary {
   // definite at the returned trajectory without regularisation (the exact gains).
   double policy_regularization = 0;
   SolveDiagnostics diagnostics;
+  // With constraints (Problem::constraints): the largest violation of a hard constraint at the
+  // returned trajectory (max(g, 0) of an inequality, |g| of an equality), the outer iterations
+  // run, and where the largest violation is (constraint index and step; -1 when none violates).
+  // converged requires constraint_violation <= constraints.tolerance, and stationarity is then
+  // that of the Lagrangian J + sum lambda g with the reported multipliers.
+  double constraint_violation = 0;
+  int outer_iterations = 0;
+  int worst_constraint = -1, worst_constraint_step = -1;
   std::vector<IterationRecord> history;
   // Warnings about the model along the returned trajectory that the caller found (e.g. a
   // varying delay clamped to its window); Warnings() lists them after its own.

@@ -222,6 +222,16 @@ std::shared_ptr<const ExpressionCost> ExpressionCost::Compile(const CostSpec& sp
         outputs.push_back(column[c]);
       }
   }
+  for (const auto& [c, d] : entries) {
+    if (d >= 0) continue;
+    const int b = block_of(c);
+    if (b == -1)
+      cost->reads_controls_ = true;
+    else if (std::find(cost->gradient_blocks_.begin(), cost->gradient_blocks_.end(), b) ==
+             cost->gradient_blocks_.end())
+      cost->gradient_blocks_.push_back(b);
+  }
+  std::sort(cost->gradient_blocks_.begin(), cost->gradient_blocks_.end());
   cost->value_ = Program(g, {root}, symbols.size());
   cost->derivatives_ = Program(g, outputs, symbols.size());
 

@@ -39,6 +39,15 @@ std::vector<SolverOptions::Issue> SolverOptions::Issues() const {
     rule(ls.max_alpha >= 1 && ls.max_alpha <= 1024, "line_search.max_alpha", ls.max_alpha,
          "a number in [1, 1024]");
   }
+  const auto& con = constraints;
+  rule(con.tolerance > 0, "constraints.tolerance", con.tolerance, "a number > 0");
+  rule(con.initial_penalty > 0, "constraints.initial_penalty", con.initial_penalty, "a number > 0");
+  rule(con.penalty_factor >= 1, "constraints.penalty_factor", con.penalty_factor, "a number >= 1");
+  rule(con.max_penalty >= con.initial_penalty, "constraints.max_penalty", con.max_penalty,
+       "a number >= constraints.initial_penalty");
+  rule(con.max_outer >= 1, "constraints.max_outer", con.max_outer, "an integer >= 1");
+  rule(con.violation_ratio > 0 && con.violation_ratio < 1, "constraints.violation_ratio",
+       con.violation_ratio, "a number in (0, 1)");
   return issues;
 }
 

@@ -27,5 +27,6 @@ void Solver::Solve(const Matrix& initial_history, const Matrix& initial_controls
 const Trajectory& Solver::trajectory() const { return core_->trajectory(); }
 const Policy& Solver::policy() const { return core_->policy(); }
 bool Solver::policy_matches_trajectory() const { return core_->policy_matches_trajectory(); }
+const ConstraintTable* Solver::constraints() const { return nullptr; }  // outer loop: next commit
 
 }  // namespace ddpd

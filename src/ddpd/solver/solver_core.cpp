@@ -470,6 +470,8 @@ const char* ToString(SolverStatus s) {
       return "stopped";
     case SolverStatus::kNoFiniteSolution:
       return "no_finite_solution";
+    case SolverStatus::kInfeasible:
+      return "infeasible";
   }
   return "?";
 }
@@ -498,6 +500,8 @@ const char* ToString(TerminationReason r) {
       return "restart_limit";
     case TerminationReason::kUnstableStep:
       return "unstable_step";
+    case TerminationReason::kConstraintViolation:
+      return "constraint_violation";
   }
   return "?";
 }
@@ -541,6 +545,10 @@ std::string SolveSummary::Message() const {
     case TerminationReason::kRestartLimit:
       out << ": the backward pass failed " << RegularizationOptions::kMaxRestarts + 1
           << " times in one iteration";
+      break;
+    case TerminationReason::kConstraintViolation:
+      out << ": a hard constraint is still violated by " << constraint_violation
+          << " after " << outer_iterations << " outer iterations";
       break;
   }
   return out.str();
