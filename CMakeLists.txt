@@ -100,7 +100,8 @@ endif()
 # Every .cpp under these folders belongs to the target: adding a file needs no edit here.
 file(GLOB ddpd_core_sources CONFIGURE_DEPENDS
   src/ddpd/core/*.cpp src/ddpd/model/*.cpp src/ddpd/models/*.cpp src/ddpd/solver/*.cpp
-  src/ddpd/sim/*.cpp src/ddpd/train/*.cpp src/ddpd/plants/*.cpp src/ddpd/expr/*.cpp)
+  src/ddpd/sim/*.cpp src/ddpd/train/*.cpp src/ddpd/plants/*.cpp src/ddpd/expr/*.cpp
+  src/ddpd/constraints/*.cpp)
 file(GLOB ddpd_config_sources CONFIGURE_DEPENDS src/ddpd/config/*.cpp src/ddpd/config/registry/*.cpp
   src/ddpd/config/registry/model_types/*.cpp src/ddpd/config/registry/cost_types/*.cpp
   src/ddpd/formats/*.cpp src/ddpd/output/*.cpp)

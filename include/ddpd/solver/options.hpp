@@ -63,8 +63,11 @@ struct LineSearchOptions {
 // moves every multiplier to its first-order estimate and raises the penalty of each hard
 // constraint whose largest violation did not fall to at most violation_ratio of its previous one.
 struct ConstraintOptions {
-  double tolerance = 1e-6;        // the largest violation accepted, in the constraint's own units
-  double initial_penalty = 10.0;  // rho_0 of every constraint
+  double tolerance = 1e-6;  // the largest violation accepted, in the constraint's own units
+  // rho_0 of every constraint. Measured on the paper CSTR with x4 <= 0.02 (violations ~0.01, J
+  // ~2.5): 1e3 takes 5-6 outer iterations where 1e2 takes 6-7 and 10 takes 7-9
+  // (docs/performance.md, "Constraints"); lower it for constraints in large units.
+  double initial_penalty = 1000.0;
   double penalty_factor = 10.0;   // rho *= this when the violation did not fall enough
   double max_penalty = 1e8;       // rho stops growing here
   int max_outer = 20;             // outer iterations at most; then infeasible (if violated)

@@ -18,7 +18,8 @@
 
 namespace ddpd {
 
-class SolverCore;  // the workspaces and the phases (private to the library)
+class SolverCore;                 // the workspaces and the phases (private to the library)
+class AugmentedLagrangianSolver;  // the outer loop for Problem::constraints (private too)
 
 class Solver {
  public:
@@ -56,7 +57,9 @@ class Solver {
   const ConstraintTable* constraints() const;
 
  private:
+  // Exactly one is set: the constrained outer loop when the problem has constraints.
   std::unique_ptr<SolverCore> core_;
+  std::unique_ptr<AugmentedLagrangianSolver> constrained_;
 };
 
 }  // namespace ddpd

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/model/problem.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
 namespace ddpd {
@@ -49,6 +51,24 @@ std::string Problem::Validate() const {
     for (int j : c.control_blocks)
       if (!(1 <= j && j <= num_delays()))
         why << "a cost couples block " << j << " with u, expected 1.." << num_delays() << ". ";
+  }
+  for (const Constraint& c : constraints) {
+    const bool stage = c.steps != ConstraintSteps::kTerminal;
+    const bool terminal = c.steps != ConstraintSteps::kControls;
+    if ((stage && !c.stage) || (terminal && !c.terminal))
+      why << "constraint '" << c.name << "' lacks its "
+          << (stage && !c.stage ? "stage" : "terminal") << " function. ";
+    if (c.sign != 1.0 && c.sign != -1.0)
+      why << "constraint '" << c.name << "' has sign " << c.sign << ", expected +1 or -1. ";
+    for (int j : c.blocks)
+      if (j < 0 || j > num_delays())
+        why << "constraint '" << c.name << "' reads block " << j << ", expected 0.." << num_delays()
+            << ". ";
+    if (!std::is_sorted(c.blocks.begin(), c.blocks.end()) ||
+        std::adjacent_find(c.blocks.begin(), c.blocks.end()) != c.blocks.end())
+      why << "constraint '" << c.name << "' lists its blocks unsorted or twice. ";
+    if (!c.hard() && !(c.soft_weight > 0 && std::isfinite(c.soft_weight)))
+      why << "soft constraint '" << c.name << "' needs a weight > 0. ";
   }
   return why.str();
 }

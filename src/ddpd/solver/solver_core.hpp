@@ -42,6 +42,15 @@ class SolverCore {
   void Solve(const Matrix& initial_history, const Matrix& initial_controls, SolveSummary& summary,
              const IterationCallback& callback = {});
 
+  // The iteration limit of the next Solves (the constrained outer loop shares one budget
+  // among its inner solves).
+  void SetMaxIterations(int max_iterations) { options_.max_iterations = max_iterations; }
+  // mu of the first pass (the constrained outer loop starts an inner solve from the previous
+  // one's last mu).
+  void SetInitialMu(double mu) { options_.regularization.initial = mu; }
+  double mu() const { return mu_; }
+
+  const Matrix& initial_history() const { return problem_.initial_history; }
   const Trajectory& trajectory() const { return nominal_; }
   const Policy& policy() const { return policy_; }
   // Whether policy() was computed at trajectory() (false only if the final backward pass
