@@ -77,6 +77,10 @@ Problem ShiftedInTime(const Problem& problem, std::shared_ptr<const TimeOrigin> 
   shifted.dynamics = std::make_shared<ShiftedDynamics>(problem.dynamics, shift);
   shifted.stage_cost = std::make_shared<ShiftedCost>(problem.stage_cost, shift);
   shifted.terminal_cost = std::make_shared<ShiftedCost>(problem.terminal_cost, shift);
+  for (Constraint& c : shifted.constraints) {  // a constraint may read t as a cost may
+    if (c.stage) c.stage = std::make_shared<ShiftedCost>(c.stage, shift);
+    if (c.terminal) c.terminal = std::make_shared<ShiftedCost>(c.terminal, shift);
+  }
   return shifted;
 }
 

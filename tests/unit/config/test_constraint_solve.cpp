@@ -72,3 +72,37 @@ TEST_CASE("paper CSTR with x4 <= 0.02 (and x2 <= 0.005) converges to a feasible 
       CHECK(s.history.back().outer_iteration == s.outer_iterations);
     }
 }
+
+// x1 starts at 0.15 and one Euler step of 0.05 s cannot take it to -10: no control can satisfy
+// the bound at i = 1, so the outer loop must give up after max_outer outer iterations with a
+// finite iterate and the worst violation located; the same bound soft is a penalty, never
+// infeasible.
+TEST_CASE("an unreachable state bound ends infeasible; soft, it is only a penalty") {
+  LoadedProblem loaded = LoadProblem(DDPD_SOURCE_DIR "/configs/cstr_paper.yaml");
+  Problem p = loaded.problem;
+  SolverOptions o = loaded.solver_options;
+  o.constraints.max_outer = 4;
+  o.max_iterations = 1000;
+  p.constraints.push_back(StateBound(p, "x1 + 10", 1.0));
+  SECTION("hard") {
+    Solver solver(p, o);
+    const SolveSummary s = solver.Solve(loaded.initial_controls);
+    CHECK(s.status == SolverStatus::kInfeasible);
+    CHECK(s.reason == TerminationReason::kConstraintViolation);
+    CHECK(s.outer_iterations == 4);
+    CHECK(s.worst_constraint == 0);
+    CHECK(s.worst_constraint_step >= 1);
+    CHECK(s.constraint_violation > 9.0);
+    CHECK(solver.trajectory().states.allFinite());
+    CHECK(s.Message().find("hard constraint is still violated") != std::string::npos);
+  }
+  SECTION("soft l1") {
+    p.constraints[0].soft = SoftPenalty::kL1;
+    p.constraints[0].soft_weight = 0.01;
+    Solver solver(p, o);
+    const SolveSummary s = solver.Solve(loaded.initial_controls);
+    CHECK(s.status != SolverStatus::kInfeasible);
+    CHECK(s.constraint_violation == 0.0);                        // soft constraints are not counted
+    CHECK(solver.constraints()->multiplier.maxCoeff() <= 0.01);  // capped at the weight
+  }
+}
