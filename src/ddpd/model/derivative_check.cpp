@@ -89,8 +89,10 @@ void CheckDynamics(const DelayedDynamics& f, Point& p, const Vector& lambda, dou
 // solver relies on is checked too: every block the cost does not declare (an off-diagonal block
 // not in coupling(), L_{x^j u} for j >= 1 not in it) must be zero. A coupled cost's declared
 // blocks are also reported one by one.
+// name: "L" for the cost, "g<c>" for constraint c (1-based); its blocks are name_x, name_xx,
+// name_u, ... and name_N,x, name_N,xx for a terminal function (L_N,x as before).
 void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int point, int i,
-               Recorder& out) {
+               Recorder& out, const std::string& name = "L") {
   const int n = static_cast<int>(p.window.rows()), blocks = static_cast<int>(p.window.cols());
   const int m = static_cast<int>(p.u.size());
   CostDerivatives analytic, plus, minus;
@@ -150,13 +152,15 @@ void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int
   for (size_t q = 0; q < coupling.control_blocks.size(); ++q)
     analytic_cross.middleRows(coupling.control_blocks[q] * n, n) =
         analytic.block_cross_hessian.middleCols(static_cast<Eigen::Index>(q) * m, m);
-  const std::string prefix = terminal ? "L_N," : "L_";
+  const std::string prefix = name + (terminal ? "_N," : "_");
   out.Add(prefix + "x", RelativeError(analytic.state_gradient, numeric_gradient), point, i);
   out.Add(prefix + "xx", RelativeError(analytic_state_hessian, numeric_state_hessian), point, i);
   if (m > 0) {
-    out.Add("L_u", RelativeError(analytic.control_gradient, numeric_control_gradient), point, i);
-    out.Add("L_ux", RelativeError(analytic_cross, numeric_cross), point, i);
-    out.Add("L_uu", RelativeError(analytic.control_hessian, numeric_control_hessian), point, i);
+    out.Add(name + "_u", RelativeError(analytic.control_gradient, numeric_control_gradient), point,
+            i);
+    out.Add(name + "_ux", RelativeError(analytic_cross, numeric_cross), point, i);
+    out.Add(name + "_uu", RelativeError(analytic.control_hessian, numeric_control_hessian), point,
+            i);
   }
   for (const auto& [j, l] : coupling.state_pairs)
     out.Add(prefix + "xx[" + std::to_string(j) + "," + std::to_string(l) + "]",
@@ -166,7 +170,7 @@ void CheckCost(const WindowCost& cost, Point& p, double step, bool terminal, int
   if (m > 0)
     for (int j : coupling.control_blocks)
       out.Add(
-          "L_ux[" + std::to_string(j) + "]",
+          name + "_ux[" + std::to_string(j) + "]",
           RelativeError(analytic_cross.middleRows(j * n, n), numeric_cross.middleRows(j * n, n)),
           point, i);
 }
@@ -236,10 +240,18 @@ DerivativeCheckReport CheckDerivatives(const Problem& problem, const Matrix& sta
       for (int r = 0; r < n; ++r) lambda[r] = uniform();
       CheckDynamics(*problem.dynamics, p, lambda, options.step, point, i, out);
       CheckCost(*problem.stage_cost, p, options.step, false, point, i, out);
+      for (size_t c = 0; c < problem.constraints.size(); ++c)
+        if (problem.constraints[c].ImposedAt(i, N))
+          CheckCost(*problem.constraints[c].stage, p, options.step, false, point, i, out,
+                    "g" + std::to_string(c + 1));
     }
     Point terminal{states.middleCols(N, k + 1), Vector(0), N * problem.time_step};
     perturb(terminal.window.reshaped());
     CheckCost(*problem.terminal_cost, terminal, options.step, true, point, N, out);
+    for (size_t c = 0; c < problem.constraints.size(); ++c)
+      if (problem.constraints[c].ImposedAt(N, N))
+        CheckCost(*problem.constraints[c].terminal, terminal, options.step, true, point, N, out,
+                  "g" + std::to_string(c + 1));
   }
   return {out.blocks_, options.tolerance};
 }

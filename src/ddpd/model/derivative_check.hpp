@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A derivative checker for any problem: the analytic Jacobian f_z, the contraction lambda . f_zz
-// and the stage and terminal cost derivatives against central finite differences, at the
+// the stage and terminal cost derivatives and those of every constraint function (blocks g1_x,
+// g1_xx, g1_u, ..., g1_N,x for Problem::constraints[0], at the steps where it is imposed)
+// against central finite differences, at the
 // rollout of the initial controls and at random perturbations of it. Used by `ddpd check` and
 // the tests; the models' own unit tests do the same per model.
 //
