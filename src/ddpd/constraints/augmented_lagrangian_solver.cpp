@@ -167,7 +167,7 @@ void AugmentedLagrangianSolver::Solve(const Matrix& initial_history, const Matri
     inner_->SetMaxIterations(options_.max_iterations - iterations_before_);
     // Later inner solves start from the last mu (the first one is the plain solve, so that
     // constraints that never bind change nothing).
-    if (outer_ > 1) inner_->SetInitialMu(inner_->mu());
+    inner_->SetInitialMu(outer_ > 1 ? inner_->mu() : options_.regularization.initial);
     stopped_early_ = user_stopped_ = false;
     inner_->Solve(initial_history, controls_, inner_summary_, inner_callback_);
     if (outer_ == 1) clipped = inner_summary_.clipped_initial_controls;
