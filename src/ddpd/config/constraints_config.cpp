@@ -67,8 +67,10 @@ nlohmann::json BoundJson(const Vector& v) {
 
 }  // namespace
 
-void ReadConstraints(MapReader& root, int m, bool sized, ControlBounds& bounds) {
+void ReadConstraints(MapReader& root, const ModelConfig& model, bool sized, ControlBounds& bounds,
+                     PathConstraintsConfig& expressions) {
   if (!root.Has("constraints")) return;
+  const int m = model.control_dim;
   MapReader constraints = root.Map("constraints");
   if (constraints.Has("control")) {
     MapReader control = constraints.Map("control");
@@ -93,6 +95,7 @@ void ReadConstraints(MapReader& root, int m, bool sized, ControlBounds& bounds) 
     }
     control.Finish();
   }
+  ReadPathConstraints(constraints, model, sized, expressions);
   constraints.Finish();
 }
 

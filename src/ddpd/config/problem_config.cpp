@@ -141,6 +141,17 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
           regularization.Choice("gauss_newton_fallback", kGaussNewtonFallbackNames, false))
     reg.gauss_newton_fallback = *fallback;
   regularization.Finish();
+
+  MapReader constraints = solver.Map("constraints");
+  auto& con = options.constraints;
+  con.tolerance = constraints.Number("tolerance", con.tolerance);
+  con.initial_penalty = constraints.Number("initial_penalty", con.initial_penalty);
+  con.penalty_factor = constraints.Number("penalty_factor", con.penalty_factor);
+  con.max_penalty = constraints.Number("max_penalty", con.max_penalty);
+  con.max_outer =
+      static_cast<int>(IntegerIn(constraints, "max_outer", con.max_outer, 1, 1'000'000));
+  con.violation_ratio = constraints.Number("violation_ratio", con.violation_ratio);
+  constraints.Finish();
   solver.Finish();
 
   // Range rules live with the options (SolverOptions::Issues); report them against the file.
@@ -148,6 +159,7 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
     const std::string& f = issue.field;
     MapReader& owner = f.rfind("line_search.", 0) == 0      ? line_search
                        : f.rfind("regularization.", 0) == 0 ? regularization
+                       : f.rfind("constraints.", 0) == 0    ? constraints
                                                             : solver;
     const std::string key = f.substr(f.find('.') == std::string::npos ? 0 : f.find('.') + 1);
     const YAML::Node at = owner.Has(key) ? owner.Get(key) : owner.node();
@@ -387,11 +399,19 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   if (!root.Has("model"))
     log.Add(document, "model",
             "missing required key (expected a mapping with type: " + ModelTypeList() + ")");
-  // The lags an expression cost reads, for the model to carry (before it compiles).
-  if (document.IsMap())
-    for (const auto& entry : document)
+  // The lags an expression cost or a constraint reads, for the model to carry (before it
+  // compiles).
+  if (document.IsMap()) {
+    std::vector<std::string> constraint_texts;
+    for (const auto& entry : document) {
       if (entry.first.IsScalar() && entry.first.Scalar() == "cost")
         config.model.cost_texts = ExpressionCostTexts(entry.second);
+      if (entry.first.IsScalar() && entry.first.Scalar() == "constraints")
+        constraint_texts = ConstraintTexts(entry.second);
+    }
+    config.model.cost_texts.insert(config.model.cost_texts.end(), constraint_texts.begin(),
+                                   constraint_texts.end());
+  }
   const ModelSizesKnown known = ReadModelSection(model, config.model);
   model.Finish();
   const bool sized = known.dims, delay_known = known.delay;
@@ -417,7 +437,7 @@ ProblemConfig ParseProblemConfig(const std::string& yaml_text, const std::string
   ReadSolver(solver, config.solver);
   ReadInitialControls(root, config, sized);
   ReadControlHistory(root, config.model, sized, config.initial_control_history);
-  ReadConstraints(root, config.model.control_dim, sized, config.control_bounds);
+  ReadConstraints(root, config.model, sized, config.control_bounds, config.constraints);
   if (root.Has("simulation")) {
     MapReader simulation = root.Map("simulation");
     ReadSimulation(simulation, config, sized, delay_known);
@@ -583,6 +603,17 @@ nlohmann::json ToJson(const ProblemConfig& c, const std::string& written_to) {
       LongestControlLag(c.model) > 0)
     result["initial_control_history"] = ToJson(c.initial_control_history, map);
   if (c.control_bounds.active()) result["constraints"] = ToJson(c.control_bounds);
+  // Only a config with path, terminal or rate constraints writes them and their solver options:
+  // every other config's resolved form stays as it was.
+  if (c.constraints.any()) {
+    if (!result.contains("constraints")) result["constraints"] = json::object();
+    AddJson(c.constraints, result["constraints"]);
+    const ConstraintOptions& con = s.constraints;
+    result["solver"]["constraints"] = {
+        {"tolerance", con.tolerance},           {"initial_penalty", con.initial_penalty},
+        {"penalty_factor", con.penalty_factor}, {"max_penalty", con.max_penalty},
+        {"max_outer", con.max_outer},           {"violation_ratio", con.violation_ratio}};
+  }
   if (c.simulation.present) {
     const auto& s = c.simulation;
     const SimulationOptions& run = s.monte_carlo;

@@ -10,6 +10,7 @@
 
 #include "ddpd/config/config_document.hpp"
 #include "ddpd/config/config_error.hpp"
+#include "ddpd/config/constraint_expressions.hpp"
 #include "ddpd/config/control_history_config.hpp"
 #include "ddpd/config/registry/cost_registry.hpp"
 #include "ddpd/config/registry/model_registry.hpp"
@@ -100,6 +101,9 @@ struct ProblemConfig {
   InitialControlsConfig initial_controls;
   ControlHistoryConfig initial_control_history;  // u before t = 0, for a model with dead time
   ControlBounds control_bounds;                  // constraints.control; empty: unconstrained
+  // constraints.path, terminal and rate: compiled on the model by BuildProblem (every one was
+  // compiled when the config was read, so that compiling them again cannot fail).
+  PathConstraintsConfig constraints;
   OutputConfig output;
   SimulationConfig simulation;
   MpcConfig mpc;

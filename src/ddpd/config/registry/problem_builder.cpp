@@ -43,6 +43,7 @@ std::vector<std::string> ControlNamesOf(const ModelConfig& model) {
 Problem BuildProblem(const ProblemConfig& config) {
   Problem problem = BuildFor(config, config.model, config.initial_history);
   problem.control_bounds = config.control_bounds;
+  problem.constraints = CompileConstraints(config.constraints, config.model);
   return problem;
 }
 

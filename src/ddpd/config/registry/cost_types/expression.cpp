@@ -14,10 +14,8 @@
 #include "ddpd/expr/expression_cost.hpp"
 
 namespace ddpd::io {
-namespace {
 
-// The names an expression cost may use on `model`.
-expr::CostSpec NamesOf(const ModelConfig& model) {
+expr::CostSpec ExpressionNamesOf(const ModelConfig& model) {
   expr::CostSpec names;
   if (const auto* expression = model.As<ExpressionModelSpec>()) {
     names.states = expression->source.states;
@@ -38,13 +36,15 @@ expr::CostSpec NamesOf(const ModelConfig& model) {
   return names;
 }
 
+namespace {
+
 class ExpressionCostSpec final : public CostSpec {
  public:
   std::string stage, terminal;
 
   std::shared_ptr<const expr::ExpressionCost> Compile(const ModelConfig& model,
                                                       bool is_terminal) const {
-    expr::CostSpec spec = NamesOf(model);
+    expr::CostSpec spec = ExpressionNamesOf(model);
     spec.expression = is_terminal ? terminal : stage;
     spec.terminal = is_terminal;
     return expr::CompileCost(spec);
