@@ -63,6 +63,23 @@ printf '#set model.delay=0.2\n#set solver.line_search={type: fixed, alpha: 0.5}\
   | cat - configs/cstr_paper.yaml >"$work/corpus/fuzz_config/with_overrides.yaml"
 printf '#set network.units=4\n#set training.keep=last\n' | cat - configs/train_pendulum_tiny.yaml \
   >"$work/corpus/fuzz_config/train_with_overrides.yaml"
+# Constraints: every form of path, terminal and rate, on an expression model and a built-in one.
+cat - configs/linear_rate_penalty.yaml >"$work/corpus/fuzz_config/constraints_discrete.yaml" <<'YAML'
+#set solver.constraints={tolerance: 1e-5, max_outer: 5}
+YAML
+cat >>"$work/corpus/fuzz_config/constraints_discrete.yaml" <<'YAML'
+constraints:
+  control: {lower: -2, upper: 2}
+  path:
+    - x1 >= -0.5
+    - "u - lag(u, 2) <= 0.3"
+    - {expr: "x2 + 0.1*lag(x1, 1)", type: "<=", soft: {weight: 10, penalty: l2}}
+  terminal: [x1 == 0, {expr: x2, type: ">=", soft: {weight: 1}}]
+  rate: {u: 0.5}
+YAML
+cat - configs/cstr_paper.yaml >"$work/corpus/fuzz_config/constraints_cstr.yaml" <<'YAML'
+#set constraints.path=[x4 <= 0.02, "x1 + 0.5 >= 0", "delay(x2, 0.1) - u1 == 0"]
+YAML
 seed fuzz_weights data/*.json "$work/tiny_rnn.json"
 seed fuzz_policy "$work/solve_linear/result.json" "$work/solve_pendulum/result.json"
 seed fuzz_controls_csv "$work/solve_linear/trajectory.csv" "$work/solve_pendulum/trajectory.csv"

@@ -14,6 +14,8 @@
 // seeds as they are). Run from the repository root: the shipped configs name
 // data/pendulum_rnn.json relative to it.
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -58,6 +60,33 @@ void CheckProblem(const Problem& problem, const io::ModelConfig& model, const ch
               std::string(what) + " sizes differ from the config's model");
 }
 
+// The constraints of a validated config are what the solver's outer loop relies on
+// (model/path_constraint.hpp): the functions their steps need, a sign of +1 or -1, blocks in the
+// window, a positive finite weight exactly when soft, and no control at the terminal step.
+void CheckConstraints(const Problem& problem) {
+  for (const Constraint& c : problem.constraints) {
+    const std::string what = "constraint '" + c.name + "' of a validated config: ";
+    fuzz::Check(!c.name.empty(), what + "no name");
+    fuzz::Check(c.sign == 1.0 || c.sign == -1.0, what + "a sign other than +1 or -1");
+    const bool needs_stage = c.steps != ConstraintSteps::kTerminal;
+    const bool needs_terminal = c.steps != ConstraintSteps::kControls;
+    fuzz::Check(!needs_stage || c.stage, what + "no stage function");
+    fuzz::Check(!needs_terminal || c.terminal, what + "no terminal function");
+    fuzz::Check(!(c.steps == ConstraintSteps::kTerminal && c.reads_controls),
+                what + "a terminal constraint reads a control");
+    fuzz::Check(!(c.steps == ConstraintSteps::kStates && c.reads_controls),
+                what + "a state constraint reads a control");
+    fuzz::Check(std::is_sorted(c.blocks.begin(), c.blocks.end()) &&
+                    std::adjacent_find(c.blocks.begin(), c.blocks.end()) == c.blocks.end(),
+                what + "blocks not sorted and unique");
+    for (int j : c.blocks)
+      fuzz::Check(0 <= j && j <= problem.num_delays(), what + "a block outside the window");
+    fuzz::Check(c.hard() == (c.soft_weight == 0) &&
+                    (c.hard() || (c.soft_weight > 0 && std::isfinite(c.soft_weight))),
+                what + "a soft weight that is not > 0 and finite (or one on a hard constraint)");
+  }
+}
+
 void ProblemConfigPath(const std::string& text, const std::vector<io::Override>& overrides) {
   io::ProblemConfig config;
   if (!fuzz::CleanErrorOr([&] { config = io::ParseProblemConfig(text, "fuzz.yaml", overrides); }))
@@ -67,6 +96,7 @@ void ProblemConfigPath(const std::string& text, const std::vector<io::Override>&
               "solver options of a validated config are invalid: " + config.solver.Validate());
   const Problem problem = io::BuildProblem(config);  // any exception here is a finding (uncaught)
   CheckProblem(problem, config.model, "the problem");
+  CheckConstraints(problem);
   (void)io::ToJson(config).dump();  // `ddpd solve -v` prints it
 
   // `ddpd simulate`: the plant may be rejected (a quadratic cost of other sizes), cleanly.
