@@ -547,8 +547,8 @@ std::string SolveSummary::Message() const {
           << " times in one iteration";
       break;
     case TerminationReason::kConstraintViolation:
-      out << ": a hard constraint is still violated by " << constraint_violation
-          << " after " << outer_iterations << " outer iterations";
+      out << ": a hard constraint is still violated by " << constraint_violation << " after "
+          << outer_iterations << " outer iterations";
       break;
   }
   return out.str();
