@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/commands/constraint_report.hpp"
 #include "ddpd/commands/exit_codes.hpp"
 #include "ddpd/commands/interrupt_notice.hpp"
 #include "ddpd/commands/non_finite_report.hpp"
@@ -59,7 +60,8 @@ int RunSolve(const SolveCommandOptions& o) {
           moved, clipped.size());
   }
   Solver solver(problem, config.solver);
-  const ProgressPrinter printer(stderr);
+  const bool constrained = !problem.constraints.empty();
+  const ProgressPrinter printer(stderr, constrained);
   if (!o.quiet) printer.Header();
   SolveSummary summary = solver.Solve(initial_controls, [&](const IterationRecord& record) {
     if (!o.quiet) printer.Row(record);
@@ -77,14 +79,14 @@ int RunSolve(const SolveCommandOptions& o) {
                   NonFiniteMessage(o.config_path, config, problem, solver.trajectory()));
     return kExitNoSolution;
   }
-  if (const int written =
-          WriteAndReport(directory,
-                         [&] {
-                           return io::WriteSolveOutput(
-                               {config, problem, summary, solver.trajectory(), solver.policy(),
-                                solver.policy_matches_trajectory(), DDPD_VERSION},
-                               directory, format);
-                         });
+  if (const int written = WriteAndReport(directory,
+                                         [&] {
+                                           return io::WriteSolveOutput(
+                                               {config, problem, summary, solver.trajectory(),
+                                                solver.policy(), solver.policy_matches_trajectory(),
+                                                DDPD_VERSION, solver.constraints()},
+                                               directory, format);
+                                         });
       written != kExitSuccess)
     return written;
   // Warnings are printed even with --quiet: they say what the result cannot be trusted for.
@@ -96,7 +98,16 @@ int RunSolve(const SolveCommandOptions& o) {
                  summary.stationarity);
     if (problem.control_bounds.active())
       spdlog::info("control bounds: {} active (step, control) pairs", summary.active_bounds);
+    if (constrained)
+      spdlog::info("{}", ConstraintInfoLine(problem, summary, solver.constraints(),
+                                            config.solver.constraints));
     spdlog::info("wrote {}/ ({})", directory, format == "both" ? "result.json and CSVs" : format);
+  }
+  if (summary.status == SolverStatus::kInfeasible) {
+    // Even with --quiet: the written result does not satisfy the constraints.
+    spdlog::error("{}; the result was written",
+                  InfeasibleMessage(problem, summary, config.solver.constraints));
+    return kExitNotConverged;
   }
   if (summary.status != SolverStatus::kConverged) {
     if (o.quiet) spdlog::warn("{}", summary.Message());

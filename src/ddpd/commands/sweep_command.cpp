@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "ddpd/commands/config_loading.hpp"
+#include "ddpd/commands/constraint_report.hpp"
 #include "ddpd/commands/non_finite_report.hpp"
 #include "ddpd/config/sweep_values.hpp"
 #include "ddpd/core/parallel_for.hpp"
@@ -61,7 +62,8 @@ struct Solution {
   Trajectory trajectory;
   Policy policy;
   bool policy_matches = false;
-  std::string error;  // an exception of the solve, if any
+  std::optional<ConstraintTable> constraints;  // Solver::constraints(), with constraints
+  std::string error;                           // an exception of the solve, if any
 };
 
 // The previous value's controls for a problem of horizon N (--warm): its first N controls, or
@@ -90,6 +92,7 @@ Solution SolveValue(size_t index, const ValueRun& run, const Matrix* warm) {
       s.trajectory = solver.trajectory();
       s.policy = solver.policy();
       s.policy_matches = solver.policy_matches_trajectory();
+      if (const ConstraintTable* table = solver.constraints()) s.constraints = *table;
     }
   } catch (const std::exception& e) {
     s.error = e.what();
@@ -131,7 +134,8 @@ void WriteValue(ValueRun& run, const Solution& s, const std::string& format, boo
   }
   run.exit_code = WriteAndReport(run.directory, [&] {
     return io::WriteSolveOutput(
-        {run.config, *s.problem, s.summary, s.trajectory, s.policy, s.policy_matches, DDPD_VERSION},
+        {run.config, *s.problem, s.summary, s.trajectory, s.policy, s.policy_matches, DDPD_VERSION,
+         s.constraints ? &*s.constraints : nullptr},
         run.directory, format);
   });
   if (run.exit_code != kExitSuccess) {
@@ -140,6 +144,9 @@ void WriteValue(ValueRun& run, const Solution& s, const std::string& format, boo
   }
   run.outcome = Outcome::kWritten;
   if (s.summary.status != SolverStatus::kConverged) run.exit_code = kExitNotConverged;
+  if (s.summary.status == SolverStatus::kInfeasible)  // even with --quiet, as solve
+    spdlog::error("{}: {}", run.directory,
+                  InfeasibleMessage(*s.problem, s.summary, run.config.solver.constraints));
   if (!quiet)
     spdlog::info("{}: {}, J = {:.15g}, {} iterations", run.directory, ToString(s.summary.status),
                  s.summary.final_cost, s.summary.iterations);

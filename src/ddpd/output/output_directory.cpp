@@ -36,8 +36,9 @@ constexpr std::uintmax_t kMaxManifestBytes = 1 << 20;
 const std::set<std::string>& OwnFiles() {
   static const std::set<std::string> files{
       "result.json", "trajectory.csv", "iterations.csv", "feedforward.csv", "gains.csv",  // solve
-      "past_gains.csv",  // solve, a model with past controls in its state (at most 15 bytes,
-                         // as the longest name, so the path length limits stay)
+      "past_gains.csv",   // solve, a model with past controls in its state (at most 15 bytes,
+                          // as the longest name, so the path length limits stay)
+      "constraints.csv",  // solve, a problem with constraints (15 bytes)
       "samples.csv", "stats.csv", "summary.json", kManifestName};  // simulate
   return files;
 }

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "ddpd/formats/column_names.hpp"
+#include "ddpd/formats/csv_field.hpp"
 #include "ddpd/formats/json_layout.hpp"
 #include "ddpd/formats/json_stream.hpp"
 #include "ddpd/formats/number_format.hpp"
@@ -22,21 +23,92 @@ nlohmann::json Seconds(double seconds, bool timings) {
   return timings ? nlohmann::json(seconds) : nlohmann::json();
 }
 
-nlohmann::json IterationJson(const IterationRecord& r, bool timings) {
-  return {{"iteration", r.iteration},
-          {"cost", r.cost},
-          {"expected_reduction", r.expected_reduction},
-          {"actual_reduction", r.actual_reduction},
-          {"alpha", r.alpha},
-          {"mu", r.mu},
-          {"step_norm", r.step_norm},
-          {"time_s", Seconds(r.time_s, timings)},
-          {"derivatives_s", Seconds(r.derivatives_s, timings)},
-          {"backward_s", Seconds(r.backward_s, timings)},
-          {"line_search_s", Seconds(r.line_search_s, timings)},
-          {"accepted", r.accepted},
-          {"backward_passes", r.backward_passes},
-          {"line_search_trials", r.line_search_trials}};
+nlohmann::json IterationJson(const IterationRecord& r, bool timings, bool constrained) {
+  nlohmann::json record = {{"iteration", r.iteration},
+                           {"cost", r.cost},
+                           {"expected_reduction", r.expected_reduction},
+                           {"actual_reduction", r.actual_reduction},
+                           {"alpha", r.alpha},
+                           {"mu", r.mu},
+                           {"step_norm", r.step_norm},
+                           {"time_s", Seconds(r.time_s, timings)},
+                           {"derivatives_s", Seconds(r.derivatives_s, timings)},
+                           {"backward_s", Seconds(r.backward_s, timings)},
+                           {"line_search_s", Seconds(r.line_search_s, timings)},
+                           {"accepted", r.accepted},
+                           {"backward_passes", r.backward_passes},
+                           {"line_search_trials", r.line_search_trials}};
+  if (constrained) {  // only then: the records of unconstrained problems keep their bytes
+    record["outer_iteration"] = r.outer_iteration;
+    record["constraint_violation"] = r.constraint_violation;
+    record["penalty"] = r.penalty;
+  }
+  return record;
+}
+
+// The constraints written beside the trajectory: the solver's table at it (values, multipliers).
+const ConstraintTable* Constraints(const SolveOutput& o) {
+  return o.problem.constraints.empty() ? nullptr : o.constraints;
+}
+
+bool Active(const SolveOutput& o, int i, int c) {
+  return ConstraintActive(o.problem, *o.constraints, o.config.solver.constraints.tolerance, i, c);
+}
+
+int ActiveCount(const SolveOutput& o) {
+  return CountActiveConstraints(o.problem, *o.constraints, o.config.solver.constraints.tolerance);
+}
+
+const char* TypeText(const Constraint& c) {
+  if (c.type == ConstraintType::kEquality) return "==";
+  return c.sign < 0 ? ">=" : "<=";
+}
+
+const char* StepsText(ConstraintSteps steps) {
+  switch (steps) {
+    case ConstraintSteps::kStates:
+      return "states";
+    case ConstraintSteps::kControls:
+      return "controls";
+    case ConstraintSteps::kTerminal:
+      return "terminal";
+  }
+  return "";
+}
+
+// result.json's "constraints": per constraint, the steps where it is imposed with g, the
+// multiplier and whether it is active there (the rows of constraints.csv).
+nlohmann::json ConstraintsJson(const SolveOutput& o) {
+  const ConstraintTable& table = *o.constraints;
+  nlohmann::json list = nlohmann::json::array();
+  for (int c = 0; c < table.num_constraints(); ++c) {
+    const Constraint& constraint = o.problem.constraints[c];
+    nlohmann::json steps = nlohmann::json::array(), t = nlohmann::json::array(),
+                   value = nlohmann::json::array(), multiplier = nlohmann::json::array(),
+                   active = nlohmann::json::array();
+    for (int i = 0; i < table.value.rows(); ++i) {
+      if (!table.imposed(i, c)) continue;
+      steps.push_back(i);
+      t.push_back(TimeAt(i, o.problem.time_step));
+      value.push_back(table.value(i, c));
+      multiplier.push_back(table.multiplier(i, c));
+      active.push_back(Active(o, i, c));
+    }
+    nlohmann::json entry = {{"name", constraint.name},
+                            {"type", TypeText(constraint)},
+                            {"steps", StepsText(constraint.steps)},
+                            {"soft", constraint.hard() ? nlohmann::json(nullptr)
+                                                       : nlohmann::json(constraint.soft_weight)},
+                            {"i", steps},
+                            {"t", t},
+                            {"value", value},
+                            {"multiplier", multiplier},
+                            {"active", active}};
+    list.push_back(entry);
+  }
+  return {{"tolerance", o.config.solver.constraints.tolerance},
+          {"active", ActiveCount(o)},
+          {"list", list}};
 }
 
 // One JSON row per column of a column-major block.
@@ -54,8 +126,9 @@ void Rows(JsonStream& json, const Block& columns) {
 nlohmann::json SmallParts(const SolveOutput& o, const std::string& directory) {
   const Problem& p = o.problem;
   nlohmann::json iterations = nlohmann::json::array();
+  const bool constrained = !p.constraints.empty();
   for (const auto& r : o.summary.history)
-    iterations.push_back(IterationJson(r, o.config.output.timings));
+    iterations.push_back(IterationJson(r, o.config.output.timings, constrained));
   nlohmann::json small = {
       {"ddpd_version", o.version},
       {"summary",
@@ -93,6 +166,21 @@ nlohmann::json SmallParts(const SolveOutput& o, const std::string& directory) {
   }
   if (o.summary.gauss_newton_fallback)
     small["summary"]["gauss_newton_passes"] = o.summary.gauss_newton_passes;
+  if (constrained) {  // only then, as active_bounds
+    nlohmann::json& summary = small["summary"];
+    const int worst = o.summary.worst_constraint;
+    summary["constraint_violation"] = o.summary.constraint_violation;
+    summary["outer_iterations"] = o.summary.outer_iterations;
+    summary["worst_constraint"] = worst >= 0 && worst < static_cast<int>(p.constraints.size())
+                                      ? nlohmann::json(p.constraints[worst].name)
+                                      : nlohmann::json(nullptr);
+    summary["worst_constraint_step"] =
+        worst >= 0 ? nlohmann::json(o.summary.worst_constraint_step) : nlohmann::json(nullptr);
+    if (Constraints(o)) {
+      summary["active_constraints"] = ActiveCount(o);
+      small["constraints"] = ConstraintsJson(o);
+    }
+  }
   return small;
 }
 
@@ -212,9 +300,11 @@ void TrajectoryCsv(const SolveOutput& o, TextSink& sink) {
 
 void IterationsCsv(const SolveOutput& o, TextSink& sink) {
   std::string& out = sink.text();
+  const bool constrained = !o.problem.constraints.empty();
   out +=
       "iteration,cost,expected_reduction,actual_reduction,alpha,mu,step_norm,time_s,accepted,"
-      "backward_passes,line_search_trials\n";
+      "backward_passes,line_search_trials";
+  out += constrained ? ",outer,violation,penalty\n" : "\n";
   for (const auto& r : o.summary.history) {
     out += std::to_string(r.iteration);
     for (double v : {r.cost, r.expected_reduction, r.actual_reduction, r.alpha, r.mu, r.step_norm})
@@ -222,7 +312,14 @@ void IterationsCsv(const SolveOutput& o, TextSink& sink) {
     out += ",";  // time_s: an empty cell when timings are off
     if (o.config.output.timings) AppendNumber(out, r.time_s);
     out += "," + std::to_string(r.accepted ? 1 : 0) + "," + std::to_string(r.backward_passes) +
-           "," + std::to_string(r.line_search_trials) + "\n";
+           "," + std::to_string(r.line_search_trials);
+    if (constrained) {
+      out += "," + std::to_string(r.outer_iteration) + ",";
+      AppendNumber(out, r.constraint_violation);
+      out += ",";
+      AppendNumber(out, r.penalty);
+    }
+    out += '\n';
     sink.Chunk();
   }
 }
@@ -314,6 +411,31 @@ void PastControlGainsCsv(const SolveOutput& o, TextSink& sink) {
             });
 }
 
+// Long format: one row per step and imposed constraint, i,t,constraint,value,multiplier,active.
+void ConstraintsCsv(const SolveOutput& o, TextSink& sink) {
+  const ConstraintTable& table = *o.constraints;
+  std::string& out = sink.text();
+  out += "i,t,constraint,value,multiplier,active\n";
+  std::vector<std::string> names;
+  for (const Constraint& c : o.problem.constraints) names.push_back(CsvField(c.name));
+  for (int i = 0; i < table.value.rows(); ++i) {
+    for (int c = 0; c < table.num_constraints(); ++c) {
+      if (!table.imposed(i, c)) continue;
+      AppendInt(out, i);
+      out += ',';
+      AppendNumber(out, TimeAt(i, o.problem.time_step));
+      out += ',';
+      out += names[c];
+      out += ',';
+      AppendNumber(out, table.value(i, c));
+      out += ',';
+      AppendNumber(out, table.multiplier(i, c));
+      out += Active(o, i, c) ? ",1\n" : ",0\n";
+    }
+    sink.Chunk();
+  }
+}
+
 bool AllFinite(const SolveOutput& o) {
   if (!o.trajectory.states.allFinite() || !o.trajectory.controls.allFinite() ||
       !o.policy.feedforward.allFinite())
@@ -323,10 +445,27 @@ bool AllFinite(const SolveOutput& o) {
   for (const auto& r : o.summary.history)
     if (!std::isfinite(r.cost) || !std::isfinite(r.expected_reduction) || !std::isfinite(r.mu))
       return false;
+  if (const ConstraintTable* table = Constraints(o))
+    if (!table->value.allFinite() || !table->multiplier.allFinite()) return false;
   return true;
 }
 
 }  // namespace
+
+bool ConstraintActive(const Problem& problem, const ConstraintTable& table, double tolerance, int i,
+                      int c) {
+  if (!table.imposed(i, c)) return false;
+  return problem.constraints[c].type == ConstraintType::kEquality ||
+         table.value(i, c) >= -tolerance;
+}
+
+int CountActiveConstraints(const Problem& problem, const ConstraintTable& table, double tolerance) {
+  int active = 0;
+  for (int i = 0; i < table.value.rows(); ++i)
+    for (int c = 0; c < table.num_constraints(); ++c)
+      active += ConstraintActive(problem, table, tolerance, i, c);
+  return active;
+}
 
 WriteReport WriteSolveOutput(const SolveOutput& output, const std::string& directory,
                              const std::string& format) {
@@ -348,6 +487,7 @@ WriteReport WriteSolveOutput(const SolveOutput& output, const std::string& direc
     files.emplace_back("gains.csv", from(GainsCsv));
     if (output.problem.dynamics->control_history())
       files.emplace_back("past_gains.csv", from(PastControlGainsCsv));
+    if (Constraints(output)) files.emplace_back("constraints.csv", from(ConstraintsCsv));
   }
   return WriteFilesAtomically(directory, files);
 }
