@@ -12,6 +12,7 @@
 #include "ddpd/config/registry/problem_builder.hpp"
 #include "ddpd/output/mpc_writer.hpp"
 #include "ddpd/output/output_directory.hpp"
+#include "ddpd/sim/closed_loop_constraints.hpp"
 #include "ddpd/sim/plant_fit.hpp"
 #include "ddpd/sim/time_origin.hpp"
 
@@ -144,6 +145,15 @@ int RunMpc(const MpcCommandOptions& o) {
       return upright->UprightAngleErrorDeg(x);
     };
   }
+  // The constraints re-solved at every step, judged on the closed loop: in the model's state
+  // layout, which the plant's is unless the model is seen through an observation.
+  const bool judged = !model.constraints.empty() && observation.dim() == 0;
+  if (judged) {
+    std::vector<const SampleOutcome*> runs;
+    for (const MpcSampleOutcome& sample : result.samples) runs.push_back(&sample.run);
+    output.constraint_violations = ClosedLoopViolations(model, runs);
+    output.constraint_tolerance = config.solver.constraints.tolerance;
+  }
   const nlohmann::json summary = io::MpcSummary(output);
   if (const int written =
           WriteAndReport(directory, [&] { return io::WriteMpcOutput(output, directory); });
@@ -159,6 +169,14 @@ int RunMpc(const MpcCommandOptions& o) {
       spdlog::info("final angle from upright: mean {} deg, max {} deg",
                    summary["final_angle_error_deg"]["mean"].dump(),
                    summary["final_angle_error_deg"]["max"].dump());
+    if (judged) {
+      const auto& v = summary["constraint_violation"];
+      spdlog::info(
+          "constraints on the closed loop: largest violation mean {}, max {} ({} of {} "
+          "samples above the tolerance {})",
+          v["mean"].dump(), v["max"].dump(), v["violated_samples"].get<int>(),
+          result.samples.size(), output.constraint_tolerance);
+    }
     if (config.output.timings && summary["resolve_time_s"]["p95"].is_number())
       spdlog::info(
           "re-solve time median {:.3f} ms, p95 {:.3f} ms, max {:.3f} ms; real-time factor dt/p95 = "

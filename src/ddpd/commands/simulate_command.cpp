@@ -13,6 +13,7 @@
 #include "ddpd/formats/policy_file.hpp"
 #include "ddpd/output/output_directory.hpp"
 #include "ddpd/output/simulation_writer.hpp"
+#include "ddpd/sim/closed_loop_constraints.hpp"
 #include "ddpd/sim/plant_fit.hpp"
 
 namespace ddpd::commands {
@@ -171,6 +172,18 @@ int RunSimulate(const SimulateCommandOptions& o) {
   if (config.control_bounds.active()) extra["saturate"] = options.saturation.active();
   io::SimulationOutput output{
       plant, policy, samples, io::ToJson(sim.feedback), options.noise_sigma, extra, observation};
+  // The problem's constraints on each sample: they read the problem's state window, which is the
+  // plant's states unless the policy sees the plant through an observation map.
+  const bool judged = config.constraints.any() && observation.dim() == 0;
+  if (judged) {
+    const Problem problem = io::BuildProblem(config);
+    if (problem.state_dim() == plant.state_dim() && problem.control_dim() == plant.control_dim()) {
+      std::vector<const SampleOutcome*> runs;
+      for (const SampleOutcome& sample : samples) runs.push_back(&sample);
+      output.constraint_violations = ClosedLoopViolations(problem, runs);
+      output.constraint_tolerance = config.solver.constraints.tolerance;
+    }
+  }
   const nlohmann::json summary = io::SimulationSummary(output);
   if (const int written =
           WriteAndReport(directory, [&] { return io::WriteSimulationOutput(output, directory); });
@@ -182,6 +195,14 @@ int RunSimulate(const SimulateCommandOptions& o) {
         "{} samples ({} diverged) in {:.3f} s; cost mean {} (median {}), final-state error mean {}",
         samples.size(), summary["diverged"].get<int>(), seconds, cost["mean"].dump(),
         cost["median"].dump(), summary["final_state_error"]["mean"].dump());
+    if (summary.contains("constraint_violation")) {
+      const auto& v = summary["constraint_violation"];
+      spdlog::info(
+          "constraints: largest violation per sample mean {}, max {} ({} of {} samples "
+          "above the tolerance {})",
+          v["mean"].dump(), v["max"].dump(), v["violated_samples"].get<int>(), samples.size(),
+          output.constraint_tolerance);
+    }
     spdlog::info("wrote {}/ (samples.csv, stats.csv, summary.json)", directory);
   }
   return kExitSuccess;

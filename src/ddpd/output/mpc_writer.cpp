@@ -107,6 +107,9 @@ nlohmann::json MpcSummary(const MpcOutput& o) {
   summary["real_time_factor"] = p95.is_number() && p95.get<double>() > 0
                                     ? json(o.plant.time_step / p95.get<double>())
                                     : json(nullptr);
+  if (!o.constraint_violations.empty())
+    summary["constraint_violation"] =
+        ConstraintViolationSummary(o.constraint_violations, o.constraint_tolerance);
   summary.update(o.extra);
   return summary;
 }
@@ -114,9 +117,12 @@ nlohmann::json MpcSummary(const MpcOutput& o) {
 WriteReport WriteMpcOutput(const MpcOutput& output, const std::string& directory) {
   const auto at = [&](size_t s) -> const SampleOutcome& { return output.result.samples[s].run; };
   return WriteFilesAtomically(
-      directory, {{"samples.csv", SamplesCsv(output.plant, output.result.samples.size(), at)},
-                  {"steps.csv", StepsCsv(output)},
-                  {"summary.json", MpcSummary(output).dump(2) + "\n"}});
+      directory,
+      {{"samples.csv",
+        SamplesCsv(output.plant, output.result.samples.size(), at,
+                   output.constraint_violations.empty() ? nullptr : &output.constraint_violations)},
+       {"steps.csv", StepsCsv(output)},
+       {"summary.json", MpcSummary(output).dump(2) + "\n"}});
 }
 
 }  // namespace ddpd::io

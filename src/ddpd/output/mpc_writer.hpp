@@ -24,6 +24,10 @@ struct MpcOutput {
   std::function<std::optional<double>(ConstVectorRef)> upright_error_deg;
   bool timings = true;   // false: solve times are empty cells / null
   nlohmann::json extra;  // merged into summary.json (config, seed, output directory, ...)
+  // With constraints: ClosedLoopViolations of every sample's closed loop and the tolerance
+  // (samples.csv's violation column, summary.json's constraint_violation); else empty.
+  std::vector<Vector> constraint_violations = {};
+  double constraint_tolerance = 0;
 };
 
 nlohmann::json MpcSummary(const MpcOutput& output);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "ddpd/output/simulation_writer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 
@@ -12,14 +13,15 @@
 namespace ddpd::io {
 
 std::string SamplesCsv(const Problem& plant, size_t count,
-                       const std::function<const SampleOutcome&(size_t)>& at) {
+                       const std::function<const SampleOutcome&(size_t)>& at,
+                       const std::vector<Vector>* violations) {
   // The model's own states: past controls carried in the state are the u columns' earlier rows.
   const int n = plant.dynamics->model_state_dim(), m = plant.control_dim(), N = plant.horizon;
   const ColumnNames names = NamesOf(plant);
   std::string out = "sample,i,t";
   for (const std::string& name : names.states) out += "," + name;
   for (const std::string& name : names.controls) out += "," + name;
-  out += "\n";
+  out += violations ? ",violation\n" : "\n";
   for (size_t s = 0; s < count; ++s) {
     const SampleOutcome& sample = at(s);
     for (int i = 0; i <= sample.steps_completed; ++i) {
@@ -36,6 +38,11 @@ std::string SamplesCsv(const Problem& plant, size_t count,
         // Nor a control that stopped being finite as the sample diverged: no NaN is written.
         if (i < sample.steps_completed && i < N && std::isfinite(sample.controls(r, i)))
           AppendNumber(out, sample.controls(r, i));
+      }
+      if (violations) {
+        out += ",";
+        const Vector& v = (*violations)[s];
+        if (i < v.size()) AppendNumber(out, v[i]);
       }
       out += "\n";
     }
@@ -82,6 +89,28 @@ nlohmann::json MeanStd(const std::vector<double>& values) {
 
 }  // namespace
 
+nlohmann::json ConstraintViolationSummary(const std::vector<Vector>& violations, double tolerance) {
+  std::vector<double> worst;
+  nlohmann::json per_sample = nlohmann::json::array();
+  int violated = 0;
+  for (const Vector& v : violations) {
+    if (v.size() == 0) {
+      per_sample.push_back(nullptr);
+      continue;
+    }
+    worst.push_back(v.maxCoeff());
+    per_sample.push_back(worst.back());
+    violated += worst.back() > tolerance;
+  }
+  nlohmann::json summary = MeanStd(worst);
+  summary["max"] = worst.empty() ? nlohmann::json(nullptr)
+                                 : nlohmann::json(*std::max_element(worst.begin(), worst.end()));
+  summary["tolerance"] = tolerance;
+  summary["violated_samples"] = violated;
+  summary["per_sample"] = per_sample;
+  return summary;
+}
+
 nlohmann::json SimulationSummary(const SimulationOutput& o) {
   std::vector<double> costs, errors;
   nlohmann::json per_sample = nlohmann::json::array();
@@ -117,6 +146,9 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
   nlohmann::json summary = {
       {"samples", o.samples.size()},      {"diverged", diverged},   {"cost", cost},
       {"final_state_error", final_error}, {"feedback", o.feedback}, {"noise", o.noise}};
+  if (!o.constraint_violations.empty())
+    summary["constraint_violation"] =
+        ConstraintViolationSummary(o.constraint_violations, o.constraint_tolerance);
   summary.update(o.extra);
   return summary;
 }
@@ -124,10 +156,13 @@ nlohmann::json SimulationSummary(const SimulationOutput& o) {
 WriteReport WriteSimulationOutput(const SimulationOutput& output, const std::string& directory) {
   const StateStatistics stats = ComputeStatistics(output.samples);
   const auto at = [&](size_t s) -> const SampleOutcome& { return output.samples[s]; };
-  return WriteFilesAtomically(directory,
-                              {{"samples.csv", SamplesCsv(output.plant, output.samples.size(), at)},
-                               {"stats.csv", StatsCsv(output, stats)},
-                               {"summary.json", SimulationSummary(output).dump(2) + "\n"}});
+  return WriteFilesAtomically(
+      directory,
+      {{"samples.csv",
+        SamplesCsv(output.plant, output.samples.size(), at,
+                   output.constraint_violations.empty() ? nullptr : &output.constraint_violations)},
+       {"stats.csv", StatsCsv(output, stats)},
+       {"summary.json", SimulationSummary(output).dump(2) + "\n"}});
 }
 
 }  // namespace ddpd::io
