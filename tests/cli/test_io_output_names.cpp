@@ -123,7 +123,15 @@ TEST_CASE("every shipped config's outputs carry its model's names", "[names]") {
         sim_config.contains("simulation") && sim_config.at("simulation").contains("plant")
             ? sim_config.at("simulation").at("plant").at("model")
             : model;
-    const std::string samples = FirstLine(sim / "samples.csv");
+    // A constrained problem's closed loop has one more column, its violation (docs/outputs.md).
+    const std::string violation =
+        result.at("summary").contains("constraint_violation") ? ",violation" : "";
+    const auto without_violation = [&violation](std::string header) {
+      CHECK(header.size() >= violation.size());
+      CHECK(header.compare(header.size() - violation.size(), violation.size(), violation) == 0);
+      return header.substr(0, header.size() - violation.size());
+    };
+    const std::string samples = without_violation(FirstLine(sim / "samples.csv"));
     const std::vector<std::string> sim_states = PlantStates(sim_plant, samples, m);
     const std::vector<std::string> sim_controls = Named(sim_plant) ? controls : Numbered("u", m);
     CHECK(samples == "sample,i,t," + Join(sim_states) + "," + Join(sim_controls));
@@ -137,7 +145,7 @@ TEST_CASE("every shipped config's outputs carry its model's names", "[names]") {
     const json mpc_plant = mpc_config.contains("mpc") && mpc_config.at("mpc").contains("plant")
                                ? mpc_config.at("mpc").at("plant").at("model")
                                : model;
-    const std::string mpc_samples = FirstLine(mpc / "samples.csv");
+    const std::string mpc_samples = without_violation(FirstLine(mpc / "samples.csv"));
     CHECK(mpc_samples == "sample,i,t," + Join(PlantStates(mpc_plant, mpc_samples, m)) + "," +
                              Join(Named(mpc_plant) ? controls : Numbered("u", m)));
   }

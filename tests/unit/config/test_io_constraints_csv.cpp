@@ -106,7 +106,7 @@ TEST_CASE("constraints.csv: one row per imposed step, quoted names, active withi
   // Steps 1..3 of the path constraint, the terminal one at 3 after it; t = i dt (dt 1).
   CHECK(Lines(Read(w.dir / "constraints.csv")) ==
         std::vector<std::string>{"i,t,constraint,value,multiplier,active", "1,1,h <= 0.5,-0.25,0,0",
-                                 "2,2,h <= 0.5,-0.0005,0.5,1", "3,3,h <= 0.5,0.125,2,1",
+                                 "2,2,h <= 0.5,-5e-04,0.5,1", "3,3,h <= 0.5,0.125,2,1",
                                  "3,3,\"min(h, 2) == \"\"1\"\"\",-0.0625,-3,1"});
   CHECK(CountActiveConstraints(w.problem, w.table, 1e-3) == 3);
   CHECK_FALSE(ConstraintActive(w.problem, w.table, 1e-3, 0, 0));  // not imposed at i = 0
