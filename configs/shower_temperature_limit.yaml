@@ -5,10 +5,11 @@
 # temperature Tm follows it with the pipe's own lag. Temperatures in degC, time in seconds.
 # Explicit Euler with dt = 0.1 s: delay(v, theta) is lag 10, so the window holds 11 states.
 # The dial asks for 48 degC; the bather would rather stay below 44 degC (a soft, quadratic
-# limit, traded against the dial) and must never get more than 45 degC (a hard limit that the
-# optimum runs along: constraints.csv shows it active with a positive multiplier). Starting with
-# cold water in the pipe, the valve must close before the hot water arrives: the dead time hides
-# the overshoot a controller without the limit would cause.
+# limit, traded against the dial) and must never get more than 45 degC (a hard limit). Starting
+# with cold water in the pipe, the plan opens the valve fully for 1.2 s, shuts it for a moment
+# and holds 0.6 (45 degC mixed) from 1.5 s on, before the water it mixed reaches the head; from
+# 2.5 s on Tm runs along the hard limit (constraints.csv: active, with a positive multiplier).
+# Without the path limits the optimum holds 48 degC.
 model:
   type: ode
   dt: 0.1                       # s

@@ -222,7 +222,7 @@ TEST_CASE("simulate and mpc report the closed loop's constraint violation") {
 
   // With noise some sample may cross the limit: the violation is reported either way.
   REQUIRE(cli::Run("simulate " + kShower + " --policy " + (solved / "result.json").string() +
-                   " -q --set simulation.samples=4 --set simulation.noise=1 -o " +
+                   " -q --set simulation.samples=4 --set simulation.noise=0.05 -o " +
                    (tmp.path / "noisy").string()) == 0);
   const auto noisy = nlohmann::json::parse(cli::Read(tmp.path / "noisy" / "summary.json"));
   CHECK(noisy["constraint_violation"]["max"].get<double>() > kTolerance);
