@@ -115,7 +115,7 @@ TEST_CASE("solve with a state limit: constraints.csv, summary fields, iterations
   CHECK(block["list"][0]["name"] == "Tm <= 45");
   CHECK(block["list"][0]["type"] == "<=");
   CHECK(block["list"][0]["soft"].is_null());
-  CHECK(block["list"][1]["soft"].get<double>() == 1.0);
+  CHECK(block["list"][1]["soft"] == nlohmann::json({{"weight", 1.0}, {"penalty", "l2"}}));
   CHECK(block["list"][0]["i"].size() == static_cast<size_t>(N));
   CHECK(block["list"][0]["value"][0].get<double>() == std::stod(rows[1][3]));
 

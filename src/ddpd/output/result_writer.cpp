@@ -94,16 +94,20 @@ nlohmann::json ConstraintsJson(const SolveOutput& o) {
       multiplier.push_back(table.multiplier(i, c));
       active.push_back(Active(o, i, c));
     }
-    nlohmann::json entry = {{"name", constraint.name},
-                            {"type", TypeText(constraint)},
-                            {"steps", StepsText(constraint.steps)},
-                            {"soft", constraint.hard() ? nlohmann::json(nullptr)
-                                                       : nlohmann::json(constraint.soft_weight)},
-                            {"i", steps},
-                            {"t", t},
-                            {"value", value},
-                            {"multiplier", multiplier},
-                            {"active", active}};
+    nlohmann::json entry = {
+        {"name", constraint.name},
+        {"type", TypeText(constraint)},
+        {"steps", StepsText(constraint.steps)},
+        {"soft",
+         constraint.hard()
+             ? nlohmann::json(nullptr)
+             : nlohmann::json{{"weight", constraint.soft_weight},
+                              {"penalty", constraint.soft == SoftPenalty::kL1 ? "l1" : "l2"}}},
+        {"i", steps},
+        {"t", t},
+        {"value", value},
+        {"multiplier", multiplier},
+        {"active", active}};
     list.push_back(entry);
   }
   return {{"tolerance", o.config.solver.constraints.tolerance},
