@@ -197,6 +197,22 @@ solver:
   CHECK(rows[1][0] == "10");
   CHECK(rows[1][2] == "x1 == 5");
   CHECK(rows[1][5] == "1");  // an equality is always active
+
+  // sweep: the same message per value, and the value's constraints.csv; 6 s reach x1 = 5.
+  const fs::path sweep = tmp.path / "sweep";
+  const std::string sweep_err = (tmp.path / "sweep_err.txt").string();
+  CHECK(cli::Run("sweep " + (tmp.path / "far.yaml").string() +
+                     " -q --no-timings --param horizon --values 10,60 -o " + sweep.string(),
+                 sweep_err) == 5);
+  CHECK(cli::Read(sweep_err).find("horizon_10: infeasible: constraint 'x1 == 5'") !=
+        std::string::npos);
+  const auto table = Rows(cli::Read(sweep / "sweep.csv"));
+  REQUIRE(table.size() == 3);
+  CHECK(table[1][1] == "infeasible");
+  CHECK(table[2][1] == "converged");
+  const auto reached = Rows(cli::Read(sweep / "horizon_60" / "constraints.csv"));
+  REQUIRE(reached.size() == 2);
+  CHECK(std::abs(std::stod(reached[1][3])) <= kTolerance);
 }
 
 TEST_CASE("simulate and mpc report the closed loop's constraint violation") {
