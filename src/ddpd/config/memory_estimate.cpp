@@ -57,6 +57,11 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
   // solve) and the outputs' time column (N + 1 + k numbers, result.json's t and history t).
   bytes += (m * N + N + 1 + k) * kDouble + 2 * kMatrixOverhead;
   bytes += kOutputBuffers;
+  // The augmented-Lagrangian outer loop's (N + 1) x C tables (values, multipliers, whether
+  // imposed, the multipliers of the previous outer iteration, constraints.csv's text) and its
+  // copies of the controls: 6 numbers per step and constraint bound them.
+  if (const double C = static_cast<double>(problem.constraints.size()); C > 0)
+    bytes += (6 * (N + 1) * C + 2 * m * N) * kDouble + 8 * kMatrixOverhead;
   MemoryEstimate e;
   e.bytes = kBaseline + kMargin * bytes;
   e.what = "solve";
@@ -64,6 +69,7 @@ MemoryEstimate EstimateSolveMemory(const ProblemConfig& config, const Problem& p
   for (const auto& key : ModelSizeKeys(config.model, "model.")) e.keys.push_back(key);
   if (config.model.type == "cstr" || config.model.type == "linear")
     e.keys.push_back("initial_history");
+  if (!problem.constraints.empty()) e.keys.push_back("constraints");
   char sizes[160];
   std::snprintf(sizes, sizeof sizes, "n = %.0f, m = %.0f, k = %.0f, N = %.0f", n, m, k, N);
   e.sizes = sizes;
