@@ -10,6 +10,9 @@ include(Catch)
 #               DDP, exact LQ solutions, central differences): ddpd_core only
 #   expr/       the expression engine's delays (dead time, fractional and varying delays)
 #               against hand-made equivalents and central differences (ddpd_core)
+#   constraints/ constrained solves (augmented Lagrangian) against independent references: a
+#               first-order certificate of their own, exact QP solutions, the unconstrained
+#               solve; library and configs (ddpd_config)
 #   cli/        the ddpd executable run as a user runs it (and the Python/shell checks of the
 #               scripts, the docs and the installed package)
 #   expr/       the expression models' features end to end (library and ddpd executable)
@@ -50,6 +53,7 @@ endfunction()
 ddpd_add_test_folder(unit ddpd_core)
 ddpd_add_test_folder(unit/config ddpd_config)
 ddpd_add_test_folder(reference ddpd_core)
+ddpd_add_test_folder(constraints ddpd_config)
 ddpd_add_test_folder(cli ddpd_config)
 ddpd_add_test_folder(expr ddpd_config)  # expression models: delays and integrators
 
