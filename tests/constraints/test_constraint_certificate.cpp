@@ -1,0 +1,127 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Constrained solves certified to first order by support/lagrangian_certificate.hpp, which shares
+// nothing with the solver's own checks: at the returned trajectory the gradient of
+// J + sum lambda g in the controls (projected by the box) is small, lambda >= 0 where an
+// inequality is active and 0 where it is not, and every hard violation is within tolerance.
+// On a grid of state bounds of the paper CSTR (x4 <= 0.02, with x2 <= 0.005 too, at
+// tau = 0.5 and 1.0 s, with and without a box) and on every shipped config with constraints
+// beyond the box.
+
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <filesystem>
+
+#include "constraint_builders.hpp"
+#include "ddpd/config/load_problem.hpp"
+#include "ddpd/solver/solver.hpp"
+#include "lagrangian_certificate.hpp"
+#include "test_helpers.hpp"
+
+namespace ddpd {
+namespace test {
+namespace {
+
+// The paper CSTR (configs/cstr_paper.yaml: dt = 0.05, N = 100, P = I, R = 0.1 I, the history
+// window) with state bounds as path constraints (i = 1..N).
+Problem CstrWithBounds(int delay_steps, const std::vector<std::string>& bounds, double box) {
+  Problem p = MakeCstrProblem(delay_steps);
+  for (const std::string& b : bounds)
+    p.constraints.push_back(ExpressionConstraint(p, b, ConstraintSteps::kStates));
+  if (box > 0) {
+    p.control_bounds.lower = Vector::Constant(2, -box);
+    p.control_bounds.upper = Vector::Constant(2, box);
+  }
+  return p;
+}
+
+// The stationarity bound of the certificate. The CSTR's J curves by ~4e10 along its worst
+// control direction (docs/performance.md, "Control limits"), so the exact gradient of J at the
+// unconstrained optimum of full DDP is 5.5e-5 (1 + |J|) after the cost change has reached
+// rounding; the Lagrangian's is of the same kind. 1e-3 leaves a margin of 10 over that and is
+// still far below what a wrong multiplier leaves: a lost or halved lambda grad g term on an
+// active x4 bound is of the size of lambda (O(0.1-10) here) over 1 + |J|.
+constexpr double kCstrStationarity = 1e-3;
+
+void CheckCertified(const Problem& problem, const SolverOptions& options, const Solver& solver,
+                    const SolveSummary& summary, double stationarity_bound) {
+  INFO(summary.Message() << "; outer iterations " << summary.outer_iterations << ", violation "
+                         << summary.constraint_violation << ", stationarity "
+                         << summary.stationarity);
+  CHECK(summary.status == SolverStatus::kConverged);
+  CHECK(summary.constraint_violation <= options.constraints.tolerance);
+  const ConstraintTable* table = solver.constraints();
+  REQUIRE(table != nullptr);
+  const double tolerance = options.constraints.tolerance;
+  const LagrangianCertificate cert =
+      CertifyFirstOrder(problem, solver.trajectory(), *table, tolerance);
+  INFO("certificate: J " << cert.cost << ", stationarity " << cert.stationarity << " (step "
+                         << cert.worst_step << ", control " << cert.worst_control << "), active "
+                         << cert.active << " (min lambda " << cert.min_active_multiplier
+                         << "), inactive " << cert.inactive << " (max |lambda| "
+                         << cert.max_inactive_multiplier << "), violation " << cert.max_violation);
+  // The returned states are the rollout of the returned controls, J is theirs, the table's
+  // values are the constraints' at them (one evaluation order: equal to rounding).
+  CHECK(cert.dynamics_defect == 0);
+  CHECK(cert.cost == Approx(summary.final_cost).epsilon(1e-13));
+  CHECK(cert.value_mismatch <= 1e-15);
+  CHECK(cert.unimposed_multiplier == 0);
+  CHECK(cert.stationarity <= stationarity_bound);
+  CHECK(cert.max_violation <= tolerance);
+  CHECK(cert.min_active_multiplier >= 0);
+  CHECK(cert.max_inactive_multiplier == 0);
+  CHECK(cert.soft_l1_excess <= 0);
+  CHECK(cert.soft_l2_mismatch <= 1e-12 * (1 + table->multiplier.cwiseAbs().maxCoeff()));
+}
+
+TEST_CASE("paper CSTR with state bounds: the solve is certified to first order",
+          "[constraints][certificate][cstr]") {
+  const int delay_steps = GENERATE(10, 20);  // tau = 0.5, 1.0 s at dt = 0.05
+  const bool both = GENERATE(false, true);
+  const double box = GENERATE(0.0, 0.5);
+  std::vector<std::string> bounds = {"x4 - 0.02"};
+  if (both) bounds.push_back("x2 - 0.005");
+  INFO("tau = " << 0.05 * delay_steps << ", bounds " << bounds.size() << ", box " << box);
+  const Problem problem = CstrWithBounds(delay_steps, bounds, box);
+  SolverOptions options;
+  Solver solver(problem, options);
+  const SolveSummary summary = solver.Solve(Matrix::Zero(2, problem.horizon));
+  CheckCertified(problem, options, solver, summary, kCstrStationarity);
+  // The bound binds: without it the optimum has x4 up to 0.036 (tau = 0.5) and 0.043 (1.0),
+  // x2 up to 0.011 and 0.018.
+  const LagrangianCertificate cert = CertifyFirstOrder(
+      problem, solver.trajectory(), *solver.constraints(), options.constraints.tolerance);
+  CHECK(cert.active > 0);
+  CHECK(cert.inactive > 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shipped configs
+
+TEST_CASE("every shipped config with constraints is certified to first order",
+          "[constraints][certificate][configs]") {
+  // Every config ddpd solves loads; the training configs (train_*.yaml) are not problems.
+  std::vector<std::filesystem::path> configs;
+  for (const auto& entry : std::filesystem::directory_iterator(DDPD_SOURCE_DIR "/configs")) {
+    if (entry.path().extension() != ".yaml") continue;
+    if (entry.path().filename().string().rfind("train_", 0) == 0) continue;
+    INFO(entry.path().filename().string());
+    if (!LoadProblem(entry.path().string()).problem.constraints.empty())
+      configs.push_back(entry.path());
+  }
+  std::sort(configs.begin(), configs.end());
+  INFO(configs.size() << " constrained configs");
+  REQUIRE(!configs.empty());  // configs/cstr_state_limit.yaml at least
+  for (const auto& path : configs) {
+    INFO(path.filename().string());
+    const LoadedProblem loaded = LoadProblem(path.string());
+    Solver solver(loaded.problem, loaded.solver_options);
+    const SolveSummary summary = solver.Solve(loaded.initial_controls);
+    // Every shipped constrained config is a CSTR-like stiff problem or better conditioned;
+    // the same bound as for the paper CSTR (see kCstrStationarity).
+    CheckCertified(loaded.problem, loaded.solver_options, solver, summary, kCstrStationarity);
+  }
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace ddpd
