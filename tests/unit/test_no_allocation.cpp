@@ -20,6 +20,7 @@
 #include <cstddef>
 #include <cstdlib>
 
+#include "constraint_builders.hpp"
 #include "ddpd/models/delayed_rnn.hpp"
 #include "ddpd/sim/network_observer.hpp"
 #include "ddpd/sim/receding_horizon.hpp"
@@ -287,6 +288,38 @@ TEST_CASE("structured solver: a repeated Solve on one Solver allocates nothing",
     after = g_allocations.load();
     CHECK(after - before == 0);
     CHECK(summary.iterations == first_iterations);
+  }
+}
+
+// The augmented-Lagrangian outer loop: the paper CSTR with x4 <= 0.02 (binds, several outer
+// iterations) and x2 >= -0.5 (a ">=" constraint, inactive), inside the iterations and over a
+// whole repeated Solve. The summary holds a record per inner iteration of every outer one.
+TEST_CASE("structured solver: a constrained solve allocates nothing inside its iterations",
+          "[allocation][constraints]") {
+  Problem problem = MakeCstrProblem(10);
+  problem.constraints = {
+      ExpressionConstraint(problem, "x4 - 0.02", ConstraintSteps::kStates),
+      ExpressionConstraint(problem, "x2 + 0.5", ConstraintSteps::kStates,
+                           ConstraintType::kInequality, -1.0),
+  };
+  const Matrix u0 = Matrix::Zero(2, problem.horizon);
+  for (Method method : {Method::kDdp, Method::kIlqr}) {
+    INFO("method " << ToString(method));
+    const SolverOptions options = Structured(method);
+    const Outcome traced = SolveTraced(problem, options, u0);
+    CheckNoAllocation(traced);
+    CHECK(traced.summary.outer_iterations >= 2);  // multiplier updates inside the window
+    Solver solver(problem, options);
+    SolveSummary summary;
+    summary.history.reserve((options.max_iterations + 1) * (options.constraints.max_outer + 1));
+    solver.Solve(problem.initial_history, u0, summary);
+    const int first_iterations = summary.iterations;
+    const long before = g_allocations.load();
+    solver.Solve(problem.initial_history, u0, summary);
+    const long after = g_allocations.load();
+    CHECK(after - before == 0);
+    CHECK(summary.iterations == first_iterations);
+    CHECK(summary.outer_iterations >= 2);
   }
 }
 
