@@ -1,7 +1,8 @@
 # The paper's two-stage CSTR (configs/cstr_paper.yaml) with a limit on the second reactor's
 # temperature deviation: x4 <= 0.02 at every step (unconstrained, the optimum peaks at
-# x4 = 0.036 at t = 0.4 s and is above 0.02 for 15 steps). Solved by the augmented-Lagrangian outer loop around Delayed DDP;
-# constraints.csv lists each step's value and multiplier (docs/config.md, `constraints`).
+# x4 = 0.036 at t = 0.4 s and is above 0.02 for 15 steps). Solved by the augmented-Lagrangian
+# outer loop around Delayed DDP; constraints.csv lists each step's value and multiplier
+# (docs/config.md, `constraints`).
 # `ddpd bench configs/cstr_state_limit.yaml` times it (scripts/bench_constraints.sh compares it
 # with the unconstrained and box-limited solves).
 model:
