@@ -49,7 +49,10 @@ void CheckSameRecords(const Run& s, const Run& d, int count, double tolerance) {
                    << ", dense " << b.cost << "; violation " << a.constraint_violation << ", "
                    << b.constraint_violation);
     CHECK(RelativeDifference(b.cost, a.cost) < tolerance);
-    CHECK(RelativeDifference(b.expected_reduction, a.expected_reduction) < tolerance);
+    // A change of J: compared on J's scale (at an outer iteration's last inner one it is at
+    // rounding level, where its relative difference means nothing).
+    CHECK(std::abs(b.expected_reduction - a.expected_reduction) <
+          tolerance * std::max(std::abs(a.expected_reduction), std::abs(a.cost)));
     CHECK(std::abs(b.constraint_violation - a.constraint_violation) <
           tolerance * (1 + std::abs(a.constraint_violation)));
     CHECK(b.outer_iteration == a.outer_iteration);
@@ -97,7 +100,8 @@ TEST_CASE("a constrained linear problem with a lag in the constraint: backends a
   CHECK(s.summary.outer_iterations >= 2);  // the constraint binds: multipliers move
   CHECK(d.records.size() == s.records.size());
   CHECK(d.summary.outer_iterations == s.summary.outer_iterations);
-  // A stable linear model: rounding differences stay at their level (measured below 1e-13).
+  // A stable linear model: rounding differences stay at their level (measured: J 3e-15 relative,
+  // controls 1.2e-14, multipliers 2.4e-14).
   CheckSameRecords(s, d, -1, 1e-9);
   CHECK(RelativeDifference(d.trajectory.controls, s.trajectory.controls) < 1e-9);
   CHECK(RelativeDifference(d.table.multiplier, s.table.multiplier) < 1e-9);
@@ -107,7 +111,8 @@ TEST_CASE("a constrained linear problem with a lag in the constraint: backends a
 
 TEST_CASE("the CSTR as an expression model with a lagged state bound: backends agree",
           "[constraints][backends][cstr]") {
-  // x1 falls at most 0.003 per step (it falls 0.0047 in the first step unconstrained).
+  // x1 falls at most 0.006 per step (its first step, fixed by the history, falls 0.0047; the
+  // bound binds later, with multipliers up to 1.9).
   Problem p;
   p.dynamics = expr::CompileModel(CstrOdeSpec(0.05, 0.5, expr::ModelSpec::Method::kEuler));
   p.state_names = {"x1", "x2", "x3", "x4"};
@@ -120,7 +125,7 @@ TEST_CASE("the CSTR as an expression model with a lagged state bound: backends a
   p.stage_cost =
       ExpressionCostIn(p, "x1^2 + x2^2 + x3^2 + x4^2 + 0.1*u1^2 + 0.1*u2^2", false, true);
   p.terminal_cost = ExpressionCostIn(p, "x1^2 + x2^2 + x3^2 + x4^2", true, true);
-  p.constraints = {ExpressionConstraint(p, "lag(x1, 1) - x1 - 0.003", ConstraintSteps::kStates,
+  p.constraints = {ExpressionConstraint(p, "lag(x1, 1) - x1 - 0.006", ConstraintSteps::kStates,
                                         ConstraintType::kInequality, 1.0, true)};
   SolverOptions options;
   const Run s = SolveWith(p, options, Backend::kStructured);
@@ -129,12 +134,19 @@ TEST_CASE("the CSTR as an expression model with a lagged state bound: backends a
   INFO("dense:      " << d.summary.Message() << ", outer " << d.summary.outer_iterations);
   CHECK(s.summary.status == SolverStatus::kConverged);
   CHECK(d.summary.status == SolverStatus::kConverged);
-  // The first iterations to 1e-9 (the file's header); then the same optimum: both end within
-  // tolerance of the same constrained point, J to 1e-9.
-  CheckSameRecords(s, d, 6, 1e-9);
+  // Every record, the controls and the multipliers to 1e-9 (measured: 3e-15, 9e-15 and 7e-13:
+  // this solve's 23 iterations stay short of where the CSTR's rounding grows, see the header).
+  CheckSameRecords(s, d, -1, 1e-9);
+  CHECK(d.records.size() == s.records.size());
   CHECK(RelativeDifference(d.summary.final_cost, s.summary.final_cost) < 1e-9);
+  CHECK(RelativeDifference(d.trajectory.controls, s.trajectory.controls) < 1e-9);
+  CHECK(RelativeDifference(d.table.multiplier, s.table.multiplier) < 1e-9);
   CHECK(s.summary.constraint_violation <= options.constraints.tolerance);
   CHECK(d.summary.constraint_violation <= options.constraints.tolerance);
+  INFO("largest g " << s.table.value.maxCoeff() << ", largest multiplier "
+                    << s.table.multiplier.maxCoeff());
+  CHECK(s.summary.outer_iterations >= 2);
+  CHECK(s.table.multiplier.maxCoeff() > 1e-3);  // the bound binds
 }
 
 }  // namespace
