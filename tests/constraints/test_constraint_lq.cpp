@@ -289,9 +289,11 @@ TEST_CASE("augmented-Lagrangian DDP matches the exact QP solution of a constrain
   REQUIRE(table != nullptr);
 
   // The solve ends with every violation <= tolerance = 1e-6; a violation of e moves the
-  // optimum by ~ |H^-1 A^T| e (cond(H) ~ 1e2, |U*| ~ 1): controls to 1e-5 relative and
-  // multipliers (J's slope along the constraint, O(1)) to 1e-4 relative. A wrong active set, a
-  // lost multiplier term or a wrong sign moves either by O(1e-2) or more.
+  // optimum by ~ |H^-1 A^T| e (cond(H) ~ 1e2, |U*| ~ 1) and the multipliers by the same over the
+  // constraints' own conditioning. Measured (both backends alike): controls 7e-8, 1.4e-8, 8.1e-7
+  // relative, multipliers 4.1e-7, 4.9e-8, 1.8e-5 absolute on scales 0.84, 2.1, 21 (the third case's
+  // terminal equality). 1e-5 relative for both leaves a margin of 10 over the worst; a wrong
+  // active set, a lost multiplier term or a wrong sign moves either by 1e-2 or more.
   const double control_error = RelativeDifference(solver.trajectory().controls, best_controls);
   double multiplier_error = 0, multiplier_scale = 0;
   for (Eigen::Index r = 0; r < qp.A.rows(); ++r) {
@@ -303,7 +305,7 @@ TEST_CASE("augmented-Lagrangian DDP matches the exact QP solution of a constrain
   INFO("control error " << control_error << ", multiplier error " << multiplier_error << " (scale "
                         << multiplier_scale << ")");
   CHECK(control_error < 1e-5);
-  CHECK(multiplier_error < 1e-4 * std::max(1.0, multiplier_scale));
+  CHECK(multiplier_error < 1e-5 * std::max(1.0, multiplier_scale));
 
   const LagrangianCertificate cert =
       CertifyFirstOrder(d.problem, solver.trajectory(), *table, options.constraints.tolerance);
