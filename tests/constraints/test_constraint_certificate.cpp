@@ -139,7 +139,13 @@ TEST_CASE("paper CSTR, x4 <= 0.02 and |u| <= 0.5 at tau = 0.5: converges to J < 
 
 TEST_CASE("every shipped config with constraints is certified to first order",
           "[constraints][certificate][configs]") {
-  // Every config ddpd solves loads; the training configs (train_*.yaml) are not problems.
+  // Every config ddpd solves loads; the training configs (train_*.yaml) are not problems. From
+  // the source directory: the network configs name data/*.json relative to it.
+  struct InSource {
+    std::filesystem::path before = std::filesystem::current_path();
+    InSource() { std::filesystem::current_path(DDPD_SOURCE_DIR); }
+    ~InSource() { std::filesystem::current_path(before); }
+  } in_source;
   std::vector<std::filesystem::path> configs;
   for (const auto& entry : std::filesystem::directory_iterator(DDPD_SOURCE_DIR "/configs")) {
     if (entry.path().extension() != ".yaml") continue;
