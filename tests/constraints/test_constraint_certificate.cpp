@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "constraint_builders.hpp"
 #include "ddpd/config/load_problem.hpp"
@@ -132,6 +134,55 @@ TEST_CASE("paper CSTR, x4 <= 0.02 and |u| <= 0.5 at tau = 0.5: converges to J < 
   Solver solver(problem, SolverOptions{});
   const SolveSummary summary = solver.Solve(Matrix::Zero(2, problem.horizon));
   CHECK(summary.final_cost < 2.53);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rate limits, loaded from config text: u - lag(u, 1) and lag(u, 1) - u on the past control the
+// model's window carries (u_{-1} from the control history)
+
+// configs/NAME with `extra` appended, written to a temporary file and loaded.
+LoadedProblem LoadWith(const std::string& name, const std::string& extra) {
+  std::ifstream in(std::string(DDPD_SOURCE_DIR) + "/configs/" + name);
+  std::stringstream text;
+  text << in.rdbuf() << extra;
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("ddpd_certificate_" + name);
+  std::ofstream(path) << text.str();
+  LoadedProblem loaded = LoadProblem(path.string());
+  std::filesystem::remove(path);
+  return loaded;
+}
+
+TEST_CASE("the paper CSTR as an expression model with rate limits is certified to first order",
+          "[constraints][certificate][rate]") {
+  // |u_i - u_{i-1}| <= 0.3: the unconstrained optimum's u1 rises by 0.44 in its first step.
+  const LoadedProblem loaded =
+      LoadWith("cstr_paper_expression.yaml", "constraints:\n  rate: {u1: 0.3, u2: 0.3}\n");
+  REQUIRE(loaded.problem.constraints.size() == 4);  // two per rate limit
+  REQUIRE(loaded.problem.dynamics->control_history() != nullptr);
+  Solver solver(loaded.problem, loaded.solver_options);
+  const SolveSummary summary = solver.Solve(loaded.initial_controls);
+  CheckCertified(loaded.problem, loaded.solver_options, solver, summary, kCstrStationarity);
+  const LagrangianCertificate cert =
+      CertifyFirstOrder(loaded.problem, solver.trajectory(), *solver.constraints(),
+                        loaded.solver_options.constraints.tolerance);
+  CHECK(cert.active > 0);
+}
+
+// Not run by default (hidden): fails with the outer loop's defaults. A rate limit is always
+// feasible (a constant control satisfies it), and this problem is a convex QP, yet it ends
+// infeasible: violation 0.0302 at step 0 after 20 outer iterations (92 inner), every inner line
+// search failing from the 13th outer iteration on (penalty 1e8, regularization none as the
+// config sets). With --set solver.regularization.type=state --set solver.max_iterations=1000
+// it converges (J = 22.6358, 273 inner iterations, 7 outer; both backends alike). Run with:
+// test_constraint_certificate "[known_failure]".
+TEST_CASE("linear_delayed_discrete.yaml with |u_i - u_{i-1}| <= 0.05 converges",
+          "[.][known_failure][constraints][rate]") {
+  const LoadedProblem loaded =
+      LoadWith("linear_delayed_discrete.yaml", "constraints:\n  rate: {u: 0.05}\n");
+  Solver solver(loaded.problem, loaded.solver_options);
+  const SolveSummary summary = solver.Solve(loaded.initial_controls);
+  CheckCertified(loaded.problem, loaded.solver_options, solver, summary, 1e-6);
 }
 
 // ---------------------------------------------------------------------------------------------
