@@ -11,6 +11,7 @@
 #include "cost_derivative_checks.hpp"
 #include "ddpd/constraints/augmented_lagrangian_cost.hpp"
 #include "ddpd/expr/expression_cost.hpp"
+#include "ddpd/models/quadratic_window_cost.hpp"
 
 namespace ddpd {
 namespace test {
@@ -170,6 +171,39 @@ TEST_CASE("inactive terms add nothing: the bits of the base cost", "[constraints
   CHECK(a.cross_hessian == b.cross_hessian);
   CHECK(a.control_gradient == b.control_gradient);
   CHECK(cost.coupling().empty());  // one block: the separable path stays
+}
+
+// A base cost that writes only some blocks (a quadratic cost on the current state leaves the
+// delayed blocks alone) under a constraint on a delayed state: the solver reuses one
+// CostDerivatives for every step, so a second call must give the bits of a fresh one.
+TEST_CASE("repeated calls on one CostDerivatives give the same derivatives", "[constraints]") {
+  Fixture f;
+  f.Add("lag(a, 2) - 0.1", ConstraintType::kInequality, ConstraintSteps::kStates, 1.0);
+  f.multipliers->lambda.setConstant(kHorizon + 1, 1, 2.0);
+  f.multipliers->penalty = Vector::Constant(1, 3.0);
+  const auto base = std::make_shared<QuadraticWindowCost>(
+      Matrix::Identity(kN, kN), 0.1 * Matrix::Identity(kM, kM), Vector::Zero(kN),
+      CostWindow::kCurrent, kK);
+  const AugmentedLagrangianCost cost(base, f.constraints, false, kN, kM, kK, kHorizon, kDt,
+                                     f.multipliers);
+  std::mt19937 rng(5);
+  WindowBuffer w(kN, kK);
+  w.storage = RandomMatrix(rng, kN, kK + 1);
+  const Vector u = RandomVector(rng, kM);
+  CostDerivatives fresh, reused;
+  for (CostDerivatives* d : {&fresh, &reused}) {
+    d->Resize(kN, kM, kK + 1);
+    d->FitCoupling(kN, kM, cost.coupling());
+  }
+  const auto scratch = cost.CreateScratch();
+  cost.Derivatives(w.view(2 * kDt), u, reused, scratch.get());
+  cost.Derivatives(w.view(2 * kDt), u, reused, scratch.get());
+  cost.Derivatives(w.view(2 * kDt), u, fresh, nullptr);
+  CHECK(reused.state_gradient == fresh.state_gradient);
+  CHECK(reused.state_hessian == fresh.state_hessian);
+  CHECK(reused.control_gradient == fresh.control_gradient);
+  CHECK(fresh.state_hessian(0, 2 * kN) == 3.0);  // rho: the outer product of d g / d a at lag 2
+  CheckAgainstDifferences(cost, kN, kM, kK, rng, 2 * kDt);
 }
 
 }  // namespace test

@@ -94,8 +94,9 @@ int RunSolve(const SolveCommandOptions& o) {
   if (!o.quiet) {
     spdlog::info("{}: J = {:.15g} (initial {:.15g}), solve time {:.4f} s", summary.Message(),
                  summary.final_cost, summary.initial_cost, summary.solve_time_s);
-    spdlog::info("stationarity {:.3g} (exact projected gradient of J / (1 + |J|))",
-                 summary.stationarity);
+    spdlog::info("stationarity {:.3g} (exact projected gradient of {} / (1 + |J|))",
+                 summary.stationarity,
+                 problem.constraints.empty() ? "J" : "the Lagrangian J + sum lambda g");
     if (problem.control_bounds.active())
       spdlog::info("control bounds: {} active (step, control) pairs", summary.active_bounds);
     if (constrained)

@@ -146,7 +146,14 @@ void AugmentedLagrangianCost::Derivatives(const WindowView& w, ConstVectorRef u,
   std::unique_ptr<CostScratch> temporary = scratch ? nullptr : CreateScratch();
   auto& s = static_cast<Scratch&>(scratch ? *scratch : *temporary);
   out.FitCoupling(n_, m_, coupling_);  // sized already by every caller that does not allocate
+  // A base cost writes only the blocks it declares (a quadratic cost on the current state leaves
+  // the delayed blocks' Hessians as they were), and the terms below add into every block a
+  // constraint reads: clear those first, or they pile up from call to call.
+  out.state_gradient.setZero();
   base_->Derivatives(w, u, out, s.base.get());
+  for (int j = 0; j <= k_; ++j)
+    if (hessian_blocks_[j] && !base_->HasStateHessianBlock(j))
+      out.state_hessian.middleCols(j * static_cast<Eigen::Index>(n_), n_).setZero();
   const Eigen::Index n = n_, m = m_;
   const Eigen::Index pairs = static_cast<Eigen::Index>(coupling_.state_pairs.size());
   const Eigen::Index blocks = static_cast<Eigen::Index>(coupling_.control_blocks.size());

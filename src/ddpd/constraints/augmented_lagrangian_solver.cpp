@@ -81,6 +81,7 @@ IterationDecision AugmentedLagrangianSolver::OnInnerRecord(const IterationRecord
   if (outer_ > 1 && r.iteration == 0) return IterationDecision::kContinue;
   IterationRecord record = r;
   record.iteration += iterations_before_;
+  record.time_s += time_before_;  // since the constrained solve started, as the iterations
   record.outer_iteration = outer_;
   MeasureIterate(record.cost, record.constraint_violation);
   record.penalty = 0;
@@ -169,6 +170,7 @@ void AugmentedLagrangianSolver::Solve(const Matrix& initial_history, const Matri
     // constraints that never bind change nothing).
     inner_->SetInitialMu(outer_ > 1 ? inner_->mu() : options_.regularization.initial);
     stopped_early_ = user_stopped_ = false;
+    time_before_ = std::chrono::duration<double>(Clock::now() - start).count();
     inner_->Solve(initial_history, controls_, inner_summary_, inner_callback_);
     if (outer_ == 1) clipped = inner_summary_.clipped_initial_controls;
     status = inner_summary_.status;
@@ -181,7 +183,13 @@ void AugmentedLagrangianSolver::Solve(const Matrix& initial_history, const Matri
     const bool feasible = worst.violation <= o.tolerance;
     const bool settled = residual <= o.tolerance;
     if (status == SolverStatus::kConverged && feasible && settled) break;
-    if (status == SolverStatus::kStopped && !stopped_early_) break;
+    // The caller's callback asked to stop (an MPC step's iteration budget), also when its
+    // inner solve ended on its own at the same record.
+    if (user_stopped_) {
+      status = SolverStatus::kStopped;
+      reason = TerminationReason::kCallbackStop;
+      break;
+    }
     if (iterations_before_ >= options_.max_iterations) {
       status = SolverStatus::kIterationLimit;
       reason = TerminationReason::kMaxIterations;

@@ -72,6 +72,7 @@ class AugmentedLagrangianSolver {
   int outer_ = 0, iterations_before_ = 0;
   bool stopped_early_ = false, user_stopped_ = false;  // why the inner solve stopped
   double initial_cost_ = 0;
+  double time_before_ = 0;  // seconds of the Solve before the current inner solve
 };
 
 }  // namespace ddpd

@@ -546,10 +546,17 @@ std::string SolveSummary::Message() const {
       out << ": the backward pass failed " << RegularizationOptions::kMaxRestarts + 1
           << " times in one iteration";
       break;
-    case TerminationReason::kConstraintViolation:
-      out << ": a hard constraint is still violated by " << constraint_violation << " after "
-          << outer_iterations << " outer iterations";
+    case TerminationReason::kConstraintViolation: {
+      const char* outer = outer_iterations == 1 ? " outer iteration" : " outer iterations";
+      if (status == SolverStatus::kInfeasible)
+        out << ": a hard constraint is still violated by " << constraint_violation << " after "
+            << outer_iterations << outer;
+      else  // the constraints hold, their multipliers did not settle
+        out << ": the constraints hold (largest violation " << constraint_violation
+            << "), but their multipliers did not settle (complementarity) within "
+            << outer_iterations << outer;
       break;
+    }
   }
   return out.str();
 }
