@@ -254,3 +254,33 @@ TEST_CASE("simulate and mpc report the closed loop's constraint violation") {
   CHECK(hottest <= 45 + 1e-4);
   CHECK(hottest >= 44.9);  // the limit binds in closed loop too
 }
+
+TEST_CASE("a constraint that is not finite on the initial rollout is named, nothing written") {
+  cli::TempDir tmp;
+  // x' = -1 from x = 0.55: x = -0.05 at step 6, where sqrt(x) is NaN although every state is
+  // finite; the message must name the constraint and the step, not only the rollout.
+  cli::Write(tmp.path / "nan.yaml", R"(model:
+  type: ode
+  dt: 0.1
+  states: [x1]
+  controls: [u1]
+  equations:
+    x1: u1 - 1
+initial_state: [0.55]
+horizon: 10
+cost:
+  type: expression
+  stage: u1^2
+  terminal: 0
+constraints:
+  path:
+    - sqrt(x1) <= 2
+)");
+  const fs::path out = tmp.path / "nan";
+  const std::string err = (tmp.path / "err.txt").string();
+  CHECK(cli::Run("solve " + (tmp.path / "nan.yaml").string() + " -q -o " + out.string(), err) == 3);
+  const std::string log = cli::Read(err);
+  INFO(log);
+  CHECK(log.find("constraint 'sqrt(x1) <= 2' is not finite at step 6") != std::string::npos);
+  CHECK(!fs::exists(out));
+}

@@ -71,7 +71,14 @@ int RunSolve(const SolveCommandOptions& o) {
     summary.model_warnings = expression->ClampedDelayWarnings(
         solver.trajectory().states, solver.trajectory().controls, problem.time_step);
   if (summary.status == SolverStatus::kNoFiniteSolution) {
-    spdlog::error("{}; nothing was written", summary.Message());
+    const int c = summary.worst_constraint;
+    if (c >= 0 && c < static_cast<int>(problem.constraints.size()))
+      spdlog::error(
+          "{}: constraint '{}' is not finite at step {} of the initial rollout "
+          "(its states are); nothing was written",
+          summary.Message(), problem.constraints[c].name, summary.worst_constraint_step);
+    else
+      spdlog::error("{}; nothing was written", summary.Message());
     return kExitNoSolution;
   }
   if (!SolutionFinite(solver.trajectory(), solver.policy())) {

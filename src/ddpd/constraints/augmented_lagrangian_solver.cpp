@@ -142,6 +142,28 @@ void AugmentedLagrangianSolver::UpdatePenalties() {
   }
 }
 
+// The rollout of the initial controls is finite for the plain problem but a constraint is not
+// (sqrt of a negative, say): name the first such constraint and step, where the states are.
+void AugmentedLagrangianSolver::LocateNonFiniteConstraint(SolveSummary& summary) {
+  const Trajectory& traj = inner_->trajectory();
+  for (int i = 0; i <= problem_.horizon; ++i) {
+    if (!traj.window(i).block(0).allFinite()) return;  // the dynamics diverged first
+    for (int c = 0; c < table_.num_constraints(); ++c) {
+      if (!table_.imposed(i, c)) continue;
+      const Constraint& con = problem_.constraints[c];
+      const double f =
+          i < problem_.horizon
+              ? con.stage->Value(traj.window(i), traj.controls.col(i), scratches_.stage[c].get())
+              : con.terminal->Value(traj.window(i), Vector(), scratches_.terminal[c].get());
+      if (!std::isfinite(f)) {
+        summary.worst_constraint = c;
+        summary.worst_constraint_step = i;
+        return;
+      }
+    }
+  }
+}
+
 void AugmentedLagrangianSolver::Solve(const Matrix& initial_history, const Matrix& initial_controls,
                                       SolveSummary& summary, const IterationCallback& callback) {
   const auto start = Clock::now();
@@ -175,7 +197,10 @@ void AugmentedLagrangianSolver::Solve(const Matrix& initial_history, const Matri
     if (outer_ == 1) clipped = inner_summary_.clipped_initial_controls;
     status = inner_summary_.status;
     reason = inner_summary_.reason;
-    if (status == SolverStatus::kNoFiniteSolution) break;
+    if (status == SolverStatus::kNoFiniteSolution) {
+      LocateNonFiniteConstraint(summary);
+      break;
+    }
     iterations_before_ += inner_summary_.iterations;
     EvaluateConstraints(problem_, inner_->trajectory(), scratches_, table_);
     const double residual = EstimateMultipliers();

@@ -48,6 +48,7 @@ class AugmentedLagrangianSolver {
   // returns max |mu* - lambda| / rho (the outer loop's residual).
   double EstimateMultipliers();
   void UpdatePenalties();  // lambda = mu*, and the penalty rule
+  void LocateNonFiniteConstraint(SolveSummary& summary);
   // Relabels an inner record (iteration count, outer iteration, J, violation) into the summary
   // and passes it to the caller's callback.
   IterationDecision OnInnerRecord(const IterationRecord& record);
