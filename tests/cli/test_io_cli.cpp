@@ -170,3 +170,18 @@ TEST_CASE("an interrupted solve leaves neither the output directory nor a stagin
     CHECK(name.rfind(".fine.", 0) != 0);  // no .fine.partial-PID or .fine.old-PID left
   }
 }
+
+// solver.time_limit: the result is written (status time_limit) and the exit code is 5, as for
+// every solve that did not converge; the resolved config records the limit.
+TEST_CASE("a solve that reaches solver.time_limit is written and exits 5") {
+  TempDir tmp;
+  const fs::path out = tmp.path / "limited";
+  CHECK(Run("solve " + Config("cstr_paper.yaml") + " -q --set solver.time_limit=1e-9 -o " +
+            out.string()) == 5);
+  const nlohmann::json result = ReadJson(out / "result.json");
+  CHECK(result["summary"]["status"] == "time_limit");
+  CHECK(result["summary"]["termination_reason"] == "time_limit");
+  CHECK(result["summary"]["iterations"] == 1);
+  CHECK(result["config"]["solver"]["time_limit"] == 1e-9);
+  CHECK(fs::exists(out / "trajectory.csv"));
+}

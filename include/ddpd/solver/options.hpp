@@ -78,6 +78,10 @@ struct SolverOptions {
   Method method = Method::kDdp;
   Backend backend = Backend::kStructured;
   int max_iterations = 100;  // 0: only roll out the initial controls (and compute their policy)
+  // Wall-clock seconds a Solve may take, 0: no limit. Checked after every iteration (and every
+  // constrained outer iteration): once reached the solve ends with status time_limit and the
+  // last accepted iterate, a rollout of its controls like every iterate of single shooting.
+  double time_limit = 0;
   // Converged when an accepted step, or the prediction for the full step, changes J by at
   // most cost_tolerance * |J|.
   double cost_tolerance = 1e-12;

@@ -17,7 +17,9 @@ enum class SolverStatus {
   // A hard constraint (Problem::constraints) is still violated by more than its tolerance after
   // constraints.max_outer outer iterations, or at the largest penalty; the last iterate is
   // returned (worst_constraint and worst_constraint_step name the worst violation).
-  kInfeasible
+  kInfeasible,
+  // solver.time_limit was reached; the last accepted iterate is returned
+  kTimeLimit
 };
 
 enum class TerminationReason {
@@ -38,7 +40,8 @@ enum class TerminationReason {
   kUnstableStep,
   kRestartLimit,  // the backward pass failed RegularizationOptions::kMaxRestarts + 1 times in an
                   // iteration
-  kConstraintViolation  // the outer loop ended with a hard constraint violated (kInfeasible)
+  kConstraintViolation,  // the outer loop ended with a hard constraint violated (kInfeasible)
+  kTimeLimit             // solver.time_limit seconds had passed after an iteration
 };
 
 // What an iteration callback tells the solver after seeing a record.
@@ -99,6 +102,7 @@ struct SolveSummary {
   double final_cost = 0;
   int iterations = 0;  // iterations performed (records beyond the initial one)
   double solve_time_s = 0;
+  double time_limit_s = 0;  // solver.time_limit in effect (0: none), for Message()
   // With control bounds: initial controls moved into the box, (i, c) pairs exactly at a bound at
   // the returned trajectory, and the KKT residual there (ControlBounds::KktResidual, from the
   // returned policy's Q_u).

@@ -108,6 +108,7 @@ void ReadSolver(MapReader& solver, SolverOptions& options) {
     else
       options.max_iterations = static_cast<int>(*iterations);
   }
+  options.time_limit = solver.Number("time_limit", options.time_limit);
   options.cost_tolerance = solver.Number("cost_tolerance", options.cost_tolerance);
   options.step_tolerance = solver.Number("step_tolerance", options.step_tolerance);
   options.kkt_tolerance = solver.Number("kkt_tolerance", options.kkt_tolerance);
@@ -603,6 +604,7 @@ nlohmann::json ToJson(const ProblemConfig& c, const std::string& written_to) {
       LongestControlLag(c.model) > 0)
     result["initial_control_history"] = ToJson(c.initial_control_history, map);
   if (c.control_bounds.active()) result["constraints"] = ToJson(c.control_bounds);
+  if (s.time_limit > 0) result["solver"]["time_limit"] = s.time_limit;  // others stay as they were
   // Only a config with path, terminal or rate constraints writes them and their solver options:
   // every other config's resolved form stays as it was.
   if (c.constraints.any()) {

@@ -188,6 +188,10 @@ void AugmentedLagrangianSolver::Solve(const Matrix& initial_history, const Matri
   ConstraintTable::Worst worst;
   for (outer_ = 1;; ++outer_) {
     inner_->SetMaxIterations(options_.max_iterations - iterations_before_);
+    if (options_.time_limit > 0)  // the rest of the solve's time (a tiny positive rest stops it)
+      inner_->SetTimeLimit(std::max(
+          options_.time_limit - std::chrono::duration<double>(Clock::now() - start).count(),
+          1e-300));
     // Later inner solves start from the last mu (the first one is the plain solve, so that
     // constraints that never bind change nothing).
     inner_->SetInitialMu(outer_ > 1 ? inner_->mu() : options_.regularization.initial);
@@ -215,6 +219,7 @@ void AugmentedLagrangianSolver::Solve(const Matrix& initial_history, const Matri
       reason = TerminationReason::kCallbackStop;
       break;
     }
+    if (status == SolverStatus::kTimeLimit) break;
     if (iterations_before_ >= options_.max_iterations) {
       status = SolverStatus::kIterationLimit;
       reason = TerminationReason::kMaxIterations;
@@ -235,6 +240,7 @@ void AugmentedLagrangianSolver::Solve(const Matrix& initial_history, const Matri
   summary.reason = reason;
   summary.clipped_initial_controls = clipped;
   summary.outer_iterations = outer_;
+  summary.time_limit_s = options_.time_limit;
   summary.iterations = iterations_before_;
   if (status != SolverStatus::kNoFiniteSolution) {
     const Trajectory& traj = inner_->trajectory();

@@ -18,6 +18,8 @@ std::vector<SolverOptions::Issue> SolverOptions::Issues() const {
     if (!ok) issues.push_back({field, expected, value});
   };
   rule(max_iterations >= 0, "max_iterations", max_iterations, "an integer >= 0");
+  rule(time_limit >= 0 && std::isfinite(time_limit), "time_limit", time_limit,
+       "a number of seconds >= 0 (0: no limit)");
   rule(cost_tolerance >= 0, "cost_tolerance", cost_tolerance, "a number >= 0");
   rule(step_tolerance >= 0, "step_tolerance", step_tolerance, "a number >= 0");
   rule(kkt_tolerance >= 0, "kkt_tolerance", kkt_tolerance, "a number >= 0");

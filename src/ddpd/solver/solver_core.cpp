@@ -294,6 +294,8 @@ void SolverCore::Solve(const Matrix& initial_history, const Matrix& initial_cont
     summary.iterations = iteration;
     if (callback(record) == IterationDecision::kStop && !end)
       end = Termination{SolverStatus::kStopped, TerminationReason::kCallbackStop};
+    if (!end && options_.time_limit > 0 && Seconds(start) >= options_.time_limit)
+      end = Termination{SolverStatus::kTimeLimit, TerminationReason::kTimeLimit};
     if (end) {
       summary.status = end->status;
       summary.reason = end->reason;
@@ -301,6 +303,7 @@ void SolverCore::Solve(const Matrix& initial_history, const Matrix& initial_cont
     }
   }
   Finish(policy_current, summary);
+  summary.time_limit_s = options_.time_limit;
   summary.solve_time_s = Seconds(start);
 }
 
@@ -472,6 +475,8 @@ const char* ToString(SolverStatus s) {
       return "no_finite_solution";
     case SolverStatus::kInfeasible:
       return "infeasible";
+    case SolverStatus::kTimeLimit:
+      return "time_limit";
   }
   return "?";
 }
@@ -502,6 +507,8 @@ const char* ToString(TerminationReason r) {
       return "unstable_step";
     case TerminationReason::kConstraintViolation:
       return "constraint_violation";
+    case TerminationReason::kTimeLimit:
+      return "time_limit";
   }
   return "?";
 }
@@ -545,6 +552,9 @@ std::string SolveSummary::Message() const {
     case TerminationReason::kRestartLimit:
       out << ": the backward pass failed " << RegularizationOptions::kMaxRestarts + 1
           << " times in one iteration";
+      break;
+    case TerminationReason::kTimeLimit:
+      out << ": the time limit of " << time_limit_s << " s was reached";
       break;
     case TerminationReason::kConstraintViolation: {
       const char* outer = outer_iterations == 1 ? " outer iteration" : " outer iterations";

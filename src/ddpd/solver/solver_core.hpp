@@ -45,6 +45,8 @@ class SolverCore {
   // The iteration limit of the next Solves (the constrained outer loop shares one budget
   // among its inner solves).
   void SetMaxIterations(int max_iterations) { options_.max_iterations = max_iterations; }
+  // ... and the time limit of the next Solves (the outer loop gives each inner solve the rest).
+  void SetTimeLimit(double seconds) { options_.time_limit = seconds; }
   // mu of the first pass (the constrained outer loop starts an inner solve from the previous
   // one's last mu).
   void SetInitialMu(double mu) { options_.regularization.initial = mu; }
