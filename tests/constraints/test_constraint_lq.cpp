@@ -28,18 +28,6 @@ namespace ddpd {
 namespace test {
 namespace {
 
-// States at times -k..N of x_{i+1} = sum_j A_j x_{i-j} + B u_i + c, column t + k = time t.
-Matrix Simulate(const LinearQuadraticData& d, const Matrix& controls) {
-  Matrix x = Matrix::Zero(d.n, d.horizon + 1 + d.k);
-  for (int j = 0; j <= d.k; ++j) x.col(d.k - j) = d.history.col(j);
-  for (int i = 0; i < d.horizon; ++i) {
-    Vector next = d.input * controls.col(i) + d.offset;
-    for (int j = 0; j <= d.k; ++j) next += d.lags[j] * x.col(i - j + d.k);
-    x.col(i + 1 + d.k) = next;
-  }
-  return x;
-}
-
 // A linear constraint sign * (x_t[state] - bound) at t = 1..N (path) or t = N (terminal).
 struct LinearRow {
   int state;
@@ -61,12 +49,12 @@ struct Qp {
 Qp Condense(const LinearQuadraticData& d, const std::vector<LinearRow>& rows) {
   const int n = d.n, m = d.m, N = d.horizon, k = d.k, size = m * N;
   Qp qp;
-  qp.h = Simulate(d, Matrix::Zero(m, N));
+  qp.h = SimulateLinear(d, Matrix::Zero(m, N));
   qp.G.assign(N + 1 + k, Matrix::Zero(n, size));
   for (int c = 0; c < size; ++c) {
     Matrix unit = Matrix::Zero(m, N);
     unit(c % m, c / m) = 1.0;
-    const Matrix x = Simulate(d, unit);
+    const Matrix x = SimulateLinear(d, unit);
     for (int t = 1; t <= N; ++t) qp.G[t + k].col(c) = x.col(t + k) - qp.h.col(t + k);
   }
   REQUIRE(d.window == CostWindow::kHistory);

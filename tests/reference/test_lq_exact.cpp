@@ -16,24 +16,12 @@ namespace ddpd {
 namespace test {
 namespace {
 
-// States at times -k..N of x_{i+1} = sum_j A_j x_{i-j} + B u_i + c, column t + k = time t.
-Matrix Simulate(const LinearQuadraticData& d, const Matrix& controls) {
-  Matrix x = Matrix::Zero(d.n, d.horizon + 1 + d.k);
-  for (int j = 0; j <= d.k; ++j) x.col(d.k - j) = d.history.col(j);
-  for (int i = 0; i < d.horizon; ++i) {
-    Vector next = d.input * controls.col(i) + d.offset;
-    for (int j = 0; j <= d.k; ++j) next += d.lags[j] * x.col(i - j + d.k);
-    x.col(i + 1 + d.k) = next;
-  }
-  return x;
-}
-
 // Last window block each cost sums over.
 int LastBlock(const LinearQuadraticData& d) { return d.window == CostWindow::kHistory ? d.k : 0; }
 
 // J written literally as the sum over stages of the window cost plus the terminal cost.
 double DirectCost(const LinearQuadraticData& d, const Matrix& controls) {
-  const Matrix x = Simulate(d, controls);
+  const Matrix x = SimulateLinear(d, controls);
   auto term = [&](const Matrix& W, int t) {
     const Vector e = x.col(t + d.k) - d.target;
     return 0.5 * e.dot(W * e);
@@ -55,12 +43,12 @@ struct BatchSolution {
 
 BatchSolution SolveCondensed(const LinearQuadraticData& d) {
   const int n = d.n, m = d.m, N = d.horizon, k = d.k, size = m * N;
-  const Matrix h = Simulate(d, Matrix::Zero(m, N));
+  const Matrix h = SimulateLinear(d, Matrix::Zero(m, N));
   std::vector<Matrix> G(N + 1 + k, Matrix::Zero(n, size));  // dx_t / dU, column t + k
   for (int c = 0; c < size; ++c) {
     Matrix unit = Matrix::Zero(m, N);
     unit(c % m, c / m) = 1.0;
-    const Matrix x = Simulate(d, unit);
+    const Matrix x = SimulateLinear(d, unit);
     for (int t = 1; t <= N; ++t) G[t + k].col(c) = x.col(t + k) - h.col(t + k);
   }
   // Weight on x_t: P once per stage window that contains t, P_N if the terminal window does.

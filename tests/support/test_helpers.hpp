@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <memory>
 #include <random>
@@ -159,6 +160,14 @@ struct WindowBuffer {
   }
 };
 
+// Bitwise equality (memcmp: -0.0 vs 0.0 or two NaN payloads count as different), for results
+// that must be the same bits, not merely close.
+inline bool SameBits(const Matrix& a, const Matrix& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
+}
+inline bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
 // ---------------------------------------------------------------------------------------------
 // Problems
 
@@ -233,6 +242,19 @@ inline LinearQuadraticData MakeLinearQuadratic(std::mt19937& rng, int n, int m, 
   d.problem.time_step = 0.1;
   d.problem.initial_history = d.history;
   return d;
+}
+
+// x at times -k..N (column t + k) of x_{i+1} = sum_j A_j x_{i-j} + B u_i + c from d's history:
+// the plant simulated on its own, for references that do not trust the model classes.
+inline Matrix SimulateLinear(const LinearQuadraticData& d, const Matrix& controls) {
+  Matrix x = Matrix::Zero(d.n, d.horizon + 1 + d.k);
+  for (int j = 0; j <= d.k; ++j) x.col(d.k - j) = d.history.col(j);
+  for (int i = 0; i < d.horizon; ++i) {
+    Vector next = d.input * controls.col(i) + d.offset;
+    for (int j = 0; j <= d.k; ++j) next += d.lags[j] * x.col(i - j + d.k);
+    x.col(i + 1 + d.k) = next;
+  }
+  return x;
 }
 
 // ---------------------------------------------------------------------------------------------

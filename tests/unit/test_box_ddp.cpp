@@ -98,18 +98,6 @@ TEST_CASE("box QP: projected Newton finds the enumerated optimum", "[box][qp]") 
 // -------------------------------------------------------------------------------------------
 // A box-constrained LQ delayed problem against the condensed QP solved here.
 
-// x at times -k..N (column t + k) of the linear delayed plant.
-Matrix SimulateLinear(const LinearQuadraticData& d, const Matrix& controls) {
-  Matrix x = Matrix::Zero(d.n, d.horizon + 1 + d.k);
-  for (int j = 0; j <= d.k; ++j) x.col(d.k - j) = d.history.col(j);
-  for (int i = 0; i < d.horizon; ++i) {
-    Vector next = d.input * controls.col(i) + d.offset;
-    for (int j = 0; j <= d.k; ++j) next += d.lags[j] * x.col(i - j + d.k);
-    x.col(i + 1 + d.k) = next;
-  }
-  return x;
-}
-
 struct Condensed {
   Matrix H;  // J(U) = 1/2 U^T H U + g^T U + constant, U = vec(controls)
   Vector g;

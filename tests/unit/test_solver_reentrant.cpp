@@ -13,14 +13,6 @@ namespace ddpd {
 namespace test {
 namespace {
 
-// Bitwise equality of two matrices (memcmp: -0.0 vs 0.0 or two NaN payloads count as different).
-bool SameBits(const Matrix& a, const Matrix& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
-}
-
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-
 // Everything a solve returns except wall-clock times.
 struct Result {
   SolveSummary summary;

@@ -15,11 +15,6 @@ namespace ddpd {
 namespace test {
 namespace {
 
-bool SameBits(const Matrix& a, const Matrix& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
-}
-
 // The states x_1..x_N that controls give from the problem's history, by the model alone.
 Matrix RollOut(const Problem& p, const Matrix& controls) {
   Trajectory t(p);

@@ -16,8 +16,9 @@ using Clock = std::chrono::steady_clock;
 
 // The relative change of the augmented Lagrangian at which an inner solve far from feasibility
 // stops (OnInnerRecord). Measured on the paper CSTR with x4 <= 0.02 (and x2 <= 0.005) at
-// tau = 0.5 and 1.0: 1e-6 keeps every case at 5-6 outer iterations; 1e-4 and 1e-3 took 9 and
-// twice the inner iterations at tau = 1.0 (docs/performance.md, "Constraints").
+// tau = 0.5 and 1.0 with initial_penalty 100: 1e-6 keeps every case at 6-7 outer iterations;
+// 1e-4 and 1e-3 took 9 and twice the inner iterations at tau = 1.0 (docs/performance.md,
+// "Constraints").
 constexpr double kLooseCostTolerance = 1e-6;
 
 Problem Augmented(const Problem& problem, const std::shared_ptr<const AugmentedMultipliers>& m) {
@@ -146,21 +147,17 @@ void AugmentedLagrangianSolver::UpdatePenalties() {
 // (sqrt of a negative, say): name the first such constraint and step, where the states are.
 void AugmentedLagrangianSolver::LocateNonFiniteConstraint(SolveSummary& summary) {
   const Trajectory& traj = inner_->trajectory();
+  // The rollout stopped at the first non-finite step; columns past it may be stale, but the
+  // first non-finite g is at or before it.
+  EvaluateConstraints(problem_, traj, scratches_, table_);
   for (int i = 0; i <= problem_.horizon; ++i) {
     if (!traj.window(i).block(0).allFinite()) return;  // the dynamics diverged first
-    for (int c = 0; c < table_.num_constraints(); ++c) {
-      if (!table_.imposed(i, c)) continue;
-      const Constraint& con = problem_.constraints[c];
-      const double f =
-          i < problem_.horizon
-              ? con.stage->Value(traj.window(i), traj.controls.col(i), scratches_.stage[c].get())
-              : con.terminal->Value(traj.window(i), Vector(), scratches_.terminal[c].get());
-      if (!std::isfinite(f)) {
+    for (int c = 0; c < table_.num_constraints(); ++c)
+      if (table_.imposed(i, c) && !std::isfinite(table_.value(i, c))) {
         summary.worst_constraint = c;
         summary.worst_constraint_step = i;
         return;
       }
-    }
   }
 }
 
